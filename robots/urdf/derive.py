@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""Derive the shipped Panda and UR5 URDFs from the `example-robot-data` PyPI package
+(pinned in tests/reference/requirements.txt), and the iiwa 14 from Drake's file.
+
+Kept: links, joints, inertials, limits, dynamics. Removed: visual, collision, gazebo,
+transmission and material elements (they reference meshes we do not ship). The Panda's two
+finger joints are made fixed (fingers locked at q = 0, their mass kept): a 7-DoF arm, the
+same structure as the peers' `panda_arm.urdf`.
+
+Run: python robots/urdf/derive.py [--iiwa PATH_TO_iiwa14_no_collision.urdf]
+"""
+import argparse, os
+import xml.etree.ElementTree as ET
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def erd_root():
+
+    import pinocchio as pin
+    return os.path.normpath(os.path.join(os.path.dirname(pin.__file__), "..", "..", "..", "..",
+                                         "share", "example-robot-data", "robots"))
+
+
+def strip(src, dst, fixed=(), header=""):
+    tree = ET.parse(src)
+    root = tree.getroot()
+    for tag in ("gazebo", "transmission", "material"):
+        for e in root.findall(tag):
+            root.remove(e)
+    for link in root.findall("link"):
+        for tag in ("visual", "collision"):
+            for e in link.findall(tag):
+                link.remove(e)
+    found = set()
+    for j in root.findall("joint"):
+        if j.get("name") in fixed:
+            j.set("type", "fixed")
+            for tag in ("limit", "mimic", "axis", "dynamics", "safety_controller", "calibration"):
+                for e in j.findall(tag):
+                    j.remove(e)
+            found.add(j.get("name"))
+    assert found == set(fixed), (found, fixed)
+    root.insert(0, ET.Comment(" " + header + " "))
+    ET.indent(tree, "  ")
+    tree.write(dst, xml_declaration=True, encoding="utf-8")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--iiwa", default=os.path.join(HERE, "..", "..", "..", "shared", "urdf", "iiwa14_no_collision.urdf"))
+    args = ap.parse_args()
+    erd = erd_root()
+    strip(os.path.join(erd, "panda_description/urdf/panda.urdf"), os.path.join(HERE, "panda.urdf"),
+          fixed=("panda_finger_joint1", "panda_finger_joint2"),
+          header="Franka Emika Panda. From example-robot-data 6.0.0 panda_description/urdf/panda.urdf "
+                 "(upstream frankaemika/franka_ros franka_description, Apache-2.0). Derived by "
+                 "robots/urdf/derive.py: visuals/collisions removed, finger joints fixed (7-DoF).")
+    strip(os.path.join(erd, "ur_description/urdf/ur5_robot.urdf"), os.path.join(HERE, "ur5.urdf"),
+          header="Universal Robots UR5. From example-robot-data 6.0.0 ur_description/urdf/ur5_robot.urdf "
+                 "(upstream ros-industrial/universal_robot ur_description, BSD-3-Clause). Derived by "
+                 "robots/urdf/derive.py: visuals/collisions/gazebo/transmissions removed.")
+    if os.path.exists(args.iiwa):
+        strip(args.iiwa, os.path.join(HERE, "iiwa14.urdf"),
+              header="KUKA LBR iiwa 14. From Drake manipulation/models/iiwa_description/urdf/"
+                     "iiwa14_no_collision.urdf (BSD-3-Clause, iiwa_stack TUM / Drake). Derived by "
+                     "robots/urdf/derive.py: visual elements removed.")
+
+
+if __name__ == "__main__":
+    main()

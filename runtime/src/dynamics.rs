@@ -1,0 +1,164 @@
+//! The numeric dynamics interface shared by the generic model and generated robots.
+//!
+//! [`Dynamics`] takes and fills `f64` slices (layout in [`crate::algo`]: joint vectors of
+//! length `nv`, matrices column-major) so that one trait serves any robot size without
+//! nalgebra dimension generics. Controllers and TOPP take `impl Dynamics`; fixed-size
+//! controllers check `nv() == N` once at construction. Implementations do not allocate.
+
+use crate::algo::{self, JacobianFrame, Work};
+use crate::error::DynamicsError;
+use crate::model::{JointLimits, Model};
+use crate::spatial::Transform;
+use nalgebra::{DMatrix, DVector};
+
+/// Numeric rigid-body dynamics of one robot: `M(q) q̈ + h(q, q̇) = τ`, `h = C q̇ + g`
+/// (no damping or friction: those are plant terms, see [`crate::model::Joint::damping`]).
+pub trait Dynamics {
+    /// Number of coordinates.
+    fn nv(&self) -> usize;
+    /// Name of joint `i` (coordinate order).
+    fn joint_name(&self, i: usize) -> &str;
+    /// Limits of joint `i`.
+    fn joint_limits(&self, i: usize) -> JointLimits;
+    /// `M(q)`, nv×nv column-major.
+    fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError>;
+    /// `h(q, q̇) = C(q, q̇) q̇ + g(q)`.
+    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], h: &mut [f64]) -> Result<(), DynamicsError>;
+    /// `g(q)`.
+    fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), DynamicsError>;
+    /// `τ = M q̈ + h` (RNEA).
+    fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<(), DynamicsError>;
+    /// `q̈ = M⁻¹ (τ − h)` (ABA). Errs if `M` is singular.
+    fn forward_dynamics(&mut self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), DynamicsError>;
+    /// The Christoffel-form Coriolis matrix, nv×nv column-major.
+    fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut [f64]) -> Result<(), DynamicsError>;
+}
+
+/// The generic (model-driven) numeric path: a [`Model`] and its [`Work`] buffers.
+/// Allocation-free per call once constructed; checks lengths and finiteness of inputs.
+#[derive(Clone, Debug)]
+pub struct ModelDynamics {
+    model: Model,
+    work: Work<f64>,
+}
+
+fn check_finite(name: &'static str, x: &[f64]) -> Result<(), DynamicsError> {
+    match x.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(DynamicsError::NonFinite { name, index }),
+    }
+}
+
+impl ModelDynamics {
+    /// Wrap a model, allocating its work buffers once.
+    pub fn new(model: Model) -> Self {
+        let work = Work::new(&model);
+        ModelDynamics { model, work }
+    }
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// Change the model (e.g. add a payload); the buffers are resized if needed.
+    pub fn model_mut(&mut self) -> &mut Model {
+        &mut self.model
+    }
+    fn checked(&self, args: &[(&'static str, &[f64])]) -> Result<(), DynamicsError> {
+        for &(name, x) in args {
+            algo::check_len(name, x, self.model.nv())?;
+            check_finite(name, x)?;
+        }
+        Ok(())
+    }
+    /// Placement of a link (root frame) at `q`.
+    pub fn link_placement(&mut self, q: &[f64], link: &str) -> Result<Transform<f64>, DynamicsError> {
+        self.checked(&[("q", q)])?;
+        let f = self.frame(link)?;
+        algo::forward_kinematics(&self.model, &mut self.work, q)?;
+        algo::frame_placement(&self.model, &self.work, f)
+    }
+    /// 6×nv Jacobian (column-major, rows `[v; ω]`) of the point `offset` (link
+    /// coordinates) of `link` at `q`, in `reference`.
+    pub fn link_jacobian(
+        &mut self,
+        q: &[f64],
+        link: &str,
+        offset: [f64; 3],
+        reference: JacobianFrame,
+        jac: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q)])?;
+        let f = self.frame(link)?;
+        algo::forward_kinematics(&self.model, &mut self.work, q)?;
+        algo::frame_jacobian(&self.model, &self.work, f, offset, reference, jac)
+    }
+    /// Kinetic energy at `(q, q̇)`.
+    pub fn kinetic_energy(&mut self, q: &[f64], qd: &[f64]) -> Result<f64, DynamicsError> {
+        self.checked(&[("q", q), ("qd", qd)])?;
+        algo::kinetic_energy(&self.model, &mut self.work, q, qd)
+    }
+    /// Potential energy at `q`.
+    pub fn potential_energy(&mut self, q: &[f64]) -> Result<f64, DynamicsError> {
+        self.checked(&[("q", q)])?;
+        algo::potential_energy(&self.model, &mut self.work, q)
+    }
+    /// `M(q)` as a new matrix (allocates; for tools, not control loops).
+    pub fn mass_matrix_owned(&mut self, q: &[f64]) -> Result<DMatrix<f64>, DynamicsError> {
+        let n = self.model.nv();
+        let mut m = DMatrix::zeros(n, n);
+        self.mass_matrix(q, m.as_mut_slice())?;
+        Ok(m)
+    }
+    /// `τ = RNEA(q, q̇, q̈)` as a new vector (allocates; for tools, not control loops).
+    pub fn inverse_dynamics_owned(&mut self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<DVector<f64>, DynamicsError> {
+        let mut t = DVector::zeros(self.model.nv());
+        self.inverse_dynamics(q, qd, qdd, t.as_mut_slice())?;
+        Ok(t)
+    }
+    fn frame(&self, link: &str) -> Result<usize, DynamicsError> {
+        self.model.frame_index(link).ok_or_else(|| DynamicsError::UnknownLink(link.to_string()))
+    }
+}
+
+impl Dynamics for ModelDynamics {
+    fn nv(&self) -> usize {
+        self.model.nv()
+    }
+    fn joint_name(&self, i: usize) -> &str {
+        &self.model.joints()[i].name
+    }
+    fn joint_limits(&self, i: usize) -> JointLimits {
+        self.model.joints()[i].limits
+    }
+    fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q)])?;
+        algo::crba(&self.model, &mut self.work, q, m)
+    }
+    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], h: &mut [f64]) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q), ("qd", qd)])?;
+        algo::nonlinear_effects(&self.model, &mut self.work, q, qd, h)
+    }
+    fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q)])?;
+        algo::gravity_torque(&self.model, &mut self.work, q, g)
+    }
+    fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q), ("qd", qd), ("qdd", qdd)])?;
+        algo::rnea(&self.model, &mut self.work, q, qd, qdd, tau)
+    }
+    fn forward_dynamics(&mut self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q), ("qd", qd), ("tau", tau)])?;
+        algo::aba(&self.model, &mut self.work, q, qd, tau, qdd)?;
+        let pivots = self.work.aba_pivots();
+        let scale = pivots.iter().fold(0.0f64, |a, &d| a.max(d.abs()));
+        if let Some(i) = pivots.iter().position(|&d| !(d > 1e-12 * scale) || !d.is_finite()) {
+            qdd.iter_mut().for_each(|x| *x = 0.0);
+            return Err(DynamicsError::SingularInertia { joint: self.model.joints()[i].name.clone() });
+        }
+        Ok(())
+    }
+    fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut [f64]) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q), ("qd", qd)])?;
+        algo::coriolis_matrix(&self.model, &mut self.work, q, qd, c)
+    }
+}

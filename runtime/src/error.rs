@@ -1,0 +1,74 @@
+//! Error types of the runtime.
+
+use std::path::PathBuf;
+
+/// Why a robot description was rejected. Every variant names the file and the element.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        /// The file.
+        file: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The XML is malformed or not a URDF.
+    #[error("{file}: not a valid URDF: {reason}")]
+    Parse {
+        /// The file.
+        file: PathBuf,
+        /// The parser's message.
+        reason: String,
+    },
+    /// The description is well-formed XML but not a model we accept.
+    #[error("{file}: {element}: {reason}")]
+    Invalid {
+        /// The file.
+        file: PathBuf,
+        /// The offending element, e.g. `joint "elbow"` or `link "base"`.
+        element: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// An edit through the API names something the model does not have, or is invalid.
+    #[error("{element}: {reason}")]
+    Edit {
+        /// The element named, e.g. `link "tool"`.
+        element: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// Why a numeric dynamics call failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DynamicsError {
+    /// An argument has the wrong length.
+    #[error("argument `{name}` has length {got}, expected {expected}")]
+    Dimension {
+        /// The argument.
+        name: &'static str,
+        /// Its length.
+        got: usize,
+        /// The expected length.
+        expected: usize,
+    },
+    /// An input is NaN or infinite.
+    #[error("argument `{name}` has a non-finite entry at index {index}")]
+    NonFinite {
+        /// The argument.
+        name: &'static str,
+        /// The first non-finite index.
+        index: usize,
+    },
+    /// The joint-space inertia is singular, e.g. a joint that moves only massless bodies.
+    #[error("the mass matrix is singular at joint `{joint}` (it drives no inertia about its axis)")]
+    SingularInertia {
+        /// The joint whose articulated inertia vanished.
+        joint: String,
+    },
+    /// A named link or frame does not exist.
+    #[error("unknown link `{0}`")]
+    UnknownLink(String),
+}

@@ -1,0 +1,122 @@
+//! Shared helpers for gendyn's cross-crate integration tests: reading the reference JSON
+//! written by `tests/reference/generate.py` and mapping its joints (Pinocchio order) to
+//! gendyn's coordinate order by name.
+
+use gendyn_runtime::Model;
+use serde::Deserialize;
+use std::collections::HashMap;
+
+/// Placement of a link in the root frame.
+#[derive(Deserialize, Debug)]
+pub struct Placement {
+    /// Rotation, row-major.
+    pub rotation: [[f64; 3]; 3],
+    /// Translation.
+    pub translation: [f64; 3],
+}
+
+/// One reference state (Pinocchio joint order).
+#[derive(Deserialize, Debug)]
+pub struct State {
+    /// Coordinates (continuous joints as one angle).
+    pub q: Vec<f64>,
+    /// Velocities.
+    pub qd: Vec<f64>,
+    /// Accelerations.
+    pub qdd: Vec<f64>,
+    /// Torques used as ABA input.
+    pub tau_in: Vec<f64>,
+    /// Mass matrix, row-major.
+    #[serde(rename = "M")]
+    pub m: Vec<Vec<f64>>,
+    /// `h(q, q̇)`.
+    pub h: Vec<f64>,
+    /// `g(q)`.
+    pub g: Vec<f64>,
+    /// `RNEA(q, q̇, q̈)`.
+    pub tau: Vec<f64>,
+    /// `ABA(q, q̇, tau_in)`.
+    pub aba: Vec<f64>,
+    /// Link placements by link name.
+    pub placements: HashMap<String, Placement>,
+    /// Jacobians by link name, then by reference frame name (6 × nv, row-major).
+    pub jacobians: HashMap<String, HashMap<String, Vec<Vec<f64>>>>,
+}
+
+/// A robot's reference file.
+#[derive(Deserialize, Debug)]
+pub struct Reference {
+    /// Robot name.
+    pub robot: String,
+    /// Joint names in the file's order.
+    pub joint_names: Vec<String>,
+    /// Gravity used.
+    pub gravity: [f64; 3],
+    /// Link names with placements and Jacobians.
+    pub links: Vec<String>,
+    /// The states.
+    pub states: Vec<State>,
+}
+
+/// Read `tests/reference/<robot>.json`.
+pub fn load_reference(robot: &str) -> Reference {
+    let path = format!("{}/reference/{robot}.json", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// `perm[k]` = gendyn coordinate index of the reference's joint `k` (by name).
+pub fn joint_permutation(model: &Model, reference: &Reference) -> Vec<usize> {
+    assert_eq!(model.nv(), reference.joint_names.len(), "{}: joint count", reference.robot);
+    reference
+        .joint_names
+        .iter()
+        .map(|n| model.joint_index(n).unwrap_or_else(|| panic!("{}: joint {n} missing", reference.robot)))
+        .collect()
+}
+
+/// Reorder a reference joint vector into gendyn's order.
+pub fn to_ours(perm: &[usize], x: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; x.len()];
+    for (k, &i) in perm.iter().enumerate() {
+        out[i] = x[k];
+    }
+    out
+}
+
+/// The agreement norm of DESIGN.md §4: `‖x − ref‖∞ / max(1, ‖ref‖∞)`.
+pub fn deviation(x: &[f64], reference: &[f64]) -> f64 {
+    assert_eq!(x.len(), reference.len());
+    let diff = x.iter().zip(reference).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
+    let scale = reference.iter().fold(1.0f64, |a, q| a.max(q.abs()));
+    diff / scale
+}
+
+/// A deterministic pseudo-random generator for tests (SplitMix64), so no test depends on
+/// an RNG crate's version.
+#[derive(Clone, Debug)]
+pub struct TestRng(u64);
+
+impl TestRng {
+    /// Seeded generator.
+    pub fn new(seed: u64) -> Self {
+        TestRng(seed)
+    }
+    /// Uniform in `[0, 1)`.
+    pub fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in `[lo, hi)`.
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+    /// A vector uniform in `[−a, a)ⁿ`.
+    pub fn vector(&mut self, n: usize, a: f64) -> Vec<f64> {
+        (0..n).map(|_| self.range(-a, a)).collect()
+    }
+}
