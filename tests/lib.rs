@@ -67,11 +67,20 @@ pub fn load_reference(robot: &str) -> Reference {
 
 /// `perm[k]` = gendyn coordinate index of the reference's joint `k` (by name).
 pub fn joint_permutation(model: &Model, reference: &Reference) -> Vec<usize> {
-    assert_eq!(model.nv(), reference.joint_names.len(), "{}: joint count", reference.robot);
+    assert_eq!(
+        model.nv(),
+        reference.joint_names.len(),
+        "{}: joint count",
+        reference.robot
+    );
     reference
         .joint_names
         .iter()
-        .map(|n| model.joint_index(n).unwrap_or_else(|| panic!("{}: joint {n} missing", reference.robot)))
+        .map(|n| {
+            model
+                .joint_index(n)
+                .unwrap_or_else(|| panic!("{}: joint {n} missing", reference.robot))
+        })
         .collect()
 }
 
@@ -87,7 +96,10 @@ pub fn to_ours(perm: &[usize], x: &[f64]) -> Vec<f64> {
 /// The agreement norm of DESIGN.md §4: `‖x − ref‖∞ / max(1, ‖ref‖∞)`.
 pub fn deviation(x: &[f64], reference: &[f64]) -> f64 {
     assert_eq!(x.len(), reference.len());
-    let diff = x.iter().zip(reference).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
+    let diff = x
+        .iter()
+        .zip(reference)
+        .fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
     let scale = reference.iter().fold(1.0f64, |a, q| a.max(q.abs()));
     diff / scale
 }

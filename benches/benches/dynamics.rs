@@ -14,13 +14,37 @@ fn bench(c: &mut Criterion) {
         let mut out = vec![0.0; n * n];
         let mut v = vec![0.0; n];
         let mut g = c.benchmark_group(robot.name);
-        g.bench_function("crba", |b| b.iter(|| dynamics.mass_matrix(black_box(&q), &mut out).unwrap()));
-        g.bench_function("rnea", |b| {
-            b.iter(|| dynamics.inverse_dynamics(black_box(&q), &qd, &qdd, &mut v).unwrap())
+        g.bench_function("crba", |b| {
+            b.iter(|| dynamics.mass_matrix(black_box(&q), &mut out).unwrap())
         });
-        g.bench_function("nle", |b| b.iter(|| dynamics.nonlinear_effects(black_box(&q), &qd, &mut v).unwrap()));
-        g.bench_function("aba", |b| b.iter(|| dynamics.forward_dynamics(black_box(&q), &qd, &qdd, &mut v).unwrap()));
-        g.bench_function("coriolis", |b| b.iter(|| dynamics.coriolis_matrix(black_box(&q), &qd, &mut out).unwrap()));
+        g.bench_function("rnea", |b| {
+            b.iter(|| {
+                dynamics
+                    .inverse_dynamics(black_box(&q), &qd, &qdd, &mut v)
+                    .unwrap()
+            })
+        });
+        g.bench_function("nle", |b| {
+            b.iter(|| {
+                dynamics
+                    .nonlinear_effects(black_box(&q), &qd, &mut v)
+                    .unwrap()
+            })
+        });
+        g.bench_function("aba", |b| {
+            b.iter(|| {
+                dynamics
+                    .forward_dynamics(black_box(&q), &qd, &qdd, &mut v)
+                    .unwrap()
+            })
+        });
+        g.bench_function("coriolis", |b| {
+            b.iter(|| {
+                dynamics
+                    .coriolis_matrix(black_box(&q), &qd, &mut out)
+                    .unwrap()
+            })
+        });
         g.finish();
     }
 }

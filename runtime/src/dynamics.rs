@@ -23,15 +23,37 @@ pub trait Dynamics {
     /// `M(q)`, nv×nv column-major.
     fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError>;
     /// `h(q, q̇) = C(q, q̇) q̇ + g(q)`.
-    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], h: &mut [f64]) -> Result<(), DynamicsError>;
+    fn nonlinear_effects(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        h: &mut [f64],
+    ) -> Result<(), DynamicsError>;
     /// `g(q)`.
     fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), DynamicsError>;
     /// `τ = M q̈ + h` (RNEA).
-    fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<(), DynamicsError>;
+    fn inverse_dynamics(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError>;
     /// `q̈ = M⁻¹ (τ − h)` (ABA). Errs if `M` is singular.
-    fn forward_dynamics(&mut self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), DynamicsError>;
+    fn forward_dynamics(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError>;
     /// The Christoffel-form Coriolis matrix, nv×nv column-major.
-    fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut [f64]) -> Result<(), DynamicsError>;
+    fn coriolis_matrix(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        c: &mut [f64],
+    ) -> Result<(), DynamicsError>;
 }
 
 /// The generic (model-driven) numeric path: a [`Model`] and its [`Work`] buffers.
@@ -71,7 +93,11 @@ impl ModelDynamics {
         Ok(())
     }
     /// Placement of a link (root frame) at `q`.
-    pub fn link_placement(&mut self, q: &[f64], link: &str) -> Result<Transform<f64>, DynamicsError> {
+    pub fn link_placement(
+        &mut self,
+        q: &[f64],
+        link: &str,
+    ) -> Result<Transform<f64>, DynamicsError> {
         self.checked(&[("q", q)])?;
         let f = self.frame(link)?;
         algo::forward_kinematics(&self.model, &mut self.work, q)?;
@@ -110,13 +136,20 @@ impl ModelDynamics {
         Ok(m)
     }
     /// `τ = RNEA(q, q̇, q̈)` as a new vector (allocates; for tools, not control loops).
-    pub fn inverse_dynamics_owned(&mut self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<DVector<f64>, DynamicsError> {
+    pub fn inverse_dynamics_owned(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> Result<DVector<f64>, DynamicsError> {
         let mut t = DVector::zeros(self.model.nv());
         self.inverse_dynamics(q, qd, qdd, t.as_mut_slice())?;
         Ok(t)
     }
     fn frame(&self, link: &str) -> Result<usize, DynamicsError> {
-        self.model.frame_index(link).ok_or_else(|| DynamicsError::UnknownLink(link.to_string()))
+        self.model
+            .frame_index(link)
+            .ok_or_else(|| DynamicsError::UnknownLink(link.to_string()))
     }
 }
 
@@ -134,7 +167,12 @@ impl Dynamics for ModelDynamics {
         self.checked(&[("q", q)])?;
         algo::crba(&self.model, &mut self.work, q, m)
     }
-    fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], h: &mut [f64]) -> Result<(), DynamicsError> {
+    fn nonlinear_effects(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        h: &mut [f64],
+    ) -> Result<(), DynamicsError> {
         self.checked(&[("q", q), ("qd", qd)])?;
         algo::nonlinear_effects(&self.model, &mut self.work, q, qd, h)
     }
@@ -142,22 +180,50 @@ impl Dynamics for ModelDynamics {
         self.checked(&[("q", q)])?;
         algo::gravity_torque(&self.model, &mut self.work, q, g)
     }
-    fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<(), DynamicsError> {
+    fn inverse_dynamics(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError> {
         self.checked(&[("q", q), ("qd", qd), ("qdd", qdd)])?;
         algo::rnea(&self.model, &mut self.work, q, qd, qdd, tau)
     }
-    fn forward_dynamics(&mut self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), DynamicsError> {
+    fn forward_dynamics(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
         self.checked(&[("q", q), ("qd", qd), ("tau", tau)])?;
         algo::aba(&self.model, &mut self.work, q, qd, tau, qdd)?;
+        // A vanishing pivot poisons its ancestors' pivots with NaN: report the joint whose
+        // own pivot vanished (the deepest finite one), else the first non-finite.
         let pivots = self.work.aba_pivots();
-        let scale = pivots.iter().fold(0.0f64, |a, &d| a.max(d.abs()));
-        if let Some(i) = pivots.iter().position(|&d| !(d > 1e-12 * scale) || !d.is_finite()) {
+        let scale = pivots
+            .iter()
+            .filter(|d| d.is_finite())
+            .fold(0.0f64, |a, &d| a.max(d.abs()));
+        let singular = pivots
+            .iter()
+            .rposition(|&d| d.is_finite() && d <= 1e-12 * scale)
+            .or_else(|| pivots.iter().position(|d| !d.is_finite()));
+        if let Some(i) = singular {
             qdd.iter_mut().for_each(|x| *x = 0.0);
-            return Err(DynamicsError::SingularInertia { joint: self.model.joints()[i].name.clone() });
+            return Err(DynamicsError::SingularInertia {
+                joint: self.model.joints()[i].name.clone(),
+            });
         }
         Ok(())
     }
-    fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut [f64]) -> Result<(), DynamicsError> {
+    fn coriolis_matrix(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        c: &mut [f64],
+    ) -> Result<(), DynamicsError> {
         self.checked(&[("q", q), ("qd", qd)])?;
         algo::coriolis_matrix(&self.model, &mut self.work, q, qd, c)
     }

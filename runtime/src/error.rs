@@ -63,7 +63,9 @@ pub enum DynamicsError {
         index: usize,
     },
     /// The joint-space inertia is singular, e.g. a joint that moves only massless bodies.
-    #[error("the mass matrix is singular at joint `{joint}` (it drives no inertia about its axis)")]
+    #[error(
+        "the mass matrix is singular at joint `{joint}` (it drives no inertia about its axis)"
+    )]
     SingularInertia {
         /// The joint whose articulated inertia vanished.
         joint: String,

@@ -18,5 +18,5 @@ pub use algo::JacobianFrame;
 pub use dynamics::{Dynamics, ModelDynamics};
 pub use error::{DynamicsError, ModelError};
 pub use model::{Joint, JointKind, JointLimits, Model};
-pub use scalar::Scalar;
 pub use nalgebra;
+pub use scalar::Scalar;

@@ -236,7 +236,9 @@ impl<S: Scalar> Mat3<S> {
     /// Outer product `a bᵀ`.
     #[inline]
     pub fn outer(a: Vec3<S>, b: Vec3<S>) -> Self {
-        Mat3(core::array::from_fn(|i| core::array::from_fn(|j| a.0[i] * b.0[j])))
+        Mat3(core::array::from_fn(|i| {
+            core::array::from_fn(|j| a.0[i] * b.0[j])
+        }))
     }
     /// `self + s·I`.
     #[inline]
@@ -262,13 +264,17 @@ impl<S: Scalar> Mat3<S> {
     #[inline]
     #[allow(clippy::should_implement_trait)]
     pub fn add(&self, o: &Self) -> Self {
-        Mat3(core::array::from_fn(|i| core::array::from_fn(|j| self.0[i][j] + o.0[i][j])))
+        Mat3(core::array::from_fn(|i| {
+            core::array::from_fn(|j| self.0[i][j] + o.0[i][j])
+        }))
     }
     /// Entry-wise difference.
     #[inline]
     #[allow(clippy::should_implement_trait)]
     pub fn sub(&self, o: &Self) -> Self {
-        Mat3(core::array::from_fn(|i| core::array::from_fn(|j| self.0[i][j] - o.0[i][j])))
+        Mat3(core::array::from_fn(|i| {
+            core::array::from_fn(|j| self.0[i][j] - o.0[i][j])
+        }))
     }
 }
 
@@ -278,17 +284,26 @@ impl<S: Scalar> Transform<S> {
     /// The identity placement.
     #[inline]
     pub fn identity() -> Self {
-        Transform { rot: Mat3::identity(), trans: Vec3::zero() }
+        Transform {
+            rot: Mat3::identity(),
+            trans: Vec3::zero(),
+        }
     }
     /// Lift a numeric transform.
     #[inline]
     pub fn from_f64(t: &Transform<f64>) -> Self {
-        Transform { rot: Mat3::from_f64(t.rot.0), trans: Vec3::from_f64(t.trans.0) }
+        Transform {
+            rot: Mat3::from_f64(t.rot.0),
+            trans: Vec3::from_f64(t.trans.0),
+        }
     }
     /// A pure translation.
     #[inline]
     pub fn translation(t: Vec3<S>) -> Self {
-        Transform { rot: Mat3::identity(), trans: t }
+        Transform {
+            rot: Mat3::identity(),
+            trans: t,
+        }
     }
     /// `self ∘ o`: with `self = a_m_b` and `o = b_m_c`, returns `a_m_c`.
     #[inline]
@@ -302,7 +317,10 @@ impl<S: Scalar> Transform<S> {
     #[inline]
     pub fn inverse(&self) -> Self {
         let rt = self.rot.transpose();
-        Transform { rot: rt, trans: -rt.mul_vec(self.trans) }
+        Transform {
+            rot: rt,
+            trans: -rt.mul_vec(self.trans),
+        }
     }
     /// A point given in `b`, expressed in `a`.
     #[inline]
@@ -313,7 +331,10 @@ impl<S: Scalar> Transform<S> {
     #[inline]
     pub fn act_motion(&self, m: &Motion<S>) -> Motion<S> {
         let ang = self.rot.mul_vec(m.ang);
-        Motion { lin: self.rot.mul_vec(m.lin) + self.trans.cross(ang), ang }
+        Motion {
+            lin: self.rot.mul_vec(m.lin) + self.trans.cross(ang),
+            ang,
+        }
     }
     /// A motion given in `a`, expressed in `b`.
     #[inline]
@@ -327,7 +348,10 @@ impl<S: Scalar> Transform<S> {
     #[inline]
     pub fn act_force(&self, f: &Force<S>) -> Force<S> {
         let lin = self.rot.mul_vec(f.lin);
-        Force { lin, ang: self.rot.mul_vec(f.ang) + self.trans.cross(lin) }
+        Force {
+            lin,
+            ang: self.rot.mul_vec(f.ang) + self.trans.cross(lin),
+        }
     }
     /// A force given in `a`, expressed in `b`.
     #[inline]
@@ -351,7 +375,11 @@ impl<S: Scalar> Transform<S> {
         Inertia {
             mass: i.mass,
             first_moment: rh + t.scale(i.mass),
-            rot_inertia: i.rot_inertia.congruence_sym(&self.rot).sub(&cross_terms).sub(&tt),
+            rot_inertia: i
+                .rot_inertia
+                .congruence_sym(&self.rot)
+                .sub(&cross_terms)
+                .sub(&tt),
         }
     }
     /// A 6×6 motion-to-force matrix given in `b`, expressed in `a` (`X* I X⁻¹`).
@@ -366,7 +394,10 @@ impl<S: Scalar> Transform<S> {
         let a2 = ar;
         let b2 = br.sub(&ar.mul_mat(&t));
         let bt2 = bt_r.add(&t.mul_mat(&ar));
-        let c2 = cr.sub(&bt_r.mul_mat(&t)).add(&t.mul_mat(&br)).sub(&t.mul_mat(&ar).mul_mat(&t));
+        let c2 = cr
+            .sub(&bt_r.mul_mat(&t))
+            .add(&t.mul_mat(&br))
+            .sub(&t.mul_mat(&ar).mul_mat(&t));
         Mat6::from_blocks(&a2, &b2, &bt2, &c2)
     }
 }
@@ -382,7 +413,10 @@ impl Transform<f64> {
             [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
             [-sp, cp * sr, cp * cr],
         ]);
-        Transform { rot, trans: Vec3(xyz) }
+        Transform {
+            rot,
+            trans: Vec3(xyz),
+        }
     }
     /// Replace entries within `tol` of 0 or ±1 by exactly 0 or ±1 (e.g. `cos(π/2) =
     /// 6.1e-17`), so the code generator sees the structural zeros of real URDFs.
@@ -395,7 +429,10 @@ impl Transform<f64> {
             }
             x
         };
-        Transform { rot: Mat3(self.rot.0.map(|r| r.map(snap))), trans: Vec3(self.trans.0.map(snap)) }
+        Transform {
+            rot: Mat3(self.rot.0.map(|r| r.map(snap))),
+            trans: Vec3(self.trans.0.map(snap)),
+        }
     }
     /// As a nalgebra isometry-like homogeneous 4×4 matrix.
     pub fn to_homogeneous(&self) -> nalgebra::Matrix4<f64> {
@@ -416,12 +453,18 @@ impl<S: Scalar> Motion<S> {
     /// The zero motion.
     #[inline]
     pub fn zero() -> Self {
-        Motion { lin: Vec3::zero(), ang: Vec3::zero() }
+        Motion {
+            lin: Vec3::zero(),
+            ang: Vec3::zero(),
+        }
     }
     /// `self · s`.
     #[inline]
     pub fn scale(&self, s: S) -> Self {
-        Motion { lin: self.lin.scale(s), ang: self.ang.scale(s) }
+        Motion {
+            lin: self.lin.scale(s),
+            ang: self.ang.scale(s),
+        }
     }
     /// Motion cross product `self × m` (derivative of `m` in a frame moving with `self`).
     #[inline]
@@ -456,14 +499,20 @@ impl<S: Scalar> Add for Motion<S> {
     type Output = Self;
     #[inline]
     fn add(self, o: Self) -> Self {
-        Motion { lin: self.lin + o.lin, ang: self.ang + o.ang }
+        Motion {
+            lin: self.lin + o.lin,
+            ang: self.ang + o.ang,
+        }
     }
 }
 impl<S: Scalar> Sub for Motion<S> {
     type Output = Self;
     #[inline]
     fn sub(self, o: Self) -> Self {
-        Motion { lin: self.lin - o.lin, ang: self.ang - o.ang }
+        Motion {
+            lin: self.lin - o.lin,
+            ang: self.ang - o.ang,
+        }
     }
 }
 
@@ -471,12 +520,18 @@ impl<S: Scalar> Force<S> {
     /// The zero force.
     #[inline]
     pub fn zero() -> Self {
-        Force { lin: Vec3::zero(), ang: Vec3::zero() }
+        Force {
+            lin: Vec3::zero(),
+            ang: Vec3::zero(),
+        }
     }
     /// `self · s`.
     #[inline]
     pub fn scale(&self, s: S) -> Self {
-        Force { lin: self.lin.scale(s), ang: self.ang.scale(s) }
+        Force {
+            lin: self.lin.scale(s),
+            ang: self.ang.scale(s),
+        }
     }
     /// Entries `[f; n]`.
     #[inline]
@@ -487,7 +542,10 @@ impl<S: Scalar> Force<S> {
     /// From entries `[f; n]`.
     #[inline]
     pub fn from_array(x: [S; 6]) -> Self {
-        Force { lin: Vec3([x[0], x[1], x[2]]), ang: Vec3([x[3], x[4], x[5]]) }
+        Force {
+            lin: Vec3([x[0], x[1], x[2]]),
+            ang: Vec3([x[3], x[4], x[5]]),
+        }
     }
 }
 
@@ -495,14 +553,20 @@ impl<S: Scalar> Add for Force<S> {
     type Output = Self;
     #[inline]
     fn add(self, o: Self) -> Self {
-        Force { lin: self.lin + o.lin, ang: self.ang + o.ang }
+        Force {
+            lin: self.lin + o.lin,
+            ang: self.ang + o.ang,
+        }
     }
 }
 impl<S: Scalar> Sub for Force<S> {
     type Output = Self;
     #[inline]
     fn sub(self, o: Self) -> Self {
-        Force { lin: self.lin - o.lin, ang: self.ang - o.ang }
+        Force {
+            lin: self.lin - o.lin,
+            ang: self.ang - o.ang,
+        }
     }
 }
 impl<S: Scalar> AddAssign for Force<S> {
@@ -518,7 +582,11 @@ impl<S: Scalar> Inertia<S> {
     /// The zero inertia (a massless body).
     #[inline]
     pub fn zero() -> Self {
-        Inertia { mass: S::zero(), first_moment: Vec3::zero(), rot_inertia: Mat3::zero() }
+        Inertia {
+            mass: S::zero(),
+            first_moment: Vec3::zero(),
+            rot_inertia: Mat3::zero(),
+        }
     }
     /// Lift a numeric inertia.
     #[inline]
@@ -533,7 +601,11 @@ impl<S: Scalar> Inertia<S> {
     pub fn from_mass_com(m: S, c: Vec3<S>, i_c: &Mat3<S>) -> Self {
         // I_o = I_c + m (|c|² I − c cᵀ)
         let parallel = Mat3::outer(c, c).scale(-m).add_diag(m * c.dot(c));
-        Inertia { mass: m, first_moment: c.scale(m), rot_inertia: i_c.add(&parallel) }
+        Inertia {
+            mass: m,
+            first_moment: c.scale(m),
+            rot_inertia: i_c.add(&parallel),
+        }
     }
     /// Spatial momentum `I · v`.
     #[inline]
@@ -575,7 +647,8 @@ impl Inertia<f64> {
     pub fn rot_inertia_com(&self) -> Mat3<f64> {
         let c = self.com();
         let m = self.mass;
-        self.rot_inertia.sub(&Mat3::outer(c, c).scale(-m).add_diag(m * c.dot(c)))
+        self.rot_inertia
+            .sub(&Mat3::outer(c, c).scale(-m).add_diag(m * c.dot(c)))
     }
 }
 
@@ -602,7 +675,9 @@ impl<S: Scalar> Mat6<S> {
     }
     /// Block `(bi, bj)` with `bi, bj ∈ {0, 1}`.
     pub fn block(&self, bi: usize, bj: usize) -> Mat3<S> {
-        Mat3(core::array::from_fn(|i| core::array::from_fn(|j| self.0[3 * bi + i][3 * bj + j])))
+        Mat3(core::array::from_fn(|i| {
+            core::array::from_fn(|j| self.0[3 * bi + i][3 * bj + j])
+        }))
     }
     /// The blocks `(A, B, C)` of a symmetric `[[A, B], [Bᵀ, C]]`.
     pub fn blocks(&self) -> (Mat3<S>, Mat3<S>, Mat3<S>) {
@@ -655,12 +730,16 @@ impl<S: Scalar> Mat6<S> {
     /// Entry-wise sum.
     #[allow(clippy::should_implement_trait)]
     pub fn add(&self, o: &Self) -> Self {
-        Mat6(core::array::from_fn(|i| core::array::from_fn(|j| self.0[i][j] + o.0[i][j])))
+        Mat6(core::array::from_fn(|i| {
+            core::array::from_fn(|j| self.0[i][j] + o.0[i][j])
+        }))
     }
     /// Entry-wise difference.
     #[allow(clippy::should_implement_trait)]
     pub fn sub(&self, o: &Self) -> Self {
-        Mat6(core::array::from_fn(|i| core::array::from_fn(|j| self.0[i][j] - o.0[i][j])))
+        Mat6(core::array::from_fn(|i| {
+            core::array::from_fn(|j| self.0[i][j] - o.0[i][j])
+        }))
     }
     /// `self · s`.
     pub fn scale(&self, s: S) -> Self {

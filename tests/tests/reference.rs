@@ -27,7 +27,10 @@ fn check_robot(name: &str) {
         let mut check = |slot: usize, what: &str, ours: &[f64], theirs: &[f64]| {
             let d = deviation(ours, theirs);
             worst[slot] = worst[slot].max(d);
-            assert!(d <= TOL, "{name} state {k}: {what} deviates by {d:.3e}\n ours {ours:?}\n ref  {theirs:?}");
+            assert!(
+                d <= TOL,
+                "{name} state {k}: {what} deviates by {d:.3e}\n ours {ours:?}\n ref  {theirs:?}"
+            );
         };
 
         dynamics.mass_matrix(&q, &mut m).unwrap();
@@ -51,12 +54,30 @@ fn check_robot(name: &str) {
         for link in &reference.links {
             let p = dynamics.link_placement(&q, link).unwrap();
             let r = &s.placements[link];
-            let ours: Vec<f64> = p.rot.0.iter().flatten().chain(p.trans.0.iter()).copied().collect();
-            let theirs: Vec<f64> = r.rotation.iter().flatten().chain(r.translation.iter()).copied().collect();
+            let ours: Vec<f64> = p
+                .rot
+                .0
+                .iter()
+                .flatten()
+                .chain(p.trans.0.iter())
+                .copied()
+                .collect();
+            let theirs: Vec<f64> = r
+                .rotation
+                .iter()
+                .flatten()
+                .chain(r.translation.iter())
+                .copied()
+                .collect();
             check(5, &format!("placement of {link}"), &ours, &theirs);
-            for (slot, frame) in [(6, JacobianFrame::Local), (7, JacobianFrame::World), (7, JacobianFrame::LocalWorldAligned)]
-            {
-                dynamics.link_jacobian(&q, link, [0.0; 3], frame, &mut jac).unwrap();
+            for (slot, frame) in [
+                (6, JacobianFrame::Local),
+                (7, JacobianFrame::World),
+                (7, JacobianFrame::LocalWorldAligned),
+            ] {
+                dynamics
+                    .link_jacobian(&q, link, [0.0; 3], frame, &mut jac)
+                    .unwrap();
                 let rows = &s.jacobians[link][frame.name()];
                 let mut j_ref = vec![0.0; 6 * n];
                 for (r, row) in rows.iter().enumerate() {
@@ -64,7 +85,12 @@ fn check_robot(name: &str) {
                         j_ref[r + 6 * perm[c]] = *x;
                     }
                 }
-                check(slot, &format!("{} Jacobian of {link}", frame.name()), &jac, &j_ref);
+                check(
+                    slot,
+                    &format!("{} Jacobian of {link}", frame.name()),
+                    &jac,
+                    &j_ref,
+                );
             }
         }
     }
@@ -111,6 +137,11 @@ fn testbot_matches_reference() {
 fn every_shipped_robot_has_reference_data() {
     for robot in gendyn_robots::ALL {
         let reference = load_reference(robot.name);
-        assert!(reference.states.len() >= 50, "{}: {} states", robot.name, reference.states.len());
+        assert!(
+            reference.states.len() >= 50,
+            "{}: {} states",
+            robot.name,
+            reference.states.len()
+        );
     }
 }

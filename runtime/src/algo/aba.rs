@@ -69,7 +69,10 @@ pub fn aba<S: Scalar>(
     }
     // Pass 3: accelerations, root to leaves.
     let g = Vec3::<S>::from_f64(model.gravity());
-    work.acc[0] = Motion { lin: -g, ang: Vec3::zero() };
+    work.acc[0] = Motion {
+        lin: -g,
+        ang: Vec3::zero(),
+    };
     for (i, joint) in model.joints().iter().enumerate() {
         let b = i + 1;
         let a = work.parent_m_body[b].inv_act_motion(&work.acc[joint.parent]) + work.motion_tmp[b];

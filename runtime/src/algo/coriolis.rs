@@ -40,10 +40,16 @@ pub fn coriolis_matrix<S: Scalar>(
         let b = i + 1;
         let x = work.root_m_body[b];
         let s_w = x.act_motion(&work.subspace[i]);
-        let v = if joint.parent == 0 { s_w.scale(qd[i]) } else { work.vel[joint.parent] + s_w.scale(qd[i]) };
+        let v = if joint.parent == 0 {
+            s_w.scale(qd[i])
+        } else {
+            work.vel[joint.parent] + s_w.scale(qd[i])
+        };
         work.vel[b] = v;
         work.motion_tmp[b] = s_w;
-        let inertia = x.act_inertia(&Inertia::from_f64(&model.bodies()[b].inertia)).to_mat6();
+        let inertia = x
+            .act_inertia(&Inertia::from_f64(&model.bodies()[b].inertia))
+            .to_mat6();
         let iv = inertia.mul_motion(&v);
         let factor = Mat6::force_cross(&v)
             .mul_mat(&inertia)
@@ -78,7 +84,8 @@ pub fn coriolis_matrix<S: Scalar>(
         // Rows k strictly below j: use bk's sums.
         for bk in bj + 1..=n {
             if model.is_in_subtree(bk, bj) {
-                let f = work.art_inertia[bk].mul_motion(&w_j) + work.coriolis_factor[bk].mul_motion(&s_j);
+                let f = work.art_inertia[bk].mul_motion(&w_j)
+                    + work.coriolis_factor[bk].mul_motion(&s_j);
                 c[(bk - 1) + n * j] = work.motion_tmp[bk].dot(&f);
             }
         }

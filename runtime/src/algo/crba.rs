@@ -8,7 +8,12 @@ use crate::spatial::Inertia;
 
 /// `M(q)`, nv×nv column-major. Each distinct entry is computed once and written to both
 /// triangles, so symbolically the matrix is symmetric by construction.
-pub fn crba<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S], m: &mut [S]) -> Result<(), DynamicsError> {
+pub fn crba<S: Scalar>(
+    model: &Model,
+    work: &mut Work<S>,
+    q: &[S],
+    m: &mut [S],
+) -> Result<(), DynamicsError> {
     let n = model.nv();
     check_work(model, work)?;
     check_len("q", q, n)?;

@@ -7,7 +7,12 @@ use crate::scalar::Scalar;
 use crate::spatial::{Inertia, Vec3};
 
 /// Kinetic energy `½ q̇ᵀ M(q) q̇`, as `Σ ½ vᵢ · (Iᵢ vᵢ)` over bodies.
-pub fn kinetic_energy<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S], qd: &[S]) -> Result<S, DynamicsError> {
+pub fn kinetic_energy<S: Scalar>(
+    model: &Model,
+    work: &mut Work<S>,
+    q: &[S],
+    qd: &[S],
+) -> Result<S, DynamicsError> {
     check_work(model, work)?;
     check_len("q", q, model.nv())?;
     check_len("qd", qd, model.nv())?;
@@ -16,7 +21,11 @@ pub fn kinetic_energy<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S], qd:
     for (i, joint) in model.joints().iter().enumerate() {
         let b = i + 1;
         let vj = work.subspace[i].scale(qd[i]);
-        let v = if joint.parent == 0 { vj } else { work.parent_m_body[b].inv_act_motion(&work.vel[joint.parent]) + vj };
+        let v = if joint.parent == 0 {
+            vj
+        } else {
+            work.parent_m_body[b].inv_act_motion(&work.vel[joint.parent]) + vj
+        };
         work.vel[b] = v;
         e += v.dot(&Inertia::from_f64(&model.bodies()[b].inertia).mul_motion(&v));
     }
@@ -25,7 +34,11 @@ pub fn kinetic_energy<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S], qd:
 
 /// Potential energy `−Σ mᵢ gᵀ cᵢ` in the gravity field of the model (zero at the root
 /// origin).
-pub fn potential_energy<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S]) -> Result<S, DynamicsError> {
+pub fn potential_energy<S: Scalar>(
+    model: &Model,
+    work: &mut Work<S>,
+    q: &[S],
+) -> Result<S, DynamicsError> {
     check_work(model, work)?;
     check_len("q", q, model.nv())?;
     update_placements(model, work, q);

@@ -30,7 +30,11 @@ impl JacobianFrame {
 
 /// Compute every body placement for coordinates `q` (stored in `work`). Required before
 /// [`frame_placement`] and [`frame_jacobian`].
-pub fn forward_kinematics<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S]) -> Result<(), DynamicsError> {
+pub fn forward_kinematics<S: Scalar>(
+    model: &Model,
+    work: &mut Work<S>,
+    q: &[S],
+) -> Result<(), DynamicsError> {
     check_work(model, work)?;
     check_len("q", q, model.nv())?;
     update_placements(model, work, q);
@@ -39,7 +43,11 @@ pub fn forward_kinematics<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S])
 
 /// Placement of link frame `frame` (an index into [`Model::frames`]) in the root frame,
 /// from the last [`forward_kinematics`].
-pub fn frame_placement<S: Scalar>(model: &Model, work: &Work<S>, frame: usize) -> Result<Transform<S>, DynamicsError> {
+pub fn frame_placement<S: Scalar>(
+    model: &Model,
+    work: &Work<S>,
+    frame: usize,
+) -> Result<Transform<S>, DynamicsError> {
     let f = model
         .frames()
         .get(frame)

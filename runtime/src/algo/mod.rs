@@ -68,9 +68,15 @@ impl<S: Scalar> Work<S> {
             .map(|j| {
                 let a = Vec3::<S>::from_f64(j.axis);
                 if j.is_rotational() {
-                    Motion { lin: Vec3::zero(), ang: a }
+                    Motion {
+                        lin: Vec3::zero(),
+                        ang: a,
+                    }
                 } else {
-                    Motion { lin: a, ang: Vec3::zero() }
+                    Motion {
+                        lin: a,
+                        ang: Vec3::zero(),
+                    }
                 }
             })
             .collect();
@@ -106,11 +112,19 @@ impl<S: Scalar> Work<S> {
 
 /// Check that a slice has the expected length.
 #[inline]
-pub(crate) fn check_len<T>(name: &'static str, s: &[T], expected: usize) -> Result<(), DynamicsError> {
+pub(crate) fn check_len<T>(
+    name: &'static str,
+    s: &[T],
+    expected: usize,
+) -> Result<(), DynamicsError> {
     if s.len() == expected {
         Ok(())
     } else {
-        Err(DynamicsError::Dimension { name, got: s.len(), expected })
+        Err(DynamicsError::Dimension {
+            name,
+            got: s.len(),
+            expected,
+        })
     }
 }
 
@@ -125,8 +139,13 @@ pub(crate) fn check_work<S>(model: &Model, work: &Work<S>) -> Result<(), Dynamic
 pub(crate) fn update_placements<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S]) {
     for (i, joint) in model.joints().iter().enumerate() {
         let b = i + 1;
-        let x = Transform::<S>::from_f64(&joint.placement).compose(&crate::model::joint_motion(joint, q[i]));
+        let x = Transform::<S>::from_f64(&joint.placement)
+            .compose(&crate::model::joint_motion(joint, q[i]));
         work.parent_m_body[b] = x;
-        work.root_m_body[b] = if joint.parent == 0 { x } else { work.root_m_body[joint.parent].compose(&x) };
+        work.root_m_body[b] = if joint.parent == 0 {
+            x
+        } else {
+            work.root_m_body[joint.parent].compose(&x)
+        };
     }
 }

@@ -45,7 +45,12 @@ pub fn nonlinear_effects<S: Scalar>(
 }
 
 /// `g(q)`, the generalized gravity (RNEA with `q̇ = q̈ = 0`).
-pub fn gravity_torque<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S], g: &mut [S]) -> Result<(), DynamicsError> {
+pub fn gravity_torque<S: Scalar>(
+    model: &Model,
+    work: &mut Work<S>,
+    q: &[S],
+    g: &mut [S],
+) -> Result<(), DynamicsError> {
     rnea_general(model, work, q, None, None, model.gravity(), g)
 }
 
@@ -73,7 +78,10 @@ fn rnea_general<S: Scalar>(
     // Base acceleration −g: gravity enters as a fictitious upward acceleration.
     let g = Vec3::<S>::from_f64(gravity);
     work.vel[0] = Motion::zero();
-    work.acc[0] = Motion { lin: -g, ang: Vec3::zero() };
+    work.acc[0] = Motion {
+        lin: -g,
+        ang: Vec3::zero(),
+    };
     for (i, joint) in model.joints().iter().enumerate() {
         let b = i + 1;
         let p = joint.parent;
@@ -83,7 +91,11 @@ fn rnea_general<S: Scalar>(
         let inertia = Inertia::from_f64(&model.bodies()[b].inertia);
         let f = if let Some(qd) = qd {
             let vj = s.scale(qd[i]);
-            let v = if p == 0 { vj } else { x.inv_act_motion(&work.vel[p]) + vj };
+            let v = if p == 0 {
+                vj
+            } else {
+                x.inv_act_motion(&work.vel[p]) + vj
+            };
             if p != 0 {
                 a = a + v.cross_motion(&vj);
             }

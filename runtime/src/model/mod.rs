@@ -206,7 +206,10 @@ impl Model {
     /// Set gravity in the root frame (m/s²).
     pub fn set_gravity(&mut self, g: [f64; 3]) -> Result<(), ModelError> {
         if g.iter().any(|x| !x.is_finite()) {
-            return Err(ModelError::Edit { element: "gravity".into(), reason: "non-finite entry".into() });
+            return Err(ModelError::Edit {
+                element: "gravity".into(),
+                reason: "non-finite entry".into(),
+            });
         }
         self.gravity = g;
         Ok(())
@@ -267,9 +270,17 @@ impl Model {
     }
 
     /// Set a joint's viscous damping and Coulomb friction.
-    pub fn set_joint_friction(&mut self, joint: &str, damping: f64, friction: f64) -> Result<(), ModelError> {
+    pub fn set_joint_friction(
+        &mut self,
+        joint: &str,
+        damping: f64,
+        friction: f64,
+    ) -> Result<(), ModelError> {
         let Some(i) = self.joint_index(joint) else {
-            return Err(ModelError::Edit { element: format!("joint \"{joint}\""), reason: "no such joint".into() });
+            return Err(ModelError::Edit {
+                element: format!("joint \"{joint}\""),
+                reason: "no such joint".into(),
+            });
         };
         if !(damping.is_finite() && friction.is_finite() && damping >= 0.0 && friction >= 0.0) {
             return Err(ModelError::Edit {
@@ -312,7 +323,10 @@ pub(crate) fn joint_motion<S: crate::Scalar>(joint: &Joint, q: S) -> Transform<S
     match joint.kind {
         JointKind::Revolute | JointKind::Continuous => {
             let (s, c) = q.sin_cos();
-            Transform { rot: Mat3::axis_angle(joint.axis, s, c), trans: Vec3::zero() }
+            Transform {
+                rot: Mat3::axis_angle(joint.axis, s, c),
+                trans: Vec3::zero(),
+            }
         }
         JointKind::Prismatic => Transform::translation(Vec3::<S>::from_f64(joint.axis).scale(q)),
     }

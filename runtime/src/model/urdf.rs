@@ -22,18 +22,48 @@ impl Model {
     /// Load a URDF file.
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, ModelError> {
         let path = path.as_ref();
-        let xml = std::fs::read_to_string(path)
-            .map_err(|source| ModelError::Io { file: path.to_path_buf(), source })?;
+        let xml = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
         Model::from_urdf_str(&xml, path)
     }
 
     /// Load a URDF from a string; `file` names it in error messages.
     pub fn from_urdf_str(xml: &str, file: impl AsRef<Path>) -> Result<Model, ModelError> {
         let file = file.as_ref().to_path_buf();
-        let robot = urdf_rs::read_from_string(xml)
-            .map_err(|e| ModelError::Parse { file: file.clone(), reason: e.to_string() })?;
+        let parse_error = |reason: String| ModelError::Parse {
+            file: file.clone(),
+            reason,
+        };
+        let dynamics_only = strip_geometry(xml).map_err(parse_error)?;
+        let robot =
+            urdf_rs::read_from_string(&dynamics_only).map_err(|e| parse_error(e.to_string()))?;
         build(&robot, &file)
     }
+}
+
+/// Remove what dynamics does not read — `<visual>`, `<collision>` and `<material>` — so
+/// that malformed geometry (a `<texture/>` without a file, a mesh we never load) cannot
+/// reject a model whose kinematics and inertias are fine.
+fn strip_geometry(text: &str) -> Result<String, String> {
+    let mut root: xml::Element = text.parse().map_err(|e: xml::BuilderError| e.to_string())?;
+    if root.name != "robot" {
+        return Err(format!(
+            "the root element is <{}>, expected <robot>",
+            root.name
+        ));
+    }
+    root.children
+        .retain(|c| !matches!(c, xml::Xml::ElementNode(e) if e.name == "material"));
+    for child in &mut root.children {
+        if let xml::Xml::ElementNode(link) = child {
+            if link.name == "link" {
+                link.children.retain(|c| !matches!(c, xml::Xml::ElementNode(e) if e.name == "visual" || e.name == "collision"));
+            }
+        }
+    }
+    Ok(root.to_string())
 }
 
 /// Check inertial parameters (mass, centre of mass and the tensor about it, all in the link
@@ -91,7 +121,11 @@ fn origin_transform(pose: &urdf_rs::Pose) -> Transform<f64> {
 }
 
 fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
-    let invalid = |element: String, reason: String| ModelError::Invalid { file: file.to_path_buf(), element, reason };
+    let invalid = |element: String, reason: String| ModelError::Invalid {
+        file: file.to_path_buf(),
+        element,
+        reason,
+    };
 
     // Links: unique names, valid inertials.
     let mut link_index: HashMap<&str, usize> = HashMap::new();
@@ -104,10 +138,17 @@ fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
         }
         let inl = &link.inertial;
         if !finite(&inl.origin.xyz.0) || !finite(&inl.origin.rpy.0) {
-            return Err(invalid(el, "<inertial><origin> has a non-finite entry".into()));
+            return Err(invalid(
+                el,
+                "<inertial><origin> has a non-finite entry".into(),
+            ));
         }
         let i = &inl.inertia;
-        let tensor = [[i.ixx, i.ixy, i.ixz], [i.ixy, i.iyy, i.iyz], [i.ixz, i.iyz, i.izz]];
+        let tensor = [
+            [i.ixx, i.ixy, i.ixz],
+            [i.ixy, i.iyy, i.iyz],
+            [i.ixz, i.iyz, i.izz],
+        ];
         if !finite(&tensor.concat()) {
             return Err(invalid(el, "<inertia> has a non-finite entry".into()));
         }
@@ -132,10 +173,16 @@ fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
             return Err(invalid(el, "duplicate joint name".into()));
         }
         let Some(&p) = link_index.get(j.parent.link.as_str()) else {
-            return Err(invalid(el, format!("unknown parent link \"{}\"", j.parent.link)));
+            return Err(invalid(
+                el,
+                format!("unknown parent link \"{}\"", j.parent.link),
+            ));
         };
         let Some(&c) = link_index.get(j.child.link.as_str()) else {
-            return Err(invalid(el, format!("unknown child link \"{}\"", j.child.link)));
+            return Err(invalid(
+                el,
+                format!("unknown child link \"{}\"", j.child.link),
+            ));
         };
         if let Some(other) = parent_joint[c] {
             return Err(invalid(
@@ -174,22 +221,39 @@ fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
     }
 
     // The root: the one link without a parent joint.
-    let roots: Vec<usize> = (0..robot.links.len()).filter(|&k| parent_joint[k].is_none()).collect();
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&k| parent_joint[k].is_none())
+        .collect();
     let root = match roots.as_slice() {
         [r] => *r,
         [] if robot.links.is_empty() => return Err(invalid("robot".into(), "has no links".into())),
-        [] => return Err(invalid("robot".into(), "has no root link: the joints form a cycle".into())),
-        many => {
-            let names: Vec<String> = many.iter().map(|&k| format!("\"{}\"", robot.links[k].name)).collect();
+        [] => {
             return Err(invalid(
                 "robot".into(),
-                format!("has {} root links ({}); the links must form one tree", many.len(), names.join(", ")),
+                "has no root link: the joints form a cycle".into(),
+            ))
+        }
+        many => {
+            let names: Vec<String> = many
+                .iter()
+                .map(|&k| format!("\"{}\"", robot.links[k].name))
+                .collect();
+            return Err(invalid(
+                "robot".into(),
+                format!(
+                    "has {} root links ({}); the links must form one tree",
+                    many.len(),
+                    names.join(", ")
+                ),
             ));
         }
     };
 
     // Depth-first from the root, children in document order.
-    let mut bodies = vec![Body { name: robot.links[root].name.clone(), inertia: Inertia::zero() }];
+    let mut bodies = vec![Body {
+        name: robot.links[root].name.clone(),
+        inertia: Inertia::zero(),
+    }];
     let mut joints: Vec<Joint> = Vec::new();
     let mut frames: Vec<Frame> = Vec::new();
     let mut pending_mimic: Vec<(usize, &urdf_rs::Mimic, &str)> = Vec::new();
@@ -236,7 +300,10 @@ fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
                 }
             }
             let l = &j.limit;
-            if [l.effort, l.velocity, l.lower, l.upper].iter().any(|x| x.is_nan()) {
+            if [l.effort, l.velocity, l.lower, l.upper]
+                .iter()
+                .any(|x| x.is_nan())
+            {
                 return Err(invalid(el, "<limit> has a NaN entry".into()));
             }
             let (lower, upper) = match kind {
@@ -244,14 +311,23 @@ fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
                 _ => (l.lower, l.upper),
             };
             if lower > upper {
-                warnings.push(format!("joint \"{}\": lower limit {lower} > upper limit {upper}", j.name));
+                warnings.push(format!(
+                    "joint \"{}\": lower limit {lower} > upper limit {upper}",
+                    j.name
+                ));
             }
-            let (damping, friction) = j.dynamics.as_ref().map_or((0.0, 0.0), |d| (d.damping, d.friction));
+            let (damping, friction) = j
+                .dynamics
+                .as_ref()
+                .map_or((0.0, 0.0), |d| (d.damping, d.friction));
             if !finite(&[damping, friction]) {
                 return Err(invalid(el, "<dynamics> has a non-finite entry".into()));
             }
             if damping < 0.0 || friction < 0.0 {
-                warnings.push(format!("joint \"{}\": negative damping or friction", j.name));
+                warnings.push(format!(
+                    "joint \"{}\": negative damping or friction",
+                    j.name
+                ));
             }
             let index = joints.len();
             if let Some(m) = &j.mimic {
@@ -264,11 +340,19 @@ fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
                 placement: origin,
                 axis,
                 child_link: j.child.link.clone(),
-                limits: JointLimits { lower, upper, velocity: l.velocity, effort: l.effort },
+                limits: JointLimits {
+                    lower,
+                    upper,
+                    velocity: l.velocity,
+                    effort: l.effort,
+                },
                 damping,
                 friction,
             });
-            bodies.push(Body { name: j.child.link.clone(), inertia: Inertia::zero() });
+            bodies.push(Body {
+                name: j.child.link.clone(),
+                inertia: Inertia::zero(),
+            });
             next.push((child, index + 1, Transform::identity()));
         }
         // Push in reverse so the first child in document order is visited first.
@@ -285,14 +369,24 @@ fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
     for (index, m, name) in pending_mimic {
         let el = format!("joint \"{name}\" <mimic>");
         let Some(leader) = joints.iter().position(|j| j.name == m.joint) else {
-            return Err(invalid(el, format!("mimics unknown or fixed joint \"{}\"", m.joint)));
+            // The mimic joint keeps its own coordinate either way; only the relation is lost.
+            warnings.push(format!(
+                "{el}: mimics unknown or fixed joint \"{}\"; relation ignored",
+                m.joint
+            ));
+            continue;
         };
         let multiplier = m.multiplier.unwrap_or(1.0);
         let offset = m.offset.unwrap_or(0.0);
         if !finite(&[multiplier, offset]) {
             return Err(invalid(el, "non-finite multiplier or offset".into()));
         }
-        mimics.push(Mimic { joint: index, leader, multiplier, offset });
+        mimics.push(Mimic {
+            joint: index,
+            leader,
+            multiplier,
+            offset,
+        });
     }
 
     let mut model = Model {
@@ -307,4 +401,3 @@ fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
     model.rebuild_body_inertias();
     Ok(model)
 }
-

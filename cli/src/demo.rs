@@ -1,0 +1,124 @@
+//! `gendyn demo`: the main job on the built-in Panda. For now: evaluate the dynamics along
+//! a short joint-space motion and summarise torques, inertia, energy, consistency and
+//! per-call cost of the generic path. Later issues add tracking, TOPP and the comparison.
+
+use gendyn_runtime::{Dynamics, ModelDynamics};
+use std::time::Instant;
+
+/// The Panda's "ready" pose.
+const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+
+fn median_ns(samples: &mut [f64]) -> f64 {
+    samples.sort_by(|a, b| a.total_cmp(b));
+    samples[samples.len() / 2]
+}
+
+pub fn run(duration: f64) -> Result<(), String> {
+    if !(duration.is_finite() && duration > 0.0 && duration <= 600.0) {
+        return Err(format!("--duration must be in (0, 600] s, got {duration}"));
+    }
+    let robot = gendyn_robots::PANDA;
+    let model = robot.model().map_err(|e| e.to_string())?;
+    let n = model.nv();
+    let effort: Vec<f64> = model.joints().iter().map(|j| j.limits.effort).collect();
+    let vmax: Vec<f64> = model.joints().iter().map(|j| j.limits.velocity).collect();
+    let names: Vec<String> = model.joints().iter().map(|j| j.name.clone()).collect();
+    let mut d = ModelDynamics::new(model);
+    println!("gendyn demo — {}", robot.about);
+    println!(
+        "motion: q(t) = ready pose + 0.3·sin(2π f_i t), f_i = 0.4…1.0 Hz, {duration} s sampled at 1 kHz (generic path)\n"
+    );
+
+    let rate = 1000.0;
+    let steps = (duration * rate).round() as usize + 1;
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut tau, mut back, mut h) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut m = vec![0.0; n * n];
+    let (mut peak_tau, mut peak_qd) = (vec![0.0f64; n], vec![0.0f64; n]);
+    let (mut worst_roundtrip, mut max_ke, mut cond_min, mut cond_max) =
+        (0.0f64, 0.0f64, f64::INFINITY, 0.0f64);
+    let (mut t_crba, mut t_rnea, mut t_nle, mut t_aba) = (vec![], vec![], vec![], vec![]);
+    let mut hand = (f64::INFINITY, f64::NEG_INFINITY);
+    for k in 0..steps {
+        let t = k as f64 / rate;
+        for i in 0..n {
+            let w = 2.0 * std::f64::consts::PI * (0.4 + 0.1 * i as f64);
+            let a = 0.3;
+            q[i] = READY[i] + a * (w * t).sin();
+            qd[i] = a * w * (w * t).cos();
+            qdd[i] = -a * w * w * (w * t).sin();
+        }
+        let t0 = Instant::now();
+        d.mass_matrix(&q, &mut m).map_err(|e| e.to_string())?;
+        let t1 = Instant::now();
+        d.inverse_dynamics(&q, &qd, &qdd, &mut tau)
+            .map_err(|e| e.to_string())?;
+        let t2 = Instant::now();
+        d.nonlinear_effects(&q, &qd, &mut h)
+            .map_err(|e| e.to_string())?;
+        let t3 = Instant::now();
+        d.forward_dynamics(&q, &qd, &tau, &mut back)
+            .map_err(|e| e.to_string())?;
+        let t4 = Instant::now();
+        t_crba.push((t1 - t0).as_nanos() as f64);
+        t_rnea.push((t2 - t1).as_nanos() as f64);
+        t_nle.push((t3 - t2).as_nanos() as f64);
+        t_aba.push((t4 - t3).as_nanos() as f64);
+        for i in 0..n {
+            peak_tau[i] = peak_tau[i].max(tau[i].abs());
+            peak_qd[i] = peak_qd[i].max(qd[i].abs());
+            worst_roundtrip = worst_roundtrip.max((back[i] - qdd[i]).abs());
+        }
+        let mm = gendyn_runtime::nalgebra::DMatrix::from_column_slice(n, n, &m);
+        let eig = mm.symmetric_eigenvalues();
+        let cond = eig.max() / eig.min();
+        cond_min = cond_min.min(cond);
+        cond_max = cond_max.max(cond);
+        max_ke = max_ke.max(d.kinetic_energy(&q, &qd).map_err(|e| e.to_string())?);
+        let z = d
+            .link_placement(&q, "panda_hand")
+            .map_err(|e| e.to_string())?
+            .trans
+            .0[2];
+        hand = (hand.0.min(z), hand.1.max(z));
+    }
+
+    println!(
+        "{:<14} {:>12} {:>10} {:>8} {:>12} {:>10}",
+        "joint", "peak |τ| N·m", "effort", "ratio", "peak |q̇|", "limit"
+    );
+    for i in 0..n {
+        println!(
+            "{:<14} {:>12.3} {:>10.1} {:>7.0}% {:>12.3} {:>10.3}",
+            names[i],
+            peak_tau[i],
+            effort[i],
+            100.0 * peak_tau[i] / effort[i],
+            peak_qd[i],
+            vmax[i]
+        );
+    }
+    println!();
+    println!("samples                         {steps}");
+    println!("cond(M) along the motion        {cond_min:.1} … {cond_max:.1}");
+    println!("max kinetic energy              {max_ke:.4} J");
+    println!(
+        "hand height range               {:.4} … {:.4} m",
+        hand.0, hand.1
+    );
+    println!("ABA(RNEA(q̈)) − q̈, worst         {worst_roundtrip:.2e} rad/s²");
+    println!(
+        "median ns per call (generic)    M {:.0}   RNEA {:.0}   h {:.0}   ABA {:.0}",
+        median_ns(&mut t_crba),
+        median_ns(&mut t_rnea),
+        median_ns(&mut t_nle),
+        median_ns(&mut t_aba)
+    );
+    if worst_roundtrip > 1e-8 {
+        return Err(format!(
+            "consistency check failed: ABA∘RNEA deviates by {worst_roundtrip:.3e}"
+        ));
+    }
+    println!("\nnext: `gendyn inspect panda`, `gendyn eval panda --q 0,0,0,-1.5,0,1.5,0.7 --json`");
+    Ok(())
+}

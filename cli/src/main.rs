@@ -1,0 +1,67 @@
+//! `gendyn`: inspect a URDF, evaluate its dynamics, run the demo.
+
+mod demo;
+mod eval;
+mod inspect;
+
+use clap::{Parser, Subcommand};
+use gendyn_runtime::Model;
+use std::path::Path;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "gendyn",
+    version,
+    about = "Compile a robot: rigid-body dynamics from URDF, tracking control, time-optimal paths"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Bodies, joints in coordinate order, masses, limits and warnings of a URDF.
+    Inspect {
+        /// A URDF file, or the name of a shipped robot (planar2, panda, ur5, iiwa14, testbot).
+        urdf: String,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Evaluate M(q), h(q, q̇), g(q) and τ = RNEA(q, q̇, q̈).
+    Eval(eval::EvalArgs),
+    /// The main job on the built-in Panda: dynamics along a short motion, with a summary.
+    Demo {
+        /// Duration of the motion (s).
+        #[arg(long, default_value_t = 2.0)]
+        duration: f64,
+    },
+}
+
+/// Load a URDF file, or a shipped robot by name when no such file exists.
+pub(crate) fn load_model(urdf: &str) -> Result<Model, String> {
+    if !Path::new(urdf).exists() {
+        if let Some(robot) = gendyn_robots::by_name(urdf) {
+            return robot.model().map_err(|e| e.to_string());
+        }
+    }
+    Model::from_urdf_file(urdf).map_err(|e| e.to_string())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect { urdf, json } => inspect::run(&urdf, json),
+        Command::Eval(args) => eval::run(&args),
+        Command::Demo { duration } => demo::run(duration),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,116 @@
+//! The `gendyn` binary end to end: exit codes, messages, JSON shape.
+
+use std::process::Command;
+
+fn gendyn(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_gendyn"))
+        .args(args)
+        .output()
+        .expect("run gendyn");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn urdf_path(name: &str) -> String {
+    format!("{}/../robots/urdf/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn demo_runs_and_summarises() {
+    let (code, out, err) = gendyn(&["demo", "--duration", "0.5"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("panda_joint7") && out.contains("median ns per call"),
+        "{out}"
+    );
+}
+
+#[test]
+fn inspect_lists_joints_in_coordinate_order() {
+    let (code, out, err) = gendyn(&["inspect", &urdf_path("testbot.urdf")]);
+    assert_eq!(code, 0, "{err}");
+    let order: Vec<usize> = ["slide", "zeta_aux", "shoulder", "wrist", "finger"]
+        .iter()
+        .map(|j| {
+            out.find(&format!(" {j} "))
+                .unwrap_or_else(|| panic!("{j} missing:\n{out}"))
+        })
+        .collect();
+    assert!(order.windows(2).all(|w| w[0] < w[1]), "{out}");
+    assert!(out.contains("finger = 0.01 · zeta_aux + 0.02"), "{out}");
+    let (code, out, _) = gendyn(&["inspect", "panda", "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["nv"], 7);
+}
+
+#[test]
+fn eval_json_has_the_documented_keys() {
+    let (code, out, err) = gendyn(&[
+        "eval",
+        &urdf_path("planar2.urdf"),
+        "--q",
+        "-0.3,0.2",
+        "--qd",
+        "1,2",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["joint_names"], serde_json::json!(["joint1", "joint2"]));
+    assert_eq!(v["M"].as_array().unwrap().len(), 2);
+    assert_eq!(v["M"][0].as_array().unwrap().len(), 2);
+    // q̈ defaults to zero, so τ = h.
+    assert_eq!(v["tau"], v["h"]);
+    assert_eq!(v["g"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn eval_rejects_wrong_length_and_bad_numbers() {
+    let (code, _, err) = gendyn(&["eval", "panda", "--q", "0,0,0"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("--q has 3 values, but the robot has 7 coordinates (panda_joint1"),
+        "{err}"
+    );
+    let (code, _, err) = gendyn(&[
+        "eval",
+        "panda",
+        "--q",
+        "0,0,0,0,0,0,0",
+        "--qd",
+        "0,0,x,0,0,0,0",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--qd: `x` is not a finite number"), "{err}");
+    let (code, _, err) = gendyn(&["eval", "panda", "--q", "0,0,0,0,0,0,nan"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("`nan` is not a finite number"), "{err}");
+}
+
+#[test]
+fn bad_files_exit_non_zero_with_the_file_named() {
+    let (code, _, err) = gendyn(&["inspect", "/nonexistent/x.urdf"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("/nonexistent/x.urdf: cannot read"), "{err}");
+    let dir = std::env::temp_dir().join(format!("gendyn-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("zero_axis.urdf");
+    std::fs::write(
+        &f,
+        r#"<robot name="r"><link name="a"/><link name="b"/>
+           <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/>
+           <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+    )
+    .unwrap();
+    let (code, _, err) = gendyn(&["eval", f.to_str().unwrap(), "--q", "0"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("zero_axis.urdf: joint \"j\": <axis> is the zero vector"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

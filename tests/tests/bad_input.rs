@@ -1,0 +1,280 @@
+//! Bad input gets a clear error naming the file, the element and the reason; no panic.
+
+use gendyn_runtime::{Dynamics, DynamicsError, Model, ModelDynamics, ModelError};
+
+/// A valid two-joint chain with hooks to break it: `{base_inertial}`, `{j1}`, `{j2_type}`,
+/// `{axis2}`, `{l2_inertial}`, `{extra}`.
+fn urdf(patch: &[(&str, &str)]) -> String {
+    let mut s = r#"<?xml version="1.0"?>
+<robot name="bad">
+  <link name="base">{base_inertial}</link>
+  <joint name="j1" type="revolute">
+    <parent link="{j1_parent}"/><child link="l1"/>
+    <origin xyz="{j1_xyz}" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="10" velocity="1"/>
+  </joint>
+  <link name="l1">
+    <inertial><origin xyz="0 0 0.1"/><mass value="1"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+  </link>
+  <joint name="j2" type="{j2_type}">
+    <parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 0.2"/>
+    <axis xyz="{axis2}"/>
+    <limit lower="-1" upper="1" effort="10" velocity="1"/>
+  </joint>
+  <link name="l2">{l2_inertial}</link>
+  {extra}
+</robot>"#
+        .to_string();
+    let defaults = [
+        ("{base_inertial}", ""),
+        ("{j1_parent}", "base"),
+        ("{j1_xyz}", "0 0 0.1"),
+        ("{j2_type}", "revolute"),
+        ("{axis2}", "0 1 0"),
+        (
+            "{l2_inertial}",
+            r#"<inertial><origin xyz="0 0 0.1" rpy="0.1 0.2 0.3"/><mass value="0.5"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>"#,
+        ),
+        ("{extra}", ""),
+    ];
+    for (k, v) in patch {
+        s = s.replace(k, v);
+    }
+    for (k, v) in defaults {
+        s = s.replace(k, v);
+    }
+    s
+}
+
+fn load(patch: &[(&str, &str)]) -> Result<Model, ModelError> {
+    Model::from_urdf_str(&urdf(patch), "bad.urdf")
+}
+
+fn err(patch: &[(&str, &str)]) -> String {
+    let e = load(patch).expect_err("must be rejected").to_string();
+    assert!(e.starts_with("bad.urdf: "), "error must name the file: {e}");
+    e
+}
+
+fn inertial(mass: &str, tensor: &str) -> String {
+    format!(r#"<inertial><mass value="{mass}"/><inertia {tensor}/></inertial>"#)
+}
+
+const DIAG: &str = r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01""#;
+const INDEFINITE: &str = r#"ixx="0.01" ixy="0.05" ixz="0" iyy="0.01" iyz="0" izz="0.01""#;
+
+#[test]
+fn the_template_is_valid() {
+    let m = load(&[]).unwrap();
+    assert_eq!(m.joint_names(), ["j1", "j2"]);
+}
+
+#[test]
+fn missing_file() {
+    let e = Model::from_urdf_file("/nonexistent/robot.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("/nonexistent/robot.urdf") && e.contains("cannot read"),
+        "{e}"
+    );
+}
+
+#[test]
+fn xml_error() {
+    let e = Model::from_urdf_str("<robot name='x'><link name='a'></robot>", "broken.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("broken.urdf: not a valid URDF"), "{e}");
+}
+
+#[test]
+fn unknown_parent_link() {
+    let e = err(&[("{j1_parent}", "bsae")]);
+    assert!(
+        e.contains(r#"joint "j1""#) && e.contains(r#"unknown parent link "bsae""#),
+        "{e}"
+    );
+}
+
+#[test]
+fn cycle_and_two_roots() {
+    // l2 -> base closes a loop: base gets a parent, no root remains.
+    let cycle =
+        r#"<joint name="back" type="fixed"><parent link="l2"/><child link="base"/></joint>"#;
+    let e = err(&[("{extra}", cycle)]);
+    assert!(e.contains("cycle"), "{e}");
+    // A second tree.
+    let e = err(&[("{extra}", r#"<link name="island"/>"#)]);
+    assert!(
+        e.contains("2 root links") && e.contains(r#""island""#),
+        "{e}"
+    );
+    // A link with two parents.
+    let two = r#"<joint name="again" type="fixed"><parent link="base"/><child link="l2"/></joint>"#;
+    let e = err(&[("{extra}", two)]);
+    assert!(
+        e.contains(r#"joint "again""#) && e.contains("already the child"),
+        "{e}"
+    );
+}
+
+#[test]
+fn zero_axis_on_moving_joints_only() {
+    for ty in ["revolute", "prismatic", "continuous"] {
+        let e = err(&[("{j2_type}", ty), ("{axis2}", "0 0 0")]);
+        assert!(
+            e.contains(r#"joint "j2""#) && e.contains("zero vector"),
+            "{ty}: {e}"
+        );
+    }
+    // A fixed joint's axis is ignored, as in the URDF spec.
+    let m = load(&[("{j2_type}", "fixed"), ("{axis2}", "0 0 0")]).unwrap();
+    assert_eq!(m.nv(), 1);
+    // Non-unit axes are normalised.
+    let m = load(&[("{axis2}", "0 3 4")]).unwrap();
+    assert!(
+        (m.joints()[1].axis[1] - 0.6).abs() < 1e-15 && (m.joints()[1].axis[2] - 0.8).abs() < 1e-15
+    );
+}
+
+#[test]
+fn negative_mass_anywhere_including_the_root() {
+    let e = err(&[("{l2_inertial}", &inertial("-0.5", DIAG))]);
+    assert!(
+        e.contains(r#"link "l2""#) && e.contains("negative mass"),
+        "{e}"
+    );
+    let e = err(&[("{base_inertial}", &inertial("-1", DIAG))]);
+    assert!(
+        e.contains(r#"link "base""#) && e.contains("negative mass"),
+        "{e}"
+    );
+}
+
+#[test]
+fn indefinite_inertia_anywhere_including_the_root() {
+    let e = err(&[("{l2_inertial}", &inertial("0.5", INDEFINITE))]);
+    assert!(
+        e.contains(r#"link "l2""#) && e.contains("not positive semi-definite"),
+        "{e}"
+    );
+    let e = err(&[("{base_inertial}", &inertial("1", INDEFINITE))]);
+    assert!(
+        e.contains(r#"link "base""#) && e.contains("not positive semi-definite"),
+        "{e}"
+    );
+    // Zero and semi-definite tensors are accepted (massless TCP links, point masses).
+    load(&[(
+        "{l2_inertial}",
+        &inertial("0", r#"ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0""#),
+    )])
+    .unwrap();
+    load(&[(
+        "{l2_inertial}",
+        &inertial(
+            "1",
+            r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0""#,
+        ),
+    )])
+    .unwrap();
+}
+
+#[test]
+fn triangle_inequality_is_a_warning() {
+    let m = load(&[(
+        "{l2_inertial}",
+        &inertial(
+            "1",
+            r#"ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.05""#,
+        ),
+    )])
+    .unwrap();
+    assert!(
+        m.warnings()
+            .iter()
+            .any(|w| w.contains("l2") && w.contains("triangle")),
+        "{:?}",
+        m.warnings()
+    );
+}
+
+#[test]
+fn nan_in_origins_axes_and_inertials() {
+    let e = err(&[("{j1_xyz}", "0 NaN 0.1")]);
+    assert!(e.contains(r#"joint "j1""#) && e.contains("<origin>"), "{e}");
+    let e = err(&[("{axis2}", "0 nan 1")]);
+    assert!(e.contains(r#"joint "j2""#) && e.contains("<axis>"), "{e}");
+    let e = err(&[("{l2_inertial}", &inertial("NaN", DIAG))]);
+    assert!(e.contains(r#"link "l2""#) && e.contains("mass"), "{e}");
+    let nan_origin = r#"<inertial><origin xyz="0 0 nan"/><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#;
+    let e = err(&[("{base_inertial}", nan_origin)]);
+    assert!(
+        e.contains(r#"link "base""#) && e.contains("<origin>"),
+        "{e}"
+    );
+    // A fixed joint's axis may be anything: it is ignored.
+    load(&[("{j2_type}", "fixed"), ("{axis2}", "nan 0 0")]).unwrap();
+}
+
+#[test]
+fn unknown_and_unsupported_joint_types() {
+    let e = err(&[("{j2_type}", "screw")]);
+    assert!(e.contains("not a valid URDF") && e.contains("screw"), "{e}");
+    for ty in ["floating", "planar"] {
+        let e = err(&[("{j2_type}", ty)]);
+        assert!(
+            e.contains(r#"joint "j2""#) && e.contains(&format!("`{ty}` is not supported yet")),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn dynamics_calls_reject_wrong_lengths_and_non_finite_input() {
+    let mut d = ModelDynamics::new(load(&[]).unwrap());
+    let mut out = [0.0; 2];
+    assert_eq!(
+        d.nonlinear_effects(&[0.0; 3], &[0.0; 2], &mut out),
+        Err(DynamicsError::Dimension {
+            name: "q",
+            got: 3,
+            expected: 2
+        })
+    );
+    assert_eq!(
+        d.inverse_dynamics(&[0.0; 2], &[0.0; 2], &[0.0, f64::NAN], &mut out),
+        Err(DynamicsError::NonFinite {
+            name: "qdd",
+            index: 1
+        })
+    );
+    let mut m = [0.0; 3];
+    assert!(matches!(
+        d.mass_matrix(&[0.0; 2], &mut m),
+        Err(DynamicsError::Dimension { name: "M", .. })
+    ));
+    assert!(
+        matches!(d.link_placement(&[0.0; 2], "l3"), Err(DynamicsError::UnknownLink(l)) if l == "l3")
+    );
+}
+
+#[test]
+fn singular_mass_matrix_is_an_error_where_it_is_inverted() {
+    // j2 drives only a massless link: M is singular. Loading and M are fine, ABA errs.
+    let massless = inertial("0", r#"ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0""#);
+    let mut d = ModelDynamics::new(load(&[("{l2_inertial}", &massless)]).unwrap());
+    let mut m = [0.0; 4];
+    d.mass_matrix(&[0.1, 0.2], &mut m).unwrap();
+    assert_eq!(m[3], 0.0);
+    let mut qdd = [0.0; 2];
+    let e = d
+        .forward_dynamics(&[0.1, 0.2], &[0.0; 2], &[0.0; 2], &mut qdd)
+        .unwrap_err();
+    assert_eq!(e, DynamicsError::SingularInertia { joint: "j2".into() });
+    assert!(qdd.iter().all(|x| x.is_finite()));
+}

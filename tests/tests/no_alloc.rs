@@ -1,0 +1,73 @@
+//! The generic path allocates nothing per call once its `Work` exists. A counting global
+//! allocator in this test binary counts allocations made by the current thread only (the
+//! harness runs tests on parallel threads).
+
+use gendyn_runtime::{Dynamics, JacobianFrame, ModelDynamics};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+#[test]
+fn generic_dynamics_calls_do_not_allocate() {
+    for robot in gendyn_robots::ALL {
+        let model = robot.model().unwrap();
+        let n = model.nv();
+        let mut d = ModelDynamics::new(model);
+        let q: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.5).collect();
+        let qd: Vec<f64> = (0..n).map(|i| 0.2 - 0.1 * i as f64).collect();
+        let (mut m, mut c) = (vec![0.0; n * n], vec![0.0; n * n]);
+        let (mut v, mut w) = (vec![0.0; n], vec![0.0; n]);
+        let mut jac = vec![0.0; 6 * n];
+        let link = d.model().frames().last().unwrap().name.clone();
+        let before = allocations();
+        for _ in 0..100 {
+            d.mass_matrix(&q, &mut m).unwrap();
+            d.nonlinear_effects(&q, &qd, &mut v).unwrap();
+            d.gravity_torque(&q, &mut v).unwrap();
+            d.inverse_dynamics(&q, &qd, &qd, &mut v).unwrap();
+            d.forward_dynamics(&q, &qd, &v, &mut w).unwrap();
+            d.coriolis_matrix(&q, &qd, &mut c).unwrap();
+            d.link_placement(&q, &link).unwrap();
+            d.link_jacobian(&q, &link, [0.1, 0.0, 0.0], JacobianFrame::Local, &mut jac)
+                .unwrap();
+            d.kinetic_energy(&q, &qd).unwrap();
+            d.potential_energy(&q).unwrap();
+        }
+        let during = allocations() - before;
+        assert_eq!(
+            during, 0,
+            "{}: {during} allocations in 100 rounds of calls",
+            robot.name
+        );
+        // The counter works: an allocation is seen.
+        let before = allocations();
+        std::hint::black_box(vec![0u8; 16]);
+        assert_eq!(allocations() - before, 1);
+    }
+}
