@@ -2,6 +2,7 @@
 
 mod demo;
 mod eval;
+mod generate;
 mod inspect;
 
 use clap::{Parser, Subcommand};
@@ -32,6 +33,8 @@ enum Command {
     },
     /// Evaluate M(q), h(q, q̇), g(q) and τ = RNEA(q, q̇, q̈).
     Eval(eval::EvalArgs),
+    /// Generate the kernels of a URDF to a Rust file (exactly what the build.rs Builder writes).
+    Generate(generate::GenerateArgs),
     /// The main job on the built-in Panda: dynamics along a short motion, with a summary.
     Demo {
         /// Duration of the motion (s).
@@ -55,6 +58,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Inspect { urdf, json } => inspect::run(&urdf, json),
         Command::Eval(args) => eval::run(&args),
+        Command::Generate(args) => generate::run(&args),
         Command::Demo { duration } => demo::run(duration),
     };
     match result {

@@ -1,11 +1,19 @@
 //! # gendyn-codegen
 //!
-//! The code generator (issue "Code generation I"): a symbolic scalar implementing
-//! [`gendyn_runtime::Scalar`], a hash-consed expression graph, differentiation, and
-//! emission of straight-line Rust kernels, with a `Builder` for `build.rs`.
+//! The code generator: a symbolic scalar ([`Sym`]) implementing the runtime's
+//! [`Scalar`](gendyn_runtime::Scalar), a hash-consed expression [`Graph`], kernels built by
+//! running the runtime's generic algorithms on it ([`kernels`]), emission of straight-line
+//! Rust ([`emit`]), and the [`Robot`] builder for `build.rs`.
 //!
-//! Not built yet. The runtime's algorithms are already generic over the scalar so that
-//! this crate can run them symbolically without a second implementation.
+//! Emitted code depends only on `gendyn-runtime` (and nalgebra, which it re-exports).
+//! Generation is deterministic: the same URDF gives byte-identical files on every host.
 
+pub mod builder;
+pub mod emit;
+pub mod graph;
+pub mod kernels;
+
+pub use builder::{CodegenError, Generated, OptionalKernel, Robot};
 /// The runtime this generator instantiates symbolically.
 pub use gendyn_runtime as runtime;
+pub use graph::{Graph, Sym};

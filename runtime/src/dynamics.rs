@@ -64,11 +64,33 @@ pub struct ModelDynamics {
     work: Work<f64>,
 }
 
-fn check_finite(name: &'static str, x: &[f64]) -> Result<(), DynamicsError> {
+/// Check an input slice: length `n` and every entry finite. Used by every implementation
+/// of [`Dynamics`], generated ones included.
+pub fn check_input(name: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsError> {
+    algo::check_len(name, x, n)?;
     match x.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(index) => Err(DynamicsError::NonFinite { name, index }),
     }
+}
+
+/// The joint whose articulated-body pivot `Dᵢ` vanished (relative to the largest), if any:
+/// `M` is singular there. A vanishing pivot poisons its ancestors' pivots with NaN, so this
+/// reports the deepest finite vanishing one, else the first non-finite.
+pub fn singular_pivot(pivots: &[f64]) -> Option<usize> {
+    let scale = pivots
+        .iter()
+        .filter(|d| d.is_finite())
+        .fold(0.0f64, |a, &d| a.max(d.abs()));
+    pivots
+        .iter()
+        .rposition(|&d| d.is_finite() && d <= 1e-12 * scale)
+        .or_else(|| pivots.iter().position(|d| !d.is_finite()))
+}
+
+/// Check an output slice's length.
+pub fn check_output(name: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsError> {
+    algo::check_len(name, x, n)
 }
 
 impl ModelDynamics {
@@ -87,8 +109,7 @@ impl ModelDynamics {
     }
     fn checked(&self, args: &[(&'static str, &[f64])]) -> Result<(), DynamicsError> {
         for &(name, x) in args {
-            algo::check_len(name, x, self.model.nv())?;
-            check_finite(name, x)?;
+            check_input(name, x, self.model.nv())?;
         }
         Ok(())
     }
@@ -199,18 +220,7 @@ impl Dynamics for ModelDynamics {
     ) -> Result<(), DynamicsError> {
         self.checked(&[("q", q), ("qd", qd), ("tau", tau)])?;
         algo::aba(&self.model, &mut self.work, q, qd, tau, qdd)?;
-        // A vanishing pivot poisons its ancestors' pivots with NaN: report the joint whose
-        // own pivot vanished (the deepest finite one), else the first non-finite.
-        let pivots = self.work.aba_pivots();
-        let scale = pivots
-            .iter()
-            .filter(|d| d.is_finite())
-            .fold(0.0f64, |a, &d| a.max(d.abs()));
-        let singular = pivots
-            .iter()
-            .rposition(|&d| d.is_finite() && d <= 1e-12 * scale)
-            .or_else(|| pivots.iter().position(|d| !d.is_finite()));
-        if let Some(i) = singular {
+        if let Some(i) = singular_pivot(self.work.aba_pivots()) {
             qdd.iter_mut().for_each(|x| *x = 0.0);
             return Err(DynamicsError::SingularInertia {
                 joint: self.model.joints()[i].name.clone(),

@@ -70,6 +70,17 @@ pub enum DynamicsError {
         /// The joint whose articulated inertia vanished.
         joint: String,
     },
+    /// A generated robot was built without this kernel (kernels beyond M, h, g and RNEA
+    /// are opt-in per robot).
+    #[error(
+        "robot `{robot}` was generated without the `{kernel}` kernel; enable it in its Builder"
+    )]
+    KernelNotGenerated {
+        /// The generated robot type.
+        robot: &'static str,
+        /// The kernel.
+        kernel: &'static str,
+    },
     /// A named link or frame does not exist.
     #[error("unknown link `{0}`")]
     UnknownLink(String),

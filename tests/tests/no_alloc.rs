@@ -71,3 +71,42 @@ fn generic_dynamics_calls_do_not_allocate() {
         assert_eq!(allocations() - before, 1);
     }
 }
+
+#[test]
+fn generated_kernel_calls_do_not_allocate() {
+    use gendyn_robots::Panda;
+    use gendyn_runtime::nalgebra::SVector;
+    let mut robot = Panda;
+    let q = SVector::<f64, 7>::from_column_slice(&[0.1, -0.4, 0.2, -1.9, 0.3, 1.4, 0.6]);
+    let qd = SVector::<f64, 7>::from_element(0.3);
+    let (mut m, mut c) = ([0.0; 49], [0.0; 49]);
+    let (mut v, mut w) = ([0.0; 7], [0.0; 7]);
+    let before = allocations();
+    let mut acc = 0.0;
+    for _ in 0..1000 {
+        acc += Panda::mass_matrix(&q)[(0, 0)];
+        acc += Panda::nonlinear_effects(&q, &qd)[0];
+        acc += Panda::gravity_torque(&q)[1];
+        acc += Panda::inverse_dynamics(&q, &qd, &qd)[2];
+        acc += Panda::forward_dynamics(&q, &qd, &qd)[3];
+        acc += Panda::coriolis_matrix(&q, &qd)[(1, 2)];
+        acc += Panda::path_coefficients(&q, &qd, &qd).1[4];
+        acc += Panda::link_panda_hand(&q).0.trans.0[2];
+        robot.mass_matrix(q.as_slice(), &mut m).unwrap();
+        robot
+            .inverse_dynamics(q.as_slice(), qd.as_slice(), qd.as_slice(), &mut v)
+            .unwrap();
+        robot
+            .forward_dynamics(q.as_slice(), qd.as_slice(), &v, &mut w)
+            .unwrap();
+        robot
+            .coriolis_matrix(q.as_slice(), qd.as_slice(), &mut c)
+            .unwrap();
+    }
+    let during = allocations() - before;
+    std::hint::black_box(acc);
+    assert_eq!(
+        during, 0,
+        "{during} allocations in 1000 rounds of generated kernel calls"
+    );
+}

@@ -4,7 +4,7 @@ use super::{check_len, check_work, update_placements, Work};
 use crate::error::DynamicsError;
 use crate::model::Model;
 use crate::scalar::Scalar;
-use crate::spatial::{Transform, Vec3};
+use crate::spatial::{Motion, Transform, Vec3};
 
 /// The frame a Jacobian is expressed in (Pinocchio's `ReferenceFrame`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -78,18 +78,60 @@ pub fn frame_jacobian<S: Scalar>(
     let mut b = body;
     while b != 0 {
         let j = b - 1;
-        let col = work.root_m_body[b].act_motion(&work.subspace[j]);
-        let col = match reference {
-            JacobianFrame::World => col,
-            JacobianFrame::LocalWorldAligned => {
-                let mut c = col;
-                c.lin = col.lin + col.ang.cross(placement.trans);
-                c
-            }
-            JacobianFrame::Local => placement.inv_act_motion(&col),
-        };
+        let col = world_to_frame(
+            &work.root_m_body[b].act_motion(&work.subspace[j]),
+            &placement,
+            reference,
+        );
         jac[6 * j..6 * j + 6].copy_from_slice(&col.to_array());
         b = model.parent_body(b);
+    }
+    Ok(())
+}
+
+/// Re-express a `WORLD` Jacobian column (a spatial motion at the root origin) for the point
+/// with root-frame placement `point` (link orientation, origin at the point), in `reference`.
+#[inline]
+pub fn world_to_frame<S: Scalar>(
+    col: &Motion<S>,
+    point: &Transform<S>,
+    reference: JacobianFrame,
+) -> Motion<S> {
+    match reference {
+        JacobianFrame::World => *col,
+        JacobianFrame::LocalWorldAligned => Motion {
+            lin: col.lin + col.ang.cross(point.trans),
+            ang: col.ang,
+        },
+        JacobianFrame::Local => point.inv_act_motion(col),
+    }
+}
+
+/// Convert a 6×nv `WORLD` Jacobian of a link (column-major, as generated kernels return
+/// it) into the Jacobian of the point `offset` (link coordinates) in `reference`, given the
+/// link's placement.
+pub fn jacobian_from_world(
+    placement: &Transform<f64>,
+    offset: [f64; 3],
+    reference: JacobianFrame,
+    world: &[f64],
+    jac: &mut [f64],
+) -> Result<(), DynamicsError> {
+    check_len("jacobian", jac, world.len())?;
+    if world.len() % 6 != 0 {
+        return Err(DynamicsError::Dimension {
+            name: "world jacobian",
+            got: world.len(),
+            expected: 6 * (world.len() / 6),
+        });
+    }
+    let point = placement.compose(&Transform::translation(Vec3(offset)));
+    for (c, out) in world.chunks_exact(6).zip(jac.chunks_exact_mut(6)) {
+        let m = Motion {
+            lin: Vec3([c[0], c[1], c[2]]),
+            ang: Vec3([c[3], c[4], c[5]]),
+        };
+        out.copy_from_slice(&world_to_frame(&m, &point, reference).to_array());
     }
     Ok(())
 }

@@ -25,7 +25,10 @@ pub use aba::aba;
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;
 pub use energy::{kinetic_energy, potential_energy};
-pub use kinematics::{forward_kinematics, frame_jacobian, frame_placement, JacobianFrame};
+pub use kinematics::{
+    forward_kinematics, frame_jacobian, frame_placement, jacobian_from_world, world_to_frame,
+    JacobianFrame,
+};
 pub use rnea::{gravity_torque, nonlinear_effects, rnea, rnea_with_gravity};
 
 use crate::error::DynamicsError;
@@ -112,11 +115,7 @@ impl<S: Scalar> Work<S> {
 
 /// Check that a slice has the expected length.
 #[inline]
-pub(crate) fn check_len<T>(
-    name: &'static str,
-    s: &[T],
-    expected: usize,
-) -> Result<(), DynamicsError> {
+pub fn check_len<T>(name: &'static str, s: &[T], expected: usize) -> Result<(), DynamicsError> {
     if s.len() == expected {
         Ok(())
     } else {

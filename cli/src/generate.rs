@@ -1,0 +1,63 @@
+//! `gendyn generate`: write exactly what the `build.rs` Builder writes.
+
+use gendyn_codegen::{OptionalKernel, Robot};
+use std::path::PathBuf;
+
+/// Arguments of `gendyn generate`.
+#[derive(clap::Args)]
+pub struct GenerateArgs {
+    /// A URDF file, or the name of a shipped robot.
+    urdf: String,
+    /// Links to generate placement and Jacobian kernels for, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    links: Vec<String>,
+    /// Optional kernels: aba, coriolis, path, or all.
+    #[arg(long, value_delimiter = ',')]
+    kernels: Vec<String>,
+    /// Name of the generated type (default: the URDF robot name in CamelCase).
+    #[arg(long)]
+    name: Option<String>,
+    /// Path of the runtime crate in the generated code (`gendyn_runtime` or `gendyn`).
+    #[arg(long, default_value = "gendyn_runtime")]
+    runtime_crate: String,
+    /// Output file.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+pub fn run(args: &GenerateArgs) -> Result<(), String> {
+    let model = crate::load_model(&args.urdf)?;
+    let file = std::path::Path::new(&args.urdf)
+        .file_name()
+        .map_or_else(|| args.urdf.clone(), |f| f.to_string_lossy().into_owned());
+    let file = if file.ends_with(".urdf") {
+        file
+    } else {
+        format!("{file}.urdf")
+    };
+    let mut robot = Robot::from_model(model, &file)
+        .links(args.links.iter().cloned())
+        .runtime_crate(&args.runtime_crate);
+    if let Some(name) = &args.name {
+        robot = robot.name(name);
+    }
+    for k in &args.kernels {
+        robot = match k.as_str() {
+            "aba" => robot.kernel(OptionalKernel::ForwardDynamics),
+            "coriolis" => robot.kernel(OptionalKernel::Coriolis),
+            "path" => robot.kernel(OptionalKernel::PathCoefficients),
+            "all" => robot.all_kernels(),
+            other => {
+                return Err(format!(
+                    "--kernels: unknown kernel `{other}` (aba, coriolis, path, all)"
+                ))
+            }
+        };
+    }
+    let generated = robot.write(&args.output).map_err(|e| e.to_string())?;
+    println!("wrote {}", args.output.display());
+    for (name, ops) in &generated.operation_counts {
+        println!("  {name:<32} {ops:>7} ops");
+    }
+    Ok(())
+}

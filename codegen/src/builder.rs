@@ -1,0 +1,517 @@
+//! The `build.rs` front end: [`Robot`] describes what to generate for one URDF and writes
+//! the module.
+//!
+//! In `build.rs` (print the error and exit non-zero, so cargo shows it readably):
+//!
+//! ```no_run
+//! let out = std::path::PathBuf::from(std::env::var("OUT_DIR").unwrap());
+//! let generated = gendyn_codegen::Robot::from_urdf("urdf/panda.urdf")
+//!     .and_then(|r| r.name("Panda").links(["panda_hand"]).write(out.join("panda.rs")));
+//! if let Err(e) = generated {
+//!     eprintln!("error: {e}");
+//!     std::process::exit(1);
+//! }
+//! ```
+//!
+//! and in the crate: `mod panda { include!(concat!(env!("OUT_DIR"), "/panda.rs")); }` (put
+//! lint allowances such as `#[allow(clippy::all)]` on that `mod`: an `include!`d file
+//! cannot carry inner attributes).
+
+use crate::emit;
+use crate::kernels::{self, Kernel};
+use gendyn_runtime::{Model, ModelError};
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+use std::path::{Path, PathBuf};
+
+/// Why generation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CodegenError {
+    /// The URDF was rejected.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// A requested link does not exist.
+    #[error("{file}: unknown link `{link}`{hint}")]
+    UnknownLink {
+        /// The URDF.
+        file: String,
+        /// The link asked for.
+        link: String,
+        /// "; did you mean …?" or the list of links.
+        hint: String,
+    },
+    /// The robot type name is not a Rust identifier.
+    #[error("`{0}` is not a valid Rust type name")]
+    BadName(String),
+    /// The output could not be written.
+    #[error("{file}: cannot write: {source}")]
+    Io {
+        /// The output file.
+        file: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Internal: the emitted code did not parse (a generator bug).
+    #[error("{0}")]
+    Emit(String),
+}
+
+/// Optional kernels (M, h, g and RNEA are always generated).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum OptionalKernel {
+    /// Forward dynamics (ABA).
+    ForwardDynamics,
+    /// The Christoffel-form Coriolis matrix.
+    Coriolis,
+    /// Path-dynamics coefficients for time-optimal path following.
+    PathCoefficients,
+}
+
+/// What to generate for one robot.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    model: Model,
+    file: String,
+    urdf_path: Option<PathBuf>,
+    type_name: String,
+    links: Vec<String>,
+    optional: Vec<OptionalKernel>,
+    runtime_crate: String,
+}
+
+/// What [`Robot::generate`] produced.
+#[derive(Clone, Debug)]
+pub struct Generated {
+    /// The formatted Rust source.
+    pub source: String,
+    /// Arithmetic operations per kernel, in emission order.
+    pub operation_counts: Vec<(String, usize)>,
+}
+
+fn type_name_from(robot: &str) -> String {
+    let mut s = String::new();
+    let mut upper = true;
+    for c in robot.chars() {
+        if c.is_ascii_alphanumeric() {
+            s.push(if upper { c.to_ascii_uppercase() } else { c });
+            upper = false;
+        } else {
+            upper = true;
+        }
+    }
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+        s.insert_str(0, "Robot");
+    }
+    s
+}
+
+/// A Rust identifier for a link's kernel: `link_<name>` with non-identifier characters `_`.
+pub fn link_fn_name(link: &str) -> String {
+    let body: String = link
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("link_{body}")
+}
+
+/// Levenshtein distance, for "did you mean".
+fn distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            cur.push(
+                (prev[j] + usize::from(ca != *cb))
+                    .min(prev[j + 1] + 1)
+                    .min(cur[j] + 1),
+            );
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// "; did you mean `x`?" for the closest candidate, else the list.
+pub fn suggestion<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    let all: Vec<&str> = candidates.into_iter().collect();
+    match all.iter().min_by_key(|c| distance(name, c)) {
+        Some(best) if distance(name, best) <= 2.max(name.len() / 3) => {
+            format!("; did you mean `{best}`?")
+        }
+        _ => format!("; links are: {}", all.join(", ")),
+    }
+}
+
+impl Robot {
+    /// Load a URDF. The file name (not the path) appears in the generated header, so output
+    /// does not depend on where the tree is checked out.
+    pub fn from_urdf(path: impl AsRef<Path>) -> Result<Robot, CodegenError> {
+        let path = path.as_ref();
+        let model = Model::from_urdf_file(path)?;
+        let file = path.file_name().map_or_else(
+            || path.display().to_string(),
+            |f| f.to_string_lossy().into_owned(),
+        );
+        let mut r = Robot::from_model(model, &file);
+        r.urdf_path = Some(path.to_path_buf());
+        Ok(r)
+    }
+
+    /// From an already loaded model; `file` names the source in the header.
+    pub fn from_model(model: Model, file: &str) -> Robot {
+        let type_name = type_name_from(&model.name);
+        Robot {
+            model,
+            file: file.to_string(),
+            urdf_path: None,
+            type_name,
+            links: Vec::new(),
+            optional: Vec::new(),
+            runtime_crate: "gendyn_runtime".into(),
+        }
+    }
+
+    /// The generated type's name (default: the URDF robot name in CamelCase).
+    pub fn name(mut self, type_name: &str) -> Self {
+        self.type_name = type_name.to_string();
+        self
+    }
+
+    /// Links to generate placement + Jacobian kernels for.
+    pub fn links<I, S>(mut self, links: I) -> Self
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<String>,
+    {
+        self.links.extend(links.into_iter().map(Into::into));
+        self
+    }
+
+    /// Enable an optional kernel.
+    pub fn kernel(mut self, k: OptionalKernel) -> Self {
+        if !self.optional.contains(&k) {
+            self.optional.push(k);
+        }
+        self
+    }
+
+    /// Enable every optional kernel.
+    pub fn all_kernels(self) -> Self {
+        self.kernel(OptionalKernel::ForwardDynamics)
+            .kernel(OptionalKernel::Coriolis)
+            .kernel(OptionalKernel::PathCoefficients)
+    }
+
+    /// Path of the runtime crate in the generated code (default `gendyn_runtime`; use
+    /// `gendyn` when the user crate depends on the facade only).
+    pub fn runtime_crate(mut self, path: &str) -> Self {
+        self.runtime_crate = path.to_string();
+        self
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Build every requested kernel (symbolic runs of the generic algorithms).
+    pub fn kernels(&self) -> Result<Vec<Kernel>, CodegenError> {
+        let m = &self.model;
+        let mut ks = vec![
+            kernels::mass_matrix(m),
+            kernels::nonlinear_effects(m),
+            kernels::gravity_torque(m),
+            kernels::inverse_dynamics(m),
+        ];
+        for k in [
+            OptionalKernel::ForwardDynamics,
+            OptionalKernel::Coriolis,
+            OptionalKernel::PathCoefficients,
+        ] {
+            if self.optional.contains(&k) {
+                ks.push(match k {
+                    OptionalKernel::ForwardDynamics => kernels::forward_dynamics(m),
+                    OptionalKernel::Coriolis => kernels::coriolis_matrix(m),
+                    OptionalKernel::PathCoefficients => kernels::path_coefficients(m),
+                });
+            }
+        }
+        for link in &self.links {
+            let Some(f) = m.frame_index(link) else {
+                return Err(CodegenError::UnknownLink {
+                    file: self.file.clone(),
+                    link: link.clone(),
+                    hint: suggestion(link, m.frames().iter().map(|f| f.name.as_str())),
+                });
+            };
+            ks.push(kernels::link_kinematics(m, f, &link_fn_name(link)));
+        }
+        Ok(ks)
+    }
+
+    /// Generate the module source.
+    pub fn generate(&self) -> Result<Generated, CodegenError> {
+        if syn::parse_str::<syn::Ident>(&self.type_name).is_err() {
+            return Err(CodegenError::BadName(self.type_name.clone()));
+        }
+        let rt: TokenStream = self
+            .runtime_crate
+            .parse()
+            .map_err(|_| CodegenError::BadName(self.runtime_crate.clone()))?;
+        let rt = quote!(::#rt);
+        let kernels = self.kernels()?;
+        let tokens = module_tokens(self, &kernels, &rt);
+        let header = format!(
+            "@generated by gendyn-codegen {} from {}. Do not edit: regenerate.\nRobot `{}` → type `{}`, {} coordinates.",
+            env!("CARGO_PKG_VERSION"),
+            self.file,
+            self.model.name,
+            self.type_name,
+            self.model.nv()
+        );
+        let source = emit::format_file(&header, tokens).map_err(CodegenError::Emit)?;
+        let operation_counts = kernels
+            .iter()
+            .map(|k| (k.name.clone(), k.operation_count()))
+            .collect();
+        Ok(Generated {
+            source,
+            operation_counts,
+        })
+    }
+
+    /// Generate and write to `path` (only if the content changed, so cargo does not rebuild
+    /// needlessly). In a build script, also prints `cargo:rerun-if-changed` for the URDF.
+    pub fn write(&self, path: impl AsRef<Path>) -> Result<Generated, CodegenError> {
+        let path = path.as_ref();
+        let generated = self.generate()?;
+        if std::fs::read_to_string(path).ok().as_deref() != Some(generated.source.as_str()) {
+            std::fs::write(path, &generated.source).map_err(|source| CodegenError::Io {
+                file: path.to_path_buf(),
+                source,
+            })?;
+        }
+        if let (Some(urdf), true) = (&self.urdf_path, std::env::var_os("OUT_DIR").is_some()) {
+            println!("cargo:rerun-if-changed={}", urdf.display());
+        }
+        Ok(generated)
+    }
+}
+
+fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenStream {
+    let model = &robot.model;
+    let n = emit::lit_usize(model.nv());
+    let nn = emit::lit_usize(model.nv() * model.nv());
+    let ty = format_ident!("{}", robot.type_name);
+    let names: Vec<&str> = model.joint_names();
+    let lim = |x: f64| -> TokenStream {
+        if x == f64::INFINITY {
+            quote!(f64::INFINITY)
+        } else if x == f64::NEG_INFINITY {
+            quote!(f64::NEG_INFINITY)
+        } else {
+            let l = proc_macro2::Literal::f64_suffixed(x.abs());
+            if x < 0.0 {
+                quote!(-#l)
+            } else {
+                quote!(#l)
+            }
+        }
+    };
+    let limits = model.joints().iter().map(|j| {
+        let (lo, hi, v, e) = (
+            lim(j.limits.lower),
+            lim(j.limits.upper),
+            lim(j.limits.velocity),
+            lim(j.limits.effort),
+        );
+        quote!(#rt::JointLimits { lower: #lo, upper: #hi, velocity: #v, effort: #e })
+    });
+    let doc_suffix = format!(
+        "Generated for robot `{}` ({} coordinates):",
+        model.name,
+        model.nv()
+    );
+    let fns = kernels.iter().map(|k| emit::kernel_fn(k, &doc_suffix, rt));
+    let counts = kernels.iter().map(|k| {
+        let (name, c) = (&k.name, emit::lit_usize(k.operation_count()));
+        quote!((#name, #c))
+    });
+    let n_kernels = emit::lit_usize(kernels.len());
+    let links: Vec<&String> = robot.links.iter().collect();
+    let n_links = emit::lit_usize(links.len());
+    let has = |k: OptionalKernel| robot.optional.contains(&k);
+    let type_str = robot.type_name.clone();
+
+    let forward = if has(OptionalKernel::ForwardDynamics) {
+        quote! {
+            /// Forward dynamics `q̈ = M(q)⁻¹ (τ − h(q, q̇))` (ABA). Not finite where `M` is
+            /// singular; the [`Dynamics`](#rt::Dynamics) implementation checks that.
+            #[must_use]
+            pub fn forward_dynamics(
+                q: &#rt::nalgebra::SVector<f64, #n>,
+                qd: &#rt::nalgebra::SVector<f64, #n>,
+                tau: &#rt::nalgebra::SVector<f64, #n>,
+            ) -> #rt::nalgebra::SVector<f64, #n> {
+                Self::forward_dynamics_with_pivots(q, qd, tau).0
+            }
+        }
+    } else {
+        quote!()
+    };
+    let fd_impl = if has(OptionalKernel::ForwardDynamics) {
+        quote! {
+            #rt::dynamics::check_input("q", q, #n)?;
+            #rt::dynamics::check_input("qd", qd, #n)?;
+            #rt::dynamics::check_input("tau", tau, #n)?;
+            #rt::dynamics::check_output("qdd", qdd, #n)?;
+            let (a, pivots) = Self::forward_dynamics_with_pivots(
+                &#rt::nalgebra::SVector::from_column_slice(q),
+                &#rt::nalgebra::SVector::from_column_slice(qd),
+                &#rt::nalgebra::SVector::from_column_slice(tau),
+            );
+            if let Some(i) = #rt::dynamics::singular_pivot(pivots.as_slice()) {
+                qdd.iter_mut().for_each(|x| *x = 0.0);
+                return Err(#rt::DynamicsError::SingularInertia { joint: Self::JOINT_NAMES[i].to_string() });
+            }
+            qdd.copy_from_slice(a.as_slice());
+            Ok(())
+        }
+    } else {
+        quote! {
+            let _ = (q, qd, tau, qdd);
+            Err(#rt::DynamicsError::KernelNotGenerated { robot: #type_str, kernel: "forward_dynamics" })
+        }
+    };
+    let c_impl = if has(OptionalKernel::Coriolis) {
+        quote! {
+            #rt::dynamics::check_input("q", q, #n)?;
+            #rt::dynamics::check_input("qd", qd, #n)?;
+            #rt::dynamics::check_output("C", c, #nn)?;
+            let out = Self::coriolis_matrix(
+                &#rt::nalgebra::SVector::from_column_slice(q),
+                &#rt::nalgebra::SVector::from_column_slice(qd),
+            );
+            c.copy_from_slice(out.as_slice());
+            Ok(())
+        }
+    } else {
+        quote! {
+            let _ = (q, qd, c);
+            Err(#rt::DynamicsError::KernelNotGenerated { robot: #type_str, kernel: "coriolis_matrix" })
+        }
+    };
+    let link_arms = links.iter().map(|l| {
+        let f = format_ident!("{}", link_fn_name(l));
+        quote!(#l => Some(Self::#f(q)),)
+    });
+    let doc = format!(
+        " Generated dynamics of robot `{}` ({} coordinates: {}), from `{}`.\n\n \
+         Associated functions take and return fixed-size nalgebra types; the \
+         [`Dynamics`]({rt_s}::Dynamics) implementation takes slices (layout as in the runtime's `algo` module).",
+        model.name,
+        model.nv(),
+        names.join(", "),
+        robot.file,
+        rt_s = robot.runtime_crate
+    );
+    quote! {
+        #[doc = #doc]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+        pub struct #ty;
+
+        impl #ty {
+            /// Number of coordinates.
+            pub const NV: usize = #n;
+            /// Joint names, coordinate order.
+            pub const JOINT_NAMES: [&'static str; #n] = [#(#names),*];
+            /// Joint limits, coordinate order.
+            pub const JOINT_LIMITS: [#rt::JointLimits; #n] = [#(#limits),*];
+            /// Links with generated kinematics kernels.
+            pub const LINKS: [&'static str; #n_links] = [#(#links),*];
+            /// Arithmetic operations per generated kernel.
+            pub const OPERATION_COUNTS: [(&'static str, usize); #n_kernels] = [#(#counts),*];
+
+            #(#fns)*
+
+            #forward
+
+            /// Placement and `WORLD` Jacobian of a link with generated kinematics, by name
+            /// (`None` for other links). Convert with `algo::jacobian_from_world`.
+            #[must_use]
+            pub fn link_kinematics(
+                link: &str,
+                q: &#rt::nalgebra::SVector<f64, #n>,
+            ) -> Option<(#rt::spatial::Transform<f64>, #rt::nalgebra::SMatrix<f64, 6, #n>)> {
+                let _ = q;
+                match link {
+                    #(#link_arms)*
+                    _ => None,
+                }
+            }
+        }
+
+        impl #rt::Dynamics for #ty {
+            fn nv(&self) -> usize {
+                #n
+            }
+            fn joint_name(&self, i: usize) -> &str {
+                Self::JOINT_NAMES[i]
+            }
+            fn joint_limits(&self, i: usize) -> #rt::JointLimits {
+                Self::JOINT_LIMITS[i]
+            }
+            fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #rt::dynamics::check_input("q", q, #n)?;
+                #rt::dynamics::check_output("M", m, #nn)?;
+                let out = Self::mass_matrix(&#rt::nalgebra::SVector::from_column_slice(q));
+                m.copy_from_slice(out.as_slice());
+                Ok(())
+            }
+            fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], h: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #rt::dynamics::check_input("q", q, #n)?;
+                #rt::dynamics::check_input("qd", qd, #n)?;
+                #rt::dynamics::check_output("h", h, #n)?;
+                let out = Self::nonlinear_effects(
+                    &#rt::nalgebra::SVector::from_column_slice(q),
+                    &#rt::nalgebra::SVector::from_column_slice(qd),
+                );
+                h.copy_from_slice(out.as_slice());
+                Ok(())
+            }
+            fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #rt::dynamics::check_input("q", q, #n)?;
+                #rt::dynamics::check_output("g", g, #n)?;
+                let out = Self::gravity_torque(&#rt::nalgebra::SVector::from_column_slice(q));
+                g.copy_from_slice(out.as_slice());
+                Ok(())
+            }
+            fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #rt::dynamics::check_input("q", q, #n)?;
+                #rt::dynamics::check_input("qd", qd, #n)?;
+                #rt::dynamics::check_input("qdd", qdd, #n)?;
+                #rt::dynamics::check_output("tau", tau, #n)?;
+                let out = Self::inverse_dynamics(
+                    &#rt::nalgebra::SVector::from_column_slice(q),
+                    &#rt::nalgebra::SVector::from_column_slice(qd),
+                    &#rt::nalgebra::SVector::from_column_slice(qdd),
+                );
+                tau.copy_from_slice(out.as_slice());
+                Ok(())
+            }
+            fn forward_dynamics(&mut self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #fd_impl
+            }
+            fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #c_impl
+            }
+        }
+    }
+}

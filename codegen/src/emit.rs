@@ -1,0 +1,252 @@
+//! Emission: kernels → straight-line Rust (`quote` tokens, formatted by `prettyplease`).
+//!
+//! Each live node becomes one single-assignment `let` (rustc compiles these fast and keeps
+//! values in registers); constants are inlined as literals; a `sin`/`cos` pair of the same
+//! argument becomes one `sin_cos()` call; outputs fill fixed-size nalgebra types. The
+//! emitted code depends only on the runtime crate (and nalgebra through it).
+
+use crate::graph::{Binary, Node, NodeId, Unary};
+use crate::kernels::{Kernel, PartShape};
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::HashMap;
+
+/// Kernels with at most this many operations get `#[inline]`.
+const INLINE_LIMIT: usize = 64;
+
+/// An unsuffixed integer literal (`7`, not `7usize`).
+pub fn lit_usize(n: usize) -> Literal {
+    Literal::usize_unsuffixed(n)
+}
+
+fn ident(id: NodeId) -> proc_macro2::Ident {
+    format_ident!("x{}", id)
+}
+
+fn literal(x: f64) -> TokenStream {
+    if x.is_nan() {
+        quote!(f64::NAN)
+    } else if x.is_infinite() {
+        if x > 0.0 {
+            quote!(f64::INFINITY)
+        } else {
+            quote!(f64::NEG_INFINITY)
+        }
+    } else {
+        let l = Literal::f64_suffixed(x.abs());
+        if x < 0.0 {
+            quote!((-#l))
+        } else {
+            quote!(#l)
+        }
+    }
+}
+
+/// The body of a kernel: `let` bindings for every live node.
+fn body(k: &Kernel) -> (TokenStream, Vec<TokenStream>) {
+    let g = &k.graph;
+    let live = g.live(&k.outputs);
+    // input node -> (argument, index)
+    let mut input_at: HashMap<NodeId, (usize, usize)> = HashMap::new();
+    let mut next = 0usize;
+    for (a, (_, n)) in k.args.iter().enumerate() {
+        for i in 0..*n {
+            input_at.insert(g.inputs()[next].1, (a, i));
+            next += 1;
+        }
+    }
+    // sin/cos of the same argument, both live: emit one sin_cos.
+    let mut sin_of: HashMap<NodeId, NodeId> = HashMap::new();
+    let mut cos_of: HashMap<NodeId, NodeId> = HashMap::new();
+    for (id, n) in g.nodes().iter().enumerate() {
+        if !live[id] {
+            continue;
+        }
+        match *n {
+            Node::Unary(Unary::Sin, a) => {
+                sin_of.insert(a, id as NodeId);
+            }
+            Node::Unary(Unary::Cos, a) => {
+                cos_of.insert(a, id as NodeId);
+            }
+            _ => {}
+        }
+    }
+    let operand = |id: NodeId| -> TokenStream {
+        match g.node(id) {
+            Node::Const(b) => literal(f64::from_bits(b)),
+            _ => {
+                let i = ident(id);
+                quote!(#i)
+            }
+        }
+    };
+    let receiver = |id: NodeId| -> TokenStream {
+        match g.node(id) {
+            Node::Const(b) => {
+                let l = literal(f64::from_bits(b));
+                quote!((#l))
+            }
+            _ => operand(id),
+        }
+    };
+    let mut lets = TokenStream::new();
+    let mut paired: Vec<bool> = vec![false; g.nodes().len()];
+    for (id, n) in g.nodes().iter().enumerate() {
+        let id = id as NodeId;
+        if !live[id as usize] {
+            continue;
+        }
+        let x = ident(id);
+        let stmt = match *n {
+            Node::Const(_) => continue,
+            Node::Input(_) => {
+                let (a, i) = input_at[&id];
+                let arg = format_ident!("{}", k.args[a].0);
+                let i = lit_usize(i);
+                quote!(let #x = #arg[#i];)
+            }
+            Node::Unary(Unary::Sin | Unary::Cos, a)
+                if sin_of.contains_key(&a) && cos_of.contains_key(&a) =>
+            {
+                if paired[id as usize] {
+                    continue;
+                }
+                let (sn, cn) = (sin_of[&a], cos_of[&a]);
+                paired[sn as usize] = true;
+                paired[cn as usize] = true;
+                let (sx, cx, r) = (ident(sn), ident(cn), receiver(a));
+                quote!(let (#sx, #cx) = #r.sin_cos();)
+            }
+            Node::Unary(op, a) => {
+                let r = receiver(a);
+                let e = match op {
+                    Unary::Neg => {
+                        let o = operand(a);
+                        quote!(-#o)
+                    }
+                    Unary::Sin => quote!(#r.sin()),
+                    Unary::Cos => quote!(#r.cos()),
+                    Unary::Sqrt => quote!(#r.sqrt()),
+                    Unary::Exp => quote!(#r.exp()),
+                    Unary::Ln => quote!(#r.ln()),
+                    Unary::Abs => quote!(#r.abs()),
+                    Unary::Tan => quote!(#r.tan()),
+                };
+                quote!(let #x = #e;)
+            }
+            Node::Binary(op, a, b) => {
+                let (oa, ob) = (operand(a), operand(b));
+                let e = match op {
+                    Binary::Add => quote!(#oa + #ob),
+                    Binary::Sub => quote!(#oa - #ob),
+                    Binary::Mul => quote!(#oa * #ob),
+                    Binary::Div => quote!(#oa / #ob),
+                    Binary::Pow => {
+                        let r = receiver(a);
+                        quote!(#r.powf(#ob))
+                    }
+                    Binary::Atan2 => {
+                        let r = receiver(a);
+                        quote!(#r.atan2(#ob))
+                    }
+                };
+                quote!(let #x = #e;)
+            }
+        };
+        lets.extend(stmt);
+    }
+    let outs = k.outputs.iter().map(|o| operand(o.node())).collect();
+    (lets, outs)
+}
+
+/// The Rust type of a returned part.
+pub fn part_type(shape: &PartShape, rt: &TokenStream) -> TokenStream {
+    let u = |n: usize| lit_usize(n);
+    match *shape {
+        PartShape::Vector(n) => {
+            let n = u(n);
+            quote!(#rt::nalgebra::SVector<f64, #n>)
+        }
+        PartShape::Matrix(r, c) => {
+            let (r, c) = (u(r), u(c));
+            quote!(#rt::nalgebra::SMatrix<f64, #r, #c>)
+        }
+        PartShape::Transform => quote!(#rt::spatial::Transform<f64>),
+    }
+}
+
+fn part_value(shape: &PartShape, vals: &[TokenStream], rt: &TokenStream) -> TokenStream {
+    match *shape {
+        PartShape::Vector(n) => {
+            let n = lit_usize(n);
+            quote!(#rt::nalgebra::SVector::<f64, #n>::from_column_slice(&[#(#vals),*]))
+        }
+        PartShape::Matrix(r, c) => {
+            let (r, c) = (lit_usize(r), lit_usize(c));
+            quote!(#rt::nalgebra::SMatrix::<f64, #r, #c>::from_column_slice(&[#(#vals),*]))
+        }
+        PartShape::Transform => {
+            let (r0, r1, r2, t) = (&vals[0..3], &vals[3..6], &vals[6..9], &vals[9..12]);
+            quote!(#rt::spatial::Transform {
+                rot: #rt::spatial::Mat3([[#(#r0),*], [#(#r1),*], [#(#r2),*]]),
+                trans: #rt::spatial::Vec3([#(#t),*]),
+            })
+        }
+    }
+}
+
+/// One kernel as an associated function. `doc_suffix` is appended to its doc comment.
+pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream {
+    let (lets, outs) = body(k);
+    let name = format_ident!("{}", k.name);
+    let args = k.args.iter().map(|(a, n)| {
+        let a = format_ident!("{}", a);
+        let n = lit_usize(*n);
+        quote!(#a: &#rt::nalgebra::SVector<f64, #n>)
+    });
+    let mut at = 0;
+    let mut types = Vec::new();
+    let mut values = Vec::new();
+    for (_, shape) in &k.parts {
+        types.push(part_type(shape, rt));
+        values.push(part_value(shape, &outs[at..at + shape.len()], rt));
+        at += shape.len();
+    }
+    let (ret, value) = if types.len() == 1 {
+        (types.remove(0), values.remove(0))
+    } else {
+        (quote!((#(#types),*)), quote!((#(#values),*)))
+    };
+    let ops = k.operation_count();
+    let doc = format!(" {}\n\n {doc_suffix} {ops} arithmetic operations.", k.doc);
+    let inline = if ops <= INLINE_LIMIT {
+        quote!(#[inline])
+    } else {
+        quote!()
+    };
+    quote! {
+        #[doc = #doc]
+        #inline
+        #[must_use]
+        pub fn #name(#(#args),*) -> #ret {
+            #lets
+            #value
+        }
+    }
+}
+
+/// Format tokens as a Rust file with a leading comment.
+pub fn format_file(header: &str, tokens: TokenStream) -> Result<String, String> {
+    let file: syn::File =
+        syn::parse2(tokens).map_err(|e| format!("emitted code does not parse: {e}"))?;
+    let mut out = String::new();
+    for line in header.lines() {
+        out.push_str("// ");
+        out.push_str(line);
+        out.push('\n');
+    }
+    out.push('\n');
+    out.push_str(&prettyplease::unparse(&file));
+    Ok(out)
+}

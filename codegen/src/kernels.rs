@@ -1,0 +1,239 @@
+//! Kernels: the runtime's generic algorithms run once on the symbolic scalar.
+//!
+//! Each kernel is built in its own [`Graph`] scope by calling the very function the
+//! generic path calls (`gendyn_runtime::algo::*`) with `S = Sym`; there is no second
+//! implementation. The result is a graph plus the output handles, in the layout the
+//! emitted function returns.
+
+use crate::graph::{Graph, Sym};
+use gendyn_runtime::algo::{self, Work};
+use gendyn_runtime::Model;
+
+/// The shape of one returned value of a kernel.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PartShape {
+    /// `SVector<f64, n>`.
+    Vector(usize),
+    /// `SMatrix<f64, r, c>` (outputs column-major).
+    Matrix(usize, usize),
+    /// A `Transform<f64>` (outputs: rotation row-major, then translation).
+    Transform,
+}
+
+impl PartShape {
+    /// Number of scalars.
+    pub fn len(&self) -> usize {
+        match *self {
+            PartShape::Vector(n) => n,
+            PartShape::Matrix(r, c) => r * c,
+            PartShape::Transform => 12,
+        }
+    }
+    /// Whether it holds no scalars.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A kernel ready for emission.
+#[derive(Debug)]
+pub struct Kernel {
+    /// Function name.
+    pub name: String,
+    /// What it computes (first doc line).
+    pub doc: String,
+    /// Arguments: name and length; graph inputs are created in this order.
+    pub args: Vec<(String, usize)>,
+    /// Returned parts (one part: returned directly; several: a tuple).
+    pub parts: Vec<(String, PartShape)>,
+    /// The expression graph.
+    pub graph: Graph,
+    /// Output handles, parts concatenated.
+    pub outputs: Vec<Sym>,
+}
+
+impl Kernel {
+    /// Arithmetic operations after simplification and dead-node elimination.
+    pub fn operation_count(&self) -> usize {
+        self.graph.operation_count(&self.outputs)
+    }
+    /// Evaluate with the interpreter (for tests and the generic comparison).
+    pub fn evaluate(&self, inputs: &[f64]) -> Vec<f64> {
+        self.graph.evaluate(inputs, &self.outputs)
+    }
+}
+
+fn inputs(name: &str, n: usize) -> Vec<Sym> {
+    (0..n)
+        .map(|i| Graph::input(format!("{name}[{i}]")))
+        .collect()
+}
+
+fn build(
+    name: &str,
+    doc: String,
+    args: &[(&str, usize)],
+    parts: Vec<(String, PartShape)>,
+    f: impl FnOnce(&[Vec<Sym>]) -> Vec<Sym>,
+) -> Kernel {
+    let (graph, outputs) = Graph::scope(|| {
+        let ins: Vec<Vec<Sym>> = args.iter().map(|(a, n)| inputs(a, *n)).collect();
+        f(&ins)
+    });
+    debug_assert_eq!(
+        outputs.len(),
+        parts.iter().map(|p| p.1.len()).sum::<usize>()
+    );
+    Kernel {
+        name: name.to_string(),
+        doc,
+        args: args.iter().map(|(a, n)| (a.to_string(), *n)).collect(),
+        parts,
+        graph,
+        outputs,
+    }
+}
+
+const SYMBOLIC: &str = "symbolic run of a generic algorithm failed";
+
+/// `M(q)` (CRBA).
+pub fn mass_matrix(model: &Model) -> Kernel {
+    let n = model.nv();
+    build(
+        "mass_matrix",
+        "Joint-space inertia matrix `M(q)` (CRBA), symmetric.".into(),
+        &[("q", n)],
+        vec![("M".into(), PartShape::Matrix(n, n))],
+        |x| {
+            let mut w = Work::new(model);
+            let mut m = vec![Sym::from_f64_zero(); n * n];
+            algo::crba(model, &mut w, &x[0], &mut m).expect(SYMBOLIC);
+            m
+        },
+    )
+}
+
+/// `h(q, q̇) = C q̇ + g`.
+pub fn nonlinear_effects(model: &Model) -> Kernel {
+    let n = model.nv();
+    build(
+        "nonlinear_effects",
+        "Nonlinear effects `h(q, q̇) = C(q, q̇) q̇ + g(q)` (RNEA with `q̈ = 0`).".into(),
+        &[("q", n), ("qd", n)],
+        vec![("h".into(), PartShape::Vector(n))],
+        |x| {
+            let mut w = Work::new(model);
+            let mut h = vec![Sym::from_f64_zero(); n];
+            algo::nonlinear_effects(model, &mut w, &x[0], &x[1], &mut h).expect(SYMBOLIC);
+            h
+        },
+    )
+}
+
+/// `g(q)`.
+pub fn gravity_torque(model: &Model) -> Kernel {
+    let n = model.nv();
+    build(
+        "gravity_torque",
+        "Generalized gravity `g(q)`.".into(),
+        &[("q", n)],
+        vec![("g".into(), PartShape::Vector(n))],
+        |x| {
+            let mut w = Work::new(model);
+            let mut g = vec![Sym::from_f64_zero(); n];
+            algo::gravity_torque(model, &mut w, &x[0], &mut g).expect(SYMBOLIC);
+            g
+        },
+    )
+}
+
+/// `τ = RNEA(q, q̇, q̈)`.
+pub fn inverse_dynamics(model: &Model) -> Kernel {
+    let n = model.nv();
+    build(
+        "inverse_dynamics",
+        "Inverse dynamics `τ = M(q) q̈ + h(q, q̇)` (RNEA).".into(),
+        &[("q", n), ("qd", n), ("qdd", n)],
+        vec![("tau".into(), PartShape::Vector(n))],
+        |x| {
+            let mut w = Work::new(model);
+            let mut t = vec![Sym::from_f64_zero(); n];
+            algo::rnea(model, &mut w, &x[0], &x[1], &x[2], &mut t).expect(SYMBOLIC);
+            t
+        },
+    )
+}
+
+/// `q̈ = ABA(q, q̇, τ)` together with the articulated pivots `Dᵢ` (for the singularity
+/// check).
+pub fn forward_dynamics(model: &Model) -> Kernel {
+    let n = model.nv();
+    build("forward_dynamics_with_pivots",
+        "Forward dynamics `q̈ = M(q)⁻¹ (τ − h(q, q̇))` (ABA), and the articulated pivots `Dᵢ` (a zero pivot means `M` is singular).".into(),
+        &[("q", n), ("qd", n), ("tau", n)],
+        vec![("qdd".into(), PartShape::Vector(n)), ("pivots".into(), PartShape::Vector(n))], |x| {
+            let mut w = Work::new(model);
+            let mut a = vec![Sym::from_f64_zero(); n];
+            algo::aba(model, &mut w, &x[0], &x[1], &x[2], &mut a).expect(SYMBOLIC);
+            a.extend_from_slice(w.aba_pivots());
+            a
+        })
+}
+
+/// The Christoffel-form Coriolis matrix `C(q, q̇)`.
+pub fn coriolis_matrix(model: &Model) -> Kernel {
+    let n = model.nv();
+    build(
+        "coriolis_matrix",
+        "Christoffel-form Coriolis matrix `C(q, q̇)` (`C q̇ = h − g`, `Ṁ − 2C` skew).".into(),
+        &[("q", n), ("qd", n)],
+        vec![("C".into(), PartShape::Matrix(n, n))],
+        |x| {
+            let mut w = Work::new(model);
+            let mut c = vec![Sym::from_f64_zero(); n * n];
+            algo::coriolis_matrix(model, &mut w, &x[0], &x[1], &mut c).expect(SYMBOLIC);
+            c
+        },
+    )
+}
+
+/// Path coefficients of DESIGN.md §5.4 at `(γ, γ′, γ″)`: `a = M γ′`,
+/// `b = M γ″ + C(γ, γ′) γ′`, `c = g(γ)`.
+pub fn path_coefficients(model: &Model) -> Kernel {
+    let n = model.nv();
+    build("path_coefficients",
+        "Path-dynamics coefficients at `(γ, γ′, γ″)`: `a = M γ′`, `b = M γ″ + C(γ, γ′) γ′`, `c = g(γ)`, so that `τ = a s̈ + b ṡ² + c`.".into(),
+        &[("path", n), ("path_d", n), ("path_dd", n)],
+        vec![("a".into(), PartShape::Vector(n)), ("b".into(), PartShape::Vector(n)), ("c".into(), PartShape::Vector(n))], |x| {
+            let mut w = Work::new(model);
+            let zero = vec![Sym::from_f64_zero(); n];
+            let (mut a, mut b, mut c) = (zero.clone(), zero.clone(), zero.clone());
+            algo::rnea_with_gravity(model, &mut w, &x[0], &zero, &x[1], [0.0; 3], &mut a).expect(SYMBOLIC);
+            algo::rnea_with_gravity(model, &mut w, &x[0], &x[1], &x[2], [0.0; 3], &mut b).expect(SYMBOLIC);
+            algo::gravity_torque(model, &mut w, &x[0], &mut c).expect(SYMBOLIC);
+            a.extend(b);
+            a.extend(c);
+            a
+        })
+}
+
+/// Placement and WORLD Jacobian of a link frame (the runtime converts it to other frames
+/// and to points on the link).
+pub fn link_kinematics(model: &Model, frame: usize, fn_name: &str) -> Kernel {
+    let n = model.nv();
+    let link = &model.frames()[frame].name;
+    build(fn_name,
+        format!("Placement of link `{link}` in the root frame and its 6×{n} Jacobian in `WORLD` (rows `[v; ω]`)."),
+        &[("q", n)],
+        vec![("placement".into(), PartShape::Transform), ("jacobian_world".into(), PartShape::Matrix(6, n))], |x| {
+            let mut w = Work::new(model);
+            algo::forward_kinematics(model, &mut w, &x[0]).expect(SYMBOLIC);
+            let p = algo::frame_placement(model, &w, frame).expect(SYMBOLIC);
+            let mut j = vec![Sym::from_f64_zero(); 6 * n];
+            algo::frame_jacobian(model, &w, frame, [0.0; 3], algo::JacobianFrame::World, &mut j).expect(SYMBOLIC);
+            let mut out: Vec<Sym> = p.rot.0.iter().flatten().copied().collect();
+            out.extend(p.trans.0);
+            out.extend(j);
+            out
+        })
+}

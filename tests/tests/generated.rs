@@ -1,0 +1,286 @@
+//! Generated kernels (robots/build.rs → gendyn-codegen) against the Pinocchio reference
+//! JSON and against the generic path, for every shipped robot; operation counts against
+//! CasADi's; deterministic generation.
+
+use gendyn_codegen::Robot;
+use gendyn_runtime::algo::{jacobian_from_world, JacobianFrame};
+use gendyn_runtime::{Dynamics, ModelDynamics};
+use gendyn_tests::{deviation, joint_permutation, load_reference, to_ours, TestRng};
+
+const TOL: f64 = 1e-10;
+
+fn assert_close(what: &str, ours: &[f64], theirs: &[f64]) {
+    let d = deviation(ours, theirs);
+    assert!(
+        d <= TOL,
+        "{what}: deviates by {d:.3e}\n ours {ours:?}\n ref  {theirs:?}"
+    );
+}
+
+#[test]
+fn generated_kernels_match_the_reference_json() {
+    for robot in gendyn_robots::ALL {
+        let model = robot.model().unwrap();
+        let reference = load_reference(robot.name);
+        let perm = joint_permutation(&model, &reference);
+        let n = model.nv();
+        let mut gen = (robot.generated)();
+        let (mut m, mut v, mut kin) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; 12 + 6 * n]);
+        let mut jac = vec![0.0; 6 * n];
+        for (k, s) in reference.states.iter().enumerate() {
+            let at = |what: &str| format!("{} state {k}: generated {what}", robot.name);
+            let (q, qd, qdd, tau_in) = (
+                to_ours(&perm, &s.q),
+                to_ours(&perm, &s.qd),
+                to_ours(&perm, &s.qdd),
+                to_ours(&perm, &s.tau_in),
+            );
+            gen.mass_matrix(&q, &mut m).unwrap();
+            let mut m_ref = vec![0.0; n * n];
+            for (a, row) in s.m.iter().enumerate() {
+                for (b, x) in row.iter().enumerate() {
+                    m_ref[perm[a] + n * perm[b]] = *x;
+                }
+            }
+            assert_close(&at("M"), &m, &m_ref);
+            gen.nonlinear_effects(&q, &qd, &mut v).unwrap();
+            assert_close(&at("h"), &v, &to_ours(&perm, &s.h));
+            gen.gravity_torque(&q, &mut v).unwrap();
+            assert_close(&at("g"), &v, &to_ours(&perm, &s.g));
+            gen.inverse_dynamics(&q, &qd, &qdd, &mut v).unwrap();
+            assert_close(&at("rnea"), &v, &to_ours(&perm, &s.tau));
+            gen.forward_dynamics(&q, &qd, &tau_in, &mut v).unwrap();
+            assert_close(&at("aba"), &v, &to_ours(&perm, &s.aba));
+            for link in robot.generated_links {
+                assert!((robot.link_kinematics)(link, &q, &mut kin));
+                let r = &s.placements[*link];
+                let theirs: Vec<f64> = r
+                    .rotation
+                    .iter()
+                    .flatten()
+                    .chain(r.translation.iter())
+                    .copied()
+                    .collect();
+                assert_close(&at(&format!("placement of {link}")), &kin[..12], &theirs);
+                let placement = gendyn_runtime::spatial::Transform {
+                    rot: gendyn_runtime::spatial::Mat3([
+                        [kin[0], kin[1], kin[2]],
+                        [kin[3], kin[4], kin[5]],
+                        [kin[6], kin[7], kin[8]],
+                    ]),
+                    trans: gendyn_runtime::spatial::Vec3([kin[9], kin[10], kin[11]]),
+                };
+                for frame in [
+                    JacobianFrame::Local,
+                    JacobianFrame::World,
+                    JacobianFrame::LocalWorldAligned,
+                ] {
+                    jacobian_from_world(&placement, [0.0; 3], frame, &kin[12..], &mut jac).unwrap();
+                    let mut j_ref = vec![0.0; 6 * n];
+                    for (row, vals) in s.jacobians[*link][frame.name()].iter().enumerate() {
+                        for (c, x) in vals.iter().enumerate() {
+                            j_ref[row + 6 * perm[c]] = *x;
+                        }
+                    }
+                    assert_close(
+                        &at(&format!("{} Jacobian of {link}", frame.name())),
+                        &jac,
+                        &j_ref,
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn generated_kernels_match_the_generic_path() {
+    let mut rng = TestRng::new(11);
+    for robot in gendyn_robots::ALL {
+        let model = robot.model().unwrap();
+        let n = model.nv();
+        let mut gen = (robot.generated)();
+        let mut generic = ModelDynamics::new(model.clone());
+        let mut worst = 0.0f64;
+        for _ in 0..50 {
+            let (q, qd, qdd) = (rng.vector(n, 3.0), rng.vector(n, 2.0), rng.vector(n, 4.0));
+            let (mut a, mut b) = (vec![0.0; n * n], vec![0.0; n * n]);
+            let mut check = |what: &str, x: &[f64], y: &[f64]| {
+                worst = worst.max(deviation(x, y));
+                assert_close(&format!("{}: {what}", robot.name), x, y);
+            };
+            gen.mass_matrix(&q, &mut a).unwrap();
+            generic.mass_matrix(&q, &mut b).unwrap();
+            check("M", &a, &b);
+            let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
+            gen.nonlinear_effects(&q, &qd, &mut x).unwrap();
+            generic.nonlinear_effects(&q, &qd, &mut y).unwrap();
+            check("h", &x, &y);
+            gen.gravity_torque(&q, &mut x).unwrap();
+            generic.gravity_torque(&q, &mut y).unwrap();
+            check("g", &x, &y);
+            gen.inverse_dynamics(&q, &qd, &qdd, &mut x).unwrap();
+            generic.inverse_dynamics(&q, &qd, &qdd, &mut y).unwrap();
+            check("rnea", &x, &y);
+            gen.forward_dynamics(&q, &qd, &qdd, &mut x).unwrap();
+            generic.forward_dynamics(&q, &qd, &qdd, &mut y).unwrap();
+            check("aba", &x, &y);
+            if gen.coriolis_matrix(&q, &qd, &mut a).is_ok() {
+                generic.coriolis_matrix(&q, &qd, &mut b).unwrap();
+                check("C", &a, &b);
+            }
+            // The link kernels against the generic kinematics.
+            let mut kin = vec![0.0; 12 + 6 * n];
+            for link in robot.generated_links {
+                assert!((robot.link_kinematics)(link, &q, &mut kin));
+                let p = generic.link_placement(&q, link).unwrap();
+                let ours: Vec<f64> = p
+                    .rot
+                    .0
+                    .iter()
+                    .flatten()
+                    .chain(p.trans.0.iter())
+                    .copied()
+                    .collect();
+                check("placement", &kin[..12], &ours);
+                let mut j = vec![0.0; 6 * n];
+                generic
+                    .link_jacobian(&q, link, [0.0; 3], JacobianFrame::World, &mut j)
+                    .unwrap();
+                check("world jacobian", &kin[12..], &j);
+            }
+        }
+        // Typically 0: the generated code performs the generic path's floating-point
+        // operations in the same order, minus the ones folded away (x·0, x·1, x + 0).
+        println!(
+            "{}: generated vs generic, worst deviation {worst:.1e}",
+            robot.name
+        );
+    }
+}
+
+#[test]
+fn path_coefficients_are_m_gamma_prime_and_friends() {
+    use gendyn_robots::Panda;
+    use gendyn_runtime::nalgebra::{SMatrix, SVector};
+    let model = gendyn_robots::PANDA.model().unwrap();
+    let mut generic = ModelDynamics::new(model);
+    let mut rng = TestRng::new(12);
+    for _ in 0..20 {
+        let g0 = SVector::<f64, 7>::from_column_slice(&rng.vector(7, 2.0));
+        let g1 = SVector::<f64, 7>::from_column_slice(&rng.vector(7, 1.0));
+        let g2 = SVector::<f64, 7>::from_column_slice(&rng.vector(7, 1.0));
+        let (a, b, c) = Panda::path_coefficients(&g0, &g1, &g2);
+        let m = SMatrix::<f64, 7, 7>::from_column_slice(
+            generic.mass_matrix_owned(g0.as_slice()).unwrap().as_slice(),
+        );
+        let mut cm = [0.0; 49];
+        generic
+            .coriolis_matrix(g0.as_slice(), g1.as_slice(), &mut cm)
+            .unwrap();
+        let cm = SMatrix::<f64, 7, 7>::from_column_slice(&cm);
+        let mut g = [0.0; 7];
+        generic.gravity_torque(g0.as_slice(), &mut g).unwrap();
+        assert_close("a = M γ′", a.as_slice(), (m * g1).as_slice());
+        assert_close(
+            "b = M γ″ + C(γ, γ′) γ′",
+            b.as_slice(),
+            (m * g2 + cm * g1).as_slice(),
+        );
+        assert_close("c = g(γ)", c.as_slice(), &g);
+    }
+}
+
+#[test]
+fn panda_operation_counts_beat_casadi() {
+    // CasADi SX of Pinocchio's algorithms on the same Panda structure (../shared/peers):
+    // M 1085, h 1195 arithmetic operations.
+    let count = |k: &str| {
+        gendyn_robots::Panda::OPERATION_COUNTS
+            .iter()
+            .find(|(n, _)| *n == k)
+            .unwrap()
+            .1
+    };
+    let (m, h) = (count("mass_matrix"), count("nonlinear_effects"));
+    println!("Panda generated: M {m} ops (CasADi 1085), h {h} ops (CasADi 1195)");
+    for (k, c) in gendyn_robots::Panda::OPERATION_COUNTS {
+        println!("  {k:<32} {c:>6}");
+    }
+    assert!(m <= 1085, "M takes {m} ops");
+    assert!(h <= 1195, "h takes {h} ops");
+}
+
+#[test]
+fn generation_is_deterministic() {
+    // The build script's output (another process) and two runs here are byte-identical.
+    let path = format!("{}/../robots/urdf/panda.urdf", env!("CARGO_MANIFEST_DIR"));
+    let gen = || {
+        Robot::from_urdf(&path)
+            .unwrap()
+            .name("Panda")
+            .links(["panda_hand", "panda_link8"])
+            .all_kernels()
+            .generate()
+            .unwrap()
+            .source
+    };
+    let (a, b) = (gen(), gen());
+    assert_eq!(a, b);
+    assert_eq!(a, gendyn_robots::PANDA.generated_source);
+}
+
+#[test]
+fn interpreter_evaluates_the_same_graphs() {
+    let model = gendyn_robots::UR5.model().unwrap();
+    let n = model.nv();
+    let k = gendyn_codegen::kernels::inverse_dynamics(&model);
+    let mut generic = ModelDynamics::new(model);
+    let mut rng = TestRng::new(13);
+    for _ in 0..10 {
+        let x = rng.vector(3 * n, 2.0);
+        let ours = k.evaluate(&x);
+        let t = generic
+            .inverse_dynamics_owned(&x[..n], &x[n..2 * n], &x[2 * n..])
+            .unwrap();
+        assert_close("interpreted RNEA", &ours, t.as_slice());
+    }
+}
+
+#[test]
+fn unknown_link_suggests_the_closest() {
+    let path = format!("{}/../robots/urdf/panda.urdf", env!("CARGO_MANIFEST_DIR"));
+    let e = Robot::from_urdf(&path)
+        .unwrap()
+        .links(["pand_hand"])
+        .generate()
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "panda.urdf: unknown link `pand_hand`; did you mean `panda_hand`?"
+    );
+    let e = Robot::from_urdf(&path)
+        .unwrap()
+        .name("not a type")
+        .generate()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a valid Rust type name"), "{e}");
+}
+
+#[test]
+fn kernels_not_generated_are_errors_not_panics() {
+    let mut ur5 = gendyn_robots::Ur5;
+    let mut c = [0.0; 36];
+    let e = ur5
+        .coriolis_matrix(&[0.0; 6], &[0.0; 6], &mut c)
+        .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("without the `coriolis_matrix` kernel"),
+        "{e}"
+    );
+    let e = ur5.mass_matrix(&[0.0; 5], &mut c).unwrap_err();
+    assert!(e.to_string().contains("length 5, expected 6"), "{e}");
+}
