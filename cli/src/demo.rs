@@ -114,11 +114,55 @@ pub fn run(duration: f64) -> Result<(), String> {
         median_ns(&mut t_nle),
         median_ns(&mut t_aba)
     );
-    if worst_roundtrip > 1e-8 {
+    // The same kernels generated for the Panda at build time (gendyn-robots), same states.
+    let mut generated = gendyn_robots::Panda;
+    let (mut g_crba, mut g_rnea, mut g_aba) = (vec![], vec![], vec![]);
+    let mut worst_gen = 0.0f64;
+    for k in 0..steps {
+        let t = k as f64 / rate;
+        for i in 0..n {
+            let w = 2.0 * std::f64::consts::PI * (0.4 + 0.1 * i as f64);
+            q[i] = READY[i] + 0.3 * (w * t).sin();
+            qd[i] = 0.3 * w * (w * t).cos();
+            qdd[i] = -0.3 * w * w * (w * t).sin();
+        }
+        let t0 = Instant::now();
+        generated
+            .mass_matrix(&q, &mut m)
+            .map_err(|e| e.to_string())?;
+        let t1 = Instant::now();
+        generated
+            .inverse_dynamics(&q, &qd, &qdd, &mut tau)
+            .map_err(|e| e.to_string())?;
+        let t2 = Instant::now();
+        generated
+            .forward_dynamics(&q, &qd, &tau, &mut back)
+            .map_err(|e| e.to_string())?;
+        let t3 = Instant::now();
+        g_crba.push((t1 - t0).as_nanos() as f64);
+        g_rnea.push((t2 - t1).as_nanos() as f64);
+        g_aba.push((t3 - t2).as_nanos() as f64);
+        d.inverse_dynamics(&q, &qd, &qdd, &mut h)
+            .map_err(|e| e.to_string())?;
+        for i in 0..n {
+            worst_gen = worst_gen.max((tau[i] - h[i]).abs());
+        }
+    }
+    println!(
+        "median ns per call (generated)  M {:.0}   RNEA {:.0}   ABA {:.0}   (|τ_generated − τ_generic| ≤ {worst_gen:.1e})",
+        median_ns(&mut g_crba),
+        median_ns(&mut g_rnea),
+        median_ns(&mut g_aba)
+    );
+    println!("  (timed with Instant around single calls: includes ~20–40 ns of clock overhead; criterion: `cargo bench -p gendyn-benches`)");
+    if worst_roundtrip > 1e-8 || worst_gen > 1e-9 {
         return Err(format!(
             "consistency check failed: ABA∘RNEA deviates by {worst_roundtrip:.3e}"
         ));
     }
-    println!("\nnext: `gendyn inspect panda`, `gendyn eval panda --q 0,0,0,-1.5,0,1.5,0.7 --json`");
+    println!(
+        "\nnext: `gendyn inspect panda`, `gendyn eval panda --q 0,0,0,-1.5,0,1.5,0.7 --json`,"
+    );
+    println!("      `gendyn generate panda --links panda_hand -o panda.rs` to read the generated kernels");
     Ok(())
 }

@@ -114,3 +114,47 @@ fn bad_files_exit_non_zero_with_the_file_named() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn generate_writes_exactly_what_the_builder_writes() {
+    let dir = std::env::temp_dir().join(format!("gendyn-cli-gen-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("planar2.rs");
+    let urdf = urdf_path("planar2.urdf");
+    let (code, stdout, err) = gendyn(&[
+        "generate",
+        &urdf,
+        "--links",
+        "tip",
+        "--kernels",
+        "all",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.contains("mass_matrix") && stdout.contains("ops"),
+        "{stdout}"
+    );
+    let expected = gendyn_codegen::Robot::from_urdf(&urdf)
+        .unwrap()
+        .links(["tip"])
+        .all_kernels()
+        .generate()
+        .unwrap();
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), expected.source);
+    let (code, _, err) = gendyn(&[
+        "generate",
+        &urdf,
+        "--links",
+        "tpi",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("unknown link `tpi`; did you mean `tip`?"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
