@@ -3,28 +3,11 @@
 use gendyn_codegen::{OptionalKernel, Robot};
 use std::path::PathBuf;
 
+const ALL: &[OptionalKernel] = &OptionalKernel::ALL;
 /// (URDF file, type name, links with kinematics kernels, optional kernels)
 const ROBOTS: &[(&str, &str, &[&str], &[OptionalKernel])] = &[
-    (
-        "planar2.urdf",
-        "Planar2",
-        &["tip"],
-        &[
-            OptionalKernel::ForwardDynamics,
-            OptionalKernel::Coriolis,
-            OptionalKernel::PathCoefficients,
-        ],
-    ),
-    (
-        "panda.urdf",
-        "Panda",
-        &["panda_hand", "panda_link8"],
-        &[
-            OptionalKernel::ForwardDynamics,
-            OptionalKernel::Coriolis,
-            OptionalKernel::PathCoefficients,
-        ],
-    ),
+    ("planar2.urdf", "Planar2", &["tip"], ALL),
+    ("panda.urdf", "Panda", &["panda_hand", "panda_link8"], ALL),
     (
         "ur5.urdf",
         "Ur5",
@@ -43,16 +26,7 @@ const ROBOTS: &[(&str, &str, &[&str], &[OptionalKernel])] = &[
             OptionalKernel::PathCoefficients,
         ],
     ),
-    (
-        "testbot.urdf",
-        "Testbot",
-        &["tool", "aux_link"],
-        &[
-            OptionalKernel::ForwardDynamics,
-            OptionalKernel::Coriolis,
-            OptionalKernel::PathCoefficients,
-        ],
-    ),
+    ("testbot.urdf", "Testbot", &["tool", "aux_link"], ALL),
 ];
 
 fn main() {

@@ -41,6 +41,33 @@ pub struct State {
     pub placements: HashMap<String, Placement>,
     /// Jacobians by link name, then by reference frame name (6 × nv, row-major).
     pub jacobians: HashMap<String, HashMap<String, Vec<Vec<f64>>>>,
+    /// `J̇ q̇` (LOCAL_WORLD_ALIGNED, `q̈ = 0`) by link name.
+    pub jdot_qd: HashMap<String, Vec<f64>>,
+    /// `∂τ/∂q` at `(q, q̇, q̈)`, row-major.
+    pub dtau_dq: Vec<Vec<f64>>,
+    /// `∂τ/∂q̇` at `(q, q̇, q̈)`.
+    pub dtau_dqd: Vec<Vec<f64>>,
+    /// `∂q̈/∂q` at `(q, q̇, tau_in)`.
+    pub daba_dq: Vec<Vec<f64>>,
+    /// `∂q̈/∂q̇` at `(q, q̇, tau_in)`.
+    pub daba_dqd: Vec<Vec<f64>>,
+    /// `∂q̈/∂τ = M⁻¹`.
+    pub daba_dtau: Vec<Vec<f64>>,
+    /// `Σₖ ∂M/∂qₖ q̇ₖ`.
+    #[serde(rename = "dM_v")]
+    pub dm_v: Vec<Vec<f64>>,
+}
+
+/// A reference matrix (row-major, Pinocchio joint order) as column-major in gendyn's order.
+pub fn matrix_to_ours(perm: &[usize], rows: &[Vec<f64>]) -> Vec<f64> {
+    let n = perm.len();
+    let mut out = vec![0.0; n * n];
+    for (a, row) in rows.iter().enumerate() {
+        for (b, x) in row.iter().enumerate() {
+            out[perm[a] + n * perm[b]] = *x;
+        }
+    }
+    out
 }
 
 /// A robot's reference file.

@@ -11,7 +11,8 @@ pub struct GenerateArgs {
     /// Links to generate placement and Jacobian kernels for, comma-separated.
     #[arg(long, value_delimiter = ',')]
     links: Vec<String>,
-    /// Optional kernels: aba, coriolis, path, or all.
+    /// Optional kernels: aba, coriolis, path, rnea-derivatives, aba-derivatives,
+    /// mass-matrix-derivative, jacobian-derivatives, or all.
     #[arg(long, value_delimiter = ',')]
     kernels: Vec<String>,
     /// Name of the generated type (default: the URDF robot name in CamelCase).
@@ -42,15 +43,15 @@ pub fn run(args: &GenerateArgs) -> Result<(), String> {
         robot = robot.name(name);
     }
     for k in &args.kernels {
-        robot = match k.as_str() {
-            "aba" => robot.kernel(OptionalKernel::ForwardDynamics),
-            "coriolis" => robot.kernel(OptionalKernel::Coriolis),
-            "path" => robot.kernel(OptionalKernel::PathCoefficients),
-            "all" => robot.all_kernels(),
-            other => {
+        robot = match (k.as_str(), OptionalKernel::from_short_name(k)) {
+            ("all", _) => robot.all_kernels(),
+            (_, Some(kernel)) => robot.kernel(kernel),
+            (other, None) => {
+                let names: Vec<&str> = OptionalKernel::ALL.iter().map(|k| k.short_name()).collect();
                 return Err(format!(
-                    "--kernels: unknown kernel `{other}` (aba, coriolis, path, all)"
-                ))
+                    "--kernels: unknown kernel `{other}` ({}, all)",
+                    names.join(", ")
+                ));
             }
         };
     }

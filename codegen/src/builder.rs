@@ -65,6 +65,45 @@ pub enum OptionalKernel {
     Coriolis,
     /// Path-dynamics coefficients for time-optimal path following.
     PathCoefficients,
+    /// `∂τ/∂q`, `∂τ/∂q̇` (RNEA derivatives).
+    InverseDynamicsDerivatives,
+    /// `∂q̈/∂q`, `∂q̈/∂q̇`, `∂q̈/∂τ` (ABA derivatives).
+    ForwardDynamicsDerivatives,
+    /// The directional derivative `Σₖ ∂M/∂qₖ vₖ`.
+    MassMatrixDerivative,
+    /// `J̇ q̇` for every requested link.
+    JacobianDerivatives,
+}
+
+impl OptionalKernel {
+    /// Every optional kernel, in emission order.
+    pub const ALL: [OptionalKernel; 7] = [
+        OptionalKernel::ForwardDynamics,
+        OptionalKernel::Coriolis,
+        OptionalKernel::PathCoefficients,
+        OptionalKernel::InverseDynamicsDerivatives,
+        OptionalKernel::ForwardDynamicsDerivatives,
+        OptionalKernel::MassMatrixDerivative,
+        OptionalKernel::JacobianDerivatives,
+    ];
+    /// The short name used by `gendyn generate --kernels`.
+    pub fn short_name(self) -> &'static str {
+        match self {
+            OptionalKernel::ForwardDynamics => "aba",
+            OptionalKernel::Coriolis => "coriolis",
+            OptionalKernel::PathCoefficients => "path",
+            OptionalKernel::InverseDynamicsDerivatives => "rnea-derivatives",
+            OptionalKernel::ForwardDynamicsDerivatives => "aba-derivatives",
+            OptionalKernel::MassMatrixDerivative => "mass-matrix-derivative",
+            OptionalKernel::JacobianDerivatives => "jacobian-derivatives",
+        }
+    }
+    /// By short name.
+    pub fn from_short_name(name: &str) -> Option<OptionalKernel> {
+        OptionalKernel::ALL
+            .into_iter()
+            .find(|k| k.short_name() == name)
+    }
 }
 
 /// What to generate for one robot.
@@ -204,9 +243,7 @@ impl Robot {
 
     /// Enable every optional kernel.
     pub fn all_kernels(self) -> Self {
-        self.kernel(OptionalKernel::ForwardDynamics)
-            .kernel(OptionalKernel::Coriolis)
-            .kernel(OptionalKernel::PathCoefficients)
+        OptionalKernel::ALL.into_iter().fold(self, Robot::kernel)
     }
 
     /// Path of the runtime crate in the generated code (default `gendyn_runtime`; use
@@ -230,17 +267,22 @@ impl Robot {
             kernels::gravity_torque(m),
             kernels::inverse_dynamics(m),
         ];
-        for k in [
-            OptionalKernel::ForwardDynamics,
-            OptionalKernel::Coriolis,
-            OptionalKernel::PathCoefficients,
-        ] {
-            if self.optional.contains(&k) {
-                ks.push(match k {
-                    OptionalKernel::ForwardDynamics => kernels::forward_dynamics(m),
-                    OptionalKernel::Coriolis => kernels::coriolis_matrix(m),
-                    OptionalKernel::PathCoefficients => kernels::path_coefficients(m),
-                });
+        for k in OptionalKernel::ALL {
+            if !self.optional.contains(&k) {
+                continue;
+            }
+            match k {
+                OptionalKernel::ForwardDynamics => ks.push(kernels::forward_dynamics(m)),
+                OptionalKernel::Coriolis => ks.push(kernels::coriolis_matrix(m)),
+                OptionalKernel::PathCoefficients => ks.push(kernels::path_coefficients(m)),
+                OptionalKernel::InverseDynamicsDerivatives => {
+                    ks.push(kernels::inverse_dynamics_derivatives(m))
+                }
+                OptionalKernel::ForwardDynamicsDerivatives => {
+                    ks.push(kernels::forward_dynamics_derivatives(m))
+                }
+                OptionalKernel::MassMatrixDerivative => ks.push(kernels::mass_matrix_derivative(m)),
+                OptionalKernel::JacobianDerivatives => {} // per link, below
             }
         }
         for link in &self.links {
@@ -252,6 +294,13 @@ impl Robot {
                 });
             };
             ks.push(kernels::link_kinematics(m, f, &link_fn_name(link)));
+            if self.optional.contains(&OptionalKernel::JacobianDerivatives) {
+                ks.push(kernels::link_jacobian_dot_times_qd(
+                    m,
+                    f,
+                    &format!("{}_jdot_qd", link_fn_name(link)),
+                ));
+            }
         }
         Ok(ks)
     }
@@ -408,6 +457,15 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             Err(#rt::DynamicsError::KernelNotGenerated { robot: #type_str, kernel: "coriolis_matrix" })
         }
     };
+    let jdot_links: Vec<&&String> = if has(OptionalKernel::JacobianDerivatives) {
+        links.iter().collect()
+    } else {
+        Vec::new()
+    };
+    let jdot_arms = jdot_links.iter().map(|l| {
+        let f = format_ident!("{}_jdot_qd", link_fn_name(l));
+        quote!(#l => Some(Self::#f(q, qd)),)
+    });
     let link_arms = links.iter().map(|l| {
         let f = format_ident!("{}", link_fn_name(l));
         quote!(#l => Some(Self::#f(q)),)
@@ -453,6 +511,21 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
                 let _ = q;
                 match link {
                     #(#link_arms)*
+                    _ => None,
+                }
+            }
+
+            /// `J̇ q̇` (`LOCAL_WORLD_ALIGNED`, `q̈ = 0`) of a link with generated Jacobian
+            /// derivatives, by name (`None` for other links).
+            #[must_use]
+            pub fn link_jdot_qd(
+                link: &str,
+                q: &#rt::nalgebra::SVector<f64, #n>,
+                qd: &#rt::nalgebra::SVector<f64, #n>,
+            ) -> Option<#rt::nalgebra::SVector<f64, 6>> {
+                let _ = (q, qd);
+                match link {
+                    #(#jdot_arms)*
                     _ => None,
                 }
             }

@@ -192,6 +192,26 @@ impl Graph {
         with_current(|g| g.constant_node(x))
     }
 
+    /// Node `id` of the current graph.
+    pub fn current_node(id: NodeId) -> Node {
+        with_current(|g| g.nodes[id as usize])
+    }
+
+    /// Number of nodes in the current graph.
+    pub fn current_len() -> usize {
+        with_current(|g| g.nodes.len())
+    }
+
+    /// A handle to node `id` of the current graph.
+    pub fn current_handle(id: NodeId) -> Sym {
+        with_current(|g| g.sym(id))
+    }
+
+    /// The live mask of `outputs` in the current graph.
+    pub fn current_live(outputs: &[Sym]) -> Vec<bool> {
+        with_current(|g| g.live(outputs))
+    }
+
     /// This graph's id.
     pub fn id(&self) -> u32 {
         self.id

@@ -5,6 +5,7 @@
 //! implementation. The result is a graph plus the output handles, in the layout the
 //! emitted function returns.
 
+use crate::diff;
 use crate::graph::{Graph, Sym};
 use gendyn_runtime::algo::{self, Work};
 use gendyn_runtime::Model;
@@ -235,5 +236,99 @@ pub fn link_kinematics(model: &Model, frame: usize, fn_name: &str) -> Kernel {
             out.extend(p.trans.0);
             out.extend(j);
             out
+        })
+}
+
+/// `∂τ/∂q` and `∂τ/∂q̇` of RNEA at `(q, q̇, q̈)` (Pinocchio's `computeRNEADerivatives`;
+/// `∂τ/∂q̈ = M`). Forward mode: one sweep per coordinate.
+pub fn inverse_dynamics_derivatives(model: &Model) -> Kernel {
+    let n = model.nv();
+    build("inverse_dynamics_derivatives",
+        "Derivatives of inverse dynamics at `(q, q̇, q̈)`: `(∂τ/∂q, ∂τ/∂q̇)`, each nv×nv (`∂τ/∂q̈ = M`).".into(),
+        &[("q", n), ("qd", n), ("qdd", n)],
+        vec![("dtau_dq".into(), PartShape::Matrix(n, n)), ("dtau_dqd".into(), PartShape::Matrix(n, n))], |x| {
+            let mut w = Work::new(model);
+            let mut t = vec![Sym::from_f64_zero(); n];
+            algo::rnea(model, &mut w, &x[0], &x[1], &x[2], &mut t).expect(SYMBOLIC);
+            let mut out = diff::jacobian(&t, &x[0]);
+            out.extend(diff::jacobian(&t, &x[1]));
+            out
+        })
+}
+
+/// `∂q̈/∂q`, `∂q̈/∂q̇` and `∂q̈/∂τ = M⁻¹` of ABA at `(q, q̇, τ)` (Pinocchio's
+/// `computeABADerivatives`). As Pinocchio does, through the implicit relation
+/// `τ = RNEA(q, q̇, q̈(q, q̇, τ))`: `∂q̈/∂q = −M⁻¹ ∂RNEA/∂q`, `∂q̈/∂q̇ = −M⁻¹ ∂RNEA/∂q̇` at
+/// `q̈ = ABA(q, q̇, τ)`, with `M⁻¹ = ∂ABA/∂τ` by forward sweeps (ABA is affine in τ).
+/// Half the operations of differentiating ABA itself.
+pub fn forward_dynamics_derivatives(model: &Model) -> Kernel {
+    let n = model.nv();
+    build("forward_dynamics_derivatives",
+        "Derivatives of forward dynamics at `(q, q̇, τ)`: `(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹)`, each nv×nv.".into(),
+        &[("q", n), ("qd", n), ("tau", n)],
+        vec![
+            ("dqdd_dq".into(), PartShape::Matrix(n, n)),
+            ("dqdd_dqd".into(), PartShape::Matrix(n, n)),
+            ("dqdd_dtau".into(), PartShape::Matrix(n, n)),
+        ], |x| {
+            let mut w = Work::new(model);
+            let mut a = vec![Sym::from_f64_zero(); n];
+            algo::aba(model, &mut w, &x[0], &x[1], &x[2], &mut a).expect(SYMBOLIC);
+            let minv = diff::jacobian(&a, &x[2]);
+            // RNEA partials with q̈ as free symbols, then q̈ := ABA.
+            let qdd: Vec<Sym> = (0..n).map(|i| Graph::input(format!("qdd_free[{i}]"))).collect();
+            let mut t = vec![Sym::from_f64_zero(); n];
+            algo::rnea(model, &mut w, &x[0], &x[1], &qdd, &mut t).expect(SYMBOLIC);
+            let mut partials = diff::jacobian(&t, &x[0]);
+            partials.extend(diff::jacobian(&t, &x[1]));
+            let map: Vec<(Sym, Sym)> = qdd.iter().copied().zip(a.iter().copied()).collect();
+            let partials = diff::substitute(&partials, &map);
+            let mut out = Vec::with_capacity(3 * n * n);
+            for block in 0..2 {
+                let d = &partials[block * n * n..(block + 1) * n * n];
+                for j in 0..n {
+                    for i in 0..n {
+                        let s = (0..n).fold(Sym::from_f64_zero(), |s, k| s + minv[i + n * k] * d[k + n * j]);
+                        out.push(-s);
+                    }
+                }
+            }
+            out.extend(minv);
+            out
+        })
+}
+
+/// The directional derivative of the mass matrix, `Σₖ ∂M/∂qₖ vₖ` (= `Ṁ` for `v = q̇`), by
+/// one forward sweep. (Chosen over the n matrices `∂M/∂qₖ`: it is what `Ṁ`, the
+/// Christoffel identities and the DCAL analysis use, at a fraction of the cost; any single
+/// `∂M/∂qₖ` is the direction `v = eₖ`.)
+pub fn mass_matrix_derivative(model: &Model) -> Kernel {
+    let n = model.nv();
+    build("mass_matrix_derivative",
+        "Directional derivative of the mass matrix `Σₖ ∂M/∂qₖ vₖ` (`Ṁ` for `v = q̇`; `∂M/∂qₖ` for `v = eₖ`), nv×nv.".into(),
+        &[("q", n), ("v", n)], vec![("dM".into(), PartShape::Matrix(n, n))], |x| {
+            let mut w = Work::new(model);
+            let mut m = vec![Sym::from_f64_zero(); n * n];
+            algo::crba(model, &mut w, &x[0], &mut m).expect(SYMBOLIC);
+            let seed: Vec<(Sym, Sym)> = x[0].iter().copied().zip(x[1].iter().copied()).collect();
+            diff::forward(&m, &seed)
+        })
+}
+
+/// `J̇ q̇` of a link in `LOCAL_WORLD_ALIGNED` (the classical acceleration of the link origin
+/// and the angular acceleration at `q̈ = 0`), by one forward sweep of `J(q) q̇` along `q̇`.
+pub fn link_jacobian_dot_times_qd(model: &Model, frame: usize, fn_name: &str) -> Kernel {
+    let n = model.nv();
+    let link = &model.frames()[frame].name;
+    build(fn_name,
+        format!("`J̇(q, q̇) q̇` of link `{link}` in `LOCAL_WORLD_ALIGNED` (rows `[v; ω]`): the classical acceleration of its origin and its angular acceleration when `q̈ = 0`."),
+        &[("q", n), ("qd", n)], vec![("jdot_qd".into(), PartShape::Vector(6))], |x| {
+            let mut w = Work::new(model);
+            algo::forward_kinematics(model, &mut w, &x[0]).expect(SYMBOLIC);
+            let mut j = vec![Sym::from_f64_zero(); 6 * n];
+            algo::frame_jacobian(model, &w, frame, [0.0; 3], algo::JacobianFrame::LocalWorldAligned, &mut j).expect(SYMBOLIC);
+            let jv: Vec<Sym> = (0..6).map(|r| (0..n).fold(Sym::from_f64_zero(), |s, c| s + j[r + 6 * c] * x[1][c])).collect();
+            let seed: Vec<(Sym, Sym)> = x[0].iter().copied().zip(x[1].iter().copied()).collect();
+            diff::forward(&jv, &seed)
         })
 }

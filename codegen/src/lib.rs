@@ -9,6 +9,7 @@
 //! Generation is deterministic: the same URDF gives byte-identical files on every host.
 
 pub mod builder;
+pub mod diff;
 pub mod emit;
 pub mod graph;
 pub mod kernels;

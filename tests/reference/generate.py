@@ -128,7 +128,11 @@ def build_functions(sx, model):
     n = sx.n
     q, v, a = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n)
     tau = sx.rnea(q, v, a)
+    M_sx = ca.substitute(ca.jacobian(tau, a), ca.vertcat(v, a), ca.SX.zeros(2 * n))
+    dM_v = ca.reshape(ca.jacobian(ca.vec(M_sx), q) @ v, n, n)
     fns = {
+        "dtau": ca.Function("dtau", [q, v, a], [ca.jacobian(tau, q), ca.jacobian(tau, v)]),
+        "dM_v": ca.Function("dM_v", [q, v], [dM_v]),
         "tau": ca.Function("tau", [q, v, a], [tau]),
         "M": ca.Function("M", [q], [ca.substitute(ca.jacobian(tau, a), ca.vertcat(v, a), ca.SX.zeros(2 * n))]),
         "h": ca.Function("h", [q, v], [ca.substitute(tau, a, ca.SX.zeros(n))]),
@@ -149,7 +153,9 @@ def build_functions(sx, model):
             W = ca.jacobian(ca.vec(R), q[k]).reshape((3, 3)) @ R.T
             cols.append(ca.vertcat(W[2, 1], W[0, 2], W[1, 0]))
         Jang = ca.horzcat(*cols) if cols else ca.SX.zeros(3, 0)
-        frames.append((fid, f.name, ca.Function("fk_" + f.name, [q], [R, p, Jlin, Jang])))
+        jv = ca.vertcat(Jlin, Jang) @ v
+        jdot_v = ca.jacobian(jv, q) @ v  # d/dt (J(q) v) at qdd = 0, LOCAL_WORLD_ALIGNED
+        frames.append((fid, f.name, ca.Function("fk_" + f.name, [q, v], [R, p, Jlin, Jang, jdot_v])))
     return fns, frames
 
 
@@ -182,34 +188,58 @@ def generate(robot, seed):
     for _ in range(N_STATES):
         th, qd, qdd, tau_in = sample_state(model, rng)
         q = to_pin_q(model, th)
-        M = pin.crba(model, data, q)
+        M = np.array(pin.crba(model, data, q), copy=True)
         M = np.triu(M) + np.triu(M, 1).T
-        h = pin.nonLinearEffects(model, data, q, qd)
-        g = pin.computeGeneralizedGravity(model, data, q)
-        tau = pin.rnea(model, data, q, qd, qdd)
-        aba = pin.aba(model, data, q, qd, tau_in)
+        h = np.array(pin.nonLinearEffects(model, data, q, qd), copy=True)
+        g = np.array(pin.computeGeneralizedGravity(model, data, q), copy=True)
+        tau = np.array(pin.rnea(model, data, q, qd, qdd), copy=True)
+        aba = np.array(pin.aba(model, data, q, qd, tau_in), copy=True)
         agree("M", np.array(fns["M"](th)), M)
         agree("h", np.array(fns["h"](th, qd)).ravel(), h)
         agree("g", np.array(fns["g"](th)).ravel(), g)
         agree("tau", np.array(fns["tau"](th, qd, qdd)).ravel(), tau)
-        agree("aba", np.linalg.solve(np.array(fns["M"](th)), tau_in - np.array(fns["h"](th, qd)).ravel()), aba)
-        pin.forwardKinematics(model, data, q)
+        Msx = np.array(fns["M"](th))
+        aba_sx = np.linalg.solve(Msx, tau_in - np.array(fns["h"](th, qd)).ravel())
+        agree("aba", aba_sx, aba)
+        # Derivatives: CasADi jacobians of the SX model against Pinocchio's numeric ones.
+        # pin returns views into `data`: copy before the next algorithm overwrites them.
+        dq_pin, dv_pin = (np.array(x, copy=True) for x in pin.computeRNEADerivatives(model, data, q, qd, qdd)[:2])
+        dq_sx, dv_sx = (np.array(x) for x in fns["dtau"](th, qd, qdd))
+        agree("dtau_dq", dq_sx, dq_pin)
+        agree("dtau_dqd", dv_sx, dv_pin)
+        daq_pin, dav_pin, dat_pin = (np.array(x, copy=True) for x in pin.computeABADerivatives(model, data, q, qd, tau_in))
+        dq_a, dv_a = (np.array(x) for x in fns["dtau"](th, qd, aba_sx))
+        Minv = np.linalg.inv(Msx)
+        agree("daba_dq", -Minv @ dq_a, daq_pin)
+        agree("daba_dqd", -Minv @ dv_a, dav_pin)
+        agree("daba_dtau", Minv, dat_pin)
+        # dM/dq . v = Mdot(v) = C + C^T for Pinocchio's Coriolis matrix.
+        C_pin = np.array(pin.computeCoriolisMatrix(model, data, q, qd), copy=True)
+        dM_v = np.array(fns["dM_v"](th, qd))
+        agree("dM_v", dM_v, C_pin + C_pin.T)
+        derivs = {"dtau_dq": dq_pin.tolist(), "dtau_dqd": dv_pin.tolist(), "daba_dq": daq_pin.tolist(),
+                  "daba_dqd": dav_pin.tolist(), "daba_dtau": dat_pin.tolist(), "dM_v": (C_pin + C_pin.T).tolist()}
+        pin.forwardKinematics(model, data, q, qd, np.zeros(model.nv))
         pin.updateFramePlacements(model, data)
-        placements, jacs = {}, {}
+        placements, jacs, jdots = {}, {}, {}
         for fid, name, fn in frames:
-            R, p, Jlin, Jang = (np.array(x) for x in fn(th))
+            R, p, Jlin, Jang, jdot_v = (np.array(x) for x in fn(th, qd))
+            acc = pin.getFrameClassicalAcceleration(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            agree("jdot_qd", jdot_v.ravel(), np.hstack([acc.linear, acc.angular]))
+            jdots[name] = np.hstack([acc.linear, acc.angular]).tolist()
             oMf = data.oMf[fid]
             agree("placement", np.hstack([R, p.reshape(3, 1)]), np.hstack([oMf.rotation, oMf.translation.reshape(3, 1)]))
             ours = jacobians_from_lwa(R, p.ravel(), Jlin, Jang)
             jacs[name] = {}
             for ref, rf in REFS.items():
-                J = pin.computeFrameJacobian(model, data, q, fid, rf)
+                J = np.array(pin.computeFrameJacobian(model, data, q, fid, rf), copy=True)
                 agree("jacobian " + ref, ours[ref], J)
                 jacs[name][ref] = J.tolist()
             placements[name] = {"rotation": oMf.rotation.tolist(), "translation": oMf.translation.tolist()}
         states.append({"q": th.tolist(), "qd": qd.tolist(), "qdd": qdd.tolist(), "tau_in": tau_in.tolist(),
                        "M": M.tolist(), "h": h.tolist(), "g": g.tolist(), "tau": tau.tolist(),
-                       "aba": aba.tolist(), "placements": placements, "jacobians": jacs})
+                       "aba": aba.tolist(), "placements": placements, "jacobians": jacs,
+                       "jdot_qd": jdots, **derivs})
     names = [name for _, name, *_ in moving_joints(model)]
     return {
         "robot": robot,
@@ -224,7 +254,10 @@ def generate(robot, seed):
         "gravity": sx.gravity.tolist(),
         "links": [name for _, name, _ in frames],
         "note": "joints in Pinocchio order (map by name); matrices row-major; Jacobians 6 x nv rows [v; w]; "
-                "M/h/g/tau/aba/placements/jacobians from numeric Pinocchio, each asserted equal to CasADi SX to 1e-12",
+                "values from numeric Pinocchio, each asserted equal to CasADi SX (derivatives: CasADi jacobian) to 1e-12. "
+                "dtau_dq/dtau_dqd: computeRNEADerivatives at (q, qd, qdd); daba_*: computeABADerivatives at (q, qd, tau_in); "
+                "dM_v = sum_k dM/dq_k qd_k = C + C^T (computeCoriolisMatrix); jdot_qd[link] = J_dot qd in LOCAL_WORLD_ALIGNED "
+                "(getFrameClassicalAcceleration with qdd = 0)",
         "states": states,
     }
 
