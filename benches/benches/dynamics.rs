@@ -1,60 +1,166 @@
-//! Generated vs generic dynamics kernels on the shipped robots, same inputs, side by side.
-//! Run: `cargo bench -p gendyn-benches` (results in target/criterion).
-use criterion::{criterion_group, criterion_main, Criterion};
+//! Generated vs generic dynamics kernels (and the Rust peer dynibo) on Panda, UR5 and iiwa,
+//! same inputs, side by side. Run: `cargo bench -p gendyn-benches` (HTML in
+//! target/criterion); the table and the peer comparison are in benches/README.md.
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use gendyn_runtime::nalgebra::SVector;
 use gendyn_runtime::{Dynamics, ModelDynamics};
 use std::hint::black_box;
 
-fn bench_path(
-    c: &mut Criterion,
-    robot: &gendyn_robots::ShippedRobot,
-    path: &str,
-    d: &mut dyn Dynamics,
-) {
+const STATES: usize = 64;
+
+fn states(n: usize, scale: f64, seed: u64) -> Vec<Vec<f64>> {
+    let mut s = seed;
+    (0..STATES)
+        .map(|_| {
+            (0..n)
+                .map(|_| {
+                    s = s
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    scale * (((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Typed calls of a generated robot type: `$ty::mass_matrix(&SVector)` etc.
+macro_rules! bench_generated {
+    ($c:expr, $name:literal, $ty:ty, $n:literal) => {{
+        let (q, qd, qdd) = (states($n, 2.0, 1), states($n, 1.0, 2), states($n, 2.0, 3));
+        let sv = |x: &Vec<Vec<f64>>| {
+            x.iter()
+                .map(|v| SVector::<f64, $n>::from_column_slice(v))
+                .collect::<Vec<_>>()
+        };
+        let (q, qd, qdd) = (sv(&q), sv(&qd), sv(&qdd));
+        let mut g = $c.benchmark_group(concat!($name, "/generated"));
+        let mut k = 0usize;
+        let mut next = || {
+            k = (k + 1) % STATES;
+            k
+        };
+        g.bench_function("M", |b| {
+            b.iter(|| <$ty>::mass_matrix(black_box(&q[next()])))
+        });
+        g.bench_function("h", |b| {
+            b.iter(|| {
+                let i = next();
+                <$ty>::nonlinear_effects(black_box(&q[i]), &qd[i])
+            })
+        });
+        g.bench_function("g", |b| {
+            b.iter(|| <$ty>::gravity_torque(black_box(&q[next()])))
+        });
+        g.bench_function("rnea", |b| {
+            b.iter(|| {
+                let i = next();
+                <$ty>::inverse_dynamics(black_box(&q[i]), &qd[i], &qdd[i])
+            })
+        });
+        g.bench_function("aba", |b| {
+            b.iter(|| {
+                let i = next();
+                <$ty>::forward_dynamics(black_box(&q[i]), &qd[i], &qdd[i])
+            })
+        });
+        g.finish();
+    }};
+}
+
+fn bench_generic(c: &mut Criterion, name: &str, robot: &gendyn_robots::ShippedRobot) {
+    let mut d = ModelDynamics::new(robot.model().expect("shipped robot loads"));
     let n = d.nv();
-    let q: Vec<f64> = (0..n).map(|i| 0.1 + 0.2 * i as f64).collect();
-    let qd: Vec<f64> = (0..n).map(|i| 0.3 - 0.1 * i as f64).collect();
-    let qdd: Vec<f64> = (0..n).map(|i| 0.5 - 0.05 * i as f64).collect();
-    let mut out = vec![0.0; n * n];
-    let mut v = vec![0.0; n];
-    let mut g = c.benchmark_group(format!("{}/{path}", robot.name));
+    let (q, qd, qdd) = (states(n, 2.0, 1), states(n, 1.0, 2), states(n, 2.0, 3));
+    let (mut m, mut v) = (vec![0.0; n * n], vec![0.0; n]);
+    let mut g = c.benchmark_group(format!("{name}/generic"));
+    let mut k = 0usize;
+    let mut next = || {
+        k = (k + 1) % STATES;
+        k
+    };
     g.bench_function("M", |b| {
-        b.iter(|| d.mass_matrix(black_box(&q), &mut out).unwrap())
+        b.iter(|| d.mass_matrix(black_box(&q[next()]), &mut m).unwrap())
     });
     g.bench_function("h", |b| {
-        b.iter(|| d.nonlinear_effects(black_box(&q), &qd, &mut v).unwrap())
+        b.iter(|| {
+            let i = next();
+            d.nonlinear_effects(black_box(&q[i]), &qd[i], &mut v)
+                .unwrap()
+        })
+    });
+    g.bench_function("g", |b| {
+        b.iter(|| d.gravity_torque(black_box(&q[next()]), &mut v).unwrap())
     });
     g.bench_function("rnea", |b| {
         b.iter(|| {
-            d.inverse_dynamics(black_box(&q), &qd, &qdd, &mut v)
+            let i = next();
+            d.inverse_dynamics(black_box(&q[i]), &qd[i], &qdd[i], &mut v)
                 .unwrap()
         })
     });
     g.bench_function("aba", |b| {
         b.iter(|| {
-            d.forward_dynamics(black_box(&q), &qd, &qdd, &mut v)
+            let i = next();
+            d.forward_dynamics(black_box(&q[i]), &qd[i], &qdd[i], &mut v)
                 .unwrap()
         })
     });
-    if d.coriolis_matrix(&q, &qd, &mut out).is_ok() {
-        g.bench_function("coriolis", |b| {
-            b.iter(|| d.coriolis_matrix(black_box(&q), &qd, &mut out).unwrap())
-        });
-    }
+    g.finish();
+}
+
+fn bench_dynibo(c: &mut Criterion, name: &str, robot: &gendyn_robots::ShippedRobot) {
+    let path = format!(
+        "{}/../robots/urdf/{}",
+        env!("CARGO_MANIFEST_DIR"),
+        robot.file
+    );
+    let Ok(mut r) = dynibo::Robot::from_urdf(&path) else {
+        eprintln!("dynibo cannot load {path}; skipped");
+        return;
+    };
+    let n = r.generalized_count();
+    let (q, qd, qdd) = (states(n, 2.0, 1), states(n, 1.0, 2), states(n, 2.0, 3));
+    let (mut m, mut v) = (vec![0.0; n * n], vec![0.0; n]);
+    let mut g = c.benchmark_group(format!("{name}/dynibo"));
+    let mut k = 0usize;
+    let mut next = || {
+        k = (k + 1) % STATES;
+        k
+    };
+    g.bench_function(BenchmarkId::from_parameter("M"), |b| {
+        b.iter(|| r.mass_matrix(black_box(&q[next()]), &mut m).unwrap())
+    });
+    g.bench_function("rnea", |b| {
+        b.iter(|| {
+            let i = next();
+            r.inverse_dynamics(black_box(&q[i]), &qd[i], &qdd[i], &[], &mut v)
+                .unwrap()
+        })
+    });
+    g.bench_function("aba", |b| {
+        b.iter(|| {
+            let i = next();
+            r.forward_dynamics(black_box(&q[i]), &qd[i], &qdd[i], &[], &mut v)
+                .unwrap()
+        })
+    });
     g.finish();
 }
 
 fn bench(c: &mut Criterion) {
-    for robot in [
-        gendyn_robots::PANDA,
-        gendyn_robots::UR5,
-        gendyn_robots::IIWA14,
-    ] {
-        let mut generic = ModelDynamics::new(robot.model().expect("shipped robot loads"));
-        bench_path(c, &robot, "generic", &mut generic);
-        let mut generated = (robot.generated)();
-        bench_path(c, &robot, "generated", generated.as_mut());
-    }
+    bench_generated!(c, "panda", gendyn_robots::Panda, 7);
+    bench_generic(c, "panda", &gendyn_robots::PANDA);
+    bench_dynibo(c, "panda", &gendyn_robots::PANDA);
+    bench_generated!(c, "ur5", gendyn_robots::Ur5, 6);
+    bench_generic(c, "ur5", &gendyn_robots::UR5);
+    bench_generated!(c, "iiwa14", gendyn_robots::Iiwa14, 7);
+    bench_generic(c, "iiwa14", &gendyn_robots::IIWA14);
 }
 
-criterion_group!(benches, bench);
+criterion_group! {
+    name = benches;
+    config = Criterion::default().warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
+    targets = bench
+}
 criterion_main!(benches);

@@ -1,5 +1,6 @@
 //! `gendyn`: inspect a URDF, evaluate its dynamics, run the demo.
 
+mod bench;
 mod demo;
 mod eval;
 mod generate;
@@ -33,6 +34,8 @@ enum Command {
     },
     /// Evaluate M(q), h(q, q̇), g(q) and τ = RNEA(q, q̇, q̈).
     Eval(eval::EvalArgs),
+    /// Median ns per call of every kernel, generated (shipped robots) and generic.
+    Bench(bench::BenchArgs),
     /// Generate the kernels of a URDF to a Rust file (exactly what the build.rs Builder writes).
     Generate(generate::GenerateArgs),
     /// The main job on the built-in Panda: dynamics along a short motion, with a summary.
@@ -59,6 +62,7 @@ fn main() -> ExitCode {
         Command::Inspect { urdf, json } => inspect::run(&urdf, json),
         Command::Eval(args) => eval::run(&args),
         Command::Generate(args) => generate::run(&args),
+        Command::Bench(args) => bench::run(&args),
         Command::Demo { duration } => demo::run(duration),
     };
     match result {

@@ -43,7 +43,7 @@ fn literal(x: f64) -> TokenStream {
 }
 
 /// The body of a kernel: `let` bindings for every live node.
-fn body(k: &Kernel) -> (TokenStream, Vec<TokenStream>) {
+fn body(k: &Kernel, rt: &TokenStream) -> (TokenStream, Vec<TokenStream>) {
     let g = &k.graph;
     let live = g.live(&k.outputs);
     // input node -> (argument, index)
@@ -90,11 +90,92 @@ fn body(k: &Kernel) -> (TokenStream, Vec<TokenStream>) {
             _ => operand(id),
         }
     };
+    // Uses of each node by live nodes and outputs: a product used once, by a sum, is fused
+    // into it (`scalar::mul_add`), as C compilers contract `a*b + c` by default.
+    let mut uses = vec![0u32; g.nodes().len()];
+    for (id, n) in g.nodes().iter().enumerate() {
+        if !live[id] {
+            continue;
+        }
+        match *n {
+            Node::Unary(_, a) => uses[a as usize] += 1,
+            Node::Binary(_, a, b) => {
+                uses[a as usize] += 1;
+                uses[b as usize] += 1;
+            }
+            _ => {}
+        }
+    }
+    for o in &k.outputs {
+        uses[o.node() as usize] += 1;
+    }
+    let fusable = |id: NodeId| -> Option<(NodeId, NodeId)> {
+        match g.node(id) {
+            Node::Binary(Binary::Mul, x, y) if uses[id as usize] == 1 => Some((x, y)),
+            _ => None,
+        }
+    };
+    let mut fused = vec![false; g.nodes().len()];
+    for (id, n) in g.nodes().iter().enumerate() {
+        if !live[id] {
+            continue;
+        }
+        if let Node::Binary(Binary::Add | Binary::Sub, a, b) = *n {
+            if fusable(a).is_some() {
+                fused[a as usize] = true;
+            } else if fusable(b).is_some() {
+                fused[b as usize] = true;
+            }
+        }
+    }
     let mut lets = TokenStream::new();
     let mut paired: Vec<bool> = vec![false; g.nodes().len()];
+    // Every live input first, then one vectorisable `sin_cos_array` over all angles whose
+    // sine or cosine is used (the joint angles), then the rest.
+    let mut emitted = vec![false; g.nodes().len()];
+    for (id, n) in g.nodes().iter().enumerate() {
+        if live[id] {
+            if let Node::Input(_) = n {
+                let (a, i) = input_at[&(id as NodeId)];
+                let (x, arg, i) = (
+                    ident(id as NodeId),
+                    format_ident!("{}", k.args[a].0),
+                    lit_usize(i),
+                );
+                lets.extend(quote!(let #x = #arg[#i];));
+                emitted[id] = true;
+            }
+        }
+    }
+    let mut angles: Vec<NodeId> = sin_of.keys().chain(cos_of.keys()).copied().collect();
+    angles.sort_unstable();
+    angles.dedup();
+    angles.retain(|a| matches!(g.node(*a), Node::Input(_)));
+    if !angles.is_empty() {
+        let name = |m: &HashMap<NodeId, NodeId>, a: &NodeId| match m.get(a) {
+            Some(&id) => {
+                let x = ident(id);
+                quote!(#x)
+            }
+            None => quote!(_),
+        };
+        let sins = angles.iter().map(|a| name(&sin_of, a));
+        let coss = angles.iter().map(|a| name(&cos_of, a));
+        let args = angles.iter().map(|a| ident(*a));
+        lets.extend(
+            quote!(let ([#(#sins),*], [#(#coss),*]) = #rt::scalar::sin_cos_array([#(#args),*]);),
+        );
+        for a in &angles {
+            for m in [&sin_of, &cos_of] {
+                if let Some(&id) = m.get(a) {
+                    emitted[id as usize] = true;
+                }
+            }
+        }
+    }
     for (id, n) in g.nodes().iter().enumerate() {
         let id = id as NodeId;
-        if !live[id as usize] {
+        if !live[id as usize] || emitted[id as usize] {
             continue;
         }
         let x = ident(id);
@@ -115,8 +196,8 @@ fn body(k: &Kernel) -> (TokenStream, Vec<TokenStream>) {
                 let (sn, cn) = (sin_of[&a], cos_of[&a]);
                 paired[sn as usize] = true;
                 paired[cn as usize] = true;
-                let (sx, cx, r) = (ident(sn), ident(cn), receiver(a));
-                quote!(let (#sx, #cx) = #r.sin_cos();)
+                let (sx, cx, o) = (ident(sn), ident(cn), operand(a));
+                quote!(let (#sx, #cx) = #rt::scalar::sin_cos(#o);)
             }
             Node::Unary(op, a) => {
                 let r = receiver(a);
@@ -132,6 +213,33 @@ fn body(k: &Kernel) -> (TokenStream, Vec<TokenStream>) {
                     Unary::Ln => quote!(#r.ln()),
                     Unary::Abs => quote!(#r.abs()),
                     Unary::Tan => quote!(#r.tan()),
+                };
+                quote!(let #x = #e;)
+            }
+            Node::Binary(Binary::Mul, _, _) if fused[id as usize] => continue,
+            Node::Binary(op @ (Binary::Add | Binary::Sub), a, b)
+                if fused[a as usize] || fused[b as usize] =>
+            {
+                let fma = |m: NodeId| {
+                    let (x, y) = fusable(m).expect("fused product");
+                    (operand(x), operand(y))
+                };
+                let e = if fused[a as usize] {
+                    // x·y ± b
+                    let ((p, r), ob) = (fma(a), operand(b));
+                    if op == Binary::Add {
+                        quote!(#rt::scalar::mul_add(#p, #r, #ob))
+                    } else {
+                        quote!(#rt::scalar::mul_add(#p, #r, -#ob))
+                    }
+                } else {
+                    // a ± x·y
+                    let ((p, r), oa) = (fma(b), operand(a));
+                    if op == Binary::Add {
+                        quote!(#rt::scalar::mul_add(#p, #r, #oa))
+                    } else {
+                        quote!(#rt::scalar::mul_add(-#p, #r, #oa))
+                    }
                 };
                 quote!(let #x = #e;)
             }
@@ -198,7 +306,7 @@ fn part_value(shape: &PartShape, vals: &[TokenStream], rt: &TokenStream) -> Toke
 
 /// One kernel as an associated function. `doc_suffix` is appended to its doc comment.
 pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream {
-    let (lets, outs) = body(k);
+    let (lets, outs) = body(k, rt);
     let name = format_ident!("{}", k.name);
     let args = k.args.iter().map(|(a, n)| {
         let a = format_ident!("{}", a);

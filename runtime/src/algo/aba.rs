@@ -1,6 +1,6 @@
 //! Articulated-body algorithm: forward dynamics `q̈ = M(q)⁻¹ (τ − h(q, q̇))` in O(n).
 
-use super::{check_len, check_work, update_placements, Work};
+use super::{check_len, check_work, update_local_placements, Work};
 use crate::error::DynamicsError;
 use crate::model::Model;
 use crate::scalar::Scalar;
@@ -25,7 +25,7 @@ pub fn aba<S: Scalar>(
     check_len("qd", qd, n)?;
     check_len("tau", tau, n)?;
     check_len("qdd", qdd, n)?;
-    update_placements(model, work, q);
+    update_local_placements(model, work, q);
     // Pass 1: velocities, velocity-product accelerations, bias forces.
     for (i, joint) in model.joints().iter().enumerate() {
         let b = i + 1;

@@ -1,6 +1,6 @@
 //! Composite-rigid-body algorithm: the joint-space inertia matrix `M(q)`.
 
-use super::{check_len, check_work, update_placements, Work};
+use super::{check_len, check_work, update_local_placements, Work};
 use crate::error::DynamicsError;
 use crate::model::Model;
 use crate::scalar::Scalar;
@@ -18,7 +18,7 @@ pub fn crba<S: Scalar>(
     check_work(model, work)?;
     check_len("q", q, n)?;
     check_len("M", m, n * n)?;
-    update_placements(model, work, q);
+    update_local_placements(model, work, q);
     for x in m.iter_mut() {
         *x = S::zero();
     }

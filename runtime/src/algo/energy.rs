@@ -1,6 +1,6 @@
 //! Kinetic and potential energy.
 
-use super::{check_len, check_work, update_placements, Work};
+use super::{check_len, check_work, update_local_placements, update_placements, Work};
 use crate::error::DynamicsError;
 use crate::model::Model;
 use crate::scalar::Scalar;
@@ -16,7 +16,7 @@ pub fn kinetic_energy<S: Scalar>(
     check_work(model, work)?;
     check_len("q", q, model.nv())?;
     check_len("qd", qd, model.nv())?;
-    update_placements(model, work, q);
+    update_local_placements(model, work, q);
     let mut e = S::zero();
     for (i, joint) in model.joints().iter().enumerate() {
         let b = i + 1;

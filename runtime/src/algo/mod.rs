@@ -133,15 +133,24 @@ pub(crate) fn check_work<S>(model: &Model, work: &Work<S>) -> Result<(), Dynamic
     check_len("work", &work.subspace, model.nv())
 }
 
-/// Joint placements for coordinates `q`: fills `work.parent_m_body` and `work.root_m_body`.
+/// Joint placements for coordinates `q`: fills `work.parent_m_body` (what the dynamics
+/// recursions need).
+#[inline]
+pub(crate) fn update_local_placements<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S]) {
+    for (i, joint) in model.joints().iter().enumerate() {
+        work.parent_m_body[i + 1] = Transform::<S>::from_f64(&joint.placement)
+            .compose(&crate::model::joint_motion(joint, q[i]));
+    }
+}
+
+/// Joint placements and root-frame placements: fills `work.parent_m_body` and
+/// `work.root_m_body` (kinematics, energies, the Coriolis matrix).
 #[inline]
 pub(crate) fn update_placements<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S]) {
+    update_local_placements(model, work, q);
     for (i, joint) in model.joints().iter().enumerate() {
-        let b = i + 1;
-        let x = Transform::<S>::from_f64(&joint.placement)
-            .compose(&crate::model::joint_motion(joint, q[i]));
-        work.parent_m_body[b] = x;
-        work.root_m_body[b] = if joint.parent == 0 {
+        let x = work.parent_m_body[i + 1];
+        work.root_m_body[i + 1] = if joint.parent == 0 {
             x
         } else {
             work.root_m_body[joint.parent].compose(&x)

@@ -1,7 +1,7 @@
 //! Recursive Newton–Euler: inverse dynamics `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`, and its
 //! special cases `h = C q̇ + g` and `g`. No damping or friction (DESIGN.md §4).
 
-use super::{check_len, check_work, update_placements, Work};
+use super::{check_len, check_work, update_local_placements, Work};
 use crate::error::DynamicsError;
 use crate::model::Model;
 use crate::scalar::Scalar;
@@ -74,7 +74,7 @@ fn rnea_general<S: Scalar>(
         check_len("qdd", a, n)?;
     }
     check_len("tau", tau, n)?;
-    update_placements(model, work, q);
+    update_local_placements(model, work, q);
     // Base acceleration −g: gravity enters as a fictitious upward acceleration.
     let g = Vec3::<S>::from_f64(gravity);
     work.vel[0] = Motion::zero();

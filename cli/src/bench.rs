@@ -1,0 +1,185 @@
+//! `gendyn bench`: median ns per call of every kernel, generated and generic, on
+//! precomputed random states.
+
+use gendyn_runtime::{Dynamics, ModelDynamics};
+use serde_json::json;
+use std::hint::black_box;
+use std::time::Instant;
+
+/// Arguments of `gendyn bench`.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// A shipped robot (generated and generic are both timed).
+    #[arg(long, conflicts_with = "urdf")]
+    robot: Option<String>,
+    /// Any URDF (generic path only).
+    #[arg(long)]
+    urdf: Option<String>,
+    /// Timing rounds per kernel (the median over rounds is reported).
+    #[arg(long, default_value_t = 300)]
+    rounds: usize,
+    /// Print JSON: {"robot", "kernels": {"M": {"generated_ns", "generic_ns"}, …}}.
+    #[arg(long)]
+    json: bool,
+}
+
+const STATES: usize = 64;
+
+/// SplitMix64 uniform in [−a, a).
+fn random(state: &mut u64, a: f64) -> f64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    a * (2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
+}
+
+struct States {
+    q: Vec<Vec<f64>>,
+    qd: Vec<Vec<f64>>,
+    qdd: Vec<Vec<f64>>,
+}
+
+/// Median over `rounds` of the mean ns per call over all states; `None` if the kernel is
+/// not available (its first call errs).
+fn time(rounds: usize, states: &States, mut call: impl FnMut(usize) -> bool) -> Option<f64> {
+    if !call(0) {
+        return None;
+    }
+    for k in 0..STATES {
+        call(k); // warm-up
+    }
+    let mut per_call: Vec<f64> = (0..rounds)
+        .map(|_| {
+            let t0 = Instant::now();
+            for k in 0..STATES {
+                black_box(call(black_box(k)));
+            }
+            t0.elapsed().as_nanos() as f64 / STATES as f64
+        })
+        .collect();
+    let _ = states;
+    per_call.sort_by(|a, b| a.total_cmp(b));
+    Some(per_call[per_call.len() / 2])
+}
+
+type Row = (&'static str, Option<f64>, Option<f64>);
+
+fn time_all(d: &mut dyn Dynamics, s: &States, rounds: usize) -> Vec<(&'static str, Option<f64>)> {
+    let n = d.nv();
+    let (mut m, mut v) = (vec![0.0; n * n], vec![0.0; n]);
+    let mut out = Vec::new();
+    out.push((
+        "M",
+        time(rounds, s, |k| d.mass_matrix(&s.q[k], &mut m).is_ok()),
+    ));
+    out.push((
+        "h",
+        time(rounds, s, |k| {
+            d.nonlinear_effects(&s.q[k], &s.qd[k], &mut v).is_ok()
+        }),
+    ));
+    out.push((
+        "g",
+        time(rounds, s, |k| d.gravity_torque(&s.q[k], &mut v).is_ok()),
+    ));
+    out.push((
+        "rnea",
+        time(rounds, s, |k| {
+            d.inverse_dynamics(&s.q[k], &s.qd[k], &s.qdd[k], &mut v)
+                .is_ok()
+        }),
+    ));
+    out.push((
+        "aba",
+        time(rounds, s, |k| {
+            d.forward_dynamics(&s.q[k], &s.qd[k], &s.qdd[k], &mut v)
+                .is_ok()
+        }),
+    ));
+    out.push((
+        "coriolis",
+        time(rounds, s, |k| {
+            d.coriolis_matrix(&s.q[k], &s.qd[k], &mut m).is_ok()
+        }),
+    ));
+    out
+}
+
+pub fn run(args: &BenchArgs) -> Result<(), String> {
+    let (name, model, mut generated): (String, _, Option<Box<dyn Dynamics + Send>>) =
+        match (&args.robot, &args.urdf) {
+            (_, Some(urdf)) => {
+                let m = crate::load_model(urdf)?;
+                (m.name.clone(), m, None)
+            }
+            (robot, None) => {
+                let name = robot.as_deref().unwrap_or("panda");
+                let r = gendyn_robots::by_name(name).ok_or_else(|| {
+                    let names: Vec<&str> = gendyn_robots::ALL.iter().map(|r| r.name).collect();
+                    format!(
+                        "--robot: unknown robot `{name}` (shipped: {})",
+                        names.join(", ")
+                    )
+                })?;
+                (
+                    r.name.to_string(),
+                    r.model().map_err(|e| e.to_string())?,
+                    Some((r.generated)()),
+                )
+            }
+        };
+    if args.rounds == 0 {
+        return Err("--rounds must be at least 1".into());
+    }
+    let n = model.nv();
+    let mut seed = 7u64;
+    let mut gen_vec = |a: f64| -> Vec<Vec<f64>> {
+        (0..STATES)
+            .map(|_| (0..n).map(|_| random(&mut seed, a)).collect())
+            .collect()
+    };
+    let states = States {
+        q: gen_vec(2.0),
+        qd: gen_vec(1.0),
+        qdd: gen_vec(2.0),
+    };
+    let mut generic = ModelDynamics::new(model);
+    let generic_t = time_all(&mut generic, &states, args.rounds);
+    let generated_t = generated
+        .as_mut()
+        .map(|g| time_all(g.as_mut(), &states, args.rounds));
+    let rows: Vec<Row> = generic_t
+        .iter()
+        .enumerate()
+        .map(|(i, (k, t))| (*k, generated_t.as_ref().and_then(|g| g[i].1), *t))
+        .collect();
+    if args.json {
+        let kernels: serde_json::Map<String, serde_json::Value> = rows
+            .iter()
+            .map(|(k, g, c)| (k.to_string(), json!({"generated_ns": g, "generic_ns": c})))
+            .collect();
+        let out = json!({"robot": name, "nv": n, "states": STATES, "rounds": args.rounds, "kernels": kernels});
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
+        );
+        return Ok(());
+    }
+    println!("robot \"{name}\" ({n} coordinates): median ns per call over {} rounds of {STATES} random states", args.rounds);
+    println!("(through the slice-based Dynamics trait, input checks included)\n");
+    println!(
+        "{:<10} {:>14} {:>12} {:>8}",
+        "kernel", "generated ns", "generic ns", "ratio"
+    );
+    let cell = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.0}"));
+    for (k, g, c) in &rows {
+        let ratio = match (g, c) {
+            (Some(g), Some(c)) => format!("{:.2}", g / c),
+            _ => "-".into(),
+        };
+        println!("{k:<10} {:>14} {:>12} {:>8}", cell(*g), cell(*c), ratio);
+    }
+    Ok(())
+}
