@@ -64,8 +64,9 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     sin_cos_reduced(x)
 }
 
-/// [`sin_cos`] of several angles at once. Branch-free per lane, so the compiler vectorises
-/// it (2 lanes with SSE2, 4 with AVX2); generated kernels call it once for all joint angles.
+/// [`sin_cos`] of several angles at once, bit-identical to calling it per angle. On
+/// x86-64 two angles go through each SSE2 lane pair (the scalar code does not vectorise on
+/// its own); generated kernels call it once for all joint angles.
 #[inline(always)]
 pub fn sin_cos_array<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     let (mut s, mut c) = ([0.0; N], [0.0; N]);
@@ -73,10 +74,18 @@ pub fn sin_cos_array<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
         for i in 0..N {
             (s[i], c[i]) = sin_cos(x[i]);
         }
-    } else {
-        for i in 0..N {
-            (s[i], c[i]) = sin_cos_reduced(x[i]);
-        }
+        return (s, c);
+    }
+    let mut i = 0;
+    #[cfg(target_arch = "x86_64")]
+    while i + 1 < N {
+        let (sp, cp) = sin_cos_reduced_pair(x[i], x[i + 1]);
+        (s[i], s[i + 1], c[i], c[i + 1]) = (sp[0], sp[1], cp[0], cp[1]);
+        i += 2;
+    }
+    while i < N {
+        (s[i], c[i]) = sin_cos_reduced(x[i]);
+        i += 1;
     }
     (s, c)
 }
@@ -90,39 +99,46 @@ fn in_reduction_range(x: f64) -> bool {
     x.abs() < TRIG_REDUCTION_LIMIT
 }
 
+// Reduction by π/2 = P1 + P2 + P3 (fdlibm's pio2_1, pio2_2, pio2_3: 33 + 33 + 53 bits), and
+// fdlibm's minimax coefficients of sin and cos on [−π/4, π/4], as published.
+const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
+const P1: f64 = 1.570_796_326_734_125_6;
+const P2: f64 = 6.077_100_506_506_192e-11;
+const P3: f64 = 2.022_266_248_795_950_6e-21;
+/// 1.5·2⁵²: adding it rounds to an integer, which then sits in the low mantissa bits.
+const MAGIC: f64 = 6_755_399_441_055_744.0;
+#[allow(clippy::excessive_precision)]
+const SIN: [f64; 6] = [
+    -1.666_666_666_666_663_2e-1,
+    8.333_333_333_322_49e-3,
+    -1.984_126_982_985_795e-4,
+    2.755_731_370_707_007e-6,
+    -2.505_076_025_340_686e-8,
+    1.589_690_995_211_550_1e-10,
+];
+#[allow(clippy::excessive_precision)]
+const COS: [f64; 6] = [
+    4.166_666_666_666_66e-2,
+    -1.388_888_888_887_411e-3,
+    2.480_158_728_947_673e-5,
+    -2.755_731_435_139_066e-7,
+    2.087_572_321_298_175e-9,
+    -1.135_964_755_778_819_5e-11,
+];
+
 #[inline(always)]
-#[allow(clippy::excessive_precision)] // fdlibm's coefficients, as published
 fn sin_cos_reduced(x: f64) -> (f64, f64) {
-    const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
-    // π/2 = P1 + P2 + P3 (fdlibm's pio2_1, pio2_2, pio2_3: 33 + 33 + 53 bits).
-    const P1: f64 = 1.570_796_326_734_125_6;
-    const P2: f64 = 6.077_100_506_506_192e-11;
-    const P3: f64 = 2.022_266_248_795_950_6e-21;
-    // 1.5·2⁵²: adding it rounds to an integer, which then sits in the low mantissa bits.
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
     let shifted = x * FRAC_2_PI + MAGIC;
     let k = shifted - MAGIC;
     let quadrant = shifted.to_bits();
     let r = ((x - k * P1) - k * P2) - k * P3;
     let z = r * r;
-    let sin_r = r + r
-        * z
-        * (-1.666_666_666_666_663_2e-1
-            + z * (8.333_333_333_322_49e-3
-                + z * (-1.984_126_982_985_795e-4
-                    + z * (2.755_731_370_707_007e-6
-                        + z * (-2.505_076_025_340_686e-8 + z * 1.589_690_995_211_550_1e-10)))));
+    let ps = SIN[0] + z * (SIN[1] + z * (SIN[2] + z * (SIN[3] + z * (SIN[4] + z * SIN[5]))));
+    let sin_r = r + r * z * ps;
     let hz = 0.5 * z;
     let w = 1.0 - hz;
-    let cos_r = w
-        + (((1.0 - w) - hz)
-            + z * z
-                * (4.166_666_666_666_66e-2
-                    + z * (-1.388_888_888_887_411e-3
-                        + z * (2.480_158_728_947_673e-5
-                            + z * (-2.755_731_435_139_066e-7
-                                + z * (2.087_572_321_298_175e-9
-                                    + z * -1.135_964_755_778_819_5e-11))))));
+    let pc = COS[0] + z * (COS[1] + z * (COS[2] + z * (COS[3] + z * (COS[4] + z * COS[5]))));
+    let cos_r = w + (((1.0 - w) - hz) + z * z * pc);
     let swap = quadrant & 1 != 0;
     let a = if swap { cos_r } else { sin_r };
     let b = if swap { sin_r } else { cos_r };
@@ -132,6 +148,63 @@ fn sin_cos_reduced(x: f64) -> (f64, f64) {
         f64::from_bits(a.to_bits() ^ sin_sign),
         f64::from_bits(b.to_bits() ^ cos_sign),
     )
+}
+
+/// [`sin_cos_reduced`] of two angles in SSE2 lanes: the same operations in the same order,
+/// so the results are bit-identical.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn sin_cos_reduced_pair(x0: f64, x1: f64) -> ([f64; 2], [f64; 2]) {
+    use core::arch::x86_64::*;
+    // SAFETY: SSE2 is part of the x86-64 baseline; every intrinsic here is SSE2.
+    unsafe {
+        let splat = |v: f64| _mm_set1_pd(v);
+        let x = _mm_set_pd(x1, x0);
+        let shifted = _mm_add_pd(_mm_mul_pd(x, splat(FRAC_2_PI)), splat(MAGIC));
+        let k = _mm_sub_pd(shifted, splat(MAGIC));
+        let quadrant = _mm_castpd_si128(shifted);
+        let r = _mm_sub_pd(
+            _mm_sub_pd(
+                _mm_sub_pd(x, _mm_mul_pd(k, splat(P1))),
+                _mm_mul_pd(k, splat(P2)),
+            ),
+            _mm_mul_pd(k, splat(P3)),
+        );
+        let z = _mm_mul_pd(r, r);
+        let horner = |c: &[f64; 6]| {
+            let mut p = splat(c[5]);
+            for &ci in c[..5].iter().rev() {
+                p = _mm_add_pd(splat(ci), _mm_mul_pd(z, p));
+            }
+            p
+        };
+        let sin_r = _mm_add_pd(r, _mm_mul_pd(_mm_mul_pd(r, z), horner(&SIN)));
+        let hz = _mm_mul_pd(splat(0.5), z);
+        let one = splat(1.0);
+        let w = _mm_sub_pd(one, hz);
+        let tail = _mm_add_pd(
+            _mm_sub_pd(_mm_sub_pd(one, w), hz),
+            _mm_mul_pd(_mm_mul_pd(z, z), horner(&COS)),
+        );
+        let cos_r = _mm_add_pd(w, tail);
+        let one_i = _mm_set1_epi64x(1);
+        let two_i = _mm_set1_epi64x(2);
+        let swap = _mm_castsi128_pd(_mm_sub_epi64(
+            _mm_setzero_si128(),
+            _mm_and_si128(quadrant, one_i),
+        ));
+        let a = _mm_or_pd(_mm_and_pd(swap, cos_r), _mm_andnot_pd(swap, sin_r));
+        let b = _mm_or_pd(_mm_and_pd(swap, sin_r), _mm_andnot_pd(swap, cos_r));
+        let sin_sign = _mm_castsi128_pd(_mm_slli_epi64::<62>(_mm_and_si128(quadrant, two_i)));
+        let cos_sign = _mm_castsi128_pd(_mm_slli_epi64::<62>(_mm_and_si128(
+            _mm_add_epi64(quadrant, one_i),
+            two_i,
+        )));
+        let (mut s, mut c) = ([0.0; 2], [0.0; 2]);
+        _mm_storeu_pd(s.as_mut_ptr(), _mm_xor_pd(a, sin_sign));
+        _mm_storeu_pd(c.as_mut_ptr(), _mm_xor_pd(b, cos_sign));
+        (s, c)
+    }
 }
 
 /// `a·b + c`, fused (one rounding) when the target has FMA (`-C target-cpu=native` on
@@ -205,9 +278,17 @@ mod tests {
         for i in 0..5 {
             assert_eq!((s[i], c[i]), super::sin_cos(xs[i]));
         }
-        let (s, c) = super::sin_cos_array([0.3, -2.0, 7.5]);
-        for (i, x) in [0.3f64, -2.0, 7.5].into_iter().enumerate() {
-            assert_eq!((s[i], c[i]), super::sin_cos(x));
+        // The lane-pair path is bit-identical to the scalar one, in every quadrant.
+        let xs: [f64; 7] = [0.3, -2.0, 7.5, -4.1, 3.2, -0.7, 100.25];
+        for shift in 0..50 {
+            let ys = xs.map(|x| x + 0.37 * shift as f64);
+            let (s, c) = super::sin_cos_array(ys);
+            for i in 0..7 {
+                assert_eq!((s[i].to_bits(), c[i].to_bits()), {
+                    let (a, b) = super::sin_cos(ys[i]);
+                    (a.to_bits(), b.to_bits())
+                });
+            }
         }
     }
 }
