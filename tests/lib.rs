@@ -58,6 +58,18 @@ pub struct State {
     pub dm_v: Vec<Vec<f64>>,
 }
 
+/// A reference 6×nv Jacobian (row-major, Pinocchio column order) as column-major in
+/// gendyn's column order.
+pub fn jacobian_to_ours(perm: &[usize], rows: &[Vec<f64>]) -> Vec<f64> {
+    let mut out = vec![0.0; 6 * perm.len()];
+    for (r, row) in rows.iter().enumerate() {
+        for (c, x) in row.iter().enumerate() {
+            out[r + 6 * perm[c]] = *x;
+        }
+    }
+    out
+}
+
 /// A reference matrix (row-major, Pinocchio joint order) as column-major in gendyn's order.
 pub fn matrix_to_ours(perm: &[usize], rows: &[Vec<f64>]) -> Vec<f64> {
     let n = perm.len();

@@ -5,7 +5,10 @@
 use gendyn_codegen::Robot;
 use gendyn_runtime::algo::{jacobian_from_world, JacobianFrame};
 use gendyn_runtime::{Dynamics, ModelDynamics};
-use gendyn_tests::{deviation, joint_permutation, load_reference, to_ours, TestRng};
+use gendyn_tests::{
+    deviation, jacobian_to_ours, joint_permutation, load_reference, matrix_to_ours, to_ours,
+    TestRng,
+};
 
 const TOL: f64 = 1e-10;
 
@@ -36,12 +39,7 @@ fn generated_kernels_match_the_reference_json() {
                 to_ours(&perm, &s.tau_in),
             );
             gen.mass_matrix(&q, &mut m).unwrap();
-            let mut m_ref = vec![0.0; n * n];
-            for (a, row) in s.m.iter().enumerate() {
-                for (b, x) in row.iter().enumerate() {
-                    m_ref[perm[a] + n * perm[b]] = *x;
-                }
-            }
+            let m_ref = matrix_to_ours(&perm, &s.m);
             assert_close(&at("M"), &m, &m_ref);
             gen.nonlinear_effects(&q, &qd, &mut v).unwrap();
             assert_close(&at("h"), &v, &to_ours(&perm, &s.h));
@@ -76,12 +74,7 @@ fn generated_kernels_match_the_reference_json() {
                     JacobianFrame::LocalWorldAligned,
                 ] {
                     jacobian_from_world(&placement, [0.0; 3], frame, &kin[12..], &mut jac).unwrap();
-                    let mut j_ref = vec![0.0; 6 * n];
-                    for (row, vals) in s.jacobians[*link][frame.name()].iter().enumerate() {
-                        for (c, x) in vals.iter().enumerate() {
-                            j_ref[row + 6 * perm[c]] = *x;
-                        }
-                    }
+                    let j_ref = jacobian_to_ours(&perm, &s.jacobians[*link][frame.name()]);
                     assert_close(
                         &at(&format!("{} Jacobian of {link}", frame.name())),
                         &jac,

@@ -3,7 +3,9 @@
 //! shipped robot at every stored state, to 1e-10 in the norm of DESIGN.md §4.
 
 use gendyn_runtime::{Dynamics, JacobianFrame, ModelDynamics};
-use gendyn_tests::{deviation, joint_permutation, load_reference, to_ours};
+use gendyn_tests::{
+    deviation, jacobian_to_ours, joint_permutation, load_reference, matrix_to_ours, to_ours,
+};
 
 const TOL: f64 = 1e-10;
 
@@ -35,12 +37,7 @@ fn check_robot(name: &str) {
 
         dynamics.mass_matrix(&q, &mut m).unwrap();
         // Reference M row-major in Pinocchio order -> column-major in ours.
-        let mut m_ref = vec![0.0; n * n];
-        for (a, row) in s.m.iter().enumerate() {
-            for (b, x) in row.iter().enumerate() {
-                m_ref[perm[a] + n * perm[b]] = *x;
-            }
-        }
+        let m_ref = matrix_to_ours(&perm, &s.m);
         check(0, "M", &m, &m_ref);
         dynamics.nonlinear_effects(&q, &qd, &mut v).unwrap();
         check(1, "h", &v, &to_ours(&perm, &s.h));
@@ -79,12 +76,7 @@ fn check_robot(name: &str) {
                     .link_jacobian(&q, link, [0.0; 3], frame, &mut jac)
                     .unwrap();
                 let rows = &s.jacobians[link][frame.name()];
-                let mut j_ref = vec![0.0; 6 * n];
-                for (r, row) in rows.iter().enumerate() {
-                    for (c, x) in row.iter().enumerate() {
-                        j_ref[r + 6 * perm[c]] = *x;
-                    }
-                }
+                let j_ref = jacobian_to_ours(&perm, rows);
                 check(
                     slot,
                     &format!("{} Jacobian of {link}", frame.name()),
