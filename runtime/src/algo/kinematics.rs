@@ -117,14 +117,16 @@ pub fn jacobian_from_world(
     world: &[f64],
     jac: &mut [f64],
 ) -> Result<(), DynamicsError> {
-    check_len("jacobian", jac, world.len())?;
     if world.len() % 6 != 0 {
+        // 6 rows per column: report the next whole number of columns.
+        let expected = 6 * (world.len() / 6 + 1);
         return Err(DynamicsError::Dimension {
             name: "world jacobian",
             got: world.len(),
-            expected: 6 * (world.len() / 6),
+            expected,
         });
     }
+    check_len("jacobian", jac, world.len())?;
     let point = placement.compose(&Transform::translation(Vec3(offset)));
     for (c, out) in world.chunks_exact(6).zip(jac.chunks_exact_mut(6)) {
         let m = Motion {
