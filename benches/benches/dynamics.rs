@@ -148,8 +148,27 @@ fn bench_dynibo(c: &mut Criterion, name: &str, robot: &gendyn_robots::ShippedRob
     g.finish();
 }
 
+fn bench_fused(c: &mut Criterion) {
+    use gendyn_robots::Panda;
+    let (q, qd) = (states(7, 2.0, 1), states(7, 1.0, 2));
+    let sv = |x: &Vec<Vec<f64>>| {
+        x.iter()
+            .map(|v| SVector::<f64, 7>::from_column_slice(v))
+            .collect::<Vec<_>>()
+    };
+    let (q, qd) = (sv(&q), sv(&qd));
+    let mut k = 0usize;
+    c.bench_function("panda/generated/M and h, one kernel", |b| {
+        b.iter(|| {
+            k = (k + 1) % STATES;
+            Panda::mass_matrix_and_nonlinear_effects(black_box(&q[k]), &qd[k])
+        })
+    });
+}
+
 fn bench(c: &mut Criterion) {
     bench_generated!(c, "panda", gendyn_robots::Panda, 7);
+    bench_fused(c);
     bench_generic(c, "panda", &gendyn_robots::PANDA);
     bench_dynibo(c, "panda", &gendyn_robots::PANDA);
     bench_generated!(c, "ur5", gendyn_robots::Ur5, 6);

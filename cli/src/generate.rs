@@ -12,7 +12,7 @@ pub struct GenerateArgs {
     #[arg(long, value_delimiter = ',')]
     links: Vec<String>,
     /// Optional kernels: aba, coriolis, path, rnea-derivatives, aba-derivatives,
-    /// mass-matrix-derivative, jacobian-derivatives, or all.
+    /// mass-matrix-derivative, jacobian-derivatives, mass-matrix-and-h, or all.
     #[arg(long, value_delimiter = ',')]
     kernels: Vec<String>,
     /// Name of the generated type (default: the URDF robot name in CamelCase).

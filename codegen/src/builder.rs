@@ -73,11 +73,13 @@ pub enum OptionalKernel {
     MassMatrixDerivative,
     /// `J̇ q̇` for every requested link.
     JacobianDerivatives,
+    /// `M` and `h` in one pass (what a tracking controller needs every step).
+    MassMatrixAndNonlinearEffects,
 }
 
 impl OptionalKernel {
     /// Every optional kernel, in emission order.
-    pub const ALL: [OptionalKernel; 7] = [
+    pub const ALL: [OptionalKernel; 8] = [
         OptionalKernel::ForwardDynamics,
         OptionalKernel::Coriolis,
         OptionalKernel::PathCoefficients,
@@ -85,6 +87,7 @@ impl OptionalKernel {
         OptionalKernel::ForwardDynamicsDerivatives,
         OptionalKernel::MassMatrixDerivative,
         OptionalKernel::JacobianDerivatives,
+        OptionalKernel::MassMatrixAndNonlinearEffects,
     ];
     /// The short name used by `gendyn generate --kernels`.
     pub fn short_name(self) -> &'static str {
@@ -96,6 +99,7 @@ impl OptionalKernel {
             OptionalKernel::ForwardDynamicsDerivatives => "aba-derivatives",
             OptionalKernel::MassMatrixDerivative => "mass-matrix-derivative",
             OptionalKernel::JacobianDerivatives => "jacobian-derivatives",
+            OptionalKernel::MassMatrixAndNonlinearEffects => "mass-matrix-and-h",
         }
     }
     /// By short name.
@@ -283,6 +287,9 @@ impl Robot {
                 }
                 OptionalKernel::MassMatrixDerivative => ks.push(kernels::mass_matrix_derivative(m)),
                 OptionalKernel::JacobianDerivatives => {} // per link, below
+                OptionalKernel::MassMatrixAndNonlinearEffects => {
+                    ks.push(kernels::mass_matrix_and_nonlinear_effects(m))
+                }
             }
         }
         for link in &self.links {

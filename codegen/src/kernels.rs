@@ -131,6 +131,27 @@ pub fn nonlinear_effects(model: &Model) -> Kernel {
     )
 }
 
+/// `M(q)` and `h(q, q̇)` in one kernel: built in one graph, so the kinematics they share
+/// (sines and cosines, joint transforms, body velocities) are computed once.
+pub fn mass_matrix_and_nonlinear_effects(model: &Model) -> Kernel {
+    let n = model.nv();
+    build(
+        "mass_matrix_and_nonlinear_effects",
+        "`(M(q), h(q, q̇))` in one pass: the joint-space inertia matrix and the nonlinear effects, sharing their kinematics.".into(),
+        &[("q", n), ("qd", n)],
+        vec![("M".into(), PartShape::Matrix(n, n)), ("h".into(), PartShape::Vector(n))],
+        |x| {
+            let mut w = Work::new(model);
+            let mut m = vec![Sym::from_f64_zero(); n * n];
+            algo::crba(model, &mut w, &x[0], &mut m).expect(SYMBOLIC);
+            let mut h = vec![Sym::from_f64_zero(); n];
+            algo::nonlinear_effects(model, &mut w, &x[0], &x[1], &mut h).expect(SYMBOLIC);
+            m.extend(h);
+            m
+        },
+    )
+}
+
 /// `g(q)`.
 pub fn gravity_torque(model: &Model) -> Kernel {
     let n = model.nv();

@@ -185,6 +185,41 @@ fn path_coefficients_are_m_gamma_prime_and_friends() {
 }
 
 #[test]
+fn fused_mass_matrix_and_h_equal_the_separate_kernels_and_share_work() {
+    use gendyn_robots::Panda;
+    use gendyn_runtime::nalgebra::SVector;
+    let mut rng = TestRng::new(14);
+    for _ in 0..20 {
+        let q = SVector::<f64, 7>::from_column_slice(&rng.vector(7, 2.0));
+        let qd = SVector::<f64, 7>::from_column_slice(&rng.vector(7, 1.0));
+        let (m, h) = Panda::mass_matrix_and_nonlinear_effects(&q, &qd);
+        assert_close("fused M", m.as_slice(), Panda::mass_matrix(&q).as_slice());
+        assert_close(
+            "fused h",
+            h.as_slice(),
+            Panda::nonlinear_effects(&q, &qd).as_slice(),
+        );
+    }
+    let count = |k: &str| {
+        Panda::OPERATION_COUNTS
+            .iter()
+            .find(|(n, _)| *n == k)
+            .unwrap()
+            .1
+    };
+    let (fused, m, h) = (
+        count("mass_matrix_and_nonlinear_effects"),
+        count("mass_matrix"),
+        count("nonlinear_effects"),
+    );
+    println!("Panda fused M + h: {fused} ops (separately {m} + {h})");
+    assert!(
+        fused < m + h,
+        "the fused kernel shares nothing: {fused} >= {m} + {h}"
+    );
+}
+
+#[test]
 fn panda_operation_counts_beat_casadi() {
     // CasADi SX of Pinocchio's algorithms on the same Panda structure (../shared/peers):
     // M 1085, h 1195 arithmetic operations.
