@@ -253,23 +253,6 @@ impl<S: Scalar> Mat3<S> {
     /// (Rodrigues: `cos·I + (1 − cos)·a aᵀ + sin·[a]ₓ`).
     #[inline]
     pub fn axis_angle(axis: [f64; 3], sin: S, cos: S) -> Self {
-        // Coordinate axes (the common case) get the elementary rotation directly, so that
-        // the diagonal entry along the axis is exactly 1 rather than `cos + (1 − cos)`.
-        for k in 0..3 {
-            let sign = axis[k];
-            if (sign == 1.0 || sign == -1.0) && axis[(k + 1) % 3] == 0.0 && axis[(k + 2) % 3] == 0.0
-            {
-                let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-                let s = if sign > 0.0 { sin } else { -sin };
-                let mut m = Mat3::zero();
-                m.0[k][k] = S::one();
-                m.0[i][i] = cos;
-                m.0[j][j] = cos;
-                m.0[i][j] = -s;
-                m.0[j][i] = s;
-                return m;
-            }
-        }
         let a = Vec3::<S>::from_f64(axis);
         let one_minus_cos = S::one() - cos;
         Mat3::outer(a, a)

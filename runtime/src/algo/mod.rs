@@ -138,8 +138,7 @@ pub(crate) fn check_work<S>(model: &Model, work: &Work<S>) -> Result<(), Dynamic
 #[inline]
 pub(crate) fn update_local_placements<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S]) {
     for (i, joint) in model.joints().iter().enumerate() {
-        work.parent_m_body[i + 1] = Transform::<S>::from_f64(&joint.placement)
-            .compose(&crate::model::joint_motion(joint, q[i]));
+        work.parent_m_body[i + 1] = crate::model::joint_placement(joint, q[i]);
     }
 }
 

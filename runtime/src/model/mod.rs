@@ -316,18 +316,52 @@ impl Model {
     }
 }
 
-/// The placement of a joint at coordinate value `q` relative to its frame at `q = 0`,
-/// given `sin q` and `cos q` for rotational joints. Used by every algorithm.
+/// The placement of joint `joint`'s body in its parent body at coordinate `q`:
+/// `placement ∘ motion(q)`, composed with the joint's structure in mind (it comes from the
+/// `f64` model, so branching on it is fine for the symbolic scalar too): for a rotation
+/// about a coordinate axis only two columns of the constant placement rotate (12 products
+/// instead of a 3×3 product), a prismatic joint only moves the origin. Used by every
+/// algorithm.
 #[inline]
-pub(crate) fn joint_motion<S: crate::Scalar>(joint: &Joint, q: S) -> Transform<S> {
+pub(crate) fn joint_placement<S: crate::Scalar>(joint: &Joint, q: S) -> Transform<S> {
+    let p = Transform::<S>::from_f64(&joint.placement);
     match joint.kind {
         JointKind::Revolute | JointKind::Continuous => {
             let (s, c) = q.sin_cos();
-            Transform {
-                rot: Mat3::axis_angle(joint.axis, s, c),
-                trans: Vec3::zero(),
+            let a = joint.axis;
+            let coordinate_axis = (0..3).find(|&k| {
+                (a[k] == 1.0 || a[k] == -1.0) && a[(k + 1) % 3] == 0.0 && a[(k + 2) % 3] == 0.0
+            });
+            match coordinate_axis {
+                Some(k) => {
+                    // R0 · R_k(±θ): column k is unchanged; columns i, j rotate in their plane.
+                    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+                    let s = if a[k] > 0.0 { s } else { -s };
+                    let (ci, cj) = (p.rot.col(i), p.rot.col(j));
+                    let new_i = ci.scale(c) + cj.scale(s);
+                    let new_j = cj.scale(c) - ci.scale(s);
+                    let mut rot = p.rot;
+                    for r in 0..3 {
+                        rot.0[r][i] = new_i.0[r];
+                        rot.0[r][j] = new_j.0[r];
+                    }
+                    Transform {
+                        rot,
+                        trans: p.trans,
+                    }
+                }
+                None => Transform {
+                    rot: p.rot.mul_mat(&Mat3::axis_angle(a, s, c)),
+                    trans: p.trans,
+                },
             }
         }
-        JointKind::Prismatic => Transform::translation(Vec3::<S>::from_f64(joint.axis).scale(q)),
+        JointKind::Prismatic => {
+            let axis = p.rot.mul_vec(Vec3::<S>::from_f64(joint.axis));
+            Transform {
+                rot: p.rot,
+                trans: axis.scale(q) + p.trans,
+            }
+        }
     }
 }
