@@ -43,7 +43,7 @@ fn literal(x: f64) -> TokenStream {
 }
 
 /// The body of a kernel: `let` bindings for every live node.
-fn body(k: &Kernel, rt: &TokenStream) -> (TokenStream, Vec<TokenStream>) {
+fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<TokenStream>) {
     let g = &k.graph;
     let live = g.live(&k.outputs);
     // input node -> (argument, index)
@@ -228,17 +228,17 @@ fn body(k: &Kernel, rt: &TokenStream) -> (TokenStream, Vec<TokenStream>) {
                     // x·y ± b
                     let ((p, r), ob) = (fma(a), operand(b));
                     if op == Binary::Add {
-                        quote!(#rt::scalar::mul_add(#p, #r, #ob))
+                        quote!(#ma(#p, #r, #ob))
                     } else {
-                        quote!(#rt::scalar::mul_add(#p, #r, -#ob))
+                        quote!(#ma(#p, #r, -#ob))
                     }
                 } else {
                     // a ± x·y
                     let ((p, r), oa) = (fma(b), operand(a));
                     if op == Binary::Add {
-                        quote!(#rt::scalar::mul_add(#p, #r, #oa))
+                        quote!(#ma(#p, #r, #oa))
                     } else {
-                        quote!(#rt::scalar::mul_add(-#p, #r, #oa))
+                        quote!(#ma(-#p, #r, #oa))
                     }
                 };
                 quote!(let #x = #e;)
@@ -306,40 +306,100 @@ fn part_value(shape: &PartShape, vals: &[TokenStream], rt: &TokenStream) -> Toke
 
 /// One kernel as an associated function. `doc_suffix` is appended to its doc comment.
 pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream {
-    let (lets, outs) = body(k, rt);
     let name = format_ident!("{}", k.name);
-    let args = k.args.iter().map(|(a, n)| {
-        let a = format_ident!("{}", a);
-        let n = lit_usize(*n);
-        quote!(#a: &#rt::nalgebra::SVector<f64, #n>)
-    });
-    let mut at = 0;
-    let mut types = Vec::new();
-    let mut values = Vec::new();
+    let arg_names: Vec<proc_macro2::Ident> =
+        k.args.iter().map(|(a, _)| format_ident!("{}", a)).collect();
+    let args: Vec<TokenStream> = k
+        .args
+        .iter()
+        .map(|(a, n)| {
+            let a = format_ident!("{}", a);
+            let n = lit_usize(*n);
+            quote!(#a: &#rt::nalgebra::SVector<f64, #n>)
+        })
+        .collect();
+    let mut ret_types = Vec::new();
     for (_, shape) in &k.parts {
-        types.push(part_type(shape, rt));
-        values.push(part_value(shape, &outs[at..at + shape.len()], rt));
-        at += shape.len();
+        ret_types.push(part_type(shape, rt));
     }
-    let (ret, value) = if types.len() == 1 {
-        (types.remove(0), values.remove(0))
+    let ret = if ret_types.len() == 1 {
+        ret_types.remove(0)
     } else {
-        (quote!((#(#types),*)), quote!((#(#values),*)))
+        quote!((#(#ret_types),*))
+    };
+    let body_with = |ma: &TokenStream| {
+        let (lets, outs) = body(k, rt, ma);
+        let mut at = 0;
+        let mut values = Vec::new();
+        for (_, shape) in &k.parts {
+            values.push(part_value(shape, &outs[at..at + shape.len()], rt));
+            at += shape.len();
+        }
+        let value = if values.len() == 1 {
+            values.remove(0)
+        } else {
+            quote!((#(#values),*))
+        };
+        quote!(#lets #value)
     };
     let ops = k.operation_count();
     let doc = format!(" {}\n\n {doc_suffix} {ops} arithmetic operations.", k.doc);
-    let inline = if ops <= INLINE_LIMIT {
-        quote!(#[inline])
-    } else {
-        quote!()
-    };
+    if ops <= INLINE_LIMIT {
+        let b = body_with(&quote!(#rt::scalar::mul_add));
+        return quote! {
+            #[doc = #doc]
+            #[inline]
+            #[must_use]
+            pub fn #name(#(#args),*) -> #ret {
+                #b
+            }
+        };
+    }
+    // Large kernels are emitted three times: a portable body, and for x86-64 builds without
+    // FMA in their target features an AVX2 + FMA body and an AVX-512 (VL) body, one chosen
+    // once at run time. The fused bodies fuse every product that feeds a single sum; the
+    // AVX-512 one also has 32 vector registers, which the long RNEA-style chains need
+    // (measured on Panda h: 126 ns with AVX2 + FMA, 106 ns with AVX-512VL). Builds with FMA
+    // enabled (`-C target-cpu=native`) use the portable body, fused already.
+    let portable = format_ident!("{}_portable", k.name);
+    let avx2 = format_ident!("{}_avx2_fma", k.name);
+    let avx512 = format_ident!("{}_avx512", k.name);
+    let portable_body = body_with(&quote!(#rt::scalar::mul_add));
+    let fused_body = body_with(&quote!(f64::mul_add));
     quote! {
         #[doc = #doc]
-        #inline
         #[must_use]
         pub fn #name(#(#args),*) -> #ret {
-            #lets
-            #value
+            #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+            match #rt::scalar::x86_level() {
+                // SAFETY: the CPU has these features (detected at run time, cached).
+                #rt::scalar::X86Level::Avx512 => return unsafe { Self::#avx512(#(#arg_names),*) },
+                #rt::scalar::X86Level::Avx2Fma => return unsafe { Self::#avx2(#(#arg_names),*) },
+                #rt::scalar::X86Level::Baseline => {}
+            }
+            Self::#portable(#(#arg_names),*)
+        }
+
+        #[doc(hidden)]
+        #[must_use]
+        pub fn #portable(#(#args),*) -> #ret {
+            #portable_body
+        }
+
+        #[doc(hidden)]
+        #[must_use]
+        #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+        #[target_feature(enable = "avx2,fma")]
+        pub unsafe fn #avx2(#(#args),*) -> #ret {
+            #fused_body
+        }
+
+        #[doc(hidden)]
+        #[must_use]
+        #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+        #[target_feature(enable = "avx2,fma,avx512f,avx512vl")]
+        pub unsafe fn #avx512(#(#args),*) -> #ret {
+            #fused_body
         }
     }
 }

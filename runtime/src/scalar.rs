@@ -238,6 +238,32 @@ pub fn mul_add(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
+/// The x86-64 feature level generated kernels dispatch on.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum X86Level {
+    /// SSE2 only (the x86-64 baseline): the portable kernel body.
+    Baseline,
+    /// AVX2 and FMA.
+    Avx2Fma,
+    /// AVX2, FMA, AVX-512F and AVX-512VL (32 vector registers).
+    Avx512,
+}
+
+/// This CPU's [`X86Level`], detected once (the standard library caches the CPUID bits).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub fn x86_level() -> X86Level {
+    use std::is_x86_feature_detected as has;
+    if !(has!("avx2") && has!("fma")) {
+        X86Level::Baseline
+    } else if has!("avx512f") && has!("avx512vl") {
+        X86Level::Avx512
+    } else {
+        X86Level::Avx2Fma
+    }
+}
+
 impl Scalar for f64 {
     #[inline(always)]
     fn from_f64(x: f64) -> Self {

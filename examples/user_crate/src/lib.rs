@@ -43,6 +43,11 @@ mod tests {
         let q = [0.7, -1.1];
         let mut g = [0.0; 2];
         generic.gravity_torque(&q, &mut g).unwrap();
-        assert_eq!(super::gravity(q).unwrap(), g);
+        let ours = super::gravity(q).unwrap();
+        // Equal up to rounding: on FMA machines the generated body fuses products.
+        assert!(
+            (ours[0] - g[0]).abs() < 1e-12 && (ours[1] - g[1]).abs() < 1e-12,
+            "{ours:?} vs {g:?}"
+        );
     }
 }
