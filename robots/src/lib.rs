@@ -170,8 +170,7 @@ fn link_kinematics_slices<const N: usize>(
     ) else {
         return false;
     };
-    out[..9].copy_from_slice(&p.rot.0.concat());
-    out[9..12].copy_from_slice(&p.trans.0);
+    out[..12].copy_from_slice(&p.to_array());
     out[12..].copy_from_slice(j.as_slice());
     true
 }

@@ -434,6 +434,15 @@ impl Transform<f64> {
             trans: Vec3(self.trans.0.map(snap)),
         }
     }
+    /// The 12 numbers: rotation row-major, then translation (the layout generated
+    /// kinematics kernels and the reference data use).
+    pub fn to_array(&self) -> [f64; 12] {
+        let (r, t) = (&self.rot.0, &self.trans.0);
+        [
+            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2], t[0],
+            t[1], t[2],
+        ]
+    }
     /// As a nalgebra isometry-like homogeneous 4×4 matrix.
     pub fn to_homogeneous(&self) -> nalgebra::Matrix4<f64> {
         let mut h = nalgebra::Matrix4::identity();

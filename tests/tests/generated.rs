@@ -127,14 +127,7 @@ fn generated_kernels_match_the_generic_path() {
             for link in robot.generated_links {
                 assert!((robot.link_kinematics)(link, &q, &mut kin));
                 let p = generic.link_placement(&q, link).unwrap();
-                let ours: Vec<f64> = p
-                    .rot
-                    .0
-                    .iter()
-                    .flatten()
-                    .chain(p.trans.0.iter())
-                    .copied()
-                    .collect();
+                let ours = p.to_array();
                 check("placement", &kin[..12], &ours);
                 let mut j = vec![0.0; 6 * n];
                 generic

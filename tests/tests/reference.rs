@@ -51,14 +51,7 @@ fn check_robot(name: &str) {
         for link in &reference.links {
             let p = dynamics.link_placement(&q, link).unwrap();
             let r = &s.placements[link];
-            let ours: Vec<f64> = p
-                .rot
-                .0
-                .iter()
-                .flatten()
-                .chain(p.trans.0.iter())
-                .copied()
-                .collect();
+            let ours = p.to_array();
             let theirs: Vec<f64> = r
                 .rotation
                 .iter()
