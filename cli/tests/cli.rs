@@ -158,3 +158,36 @@ fn generate_writes_exactly_what_the_builder_writes() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn bench_json_has_the_documented_shape() {
+    let (code, out, err) = gendyn(&["bench", "--robot", "planar2", "--rounds", "3", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["robot"], "planar2");
+    for k in ["M", "h", "rnea", "aba"] {
+        let g = v["kernels"][k]["generated_ns"]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{k}: {out}"));
+        let c = v["kernels"][k]["generic_ns"].as_f64().unwrap();
+        assert!(g > 0.0 && c > 0.0, "{k}: {g} {c}");
+    }
+    // Any URDF: generic only, generated is null.
+    let (code, out, err) = gendyn(&[
+        "bench",
+        "--urdf",
+        &urdf_path("testbot.urdf"),
+        "--rounds",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(
+        v["kernels"]["M"]["generated_ns"].is_null()
+            && v["kernels"]["M"]["generic_ns"].as_f64().is_some()
+    );
+    let (code, _, err) = gendyn(&["bench", "--robot", "nope"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("unknown robot `nope`"), "{err}");
+}
