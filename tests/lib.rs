@@ -15,6 +15,17 @@ pub struct Placement {
     pub translation: [f64; 3],
 }
 
+impl Placement {
+    /// Rotation row-major, then translation (`Transform::to_array`'s layout).
+    pub fn to_array(&self) -> [f64; 12] {
+        let (r, t) = (&self.rotation, &self.translation);
+        [
+            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2], t[0],
+            t[1], t[2],
+        ]
+    }
+}
+
 /// One reference state (Pinocchio joint order).
 #[derive(Deserialize, Debug)]
 pub struct State {

@@ -43,7 +43,7 @@ struct States {
 
 /// Median over `rounds` of the mean ns per call over all states; `None` if the kernel is
 /// not available (its first call errs).
-fn time(rounds: usize, states: &States, mut call: impl FnMut(usize) -> bool) -> Option<f64> {
+fn time(rounds: usize, mut call: impl FnMut(usize) -> bool) -> Option<f64> {
     if !call(0) {
         return None;
     }
@@ -59,7 +59,6 @@ fn time(rounds: usize, states: &States, mut call: impl FnMut(usize) -> bool) -> 
             t0.elapsed().as_nanos() as f64 / STATES as f64
         })
         .collect();
-    let _ = states;
     per_call.sort_by(|a, b| a.total_cmp(b));
     Some(per_call[per_call.len() / 2])
 }
@@ -72,35 +71,35 @@ fn time_all(d: &mut dyn Dynamics, s: &States, rounds: usize) -> Vec<(&'static st
     let mut out = Vec::new();
     out.push((
         "M",
-        time(rounds, s, |k| d.mass_matrix(&s.q[k], &mut m).is_ok()),
+        time(rounds, |k| d.mass_matrix(&s.q[k], &mut m).is_ok()),
     ));
     out.push((
         "h",
-        time(rounds, s, |k| {
+        time(rounds, |k| {
             d.nonlinear_effects(&s.q[k], &s.qd[k], &mut v).is_ok()
         }),
     ));
     out.push((
         "g",
-        time(rounds, s, |k| d.gravity_torque(&s.q[k], &mut v).is_ok()),
+        time(rounds, |k| d.gravity_torque(&s.q[k], &mut v).is_ok()),
     ));
     out.push((
         "rnea",
-        time(rounds, s, |k| {
+        time(rounds, |k| {
             d.inverse_dynamics(&s.q[k], &s.qd[k], &s.qdd[k], &mut v)
                 .is_ok()
         }),
     ));
     out.push((
         "aba",
-        time(rounds, s, |k| {
+        time(rounds, |k| {
             d.forward_dynamics(&s.q[k], &s.qd[k], &s.qdd[k], &mut v)
                 .is_ok()
         }),
     ));
     out.push((
         "coriolis",
-        time(rounds, s, |k| {
+        time(rounds, |k| {
             d.coriolis_matrix(&s.q[k], &s.qd[k], &mut m).is_ok()
         }),
     ));

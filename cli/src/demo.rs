@@ -8,6 +8,16 @@ use std::time::Instant;
 /// The Panda's "ready" pose.
 const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
 
+/// The demo motion at time `t`: ready pose + 0.3·sin(2π fᵢ t), fᵢ = 0.4 + 0.1·i Hz.
+fn motion(t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+    for i in 0..q.len() {
+        let w = 2.0 * std::f64::consts::PI * (0.4 + 0.1 * i as f64);
+        q[i] = READY[i] + 0.3 * (w * t).sin();
+        qd[i] = 0.3 * w * (w * t).cos();
+        qdd[i] = -0.3 * w * w * (w * t).sin();
+    }
+}
+
 fn median_ns(samples: &mut [f64]) -> f64 {
     samples.sort_by(|a, b| a.total_cmp(b));
     samples[samples.len() / 2]
@@ -41,13 +51,7 @@ pub fn run(duration: f64) -> Result<(), String> {
     let mut hand = (f64::INFINITY, f64::NEG_INFINITY);
     for k in 0..steps {
         let t = k as f64 / rate;
-        for i in 0..n {
-            let w = 2.0 * std::f64::consts::PI * (0.4 + 0.1 * i as f64);
-            let a = 0.3;
-            q[i] = READY[i] + a * (w * t).sin();
-            qd[i] = a * w * (w * t).cos();
-            qdd[i] = -a * w * w * (w * t).sin();
-        }
+        motion(t, &mut q, &mut qd, &mut qdd);
         let t0 = Instant::now();
         d.mass_matrix(&q, &mut m).map_err(|e| e.to_string())?;
         let t1 = Instant::now();
@@ -120,12 +124,7 @@ pub fn run(duration: f64) -> Result<(), String> {
     let mut worst_gen = 0.0f64;
     for k in 0..steps {
         let t = k as f64 / rate;
-        for i in 0..n {
-            let w = 2.0 * std::f64::consts::PI * (0.4 + 0.1 * i as f64);
-            q[i] = READY[i] + 0.3 * (w * t).sin();
-            qd[i] = 0.3 * w * (w * t).cos();
-            qdd[i] = -0.3 * w * w * (w * t).sin();
-        }
+        motion(t, &mut q, &mut qd, &mut qdd);
         let t0 = Instant::now();
         generated
             .mass_matrix(&q, &mut m)

@@ -185,7 +185,7 @@ mod tests {
 
     #[test]
     fn forward_and_reverse_agree_with_closed_forms() {
-        let (g, (outs, fwd, rev)) = Graph::scope(|| {
+        let (g, (fwd, rev)) = Graph::scope(|| {
             let x = Graph::input("x");
             let y = Graph::input("y");
             let (s, c) = x.sin_cos();
@@ -195,7 +195,7 @@ mod tests {
                 + (x + Sym::from_f64(1.0)).apply(Unary::Ln);
             let fwd = jacobian(&[f], &[x, y]);
             let rev = reverse(&[(f, Sym::from_f64(1.0))], &[x, y]);
-            (vec![f], fwd, rev)
+            (fwd, rev)
         });
         let (x, y) = (0.7f64, -0.3f64);
         let r = x.sqrt();
@@ -206,7 +206,6 @@ mod tests {
             + r / (r * r + y * y)
             + x * (x * y).exp()
             + 3.0 * y * y;
-        let _ = outs;
         // Forward (2 inputs > 1 output chooses reverse inside jacobian) and explicit reverse.
         for v in [g.evaluate(&[x, y], &fwd), g.evaluate(&[x, y], &rev)] {
             assert!((v[0] - dfdx).abs() < 1e-13, "{} vs {dfdx}", v[0]);
@@ -260,14 +259,14 @@ mod jacobian_tests {
 
     #[test]
     fn square_jacobian_by_forward_sweeps() {
-        let (g, (jac, outs)) = Graph::scope(|| {
+        let (g, jac) = Graph::scope(|| {
             let x = Graph::input("x");
             let y = Graph::input("y");
             let (s, c) = x.sin_cos();
             let (s2, c2) = (x + y).sin_cos();
             let f1 = s * y + c2;
             let f2 = c * s2 - x * y;
-            (jacobian(&[f1, f2], &[x, y]), vec![f1, f2])
+            jacobian(&[f1, f2], &[x, y])
         });
         let (x, y) = (0.4f64, 1.3f64);
         let expect = [
@@ -277,7 +276,6 @@ mod jacobian_tests {
             x.cos() * (x + y).cos() - x,
         ];
         let got = g.evaluate(&[x, y], &jac);
-        let _ = outs;
         for (a, b) in got.iter().zip(expect) {
             assert!((a - b).abs() < 1e-14, "{got:?} vs {expect:?}");
         }

@@ -571,10 +571,6 @@ impl Sym {
     pub fn apply2(self, op: Binary, o: Sym) -> Sym {
         with_current(|g| g.binary(op, self, o))
     }
-    /// The constant 0 of the current graph.
-    pub fn from_f64_zero() -> Sym {
-        Graph::constant(0.0)
-    }
     /// The constant value, if the node is a constant.
     pub fn constant_value(self) -> Option<f64> {
         with_current(|g| g.value(g.check(self)))

@@ -8,7 +8,7 @@
 use crate::diff;
 use crate::graph::{Graph, Sym};
 use gendyn_runtime::algo::{self, Work};
-use gendyn_runtime::Model;
+use gendyn_runtime::{Model, Scalar};
 
 /// The shape of one returned value of a kernel.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -107,7 +107,7 @@ pub fn mass_matrix(model: &Model) -> Kernel {
         vec![("M".into(), PartShape::Matrix(n, n))],
         |x| {
             let mut w = Work::new(model);
-            let mut m = vec![Sym::from_f64_zero(); n * n];
+            let mut m = vec![Sym::zero(); n * n];
             algo::crba(model, &mut w, &x[0], &mut m).expect(SYMBOLIC);
             m
         },
@@ -124,7 +124,7 @@ pub fn nonlinear_effects(model: &Model) -> Kernel {
         vec![("h".into(), PartShape::Vector(n))],
         |x| {
             let mut w = Work::new(model);
-            let mut h = vec![Sym::from_f64_zero(); n];
+            let mut h = vec![Sym::zero(); n];
             algo::nonlinear_effects(model, &mut w, &x[0], &x[1], &mut h).expect(SYMBOLIC);
             h
         },
@@ -142,9 +142,9 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model) -> Kernel {
         vec![("M".into(), PartShape::Matrix(n, n)), ("h".into(), PartShape::Vector(n))],
         |x| {
             let mut w = Work::new(model);
-            let mut m = vec![Sym::from_f64_zero(); n * n];
+            let mut m = vec![Sym::zero(); n * n];
             algo::crba(model, &mut w, &x[0], &mut m).expect(SYMBOLIC);
-            let mut h = vec![Sym::from_f64_zero(); n];
+            let mut h = vec![Sym::zero(); n];
             algo::nonlinear_effects(model, &mut w, &x[0], &x[1], &mut h).expect(SYMBOLIC);
             m.extend(h);
             m
@@ -162,7 +162,7 @@ pub fn gravity_torque(model: &Model) -> Kernel {
         vec![("g".into(), PartShape::Vector(n))],
         |x| {
             let mut w = Work::new(model);
-            let mut g = vec![Sym::from_f64_zero(); n];
+            let mut g = vec![Sym::zero(); n];
             algo::gravity_torque(model, &mut w, &x[0], &mut g).expect(SYMBOLIC);
             g
         },
@@ -179,7 +179,7 @@ pub fn inverse_dynamics(model: &Model) -> Kernel {
         vec![("tau".into(), PartShape::Vector(n))],
         |x| {
             let mut w = Work::new(model);
-            let mut t = vec![Sym::from_f64_zero(); n];
+            let mut t = vec![Sym::zero(); n];
             algo::rnea(model, &mut w, &x[0], &x[1], &x[2], &mut t).expect(SYMBOLIC);
             t
         },
@@ -195,7 +195,7 @@ pub fn forward_dynamics(model: &Model) -> Kernel {
         &[("q", n), ("qd", n), ("tau", n)],
         vec![("qdd".into(), PartShape::Vector(n)), ("pivots".into(), PartShape::Vector(n))], |x| {
             let mut w = Work::new(model);
-            let mut a = vec![Sym::from_f64_zero(); n];
+            let mut a = vec![Sym::zero(); n];
             algo::aba(model, &mut w, &x[0], &x[1], &x[2], &mut a).expect(SYMBOLIC);
             a.extend_from_slice(w.aba_pivots());
             a
@@ -212,7 +212,7 @@ pub fn coriolis_matrix(model: &Model) -> Kernel {
         vec![("C".into(), PartShape::Matrix(n, n))],
         |x| {
             let mut w = Work::new(model);
-            let mut c = vec![Sym::from_f64_zero(); n * n];
+            let mut c = vec![Sym::zero(); n * n];
             algo::coriolis_matrix(model, &mut w, &x[0], &x[1], &mut c).expect(SYMBOLIC);
             c
         },
@@ -228,7 +228,7 @@ pub fn path_coefficients(model: &Model) -> Kernel {
         &[("path", n), ("path_d", n), ("path_dd", n)],
         vec![("a".into(), PartShape::Vector(n)), ("b".into(), PartShape::Vector(n)), ("c".into(), PartShape::Vector(n))], |x| {
             let mut w = Work::new(model);
-            let zero = vec![Sym::from_f64_zero(); n];
+            let zero = vec![Sym::zero(); n];
             let (mut a, mut b, mut c) = (zero.clone(), zero.clone(), zero.clone());
             algo::rnea_with_gravity(model, &mut w, &x[0], &zero, &x[1], [0.0; 3], &mut a).expect(SYMBOLIC);
             algo::rnea_with_gravity(model, &mut w, &x[0], &x[1], &x[2], [0.0; 3], &mut b).expect(SYMBOLIC);
@@ -251,7 +251,7 @@ pub fn link_kinematics(model: &Model, frame: usize, fn_name: &str) -> Kernel {
             let mut w = Work::new(model);
             algo::forward_kinematics(model, &mut w, &x[0]).expect(SYMBOLIC);
             let p = algo::frame_placement(model, &w, frame).expect(SYMBOLIC);
-            let mut j = vec![Sym::from_f64_zero(); 6 * n];
+            let mut j = vec![Sym::zero(); 6 * n];
             algo::frame_jacobian(model, &w, frame, [0.0; 3], algo::JacobianFrame::World, &mut j).expect(SYMBOLIC);
             let mut out: Vec<Sym> = p.rot.0.iter().flatten().copied().collect();
             out.extend(p.trans.0);
@@ -269,7 +269,7 @@ pub fn inverse_dynamics_derivatives(model: &Model) -> Kernel {
         &[("q", n), ("qd", n), ("qdd", n)],
         vec![("dtau_dq".into(), PartShape::Matrix(n, n)), ("dtau_dqd".into(), PartShape::Matrix(n, n))], |x| {
             let mut w = Work::new(model);
-            let mut t = vec![Sym::from_f64_zero(); n];
+            let mut t = vec![Sym::zero(); n];
             algo::rnea(model, &mut w, &x[0], &x[1], &x[2], &mut t).expect(SYMBOLIC);
             let mut out = diff::jacobian(&t, &x[0]);
             out.extend(diff::jacobian(&t, &x[1]));
@@ -293,12 +293,12 @@ pub fn forward_dynamics_derivatives(model: &Model) -> Kernel {
             ("dqdd_dtau".into(), PartShape::Matrix(n, n)),
         ], |x| {
             let mut w = Work::new(model);
-            let mut a = vec![Sym::from_f64_zero(); n];
+            let mut a = vec![Sym::zero(); n];
             algo::aba(model, &mut w, &x[0], &x[1], &x[2], &mut a).expect(SYMBOLIC);
             let minv = diff::jacobian(&a, &x[2]);
             // RNEA partials with q̈ as free symbols, then q̈ := ABA.
             let qdd: Vec<Sym> = (0..n).map(|i| Graph::input(format!("qdd_free[{i}]"))).collect();
-            let mut t = vec![Sym::from_f64_zero(); n];
+            let mut t = vec![Sym::zero(); n];
             algo::rnea(model, &mut w, &x[0], &x[1], &qdd, &mut t).expect(SYMBOLIC);
             let mut partials = diff::jacobian(&t, &x[0]);
             partials.extend(diff::jacobian(&t, &x[1]));
@@ -309,7 +309,7 @@ pub fn forward_dynamics_derivatives(model: &Model) -> Kernel {
                 let d = &partials[block * n * n..(block + 1) * n * n];
                 for j in 0..n {
                     for i in 0..n {
-                        let s = (0..n).fold(Sym::from_f64_zero(), |s, k| s + minv[i + n * k] * d[k + n * j]);
+                        let s = (0..n).fold(Sym::zero(), |s, k| s + minv[i + n * k] * d[k + n * j]);
                         out.push(-s);
                     }
                 }
@@ -329,7 +329,7 @@ pub fn mass_matrix_derivative(model: &Model) -> Kernel {
         "Directional derivative of the mass matrix `Σₖ ∂M/∂qₖ vₖ` (`Ṁ` for `v = q̇`; `∂M/∂qₖ` for `v = eₖ`), nv×nv.".into(),
         &[("q", n), ("v", n)], vec![("dM".into(), PartShape::Matrix(n, n))], |x| {
             let mut w = Work::new(model);
-            let mut m = vec![Sym::from_f64_zero(); n * n];
+            let mut m = vec![Sym::zero(); n * n];
             algo::crba(model, &mut w, &x[0], &mut m).expect(SYMBOLIC);
             let seed: Vec<(Sym, Sym)> = x[0].iter().copied().zip(x[1].iter().copied()).collect();
             diff::forward(&m, &seed)
@@ -346,9 +346,9 @@ pub fn link_jacobian_dot_times_qd(model: &Model, frame: usize, fn_name: &str) ->
         &[("q", n), ("qd", n)], vec![("jdot_qd".into(), PartShape::Vector(6))], |x| {
             let mut w = Work::new(model);
             algo::forward_kinematics(model, &mut w, &x[0]).expect(SYMBOLIC);
-            let mut j = vec![Sym::from_f64_zero(); 6 * n];
+            let mut j = vec![Sym::zero(); 6 * n];
             algo::frame_jacobian(model, &w, frame, [0.0; 3], algo::JacobianFrame::LocalWorldAligned, &mut j).expect(SYMBOLIC);
-            let jv: Vec<Sym> = (0..6).map(|r| (0..n).fold(Sym::from_f64_zero(), |s, c| s + j[r + 6 * c] * x[1][c])).collect();
+            let jv: Vec<Sym> = (0..6).map(|r| (0..n).fold(Sym::zero(), |s, c| s + j[r + 6 * c] * x[1][c])).collect();
             let seed: Vec<(Sym, Sym)> = x[0].iter().copied().zip(x[1].iter().copied()).collect();
             diff::forward(&jv, &seed)
         })

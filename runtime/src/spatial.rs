@@ -443,6 +443,13 @@ impl Transform<f64> {
             t[1], t[2],
         ]
     }
+    /// The inverse of [`Transform::to_array`].
+    pub fn from_array(x: [f64; 12]) -> Self {
+        Transform {
+            rot: Mat3([[x[0], x[1], x[2]], [x[3], x[4], x[5]], [x[6], x[7], x[8]]]),
+            trans: Vec3([x[9], x[10], x[11]]),
+        }
+    }
     /// As a nalgebra isometry-like homogeneous 4×4 matrix.
     pub fn to_homogeneous(&self) -> nalgebra::Matrix4<f64> {
         let mut h = nalgebra::Matrix4::identity();

@@ -52,22 +52,10 @@ fn generated_kernels_match_the_reference_json() {
             for link in robot.generated_links {
                 assert!((robot.link_kinematics)(link, &q, &mut kin));
                 let r = &s.placements[*link];
-                let theirs: Vec<f64> = r
-                    .rotation
-                    .iter()
-                    .flatten()
-                    .chain(r.translation.iter())
-                    .copied()
-                    .collect();
+                let theirs = r.to_array();
                 assert_close(&at(&format!("placement of {link}")), &kin[..12], &theirs);
-                let placement = gendyn_runtime::spatial::Transform {
-                    rot: gendyn_runtime::spatial::Mat3([
-                        [kin[0], kin[1], kin[2]],
-                        [kin[3], kin[4], kin[5]],
-                        [kin[6], kin[7], kin[8]],
-                    ]),
-                    trans: gendyn_runtime::spatial::Vec3([kin[9], kin[10], kin[11]]),
-                };
+                let placement =
+                    gendyn_runtime::spatial::Transform::from_array(kin[..12].try_into().unwrap());
                 for frame in [
                     JacobianFrame::Local,
                     JacobianFrame::World,

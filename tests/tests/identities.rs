@@ -189,6 +189,7 @@ fn jacobians_match_finite_differences_of_placements() {
                 let mut jac = vec![0.0; 6 * n];
                 d.link_jacobian(&q, link, offset, JacobianFrame::LocalWorldAligned, &mut jac)
                     .unwrap();
+                let p0 = d.link_placement(&q, link).unwrap();
                 for k in 0..n {
                     let eps = 1e-6;
                     let (mut qp, mut qm) = (q.clone(), q.clone());
@@ -209,7 +210,6 @@ fn jacobians_match_finite_differences_of_placements() {
                         );
                     }
                     // angular: vee(dR/dq Rᵀ)
-                    let p0 = d.link_placement(&q, link).unwrap();
                     let dr = DMatrix::from_fn(3, 3, |i, j| {
                         (pp.rot.0[i][j] - pm.rot.0[i][j]) / (2.0 * eps)
                     });

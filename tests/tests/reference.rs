@@ -52,13 +52,7 @@ fn check_robot(name: &str) {
             let p = dynamics.link_placement(&q, link).unwrap();
             let r = &s.placements[link];
             let ours = p.to_array();
-            let theirs: Vec<f64> = r
-                .rotation
-                .iter()
-                .flatten()
-                .chain(r.translation.iter())
-                .copied()
-                .collect();
+            let theirs = r.to_array();
             check(5, &format!("placement of {link}"), &ours, &theirs);
             for (slot, frame) in [
                 (6, JacobianFrame::Local),
