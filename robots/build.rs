@@ -3,10 +3,18 @@
 use gendyn_codegen::{OptionalKernel, Robot};
 use std::path::PathBuf;
 
+/// The shipped constraint sets (the same file is the crate's `constraint_sets` module).
+#[allow(dead_code)]
+mod constraint_sets {
+    include!("src/constraint_sets.rs");
+}
+use constraint_sets::ALL_CONSTRAINTS;
+
 const ALL: &[OptionalKernel] = &OptionalKernel::ALL;
 /// (URDF file, type name, links with kinematics kernels, optional kernels)
 const ROBOTS: &[(&str, &str, &[&str], &[OptionalKernel])] = &[
     ("planar2.urdf", "Planar2", &["tip"], ALL),
+    ("planar3.urdf", "Planar3", &["tip"], ALL),
     ("panda.urdf", "Panda", &["panda_hand", "panda_link8"], ALL),
     (
         "ur5.urdf",
@@ -15,6 +23,7 @@ const ROBOTS: &[(&str, &str, &[&str], &[OptionalKernel])] = &[
         &[
             OptionalKernel::ForwardDynamics,
             OptionalKernel::PathCoefficients,
+            OptionalKernel::ConstraintDerivatives,
         ],
     ),
     (
@@ -34,6 +43,7 @@ fn main() {
         PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=src/constraint_sets.rs");
     for (file, name, links, kernels) in ROBOTS {
         let path = manifest.join("urdf").join(file);
         let result = Robot::from_urdf(&path).and_then(|r| {
@@ -41,6 +51,17 @@ fn main() {
                 .iter()
                 .fold(r.name(name).links(links.iter().copied()), |r, k| {
                     r.kernel(*k)
+                });
+            let robot = file.trim_end_matches(".urdf");
+            let r = ALL_CONSTRAINTS
+                .iter()
+                .filter(|c| c.robot == robot)
+                .fold(r, |r, c| {
+                    if c.expression.is_empty() {
+                        r.mimic_constraints()
+                    } else {
+                        r.constraint(c.name, c.expression)
+                    }
                 });
             r.write(out.join(format!("{}.rs", name.to_lowercase())))
         });

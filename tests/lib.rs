@@ -72,10 +72,18 @@ pub struct State {
 /// A reference 6×nv Jacobian (row-major, Pinocchio column order) as column-major in
 /// gendyn's column order.
 pub fn jacobian_to_ours(perm: &[usize], rows: &[Vec<f64>]) -> Vec<f64> {
-    let mut out = vec![0.0; 6 * perm.len()];
+    assert_eq!(rows.len(), 6);
+    rows_to_ours(perm, rows)
+}
+
+/// A reference m×nv matrix (row-major, Pinocchio column order) as column-major in gendyn's
+/// column order.
+pub fn rows_to_ours(perm: &[usize], rows: &[Vec<f64>]) -> Vec<f64> {
+    let m = rows.len();
+    let mut out = vec![0.0; m * perm.len()];
     for (r, row) in rows.iter().enumerate() {
         for (c, x) in row.iter().enumerate() {
-            out[r + 6 * perm[c]] = *x;
+            out[r + m * perm[c]] = *x;
         }
     }
     out
@@ -117,19 +125,18 @@ pub fn load_reference(robot: &str) -> Reference {
 
 /// `perm[k]` = gendyn coordinate index of the reference's joint `k` (by name).
 pub fn joint_permutation(model: &Model, reference: &Reference) -> Vec<usize> {
-    assert_eq!(
-        model.nv(),
-        reference.joint_names.len(),
-        "{}: joint count",
-        reference.robot
-    );
-    reference
-        .joint_names
+    permutation_by_name(model, &reference.robot, &reference.joint_names)
+}
+
+/// `perm[k]` = gendyn coordinate index of joint `names[k]`.
+pub fn permutation_by_name(model: &Model, robot: &str, names: &[String]) -> Vec<usize> {
+    assert_eq!(model.nv(), names.len(), "{robot}: joint count");
+    names
         .iter()
         .map(|n| {
             model
                 .joint_index(n)
-                .unwrap_or_else(|| panic!("{}: joint {n} missing", reference.robot))
+                .unwrap_or_else(|| panic!("{robot}: joint {n} missing"))
         })
         .collect()
 }

@@ -17,6 +17,7 @@
 //! lint allowances such as `#[allow(clippy::all)]` on that `mod`: an `include!`d file
 //! cannot carry inner attributes).
 
+use crate::constraint::ConstraintSet;
 use crate::emit;
 use crate::kernels::{self, Kernel};
 use gendyn_runtime::{Model, ModelError};
@@ -51,6 +52,15 @@ pub enum CodegenError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// A constraint expression was rejected (the message names the set, the line and
+    /// column in its text, and the reason).
+    #[error("{file}: {message}")]
+    Constraint {
+        /// The URDF.
+        file: String,
+        /// What is wrong, where.
+        message: String,
+    },
     /// Internal: the emitted code did not parse (a generator bug).
     #[error("{0}")]
     Emit(String),
@@ -75,11 +85,13 @@ pub enum OptionalKernel {
     JacobianDerivatives,
     /// `M` and `h` in one pass (what a tracking controller needs every step).
     MassMatrixAndNonlinearEffects,
+    /// `∂A/∂q`, `∂b/∂q`, `∂b/∂q̇` for every constraint set.
+    ConstraintDerivatives,
 }
 
 impl OptionalKernel {
     /// Every optional kernel, in emission order.
-    pub const ALL: [OptionalKernel; 8] = [
+    pub const ALL: [OptionalKernel; 9] = [
         OptionalKernel::ForwardDynamics,
         OptionalKernel::Coriolis,
         OptionalKernel::PathCoefficients,
@@ -88,6 +100,7 @@ impl OptionalKernel {
         OptionalKernel::MassMatrixDerivative,
         OptionalKernel::JacobianDerivatives,
         OptionalKernel::MassMatrixAndNonlinearEffects,
+        OptionalKernel::ConstraintDerivatives,
     ];
     /// The short name used by `gendyn generate --kernels`.
     pub fn short_name(self) -> &'static str {
@@ -100,6 +113,7 @@ impl OptionalKernel {
             OptionalKernel::MassMatrixDerivative => "mass-matrix-derivative",
             OptionalKernel::JacobianDerivatives => "jacobian-derivatives",
             OptionalKernel::MassMatrixAndNonlinearEffects => "mass-matrix-and-h",
+            OptionalKernel::ConstraintDerivatives => "constraint-derivatives",
         }
     }
     /// By short name.
@@ -120,6 +134,7 @@ pub struct Robot {
     links: Vec<String>,
     optional: Vec<OptionalKernel>,
     runtime_crate: String,
+    constraints: Vec<(String, String)>,
 }
 
 /// What [`Robot::generate`] produced.
@@ -181,14 +196,24 @@ fn distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
-/// "; did you mean `x`?" for the closest candidate, else the list.
+/// "; did you mean `x`?" for the closest link, else the list of links.
 pub fn suggestion<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    suggestion_among(name, candidates, "links")
+}
+
+/// "; did you mean `x`?" for the closest candidate, else "; {what} are: …".
+pub fn suggestion_among<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+    what: &str,
+) -> String {
     let all: Vec<&str> = candidates.into_iter().collect();
     match all.iter().min_by_key(|c| distance(name, c)) {
         Some(best) if distance(name, best) <= 2.max(name.len() / 3) => {
             format!("; did you mean `{best}`?")
         }
-        _ => format!("; links are: {}", all.join(", ")),
+        _ if all.is_empty() => format!("; there are no {what}"),
+        _ => format!("; {what} are: {}", all.join(", ")),
     }
 }
 
@@ -218,6 +243,7 @@ impl Robot {
             links: Vec::new(),
             optional: Vec::new(),
             runtime_crate: "gendyn_runtime".into(),
+            constraints: Vec::new(),
         }
     }
 
@@ -250,6 +276,24 @@ impl Robot {
         OptionalKernel::ALL.into_iter().fold(self, Robot::kernel)
     }
 
+    /// Add a constraint set: `name` (snake_case; the generated type is the robot's type name
+    /// followed by it in CamelCase, e.g. `PandaCircle`) and its expression text in the
+    /// constraint language (`gendyn_codegen::constraint::language`).
+    pub fn constraint(mut self, name: &str, expression: &str) -> Self {
+        self.constraints
+            .push((name.to_string(), expression.to_string()));
+        self
+    }
+
+    /// Add the robot's `<mimic>` relations as the holonomic constraint set `mimic`
+    /// (`q_follower − (multiplier·q_leader + offset) = 0` per mimic joint). Errs at
+    /// generation if the URDF has no mimic joints.
+    pub fn mimic_constraints(mut self) -> Self {
+        let text = crate::constraint::mimic_constraint_text(&self.model).unwrap_or_default();
+        self.constraints.push(("mimic".into(), text));
+        self
+    }
+
     /// Path of the runtime crate in the generated code (default `gendyn_runtime`; use
     /// `gendyn` when the user crate depends on the facade only).
     pub fn runtime_crate(mut self, path: &str) -> Self {
@@ -260,6 +304,33 @@ impl Robot {
     /// The model.
     pub fn model(&self) -> &Model {
         &self.model
+    }
+
+    /// Derive every constraint set.
+    pub fn constraint_sets(&self) -> Result<Vec<ConstraintSet>, CodegenError> {
+        let fail = |message: String| CodegenError::Constraint {
+            file: self.file.clone(),
+            message,
+        };
+        let mut sets = Vec::new();
+        for (name, text) in &self.constraints {
+            if name == "mimic" && text.is_empty() {
+                return Err(fail("`mimic_constraints()`: the robot has no `<mimic>` joints".into()));
+            }
+            if syn::parse_str::<syn::Ident>(name).is_err() || name.starts_with('_') {
+                return Err(fail(format!("constraint name `{name}` must be a snake_case Rust identifier")));
+            }
+            if sets.iter().any(|s: &ConstraintSet| s.name == *name) {
+                return Err(fail(format!("constraint `{name}` is defined twice")));
+            }
+            sets.push(ConstraintSet::from_text(&self.model, name, text).map_err(fail)?);
+        }
+        Ok(sets)
+    }
+
+    /// The generated type name of a constraint set: robot type + CamelCase set name.
+    pub fn constraint_type_name(&self, set: &str) -> String {
+        format!("{}{}", self.type_name, type_name_from(set))
     }
 
     /// Build every requested kernel (symbolic runs of the generic algorithms).
@@ -287,6 +358,7 @@ impl Robot {
                 }
                 OptionalKernel::MassMatrixDerivative => ks.push(kernels::mass_matrix_derivative(m)),
                 OptionalKernel::JacobianDerivatives => {} // per link, below
+                OptionalKernel::ConstraintDerivatives => {} // per constraint set
                 OptionalKernel::MassMatrixAndNonlinearEffects => {
                     ks.push(kernels::mass_matrix_and_nonlinear_effects(m))
                 }
@@ -323,7 +395,11 @@ impl Robot {
             .map_err(|_| CodegenError::BadName(self.runtime_crate.clone()))?;
         let rt = quote!(::#rt);
         let kernels = self.kernels()?;
-        let tokens = module_tokens(self, &kernels, &rt);
+        let sets = self.constraint_sets()?;
+        let mut tokens = module_tokens(self, &kernels, &rt);
+        for set in &sets {
+            tokens.extend(constraint_tokens(self, set, &rt));
+        }
         let header = format!(
             "@generated by gendyn-codegen {} from {}. Do not edit: regenerate.\nRobot `{}` → type `{}`, {} coordinates.",
             env!("CARGO_PKG_VERSION"),
@@ -333,10 +409,17 @@ impl Robot {
             self.model.nv()
         );
         let source = emit::format_file(&header, tokens).map_err(CodegenError::Emit)?;
-        let operation_counts = kernels
+        let mut operation_counts: Vec<(String, usize)> = kernels
             .iter()
             .map(|k| (k.name.clone(), k.operation_count()))
             .collect();
+        for set in &sets {
+            let ty = self.constraint_type_name(&set.name);
+            operation_counts.push((format!("{ty}::terms"), set.terms.operation_count()));
+            if self.optional.contains(&OptionalKernel::ConstraintDerivatives) {
+                operation_counts.push((format!("{ty}::derivatives"), set.derivatives.operation_count()));
+            }
+        }
         Ok(Generated {
             source,
             operation_counts,
@@ -591,6 +674,144 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             }
             fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut [f64]) -> Result<(), #rt::DynamicsError> {
                 #c_impl
+            }
+        }
+    }
+}
+
+/// The generated type of one constraint set: constants, the typed `terms` (and
+/// `derivatives`) functions, and the runtime's `Constraint` implementation.
+fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> TokenStream {
+    let ty = format_ident!("{}", robot.constraint_type_name(&set.name));
+    let robot_ty = &robot.type_name;
+    let (n, m, h) = (set.nv, set.rows(), set.holonomic);
+    let (p, r) = (set.parameters.len(), set.references.len());
+    let name = &set.name;
+    let lit = emit::lit_usize;
+    let (nl, ml, hl, pl, rl) = (lit(n), lit(m), lit(h), lit(p), lit(r));
+    let params = &set.parameters;
+    let refs = &set.references;
+    let sources: Vec<&str> = set.rows.iter().map(|r| r.source.as_str()).collect();
+    let with_derivatives = robot.optional.contains(&OptionalKernel::ConstraintDerivatives);
+    let mut rows_doc = String::new();
+    for (i, row) in set.rows.iter().enumerate() {
+        rows_doc.push_str(&format!(
+            "\n {i}. {} `{}`",
+            if row.holonomic { "holonomic" } else { "nonholonomic" },
+            row.source
+        ));
+    }
+    let doc = format!(
+        " Constraint set `{name}` on [`{robot_ty}`]: {m} rows `A(q, q̇, t) q̈ = b`, {h} holonomic first.\n\n \
+         Parameters: {}. Reference components: {}.\n\n Rows (in `A`'s order):\n{rows_doc}",
+        if params.is_empty() { "none".to_string() } else { params.iter().map(|p| format!("`{p}`")).collect::<Vec<_>>().join(", ") },
+        if refs.is_empty() { "none".to_string() } else { refs.iter().map(|p| format!("`{p}`")).collect::<Vec<_>>().join(", ") },
+    );
+    let suffix = format!("Generated for `{robot_ty}` ({n} coordinates):");
+    let terms = emit::kernel_fn(&set.terms, &suffix, rt);
+    let derivatives = if with_derivatives {
+        emit::kernel_fn(&set.derivatives, &suffix, rt)
+    } else {
+        quote!()
+    };
+    let vec = |x: TokenStream, len: &proc_macro2::Literal| quote!(&#rt::nalgebra::SVector::<f64, #len>::from_column_slice(#x));
+    let args = [
+        vec(quote!(s.q), &nl),
+        vec(quote!(s.qd), &nl),
+        quote!(s.t),
+        vec(quote!(s.params), &pl),
+        vec(quote!(s.reference), &rl),
+        vec(quote!(s.reference_d), &rl),
+        vec(quote!(s.reference_dd), &rl),
+    ];
+    let derivatives_impl = if with_derivatives {
+        quote! {
+            #rt::constraint::check_state(self, s)?;
+            #rt::constraint::check_derivatives(self, out)?;
+            let (da, dbq, dbqd) = Self::derivatives(#(#args),*);
+            for (name, dst, src) in [("dA_dq", &mut *out.da_dq, da.as_slice()), ("db_dq", &mut *out.db_dq, dbq.as_slice()), ("db_dqd", &mut *out.db_dqd, dbqd.as_slice())] {
+                dst.copy_from_slice(src);
+                #rt::constraint::check_result(name, dst)?;
+            }
+            Ok(())
+        }
+    } else {
+        let ty_str = robot.constraint_type_name(&set.name);
+        quote! {
+            let _ = (s, out);
+            Err(#rt::DynamicsError::KernelNotGenerated { robot: #ty_str, kernel: "constraint derivatives" })
+        }
+    };
+    quote! {
+        #[doc = #doc]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+        pub struct #ty;
+
+        impl #ty {
+            /// Name of the set.
+            pub const NAME: &'static str = #name;
+            /// Coordinates of the robot.
+            pub const NV: usize = #nl;
+            /// Number of rows `m`.
+            pub const ROWS: usize = #ml;
+            /// Number of holonomic rows `h` (first in `A`).
+            pub const HOLONOMIC_ROWS: usize = #hl;
+            /// Parameter names, argument order.
+            pub const PARAMETERS: [&'static str; #pl] = [#(#params),*];
+            /// Reference-signal components, argument order.
+            pub const REFERENCES: [&'static str; #rl] = [#(#refs),*];
+            /// The expression of each row, in `A`'s order.
+            pub const ROW_SOURCES: [&'static str; #ml] = [#(#sources),*];
+
+            #terms
+            #derivatives
+        }
+
+        impl #rt::Constraint for #ty {
+            fn name(&self) -> &str {
+                #name
+            }
+            fn nv(&self) -> usize {
+                #nl
+            }
+            fn rows(&self) -> usize {
+                #ml
+            }
+            fn holonomic_rows(&self) -> usize {
+                #hl
+            }
+            fn parameter_count(&self) -> usize {
+                #pl
+            }
+            fn parameter_name(&self, i: usize) -> &str {
+                Self::PARAMETERS[i]
+            }
+            fn reference_count(&self) -> usize {
+                #rl
+            }
+            fn reference_name(&self, i: usize) -> &str {
+                Self::REFERENCES[i]
+            }
+            fn evaluate(
+                &mut self,
+                s: &#rt::ConstraintState<'_>,
+                out: &mut #rt::ConstraintTerms<'_>,
+            ) -> Result<(), #rt::DynamicsError> {
+                #rt::constraint::check_state(self, s)?;
+                #rt::constraint::check_terms(self, out)?;
+                let (a, b, phi, phi_dot, psi) = Self::terms(#(#args),*);
+                for (name, dst, src) in [("A", &mut *out.a, a.as_slice()), ("b", &mut *out.b, b.as_slice()), ("phi", &mut *out.phi, phi.as_slice()), ("phi_dot", &mut *out.phi_dot, phi_dot.as_slice()), ("psi", &mut *out.psi, psi.as_slice())] {
+                    dst.copy_from_slice(src);
+                    #rt::constraint::check_result(name, dst)?;
+                }
+                Ok(())
+            }
+            fn derivatives(
+                &mut self,
+                s: &#rt::ConstraintState<'_>,
+                out: &mut #rt::constraint::ConstraintDerivatives<'_>,
+            ) -> Result<(), #rt::DynamicsError> {
+                #derivatives_impl
             }
         }
     }

@@ -42,6 +42,17 @@ fn literal(x: f64) -> TokenStream {
     }
 }
 
+/// `let x = arg[i];` (or `let x = arg;` for a scalar argument).
+fn read_input(k: &Kernel, x: proc_macro2::Ident, a: usize, i: usize) -> TokenStream {
+    let arg = format_ident!("{}", k.args[a].name);
+    if k.args[a].scalar {
+        quote!(let #x = #arg;)
+    } else {
+        let i = lit_usize(i);
+        quote!(let #x = #arg[#i];)
+    }
+}
+
 /// The body of a kernel: `let` bindings for every live node.
 fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<TokenStream>) {
     let g = &k.graph;
@@ -49,8 +60,8 @@ fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<Tok
     // input node -> (argument, index)
     let mut input_at: HashMap<NodeId, (usize, usize)> = HashMap::new();
     let mut next = 0usize;
-    for (a, (_, n)) in k.args.iter().enumerate() {
-        for i in 0..*n {
+    for (a, arg) in k.args.iter().enumerate() {
+        for i in 0..arg.len {
             input_at.insert(g.inputs()[next].1, (a, i));
             next += 1;
         }
@@ -137,12 +148,7 @@ fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<Tok
         if live[id] {
             if let Node::Input(_) = n {
                 let (a, i) = input_at[&(id as NodeId)];
-                let (x, arg, i) = (
-                    ident(id as NodeId),
-                    format_ident!("{}", k.args[a].0),
-                    lit_usize(i),
-                );
-                lets.extend(quote!(let #x = #arg[#i];));
+                lets.extend(read_input(k, ident(id as NodeId), a, i));
                 emitted[id] = true;
             }
         }
@@ -183,9 +189,7 @@ fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<Tok
             Node::Const(_) => continue,
             Node::Input(_) => {
                 let (a, i) = input_at[&id];
-                let arg = format_ident!("{}", k.args[a].0);
-                let i = lit_usize(i);
-                quote!(let #x = #arg[#i];)
+                read_input(k, x, a, i)
             }
             Node::Unary(Unary::Sin | Unary::Cos, a)
                 if sin_of.contains_key(&a) && cos_of.contains_key(&a) =>
@@ -308,14 +312,18 @@ fn part_value(shape: &PartShape, vals: &[TokenStream], rt: &TokenStream) -> Toke
 pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream {
     let name = format_ident!("{}", k.name);
     let arg_names: Vec<proc_macro2::Ident> =
-        k.args.iter().map(|(a, _)| format_ident!("{}", a)).collect();
+        k.args.iter().map(|a| format_ident!("{}", a.name)).collect();
     let args: Vec<TokenStream> = k
         .args
         .iter()
-        .map(|(a, n)| {
-            let a = format_ident!("{}", a);
-            let n = lit_usize(*n);
-            quote!(#a: &#rt::nalgebra::SVector<f64, #n>)
+        .map(|arg| {
+            let a = format_ident!("{}", arg.name);
+            let n = lit_usize(arg.len);
+            if arg.scalar {
+                quote!(#a: f64)
+            } else {
+                quote!(#a: &#rt::nalgebra::SVector<f64, #n>)
+            }
         })
         .collect();
     let mut ret_types = Vec::new();

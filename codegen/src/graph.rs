@@ -490,45 +490,111 @@ impl Graph {
             .count()
     }
 
-    /// Evaluate `outputs` numerically for the given input values (the interpreter: the
-    /// same graph evaluated at run time).
+    /// Evaluate `outputs` numerically for the given input values (through a [`Tape`]).
     pub fn evaluate(&self, inputs: &[f64], outputs: &[Sym]) -> Vec<f64> {
-        let live = self.live(outputs);
-        let mut val = vec![0.0f64; self.nodes.len()];
-        for (id, n) in self.nodes.iter().enumerate() {
+        let tape = Tape::new(self, outputs);
+        let mut slots = vec![0.0; tape.slots()];
+        let mut out = vec![0.0; outputs.len()];
+        tape.evaluate(inputs, &mut slots, &mut out);
+        out
+    }
+}
+
+/// The interpreter: the live part of a graph flattened into a list of instructions over
+/// numbered slots (as CasADi's SX virtual machine), evaluated without allocation into
+/// caller-owned buffers. The same graph the emitter turns into Rust.
+#[derive(Clone, Debug)]
+pub struct Tape {
+    ops: Vec<Op>,
+    outputs: Vec<u32>,
+    inputs: usize,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Op {
+    Const(f64),
+    Input(u32),
+    Unary(Unary, u32),
+    Binary(Binary, u32, u32),
+}
+
+/// `op(x)` on `f64`, as emitted code computes it.
+pub fn apply_unary(op: Unary, x: f64) -> f64 {
+    match op {
+        Unary::Neg => -x,
+        Unary::Sin => x.sin(),
+        Unary::Cos => x.cos(),
+        Unary::Sqrt => x.sqrt(),
+        Unary::Exp => x.exp(),
+        Unary::Ln => x.ln(),
+        Unary::Abs => x.abs(),
+        Unary::Tan => x.tan(),
+    }
+}
+
+/// `op(x, y)` on `f64`, as emitted code computes it.
+pub fn apply_binary(op: Binary, x: f64, y: f64) -> f64 {
+    match op {
+        Binary::Add => x + y,
+        Binary::Sub => x - y,
+        Binary::Mul => x * y,
+        Binary::Div => x / y,
+        Binary::Pow => x.powf(y),
+        Binary::Atan2 => x.atan2(y),
+    }
+}
+
+impl Tape {
+    /// Flatten the nodes `outputs` depend on.
+    pub fn new(graph: &Graph, outputs: &[Sym]) -> Tape {
+        let live = graph.live(outputs);
+        let mut slot = vec![u32::MAX; graph.nodes.len()];
+        let mut ops = Vec::new();
+        for (id, n) in graph.nodes.iter().enumerate() {
             if !live[id] {
                 continue;
             }
-            val[id] = match *n {
-                Node::Const(b) => f64::from_bits(b),
-                Node::Input(k) => inputs[k as usize],
-                Node::Unary(op, a) => {
-                    let x = val[a as usize];
-                    match op {
-                        Unary::Neg => -x,
-                        Unary::Sin => x.sin(),
-                        Unary::Cos => x.cos(),
-                        Unary::Sqrt => x.sqrt(),
-                        Unary::Exp => x.exp(),
-                        Unary::Ln => x.ln(),
-                        Unary::Abs => x.abs(),
-                        Unary::Tan => x.tan(),
-                    }
-                }
-                Node::Binary(op, a, b) => {
-                    let (x, y) = (val[a as usize], val[b as usize]);
-                    match op {
-                        Binary::Add => x + y,
-                        Binary::Sub => x - y,
-                        Binary::Mul => x * y,
-                        Binary::Div => x / y,
-                        Binary::Pow => x.powf(y),
-                        Binary::Atan2 => x.atan2(y),
-                    }
-                }
+            slot[id] = ops.len() as u32;
+            ops.push(match *n {
+                Node::Const(b) => Op::Const(f64::from_bits(b)),
+                Node::Input(k) => Op::Input(k),
+                Node::Unary(op, a) => Op::Unary(op, slot[a as usize]),
+                Node::Binary(op, a, b) => Op::Binary(op, slot[a as usize], slot[b as usize]),
+            });
+        }
+        Tape {
+            ops,
+            outputs: outputs.iter().map(|o| slot[graph.check(*o) as usize]).collect(),
+            inputs: graph.inputs.len(),
+        }
+    }
+    /// Scratch slots [`Tape::evaluate`] needs.
+    pub fn slots(&self) -> usize {
+        self.ops.len()
+    }
+    /// Number of graph inputs expected.
+    pub fn inputs(&self) -> usize {
+        self.inputs
+    }
+    /// Number of outputs produced.
+    pub fn outputs(&self) -> usize {
+        self.outputs.len()
+    }
+    /// Evaluate: `inputs` in graph-input order, `slots` of length [`Tape::slots`], `out`
+    /// of length [`Tape::outputs`]. Panics on wrong lengths (callers size them once).
+    pub fn evaluate(&self, inputs: &[f64], slots: &mut [f64], out: &mut [f64]) {
+        assert!(inputs.len() >= self.inputs && slots.len() >= self.ops.len());
+        for (i, op) in self.ops.iter().enumerate() {
+            slots[i] = match *op {
+                Op::Const(c) => c,
+                Op::Input(k) => inputs[k as usize],
+                Op::Unary(op, a) => apply_unary(op, slots[a as usize]),
+                Op::Binary(op, a, b) => apply_binary(op, slots[a as usize], slots[b as usize]),
             };
         }
-        outputs.iter().map(|o| val[o.node as usize]).collect()
+        for (o, &s) in out.iter_mut().zip(&self.outputs) {
+            *o = slots[s as usize];
+        }
     }
 }
 

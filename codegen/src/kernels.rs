@@ -36,6 +36,37 @@ impl PartShape {
     }
 }
 
+/// One argument of a kernel: a fixed-size vector (`&SVector<f64, len>`) or a scalar
+/// (`f64`, `len` = 1).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Arg {
+    /// The Rust parameter name.
+    pub name: String,
+    /// Number of scalars.
+    pub len: usize,
+    /// Passed as `f64` rather than a vector.
+    pub scalar: bool,
+}
+
+impl Arg {
+    /// A vector argument.
+    pub fn vector(name: &str, len: usize) -> Arg {
+        Arg {
+            name: name.to_string(),
+            len,
+            scalar: false,
+        }
+    }
+    /// A scalar argument.
+    pub fn scalar(name: &str) -> Arg {
+        Arg {
+            name: name.to_string(),
+            len: 1,
+            scalar: true,
+        }
+    }
+}
+
 /// A kernel ready for emission.
 #[derive(Debug)]
 pub struct Kernel {
@@ -43,8 +74,8 @@ pub struct Kernel {
     pub name: String,
     /// What it computes (first doc line).
     pub doc: String,
-    /// Arguments: name and length; graph inputs are created in this order.
-    pub args: Vec<(String, usize)>,
+    /// Arguments; graph inputs are created in this order.
+    pub args: Vec<Arg>,
     /// Returned parts (one part: returned directly; several: a tuple).
     pub parts: Vec<(String, PartShape)>,
     /// The expression graph.
@@ -64,7 +95,8 @@ impl Kernel {
     }
 }
 
-fn inputs(name: &str, n: usize) -> Vec<Sym> {
+/// `n` graph inputs named `name[i]` in the current graph.
+pub fn inputs(name: &str, n: usize) -> Vec<Sym> {
     (0..n)
         .map(|i| Graph::input(format!("{name}[{i}]")))
         .collect()
@@ -88,7 +120,7 @@ fn build(
     Kernel {
         name: name.to_string(),
         doc,
-        args: args.iter().map(|(a, n)| (a.to_string(), *n)).collect(),
+        args: args.iter().map(|(a, n)| Arg::vector(a, *n)).collect(),
         parts,
         graph,
         outputs,

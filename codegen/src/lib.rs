@@ -3,18 +3,21 @@
 //! The code generator: a symbolic scalar ([`Sym`]) implementing the runtime's
 //! [`Scalar`](gendyn_runtime::Scalar), a hash-consed expression [`Graph`], kernels built by
 //! running the runtime's generic algorithms on it ([`kernels`]), emission of straight-line
-//! Rust ([`emit`]), and the [`Robot`] builder for `build.rs`.
+//! Rust ([`emit`]), constraint expressions and their derivation to `A q̈ = b`
+//! ([`constraint`], with a run-time interpreter), and the [`Robot`] builder for `build.rs`.
 //!
 //! Emitted code depends only on `gendyn-runtime` (and nalgebra, which it re-exports).
 //! Generation is deterministic: the same URDF gives byte-identical files on every host.
 
 pub mod builder;
+pub mod constraint;
 pub mod diff;
 pub mod emit;
 pub mod graph;
 pub mod kernels;
 
 pub use builder::{CodegenError, Generated, OptionalKernel, Robot};
+pub use constraint::{ConstraintSet, Interpreted};
 /// The runtime this generator instantiates symbolically.
 pub use gendyn_runtime as runtime;
 pub use graph::{Graph, Sym};

@@ -62,6 +62,15 @@ pub enum DynamicsError {
         /// The first non-finite index.
         index: usize,
     },
+    /// A result is NaN or infinite (e.g. a constraint expression took `sqrt` of a negative
+    /// number at this state).
+    #[error("result `{name}` is not finite at index {index}")]
+    NonFiniteResult {
+        /// The result.
+        name: &'static str,
+        /// The first non-finite index.
+        index: usize,
+    },
     /// The joint-space inertia is singular, e.g. a joint that moves only massless bodies.
     #[error(
         "the mass matrix is singular at joint `{joint}` (it drives no inertia about its axis)"

@@ -8,6 +8,7 @@
 //! No `syn`, no `quote`: parsing and code generation live in `gendyn-codegen`.
 
 pub mod algo;
+pub mod constraint;
 pub mod dynamics;
 pub mod error;
 pub mod model;
@@ -15,6 +16,7 @@ pub mod scalar;
 pub mod spatial;
 
 pub use algo::JacobianFrame;
+pub use constraint::{Constraint, ConstraintBuffers, ConstraintState, ConstraintTerms};
 pub use dynamics::{Dynamics, ModelDynamics};
 pub use error::{DynamicsError, ModelError};
 pub use model::{Joint, JointKind, JointLimits, Model};

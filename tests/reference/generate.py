@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Reference data for gendyn's tests: CasADi SX dynamics checked against numeric Pinocchio.
 
-For each shipped robot (robots/urdf/*.urdf):
+For each shipped robot (robots/urdf/*.urdf), and for the shipped constraint sets
+(constraints.py -> constraints.json):
   1. Pinocchio (pin, PyPI) loads the URDF; its numeric algorithms are the independent truth.
   2. This script builds the dynamics itself as CasADi SX expressions from Pinocchio's joint
      placements, axes and inertias (the PyPI pin wheel has no CasADi bindings): forward
@@ -26,7 +27,7 @@ ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
 from common import moving_joints, check_supported, to_pin_q, sample_state, deviation  # noqa: E402
 
-ROBOTS = ["planar2", "panda", "ur5", "iiwa14", "testbot"]
+ROBOTS = ["planar2", "panda", "ur5", "iiwa14", "testbot", "planar3"]
 N_STATES = 50
 TOL = 1e-12
 REFS = {"LOCAL": pin.ReferenceFrame.LOCAL, "WORLD": pin.ReferenceFrame.WORLD,
@@ -281,6 +282,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("robots", nargs="*", default=ROBOTS)
     ap.add_argument("--seed", type=int, default=20261213)
+    ap.add_argument("--no-constraints", action="store_true", help="skip tests/reference/constraints.json")
     args = ap.parse_args()
     for k, robot in enumerate(args.robots):
         ref = generate(robot, args.seed + k)
@@ -290,6 +292,14 @@ def main():
             fh.write("\n")
         w = ", ".join(f"{k} {v:.1e}" for k, v in ref["worst_casadi_vs_pinocchio"].items())
         print(f"{robot}: {len(ref['states'])} states, {len(ref['links'])} links -> {os.path.relpath(out, ROOT)} (SX vs pin: {w})")
+    if not args.no_constraints:
+        import constraints
+        ref = constraints.generate(ROOT, SXModel, args.seed + 100)
+        out = os.path.join(HERE, "constraints.json")
+        with open(out, "w") as fh:
+            json.dump(round_floats(ref), fh, separators=(",", ":"))
+            fh.write("\n")
+        print(f"constraints: {len(ref['sets'])} sets -> {os.path.relpath(out, ROOT)}")
 
 
 if __name__ == "__main__":

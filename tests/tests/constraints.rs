@@ -1,0 +1,409 @@
+//! Constraint sets: generated and interpreted kernels agree; both satisfy the defining
+//! identities along a random smooth motion, checked by finite differences independent of
+//! the derivation (`d²Φ/dt² = A q̈ − b`, `dΦ/dt = Φ̇`, `dΨ/dt = A q̈ − b`, and the
+//! derivative kernels against differences of `A` and `b`); bad expressions give errors
+//! naming the reason. (CasADi references: `constraint_reference.rs`.)
+
+use gendyn_codegen::{ConstraintSet, Interpreted};
+use gendyn_runtime::constraint::DerivativeBuffers;
+use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState, Model};
+use gendyn_tests::{deviation, TestRng};
+
+/// The model and derived set of a shipped constraint.
+fn derive(c: &gendyn_robots::ShippedConstraint) -> (Model, ConstraintSet) {
+    let robot = gendyn_robots::by_name(c.robot).unwrap();
+    let model = robot.model().unwrap();
+    let text = if c.expression.is_empty() {
+        gendyn_codegen::constraint::mimic_constraint_text(&model).unwrap()
+    } else {
+        c.expression.to_string()
+    };
+    let set = ConstraintSet::from_text(&model, c.name, &text).unwrap();
+    (model, set)
+}
+
+/// A smooth motion: `q(t) = q0 + a sin(ω t + φ)` per coordinate, with exact `q̇`, `q̈`.
+struct Motion {
+    q0: Vec<f64>,
+    a: Vec<f64>,
+    w: Vec<f64>,
+    phase: Vec<f64>,
+}
+
+impl Motion {
+    fn new(n: usize, rng: &mut TestRng) -> Motion {
+        Motion {
+            q0: rng.vector(n, 1.2),
+            a: rng.vector(n, 0.6),
+            w: (0..n).map(|_| rng.range(0.5, 2.0)).collect(),
+            phase: rng.vector(n, 3.0),
+        }
+    }
+    fn at(&self, t: f64) -> [Vec<f64>; 3] {
+        let n = self.q0.len();
+        let arg = |i: usize| self.w[i] * t + self.phase[i];
+        [
+            (0..n)
+                .map(|i| self.q0[i] + self.a[i] * arg(i).sin())
+                .collect(),
+            (0..n)
+                .map(|i| self.a[i] * self.w[i] * arg(i).cos())
+                .collect(),
+            (0..n)
+                .map(|i| -self.a[i] * self.w[i] * self.w[i] * arg(i).sin())
+                .collect(),
+        ]
+    }
+}
+
+/// Everything a set is evaluated on at time `t`: the motion, fixed parameters, and a
+/// reference signal `r(t) = c + d sin(t)` with exact derivatives.
+struct Scenario {
+    motion: Motion,
+    params: Vec<f64>,
+    rc: Vec<f64>,
+    rd: Vec<f64>,
+}
+
+impl Scenario {
+    fn new(c: &dyn Constraint, rng: &mut TestRng) -> Scenario {
+        let r = c.reference_count();
+        Scenario {
+            motion: Motion::new(c.nv(), rng),
+            params: (0..c.parameter_count())
+                .map(|_| rng.range(0.2, 0.8))
+                .collect(),
+            rc: rng.vector(r, 0.5),
+            rd: rng.vector(r, 0.3),
+        }
+    }
+    fn eval(&self, c: &mut dyn Constraint, t: f64) -> (ConstraintBuffers, Vec<f64>) {
+        let [q, qd, qdd] = self.motion.at(t);
+        let r: Vec<f64> = (0..self.rc.len())
+            .map(|i| self.rc[i] + self.rd[i] * t.sin())
+            .collect();
+        let rd: Vec<f64> = self.rd.iter().map(|d| d * t.cos()).collect();
+        let rdd: Vec<f64> = self.rd.iter().map(|d| -d * t.sin()).collect();
+        let state = ConstraintState {
+            q: &q,
+            qd: &qd,
+            t,
+            params: &self.params,
+            reference: &r,
+            reference_d: &rd,
+            reference_dd: &rdd,
+        };
+        let mut out = ConstraintBuffers::new(c);
+        c.evaluate(&state, &mut out.terms()).unwrap();
+        (out, qdd)
+    }
+}
+
+fn a_times(out: &ConstraintBuffers, x: &[f64]) -> Vec<f64> {
+    let m = out.b.len();
+    (0..m)
+        .map(|i| (0..x.len()).map(|k| out.a[i + m * k] * x[k]).sum())
+        .collect()
+}
+
+#[test]
+fn shipped_sets_are_classified_as_documented() {
+    let expect = [
+        ("circle", 3, 3, 5, 0),
+        ("orientation_hold", 6, 6, 0, 3),
+        ("knife_edge", 1, 0, 0, 0),
+        ("four_bar", 2, 2, 2, 0),
+        ("planar_contact", 3, 3, 1, 0),
+        ("mimic", 1, 1, 0, 0),
+    ];
+    for (c, (name, m, h, p, r)) in gendyn_robots::ALL_CONSTRAINTS.iter().zip(expect) {
+        assert_eq!(c.name, name);
+        let (_, set) = derive(c);
+        assert_eq!(
+            (set.rows(), set.holonomic, set.parameters.len(), set.references.len()),
+            (m, h, p, r),
+            "{}",
+            c.name
+        );
+        let generated = gendyn_robots::generated_constraint(c.robot, c.name).unwrap();
+        assert_eq!(generated.rows(), m);
+        assert_eq!(generated.holonomic_rows(), h);
+        for i in 0..p {
+            assert_eq!(generated.parameter_name(i), set.parameters[i]);
+        }
+    }
+}
+
+#[test]
+fn generated_and_interpreted_agree() {
+    for c in &gendyn_robots::ALL_CONSTRAINTS {
+        let (_, set) = derive(c);
+        let mut interpreted = Interpreted::new(&set);
+        let mut generated = gendyn_robots::generated_constraint(c.robot, c.name).unwrap();
+        let mut rng = TestRng::new(11);
+        for k in 0..20 {
+            let s = Scenario::new(&interpreted, &mut rng);
+            let t = 0.37 * k as f64;
+            let (a, _) = s.eval(&mut interpreted, t);
+            let (b, _) = s.eval(generated.as_mut(), t);
+            for (x, y, what) in [
+                (&a.a, &b.a, "A"),
+                (&a.b, &b.b, "b"),
+                (&a.phi, &b.phi, "phi"),
+                (&a.phi_dot, &b.phi_dot, "phi_dot"),
+                (&a.psi, &b.psi, "psi"),
+            ] {
+                assert!(
+                    deviation(x, y) <= 1e-12,
+                    "{} {what}: {}",
+                    c.name,
+                    deviation(x, y)
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn finite_differences_along_a_smooth_motion() {
+    let h = 1e-4;
+    for c in &gendyn_robots::ALL_CONSTRAINTS {
+        let (_, set) = derive(c);
+        let mut con = Interpreted::new(&set);
+        let hol = con.holonomic_rows();
+        let mut rng = TestRng::new(5);
+        for k in 0..10 {
+            let s = Scenario::new(&con, &mut rng);
+            let t = 0.5 + 0.3 * k as f64;
+            let (now, qdd) = s.eval(&mut con, t);
+            let (plus, _) = s.eval(&mut con, t + h);
+            let (minus, _) = s.eval(&mut con, t - h);
+            let accel: Vec<f64> = a_times(&now, &qdd)
+                .iter()
+                .zip(&now.b)
+                .map(|(x, b)| x - b)
+                .collect();
+            let (mut d2phi, mut dphi) = (Vec::new(), Vec::new());
+            for i in 0..hol {
+                d2phi.push((plus.phi[i] - 2.0 * now.phi[i] + minus.phi[i]) / (h * h));
+                dphi.push((plus.phi[i] - minus.phi[i]) / (2.0 * h));
+            }
+            let dpsi: Vec<f64> = (0..now.psi.len())
+                .map(|i| (plus.psi[i] - minus.psi[i]) / (2.0 * h))
+                .collect();
+            let scale = accel.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            let err = |x: &[f64], y: &[f64]| {
+                x.iter()
+                    .zip(y)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+                    / scale
+            };
+            assert!(
+                err(&d2phi, &accel[..hol]) < 1e-5,
+                "{}: d²Φ/dt² vs A q̈ − b: {}",
+                c.name,
+                err(&d2phi, &accel[..hol])
+            );
+            assert!(
+                err(&dphi, &now.phi_dot) < 1e-6,
+                "{}: dΦ/dt vs Φ̇",
+                c.name
+            );
+            assert!(
+                err(&dpsi, &accel[hol..]) < 1e-6,
+                "{}: dΨ/dt vs A q̈ − b: {}",
+                c.name,
+                err(&dpsi, &accel[hol..])
+            );
+        }
+    }
+}
+
+#[test]
+fn derivative_kernels_match_differences_of_a_and_b() {
+    let h = 1e-6;
+    for c in &gendyn_robots::ALL_CONSTRAINTS {
+        let (_, set) = derive(c);
+        let mut con = Interpreted::new(&set);
+        let (n, m) = (con.nv(), con.rows());
+        let mut rng = TestRng::new(8);
+        let q = rng.vector(n, 1.0);
+        let qd = rng.vector(n, 1.0);
+        let params: Vec<f64> = (0..con.parameter_count())
+            .map(|_| rng.range(0.2, 0.8))
+            .collect();
+        let r = rng.vector(con.reference_count(), 0.5);
+        let eval = |con: &mut Interpreted, q: &[f64], qd: &[f64]| {
+            let state = ConstraintState {
+                q,
+                qd,
+                t: 0.7,
+                params: &params,
+                reference: &r,
+                reference_d: &r,
+                reference_dd: &r,
+            };
+            let mut out = ConstraintBuffers::new(con);
+            con.evaluate(&state, &mut out.terms()).unwrap();
+            let mut d = DerivativeBuffers::new(con);
+            con.derivatives(&state, &mut d.terms()).unwrap();
+            (out, d)
+        };
+        let (_, d) = eval(&mut con, &q, &qd);
+        let (mut fa, mut fbq, mut fbqd) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..n {
+            let step = |x: &[f64], s: f64| {
+                let mut y = x.to_vec();
+                y[k] += s;
+                y
+            };
+            let (p, _) = eval(&mut con, &step(&q, h), &qd);
+            let (mm, _) = eval(&mut con, &step(&q, -h), &qd);
+            fa.extend((0..m * n).map(|i| (p.a[i] - mm.a[i]) / (2.0 * h)));
+            fbq.extend((0..m).map(|i| (p.b[i] - mm.b[i]) / (2.0 * h)));
+            let (p, _) = eval(&mut con, &q, &step(&qd, h));
+            let (mm, _) = eval(&mut con, &q, &step(&qd, -h));
+            fbqd.extend((0..m).map(|i| (p.b[i] - mm.b[i]) / (2.0 * h)));
+        }
+        for (x, y, what) in [
+            (&d.da_dq, &fa, "dA/dq"),
+            (&d.db_dq, &fbq, "db/dq"),
+            (&d.db_dqd, &fbqd, "db/dqd"),
+        ] {
+            assert!(
+                deviation(x, y) < 1e-6,
+                "{} {what}: {}",
+                c.name,
+                deviation(x, y)
+            );
+        }
+    }
+}
+
+#[test]
+fn generated_derivatives_agree_with_the_interpreter() {
+    // Planar3, Panda, Testbot and UR5 are generated with constraint derivatives.
+    for c in &gendyn_robots::ALL_CONSTRAINTS {
+        let (_, set) = derive(c);
+        let mut interpreted = Interpreted::new(&set);
+        let mut generated = gendyn_robots::generated_constraint(c.robot, c.name).unwrap();
+        let (n, p, r) = (set.nv, set.parameters.len(), set.references.len());
+        let mut rng = TestRng::new(3);
+        let (q, qd) = (rng.vector(n, 1.0), rng.vector(n, 1.0));
+        let (pv, rv) = (rng.vector(p, 1.0), rng.vector(r, 1.0));
+        let state = ConstraintState {
+            q: &q,
+            qd: &qd,
+            t: 0.3,
+            params: &pv,
+            reference: &rv,
+            reference_d: &rv,
+            reference_dd: &rv,
+        };
+        let mut a = DerivativeBuffers::new(&interpreted);
+        let mut b = DerivativeBuffers::new(&interpreted);
+        interpreted.derivatives(&state, &mut a.terms()).unwrap();
+        generated.derivatives(&state, &mut b.terms()).unwrap();
+        assert!(deviation(&a.da_dq, &b.da_dq) <= 1e-12, "{}", c.name);
+        assert!(deviation(&a.db_dq, &b.db_dq) <= 1e-12, "{}", c.name);
+        assert!(deviation(&a.db_dqd, &b.db_dqd) <= 1e-12, "{}", c.name);
+    }
+}
+
+#[test]
+fn baumgarte_stabilisation_is_off_at_zero_gains() {
+    // One holonomic and one nonholonomic row, written nonholonomic first.
+    let model = gendyn_robots::by_name("planar3").unwrap().model().unwrap();
+    let text = r#"[dot(axis("link3", 1), velocity("tip")), position("tip").x - 1.2]"#;
+    let set = ConstraintSet::from_text(&model, "mixed", text).unwrap();
+    assert_eq!((set.rows(), set.holonomic), (2, 1));
+    assert_eq!(set.rows[0].written_index, 1);
+    let mut con = Interpreted::new(&set);
+    let mut rng = TestRng::new(2);
+    let s = Scenario::new(&con, &mut rng);
+    let (out, _) = s.eval(&mut con, 0.4);
+    let mut b = vec![0.0; out.b.len()];
+    out.stabilised_b(0.0, 0.0, 0.0, &mut b);
+    assert_eq!(b, out.b);
+    out.stabilised_b(2.0, 3.0, 5.0, &mut b);
+    let h = out.phi.len();
+    for i in 0..out.b.len() {
+        let expect = if i < h {
+            out.b[i] - 4.0 * out.phi_dot[i] - 9.0 * out.phi[i]
+        } else {
+            out.b[i] - 5.0 * out.psi[i - h]
+        };
+        assert!((b[i] - expect).abs() < 1e-12);
+    }
+}
+
+fn error_of(robot: &str, text: &str) -> String {
+    let model = gendyn_robots::by_name(robot).unwrap().model().unwrap();
+    match ConstraintSet::from_text(&model, "test", text) {
+        Ok(_) => panic!("`{text}` was accepted"),
+        Err(e) => e,
+    }
+}
+
+#[test]
+fn bad_expressions_are_rejected_with_the_reason() {
+    let cases = [
+        (
+            r#"position("pand_hand").x"#,
+            "unknown link `pand_hand`; did you mean `panda_hand`?",
+        ),
+        (
+            r#"q("panda_joint9")"#,
+            "unknown joint `panda_joint9`; did you mean `panda_joint1`?",
+        ),
+        (r#"q(12)"#, "joint index 12 out of range: the robot has 7 coordinates"),
+        (r#"sine(q(0))"#, "unknown function `sine`; did you mean `sin`?"),
+        (r#"q(0) +"#, "line 1 column"),
+        (
+            r#"qd(0) * qd(1)"#,
+            "is not affine in the joint velocities",
+        ),
+        (r#"position("panda_hand", [1, 2])"#, "expected a 3-vector"),
+        (r#"axis("panda_hand")"#, "`axis` takes 2 arguments"),
+        (r#"t - 1"#, "depends on neither the joint coordinates"),
+        (r#"position("panda_hand") + 1"#, "cannot add a 3-vector and a scalar"),
+        (r#"radius * q(0)"#, "unknown name `radius`"),
+        (r#"q(0);"#, "remove the trailing `;`"),
+        ("", "empty constraint"),
+    ];
+    for (text, expect) in cases {
+        let e = error_of("panda", text);
+        assert!(e.contains(expect), "`{text}`: got `{e}`, expected `{expect}`");
+        assert!(e.starts_with("constraint `test`"), "{e}");
+    }
+}
+
+#[test]
+fn errors_point_at_the_line_and_column() {
+    let e = error_of("panda", "let p = position(\"panda_hand\");\n[p.x, p.y + nope]");
+    assert!(e.contains("line 2 column 13"), "{e}");
+}
+
+#[test]
+fn interpreted_results_are_checked_for_nan() {
+    let model = gendyn_robots::by_name("planar2").unwrap().model().unwrap();
+    let set = ConstraintSet::from_text(&model, "root", "sqrt(q(0)) - 0.5").unwrap();
+    let mut con = Interpreted::new(&set);
+    let state = ConstraintState {
+        q: &[-1.0, 0.0],
+        qd: &[0.0, 0.0],
+        t: 0.0,
+        params: &[],
+        reference: &[],
+        reference_d: &[],
+        reference_dd: &[],
+    };
+    let mut out = ConstraintBuffers::new(&con);
+    let e = con.evaluate(&state, &mut out.terms()).unwrap_err();
+    assert!(e.to_string().contains("not finite"), "{e}");
+    let bad = ConstraintState {
+        q: &[f64::NAN, 0.0],
+        ..state
+    };
+    assert!(con.evaluate(&bad, &mut out.terms()).is_err());
+}
