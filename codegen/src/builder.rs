@@ -61,6 +61,17 @@ pub enum CodegenError {
         /// What is wrong, where.
         message: String,
     },
+    /// A constraint given as tokens (the `robot!` macro) was rejected; the error keeps the
+    /// span of the offending tokens.
+    #[error("{file}: constraint `{name}`: {error}")]
+    ConstraintSyntax {
+        /// The URDF.
+        file: String,
+        /// The set.
+        name: String,
+        /// What is wrong, with its span.
+        error: syn::Error,
+    },
     /// Internal: the emitted code did not parse (a generator bug).
     #[error("{0}")]
     Emit(String),
@@ -134,7 +145,16 @@ pub struct Robot {
     links: Vec<String>,
     optional: Vec<OptionalKernel>,
     runtime_crate: String,
-    constraints: Vec<(String, String)>,
+    constraints: Vec<(String, ConstraintSource)>,
+}
+
+/// Where a constraint's expression comes from.
+#[derive(Clone, Debug)]
+enum ConstraintSource {
+    /// Text (the Builder; errors report line and column).
+    Text(String),
+    /// Tokens (the macro; errors keep their spans).
+    Tokens(TokenStream),
 }
 
 /// What [`Robot::generate`] produced.
@@ -280,8 +300,18 @@ impl Robot {
     /// followed by it in CamelCase, e.g. `PandaCircle`) and its expression text in the
     /// constraint language (`gendyn_codegen::constraint::language`).
     pub fn constraint(mut self, name: &str, expression: &str) -> Self {
+        self.constraints.push((
+            name.to_string(),
+            ConstraintSource::Text(expression.to_string()),
+        ));
+        self
+    }
+
+    /// Add a constraint set given as tokens (what the `robot!` macro passes): errors keep
+    /// the tokens' spans ([`CodegenError::ConstraintSyntax`]).
+    pub fn constraint_tokens(mut self, name: &str, expression: TokenStream) -> Self {
         self.constraints
-            .push((name.to_string(), expression.to_string()));
+            .push((name.to_string(), ConstraintSource::Tokens(expression)));
         self
     }
 
@@ -290,7 +320,8 @@ impl Robot {
     /// generation if the URDF has no mimic joints.
     pub fn mimic_constraints(mut self) -> Self {
         let text = crate::constraint::mimic_constraint_text(&self.model).unwrap_or_default();
-        self.constraints.push(("mimic".into(), text));
+        self.constraints
+            .push(("mimic".into(), ConstraintSource::Text(text)));
         self
     }
 
@@ -313,17 +344,34 @@ impl Robot {
             message,
         };
         let mut sets = Vec::new();
-        for (name, text) in &self.constraints {
-            if name == "mimic" && text.is_empty() {
-                return Err(fail("`mimic_constraints()`: the robot has no `<mimic>` joints".into()));
+        for (name, source) in &self.constraints {
+            if name == "mimic" && matches!(source, ConstraintSource::Text(t) if t.is_empty()) {
+                return Err(fail(
+                    "`mimic_constraints()`: the robot has no `<mimic>` joints".into(),
+                ));
             }
             if syn::parse_str::<syn::Ident>(name).is_err() || name.starts_with('_') {
-                return Err(fail(format!("constraint name `{name}` must be a snake_case Rust identifier")));
+                return Err(fail(format!(
+                    "constraint name `{name}` must be a snake_case Rust identifier"
+                )));
             }
             if sets.iter().any(|s: &ConstraintSet| s.name == *name) {
                 return Err(fail(format!("constraint `{name}` is defined twice")));
             }
-            sets.push(ConstraintSet::from_text(&self.model, name, text).map_err(fail)?);
+            sets.push(match source {
+                ConstraintSource::Text(text) => {
+                    ConstraintSet::from_text(&self.model, name, text).map_err(fail)?
+                }
+                ConstraintSource::Tokens(tokens) => {
+                    ConstraintSet::new(&self.model, name, tokens.clone()).map_err(|error| {
+                        CodegenError::ConstraintSyntax {
+                            file: self.file.clone(),
+                            name: name.clone(),
+                            error,
+                        }
+                    })?
+                }
+            });
         }
         Ok(sets)
     }
@@ -384,8 +432,9 @@ impl Robot {
         Ok(ks)
     }
 
-    /// Generate the module source.
-    pub fn generate(&self) -> Result<Generated, CodegenError> {
+    /// The generated module as tokens (what [`Robot::generate`] formats and the `robot!`
+    /// macro expands to), with the operation count of every kernel.
+    pub fn tokens(&self) -> Result<(TokenStream, Vec<(String, usize)>), CodegenError> {
         if syn::parse_str::<syn::Ident>(&self.type_name).is_err() {
             return Err(CodegenError::BadName(self.type_name.clone()));
         }
@@ -400,6 +449,29 @@ impl Robot {
         for set in &sets {
             tokens.extend(constraint_tokens(self, set, &rt));
         }
+        let mut operation_counts: Vec<(String, usize)> = kernels
+            .iter()
+            .map(|k| (k.name.clone(), k.operation_count()))
+            .collect();
+        for set in &sets {
+            let ty = self.constraint_type_name(&set.name);
+            operation_counts.push((format!("{ty}::terms"), set.terms.operation_count()));
+            if self
+                .optional
+                .contains(&OptionalKernel::ConstraintDerivatives)
+            {
+                operation_counts.push((
+                    format!("{ty}::derivatives"),
+                    set.derivatives.operation_count(),
+                ));
+            }
+        }
+        Ok((tokens, operation_counts))
+    }
+
+    /// Generate the module source.
+    pub fn generate(&self) -> Result<Generated, CodegenError> {
+        let (tokens, operation_counts) = self.tokens()?;
         let header = format!(
             "@generated by gendyn-codegen {} from {}. Do not edit: regenerate.\nRobot `{}` → type `{}`, {} coordinates.",
             env!("CARGO_PKG_VERSION"),
@@ -409,17 +481,6 @@ impl Robot {
             self.model.nv()
         );
         let source = emit::format_file(&header, tokens).map_err(CodegenError::Emit)?;
-        let mut operation_counts: Vec<(String, usize)> = kernels
-            .iter()
-            .map(|k| (k.name.clone(), k.operation_count()))
-            .collect();
-        for set in &sets {
-            let ty = self.constraint_type_name(&set.name);
-            operation_counts.push((format!("{ty}::terms"), set.terms.operation_count()));
-            if self.optional.contains(&OptionalKernel::ConstraintDerivatives) {
-                operation_counts.push((format!("{ty}::derivatives"), set.derivatives.operation_count()));
-            }
-        }
         Ok(Generated {
             source,
             operation_counts,
@@ -692,12 +753,18 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
     let params = &set.parameters;
     let refs = &set.references;
     let sources: Vec<&str> = set.rows.iter().map(|r| r.source.as_str()).collect();
-    let with_derivatives = robot.optional.contains(&OptionalKernel::ConstraintDerivatives);
+    let with_derivatives = robot
+        .optional
+        .contains(&OptionalKernel::ConstraintDerivatives);
     let mut rows_doc = String::new();
     for (i, row) in set.rows.iter().enumerate() {
         rows_doc.push_str(&format!(
             "\n {i}. {} `{}`",
-            if row.holonomic { "holonomic" } else { "nonholonomic" },
+            if row.holonomic {
+                "holonomic"
+            } else {
+                "nonholonomic"
+            },
             row.source
         ));
     }

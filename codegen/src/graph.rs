@@ -564,7 +564,10 @@ impl Tape {
         }
         Tape {
             ops,
-            outputs: outputs.iter().map(|o| slot[graph.check(*o) as usize]).collect(),
+            outputs: outputs
+                .iter()
+                .map(|o| slot[graph.check(*o) as usize])
+                .collect(),
             inputs: graph.inputs.len(),
         }
     }

@@ -29,7 +29,6 @@ use gendyn_runtime::spatial::{Mat3, Transform, Vec3};
 use gendyn_runtime::{Model, Scalar};
 use proc_macro2::{Span, TokenStream};
 use quote::ToTokens;
-use syn::spanned::Spanned;
 use syn::{BinOp, Expr, Lit, Stmt, UnOp};
 
 /// Parse constraint text (a block's statements without the braces).
@@ -60,8 +59,8 @@ impl Value {
 pub struct RawRow {
     /// Its value.
     pub value: Sym,
-    /// Span of the expression it came from.
-    pub span: Span,
+    /// The tokens of the expression it came from (errors about the row span them all).
+    pub tokens: TokenStream,
     /// That expression's text.
     pub source: String,
 }
@@ -180,11 +179,11 @@ pub fn evaluate(model: &Model, stmts: &[Stmt], inputs: &mut Inputs) -> syn::Resu
     };
     for e in elems {
         let v = ev.expr(e)?;
-        let (span, source) = (e.span(), source_text(e));
+        let (tokens, source) = (e.to_token_stream(), source_text(e));
         let push = |rows: &mut Vec<RawRow>, value| {
             rows.push(RawRow {
                 value,
-                span,
+                tokens: tokens.clone(),
                 source: source.clone(),
             })
         };
@@ -234,7 +233,10 @@ impl Evaluator<'_> {
             Expr::Lit(l) => match &l.lit {
                 Lit::Int(i) => Ok(Value::Scalar(Sym::from_f64(i.base10_parse::<f64>()?))),
                 Lit::Float(f) => Ok(Value::Scalar(Sym::from_f64(f.base10_parse::<f64>()?))),
-                Lit::Str(_) => Err(err(e, "a string is only allowed as a joint, link, parameter or signal name")),
+                Lit::Str(_) => Err(err(
+                    e,
+                    "a string is only allowed as a joint, link, parameter or signal name",
+                )),
                 _ => Err(err(e, "unsupported literal: use numbers")),
             },
             Expr::Paren(p) => self.expr(&p.expr),
@@ -253,7 +255,13 @@ impl Evaluator<'_> {
                     _ => {
                         let mut known: Vec<&str> = vec!["t", "PI"];
                         known.extend(self.env.iter().map(|(n, _)| n.as_str()));
-                        Err(err(e, format!("unknown name `{name}`{}", suggestion_among(&name, known, "names in scope"))))
+                        Err(err(
+                            e,
+                            format!(
+                                "unknown name `{name}`{}",
+                                suggestion_among(&name, known, "names in scope")
+                            ),
+                        ))
                     }
                 }
             }
@@ -274,7 +282,9 @@ impl Evaluator<'_> {
                     match self.expr(el)? {
                         Value::Scalar(s) => out.push(s),
                         Value::Vector(v) => out.extend(v),
-                        Value::Matrix(_) => return Err(err(el, "a matrix cannot be an array element")),
+                        Value::Matrix(_) => {
+                            return Err(err(el, "a matrix cannot be an array element"))
+                        }
                     }
                 }
                 Ok(Value::Vector(out))
@@ -303,7 +313,15 @@ impl Evaluator<'_> {
                 };
                 match v {
                     Value::Vector(v) if k < v.len() => Ok(Value::Scalar(v[k])),
-                    other => Err(err(e, format!("`.{}` needs a vector with at least {} entries, not {}", ["x", "y", "z"][k], k + 1, other.kind()))),
+                    other => Err(err(
+                        e,
+                        format!(
+                            "`.{}` needs a vector with at least {} entries, not {}",
+                            ["x", "y", "z"][k],
+                            k + 1,
+                            other.kind()
+                        ),
+                    )),
                 }
             }
             Expr::Index(ix) => {
@@ -312,7 +330,10 @@ impl Evaluator<'_> {
                 match v {
                     Value::Vector(v) if i < v.len() => Ok(Value::Scalar(v[i])),
                     Value::Matrix(m) if i < 3 => Ok(Value::Vector(m.row(i).0.to_vec())),
-                    other => Err(err(&ix.index, format!("index {i} out of range for {}", other.kind()))),
+                    other => Err(err(
+                        &ix.index,
+                        format!("index {i} out of range for {}", other.kind()),
+                    )),
                 }
             }
             Expr::Call(c) => {
@@ -361,7 +382,17 @@ impl Evaluator<'_> {
                 Lit::Str(s) => {
                     let name = s.value();
                     self.model.joint_index(&name).ok_or_else(|| {
-                        err(e, format!("unknown joint `{name}`{}", suggestion_among(&name, self.model.joint_names(), "joints with a coordinate")))
+                        err(
+                            e,
+                            format!(
+                                "unknown joint `{name}`{}",
+                                suggestion_among(
+                                    &name,
+                                    self.model.joint_names(),
+                                    "joints with a coordinate"
+                                )
+                            ),
+                        )
                     })
                 }
                 Lit::Int(_) => {
@@ -369,19 +400,31 @@ impl Evaluator<'_> {
                     if i < n {
                         Ok(i)
                     } else {
-                        Err(err(e, format!("joint index {i} out of range: the robot has {n} coordinates")))
+                        Err(err(
+                            e,
+                            format!("joint index {i} out of range: the robot has {n} coordinates"),
+                        ))
                     }
                 }
                 _ => Err(err(e, "a joint is named by a string or a coordinate index")),
             },
-            _ => Err(err(e, "a joint is named by a string literal or an integer literal")),
+            _ => Err(err(
+                e,
+                "a joint is named by a string literal or an integer literal",
+            )),
         }
     }
 
     fn link(&self, e: &Expr) -> syn::Result<usize> {
         let name = string_literal(e, "a link")?;
         self.model.frame_index(&name).ok_or_else(|| {
-            err(e, format!("unknown link `{name}`{}", suggestion_among(&name, self.model.frame_names(), "links")))
+            err(
+                e,
+                format!(
+                    "unknown link `{name}`{}",
+                    suggestion_among(&name, self.model.frame_names(), "links")
+                ),
+            )
         })
     }
 
@@ -402,12 +445,25 @@ impl Evaluator<'_> {
         Ok(p.act_point(offset).0.to_vec())
     }
 
-    fn call(&mut self, name: &str, at: &impl ToTokens, args: &[&Expr], whole: &Expr) -> syn::Result<Value> {
+    fn call(
+        &mut self,
+        name: &str,
+        at: &impl ToTokens,
+        args: &[&Expr],
+        whole: &Expr,
+    ) -> syn::Result<Value> {
         let arity = |range: std::ops::RangeInclusive<usize>, what: &str| -> syn::Result<()> {
             if range.contains(&args.len()) {
                 Ok(())
             } else {
-                Err(err(whole, format!("`{name}` takes {what}, got {} argument{}", args.len(), if args.len() == 1 { "" } else { "s" })))
+                Err(err(
+                    whole,
+                    format!(
+                        "`{name}` takes {what}, got {} argument{}",
+                        args.len(),
+                        if args.len() == 1 { "" } else { "s" }
+                    ),
+                ))
             }
         };
         let unary = |op: Unary| -> Option<Unary> { Some(op) };
@@ -430,14 +486,21 @@ impl Evaluator<'_> {
             "pow" | "atan2" => {
                 arity(2..=2, "2 arguments")?;
                 let (a, b) = (self.scalar(args[0])?, self.scalar(args[1])?);
-                let op = if name == "pow" { Binary::Pow } else { Binary::Atan2 };
+                let op = if name == "pow" {
+                    Binary::Pow
+                } else {
+                    Binary::Atan2
+                };
                 Ok(s(a.apply2(op, b)))
             }
             "dot" => {
                 arity(2..=2, "2 vectors")?;
                 let a = self.vector(args[0], None)?;
                 let b = self.vector(args[1], Some(a.len()))?;
-                Ok(s(a.iter().zip(&b).fold(Sym::zero(), |acc, (x, y)| acc + *x * *y)))
+                Ok(s(a
+                    .iter()
+                    .zip(&b)
+                    .fold(Sym::zero(), |acc, (x, y)| acc + *x * *y)))
             }
             "norm" => {
                 arity(1..=1, "1 vector")?;
@@ -448,28 +511,52 @@ impl Evaluator<'_> {
                 arity(2..=2, "2 3-vectors")?;
                 let a = self.vector(args[0], Some(3))?;
                 let b = self.vector(args[1], Some(3))?;
-                Ok(Value::Vector(Vec3([a[0], a[1], a[2]]).cross(Vec3([b[0], b[1], b[2]])).0.to_vec()))
+                Ok(Value::Vector(
+                    Vec3([a[0], a[1], a[2]])
+                        .cross(Vec3([b[0], b[1], b[2]]))
+                        .0
+                        .to_vec(),
+                ))
             }
             "transpose" => {
                 arity(1..=1, "1 matrix")?;
                 match self.expr(args[0])? {
                     Value::Matrix(m) => Ok(Value::Matrix(m.transpose())),
-                    other => Err(err(args[0], format!("expected a 3×3 matrix, found {}", other.kind()))),
+                    other => Err(err(
+                        args[0],
+                        format!("expected a 3×3 matrix, found {}", other.kind()),
+                    )),
                 }
             }
             "q" | "qd" => {
                 arity(1..=1, "1 argument (a joint name or coordinate index)")?;
                 let j = self.joint(args[0])?;
-                Ok(s(if name == "q" { self.inputs.q[j] } else { self.inputs.qd[j] }))
+                Ok(s(if name == "q" {
+                    self.inputs.q[j]
+                } else {
+                    self.inputs.qd[j]
+                }))
             }
             "position" => {
-                arity(1..=2, "1 or 2 arguments (a link, optionally a point on it in link coordinates)")?;
+                arity(
+                    1..=2,
+                    "1 or 2 arguments (a link, optionally a point on it in link coordinates)",
+                )?;
                 Ok(Value::Vector(self.point(args)?))
             }
             "velocity" => {
-                arity(1..=2, "1 or 2 arguments (a link, optionally a point on it in link coordinates)")?;
+                arity(
+                    1..=2,
+                    "1 or 2 arguments (a link, optionally a point on it in link coordinates)",
+                )?;
                 let p = self.point(args)?;
-                let seed: Vec<(Sym, Sym)> = self.inputs.q.iter().copied().zip(self.inputs.qd.iter().copied()).collect();
+                let seed: Vec<(Sym, Sym)> = self
+                    .inputs
+                    .q
+                    .iter()
+                    .copied()
+                    .zip(self.inputs.qd.iter().copied())
+                    .collect();
                 Ok(Value::Vector(diff::forward(&p, &seed)))
             }
             "angular_velocity" => {
@@ -477,10 +564,19 @@ impl Evaluator<'_> {
                 let frame = self.link(args[0])?;
                 let n = self.model.nv();
                 let mut j = vec![Sym::zero(); 6 * n];
-                algo::frame_jacobian(self.model, &self.work, frame, [0.0; 3], JacobianFrame::World, &mut j)
-                    .expect("frame index checked");
+                algo::frame_jacobian(
+                    self.model,
+                    &self.work,
+                    frame,
+                    [0.0; 3],
+                    JacobianFrame::World,
+                    &mut j,
+                )
+                .expect("frame index checked");
                 let w = (3..6)
-                    .map(|r| (0..n).fold(Sym::zero(), |acc, c| acc + j[r + 6 * c] * self.inputs.qd[c]))
+                    .map(|r| {
+                        (0..n).fold(Sym::zero(), |acc, c| acc + j[r + 6 * c] * self.inputs.qd[c])
+                    })
                     .collect();
                 Ok(Value::Vector(w))
             }
@@ -502,12 +598,18 @@ impl Evaluator<'_> {
                 arity(1..=1, "1 argument (the parameter's name)")?;
                 let p = string_literal(args[0], "a parameter")?;
                 if syn::parse_str::<syn::Ident>(&p).is_err() {
-                    return Err(err(args[0], format!("parameter name `{p}` must be a Rust identifier")));
+                    return Err(err(
+                        args[0],
+                        format!("parameter name `{p}` must be a Rust identifier"),
+                    ));
                 }
                 if let Some((_, v)) = self.inputs.params.iter().find(|(n, _)| *n == p) {
                     return Ok(s(*v));
                 }
-                assert!(self.inputs.grow, "parameter `{p}` not found in the second pass");
+                assert!(
+                    self.inputs.grow,
+                    "parameter `{p}` not found in the second pass"
+                );
                 let v = crate::graph::Graph::input(format!("params.{p}"));
                 self.inputs.params.push((p, v));
                 Ok(s(v))
@@ -525,21 +627,31 @@ impl Evaluator<'_> {
                 self.inputs.references.push((key, v));
                 Ok(s(v))
             }
-            _ => Err(err(at, format!("unknown function `{name}`{}", suggestion_among(name, FUNCTIONS, "functions")))),
+            _ => Err(err(
+                at,
+                format!(
+                    "unknown function `{name}`{}",
+                    suggestion_among(name, FUNCTIONS, "functions")
+                ),
+            )),
         }
     }
 }
 
 fn string_literal(e: &Expr, what: &str) -> syn::Result<String> {
     match e {
-        Expr::Lit(syn::ExprLit { lit: Lit::Str(s), .. }) => Ok(s.value()),
+        Expr::Lit(syn::ExprLit {
+            lit: Lit::Str(s), ..
+        }) => Ok(s.value()),
         _ => Err(err(e, format!("expected {what} name as a string literal"))),
     }
 }
 
 fn index_literal(e: &Expr) -> syn::Result<usize> {
     match e {
-        Expr::Lit(syn::ExprLit { lit: Lit::Int(i), .. }) => i.base10_parse::<usize>(),
+        Expr::Lit(syn::ExprLit {
+            lit: Lit::Int(i), ..
+        }) => i.base10_parse::<usize>(),
         _ => Err(err(e, "expected a non-negative integer literal")),
     }
 }
@@ -554,8 +666,11 @@ fn scale(v: Value, k: Sym) -> Value {
 
 fn arithmetic(op: &BinOp, x: Value, y: Value) -> Result<Value, String> {
     use Value::{Matrix as M, Scalar as S, Vector as V};
-    let zip = |a: &[Sym], b: &[Sym], f: fn(Sym, Sym) -> Sym| a.iter().zip(b).map(|(p, q)| f(*p, *q)).collect();
-    let mismatch = |verb: &str, x: &Value, y: &Value| format!("cannot {verb} {} and {}", x.kind(), y.kind());
+    let zip = |a: &[Sym], b: &[Sym], f: fn(Sym, Sym) -> Sym| {
+        a.iter().zip(b).map(|(p, q)| f(*p, *q)).collect()
+    };
+    let mismatch =
+        |verb: &str, x: &Value, y: &Value| format!("cannot {verb} {} and {}", x.kind(), y.kind());
     match op {
         BinOp::Add(_) | BinOp::Sub(_) => {
             let add = matches!(op, BinOp::Add(_));

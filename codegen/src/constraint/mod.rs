@@ -23,7 +23,7 @@ use gendyn_runtime::constraint::{
     ConstraintState, ConstraintTerms,
 };
 use gendyn_runtime::{Constraint, DynamicsError, Model, Scalar};
-use proc_macro2::{Span, TokenStream};
+use proc_macro2::TokenStream;
 use syn::Stmt;
 
 /// One row of a constraint set, in `A`'s order (holonomic rows first).
@@ -319,18 +319,13 @@ fn lower(
 /// Reject rows that constrain nothing and nonholonomic rows that are not affine in `q̇`.
 /// Structural zeros decide quickly; a structurally non-zero curvature is evaluated at
 /// random states before the row is rejected (an expression may cancel numerically).
-fn check_rows(
-    model: &Model,
-    graph: &Graph,
-    lowered: &Lowered,
-    layout: &Layout,
-) -> syn::Result<()> {
+fn check_rows(model: &Model, graph: &Graph, lowered: &Lowered, layout: &Layout) -> syn::Result<()> {
     let zero = |s: &Sym| graph.node(s.node()).constant() == Some(0.0);
     for (i, a) in lowered.a_rows.iter().enumerate() {
         if a.iter().all(zero) {
             let row = &lowered.rows[i];
-            return Err(syn::Error::new(
-                row.span,
+            return Err(syn::Error::new_spanned(
+                &row.tokens,
                 format!(
                     "row `{}` depends on neither the joint coordinates nor their velocities, so it cannot constrain the motion",
                     row.source
@@ -358,8 +353,8 @@ fn check_rows(
         }
         if worst > 1e-9 || worst.is_nan() {
             let row = &lowered.rows[*i];
-            return Err(syn::Error::new(
-                row.span,
+            return Err(syn::Error::new_spanned(
+                &row.tokens,
                 format!(
                     "row `{}` is not affine in the joint velocities (∂²/∂q̇² ≠ 0): a nonholonomic row must be `Ψ = a(q, t)·q̇ + c(q, t)`",
                     row.source
@@ -412,7 +407,15 @@ impl Interpreted {
 
     fn load(&mut self, s: &ConstraintState<'_>) {
         let mut at = 0;
-        for part in [s.q, s.qd, std::slice::from_ref(&s.t), s.params, s.reference, s.reference_d, s.reference_dd] {
+        for part in [
+            s.q,
+            s.qd,
+            std::slice::from_ref(&s.t),
+            s.params,
+            s.reference,
+            s.reference_d,
+            s.reference_dd,
+        ] {
             self.inputs[at..at + part.len()].copy_from_slice(part);
             at += part.len();
         }
@@ -464,7 +467,8 @@ impl Constraint for Interpreted {
         check_state(self, state)?;
         check_terms(self, out)?;
         self.load(state);
-        self.terms.evaluate(&self.inputs, &mut self.slots, &mut self.out);
+        self.terms
+            .evaluate(&self.inputs, &mut self.slots, &mut self.out);
         scatter(
             &self.out,
             &mut [
@@ -512,10 +516,4 @@ pub fn mimic_constraint_text(model: &Model) -> Option<String> {
         })
         .collect();
     (!rows.is_empty()).then(|| format!("[{}]", rows.join(", ")))
-}
-
-/// Where the Builder reports a span: for tests of error positions.
-pub fn span_line_column(span: Span) -> (usize, usize) {
-    let s = span.start();
-    (s.line, s.column)
 }
