@@ -189,3 +189,20 @@ impl TestRng {
         (0..n).map(|_| self.range(-a, a)).collect()
     }
 }
+
+/// The model and the derived set of a shipped constraint (the mimic set's text comes
+/// from the URDF, as the robots' build script makes it).
+pub fn shipped_constraint_set(
+    c: &gendyn_robots::ShippedConstraint,
+) -> (Model, gendyn_codegen::ConstraintSet) {
+    let robot = gendyn_robots::by_name(c.robot).expect("shipped robot");
+    let model = robot.model().expect("shipped URDF loads");
+    let text = if c.expression.is_empty() {
+        gendyn_codegen::constraint::mimic_constraint_text(&model).expect("mimic joints")
+    } else {
+        c.expression.to_string()
+    };
+    let set = gendyn_codegen::ConstraintSet::from_text(&model, c.name, &text)
+        .unwrap_or_else(|e| panic!("{}/{}: {e}", c.robot, c.name));
+    (model, set)
+}

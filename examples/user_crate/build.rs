@@ -1,4 +1,4 @@
-//! Generate the two-link arm's kernels into OUT_DIR.
+//! Generate the two-link arm's kernels and one constraint set into OUT_DIR.
 use gendyn_codegen::{OptionalKernel, Robot};
 
 fn main() {
@@ -8,6 +8,15 @@ fn main() {
             .name("Arm")
             .links(["tip"])
             .kernel(OptionalKernel::ForwardDynamics)
+            // The tip on the circle of radius `r` about (cx, cz), angle following a reference:
+            // two holonomic rows, parameters and reference signal are call arguments.
+            .constraint(
+                "circle",
+                r#"let p = position("tip");
+                   let th = reference("angle", 0);
+                   [p.x - (param("cx") + param("r") * cos(th)),
+                    p.z - (param("cz") + param("r") * sin(th))]"#,
+            )
             .runtime_crate("gendyn") // this crate depends on the facade only
             .write(out.join("arm.rs"))
     });

@@ -39,9 +39,9 @@ pub mod generated {
 
 pub use generated::iiwa14::Iiwa14;
 pub use generated::panda::Panda;
+pub use generated::panda::{PandaCircle, PandaOrientationHold};
 pub use generated::planar2::Planar2;
 pub use generated::planar3::{Planar3, Planar3FourBar, Planar3KnifeEdge};
-pub use generated::panda::{PandaCircle, PandaOrientationHold};
 pub use generated::testbot::TestbotMimic;
 pub use generated::ur5::Ur5PlanarContact;
 

@@ -2,10 +2,10 @@
 //! (`tests/reference/constraints.json`, written by `generate.py`): `A`, `b`, `Φ`, `Φ̇`, `Ψ`
 //! to 1e-10 and `∂A/∂q`, `∂b/∂q`, `∂b/∂q̇` to 1e-9 in the norm of DESIGN.md §4.
 
-use gendyn_codegen::{ConstraintSet, Interpreted};
+use gendyn_codegen::Interpreted;
 use gendyn_runtime::constraint::DerivativeBuffers;
 use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState};
-use gendyn_tests::{deviation, permutation_by_name, rows_to_ours, to_ours};
+use gendyn_tests::{deviation, permutation_by_name, rows_to_ours, shipped_constraint_set, to_ours};
 use serde::Deserialize;
 
 #[derive(Deserialize)]
@@ -84,18 +84,11 @@ fn every_shipped_set_has_a_reference() {
 fn generated_and_interpreted_match_casadi() {
     let file = load();
     for set in &file.sets {
-        let robot = gendyn_robots::by_name(&set.robot).unwrap();
-        let model = robot.model().unwrap();
         let shipped = gendyn_robots::ALL_CONSTRAINTS
             .iter()
             .find(|c| c.robot == set.robot && c.name == set.name)
             .unwrap();
-        let text = if shipped.expression.is_empty() {
-            gendyn_codegen::constraint::mimic_constraint_text(&model).unwrap()
-        } else {
-            shipped.expression.to_string()
-        };
-        let derived = ConstraintSet::from_text(&model, &set.name, &text).unwrap();
+        let (model, derived) = shipped_constraint_set(shipped);
         let interpreted = Interpreted::new(&derived);
         let generated = gendyn_robots::generated_constraint(&set.robot, &set.name).unwrap();
         let perm = permutation_by_name(&model, &set.robot, &set.joint_names);

@@ -7,19 +7,10 @@
 use gendyn_codegen::{ConstraintSet, Interpreted};
 use gendyn_runtime::constraint::DerivativeBuffers;
 use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState, Model};
-use gendyn_tests::{deviation, TestRng};
+use gendyn_tests::{deviation, shipped_constraint_set, TestRng};
 
-/// The model and derived set of a shipped constraint.
 fn derive(c: &gendyn_robots::ShippedConstraint) -> (Model, ConstraintSet) {
-    let robot = gendyn_robots::by_name(c.robot).unwrap();
-    let model = robot.model().unwrap();
-    let text = if c.expression.is_empty() {
-        gendyn_codegen::constraint::mimic_constraint_text(&model).unwrap()
-    } else {
-        c.expression.to_string()
-    };
-    let set = ConstraintSet::from_text(&model, c.name, &text).unwrap();
-    (model, set)
+    shipped_constraint_set(c)
 }
 
 /// A smooth motion: `q(t) = q0 + a sin(ω t + φ)` per coordinate, with exact `q̇`, `q̈`.
@@ -120,7 +111,12 @@ fn shipped_sets_are_classified_as_documented() {
         assert_eq!(c.name, name);
         let (_, set) = derive(c);
         assert_eq!(
-            (set.rows(), set.holonomic, set.parameters.len(), set.references.len()),
+            (
+                set.rows(),
+                set.holonomic,
+                set.parameters.len(),
+                set.references.len()
+            ),
             (m, h, p, r),
             "{}",
             c.name
@@ -204,11 +200,7 @@ fn finite_differences_along_a_smooth_motion() {
                 c.name,
                 err(&d2phi, &accel[..hol])
             );
-            assert!(
-                err(&dphi, &now.phi_dot) < 1e-6,
-                "{}: dΦ/dt vs Φ̇",
-                c.name
-            );
+            assert!(err(&dphi, &now.phi_dot) < 1e-6, "{}: dΦ/dt vs Φ̇", c.name);
             assert!(
                 err(&dpsi, &accel[hol..]) < 1e-6,
                 "{}: dΨ/dt vs A q̈ − b: {}",
@@ -327,13 +319,13 @@ fn baumgarte_stabilisation_is_off_at_zero_gains() {
     assert_eq!(b, out.b);
     out.stabilised_b(2.0, 3.0, 5.0, &mut b);
     let h = out.phi.len();
-    for i in 0..out.b.len() {
+    for (i, bi) in b.iter().enumerate() {
         let expect = if i < h {
             out.b[i] - 4.0 * out.phi_dot[i] - 9.0 * out.phi[i]
         } else {
             out.b[i] - 5.0 * out.psi[i - h]
         };
-        assert!((b[i] - expect).abs() < 1e-12);
+        assert!((bi - expect).abs() < 1e-12);
     }
 }
 
@@ -356,31 +348,43 @@ fn bad_expressions_are_rejected_with_the_reason() {
             r#"q("panda_joint9")"#,
             "unknown joint `panda_joint9`; did you mean `panda_joint1`?",
         ),
-        (r#"q(12)"#, "joint index 12 out of range: the robot has 7 coordinates"),
-        (r#"sine(q(0))"#, "unknown function `sine`; did you mean `sin`?"),
-        (r#"q(0) +"#, "line 1 column"),
         (
-            r#"qd(0) * qd(1)"#,
-            "is not affine in the joint velocities",
+            r#"q(12)"#,
+            "joint index 12 out of range: the robot has 7 coordinates",
         ),
+        (
+            r#"sine(q(0))"#,
+            "unknown function `sine`; did you mean `sin`?",
+        ),
+        (r#"q(0) +"#, "line 1 column"),
+        (r#"qd(0) * qd(1)"#, "is not affine in the joint velocities"),
         (r#"position("panda_hand", [1, 2])"#, "expected a 3-vector"),
         (r#"axis("panda_hand")"#, "`axis` takes 2 arguments"),
         (r#"t - 1"#, "depends on neither the joint coordinates"),
-        (r#"position("panda_hand") + 1"#, "cannot add a 3-vector and a scalar"),
+        (
+            r#"position("panda_hand") + 1"#,
+            "cannot add a 3-vector and a scalar",
+        ),
         (r#"radius * q(0)"#, "unknown name `radius`"),
         (r#"q(0);"#, "remove the trailing `;`"),
         ("", "empty constraint"),
     ];
     for (text, expect) in cases {
         let e = error_of("panda", text);
-        assert!(e.contains(expect), "`{text}`: got `{e}`, expected `{expect}`");
+        assert!(
+            e.contains(expect),
+            "`{text}`: got `{e}`, expected `{expect}`"
+        );
         assert!(e.starts_with("constraint `test`"), "{e}");
     }
 }
 
 #[test]
 fn errors_point_at_the_line_and_column() {
-    let e = error_of("panda", "let p = position(\"panda_hand\");\n[p.x, p.y + nope]");
+    let e = error_of(
+        "panda",
+        "let p = position(\"panda_hand\");\n[p.x, p.y + nope]",
+    );
     assert!(e.contains("line 2 column 13"), "{e}");
 }
 

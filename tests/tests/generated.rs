@@ -225,11 +225,17 @@ fn generation_is_deterministic() {
     // The build script's output (another process) and two runs here are byte-identical.
     let path = format!("{}/../robots/urdf/panda.urdf", env!("CARGO_MANIFEST_DIR"));
     let gen = || {
-        Robot::from_urdf(&path)
-            .unwrap()
-            .name("Panda")
-            .links(["panda_hand", "panda_link8"])
-            .all_kernels()
+        gendyn_robots::ALL_CONSTRAINTS
+            .iter()
+            .filter(|c| c.robot == "panda")
+            .fold(
+                Robot::from_urdf(&path)
+                    .unwrap()
+                    .name("Panda")
+                    .links(["panda_hand", "panda_link8"])
+                    .all_kernels(),
+                |r, c| r.constraint(c.name, c.expression),
+            )
             .generate()
             .unwrap()
             .source

@@ -110,3 +110,38 @@ fn generated_kernel_calls_do_not_allocate() {
         "{during} allocations in 1000 rounds of generated kernel calls"
     );
 }
+
+#[test]
+fn constraint_evaluation_does_not_allocate() {
+    use gendyn_runtime::constraint::DerivativeBuffers;
+    use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState};
+    for c in &gendyn_robots::ALL_CONSTRAINTS {
+        let (_, set) = gendyn_tests::shipped_constraint_set(c);
+        let interpreted: Box<dyn Constraint> = Box::new(gendyn_codegen::Interpreted::new(&set));
+        let generated = gendyn_robots::generated_constraint(c.robot, c.name).unwrap();
+        for mut con in [interpreted, generated] {
+            let n = con.nv();
+            let q: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.5).collect();
+            let p = vec![0.4; con.parameter_count()];
+            let r = vec![0.1; con.reference_count()];
+            let state = ConstraintState {
+                q: &q,
+                qd: &q,
+                t: 0.2,
+                params: &p,
+                reference: &r,
+                reference_d: &r,
+                reference_dd: &r,
+            };
+            let mut out = ConstraintBuffers::new(con.as_ref());
+            let mut d = DerivativeBuffers::new(con.as_ref());
+            let before = allocations();
+            for _ in 0..100 {
+                con.evaluate(&state, &mut out.terms()).unwrap();
+                con.derivatives(&state, &mut d.terms()).unwrap();
+            }
+            let during = allocations() - before;
+            assert_eq!(during, 0, "{}: {during} allocations", c.name);
+        }
+    }
+}

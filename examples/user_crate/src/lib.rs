@@ -14,13 +14,33 @@
 //! let (tip, _jacobian_world) = Arm::link_tip(&q);
 //! assert!((tip.trans.0[0] - (0.3f64.cos() + 0.8 * (-0.2f64).cos())).abs() < 1e-12);
 //! ```
+//!
+//! The constraint set `circle` (see `build.rs`) is the type `ArmCircle`: `A q̈ = b` with
+//! the parameters and the reference signal (value and two time derivatives) as arguments.
+//!
+//! ```
+//! use gendyn::nalgebra::{SVector, Vector1, Vector3};
+//! use gendyn_example_user_crate::{Arm, ArmCircle};
+//!
+//! assert_eq!(ArmCircle::PARAMETERS, ["cx", "r", "cz"]);
+//! let params = Vector3::new(1.0, 0.5, 0.2);
+//! let (angle, rate, accel) = (Vector1::new(0.3), Vector1::new(2.0), Vector1::new(0.0));
+//! let q = SVector::<f64, 2>::new(0.3, -0.5);
+//! let qd = SVector::<f64, 2>::new(0.1, 0.2);
+//! let (a, b, phi, phi_dot, _) = ArmCircle::terms(&q, &qd, 0.0, &params, &angle, &rate, &accel);
+//! // A is the tip's x and z Jacobian rows; a q̈ solving A q̈ = b keeps Φ̈ = 0.
+//! let qdd = a.lu().solve(&b).unwrap();
+//! let tau = Arm::inverse_dynamics(&q, &qd, &qdd); // the torque that realises it
+//! assert!(tau.iter().all(|x| x.is_finite()));
+//! # let _ = (phi, phi_dot);
+//! ```
 
 #[allow(clippy::all, unused)]
 mod arm {
     include!(concat!(env!("OUT_DIR"), "/arm.rs"));
 }
 
-pub use arm::Arm;
+pub use arm::{Arm, ArmCircle};
 
 /// Gravity torque at `q` through the runtime's `Dynamics` trait (the same call works on the
 /// generic `ModelDynamics`).
