@@ -34,3 +34,40 @@
 //! ```
 
 pub use gendyn_runtime::*;
+
+/// Generate a robot's dynamics and constraint sets at compile time (see
+/// [`gendyn_macros::robot`]).
+///
+/// ```
+/// gendyn::robot! {
+///     name: Arm,
+///     urdf: "robots/urdf/planar2.urdf",
+///     links: ["tip"],
+///     constraints: {
+///         // The tip on the vertical line x = `x0`, its height following a reference.
+///         reach = {
+///             let p = position("tip");
+///             [p.x - param("x0"), p.z - reference("height", 0)]
+///         },
+///     },
+/// }
+/// use gendyn::nalgebra::{SVector, Vector2};
+/// let (q, qd) = (Vector2::new(0.3, 0.9), Vector2::new(0.5, -0.2));
+/// let x0 = SVector::<f64, 1>::new(1.2);
+/// let (h, hd, hdd) = (SVector::<f64, 1>::new(0.4), SVector::<f64, 1>::new(0.1), SVector::<f64, 1>::zeros());
+/// let (a, b, phi, phi_dot, _psi) = ArmReach::terms(&q, &qd, 0.0, &x0, &h, &hd, &hdd);
+/// // A = ∂Φ/∂q: rows x and z of the tip's Jacobian (LOCAL_WORLD_ALIGNED).
+/// let (p, world) = Arm::link_kinematics("tip", &q).unwrap();
+/// let mut j = [0.0; 12];
+/// let lwa = gendyn::JacobianFrame::LocalWorldAligned;
+/// gendyn::algo::jacobian_from_world(&p, [0.0; 3], lwa, world.as_slice(), &mut j)?;
+/// for k in 0..2 {
+///     assert!((a[(0, k)] - j[6 * k]).abs() < 1e-12 && (a[(1, k)] - j[6 * k + 2]).abs() < 1e-12);
+/// }
+/// assert!((phi[0] - (p.trans.0[0] - 1.2)).abs() < 1e-12);
+/// assert_eq!(ArmReach::PARAMETERS, ["x0"]);
+/// assert_eq!(ArmReach::REFERENCES, ["height[0]"]);
+/// # let _ = (b, phi_dot);
+/// # Ok::<(), gendyn::DynamicsError>(())
+/// ```
+pub use gendyn_macros::robot;
