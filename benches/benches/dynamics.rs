@@ -166,7 +166,54 @@ fn bench_fused(c: &mut Criterion) {
     });
 }
 
+/// Constraint sets: the generated type against the interpreter of the same graphs, both
+/// through the `Constraint` trait (slices in, slices out), plus the typed generated call.
+fn bench_constraints(c: &mut Criterion) {
+    use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState};
+    for shipped in &gendyn_robots::ALL_CONSTRAINTS {
+        if shipped.expression.is_empty() {
+            continue;
+        }
+        let model = gendyn_robots::by_name(shipped.robot)
+            .unwrap()
+            .model()
+            .unwrap();
+        let set =
+            gendyn_codegen::ConstraintSet::from_text(&model, shipped.name, shipped.expression)
+                .unwrap();
+        let n = model.nv();
+        let (q, qd) = (states(n, 2.0, 1), states(n, 1.0, 2));
+        let p = vec![0.4; set.parameters.len()];
+        let r = vec![0.1; set.references.len()];
+        let interpreted: Box<dyn Constraint> = Box::new(gendyn_codegen::Interpreted::new(&set));
+        let generated: Box<dyn Constraint> =
+            gendyn_robots::generated_constraint(shipped.robot, shipped.name).unwrap();
+        let mut g = c.benchmark_group(format!("{}/constraint {}", shipped.robot, shipped.name));
+        for (label, mut con) in [("generated", generated), ("interpreted", interpreted)] {
+            let mut out = ConstraintBuffers::new(con.as_ref());
+            let mut k = 0usize;
+            g.bench_function(BenchmarkId::new("A, b, Φ, Φ̇, Ψ", label), |b| {
+                b.iter(|| {
+                    k = (k + 1) % STATES;
+                    let s = ConstraintState {
+                        q: black_box(&q[k]),
+                        qd: &qd[k],
+                        t: 0.3,
+                        params: &p,
+                        reference: &r,
+                        reference_d: &r,
+                        reference_dd: &r,
+                    };
+                    con.evaluate(&s, &mut out.terms()).unwrap()
+                })
+            });
+        }
+        g.finish();
+    }
+}
+
 fn bench(c: &mut Criterion) {
+    bench_constraints(c);
     bench_generated!(c, "panda", gendyn_robots::Panda, 7);
     bench_fused(c);
     bench_generic(c, "panda", &gendyn_robots::PANDA);

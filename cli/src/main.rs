@@ -1,6 +1,7 @@
 //! `gendyn`: inspect a URDF, evaluate its dynamics, run the demo.
 
 mod bench;
+mod constraint;
 mod demo;
 mod eval;
 mod generate;
@@ -26,7 +27,7 @@ struct Cli {
 enum Command {
     /// Bodies, joints in coordinate order, masses, limits and warnings of a URDF.
     Inspect {
-        /// A URDF file, or the name of a shipped robot (planar2, panda, ur5, iiwa14, testbot).
+        /// A URDF file, or the name of a shipped robot (planar2, planar3, panda, ur5, iiwa14, testbot).
         urdf: String,
         /// Print JSON instead of a table.
         #[arg(long)]
@@ -34,6 +35,8 @@ enum Command {
     },
     /// Evaluate M(q), h(q, q̇), g(q) and τ = RNEA(q, q̇, q̈).
     Eval(eval::EvalArgs),
+    /// Derive a constraint set from text (or a shipped set) and evaluate A, b, Φ, Φ̇, Ψ.
+    Constraint(constraint::ConstraintArgs),
     /// Median ns per call of every kernel, generated (shipped robots) and generic.
     Bench(bench::BenchArgs),
     /// Generate the kernels of a URDF to a Rust file (exactly what the build.rs Builder writes).
@@ -63,6 +66,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => eval::run(&args),
         Command::Generate(args) => generate::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Constraint(args) => constraint::run(&args),
         Command::Demo { duration } => demo::run(duration),
     };
     match result {

@@ -191,3 +191,64 @@ fn bench_json_has_the_documented_shape() {
     assert_eq!(code, 1);
     assert!(err.contains("unknown robot `nope`"), "{err}");
 }
+
+#[test]
+fn constraint_evaluates_text_and_shipped_sets() {
+    let (code, out, err) = gendyn(&[
+        "constraint",
+        "planar2",
+        "--expr",
+        r#"[position("tip").x - param("x0"), dot(axis("tip", 2), velocity("tip"))]"#,
+        "--q",
+        "0.3,-0.5",
+        "--qd",
+        "1,0",
+        "--param",
+        "x0=1.0",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["holonomic_rows"], 1);
+    assert_eq!(v["A"].as_array().unwrap().len(), 2);
+    assert_eq!(v["parameters"][0], "x0");
+    // Φ = x_tip − 1 with x_tip = cos 0.3 + 0.8 cos(−0.2) (the arm moves in the x–z plane).
+    let phi = v["phi"][0].as_f64().unwrap();
+    assert!((phi - (0.3f64.cos() + 0.8 * (-0.2f64).cos() - 1.0)).abs() < 1e-12);
+    let (code, out, err) = gendyn(&[
+        "constraint",
+        "panda",
+        "--set",
+        "circle",
+        "--q",
+        "0,-0.78,0,-2.36,0,1.57,0.78",
+        "--param",
+        "radius=0.1,omega=1,cx=0.4,cy=0,cz=0.5",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("3 rows (3 holonomic)"), "{out}");
+}
+
+#[test]
+fn constraint_errors_name_the_reason() {
+    let q = ["--q", "0,0,0,0,0,0,0"];
+    for (args, expect) in [
+        (
+            vec!["--expr", r#"position("pand_hand").x"#],
+            "did you mean `panda_hand`?",
+        ),
+        (vec!["--expr", "qd(0) * qd(0)"], "not affine"),
+        (
+            vec!["--expr", r#"position("panda_hand").x - param("r")"#],
+            "`r` is not given",
+        ),
+        (vec!["--set", "nope"], "no shipped set `nope`"),
+    ] {
+        let mut all = vec!["constraint", "panda"];
+        all.extend(q);
+        all.extend(args);
+        let (code, _, err) = gendyn(&all);
+        assert_ne!(code, 0);
+        assert!(err.contains(expect), "{err}");
+    }
+}
