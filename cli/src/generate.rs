@@ -12,9 +12,16 @@ pub struct GenerateArgs {
     #[arg(long, value_delimiter = ',')]
     links: Vec<String>,
     /// Optional kernels: aba, coriolis, path, rnea-derivatives, aba-derivatives,
-    /// mass-matrix-derivative, jacobian-derivatives, mass-matrix-and-h, or all.
+    /// mass-matrix-derivative, jacobian-derivatives, mass-matrix-and-h,
+    /// constraint-derivatives, or all.
     #[arg(long, value_delimiter = ',')]
     kernels: Vec<String>,
+    /// A constraint set `NAME=EXPRESSION` (repeatable); a type per set is generated.
+    #[arg(long = "constraint", allow_hyphen_values = true)]
+    constraints: Vec<String>,
+    /// Add the URDF's `<mimic>` relations as the constraint set `mimic`.
+    #[arg(long)]
+    mimic: bool,
     /// Name of the generated type (default: the URDF robot name in CamelCase).
     #[arg(long)]
     name: Option<String>,
@@ -54,6 +61,15 @@ pub fn run(args: &GenerateArgs) -> Result<(), String> {
                 ));
             }
         };
+    }
+    for c in &args.constraints {
+        let (name, expr) = c
+            .split_once('=')
+            .ok_or_else(|| format!("--constraint: `{c}` is not `NAME=EXPRESSION`"))?;
+        robot = robot.constraint(name.trim(), expr);
+    }
+    if args.mimic {
+        robot = robot.mimic_constraints();
     }
     let generated = robot.write(&args.output).map_err(|e| e.to_string())?;
     println!("wrote {}", args.output.display());

@@ -252,3 +252,36 @@ fn constraint_errors_name_the_reason() {
         assert!(err.contains(expect), "{err}");
     }
 }
+
+#[test]
+fn generate_emits_constraint_types_and_rejects_bad_ones() {
+    let out = std::env::temp_dir().join(format!("gendyn-cli-constraint-{}.rs", std::process::id()));
+    let out_s = out.to_string_lossy().into_owned();
+    let (code, stdout, err) = gendyn(&[
+        "generate",
+        "planar2",
+        "-o",
+        &out_s,
+        "--constraint",
+        r#"reach=position("tip").x - param("x0")"#,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("Planar2Reach::terms"), "{stdout}");
+    let source = std::fs::read_to_string(&out).unwrap();
+    assert!(source.contains("pub struct Planar2Reach;"));
+    let _ = std::fs::remove_file(&out);
+    let (code, _, err) = gendyn(&[
+        "generate",
+        "planar2",
+        "-o",
+        &out_s,
+        "--constraint",
+        r#"reach=position("tpi").x"#,
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("unknown link `tpi`; did you mean `tip`?"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing is written on error");
+}
