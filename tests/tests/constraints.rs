@@ -411,3 +411,118 @@ fn interpreted_results_are_checked_for_nan() {
     };
     assert!(con.evaluate(&bad, &mut out.terms()).is_err());
 }
+
+/// Evaluate the rows of `text` on planar3 at `(q, q̇, t)` with parameters and references.
+fn rows_on_planar3(
+    text: &str,
+    q: [f64; 3],
+    qd: [f64; 3],
+    t: f64,
+    params: &[f64],
+    r: &[f64],
+) -> ConstraintBuffers {
+    let model = gendyn_robots::by_name("planar3").unwrap().model().unwrap();
+    let set = ConstraintSet::from_text(&model, "values", text).unwrap_or_else(|e| panic!("{e}"));
+    let mut con = Interpreted::new(&set);
+    let state = ConstraintState {
+        q: &q,
+        qd: &qd,
+        t,
+        params,
+        reference: r,
+        reference_d: r,
+        reference_dd: r,
+    };
+    let mut out = ConstraintBuffers::new(&con);
+    con.evaluate(&state, &mut out.terms()).unwrap();
+    out
+}
+
+#[test]
+fn language_values_match_closed_forms() {
+    // planar3: links 1.0, 0.8, 0.6 in the x–y plane, joints about z.
+    let (q, qd, t): ([f64; 3], [f64; 3], f64) = ([0.4, -0.7, 1.1], [0.3, 0.5, -0.2], 0.9);
+    let (a1, a12, a123) = (q[0], q[0] + q[1], q[0] + q[1] + q[2]);
+    let tip = [
+        a1.cos() + 0.8 * a12.cos() + 0.6 * a123.cos(),
+        a1.sin() + 0.8 * a12.sin() + 0.6 * a123.sin(),
+    ];
+    let (w1, w12, w123) = (qd[0], qd[0] + qd[1], qd[0] + qd[1] + qd[2]);
+    let vtip = [
+        -a1.sin() * w1 - 0.8 * a12.sin() * w12 - 0.6 * a123.sin() * w123,
+        a1.cos() * w1 + 0.8 * a12.cos() * w12 + 0.6 * a123.cos() * w123,
+    ];
+    let holonomic = [
+        (r#"position("tip").x"#, tip[0]),
+        (r#"position("tip")[1]"#, tip[1]),
+        (r#"position("link3", [0.6, 0, 0]).y"#, tip[1]),
+        (
+            r#"position("link3", [0.3, 0.1, 0]).x"#,
+            a12.cos() * 0.8 + a1.cos() + 0.3 * a123.cos() - 0.1 * a123.sin(),
+        ),
+        (r#"rotation("tip")[0][1]"#, -a123.sin()),
+        (r#"transpose(rotation("tip"))[0][1]"#, a123.sin()),
+        (r#"axis("link2", 0).y"#, a12.sin()),
+        (r#"(rotation("link2") * [1, 0, 0]).x"#, a12.cos()),
+        (
+            r#"norm(position("tip"))"#,
+            (tip[0] * tip[0] + tip[1] * tip[1]).sqrt(),
+        ),
+        (r#"dot(position("tip"), [1, 2, 3])"#, tip[0] + 2.0 * tip[1]),
+        (
+            r#"cross(axis("tip", 0), axis("tip", 1)).z"#,
+            1.0 + 0.0 * q[0],
+        ),
+        (
+            r#"atan2(position("tip").y, position("tip").x)"#,
+            tip[1].atan2(tip[0]),
+        ),
+        (
+            r#"pow(q(0), 3) + tan(q(1)) + exp(q(2)) + ln(q(0)) + abs(q(1)) + sqrt(q(0))"#,
+            q[0].powi(3) + q[1].tan() + q[2].exp() + q[0].ln() + q[1].abs() + q[0].sqrt(),
+        ),
+        (
+            r#"q(0).sin() * 2 / 4 - -q("joint2")"#,
+            q[0].sin() * 0.5 + q[1],
+        ),
+        (
+            r#"({ let k = param("k"); k * q(2) + t * PI }) - reference("r", 1)"#,
+            2.5 * q[2] + t * std::f64::consts::PI - 0.25,
+        ),
+    ];
+    for (text, expect) in holonomic {
+        let out = rows_on_planar3(
+            text,
+            q,
+            qd,
+            t,
+            &[2.5][..usize::from(text.contains("param"))],
+            &[0.75, 0.25][..if text.contains("reference") { 2 } else { 0 }],
+        );
+        assert_eq!(out.phi.len(), 1, "{text}");
+        assert!(
+            (out.phi[0] - expect).abs() < 1e-12,
+            "{text}: {} vs {expect}",
+            out.phi[0]
+        );
+    }
+    let nonholonomic = [
+        (r#"velocity("tip").x"#, vtip[0]),
+        (r#"velocity("link3", [0.6, 0, 0]).y"#, vtip[1]),
+        (r#"angular_velocity("link2").z"#, w12),
+        (r#"qd("joint3") * cos(q(0))"#, qd[2] * q[0].cos()),
+        (
+            r#"dot(axis("link3", 1), velocity("tip"))"#,
+            -a123.sin() * vtip[0] + a123.cos() * vtip[1],
+        ),
+    ];
+    for (text, expect) in nonholonomic {
+        let out = rows_on_planar3(text, q, qd, t, &[], &[]);
+        assert_eq!(out.psi.len(), 1, "{text}");
+        assert!(
+            (out.psi[0] - expect).abs() < 1e-12,
+            "{text}: {} vs {expect}",
+            out.psi[0]
+        );
+    }
+}
