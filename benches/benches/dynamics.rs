@@ -212,7 +212,172 @@ fn bench_constraints(c: &mut Criterion) {
     }
 }
 
+/// One tracking control step (M, h, A, b, Baumgarte, posture damping, the law) for Panda
+/// on the shipped circle: generated kernels against the generic model + interpreter.
+fn bench_tracking(c: &mut Criterion) {
+    use gendyn_runtime::linalg::Fixed;
+    use gendyn_runtime::tracking::{Tracker, TrackingOptions};
+    use gendyn_runtime::{Constraint, ConstraintState};
+    let (q, qd) = (states(7, 2.0, 1), states(7, 1.0, 2));
+    let params = [0.1, 1.5, 0.4, 0.0, 0.5];
+    let model = gendyn_robots::PANDA.model().unwrap();
+    let shipped = gendyn_robots::ALL_CONSTRAINTS[0];
+    let set =
+        gendyn_codegen::ConstraintSet::from_text(&model, shipped.name, shipped.expression).unwrap();
+    type Path = (&'static str, Box<dyn Dynamics>, Box<dyn Constraint>);
+    let paths: [Path; 2] = [
+        (
+            "generated",
+            Box::new(gendyn_robots::Panda),
+            Box::new(gendyn_robots::PandaCircle),
+        ),
+        (
+            "generic + interpreted",
+            Box::new(ModelDynamics::new(model)),
+            Box::new(gendyn_codegen::Interpreted::new(&set)),
+        ),
+    ];
+    let mut g = c.benchmark_group("panda/tracking step (circle)");
+    {
+        // The law alone on precomputed M, h, A, b (and with posture damping through τ₀).
+        use gendyn_runtime::tracking::TrackingLaw;
+        let (mut robot, mut con) = (gendyn_robots::Panda, gendyn_robots::PandaCircle);
+        let s = ConstraintState {
+            q: &q[0],
+            qd: &qd[0],
+            t: 0.3,
+            params: &params,
+            reference: &[],
+            reference_d: &[],
+            reference_dd: &[],
+        };
+        let mut terms = gendyn_runtime::ConstraintBuffers::new(&con);
+        con.evaluate(&s, &mut terms.terms()).unwrap();
+        let (mut m, mut h) = (vec![0.0; 49], vec![0.0; 7]);
+        robot.mass_matrix(&q[0], &mut m).unwrap();
+        robot.nonlinear_effects(&q[0], &qd[0], &mut h).unwrap();
+        let mut law = TrackingLaw::new(7, 3, TrackingOptions::default()).unwrap();
+        let mut tau = vec![0.0; 7];
+        let tau0 = vec![0.5; 7];
+        g.bench_function("law only", |b| {
+            b.iter(|| {
+                law.control(
+                    black_box(&m),
+                    &h,
+                    None,
+                    &terms.a,
+                    &terms.b,
+                    None,
+                    None,
+                    &mut tau,
+                )
+                .unwrap();
+                tau[0]
+            })
+        });
+        let mut fixed = gendyn_runtime::tracking::TrackingLaw::<Fixed<7>, Fixed<3>>::fixed(
+            TrackingOptions::default(),
+        )
+        .unwrap();
+        g.bench_function("law only, fixed sizes", |b| {
+            b.iter(|| {
+                fixed
+                    .control(
+                        black_box(&m),
+                        &h,
+                        None,
+                        &terms.a,
+                        &terms.b,
+                        None,
+                        None,
+                        &mut tau,
+                    )
+                    .unwrap();
+                tau[0]
+            })
+        });
+        g.bench_function("law only, fixed sizes, with tau0", |b| {
+            b.iter(|| {
+                fixed
+                    .control(
+                        black_box(&m),
+                        &h,
+                        None,
+                        &terms.a,
+                        &terms.b,
+                        None,
+                        Some(&tau0),
+                        &mut tau,
+                    )
+                    .unwrap();
+                tau[0]
+            })
+        });
+        g.bench_function("law only, with tau0", |b| {
+            b.iter(|| {
+                law.control(
+                    black_box(&m),
+                    &h,
+                    None,
+                    &terms.a,
+                    &terms.b,
+                    None,
+                    Some(&tau0),
+                    &mut tau,
+                )
+                .unwrap();
+                tau[0]
+            })
+        });
+    }
+    {
+        let (mut robot, mut con) = (gendyn_robots::Panda, gendyn_robots::PandaCircle);
+        let mut tracker =
+            Tracker::<Fixed<7>, Fixed<3>>::fixed(&robot, &con, TrackingOptions::default()).unwrap();
+        tracker.baumgarte = (20.0, 20.0, 0.0);
+        let mut k = 0usize;
+        g.bench_function("generated, fixed sizes", |b| {
+            b.iter(|| {
+                k = (k + 1) % STATES;
+                let s = ConstraintState {
+                    q: black_box(&q[k]),
+                    qd: &qd[k],
+                    t: 0.3,
+                    params: &params,
+                    reference: &[],
+                    reference_d: &[],
+                    reference_dd: &[],
+                };
+                tracker.control(&mut robot, &mut con, &s).unwrap()[0]
+            })
+        });
+    }
+    for (label, mut robot, mut con) in paths {
+        let mut tracker =
+            Tracker::new(robot.as_ref(), con.as_ref(), TrackingOptions::default()).unwrap();
+        tracker.baumgarte = (20.0, 20.0, 0.0);
+        let mut k = 0usize;
+        g.bench_function(label, |b| {
+            b.iter(|| {
+                k = (k + 1) % STATES;
+                let s = ConstraintState {
+                    q: black_box(&q[k]),
+                    qd: &qd[k],
+                    t: 0.3,
+                    params: &params,
+                    reference: &[],
+                    reference_d: &[],
+                    reference_dd: &[],
+                };
+                tracker.control(robot.as_mut(), con.as_mut(), &s).unwrap()[0]
+            })
+        });
+    }
+    g.finish();
+}
+
 fn bench(c: &mut Criterion) {
+    bench_tracking(c);
     bench_constraints(c);
     bench_generated!(c, "panda", gendyn_robots::Panda, 7);
     bench_fused(c);

@@ -608,6 +608,25 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             Err(#rt::DynamicsError::KernelNotGenerated { robot: #type_str, kernel: "coriolis_matrix" })
         }
     };
+    let fused_impl = if has(OptionalKernel::MassMatrixAndNonlinearEffects) {
+        quote! {
+            fn mass_matrix_and_nonlinear_effects(&mut self, q: &[f64], qd: &[f64], m: &mut [f64], h: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #rt::dynamics::check_input("q", q, #n)?;
+                #rt::dynamics::check_input("qd", qd, #n)?;
+                #rt::dynamics::check_output("M", m, #nn)?;
+                #rt::dynamics::check_output("h", h, #n)?;
+                let (mm, hh) = Self::mass_matrix_and_nonlinear_effects(
+                    &#rt::nalgebra::SVector::from_column_slice(q),
+                    &#rt::nalgebra::SVector::from_column_slice(qd),
+                );
+                m.copy_from_slice(mm.as_slice());
+                h.copy_from_slice(hh.as_slice());
+                Ok(())
+            }
+        }
+    } else {
+        quote!()
+    };
     let jdot_links: Vec<&&String> = if has(OptionalKernel::JacobianDerivatives) {
         links.iter().collect()
     } else {
@@ -736,6 +755,7 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             fn coriolis_matrix(&mut self, q: &[f64], qd: &[f64], c: &mut [f64]) -> Result<(), #rt::DynamicsError> {
                 #c_impl
             }
+            #fused_impl
         }
     }
 }

@@ -54,6 +54,18 @@ pub trait Dynamics {
         qd: &[f64],
         c: &mut [f64],
     ) -> Result<(), DynamicsError>;
+    /// `M(q)` and `h(q, q̇)` in one call (what a tracking controller needs every step);
+    /// generated robots with the fused kernel compute their shared kinematics once.
+    fn mass_matrix_and_nonlinear_effects(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        m: &mut [f64],
+        h: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.mass_matrix(q, m)?;
+        self.nonlinear_effects(q, qd, h)
+    }
 }
 
 /// The generic (model-driven) numeric path: a [`Model`] and its [`Work`] buffers.

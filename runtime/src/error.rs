@@ -71,6 +71,17 @@ pub enum DynamicsError {
         /// The first non-finite index.
         index: usize,
     },
+    /// A matrix that must be symmetric positive definite is not (e.g. the mass matrix given
+    /// to the tracking law, or its weighting).
+    #[error(
+        "matrix `{name}` is not positive definite (pivot {column} of its Cholesky factorisation)"
+    )]
+    NotPositiveDefinite {
+        /// The matrix.
+        name: &'static str,
+        /// The failing column.
+        column: usize,
+    },
     /// The joint-space inertia is singular, e.g. a joint that moves only massless bodies.
     #[error(
         "the mass matrix is singular at joint `{joint}` (it drives no inertia about its axis)"

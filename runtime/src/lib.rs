@@ -11,9 +11,11 @@ pub mod algo;
 pub mod constraint;
 pub mod dynamics;
 pub mod error;
+pub mod linalg;
 pub mod model;
 pub mod scalar;
 pub mod spatial;
+pub mod tracking;
 
 pub use algo::JacobianFrame;
 pub use constraint::{Constraint, ConstraintBuffers, ConstraintState, ConstraintTerms};

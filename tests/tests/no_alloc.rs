@@ -145,3 +145,34 @@ fn constraint_evaluation_does_not_allocate() {
         }
     }
 }
+
+#[test]
+fn tracking_control_step_does_not_allocate() {
+    use gendyn_runtime::linalg::Fixed;
+    use gendyn_runtime::tracking::{Tracker, TrackingOptions};
+    use gendyn_runtime::ConstraintState;
+    let (mut robot, mut circle) = (gendyn_robots::Panda, gendyn_robots::PandaCircle);
+    let mut tracker =
+        Tracker::<Fixed<7>, Fixed<3>>::fixed(&robot, &circle, TrackingOptions::default()).unwrap();
+    tracker.baumgarte = (10.0, 10.0, 0.0);
+    let q = [0.1, -0.4, 0.2, -1.9, 0.3, 1.4, 0.6];
+    let qd = [0.3; 7];
+    let params = [0.1, 1.5, 0.4, 0.0, 0.5];
+    let before = allocations();
+    let mut acc = 0.0;
+    for k in 0..1000 {
+        let state = ConstraintState {
+            q: &q,
+            qd: &qd,
+            t: 1e-3 * k as f64,
+            params: &params,
+            reference: &[],
+            reference_d: &[],
+            reference_dd: &[],
+        };
+        acc += tracker.control(&mut robot, &mut circle, &state).unwrap()[0];
+    }
+    let during = allocations() - before;
+    std::hint::black_box(acc);
+    assert_eq!(during, 0, "{during} allocations in 1000 control steps");
+}
