@@ -82,6 +82,14 @@ pub enum DynamicsError {
         /// The failing column.
         column: usize,
     },
+    /// An iteration (e.g. projecting onto the constraints) did not reach its tolerance.
+    #[error("{what} did not converge (residual {residual:e})")]
+    NotConverged {
+        /// What was iterated.
+        what: &'static str,
+        /// The residual reached.
+        residual: f64,
+    },
     /// The joint-space inertia is singular, e.g. a joint that moves only massless bodies.
     #[error(
         "the mass matrix is singular at joint `{joint}` (it drives no inertia about its axis)"

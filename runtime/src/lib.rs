@@ -14,6 +14,7 @@ pub mod error;
 pub mod linalg;
 pub mod model;
 pub mod scalar;
+pub mod simulate;
 pub mod spatial;
 pub mod tracking;
 

@@ -625,6 +625,11 @@ pub struct Tracker<N: Size = usize, M: Size = usize> {
     pub baumgarte: (f64, f64, f64),
     /// Secondary objective (default: [`Posture::damping`]).
     pub posture: Option<Posture>,
+    /// Apply `h = C q̇ + g` as the known torque (`τ_known = h`, so `Q = 0`): the law then
+    /// compensates gravity and Coriolis in the null space too, and a posture objective holds
+    /// the redundant joints instead of fighting gravity (default false: `τ_known = 0`, the
+    /// minimal control of seed 000, under which a redundant arm sags in its null space).
+    pub compensate_null_space: bool,
     mass: Vec<f64>,
     h: Vec<f64>,
     terms: ConstraintBuffers,
@@ -691,6 +696,7 @@ impl<N: Size, M: Size> Tracker<N, M> {
             law: TrackingLaw::with_sizes(size_n, size_m, options)?,
             baumgarte: (0.0, 0.0, 0.0),
             posture: Some(Posture::damping()),
+            compensate_null_space: false,
             mass: vec![0.0; n * n],
             h: vec![0.0; n],
             terms: ConstraintBuffers::new(constraint),
@@ -721,10 +727,11 @@ impl<N: Size, M: Size> Tracker<N, M> {
         };
         // M, h come from a Dynamics implementation that checked q, q̇; A, b from a checked
         // Constraint evaluation: only lengths are re-checked (the torque always is).
+        let tau_known = self.compensate_null_space.then_some(&self.h[..]);
         self.law.run(
             &self.mass,
             &self.h,
-            None,
+            tau_known,
             &self.terms.a,
             &self.b,
             None,
@@ -743,4 +750,73 @@ impl<N: Size, M: Size> Tracker<N, M> {
     pub fn terms(&self) -> &ConstraintBuffers {
         &self.terms
     }
+}
+
+/// Move `(q, q̇)` onto the constraint manifold at time `state.t`: Newton on `Φ(q, t) = 0`
+/// with the minimum-norm (Moore–Penrose) step `Δq = −A_Φ⁺ Φ`, until `‖Φ‖∞ ≤ tolerance`,
+/// then the minimum change of `q̇` making `A q̇ = −∂Φ/∂t` (holonomic rows, `Φ̇ = 0`) and
+/// `Ψ = 0` (nonholonomic rows) hold. `state.q`, `state.qd` are ignored; the other fields
+/// (time, parameters, references) are used. Returns the Newton iterations taken. Not for
+/// the real-time path (it allocates and uses an SVD).
+pub fn consistent_state(
+    constraint: &mut dyn Constraint,
+    state: &ConstraintState<'_>,
+    q: &mut [f64],
+    qd: &mut [f64],
+    tolerance: f64,
+    max_iterations: usize,
+) -> Result<usize, DynamicsError> {
+    use nalgebra::{DMatrix, DVector};
+    let (n, m, h) = (
+        constraint.nv(),
+        constraint.rows(),
+        constraint.holonomic_rows(),
+    );
+    let mut out = ConstraintBuffers::new(constraint);
+    let mut eval = |q: &[f64], qd: &[f64], out: &mut ConstraintBuffers| {
+        let s = ConstraintState { q, qd, ..*state };
+        constraint.evaluate(&s, &mut out.terms())
+    };
+    let mut iterations = 0;
+    loop {
+        eval(q, qd, &mut out)?;
+        let worst = out.phi.iter().fold(0.0f64, |w, x| w.max(x.abs()));
+        if worst <= tolerance {
+            break;
+        }
+        if iterations == max_iterations {
+            return Err(DynamicsError::NotConverged {
+                what: "projection of q onto Φ(q, t) = 0",
+                residual: worst,
+            });
+        }
+        let a = DMatrix::from_fn(h, n, |i, k| out.a[i + m * k]);
+        let step = a
+            .pseudo_inverse(1e-12)
+            .map_err(|_| DynamicsError::NotConverged {
+                what: "pseudo-inverse of ∂Φ/∂q",
+                residual: worst,
+            })?
+            * DVector::from_column_slice(&out.phi);
+        for k in 0..n {
+            q[k] -= step[k];
+        }
+        iterations += 1;
+    }
+    // Velocity level: r = [Φ̇; Ψ] is affine in q̇ with matrix A.
+    let r = DVector::from_iterator(m, out.phi_dot.iter().chain(&out.psi).copied());
+    if m > 0 {
+        let a = DMatrix::from_column_slice(m, n, &out.a);
+        let step = a
+            .pseudo_inverse(1e-12)
+            .map_err(|_| DynamicsError::NotConverged {
+                what: "pseudo-inverse of A",
+                residual: r.amax(),
+            })?
+            * r;
+        for k in 0..n {
+            qd[k] -= step[k];
+        }
+    }
+    Ok(iterations)
 }

@@ -1,0 +1,222 @@
+//! Closed-loop runs of the tracking law (DESIGN.md §5.2) on the Panda hand circle:
+//! continuous-time law exact to 1e-8 over 10 s; sampled at 1 kHz with Baumgarte terms to
+//! 1e-4 m; an initial 1 cm error decays as the closed form of `Φ̈ + 2αΦ̇ + β²Φ = 0` says.
+
+use gendyn_runtime::linalg::Fixed;
+use gendyn_runtime::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
+use gendyn_runtime::tracking::{consistent_state, Posture, Tracker, TrackingOptions};
+use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState, Dynamics, ModelDynamics};
+
+const Q0: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+const RADIUS: f64 = 0.1;
+const OMEGA: f64 = 2.0 * std::f64::consts::PI / 5.0;
+
+/// Circle parameters through the hand's position at `Q0` (centre `radius` behind it in x),
+/// lifted by `lift` in z.
+fn circle_params(lift: f64) -> [f64; 5] {
+    let mut generic = ModelDynamics::new(gendyn_robots::PANDA.model().unwrap());
+    let p = generic
+        .link_placement(&Q0, "panda_hand_tcp")
+        .unwrap()
+        .trans
+        .0;
+    [RADIUS, OMEGA, p[0] - RADIUS, p[1], p[2] + lift]
+}
+
+fn state<'a>(q: &'a [f64], qd: &'a [f64], t: f64, params: &'a [f64]) -> ConstraintState<'a> {
+    ConstraintState {
+        q,
+        qd,
+        t,
+        params,
+        reference: &[],
+        reference_d: &[],
+        reference_dd: &[],
+    }
+}
+
+struct Run {
+    trajectory: Trajectory,
+    /// ‖Φ‖₂ per logged sample.
+    phi: Vec<f64>,
+    /// Φ_z per logged sample.
+    phi_z: Vec<f64>,
+    torque_ratio: f64,
+}
+
+fn run(mode: ControlMode, dt: f64, baumgarte: (f64, f64), start_lift: f64, duration: f64) -> Run {
+    run_with(mode, dt, baumgarte, start_lift, duration, true)
+}
+
+fn run_with(
+    mode: ControlMode,
+    dt: f64,
+    baumgarte: (f64, f64),
+    start_lift: f64,
+    duration: f64,
+    compensate: bool,
+) -> Run {
+    let params = circle_params(0.0);
+    let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
+    let mut circle = gendyn_robots::PandaCircle;
+    // Start on the circle lifted by `start_lift` (so Φ_z(0) = start_lift, Φ̇(0) = 0).
+    let start = circle_params(start_lift);
+    consistent_state(
+        &mut circle,
+        &state(&[], &[], 0.0, &start),
+        &mut q,
+        &mut qd,
+        1e-13,
+        20,
+    )
+    .unwrap();
+    let mut model = gendyn_robots::Panda;
+    let mut tracker =
+        Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
+    tracker.baumgarte = (baumgarte.0, baumgarte.1, 0.0);
+    tracker.posture = Some(Posture::pd(q.clone()));
+    tracker.compensate_null_space = compensate;
+    let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
+        let s = state(q, qd, t, &params);
+        tau.copy_from_slice(tracker.control(&mut model, &mut circle, &s)?);
+        Ok(())
+    };
+    let mut robot = gendyn_robots::Panda;
+    let mut plant = Plant::new(&mut robot);
+    let options = SimOptions {
+        dt,
+        duration,
+        mode,
+        log_every: (1e-2 / dt).round() as usize,
+    };
+    let trajectory = simulate(&mut plant, &mut controller, &q, &qd, &options).unwrap();
+    let mut con = gendyn_robots::PandaCircle;
+    let mut out = ConstraintBuffers::new(&con);
+    let (mut phi, mut phi_z) = (Vec::new(), Vec::new());
+    for (k, t) in trajectory.t.iter().enumerate() {
+        con.evaluate(
+            &state(&trajectory.q[k], &trajectory.qd[k], *t, &params),
+            &mut out.terms(),
+        )
+        .unwrap();
+        phi.push(out.phi.iter().map(|x| x * x).sum::<f64>().sqrt());
+        phi_z.push(out.phi[2]);
+    }
+    let limits: Vec<f64> = (0..7).map(robot_effort).collect();
+    let torque_ratio = trajectory
+        .tau
+        .iter()
+        .flat_map(|tau| tau.iter().zip(&limits).map(|(t, l)| t.abs() / l))
+        .fold(0.0f64, f64::max);
+    Run {
+        trajectory,
+        phi,
+        phi_z,
+        torque_ratio,
+    }
+}
+
+fn robot_effort(i: usize) -> f64 {
+    gendyn_robots::Panda.joint_limits(i).effort
+}
+
+#[test]
+fn continuous_law_holds_the_circle_to_1e_8_for_10_s() {
+    let r = run(ControlMode::Continuous, 1e-3, (0.0, 0.0), 0.0, 10.0);
+    let worst = r.phi.iter().fold(0.0f64, |a, b| a.max(*b));
+    println!(
+        "continuous, exact model, no stabilisation, posture PD with null-space compensation: max ‖Φ‖ = {worst:.2e} m, torque/effort ≤ {:.3}, {} controller calls",
+        r.torque_ratio, r.trajectory.control_calls
+    );
+    assert!(worst <= 1e-8, "max ‖Φ‖ = {worst:e}");
+    assert!(r.torque_ratio <= 1.0, "torque ratio {}", r.torque_ratio);
+    // The hand went round: two revolutions in 10 s.
+    assert_eq!(r.trajectory.t.len(), 1001);
+}
+
+#[test]
+fn sampled_law_with_baumgarte_holds_the_circle_to_1e_4() {
+    let r = run(
+        ControlMode::Sampled { period: 1e-3 },
+        1e-4,
+        (20.0, 20.0),
+        0.0,
+        10.0,
+    );
+    let worst = r.phi.iter().fold(0.0f64, |a, b| a.max(*b));
+    println!("sampled 1 kHz, Baumgarte α = β = 20: max ‖Φ‖ = {worst:.2e} m");
+    assert!(worst <= 1e-4, "max ‖Φ‖ = {worst:e}");
+    assert!(r.torque_ratio <= 1.0);
+}
+
+#[test]
+fn an_initial_error_decays_as_the_gains_predict() {
+    // α = β: Φ̈ + 2βΦ̇ + β²Φ = 0, Φ(0) = 0.01, Φ̇(0) = 0  ⇒  Φ(t) = 0.01 (1 + βt) e^{−βt}.
+    let beta = 10.0;
+    let closed = |t: f64| 0.01 * (1.0 + beta * t) * (-beta * t).exp();
+    for (mode, dt, tolerance) in [
+        (ControlMode::Continuous, 1e-3, 1e-6),
+        (ControlMode::Sampled { period: 1e-3 }, 1e-4, 2e-4),
+    ] {
+        let r = run(mode, dt, (beta, beta), 0.01, 1.0);
+        let worst = r
+            .trajectory
+            .t
+            .iter()
+            .zip(&r.phi_z)
+            .fold(0.0f64, |w, (t, p)| w.max((p - closed(*t)).abs()));
+        println!("{mode:?}: |Φ_z − closed form| ≤ {worst:.2e} (initial error 1e-2)");
+        assert!(worst <= tolerance, "{mode:?}: {worst:e}");
+    }
+}
+
+#[test]
+fn without_a_secondary_objective_the_null_space_runs_away() {
+    // z = 0, τ₀ = 0, τ_known = 0 (the minimal control): the constraint still holds, but the
+    // redundant joints are free, sag under gravity and spin up.
+    let params = circle_params(0.0);
+    let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
+    let mut circle = gendyn_robots::PandaCircle;
+    consistent_state(
+        &mut circle,
+        &state(&[], &[], 0.0, &params),
+        &mut q,
+        &mut qd,
+        1e-13,
+        20,
+    )
+    .unwrap();
+    let mut model = gendyn_robots::Panda;
+    let mut tracker =
+        Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
+    tracker.posture = None;
+    let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
+        tau.copy_from_slice(tracker.control(&mut model, &mut circle, &state(q, qd, t, &params))?);
+        Ok(())
+    };
+    let mut robot = gendyn_robots::Panda;
+    let mut plant = Plant::new(&mut robot);
+    plant.clamp_torque = false;
+    let options = SimOptions {
+        dt: 1e-3,
+        duration: 10.0,
+        mode: ControlMode::Continuous,
+        log_every: 10,
+    };
+    let tr = simulate(&mut plant, &mut controller, &q, &qd, &options).unwrap();
+    let qd_max = tr.qd.iter().flatten().fold(0.0f64, |a, b| a.max(b.abs()));
+    let travel =
+        tr.q.iter()
+            .flat_map(|x| x.iter().zip(&q).map(|(a, b)| (a - b).abs()))
+            .fold(0.0f64, f64::max);
+    let ratio = tr
+        .tau
+        .iter()
+        .flat_map(|t| t.iter().enumerate().map(|(i, x)| x.abs() / robot_effort(i)))
+        .fold(0.0f64, f64::max);
+    println!("no secondary objective: max |q̇| {qd_max:.1} rad/s, max joint travel {travel:.1} rad, torque/effort {ratio:.2}");
+    assert!(
+        qd_max > 2.6,
+        "the null space should run away (max |q̇| {qd_max})"
+    );
+}
