@@ -820,3 +820,60 @@ pub fn consistent_state(
     }
     Ok(iterations)
 }
+
+/// Explicit constrained motion with non-ideal constraint forces `F_ni` (DESIGN.md §5.3,
+/// seed 000 eq. 29), in the stacked form `q̈ = M̂⁺ [(I − A⁺A)(Q + F_ni); b]` with
+/// `M̂ = [(I − A⁺A) M; A]`, `Q = τ − h`. The reference form (SVD, allocates); the real-time
+/// form is the [`TrackingLaw`] with `P = M` and `τ₀ = F_ni` (its
+/// [`acceleration`](TrackingLaw::acceleration) is `a + M^{-1/2} B⁺ (b − A a) +
+/// M^{-1/2} (I − B⁺B) M^{-1/2} F_ni`), and tests show the two agree. `M̂` has full column rank
+/// whenever `M` is positive definite, so the seed's η term vanishes.
+#[allow(clippy::too_many_arguments)]
+pub fn constrained_acceleration_stacked(
+    n: usize,
+    m: usize,
+    mass_matrix: &[f64],
+    h: &[f64],
+    tau: &[f64],
+    a: &[f64],
+    b: &[f64],
+    f_ni: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), DynamicsError> {
+    use nalgebra::{DMatrix, DVector};
+    check_input("M", mass_matrix, n * n)?;
+    check_input("h", h, n)?;
+    check_input("tau", tau, n)?;
+    check_input("A", a, m * n)?;
+    check_input("b", b, m)?;
+    check_input("F_ni", f_ni, n)?;
+    crate::dynamics::check_output("qdd", qdd, n)?;
+    let mm = DMatrix::from_column_slice(n, n, mass_matrix);
+    let am = DMatrix::from_column_slice(m, n, a);
+    let not_converged = |what| DynamicsError::NotConverged {
+        what,
+        residual: f64::NAN,
+    };
+    let ap = am
+        .clone()
+        .pseudo_inverse(1e-12)
+        .map_err(|_| not_converged("pseudo-inverse of A"))?;
+    let proj = DMatrix::identity(n, n) - &ap * &am;
+    let mut mhat = DMatrix::zeros(n + m, n);
+    mhat.view_mut((0, 0), (n, n)).copy_from(&(&proj * &mm));
+    mhat.view_mut((n, 0), (m, n)).copy_from(&am);
+    let q = DVector::from_column_slice(tau) - DVector::from_column_slice(h)
+        + DVector::from_column_slice(f_ni);
+    let mut rhs = DVector::zeros(n + m);
+    rhs.rows_mut(0, n).copy_from(&(&proj * q));
+    rhs.rows_mut(n, m).copy_from(&DVector::from_column_slice(b));
+    let x = mhat
+        .pseudo_inverse(1e-12)
+        .map_err(|_| not_converged("pseudo-inverse of M̂"))?
+        * rhs;
+    qdd.copy_from_slice(x.as_slice());
+    match qdd.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(DynamicsError::NonFiniteResult { name: "qdd", index }),
+    }
+}
