@@ -6,7 +6,7 @@ use gendyn_runtime::{Dynamics, ModelDynamics};
 use std::time::Instant;
 
 /// The Panda's "ready" pose.
-const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+pub(crate) const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
 
 /// The demo motion at time `t`: ready pose + 0.3·sin(2π fᵢ t), fᵢ = 0.4 + 0.1·i Hz.
 fn motion(t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
@@ -21,6 +21,36 @@ fn motion(t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
 fn median_ns(samples: &mut [f64]) -> f64 {
     samples.sort_by(|a, b| a.total_cmp(b));
     samples[samples.len() / 2]
+}
+
+/// Exact tracking: the Panda hand on the shipped circle for 10 s (the `gendyn track`
+/// defaults), with the plot written to the temporary directory.
+fn track_circle() -> Result<(), String> {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        track: crate::track::TrackArgs,
+    }
+    let args = Wrapper::try_parse_from(["track"])
+        .map_err(|e| e.to_string())?
+        .track;
+    let report = crate::track::run_tracking(&args)?;
+    let max = report.residual.iter().fold(0.0f64, |a, b| a.max(*b));
+    println!(
+        "\nexact tracking (`gendyn track`): hand on the shipped circle (r = 0.1 m, 5 s per turn), 10 s, continuous-time law, RK4 1 kHz, posture PD"
+    );
+    println!(
+        "  max ‖Φ‖ = {max:.2e} m, max |τ|/effort = {:.2}, control step (generated M, h, A, b + law) median {:.0} ns",
+        report.torque_limit_ratio, report.control_step_ns_median
+    );
+    let plot = std::env::temp_dir().join("gendyn-demo-track.svg");
+    crate::track::write_plot(&plot, &report, "Panda hand on a circle")?;
+    println!("  plot: {}", plot.display());
+    if max > 1e-8 {
+        return Err(format!("tracking check failed: max ‖Φ‖ = {max:.3e} m"));
+    }
+    Ok(())
 }
 
 pub fn run(duration: f64) -> Result<(), String> {
@@ -159,8 +189,12 @@ pub fn run(duration: f64) -> Result<(), String> {
             "consistency check failed: ABA∘RNEA deviates by {worst_roundtrip:.3e}"
         ));
     }
+    track_circle()?;
     println!(
         "\nnext: `gendyn inspect panda`, `gendyn eval panda --q 0,0,0,-1.5,0,1.5,0.7 --json`,"
+    );
+    println!(
+        "      `gendyn track --sampled --plot track.svg` (a 1 kHz loop with Baumgarte terms),"
     );
     println!("      `gendyn generate panda --links panda_hand -o panda.rs` to read the generated kernels");
     Ok(())

@@ -6,6 +6,7 @@ mod demo;
 mod eval;
 mod generate;
 mod inspect;
+mod track;
 
 use clap::{Parser, Subcommand};
 use gendyn_runtime::Model;
@@ -37,6 +38,9 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Derive a constraint set from text (or a shipped set) and evaluate A, b, Φ, Φ̇, Ψ.
     Constraint(constraint::ConstraintArgs),
+    /// Simulate exact tracking of a constraint set (default: the Panda hand on the shipped
+    /// circle) and report residuals, peak torques and the control-step cost.
+    Track(track::TrackArgs),
     /// Median ns per call of every kernel, generated (shipped robots) and generic.
     Bench(bench::BenchArgs),
     /// Generate the kernels of a URDF to a Rust file (exactly what the build.rs Builder writes).
@@ -67,6 +71,7 @@ fn main() -> ExitCode {
         Command::Generate(args) => generate::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Constraint(args) => constraint::run(&args),
+        Command::Track(args) => track::run(&args),
         Command::Demo { duration } => demo::run(duration),
     };
     match result {

@@ -285,3 +285,88 @@ fn generate_emits_constraint_types_and_rejects_bad_ones() {
     );
     assert!(!out.exists(), "nothing is written on error");
 }
+
+#[test]
+fn track_json_has_the_documented_keys_and_meets_the_targets() {
+    let (code, out, err) = gendyn(&["track", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in [
+        "max_residual",
+        "rms_residual",
+        "peak_torque",
+        "torque_limit_ratio",
+        "steps",
+        "control_step_ns_median",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {out}");
+    }
+    assert!(v["max_residual"].as_f64().unwrap() <= 1e-8, "{out}");
+    assert!(v["torque_limit_ratio"].as_f64().unwrap() <= 1.0, "{out}");
+    assert_eq!(v["steps"], 10000);
+    assert_eq!(v["peak_torque"].as_array().unwrap().len(), 7);
+    // Sampled at 1 kHz with the default Baumgarte gains.
+    let (code, out, err) = gendyn(&["track", "--sampled", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["max_residual"].as_f64().unwrap() <= 1e-4, "{out}");
+}
+
+#[test]
+fn track_writes_csv_and_plot_and_runs_the_knife_edge() {
+    let dir = std::env::temp_dir();
+    let (csv, svg) = (
+        dir.join(format!("gendyn-track-{}.csv", std::process::id())),
+        dir.join(format!("gendyn-track-{}.svg", std::process::id())),
+    );
+    let (code, out, err) = gendyn(&[
+        "track",
+        "--robot",
+        "planar3",
+        "--constraint",
+        "knife_edge",
+        "--duration",
+        "2",
+        "--rest",
+        "0.2,0.1,0.1",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("residual"), "{out}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(
+        text.starts_with("t,q_joint1,q_joint2,q_joint3,tau_joint1"),
+        "{}",
+        &text[..60]
+    );
+    assert_eq!(text.lines().count(), 2002);
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    let _ = (std::fs::remove_file(&csv), std::fs::remove_file(&svg));
+}
+
+#[test]
+fn track_rejects_bad_input_with_the_reason() {
+    for (args, expect) in [
+        (vec!["--robot", "pandaa"], "no shipped robot `pandaa`"),
+        (
+            vec!["--constraint", "orientation_hold"],
+            "uses reference signals",
+        ),
+        (vec!["--constraint", "nope"], "no shipped set `nope`"),
+        (
+            vec!["--robot", "planar3", "--constraint", "four_bar"],
+            "`ground_x` is not given",
+        ),
+        (vec!["--baumgarte", "1"], "two non-negative gains"),
+        (vec!["--duration", "0"], "--duration"),
+    ] {
+        let mut all = vec!["track"];
+        all.extend(args);
+        let (code, _, err) = gendyn(&all);
+        assert_ne!(code, 0, "{all:?}");
+        assert!(err.contains(expect), "{all:?}: {err}");
+    }
+}

@@ -1,0 +1,502 @@
+//! `gendyn track`: simulate the exact tracking law (DESIGN.md §5.2) on a robot and a
+//! constraint set, and report residuals, peak torques and the cost of a control step.
+
+use crate::eval::parse_vector;
+use gendyn_codegen::{ConstraintSet, Interpreted};
+use gendyn_runtime::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
+use gendyn_runtime::tracking::{consistent_state, Posture, Tracker, TrackingOptions};
+use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState, Dynamics, ModelDynamics};
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Default Baumgarte gains for sampled control, `α = β = rate / 50` (critically damped
+/// error dynamics `Φ̈ + 2αΦ̇ + β²Φ = 0` with a time constant of 50 control periods: 20 /s at
+/// 1 kHz).
+pub fn default_baumgarte(rate: f64) -> (f64, f64) {
+    (rate / 50.0, rate / 50.0)
+}
+
+/// Arguments of `gendyn track`.
+#[derive(clap::Args)]
+pub struct TrackArgs {
+    /// A shipped robot (default panda; generated kernels).
+    #[arg(long, conflicts_with = "urdf")]
+    robot: Option<String>,
+    /// Or a URDF file (generic model + interpreted constraint).
+    #[arg(long)]
+    urdf: Option<PathBuf>,
+    /// A shipped constraint set of the robot (default: its first, e.g. `circle` on panda).
+    #[arg(long, conflicts_with = "expr")]
+    constraint: Option<String>,
+    /// Or a constraint expression (interpreted).
+    #[arg(long, allow_hyphen_values = true)]
+    expr: Option<String>,
+    /// Parameters `name=value`, comma-separated (the circle's default to radius 0.1 m, one
+    /// revolution in 5 s, centred 0.1 m behind the start position of the hand).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    param: Vec<String>,
+    /// Start coordinates (default: the Panda's ready pose, else the middle of the limits);
+    /// projected onto the constraints before the run.
+    #[arg(long, allow_hyphen_values = true)]
+    q0: Option<String>,
+    /// Duration (s).
+    #[arg(long, default_value_t = 10.0)]
+    duration: f64,
+    /// Continuous mode: the RK4 step rate (Hz). With --sampled: the control rate, the
+    /// integrator runs 10× faster.
+    #[arg(long, default_value_t = 1000.0)]
+    rate: f64,
+    /// Sample the controller with a zero-order hold (a real control loop).
+    #[arg(long)]
+    sampled: bool,
+    /// Baumgarte gains `α,β` (default: off in continuous mode, rate/50 with --sampled).
+    #[arg(long, value_delimiter = ',')]
+    baumgarte: Option<Vec<f64>>,
+    /// Posture the secondary objective pulls towards (default: the start posture). A
+    /// different one changes the joint motion, not the tracked rows.
+    #[arg(long, allow_hyphen_values = true)]
+    rest: Option<String>,
+    /// No posture objective (z = 0, τ₀ = 0: the null space is free).
+    #[arg(long)]
+    no_posture: bool,
+    /// Write an SVG plot of the residual and the torques.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Write the logged run as CSV (t, q…, τ…, residual).
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The result of a tracking run.
+pub struct TrackReport {
+    /// Logged run.
+    pub trajectory: Trajectory,
+    /// ‖Φ‖₂ per logged sample (holonomic rows; ‖Ψ‖ for a purely nonholonomic set).
+    pub residual: Vec<f64>,
+    /// max |τᵢ| per joint (commanded, before the plant's clamp).
+    pub peak_torque: Vec<f64>,
+    /// max over the run and joints of |τᵢ| / effortᵢ.
+    pub torque_limit_ratio: f64,
+    /// Median wall time of one control step (ns).
+    pub control_step_ns_median: f64,
+    /// Integrator steps.
+    pub steps: usize,
+    /// Joint names.
+    pub joints: Vec<String>,
+}
+
+/// The Panda circle's default parameters: radius 0.1 m, one revolution in 5 s, centred
+/// 0.1 m behind (−x) the hand's position at `q0`, so the run starts on the circle.
+fn circle_defaults(q0: &[f64], model: &gendyn_runtime::Model) -> Result<Vec<f64>, String> {
+    let mut generic = ModelDynamics::new(model.clone());
+    let p = generic
+        .link_placement(q0, "panda_hand_tcp")
+        .map_err(|e| e.to_string())?
+        .trans
+        .0;
+    let r = 0.1;
+    Ok(vec![
+        r,
+        2.0 * std::f64::consts::PI / 5.0,
+        p[0] - r,
+        p[1],
+        p[2],
+    ])
+}
+
+fn parse_params(
+    names: &[String],
+    given: &[String],
+    defaults: Option<Vec<f64>>,
+) -> Result<Vec<f64>, String> {
+    let mut values: Vec<Option<f64>> = match defaults {
+        Some(d) => d.into_iter().map(Some).collect(),
+        None => vec![None; names.len()],
+    };
+    for g in given {
+        let (name, value) = g
+            .split_once('=')
+            .ok_or_else(|| format!("--param: `{g}` is not `name=value`"))?;
+        let i = names.iter().position(|p| p == name.trim()).ok_or_else(|| {
+            format!(
+                "--param: the constraint has no parameter `{name}` (it has: {})",
+                names.join(", ")
+            )
+        })?;
+        values[i] = Some(
+            value
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("--param {name}: `{value}` is not a finite number"))?,
+        );
+    }
+    values
+        .iter()
+        .zip(names)
+        .map(|(v, n)| v.ok_or_else(|| format!("--param: `{n}` is not given")))
+        .collect()
+}
+
+/// Run the simulation described by `args`.
+pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
+    let e = |e: gendyn_runtime::DynamicsError| e.to_string();
+    if !(args.duration > 0.0 && args.duration <= 600.0) {
+        return Err(format!(
+            "--duration must be in (0, 600] s, got {}",
+            args.duration
+        ));
+    }
+    if !(args.rate >= 10.0 && args.rate <= 1e6) {
+        return Err(format!("--rate must be in [10, 1e6] Hz, got {}", args.rate));
+    }
+    // Robot (controller model and plant) and constraint.
+    let (robot_name, model) = match (&args.urdf, &args.robot) {
+        (Some(path), _) => (
+            None,
+            gendyn_runtime::Model::from_urdf_file(path).map_err(|e| e.to_string())?,
+        ),
+        (None, name) => {
+            let name = name.as_deref().unwrap_or("panda");
+            let shipped = gendyn_robots::by_name(name).ok_or_else(|| {
+                let all: Vec<&str> = gendyn_robots::ALL.iter().map(|r| r.name).collect();
+                format!(
+                    "--robot: no shipped robot `{name}` (there are: {})",
+                    all.join(", ")
+                )
+            })?;
+            (Some(shipped), shipped.model().map_err(|e| e.to_string())?)
+        }
+    };
+    let n = model.nv();
+    let joints: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
+    let joint_refs: Vec<&str> = joints.iter().map(String::as_str).collect();
+    let new_dynamics = || -> Box<dyn Dynamics> {
+        match robot_name {
+            Some(r) => (r.generated)(),
+            None => Box::new(ModelDynamics::new(model.clone())),
+        }
+    };
+    let (mut controller_model, mut plant_model) = (new_dynamics(), new_dynamics());
+    let (set_name, text) = match (&args.constraint, &args.expr) {
+        (_, Some(expr)) => ("expr".to_string(), expr.clone()),
+        (name, None) => {
+            let robot = robot_name.map(|r| r.name).unwrap_or_default();
+            let shipped = gendyn_robots::ALL_CONSTRAINTS
+                .iter()
+                .find(|c| c.robot == robot && name.as_deref().is_none_or(|n| n == c.name))
+                .ok_or_else(|| {
+                    let all: Vec<String> = gendyn_robots::ALL_CONSTRAINTS
+                        .iter()
+                        .map(|c| format!("{} on {}", c.name, c.robot))
+                        .collect();
+                    format!(
+                        "--constraint: no shipped set {}on `{robot}` (there are: {}); use --expr for any robot",
+                        name.as_ref().map(|n| format!("`{n}` ")).unwrap_or_default(),
+                        all.join(", ")
+                    )
+                })?;
+            let text = if shipped.expression.is_empty() {
+                gendyn_codegen::constraint::mimic_constraint_text(&model).unwrap_or_default()
+            } else {
+                shipped.expression.to_string()
+            };
+            (shipped.name.to_string(), text)
+        }
+    };
+    let set = ConstraintSet::from_text(&model, &set_name, &text)?;
+    if !set.references.is_empty() {
+        return Err(format!(
+            "constraint `{set_name}` uses reference signals ({}); `gendyn track` has no signal source — use the library",
+            set.references.join(", ")
+        ));
+    }
+    let mut constraint: Box<dyn Constraint> =
+        match robot_name.and_then(|r| gendyn_robots::generated_constraint(r.name, &set_name)) {
+            Some(c) if args.expr.is_none() => c,
+            _ => Box::new(Interpreted::new(&set)),
+        };
+    let mut q0 = match &args.q0 {
+        Some(text) => parse_vector("q0", Some(text), n, &joint_refs)?,
+        None if robot_name.is_some_and(|r| r.name == "panda") => crate::demo::READY.to_vec(),
+        None => model
+            .joints()
+            .iter()
+            .map(|j| {
+                if j.limits.lower.is_finite() && j.limits.upper.is_finite() {
+                    0.5 * (j.limits.lower + j.limits.upper)
+                } else {
+                    0.0
+                }
+            })
+            .collect(),
+    };
+    let defaults = (set_name == "circle" && robot_name.is_some_and(|r| r.name == "panda"))
+        .then(|| circle_defaults(&q0, &model))
+        .transpose()?;
+    let params = parse_params(&set.parameters, &args.param, defaults)?;
+    let mut qd0 = vec![0.0; n];
+    consistent_state(
+        constraint.as_mut(),
+        &ConstraintState {
+            q: &[],
+            qd: &[],
+            t: 0.0,
+            params: &params,
+            reference: &[],
+            reference_d: &[],
+            reference_dd: &[],
+        },
+        &mut q0,
+        &mut qd0,
+        1e-12,
+        50,
+    )
+    .map_err(|err| format!("cannot start on the constraints: {err}"))?;
+    // Controller.
+    let mut tracker = Tracker::new(
+        controller_model.as_ref(),
+        constraint.as_ref(),
+        TrackingOptions::default(),
+    )
+    .map_err(e)?;
+    let (alpha, beta) = match &args.baumgarte {
+        Some(g) if g.len() == 2 && g.iter().all(|x| x.is_finite() && *x >= 0.0) => (g[0], g[1]),
+        Some(_) => return Err("--baumgarte takes two non-negative gains `α,β`".into()),
+        None if args.sampled => default_baumgarte(args.rate),
+        None => (0.0, 0.0),
+    };
+    tracker.baumgarte = (alpha, beta, alpha);
+    if args.no_posture {
+        tracker.posture = None;
+    } else {
+        let rest = match &args.rest {
+            Some(text) => parse_vector("rest", Some(text), n, &joint_refs)?,
+            None => q0.clone(),
+        };
+        tracker.posture = Some(Posture::pd(rest));
+        tracker.compensate_null_space = true;
+    }
+    let mut step_ns: Vec<f64> = Vec::new();
+    let mut control = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
+        let s = ConstraintState {
+            q,
+            qd,
+            t,
+            params: &params,
+            reference: &[],
+            reference_d: &[],
+            reference_dd: &[],
+        };
+        let start = Instant::now();
+        let out = tracker.control(controller_model.as_mut(), constraint.as_mut(), &s)?;
+        step_ns.push(start.elapsed().as_nanos() as f64);
+        tau.copy_from_slice(out);
+        Ok(())
+    };
+    let (dt, mode) = if args.sampled {
+        (
+            1.0 / (10.0 * args.rate),
+            ControlMode::Sampled {
+                period: 1.0 / args.rate,
+            },
+        )
+    } else {
+        (1.0 / args.rate, ControlMode::Continuous)
+    };
+    let log_every = if args.sampled { 10 } else { 1 };
+    let options = SimOptions {
+        dt,
+        duration: args.duration,
+        mode,
+        log_every,
+    };
+    let mut plant = Plant::new(plant_model.as_mut());
+    let trajectory = simulate(&mut plant, &mut control, &q0, &qd0, &options).map_err(e)?;
+    let steps = (args.duration / dt).round() as usize;
+    // Residuals along the log.
+    let mut out = ConstraintBuffers::new(constraint.as_ref());
+    let mut residual = Vec::with_capacity(trajectory.t.len());
+    for k in 0..trajectory.t.len() {
+        let s = ConstraintState {
+            q: &trajectory.q[k],
+            qd: &trajectory.qd[k],
+            t: trajectory.t[k],
+            params: &params,
+            reference: &[],
+            reference_d: &[],
+            reference_dd: &[],
+        };
+        constraint.evaluate(&s, &mut out.terms()).map_err(e)?;
+        let v = if out.phi.is_empty() {
+            &out.psi
+        } else {
+            &out.phi
+        };
+        residual.push(v.iter().map(|x| x * x).sum::<f64>().sqrt());
+    }
+    let effort: Vec<f64> = (0..n)
+        .map(|i| controller_model.joint_limits(i).effort)
+        .collect();
+    let mut peak_torque = vec![0.0f64; n];
+    let mut ratio = 0.0f64;
+    for tau in &trajectory.tau {
+        for i in 0..n {
+            peak_torque[i] = peak_torque[i].max(tau[i].abs());
+            if effort[i] > 0.0 && effort[i].is_finite() {
+                ratio = ratio.max(tau[i].abs() / effort[i]);
+            }
+        }
+    }
+    step_ns.sort_by(|a, b| a.total_cmp(b));
+    let control_step_ns_median = step_ns.get(step_ns.len() / 2).copied().unwrap_or(0.0);
+    Ok(TrackReport {
+        trajectory,
+        residual,
+        peak_torque,
+        torque_limit_ratio: ratio,
+        control_step_ns_median,
+        steps,
+        joints,
+    })
+}
+
+fn write_csv(path: &PathBuf, r: &TrackReport) -> Result<(), String> {
+    let mut s = String::from("t");
+    for j in &r.joints {
+        s.push_str(&format!(",q_{j}"));
+    }
+    for j in &r.joints {
+        s.push_str(&format!(",tau_{j}"));
+    }
+    s.push_str(",residual\n");
+    for k in 0..r.trajectory.t.len() {
+        s.push_str(&format!("{}", r.trajectory.t[k]));
+        for x in r.trajectory.q[k].iter().chain(&r.trajectory.tau[k]) {
+            s.push_str(&format!(",{x}"));
+        }
+        s.push_str(&format!(",{}\n", r.residual[k]));
+    }
+    std::fs::write(path, s).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+}
+
+/// Plot the residual (log scale) and the torques over time as SVG.
+pub fn write_plot(path: &PathBuf, r: &TrackReport, title: &str) -> Result<(), String> {
+    use plotters::prelude::*;
+    let fail = |e: &dyn std::fmt::Display| format!("{}: cannot plot: {e}", path.display());
+    let root = SVGBackend::new(path, (900, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fail(&e))?;
+    let (top, bottom) = root.split_vertically(330);
+    let t_end = r.trajectory.t.last().copied().unwrap_or(1.0).max(1e-9);
+    // At most ~2000 points per line.
+    let every = (r.trajectory.t.len() / 2000).max(1);
+    let floor = 1e-16f64;
+    let rmax = r.residual.iter().fold(floor * 10.0, |a, b| a.max(*b)) * 10.0;
+    let mut c = ChartBuilder::on(&top)
+        .caption(format!("{title}: residual ‖Φ‖ (m)"), ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..t_end, (floor..rmax).log_scale())
+        .map_err(|e| fail(&e))?;
+    c.configure_mesh()
+        .x_desc("t (s)")
+        .draw()
+        .map_err(|e| fail(&e))?;
+    c.draw_series(LineSeries::new(
+        r.trajectory
+            .t
+            .iter()
+            .zip(&r.residual)
+            .step_by(every)
+            .map(|(t, v)| (*t, v.max(floor))),
+        &BLUE,
+    ))
+    .map_err(|e| fail(&e))?;
+    let tmax = r.peak_torque.iter().fold(1e-9f64, |a, b| a.max(*b)) * 1.1;
+    let mut c = ChartBuilder::on(&bottom)
+        .caption("commanded torques (N·m)", ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..t_end, -tmax..tmax)
+        .map_err(|e| fail(&e))?;
+    c.configure_mesh()
+        .x_desc("t (s)")
+        .draw()
+        .map_err(|e| fail(&e))?;
+    for j in 0..r.joints.len() {
+        let color = Palette99::pick(j);
+        c.draw_series(LineSeries::new(
+            r.trajectory
+                .t
+                .iter()
+                .zip(&r.trajectory.tau)
+                .step_by(every)
+                .map(|(t, tau)| (*t, tau[j])),
+            &color,
+        ))
+        .map_err(|e| fail(&e))?;
+    }
+    root.present().map_err(|e| fail(&e))
+}
+
+pub fn run(args: &TrackArgs) -> Result<(), String> {
+    let r = run_tracking(args)?;
+    let max_residual = r.residual.iter().fold(0.0f64, |a, b| a.max(*b));
+    let rms_residual =
+        (r.residual.iter().map(|x| x * x).sum::<f64>() / r.residual.len().max(1) as f64).sqrt();
+    if let Some(path) = &args.csv {
+        write_csv(path, &r)?;
+    }
+    if let Some(path) = &args.plot {
+        write_plot(path, &r, "gendyn track")?;
+    }
+    if args.json {
+        let j = json!({
+            "max_residual": max_residual, "rms_residual": rms_residual,
+            "peak_torque": r.peak_torque, "torque_limit_ratio": r.torque_limit_ratio,
+            "steps": r.steps, "control_step_ns_median": r.control_step_ns_median,
+        });
+        println!("{}", serde_json::to_string(&j).map_err(|e| e.to_string())?);
+        return Ok(());
+    }
+    println!(
+        "{} s, {} integrator steps ({}), {} control steps",
+        args.duration,
+        r.steps,
+        if args.sampled {
+            format!("control sampled at {} Hz, zero-order hold", args.rate)
+        } else {
+            format!("continuous-time law, RK4 at {} Hz", args.rate)
+        },
+        r.trajectory.control_calls
+    );
+    println!("residual ‖Φ‖: max {max_residual:.3e}, RMS {rms_residual:.3e}");
+    let peaks: Vec<String> = r
+        .joints
+        .iter()
+        .zip(&r.peak_torque)
+        .map(|(j, t)| format!("{j} {t:.2}"))
+        .collect();
+    println!("peak |τ| (N·m): {}", peaks.join(", "));
+    println!(
+        "max |τ|/effort: {:.3}{}",
+        r.torque_limit_ratio,
+        if r.torque_limit_ratio > 1.0 {
+            "  (exceeds the limits; the plant clamps)"
+        } else {
+            ""
+        }
+    );
+    println!(
+        "control step (M, h, A, b, law): median {:.0} ns",
+        r.control_step_ns_median
+    );
+    Ok(())
+}
