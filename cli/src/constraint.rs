@@ -44,63 +44,78 @@ pub struct ConstraintArgs {
     json: bool,
 }
 
-fn parameters(set: &ConstraintSet, given: &[String]) -> Result<Vec<f64>, String> {
-    let mut values = vec![None; set.parameters.len()];
+/// Parameter values from `name=value` options, in the set's order; `defaults` (if any)
+/// fill what is not given. Errs naming unknown, missing or non-finite parameters.
+pub(crate) fn parse_params(
+    names: &[String],
+    given: &[String],
+    defaults: Option<Vec<f64>>,
+) -> Result<Vec<f64>, String> {
+    let mut values: Vec<Option<f64>> = match defaults {
+        Some(d) => d.into_iter().map(Some).collect(),
+        None => vec![None; names.len()],
+    };
     for g in given {
         let (name, value) = g
             .split_once('=')
             .ok_or_else(|| format!("--param: `{g}` is not `name=value`"))?;
-        let i = set
-            .parameters
-            .iter()
-            .position(|p| p == name.trim())
-            .ok_or_else(|| {
-                format!(
-                    "--param: the constraint has no parameter `{name}` (it has: {})",
-                    set.parameters.join(", ")
-                )
-            })?;
-        let v: f64 = value
-            .trim()
-            .parse()
-            .ok()
-            .filter(|x: &f64| x.is_finite())
-            .ok_or_else(|| format!("--param {name}: `{value}` is not a finite number"))?;
-        values[i] = Some(v);
+        let i = names.iter().position(|p| p == name.trim()).ok_or_else(|| {
+            format!(
+                "--param: the constraint has no parameter `{name}` (it has: {})",
+                names.join(", ")
+            )
+        })?;
+        values[i] = Some(
+            value
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("--param {name}: `{value}` is not a finite number"))?,
+        );
     }
     values
         .iter()
-        .zip(&set.parameters)
-        .map(|(v, name)| v.ok_or_else(|| format!("--param: `{name}` is not given")))
+        .zip(names)
+        .map(|(v, n)| v.ok_or_else(|| format!("--param: `{n}` is not given")))
         .collect()
+}
+
+/// A shipped constraint set of `robot` (the first if `set` is `None`): its name and
+/// expression text (the mimic set's text from the model). `option` names the flag in errors.
+pub(crate) fn shipped_set(
+    robot: &str,
+    set: Option<&str>,
+    model: &gendyn_runtime::Model,
+    option: &str,
+) -> Result<(String, String), String> {
+    let shipped = gendyn_robots::ALL_CONSTRAINTS
+        .iter()
+        .find(|c| c.robot == robot && set.is_none_or(|n| n == c.name))
+        .ok_or_else(|| {
+            let all: Vec<String> = gendyn_robots::ALL_CONSTRAINTS
+                .iter()
+                .map(|c| format!("{} on {}", c.name, c.robot))
+                .collect();
+            format!(
+                "{option}: no shipped set {}on `{robot}` (there are: {}); use --expr for any robot",
+                set.map(|n| format!("`{n}` ")).unwrap_or_default(),
+                all.join(", ")
+            )
+        })?;
+    let text = if shipped.expression.is_empty() {
+        gendyn_codegen::constraint::mimic_constraint_text(model).unwrap_or_default()
+    } else {
+        shipped.expression.to_string()
+    };
+    Ok((shipped.name.to_string(), text))
 }
 
 pub fn run(args: &ConstraintArgs) -> Result<(), String> {
     let model = crate::load_model(&args.urdf)?;
     let (name, text) = match (&args.expr, &args.set) {
         (Some(e), None) => ("expr".to_string(), e.clone()),
-        (None, Some(s)) => {
-            let shipped = gendyn_robots::ALL_CONSTRAINTS
-                .iter()
-                .find(|c| c.robot == args.urdf && c.name == s)
-                .ok_or_else(|| {
-                    let all: Vec<String> = gendyn_robots::ALL_CONSTRAINTS
-                        .iter()
-                        .map(|c| format!("{} on {}", c.name, c.robot))
-                        .collect();
-                    format!(
-                        "--set: no shipped set `{s}` on `{}` (there are: {})",
-                        args.urdf,
-                        all.join(", ")
-                    )
-                })?;
-            let text = if shipped.expression.is_empty() {
-                gendyn_codegen::constraint::mimic_constraint_text(&model).unwrap_or_default()
-            } else {
-                shipped.expression.to_string()
-            };
-            (s.clone(), text)
-        }
+        (None, Some(s)) => shipped_set(&args.urdf, Some(s), &model, "--set")?,
         _ => return Err("give the constraint as --expr TEXT or --set NAME".into()),
     };
     let set = ConstraintSet::from_text(&model, &name, &text)?;
@@ -108,7 +123,7 @@ pub fn run(args: &ConstraintArgs) -> Result<(), String> {
     let joints = model.joint_names();
     let q = parse_vector("q", Some(&args.q), n, &joints)?;
     let qd = parse_vector("qd", args.qd.as_deref(), n, &joints)?;
-    let params = parameters(&set, &args.param)?;
+    let params = parse_params(&set.parameters, &args.param, None)?;
     let r = set.references.len();
     let refs: Vec<&str> = set.references.iter().map(String::as_str).collect();
     let reference = parse_vector("reference", args.reference.as_deref(), r, &refs)?;

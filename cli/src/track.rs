@@ -1,6 +1,7 @@
 //! `gendyn track`: simulate the exact tracking law (DESIGN.md §5.2) on a robot and a
 //! constraint set, and report residuals, peak torques and the cost of a control step.
 
+use crate::constraint::parse_params;
 use crate::eval::parse_vector;
 use gendyn_codegen::{ConstraintSet, Interpreted};
 use gendyn_runtime::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
@@ -108,41 +109,6 @@ fn circle_defaults(q0: &[f64], model: &gendyn_runtime::Model) -> Result<Vec<f64>
     ])
 }
 
-fn parse_params(
-    names: &[String],
-    given: &[String],
-    defaults: Option<Vec<f64>>,
-) -> Result<Vec<f64>, String> {
-    let mut values: Vec<Option<f64>> = match defaults {
-        Some(d) => d.into_iter().map(Some).collect(),
-        None => vec![None; names.len()],
-    };
-    for g in given {
-        let (name, value) = g
-            .split_once('=')
-            .ok_or_else(|| format!("--param: `{g}` is not `name=value`"))?;
-        let i = names.iter().position(|p| p == name.trim()).ok_or_else(|| {
-            format!(
-                "--param: the constraint has no parameter `{name}` (it has: {})",
-                names.join(", ")
-            )
-        })?;
-        values[i] = Some(
-            value
-                .trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| format!("--param {name}: `{value}` is not a finite number"))?,
-        );
-    }
-    values
-        .iter()
-        .zip(names)
-        .map(|(v, n)| v.ok_or_else(|| format!("--param: `{n}` is not given")))
-        .collect()
-}
-
 /// Run the simulation described by `args`.
 pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     let e = |e: gendyn_runtime::DynamicsError| e.to_string();
@@ -185,29 +151,12 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     let (mut controller_model, mut plant_model) = (new_dynamics(), new_dynamics());
     let (set_name, text) = match (&args.constraint, &args.expr) {
         (_, Some(expr)) => ("expr".to_string(), expr.clone()),
-        (name, None) => {
-            let robot = robot_name.map(|r| r.name).unwrap_or_default();
-            let shipped = gendyn_robots::ALL_CONSTRAINTS
-                .iter()
-                .find(|c| c.robot == robot && name.as_deref().is_none_or(|n| n == c.name))
-                .ok_or_else(|| {
-                    let all: Vec<String> = gendyn_robots::ALL_CONSTRAINTS
-                        .iter()
-                        .map(|c| format!("{} on {}", c.name, c.robot))
-                        .collect();
-                    format!(
-                        "--constraint: no shipped set {}on `{robot}` (there are: {}); use --expr for any robot",
-                        name.as_ref().map(|n| format!("`{n}` ")).unwrap_or_default(),
-                        all.join(", ")
-                    )
-                })?;
-            let text = if shipped.expression.is_empty() {
-                gendyn_codegen::constraint::mimic_constraint_text(&model).unwrap_or_default()
-            } else {
-                shipped.expression.to_string()
-            };
-            (shipped.name.to_string(), text)
-        }
+        (name, None) => crate::constraint::shipped_set(
+            robot_name.map(|r| r.name).unwrap_or_default(),
+            name.as_deref(),
+            &model,
+            "--constraint",
+        )?,
     };
     let set = ConstraintSet::from_text(&model, &set_name, &text)?;
     if !set.references.is_empty() {

@@ -176,16 +176,9 @@ pub fn simulate(
     let mut tau = vec![0.0; n];
     let mut held = vec![0.0; n];
     let mut log = Trajectory::default();
-    let (mut k1q, mut k1v, mut k2q, mut k2v, mut k3q, mut k3v, mut k4q, mut k4v) = (
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0.0; n],
-    );
+    // Stage derivatives (q̇, q̈) of the four RK4 stages.
+    let mut kq = vec![vec![0.0; n]; 4];
+    let mut kv = vec![vec![0.0; n]; 4];
     let (mut qs, mut vs) = (vec![0.0; n], vec![0.0; n]);
     let dt = options.dt;
     let log_every = options.log_every.max(1);
@@ -207,69 +200,36 @@ pub fn simulate(
             break;
         }
         let mut calls = 0;
-        stage(
-            plant,
-            controller,
-            substeps,
-            t,
-            (&q, &qd),
-            (&mut k1q, &mut k1v),
-            &held,
-            &mut tau,
-            &mut calls,
-        )?;
-        if step % log_every == 0 {
-            push(&mut log, t, &q, &qd, &tau);
+        // Classical RK4: stage s at t + cₛ dt from (q, q̇) + cₛ dt · k_{s−1}.
+        for (st, c) in [0.0, 0.5, 0.5, 1.0].into_iter().enumerate() {
+            if st == 0 {
+                qs.copy_from_slice(&q);
+                vs.copy_from_slice(&qd);
+            } else {
+                for i in 0..n {
+                    qs[i] = q[i] + c * dt * kq[st - 1][i];
+                    vs[i] = qd[i] + c * dt * kv[st - 1][i];
+                }
+            }
+            stage(
+                plant,
+                controller,
+                substeps,
+                t + c * dt,
+                (&qs, &vs),
+                (&mut kq[st], &mut kv[st]),
+                &held,
+                &mut tau,
+                &mut calls,
+            )?;
+            if st == 0 && step % log_every == 0 {
+                push(&mut log, t, &q, &qd, &tau);
+            }
         }
-        for i in 0..n {
-            qs[i] = q[i] + 0.5 * dt * k1q[i];
-            vs[i] = qd[i] + 0.5 * dt * k1v[i];
-        }
-        stage(
-            plant,
-            controller,
-            substeps,
-            t + 0.5 * dt,
-            (&qs, &vs),
-            (&mut k2q, &mut k2v),
-            &held,
-            &mut tau,
-            &mut calls,
-        )?;
-        for i in 0..n {
-            qs[i] = q[i] + 0.5 * dt * k2q[i];
-            vs[i] = qd[i] + 0.5 * dt * k2v[i];
-        }
-        stage(
-            plant,
-            controller,
-            substeps,
-            t + 0.5 * dt,
-            (&qs, &vs),
-            (&mut k3q, &mut k3v),
-            &held,
-            &mut tau,
-            &mut calls,
-        )?;
-        for i in 0..n {
-            qs[i] = q[i] + dt * k3q[i];
-            vs[i] = qd[i] + dt * k3v[i];
-        }
-        stage(
-            plant,
-            controller,
-            substeps,
-            t + dt,
-            (&qs, &vs),
-            (&mut k4q, &mut k4v),
-            &held,
-            &mut tau,
-            &mut calls,
-        )?;
         log.control_calls += calls;
         for i in 0..n {
-            q[i] += dt / 6.0 * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i]);
-            qd[i] += dt / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
+            q[i] += dt / 6.0 * (kq[0][i] + 2.0 * kq[1][i] + 2.0 * kq[2][i] + kq[3][i]);
+            qd[i] += dt / 6.0 * (kv[0][i] + 2.0 * kv[1][i] + 2.0 * kv[2][i] + kv[3][i]);
         }
         if q.iter().chain(&qd).any(|x| !x.is_finite()) {
             return Err(DynamicsError::NonFiniteResult {

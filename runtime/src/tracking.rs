@@ -163,6 +163,14 @@ pub enum Secondary<'a> {
     Acceleration(&'a [f64]),
 }
 
+/// Row `i` of the m×n column-major `a`, into `out` (length n).
+#[inline(always)]
+fn row_into(a: &[f64], m: usize, i: usize, out: &mut [f64]) {
+    for (k, c) in out.iter_mut().enumerate() {
+        *c = a[i + m * k];
+    }
+}
+
 /// Which part a projection writes.
 #[derive(Clone, Copy, Debug)]
 enum ProjectInto {
@@ -359,9 +367,7 @@ impl<N: Size, M: Size> TrackingLaw<N, M> {
             // Y = U⁻¹ Aᵀ (in `minv_at`), G = Yᵀ D⁻¹ Y = A M⁻¹ Aᵀ.
             for i in 0..m {
                 let col = &mut self.minv_at[n * i..n * (i + 1)];
-                for (k, c) in col.iter_mut().enumerate() {
-                    *c = a[i + m * k];
-                }
+                row_into(a, m, i, col);
                 linalg::solve_unit_lower(&self.mass_factor, n, col);
             }
             for i in 0..m {
@@ -404,9 +410,7 @@ impl<N: Size, M: Size> TrackingLaw<N, M> {
             // M⁻¹ Aᵀ (n×m), Bᵀ = Lᵀ M⁻¹ Aᵀ, G = B Bᵀ, and A M⁻¹ Aᵀ for the projector.
             for i in 0..m {
                 let col = &mut self.minv_at[n * i..n * (i + 1)];
-                for (k, c) in col.iter_mut().enumerate() {
-                    *c = a[i + m * k];
-                }
+                row_into(a, m, i, col);
                 linalg::ldlt_solve(&self.mass_factor, &self.mass_inv_diag, n, col);
                 linalg::lower_transpose_times(
                     &self.weight_factor,
