@@ -625,7 +625,11 @@ impl Posture {
 #[derive(Clone, Debug)]
 pub struct Tracker<N: Size = usize, M: Size = usize> {
     law: TrackingLaw<N, M>,
-    /// Baumgarte gains `(α, β, γ)` (all 0: off, the default).
+    /// Baumgarte gains `(α, β, γ)` (all 0: off, the default). Holonomic errors then obey
+    /// `Φ̈ + 2αΦ̇ + β²Φ = 0`, nonholonomic `Ψ̇ + γΨ = 0`. How to pick them: the continuous-time
+    /// law needs none; for a sampled loop take `α = β` (critically damped) well below the
+    /// sampling rate, e.g. `β = rate / 50` (20 /s at 1 kHz: an error decays as
+    /// `(1 + βt) e^{−βt}`, a quarter of a second), and `γ = β`.
     pub baumgarte: (f64, f64, f64),
     /// Secondary objective (default: [`Posture::damping`]).
     pub posture: Option<Posture>,

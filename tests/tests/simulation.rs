@@ -220,3 +220,77 @@ fn without_a_secondary_objective_the_null_space_runs_away() {
         "the null space should run away (max |q̇| {qd_max})"
     );
 }
+
+#[test]
+fn a_secondary_objective_changes_the_joints_not_the_tracked_rows() {
+    // Two posture targets: the joint motions differ by a visible amount while both runs hold
+    // the circle to the same level.
+    let runs: Vec<(Vec<Vec<f64>>, f64)> = [Q0.to_vec(), vec![0.6, -0.5, -0.5, -2.0, 0.4, 1.9, 0.2]]
+        .into_iter()
+        .map(|rest| {
+            let params = circle_params(0.0);
+            let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
+            let mut circle = gendyn_robots::PandaCircle;
+            consistent_state(
+                &mut circle,
+                &state(&[], &[], 0.0, &params),
+                &mut q,
+                &mut qd,
+                1e-13,
+                20,
+            )
+            .unwrap();
+            let mut model = gendyn_robots::Panda;
+            let mut tracker =
+                Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default())
+                    .unwrap();
+            tracker.posture = Some(Posture::pd(rest));
+            tracker.compensate_null_space = true;
+            let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
+                tau.copy_from_slice(tracker.control(
+                    &mut model,
+                    &mut circle,
+                    &state(q, qd, t, &params),
+                )?);
+                Ok(())
+            };
+            let mut robot = gendyn_robots::Panda;
+            let mut plant = Plant::new(&mut robot);
+            let options = SimOptions {
+                dt: 1e-3,
+                duration: 5.0,
+                mode: ControlMode::Continuous,
+                log_every: 10,
+            };
+            let tr = simulate(&mut plant, &mut controller, &q, &qd, &options).unwrap();
+            let mut con = gendyn_robots::PandaCircle;
+            let mut out = ConstraintBuffers::new(&con);
+            let worst = (0..tr.t.len())
+                .map(|k| {
+                    con.evaluate(
+                        &state(&tr.q[k], &tr.qd[k], tr.t[k], &params),
+                        &mut out.terms(),
+                    )
+                    .unwrap();
+                    out.phi.iter().map(|x| x * x).sum::<f64>().sqrt()
+                })
+                .fold(0.0f64, f64::max);
+            (tr.q, worst)
+        })
+        .collect();
+    let apart = runs[0]
+        .0
+        .iter()
+        .zip(&runs[1].0)
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+        .fold(0.0f64, f64::max);
+    println!(
+        "posture targets: joints differ by up to {apart:.2} rad; max ‖Φ‖ {:.1e} and {:.1e} m",
+        runs[0].1, runs[1].1
+    );
+    assert!(
+        apart > 0.3,
+        "the secondary objective should move the joints ({apart})"
+    );
+    assert!(runs[0].1 < 1e-9 && runs[1].1 < 1e-9);
+}
