@@ -1,7 +1,8 @@
 //! Closed-loop simulation: a plant (forward dynamics of a [`Dynamics`], with joint damping,
 //! Coulomb friction and torque limits applied at the plant) driven by a controller, either
 //! evaluated at every integrator stage (a continuous-time law) or sampled with a
-//! zero-order hold (a real control loop). Fixed-step RK4.
+//! zero-order hold (a real control loop). Fixed-step RK4 ([`simulate`]) or adaptive
+//! Dormand–Prince 5(4) ([`simulate_adaptive`]).
 //!
 //! The plant may differ from the controller's model: build it from an edited
 //! [`Model`](crate::Model) (payloads, scaled masses) through [`ModelDynamics`].
@@ -241,6 +242,31 @@ pub fn simulate(
     Ok(log)
 }
 
+/// `f(t, y)` for `y = (q, q̇)`: the controller runs when `continuous`, else the held torque.
+#[allow(clippy::too_many_arguments)]
+fn derivative(
+    plant: &mut Plant<'_>,
+    controller: &mut Controller<'_>,
+    continuous: bool,
+    t: f64,
+    y: &[f64],
+    out: &mut [f64],
+    held: &[f64],
+    tau: &mut [f64],
+    log: &mut Trajectory,
+) -> Result<(), DynamicsError> {
+    let n = plant.nv();
+    let (q, qd) = y.split_at(n);
+    if continuous {
+        controller(t, q, qd, tau)?;
+        log.control_calls += 1;
+    } else {
+        tau.copy_from_slice(held);
+    }
+    out[..n].copy_from_slice(qd);
+    plant.acceleration(q, qd, tau, &mut out[n..])
+}
+
 /// One RK4 stage: the derivative of `(q, q̇)` at time `t` (the controller runs here in
 /// continuous mode; sampled mode uses the held torque).
 #[allow(clippy::too_many_arguments)]
@@ -270,4 +296,213 @@ fn push(log: &mut Trajectory, t: f64, q: &[f64], qd: &[f64], tau: &[f64]) {
     log.q.push(q.to_vec());
     log.qd.push(qd.to_vec());
     log.tau.push(tau.to_vec());
+}
+
+/// Settings of the adaptive integrator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdaptiveOptions {
+    /// Duration (s).
+    pub duration: f64,
+    /// Relative tolerance per component of `(q, q̇)`.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// Largest step (s); with [`ControlMode::Sampled`] steps also end on sample times.
+    pub max_step: f64,
+    /// Controller timing.
+    pub mode: ControlMode,
+}
+
+// Dormand–Prince 5(4) tableau.
+const DP_C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+const DP_A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+const DP_B: [f64; 7] = [
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+    0.0,
+];
+const DP_B4: [f64; 7] = [
+    5179.0 / 57600.0,
+    0.0,
+    7571.0 / 16695.0,
+    393.0 / 640.0,
+    -92097.0 / 339200.0,
+    187.0 / 2100.0,
+    1.0 / 40.0,
+];
+
+/// Integrate with the adaptive Dormand–Prince 5(4) method (error per step within
+/// `atol + rtol·|y|` in the RMS norm, step ×0.2…×5 per attempt). Logs every accepted step.
+/// Errs like [`simulate`], and when the step falls below 1e-12 s (a stiff or singular
+/// problem).
+pub fn simulate_adaptive(
+    plant: &mut Plant<'_>,
+    controller: &mut Controller<'_>,
+    q0: &[f64],
+    qd0: &[f64],
+    options: &AdaptiveOptions,
+) -> Result<Trajectory, DynamicsError> {
+    let n = plant.nv();
+    check_input("q0", q0, n)?;
+    check_input("qd0", qd0, n)?;
+    let bad = |name: &'static str| DynamicsError::NonFinite { name, index: 0 };
+    for (name, v) in [
+        ("duration", options.duration),
+        ("rtol", options.rtol),
+        ("atol", options.atol),
+        ("max_step", options.max_step),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(bad(name));
+        }
+    }
+    let period = match options.mode {
+        ControlMode::Continuous => None,
+        ControlMode::Sampled { period } if period > 0.0 && period.is_finite() => Some(period),
+        ControlMode::Sampled { .. } => return Err(bad("period")),
+    };
+    let mut y: Vec<f64> = q0.iter().chain(qd0).copied().collect();
+    let mut k = vec![vec![0.0; 2 * n]; 7];
+    let (mut ys, mut ynew) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
+    let (mut tau, mut held) = (vec![0.0; n], vec![0.0; n]);
+    let mut log = Trajectory::default();
+    let mut t = 0.0f64;
+    let mut next_sample = f64::INFINITY;
+    let mut h = options.max_step.min(options.duration);
+    // A sampled controller runs at the start and at every sample time.
+    let sample = |t: f64,
+                  y: &[f64],
+                  held: &mut [f64],
+                  controller: &mut Controller<'_>,
+                  log: &mut Trajectory|
+     -> Result<(), DynamicsError> {
+        let (q, qd) = y.split_at(n);
+        controller(t, q, qd, held)?;
+        log.control_calls += 1;
+        Ok(())
+    };
+    if let Some(p) = period {
+        sample(t, &y, &mut held, controller, &mut log)?;
+        next_sample = p;
+    }
+    derivative(
+        plant,
+        controller,
+        period.is_none(),
+        t,
+        &y,
+        &mut k[0],
+        &held,
+        &mut tau,
+        &mut log,
+    )?;
+    push(&mut log, t, &y[..n], &y[n..], &tau);
+    while t < options.duration - 1e-12 * options.duration {
+        let mut end = (t + h).min(options.duration);
+        if period.is_some() {
+            end = end.min(next_sample);
+        }
+        let step = end - t;
+        if step < 1e-12 {
+            return Err(DynamicsError::NotConverged {
+                what: "adaptive step (below 1e-12 s)",
+                residual: t,
+            });
+        }
+        // Stages 2…7 (stage 1 is k[0], first-same-as-last).
+        for s in 1..7 {
+            for i in 0..2 * n {
+                ys[i] = y[i] + step * (0..s).map(|j| DP_A[s][j] * k[j][i]).sum::<f64>();
+            }
+            derivative(
+                plant,
+                controller,
+                period.is_none(),
+                t + DP_C[s] * step,
+                &ys,
+                &mut k[s],
+                &held,
+                &mut tau,
+                &mut log,
+            )?;
+        }
+        let mut err2 = 0.0;
+        for i in 0..2 * n {
+            ynew[i] = y[i] + step * (0..7).map(|j| DP_B[j] * k[j][i]).sum::<f64>();
+            let e = step * (0..7).map(|j| (DP_B[j] - DP_B4[j]) * k[j][i]).sum::<f64>();
+            let scale = options.atol + options.rtol * y[i].abs().max(ynew[i].abs());
+            err2 += (e / scale) * (e / scale);
+        }
+        let err = (err2 / (2 * n) as f64).sqrt();
+        if !err.is_finite() {
+            return Err(DynamicsError::NonFiniteResult {
+                name: "simulated state (index = accepted steps)",
+                index: log.t.len(),
+            });
+        }
+        let factor = if err == 0.0 {
+            5.0
+        } else {
+            (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+        };
+        if err <= 1.0 {
+            t = end;
+            y.copy_from_slice(&ynew);
+            if let Some(p) = period {
+                if t >= next_sample - 1e-12 {
+                    sample(t, &y, &mut held, controller, &mut log)?;
+                    next_sample += p;
+                }
+            }
+            // f at the new point (re-evaluated rather than reused from stage 7, so a
+            // sampled torque change and the logged torque are exact).
+            derivative(
+                plant,
+                controller,
+                period.is_none(),
+                t,
+                &y,
+                &mut k[0],
+                &held,
+                &mut tau,
+                &mut log,
+            )?;
+            push(&mut log, t, &y[..n], &y[n..], &tau);
+        }
+        h = (step * factor).min(options.max_step);
+    }
+    Ok(log)
 }

@@ -294,3 +294,139 @@ fn a_secondary_objective_changes_the_joints_not_the_tracked_rows() {
     );
     assert!(runs[0].1 < 1e-9 && runs[1].1 < 1e-9);
 }
+
+#[test]
+fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
+    use gendyn_runtime::simulate::{simulate_adaptive, AdaptiveOptions};
+    // Free motion under gravity compensation (τ = g): kinetic energy is conserved.
+    let mut model = gendyn_robots::Panda;
+    let mut gravity =
+        |_t: f64, q: &[f64], _qd: &[f64], tau: &mut [f64]| model.gravity_torque(q, tau);
+    let mut robot = gendyn_robots::Panda;
+    let mut plant = Plant::new(&mut robot);
+    plant.clamp_torque = false;
+    let qd0 = [0.8, -0.5, 0.6, 0.4, -0.9, 0.7, 1.0];
+    let options = AdaptiveOptions {
+        duration: 2.0,
+        rtol: 1e-10,
+        atol: 1e-12,
+        max_step: 0.05,
+        mode: ControlMode::Continuous,
+    };
+    let tr = simulate_adaptive(&mut plant, &mut gravity, &Q0, &qd0, &options).unwrap();
+    let mut generic = ModelDynamics::new(gendyn_robots::PANDA.model().unwrap());
+    let e0 = generic.kinetic_energy(&tr.q[0], &tr.qd[0]).unwrap();
+    let drift =
+        tr.q.iter()
+            .zip(&tr.qd)
+            .map(|(q, qd)| (generic.kinetic_energy(q, qd).unwrap() - e0).abs() / e0)
+            .fold(0.0f64, f64::max);
+    println!(
+        "adaptive DP45, free motion 2 s: {} steps, relative energy drift {drift:.1e}",
+        tr.t.len() - 1
+    );
+    assert!(drift < 1e-8, "{drift:e}");
+    assert!((tr.t.last().unwrap() - 2.0).abs() < 1e-12);
+    // The tracking law under the adaptive integrator.
+    let params = circle_params(0.0);
+    let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
+    let mut circle = gendyn_robots::PandaCircle;
+    consistent_state(
+        &mut circle,
+        &state(&[], &[], 0.0, &params),
+        &mut q,
+        &mut qd,
+        1e-13,
+        20,
+    )
+    .unwrap();
+    let mut model = gendyn_robots::Panda;
+    let mut tracker =
+        Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
+    tracker.posture = Some(Posture::pd(q.clone()));
+    tracker.compensate_null_space = true;
+    let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
+        tau.copy_from_slice(tracker.control(&mut model, &mut circle, &state(q, qd, t, &params))?);
+        Ok(())
+    };
+    let mut robot = gendyn_robots::Panda;
+    let mut plant = Plant::new(&mut robot);
+    let options = AdaptiveOptions {
+        duration: 10.0,
+        rtol: 1e-10,
+        atol: 1e-12,
+        max_step: 0.01,
+        mode: ControlMode::Continuous,
+    };
+    let tr = simulate_adaptive(&mut plant, &mut controller, &q, &qd, &options).unwrap();
+    let mut con = gendyn_robots::PandaCircle;
+    let mut out = ConstraintBuffers::new(&con);
+    let worst = (0..tr.t.len())
+        .map(|k| {
+            con.evaluate(
+                &state(&tr.q[k], &tr.qd[k], tr.t[k], &params),
+                &mut out.terms(),
+            )
+            .unwrap();
+            out.phi.iter().map(|x| x * x).sum::<f64>().sqrt()
+        })
+        .fold(0.0f64, f64::max);
+    println!(
+        "adaptive DP45, circle 10 s: {} steps, max ‖Φ‖ {worst:.1e} m",
+        tr.t.len() - 1
+    );
+    assert!(worst < 1e-8, "{worst:e}");
+    // Sampled at 1 kHz: steps end on the sample times, the controller runs once per sample.
+    sampled_adaptive_run();
+}
+
+fn sampled_adaptive_run() {
+    use gendyn_runtime::simulate::{simulate_adaptive, AdaptiveOptions};
+    let params = circle_params(0.0);
+    let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
+    let mut circle = gendyn_robots::PandaCircle;
+    consistent_state(
+        &mut circle,
+        &state(&[], &[], 0.0, &params),
+        &mut q,
+        &mut qd,
+        1e-13,
+        20,
+    )
+    .unwrap();
+    let mut model = gendyn_robots::Panda;
+    let mut tracker =
+        Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
+    tracker.posture = Some(Posture::pd(q.clone()));
+    tracker.compensate_null_space = true;
+    tracker.baumgarte = (20.0, 20.0, 0.0);
+    let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
+        tau.copy_from_slice(tracker.control(&mut model, &mut circle, &state(q, qd, t, &params))?);
+        Ok(())
+    };
+    let mut robot = gendyn_robots::Panda;
+    let mut plant = Plant::new(&mut robot);
+    let options = AdaptiveOptions {
+        duration: 1.0,
+        rtol: 1e-9,
+        atol: 1e-12,
+        max_step: 0.01,
+        mode: ControlMode::Sampled { period: 1e-3 },
+    };
+    let tr = simulate_adaptive(&mut plant, &mut controller, &q, &qd, &options).unwrap();
+    assert_eq!(tr.control_calls, 1001);
+    let mut con = gendyn_robots::PandaCircle;
+    let mut out = ConstraintBuffers::new(&con);
+    let worst = (0..tr.t.len())
+        .map(|k| {
+            con.evaluate(
+                &state(&tr.q[k], &tr.qd[k], tr.t[k], &params),
+                &mut out.terms(),
+            )
+            .unwrap();
+            out.phi.iter().map(|x| x * x).sum::<f64>().sqrt()
+        })
+        .fold(0.0f64, f64::max);
+    println!("adaptive DP45, sampled 1 kHz, 1 s: max ‖Φ‖ {worst:.1e} m");
+    assert!(worst < 1e-4, "{worst:e}");
+}
