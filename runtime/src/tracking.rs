@@ -774,12 +774,41 @@ pub fn consistent_state(
     tolerance: f64,
     max_iterations: usize,
 ) -> Result<usize, DynamicsError> {
+    consistent_state_weighted(constraint, state, q, qd, None, tolerance, max_iterations)
+}
+
+/// [`consistent_state`] with per-coordinate weights `w` (positive): each step minimises
+/// `Σ wᵢ Δqᵢ²` (and `Σ wᵢ Δq̇ᵢ²`), i.e. `Δq = −W⁻¹Aᵀ(A W⁻¹ Aᵀ)⁺ Φ` — large weights keep
+/// those joints still (e.g. the diagonal of `M` for the kinetic-energy metric).
+pub fn consistent_state_weighted(
+    constraint: &mut dyn Constraint,
+    state: &ConstraintState<'_>,
+    q: &mut [f64],
+    qd: &mut [f64],
+    weights: Option<&[f64]>,
+    tolerance: f64,
+    max_iterations: usize,
+) -> Result<usize, DynamicsError> {
     use nalgebra::{DMatrix, DVector};
     let (n, m, h) = (
         constraint.nv(),
         constraint.rows(),
         constraint.holonomic_rows(),
     );
+    if let Some(w) = weights {
+        check_input("weights", w, n)?;
+        if let Some(index) = w.iter().position(|x| *x <= 0.0) {
+            return Err(DynamicsError::NonFinite {
+                name: "weights (must be positive)",
+                index,
+            });
+        }
+    }
+    // With S = W^{-1/2}: Δq = −S (A S)⁺ Φ is the weighted minimum-norm step.
+    let scale: Vec<f64> = (0..n)
+        .map(|k| weights.map_or(1.0, |w| 1.0 / w[k].sqrt()))
+        .collect();
+    let s = &scale;
     let mut out = ConstraintBuffers::new(constraint);
     let mut eval = |q: &[f64], qd: &[f64], out: &mut ConstraintBuffers| {
         let s = ConstraintState { q, qd, ..*state };
@@ -798,7 +827,7 @@ pub fn consistent_state(
                 residual: worst,
             });
         }
-        let a = DMatrix::from_fn(h, n, |i, k| out.a[i + m * k]);
+        let a = DMatrix::from_fn(h, n, |i, k| out.a[i + m * k] * s[k]);
         let step = a
             .pseudo_inverse(1e-12)
             .map_err(|_| DynamicsError::NotConverged {
@@ -807,14 +836,14 @@ pub fn consistent_state(
             })?
             * DVector::from_column_slice(&out.phi);
         for k in 0..n {
-            q[k] -= step[k];
+            q[k] -= s[k] * step[k];
         }
         iterations += 1;
     }
     // Velocity level: r = [Φ̇; Ψ] is affine in q̇ with matrix A.
     let r = DVector::from_iterator(m, out.phi_dot.iter().chain(&out.psi).copied());
     if m > 0 {
-        let a = DMatrix::from_column_slice(m, n, &out.a);
+        let a = DMatrix::from_fn(m, n, |i, k| out.a[i + m * k] * s[k]);
         let step = a
             .pseudo_inverse(1e-12)
             .map_err(|_| DynamicsError::NotConverged {
@@ -823,7 +852,7 @@ pub fn consistent_state(
             })?
             * r;
         for k in 0..n {
-            qd[k] -= step[k];
+            qd[k] -= s[k] * step[k];
         }
     }
     Ok(iterations)

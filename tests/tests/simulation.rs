@@ -430,3 +430,26 @@ fn sampled_adaptive_run() {
     println!("adaptive DP45, sampled 1 kHz, 1 s: max ‖Φ‖ {worst:.1e} m");
     assert!(worst < 1e-4, "{worst:e}");
 }
+
+#[test]
+fn weighted_projection_keeps_heavy_joints_still() {
+    use gendyn_runtime::tracking::consistent_state_weighted;
+    // Start 2 cm off the circle; a large weight on joint 1 keeps it (almost) where it was.
+    let params = circle_params(0.02);
+    let mut circle = gendyn_robots::PandaCircle;
+    let s = state(&[], &[], 0.0, &params);
+    let mut moved = Vec::new();
+    for w in [None, Some(vec![1e4, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])] {
+        let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
+        consistent_state_weighted(&mut circle, &s, &mut q, &mut qd, w.as_deref(), 1e-13, 30)
+            .unwrap();
+        let mut out = ConstraintBuffers::new(&circle);
+        circle
+            .evaluate(&state(&q, &qd, 0.0, &params), &mut out.terms())
+            .unwrap();
+        assert!(out.phi.iter().all(|x| x.abs() < 1e-12));
+        assert!(out.phi_dot.iter().all(|x| x.abs() < 1e-12));
+        moved.push((q[0] - Q0[0]).abs());
+    }
+    assert!(moved[1] < 1e-2 * moved[0].max(1e-9), "{moved:?}");
+}
