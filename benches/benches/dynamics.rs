@@ -352,6 +352,29 @@ fn bench_tracking(c: &mut Criterion) {
             })
         });
     }
+    {
+        let (mut robot, mut con) = (gendyn_robots::Panda, gendyn_robots::PandaCircle);
+        let mut tracker =
+            Tracker::<Fixed<7>, Fixed<3>>::fixed(&robot, &con, TrackingOptions::default()).unwrap();
+        tracker.baumgarte = (20.0, 20.0, 0.0);
+        tracker.fused_kernels = true;
+        let mut k = 0usize;
+        g.bench_function("generated, fixed sizes, fused M, h, A, b", |b| {
+            b.iter(|| {
+                k = (k + 1) % STATES;
+                let s = ConstraintState {
+                    q: black_box(&q[k]),
+                    qd: &qd[k],
+                    t: 0.3,
+                    params: &params,
+                    reference: &[],
+                    reference_d: &[],
+                    reference_dd: &[],
+                };
+                tracker.control(&mut robot, &mut con, &s).unwrap()[0]
+            })
+        });
+    }
     for (label, mut robot, mut con) in paths {
         let mut tracker =
             Tracker::new(robot.as_ref(), con.as_ref(), TrackingOptions::default()).unwrap();

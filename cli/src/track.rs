@@ -165,11 +165,15 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
             set.references.join(", ")
         ));
     }
-    let mut constraint: Box<dyn Constraint> =
-        match robot_name.and_then(|r| gendyn_robots::generated_constraint(r.name, &set_name)) {
-            Some(c) if args.expr.is_none() => c,
-            _ => Box::new(Interpreted::new(&set)),
-        };
+    let generated = robot_name
+        .and_then(|r| gendyn_robots::generated_constraint(r.name, &set_name))
+        .filter(|_| args.expr.is_none());
+    // A generated set of the same shipped robot may supply M and h from its fused kernel.
+    let fused = generated.is_some();
+    let mut constraint: Box<dyn Constraint> = match generated {
+        Some(c) => c,
+        None => Box::new(Interpreted::new(&set)),
+    };
     let mut q0 = match &args.q0 {
         Some(text) => parse_vector("q0", Some(text), n, &joint_refs)?,
         None if robot_name.is_some_and(|r| r.name == "panda") => crate::demo::READY.to_vec(),
@@ -221,6 +225,7 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
         None => (0.0, 0.0),
     };
     tracker.baumgarte = (alpha, beta, alpha);
+    tracker.fused_kernels = fused;
     if args.no_posture {
         tracker.posture = None;
     } else {

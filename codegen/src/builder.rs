@@ -98,11 +98,14 @@ pub enum OptionalKernel {
     MassMatrixAndNonlinearEffects,
     /// `∂A/∂q`, `∂b/∂q`, `∂b/∂q̇` for every constraint set.
     ConstraintDerivatives,
+    /// Every constraint set fused with the robot's `M` and `h` (one kernel per tracking
+    /// step, shared kinematics).
+    ConstraintWithDynamics,
 }
 
 impl OptionalKernel {
     /// Every optional kernel, in emission order.
-    pub const ALL: [OptionalKernel; 9] = [
+    pub const ALL: [OptionalKernel; 10] = [
         OptionalKernel::ForwardDynamics,
         OptionalKernel::Coriolis,
         OptionalKernel::PathCoefficients,
@@ -112,6 +115,7 @@ impl OptionalKernel {
         OptionalKernel::JacobianDerivatives,
         OptionalKernel::MassMatrixAndNonlinearEffects,
         OptionalKernel::ConstraintDerivatives,
+        OptionalKernel::ConstraintWithDynamics,
     ];
     /// The short name used by `gendyn generate --kernels`.
     pub fn short_name(self) -> &'static str {
@@ -125,6 +129,7 @@ impl OptionalKernel {
             OptionalKernel::JacobianDerivatives => "jacobian-derivatives",
             OptionalKernel::MassMatrixAndNonlinearEffects => "mass-matrix-and-h",
             OptionalKernel::ConstraintDerivatives => "constraint-derivatives",
+            OptionalKernel::ConstraintWithDynamics => "constraint-with-dynamics",
         }
     }
     /// By short name.
@@ -406,7 +411,7 @@ impl Robot {
                 }
                 OptionalKernel::MassMatrixDerivative => ks.push(kernels::mass_matrix_derivative(m)),
                 OptionalKernel::JacobianDerivatives => {} // per link, below
-                OptionalKernel::ConstraintDerivatives => {} // per constraint set
+                OptionalKernel::ConstraintDerivatives | OptionalKernel::ConstraintWithDynamics => {} // per constraint set
                 OptionalKernel::MassMatrixAndNonlinearEffects => {
                     ks.push(kernels::mass_matrix_and_nonlinear_effects(m))
                 }
@@ -801,6 +806,14 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
     } else {
         quote!()
     };
+    let with_dynamics = robot
+        .optional
+        .contains(&OptionalKernel::ConstraintWithDynamics);
+    let fused_fn = if with_dynamics {
+        emit::kernel_fn(&set.terms_with_dynamics, &suffix, rt)
+    } else {
+        quote!()
+    };
     let vec = |x: TokenStream, len: &proc_macro2::Literal| quote!(&#rt::nalgebra::SVector::<f64, #len>::from_column_slice(#x));
     let args = [
         vec(quote!(s.q), &nl),
@@ -829,6 +842,33 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
             Err(#rt::DynamicsError::KernelNotGenerated { robot: #ty_str, kernel: "constraint derivatives" })
         }
     };
+    let fused_impl = if with_dynamics {
+        let nn = lit(n * n);
+        quote! {
+            fn evaluate_with_dynamics(
+                &mut self,
+                s: &#rt::ConstraintState<'_>,
+                out: &mut #rt::ConstraintTerms<'_>,
+                m: &mut [f64],
+                h: &mut [f64],
+            ) -> Result<bool, #rt::DynamicsError> {
+                #rt::constraint::check_state(self, s)?;
+                #rt::constraint::check_terms(self, out)?;
+                #rt::dynamics::check_output("M", m, #nn)?;
+                #rt::dynamics::check_output("h", h, #nl)?;
+                let (mm, hh, a, b, phi, phi_dot, psi) = Self::terms_with_dynamics(#(#args),*);
+                m.copy_from_slice(mm.as_slice());
+                h.copy_from_slice(hh.as_slice());
+                for (name, dst, src) in [("A", &mut *out.a, a.as_slice()), ("b", &mut *out.b, b.as_slice()), ("phi", &mut *out.phi, phi.as_slice()), ("phi_dot", &mut *out.phi_dot, phi_dot.as_slice()), ("psi", &mut *out.psi, psi.as_slice())] {
+                    dst.copy_from_slice(src);
+                    #rt::constraint::check_result(name, dst)?;
+                }
+                Ok(true)
+            }
+        }
+    } else {
+        quote!()
+    };
     quote! {
         #[doc = #doc]
         #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -852,6 +892,7 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
 
             #terms
             #derivatives
+            #fused_fn
         }
 
         impl #rt::Constraint for #ty {
@@ -900,6 +941,7 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
             ) -> Result<(), #rt::DynamicsError> {
                 #derivatives_impl
             }
+            #fused_impl
         }
     }
 }

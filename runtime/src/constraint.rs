@@ -82,6 +82,21 @@ pub trait Constraint {
         state: &ConstraintState<'_>,
         out: &mut ConstraintTerms<'_>,
     ) -> Result<(), DynamicsError>;
+    /// Evaluate the terms and, where the implementation can (a generated constraint type
+    /// with the fused kernel), also its robot's `M` (nv×nv column-major) and `h` at the same
+    /// state from the same kinematics. Returns whether `m` and `h` were written; the default
+    /// evaluates the terms only.
+    fn evaluate_with_dynamics(
+        &mut self,
+        state: &ConstraintState<'_>,
+        out: &mut ConstraintTerms<'_>,
+        m: &mut [f64],
+        h: &mut [f64],
+    ) -> Result<bool, DynamicsError> {
+        let _ = (m, h);
+        self.evaluate(state, out)?;
+        Ok(false)
+    }
     /// Evaluate `∂A/∂q`, `∂b/∂q`, `∂b/∂q̇` (if generated).
     fn derivatives(
         &mut self,

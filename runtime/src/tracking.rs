@@ -638,6 +638,11 @@ pub struct Tracker<N: Size = usize, M: Size = usize> {
     /// the redundant joints instead of fighting gravity (default false: `τ_known = 0`, the
     /// minimal control of seed 000, under which a redundant arm sags in its null space).
     pub compensate_null_space: bool,
+    /// Take `M` and `h` from the constraint's fused kernel when it has one (a generated
+    /// constraint type built with `OptionalKernel::ConstraintWithDynamics`), sharing the
+    /// kinematics with `A`, `b`. Only valid when the controller's model *is* the robot the
+    /// constraint was generated for (default false: `M`, `h` come from the `Dynamics`).
+    pub fused_kernels: bool,
     mass: Vec<f64>,
     h: Vec<f64>,
     terms: ConstraintBuffers,
@@ -705,6 +710,7 @@ impl<N: Size, M: Size> Tracker<N, M> {
             baumgarte: (0.0, 0.0, 0.0),
             posture: Some(Posture::damping()),
             compensate_null_space: false,
+            fused_kernels: false,
             mass: vec![0.0; n * n],
             h: vec![0.0; n],
             terms: ConstraintBuffers::new(constraint),
@@ -722,8 +728,24 @@ impl<N: Size, M: Size> Tracker<N, M> {
         constraint: &mut dyn Constraint,
         state: &ConstraintState<'_>,
     ) -> Result<&[f64], DynamicsError> {
-        robot.mass_matrix_and_nonlinear_effects(state.q, state.qd, &mut self.mass, &mut self.h)?;
-        constraint.evaluate(state, &mut self.terms.terms())?;
+        let fused = self.fused_kernels
+            && constraint.evaluate_with_dynamics(
+                state,
+                &mut self.terms.terms(),
+                &mut self.mass,
+                &mut self.h,
+            )?;
+        if !fused {
+            robot.mass_matrix_and_nonlinear_effects(
+                state.q,
+                state.qd,
+                &mut self.mass,
+                &mut self.h,
+            )?;
+            if !self.fused_kernels {
+                constraint.evaluate(state, &mut self.terms.terms())?;
+            }
+        }
         let (alpha, beta, gamma) = self.baumgarte;
         self.terms.stabilised_b(alpha, beta, gamma, &mut self.b);
         let secondary = match &self.posture {

@@ -526,3 +526,63 @@ fn language_values_match_closed_forms() {
         );
     }
 }
+
+#[test]
+fn fused_kernels_equal_the_separate_ones() {
+    // Panda, planar3 and testbot sets are generated with `ConstraintWithDynamics`: M, h from
+    // the fused kernel equal the robot's kernels, and the terms equal `evaluate`'s.
+    for c in gendyn_robots::ALL_CONSTRAINTS
+        .iter()
+        .filter(|c| c.robot != "ur5")
+    {
+        let mut con = gendyn_robots::generated_constraint(c.robot, c.name).unwrap();
+        let mut robot = (gendyn_robots::by_name(c.robot).unwrap().generated)();
+        let n = con.nv();
+        let mut rng = TestRng::new(31);
+        let s = Scenario::new(con.as_ref(), &mut rng);
+        let (sep, _) = s.eval(con.as_mut(), 0.8);
+        let [q, qd, _] = s.motion.at(0.8);
+        let r: Vec<f64> = (0..s.rc.len())
+            .map(|i| s.rc[i] + s.rd[i] * 0.8f64.sin())
+            .collect();
+        let rd: Vec<f64> = s.rd.iter().map(|d| d * 0.8f64.cos()).collect();
+        let rdd: Vec<f64> = s.rd.iter().map(|d| -d * 0.8f64.sin()).collect();
+        let state = ConstraintState {
+            q: &q,
+            qd: &qd,
+            t: 0.8,
+            params: &s.params,
+            reference: &r,
+            reference_d: &rd,
+            reference_dd: &rdd,
+        };
+        let mut fused = ConstraintBuffers::new(con.as_ref());
+        let (mut m, mut h) = (vec![0.0; n * n], vec![0.0; n]);
+        assert!(con
+            .evaluate_with_dynamics(&state, &mut fused.terms(), &mut m, &mut h)
+            .unwrap());
+        let (mut m0, mut h0) = (vec![0.0; n * n], vec![0.0; n]);
+        robot.mass_matrix(&q, &mut m0).unwrap();
+        robot.nonlinear_effects(&q, &qd, &mut h0).unwrap();
+        assert!(deviation(&m, &m0) <= 1e-12, "{} M", c.name);
+        assert!(deviation(&h, &h0) <= 1e-12, "{} h", c.name);
+        assert!(deviation(&fused.a, &sep.a) <= 1e-12, "{} A", c.name);
+        assert!(deviation(&fused.b, &sep.b) <= 1e-12, "{} b", c.name);
+    }
+    // Implementations without the fused kernel say so.
+    let mut ur5 = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
+    let state = ConstraintState {
+        q: &[0.1; 6],
+        qd: &[0.0; 6],
+        t: 0.0,
+        params: &[0.3],
+        reference: &[],
+        reference_d: &[],
+        reference_dd: &[],
+    };
+    let mut out = ConstraintBuffers::new(ur5.as_ref());
+    let (mut m, mut h) = (vec![0.0; 36], vec![0.0; 6]);
+    assert!(!ur5
+        .evaluate_with_dynamics(&state, &mut out.terms(), &mut m, &mut h)
+        .unwrap());
+}

@@ -155,6 +155,7 @@ fn tracking_control_step_does_not_allocate() {
     let mut tracker =
         Tracker::<Fixed<7>, Fixed<3>>::fixed(&robot, &circle, TrackingOptions::default()).unwrap();
     tracker.baumgarte = (10.0, 10.0, 0.0);
+    tracker.fused_kernels = true;
     let q = [0.1, -0.4, 0.2, -1.9, 0.3, 1.4, 0.6];
     let qd = [0.3; 7];
     let params = [0.1, 1.5, 0.4, 0.0, 0.5];

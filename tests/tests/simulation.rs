@@ -76,6 +76,7 @@ fn run_with(
     tracker.baumgarte = (baumgarte.0, baumgarte.1, 0.0);
     tracker.posture = Some(Posture::pd(q.clone()));
     tracker.compensate_null_space = compensate;
+    tracker.fused_kernels = true; // M, h from PandaCircle's fused kernel (same robot)
     let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
         let s = state(q, qd, t, &params);
         tau.copy_from_slice(tracker.control(&mut model, &mut circle, &s)?);

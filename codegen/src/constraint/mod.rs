@@ -56,6 +56,17 @@ pub struct ConstraintSet {
     pub terms: Kernel,
     /// `(∂A/∂q, ∂b/∂q, ∂b/∂q̇)` from the same arguments.
     pub derivatives: Kernel,
+    /// `(M, h, A, b, Φ, Φ̇, Ψ)` in one graph: the robot's mass matrix and nonlinear effects
+    /// with the constraint terms, sharing their kinematics (what a tracking step needs).
+    pub terms_with_dynamics: Kernel,
+}
+
+/// What a lowering pass outputs.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Outputs {
+    Terms,
+    Derivatives,
+    TermsWithDynamics,
 }
 
 /// Parameter and reference layout found by the discovery pass.
@@ -129,7 +140,7 @@ impl ConstraintSet {
             parameters: found.params.into_iter().map(|(p, _)| p).collect(),
             signals,
         };
-        let (graph, lowered) = lower(model, &stmts, &layout, false);
+        let (graph, lowered) = lower(model, &stmts, &layout, Outputs::Terms);
         let lowered = lowered?;
         check_rows(model, &graph, &lowered, &layout)?;
         let holonomic = lowered.holonomic.iter().filter(|h| **h).count();
@@ -158,15 +169,32 @@ impl ConstraintSet {
             graph,
             outputs: lowered.outputs,
         };
-        let (graph, lowered) = lower(model, &stmts, &layout, true);
+        let (graph, lowered) = lower(model, &stmts, &layout, Outputs::Derivatives);
         let derivatives = Kernel {
             name: "derivatives".into(),
             doc: format!("Constraint set `{name}`: `(∂A/∂q, ∂b/∂q, ∂b/∂q̇)`; `∂A/∂q` is ({m}·{n})×{n}, column `k` = `∂A/∂qₖ` column-major."),
-            args,
+            args: args.clone(),
             parts: vec![
                 ("dA_dq".into(), PartShape::Matrix(m * n, n)),
                 ("db_dq".into(), PartShape::Matrix(m, n)),
                 ("db_dqd".into(), PartShape::Matrix(m, n)),
+            ],
+            graph,
+            outputs: lowered.expect("second pass succeeded").outputs,
+        };
+        let (graph, lowered) = lower(model, &stmts, &layout, Outputs::TermsWithDynamics);
+        let terms_with_dynamics = Kernel {
+            name: "terms_with_dynamics".into(),
+            doc: format!("Constraint set `{name}` with the robot's dynamics, sharing their kinematics: `(M, h, A, b, Φ, Φ̇, Ψ)` (`M` {n}×{n}, `h = C q̇ + g`, the rest as in `terms`)."),
+            args,
+            parts: vec![
+                ("M".into(), PartShape::Matrix(n, n)),
+                ("h".into(), PartShape::Vector(n)),
+                ("A".into(), PartShape::Matrix(m, n)),
+                ("b".into(), PartShape::Vector(m)),
+                ("phi".into(), PartShape::Vector(holonomic)),
+                ("phi_dot".into(), PartShape::Vector(holonomic)),
+                ("psi".into(), PartShape::Vector(m - holonomic)),
             ],
             graph,
             outputs: lowered.expect("second pass succeeded").outputs,
@@ -184,6 +212,7 @@ impl ConstraintSet {
                 .collect(),
             terms,
             derivatives,
+            terms_with_dynamics,
         })
     }
 
@@ -231,7 +260,7 @@ fn lower(
     model: &Model,
     stmts: &[Stmt],
     layout: &Layout,
-    derivatives: bool,
+    what: Outputs,
 ) -> (Graph, syn::Result<Lowered>) {
     let n = model.nv();
     Graph::scope(|| {
@@ -293,13 +322,27 @@ fn lower(
             }
         }
         let b: Vec<Sym> = order.iter().map(|&i| b_rows[i]).collect();
-        let outputs = if derivatives {
+        let outputs = if what == Outputs::Derivatives {
             let mut out = diff::jacobian(&a, &q);
             out.extend(diff::jacobian(&b, &q));
             out.extend(diff::jacobian(&b, &qd));
             out
         } else {
-            let mut out = a;
+            let mut out = Vec::new();
+            if what == Outputs::TermsWithDynamics {
+                // The runtime's CRBA and RNEA on the same inputs: hash-consing shares the
+                // joint transforms and trigonometry with the constraint's kinematics.
+                let mut w = gendyn_runtime::algo::Work::new(model);
+                let mut mm = vec![Sym::zero(); n * n];
+                gendyn_runtime::algo::crba(model, &mut w, &q, &mut mm)
+                    .expect("symbolic CRBA on a checked model");
+                let mut h = vec![Sym::zero(); n];
+                gendyn_runtime::algo::nonlinear_effects(model, &mut w, &q, &qd, &mut h)
+                    .expect("symbolic RNEA on a checked model");
+                out.extend(mm);
+                out.extend(h);
+            }
+            out.extend(a);
             out.extend(b);
             out.extend(phi);
             out.extend(phi_dot);
