@@ -33,11 +33,13 @@ pub struct TrackArgs {
     /// Or a constraint expression (interpreted).
     #[arg(long, allow_hyphen_values = true)]
     expr: Option<String>,
-    /// Parameters `name=value`, comma-separated (the circle's default to radius 0.1 m, one
-    /// revolution in 5 s, centred 0.1 m behind the start position of the hand).
+    /// Parameters `name=value`, comma-separated. Shipped sets have defaults that start on
+    /// the constraints: the circle radius 0.1 m, one revolution in 5 s, centred 0.1 m behind
+    /// the hand; the four-bar's ground pivot at the tip; the UR5 table at the tool height.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     param: Vec<String>,
-    /// Start coordinates (default: the Panda's ready pose, else the middle of the limits);
+    /// Start coordinates (default: the Panda's ready pose, the UR5 tool pointing down, else
+    /// the middle of the limits);
     /// projected onto the constraints before the run.
     #[arg(long, allow_hyphen_values = true)]
     q0: Option<String>,
@@ -58,6 +60,18 @@ pub struct TrackArgs {
     /// different one changes the joint motion, not the tracked rows.
     #[arg(long, allow_hyphen_values = true)]
     rest: Option<String>,
+    /// Start velocities (default zero), projected onto the constraints.
+    #[arg(long, allow_hyphen_values = true)]
+    qd0: Option<String>,
+    /// No actuation: the constraints are physical (a closed chain, a contact) and the run is
+    /// the explicit constrained motion of DESIGN.md §5.3, with joint friction `--friction`
+    /// as the non-ideal force; reports the energy balance. The torques shown are the
+    /// constraint forces.
+    #[arg(long)]
+    passive: bool,
+    /// Non-ideal joint friction coefficient for --passive (N·m·s/rad): `F_ni = −c q̇`.
+    #[arg(long, default_value_t = 0.0)]
+    friction: f64,
     /// No posture objective (z = 0, τ₀ = 0: the null space is free).
     #[arg(long)]
     no_posture: bool,
@@ -88,25 +102,45 @@ pub struct TrackReport {
     pub steps: usize,
     /// Joint names.
     pub joints: Vec<String>,
+    /// With --passive: `(E(0), E(T), ∫ q̇ᵀ F_ni dt)` (kinetic + potential energy, J).
+    pub energy: Option<(f64, f64, f64)>,
 }
 
-/// The Panda circle's default parameters: radius 0.1 m, one revolution in 5 s, centred
-/// 0.1 m behind (−x) the hand's position at `q0`, so the run starts on the circle.
-fn circle_defaults(q0: &[f64], model: &gendyn_runtime::Model) -> Result<Vec<f64>, String> {
+/// Default parameters of shipped sets, so each run starts on its constraints from `q0`:
+/// the Panda circle (radius 0.1 m, one revolution in 5 s, centred 0.1 m behind the hand),
+/// the four-bar (ground pivot where the tip is), the UR5 table (at the tool's height).
+fn shipped_defaults(
+    robot: &str,
+    set: &str,
+    q0: &[f64],
+    model: &gendyn_runtime::Model,
+) -> Result<Option<Vec<f64>>, String> {
     let mut generic = ModelDynamics::new(model.clone());
-    let p = generic
-        .link_placement(q0, "panda_hand_tcp")
-        .map_err(|e| e.to_string())?
-        .trans
-        .0;
-    let r = 0.1;
-    Ok(vec![
-        r,
-        2.0 * std::f64::consts::PI / 5.0,
-        p[0] - r,
-        p[1],
-        p[2],
-    ])
+    let mut at = |link: &str| -> Result<[f64; 3], String> {
+        Ok(generic
+            .link_placement(q0, link)
+            .map_err(|e| e.to_string())?
+            .trans
+            .0)
+    };
+    Ok(match (robot, set) {
+        ("panda", "circle") => {
+            let (p, r) = (at("panda_hand_tcp")?, 0.1);
+            Some(vec![
+                r,
+                2.0 * std::f64::consts::PI / 5.0,
+                p[0] - r,
+                p[1],
+                p[2],
+            ])
+        }
+        ("planar3", "four_bar") => {
+            let p = at("tip")?;
+            Some(vec![p[0], p[1]])
+        }
+        ("ur5", "planar_contact") => Some(vec![at("tool0")?[2]]),
+        _ => None,
+    })
 }
 
 /// Run the simulation described by `args`.
@@ -177,6 +211,11 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     let mut q0 = match &args.q0 {
         Some(text) => parse_vector("q0", Some(text), n, &joint_refs)?,
         None if robot_name.is_some_and(|r| r.name == "panda") => crate::demo::READY.to_vec(),
+        // UR5 with the tool pointing down (its planar-contact set starts on the table).
+        None if robot_name.is_some_and(|r| r.name == "ur5") => {
+            let h = std::f64::consts::FRAC_PI_2;
+            vec![0.0, -h, h, -h, -h, 0.0]
+        }
         None => model
             .joints()
             .iter()
@@ -189,11 +228,18 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
             })
             .collect(),
     };
-    let defaults = (set_name == "circle" && robot_name.is_some_and(|r| r.name == "panda"))
-        .then(|| circle_defaults(&q0, &model))
-        .transpose()?;
+    let defaults = match robot_name {
+        Some(r) if args.expr.is_none() => shipped_defaults(r.name, &set_name, &q0, &model)?,
+        _ => None,
+    };
     let params = parse_params(&set.parameters, &args.param, defaults)?;
-    let mut qd0 = vec![0.0; n];
+    let mut qd0 = parse_vector("qd0", args.qd0.as_deref(), n, &joint_refs)?;
+    if !(args.friction >= 0.0 && args.friction.is_finite()) {
+        return Err(format!(
+            "--friction must be a non-negative number, got {}",
+            args.friction
+        ));
+    }
     consistent_state(
         constraint.as_mut(),
         &ConstraintState {
@@ -237,7 +283,38 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
         tracker.compensate_null_space = true;
     }
     let mut step_ns: Vec<f64> = Vec::new();
+    // --passive: the constraint force of §5.3 (the law with P = M, τ₀ = F_ni = −c q̇).
+    let mut law = gendyn_runtime::tracking::TrackingLaw::new(
+        n,
+        constraint.rows(),
+        TrackingOptions::default(),
+    )
+    .map_err(e)?;
+    let (mut mm, mut hh, mut f) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
+    let mut terms = ConstraintBuffers::new(constraint.as_ref());
+    let friction = args.friction;
+    let passive = args.passive;
     let mut control = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
+        if passive {
+            let s = ConstraintState {
+                q,
+                qd,
+                t,
+                params: &params,
+                reference: &[],
+                reference_d: &[],
+                reference_dd: &[],
+            };
+            let start = Instant::now();
+            constraint.evaluate(&s, &mut terms.terms())?;
+            controller_model.mass_matrix_and_nonlinear_effects(q, qd, &mut mm, &mut hh)?;
+            for i in 0..n {
+                f[i] = -friction * qd[i];
+            }
+            law.control(&mm, &hh, None, &terms.a, &terms.b, None, Some(&f), tau)?;
+            step_ns.push(start.elapsed().as_nanos() as f64);
+            return Ok(());
+        }
         let s = ConstraintState {
             q,
             qd,
@@ -271,6 +348,8 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
         log_every,
     };
     let mut plant = Plant::new(plant_model.as_mut());
+    // Constraint forces are not actuator torques: no clamp in a passive run.
+    plant.clamp_torque = !args.passive;
     let trajectory = simulate(&mut plant, &mut control, &q0, &qd0, &options).map_err(e)?;
     let steps = (args.duration / dt).round() as usize;
     // Residuals along the log.
@@ -309,6 +388,27 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     }
     step_ns.sort_by(|a, b| a.total_cmp(b));
     let control_step_ns_median = step_ns.get(step_ns.len() / 2).copied().unwrap_or(0.0);
+    let energy = if args.passive {
+        // E = T + V; the friction's work by the trapezoid rule on the logged steps.
+        let mut generic = ModelDynamics::new(model.clone());
+        let mut energy_at = |k: usize| -> Result<f64, String> {
+            let (q, qd) = (&trajectory.q[k], &trajectory.qd[k]);
+            Ok(generic.kinetic_energy(q, qd).map_err(e)?
+                + generic.potential_energy(q).map_err(e)?)
+        };
+        let last = trajectory.t.len() - 1;
+        let (e0, e1) = (energy_at(0)?, energy_at(last)?);
+        let power = |k: usize| -> f64 {
+            -args.friction * trajectory.qd[k].iter().map(|v| v * v).sum::<f64>()
+        };
+        let work: f64 = (0..last)
+            .map(|k| 0.5 * (trajectory.t[k + 1] - trajectory.t[k]) * (power(k) + power(k + 1)))
+            .sum();
+        ratio = 0.0;
+        Some((e0, e1, work))
+    } else {
+        None
+    };
     Ok(TrackReport {
         trajectory,
         residual,
@@ -317,6 +417,7 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
         control_step_ns_median,
         steps,
         joints,
+        energy,
     })
 }
 
@@ -412,11 +513,15 @@ pub fn run(args: &TrackArgs) -> Result<(), String> {
         write_plot(path, &r, "gendyn track")?;
     }
     if args.json {
-        let j = json!({
+        let mut j = json!({
             "max_residual": max_residual, "rms_residual": rms_residual,
             "peak_torque": r.peak_torque, "torque_limit_ratio": r.torque_limit_ratio,
             "steps": r.steps, "control_step_ns_median": r.control_step_ns_median,
         });
+        if let Some((e0, e1, work)) = r.energy {
+            j["energy_change"] = json!(e1 - e0);
+            j["friction_work"] = json!(work);
+        }
         println!("{}", serde_json::to_string(&j).map_err(|e| e.to_string())?);
         return Ok(());
     }
@@ -432,6 +537,12 @@ pub fn run(args: &TrackArgs) -> Result<(), String> {
         r.trajectory.control_calls
     );
     println!("residual ‖Φ‖: max {max_residual:.3e}, RMS {rms_residual:.3e}");
+    if let Some((e0, e1, work)) = r.energy {
+        println!(
+            "passive constrained motion (§5.3): E(0) = {e0:.6} J, E(T) = {e1:.6} J, ΔE = {:.6e} J, friction work = {work:.6e} J (trapezoid on the log)",
+            e1 - e0
+        );
+    }
     let peaks: Vec<String> = r
         .joints
         .iter()

@@ -357,8 +357,13 @@ fn track_rejects_bad_input_with_the_reason() {
         ),
         (vec!["--constraint", "nope"], "no shipped set `nope`"),
         (
-            vec!["--robot", "planar3", "--constraint", "four_bar"],
-            "`ground_x` is not given",
+            vec![
+                "--robot",
+                "planar3",
+                "--expr",
+                r#"position("tip").x - param("x0")"#,
+            ],
+            "`x0` is not given",
         ),
         (vec!["--baumgarte", "1"], "two non-negative gains"),
         (vec!["--duration", "0"], "--duration"),
@@ -369,4 +374,38 @@ fn track_rejects_bad_input_with_the_reason() {
         assert_ne!(code, 0, "{all:?}");
         assert!(err.contains(expect), "{all:?}: {err}");
     }
+}
+
+#[test]
+fn track_passive_four_bar_balances_energy_and_work() {
+    // §5.3: the shipped four-bar with joint friction as the non-ideal force, no actuation.
+    let (code, out, err) = gendyn(&[
+        "track",
+        "--robot",
+        "planar3",
+        "--constraint",
+        "four_bar",
+        "--q0",
+        "0.9,-1.4,-1.1",
+        "--qd0",
+        "2,0,0",
+        "--passive",
+        "--friction",
+        "0.05",
+        "--duration",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let (de, work) = (
+        v["energy_change"].as_f64().unwrap(),
+        v["friction_work"].as_f64().unwrap(),
+    );
+    assert!(work < -1e-3, "{out}");
+    assert!(
+        (de - work).abs() < 1e-6 * de.abs(),
+        "ΔE {de} vs work {work}"
+    );
+    assert!(v["max_residual"].as_f64().unwrap() < 1e-9, "{out}");
 }
