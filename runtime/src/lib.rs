@@ -13,6 +13,7 @@ pub mod dynamics;
 pub mod error;
 pub mod linalg;
 pub mod model;
+pub mod path;
 pub mod scalar;
 pub mod simulate;
 pub mod spatial;

@@ -2,7 +2,8 @@
 """Reference data for gendyn's tests: CasADi SX dynamics checked against numeric Pinocchio.
 
 For each shipped robot (robots/urdf/*.urdf), and for the shipped constraint sets
-(constraints.py -> constraints.json):
+(constraints.py -> constraints.json), and the cubic-spline paths (paths.py, scipy ->
+paths.json):
   1. Pinocchio (pin, PyPI) loads the URDF; its numeric algorithms are the independent truth.
   2. This script builds the dynamics itself as CasADi SX expressions from Pinocchio's joint
      placements, axes and inertias (the PyPI pin wheel has no CasADi bindings): forward
@@ -300,6 +301,13 @@ def main():
             json.dump(round_floats(ref), fh, separators=(",", ":"))
             fh.write("\n")
         print(f"constraints: {len(ref['sets'])} sets -> {os.path.relpath(out, ROOT)}")
+    import paths
+    ref = paths.generate(args.seed + 200)
+    out = os.path.join(HERE, "paths.json")
+    with open(out, "w") as fh:
+        json.dump(round_floats(ref), fh, separators=(",", ":"))
+        fh.write("\n")
+    print(f"paths: {len(ref['cases'])} spline cases -> {os.path.relpath(out, ROOT)}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,274 @@
+//! Geometric paths `γ(s)` in joint space with `γ′(s)`, `γ″(s)` (DESIGN.md §5.4): C² cubic
+//! splines through waypoints (end conditions not-a-knot — scipy's `CubicSpline` default and
+//! so toppra's `SplineInterpolator` — natural, or clamped), straight segments, and the
+//! [`Path`] trait for users' own paths.
+
+// Index loops over waypoints and coordinates read as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
+/// Why a path could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PathError {
+    /// Knots must be finite and strictly increasing, one per waypoint.
+    #[error("path knots: {0}")]
+    Knots(String),
+    /// Waypoints must all have the same, non-zero length and be finite.
+    #[error("path waypoints: {0}")]
+    Waypoints(String),
+}
+
+/// A path in joint space, parameterised by `s` on [`Path::domain`].
+pub trait Path {
+    /// Number of coordinates.
+    fn dof(&self) -> usize;
+    /// The parameter interval `[s₀, s₁]`.
+    fn domain(&self) -> (f64, f64);
+    /// `γ(s)`, `γ′(s)`, `γ″(s)` (each of length [`Path::dof`]). Outside the domain the end
+    /// pieces are extended.
+    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]);
+}
+
+/// End conditions of a [`CubicSpline`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum SplineEnd {
+    /// Third derivative continuous at the second and the second-to-last knot (scipy's
+    /// default). Three waypoints give one parabola, two a straight line, as in scipy.
+    NotAKnot,
+    /// Zero second derivative at both ends.
+    Natural,
+    /// Given first derivatives at the start and the end.
+    Clamped {
+        /// `γ′(s₀)`.
+        start: Vec<f64>,
+        /// `γ′(s₁)`.
+        end: Vec<f64>,
+    },
+}
+
+/// A C² cubic spline through waypoints, per coordinate, in the second-derivative ("moment")
+/// form: on `[sᵢ, sᵢ₊₁]`, `γ = Mᵢ (sᵢ₊₁ − s)³/6h + Mᵢ₊₁ (s − sᵢ)³/6h + (yᵢ/h − Mᵢ h/6)(sᵢ₊₁ − s)
+/// + (yᵢ₊₁/h − Mᵢ₊₁ h/6)(s − sᵢ)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CubicSpline {
+    knots: Vec<f64>,
+    /// Waypoints, `values[i][j]` = coordinate `j` at knot `i`.
+    values: Vec<Vec<f64>>,
+    /// Second derivatives at the knots, same layout.
+    moments: Vec<Vec<f64>>,
+}
+
+impl CubicSpline {
+    /// Interpolate `waypoints[i]` at `knots[i]` (at least two, strictly increasing).
+    pub fn new(knots: &[f64], waypoints: &[Vec<f64>], end: SplineEnd) -> Result<Self, PathError> {
+        let k = knots.len();
+        if k < 2 {
+            return Err(PathError::Knots(format!("need at least 2, got {k}")));
+        }
+        if k != waypoints.len() {
+            return Err(PathError::Knots(format!(
+                "{k} knots for {} waypoints",
+                waypoints.len()
+            )));
+        }
+        if let Some(i) = knots.iter().position(|x| !x.is_finite()) {
+            return Err(PathError::Knots(format!("knot {i} is not finite")));
+        }
+        if let Some(i) = knots.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(PathError::Knots(format!(
+                "knots {i} and {} are not strictly increasing ({} ≥ {})",
+                i + 1,
+                knots[i],
+                knots[i + 1]
+            )));
+        }
+        let n = waypoints[0].len();
+        if n == 0 {
+            return Err(PathError::Waypoints("waypoints have no coordinates".into()));
+        }
+        for (i, w) in waypoints.iter().enumerate() {
+            if w.len() != n {
+                return Err(PathError::Waypoints(format!(
+                    "waypoint {i} has {} coordinates, waypoint 0 has {n}",
+                    w.len()
+                )));
+            }
+            if let Some(j) = w.iter().position(|x| !x.is_finite()) {
+                return Err(PathError::Waypoints(format!(
+                    "waypoint {i} coordinate {j} is not finite"
+                )));
+            }
+        }
+        if let SplineEnd::Clamped { start, end } = &end {
+            if start.len() != n || end.len() != n || start.iter().chain(end).any(|x| !x.is_finite())
+            {
+                return Err(PathError::Waypoints(format!(
+                    "clamped end slopes need {n} finite values each"
+                )));
+            }
+        }
+        let h: Vec<f64> = knots.windows(2).map(|w| w[1] - w[0]).collect();
+        let mut moments = vec![vec![0.0; n]; k];
+        for j in 0..n {
+            let y: Vec<f64> = waypoints.iter().map(|w| w[j]).collect();
+            let m = match &end {
+                SplineEnd::NotAKnot if k == 2 => vec![0.0; 2],
+                SplineEnd::NotAKnot if k == 3 => {
+                    // The parabola through three points: constant second derivative.
+                    let d0 = (y[1] - y[0]) / h[0];
+                    let d1 = (y[2] - y[1]) / h[1];
+                    vec![2.0 * (d1 - d0) / (h[0] + h[1]); 3]
+                }
+                _ => solve_moments(&h, &y, &end, j),
+            };
+            for i in 0..k {
+                moments[i][j] = m[i];
+            }
+        }
+        Ok(CubicSpline {
+            knots: knots.to_vec(),
+            values: waypoints.to_vec(),
+            moments,
+        })
+    }
+
+    /// The knots.
+    pub fn knots(&self) -> &[f64] {
+        &self.knots
+    }
+}
+
+/// The k×k linear system for the moments of one coordinate (dense, with partial pivoting:
+/// not-a-knot rows break the tridiagonal pattern; k is the number of waypoints, small).
+fn solve_moments(h: &[f64], y: &[f64], end: &SplineEnd, j: usize) -> Vec<f64> {
+    let k = y.len();
+    let mut a = vec![vec![0.0; k + 1]; k];
+    for i in 1..k - 1 {
+        a[i][i - 1] = h[i - 1];
+        a[i][i] = 2.0 * (h[i - 1] + h[i]);
+        a[i][i + 1] = h[i];
+        a[i][k] = 6.0 * ((y[i + 1] - y[i]) / h[i] - (y[i] - y[i - 1]) / h[i - 1]);
+    }
+    let last = k - 1;
+    match end {
+        SplineEnd::Natural => {
+            a[0][0] = 1.0;
+            a[last][last] = 1.0;
+        }
+        SplineEnd::Clamped { start, end } => {
+            a[0][0] = 2.0 * h[0];
+            a[0][1] = h[0];
+            a[0][k] = 6.0 * ((y[1] - y[0]) / h[0] - start[j]);
+            a[last][last - 1] = h[last - 1];
+            a[last][last] = 2.0 * h[last - 1];
+            a[last][k] = 6.0 * (end[j] - (y[last] - y[last - 1]) / h[last - 1]);
+        }
+        SplineEnd::NotAKnot => {
+            // (M₁ − M₀)/h₀ = (M₂ − M₁)/h₁, and the same at the other end.
+            a[0][0] = h[1];
+            a[0][1] = -(h[0] + h[1]);
+            a[0][2] = h[0];
+            let (p, q) = (h[last - 2], h[last - 1]);
+            a[last][last - 2] = q;
+            a[last][last - 1] = -(p + q);
+            a[last][last] = p;
+        }
+    }
+    // Gaussian elimination with partial pivoting.
+    for c in 0..k {
+        let p = (c..k)
+            .max_by(|&x, &z| a[x][c].abs().total_cmp(&a[z][c].abs()))
+            .unwrap_or(c);
+        a.swap(c, p);
+        for r in c + 1..k {
+            let f = a[r][c] / a[c][c];
+            if f != 0.0 {
+                for col in c..=k {
+                    a[r][col] -= f * a[c][col];
+                }
+            }
+        }
+    }
+    let mut m = vec![0.0; k];
+    for r in (0..k).rev() {
+        let s: f64 = (r + 1..k).map(|c| a[r][c] * m[c]).sum();
+        m[r] = (a[r][k] - s) / a[r][r];
+    }
+    m
+}
+
+impl Path for CubicSpline {
+    fn dof(&self) -> usize {
+        self.values[0].len()
+    }
+    fn domain(&self) -> (f64, f64) {
+        (
+            self.knots[0],
+            *self.knots.last().expect("at least two knots"),
+        )
+    }
+    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
+        let k = self.knots.len();
+        // The segment containing s (end segments extended outside the domain).
+        let i = match self.knots.partition_point(|x| *x <= s) {
+            0 => 0,
+            p => (p - 1).min(k - 2),
+        };
+        let (s0, s1) = (self.knots[i], self.knots[i + 1]);
+        let h = s1 - s0;
+        let (a, b) = (s1 - s, s - s0);
+        for j in 0..self.dof() {
+            let (m0, m1) = (self.moments[i][j], self.moments[i + 1][j]);
+            let (y0, y1) = (self.values[i][j], self.values[i + 1][j]);
+            let c0 = y0 / h - m0 * h / 6.0;
+            let c1 = y1 / h - m1 * h / 6.0;
+            q[j] = m0 * a * a * a / (6.0 * h) + m1 * b * b * b / (6.0 * h) + c0 * a + c1 * b;
+            dq[j] = -m0 * a * a / (2.0 * h) + m1 * b * b / (2.0 * h) - c0 + c1;
+            ddq[j] = m0 * a / h + m1 * b / h;
+        }
+    }
+}
+
+/// The straight segment `γ(s) = from + s (to − from)`, `s ∈ [0, 1]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StraightPath {
+    from: Vec<f64>,
+    to: Vec<f64>,
+}
+
+impl StraightPath {
+    /// From `from` to `to` (same length, finite).
+    pub fn new(from: &[f64], to: &[f64]) -> Result<Self, PathError> {
+        if from.len() != to.len() || from.is_empty() {
+            return Err(PathError::Waypoints(format!(
+                "straight path: ends have {} and {} coordinates",
+                from.len(),
+                to.len()
+            )));
+        }
+        if from.iter().chain(to).any(|x| !x.is_finite()) {
+            return Err(PathError::Waypoints(
+                "straight path: an end is not finite".into(),
+            ));
+        }
+        Ok(StraightPath {
+            from: from.to_vec(),
+            to: to.to_vec(),
+        })
+    }
+}
+
+impl Path for StraightPath {
+    fn dof(&self) -> usize {
+        self.from.len()
+    }
+    fn domain(&self) -> (f64, f64) {
+        (0.0, 1.0)
+    }
+    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
+        for j in 0..self.dof() {
+            dq[j] = self.to[j] - self.from[j];
+            q[j] = self.from[j] + s * dq[j];
+            ddq[j] = 0.0;
+        }
+    }
+}
