@@ -17,6 +17,7 @@ pub mod path;
 pub mod scalar;
 pub mod simulate;
 pub mod spatial;
+pub mod topp;
 pub mod tracking;
 
 pub use algo::JacobianFrame;
