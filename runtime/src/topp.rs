@@ -149,3 +149,46 @@ pub fn velocity_limit(pd: &PathDynamics, velocity: &[f64]) -> f64 {
         .map(|(d, v)| v.abs() / d.abs())
         .fold(f64::INFINITY, f64::min)
 }
+
+/// The maximum velocity curve at one point: the largest `ṡ` for which an admissible `s̈`
+/// exists under the torque (and acceleration) bounds, and the velocity bounds allow
+/// (`velocity_limit`). With `ṡ = 0` infeasible (the robot cannot even hold still on the
+/// path, e.g. gravity beyond the torque bounds) `None`. Feasibility in `ṡ²` is an interval
+/// `[0, ṡ²_max]` when every `aᵢ ≠ 0` (the bounds are affine in `(s̈, ṡ²)`, so the feasible set
+/// is convex); found by bracketing and bisection on `ṡ²` to `rel_tol`. Where nothing limits
+/// `ṡ` (no joint moves along the path and the torques allow any speed) it returns 1e6.
+pub fn maximum_velocity(
+    pd: &PathDynamics,
+    torque: &Bounds,
+    acceleration: Option<&Bounds>,
+    velocity: &[f64],
+    rel_tol: f64,
+) -> Option<f64> {
+    let feasible = |sd2: f64| acceleration_interval(pd, sd2.sqrt(), torque, acceleration).is_some();
+    if !feasible(0.0) {
+        return None;
+    }
+    let cap = velocity_limit(pd, velocity);
+    let cap2 = cap * cap;
+    // Bracket: double until infeasible (or past the velocity cap).
+    let mut hi = 1.0f64;
+    while feasible(hi) && hi < cap2 {
+        hi *= 4.0;
+        if hi > 1e12 {
+            return Some(cap.min(1e6));
+        }
+    }
+    if hi >= cap2 && feasible(cap2) {
+        return Some(cap);
+    }
+    let mut lo = 0.0f64;
+    while hi - lo > rel_tol * hi {
+        let mid = 0.5 * (lo + hi);
+        if feasible(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(lo.sqrt().min(cap))
+}

@@ -128,3 +128,41 @@ fn zero_inertia_joints_and_empty_intervals() {
     };
     assert!(acceleration_interval(&pd, 0.0, &torque, None).is_none());
 }
+
+#[test]
+fn maximum_velocity_is_where_the_s_ddot_interval_closes() {
+    use gendyn_runtime::topp::maximum_velocity;
+    let mut rng = TestRng::new(43);
+    let mut robot = gendyn_robots::Panda;
+    let effort: Vec<f64> = (0..7).map(|i| robot.joint_limits(i).effort).collect();
+    // Velocity limits 100× the URDF's, so that torques limit ṡ at some points.
+    let vel: Vec<f64> = (0..7)
+        .map(|i| 100.0 * robot.joint_limits(i).velocity)
+        .collect();
+    let torque = Bounds::symmetric(&effort);
+    let mut pd = PathDynamics::new(7);
+    let (mut q, mut work) = (vec![0.0; 7], vec![0.0; 56]);
+    let mut torque_limited = 0;
+    for _ in 0..30 {
+        let path = panda_path(&mut rng);
+        pd.evaluate(&mut robot, &path, rng.range(0.0, 1.0), &mut q, &mut work)
+            .unwrap();
+        let Some(v) = maximum_velocity(&pd, &torque, None, &vel, 1e-12) else {
+            continue;
+        };
+        let cap = velocity_limit(&pd, &vel);
+        assert!(v <= cap * (1.0 + 1e-12));
+        assert!(acceleration_interval(&pd, v * (1.0 - 1e-9), &torque, None).is_some());
+        if v < cap * (1.0 - 1e-6) {
+            // Torque-limited: just above, no s̈ is admissible; at it, the interval is a point.
+            torque_limited += 1;
+            assert!(acceleration_interval(&pd, v * (1.0 + 1e-6), &torque, None).is_none());
+            let (lo, hi) = acceleration_interval(&pd, v * (1.0 - 1e-12), &torque, None).unwrap();
+            assert!(
+                hi - lo <= 1e-4 * lo.abs().max(hi.abs()).max(1.0),
+                "{lo} {hi}"
+            );
+        }
+    }
+    assert!(torque_limited > 0, "some points should be torque-limited");
+}
