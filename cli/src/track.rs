@@ -295,26 +295,6 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     let friction = args.friction;
     let passive = args.passive;
     let mut control = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-        if passive {
-            let s = ConstraintState {
-                q,
-                qd,
-                t,
-                params: &params,
-                reference: &[],
-                reference_d: &[],
-                reference_dd: &[],
-            };
-            let start = Instant::now();
-            constraint.evaluate(&s, &mut terms.terms())?;
-            controller_model.mass_matrix_and_nonlinear_effects(q, qd, &mut mm, &mut hh)?;
-            for i in 0..n {
-                f[i] = -friction * qd[i];
-            }
-            law.control(&mm, &hh, None, &terms.a, &terms.b, None, Some(&f), tau)?;
-            step_ns.push(start.elapsed().as_nanos() as f64);
-            return Ok(());
-        }
         let s = ConstraintState {
             q,
             qd,
@@ -325,9 +305,21 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
             reference_dd: &[],
         };
         let start = Instant::now();
-        let out = tracker.control(controller_model.as_mut(), constraint.as_mut(), &s)?;
+        if passive {
+            constraint.evaluate(&s, &mut terms.terms())?;
+            controller_model.mass_matrix_and_nonlinear_effects(q, qd, &mut mm, &mut hh)?;
+            for i in 0..n {
+                f[i] = -friction * qd[i];
+            }
+            law.control(&mm, &hh, None, &terms.a, &terms.b, None, Some(&f), tau)?;
+        } else {
+            tau.copy_from_slice(tracker.control(
+                controller_model.as_mut(),
+                constraint.as_mut(),
+                &s,
+            )?);
+        }
         step_ns.push(start.elapsed().as_nanos() as f64);
-        tau.copy_from_slice(out);
         Ok(())
     };
     let (dt, mode) = if args.sampled {

@@ -829,10 +829,7 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
             #rt::constraint::check_state(self, s)?;
             #rt::constraint::check_derivatives(self, out)?;
             let (da, dbq, dbqd) = Self::derivatives(#(#args),*);
-            for (name, dst, src) in [("dA_dq", &mut *out.da_dq, da.as_slice()), ("db_dq", &mut *out.db_dq, dbq.as_slice()), ("db_dqd", &mut *out.db_dqd, dbqd.as_slice())] {
-                dst.copy_from_slice(src);
-                #rt::constraint::check_result(name, dst)?;
-            }
+            for (name, dst, src) in [("dA_dq", &mut *out.da_dq, da.as_slice()), ("db_dq", &mut *out.db_dq, dbq.as_slice()), ("db_dqd", &mut *out.db_dqd, dbqd.as_slice())] { #rt::constraint::copy_checked(name, dst, src)?; }
             Ok(())
         }
     } else {
@@ -859,10 +856,7 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
                 let (mm, hh, a, b, phi, phi_dot, psi) = Self::terms_with_dynamics(#(#args),*);
                 m.copy_from_slice(mm.as_slice());
                 h.copy_from_slice(hh.as_slice());
-                for (name, dst, src) in [("A", &mut *out.a, a.as_slice()), ("b", &mut *out.b, b.as_slice()), ("phi", &mut *out.phi, phi.as_slice()), ("phi_dot", &mut *out.phi_dot, phi_dot.as_slice()), ("psi", &mut *out.psi, psi.as_slice())] {
-                    dst.copy_from_slice(src);
-                    #rt::constraint::check_result(name, dst)?;
-                }
+                for (name, dst, src) in [("A", &mut *out.a, a.as_slice()), ("b", &mut *out.b, b.as_slice()), ("phi", &mut *out.phi, phi.as_slice()), ("phi_dot", &mut *out.phi_dot, phi_dot.as_slice()), ("psi", &mut *out.psi, psi.as_slice())] { #rt::constraint::copy_checked(name, dst, src)?; }
                 Ok(true)
             }
         }
@@ -928,10 +922,7 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
                 #rt::constraint::check_state(self, s)?;
                 #rt::constraint::check_terms(self, out)?;
                 let (a, b, phi, phi_dot, psi) = Self::terms(#(#args),*);
-                for (name, dst, src) in [("A", &mut *out.a, a.as_slice()), ("b", &mut *out.b, b.as_slice()), ("phi", &mut *out.phi, phi.as_slice()), ("phi_dot", &mut *out.phi_dot, phi_dot.as_slice()), ("psi", &mut *out.psi, psi.as_slice())] {
-                    dst.copy_from_slice(src);
-                    #rt::constraint::check_result(name, dst)?;
-                }
+                for (name, dst, src) in [("A", &mut *out.a, a.as_slice()), ("b", &mut *out.b, b.as_slice()), ("phi", &mut *out.phi, phi.as_slice()), ("phi_dot", &mut *out.phi_dot, phi_dot.as_slice()), ("psi", &mut *out.psi, psi.as_slice())] { #rt::constraint::copy_checked(name, dst, src)?; }
                 Ok(())
             }
             fn derivatives(

@@ -149,6 +149,13 @@ pub fn check_result(name: &'static str, x: &[f64]) -> Result<(), DynamicsError> 
     }
 }
 
+/// Copy a result into its output and check it is finite (what every implementation does
+/// with each part of its result).
+pub fn copy_checked(name: &'static str, dst: &mut [f64], src: &[f64]) -> Result<(), DynamicsError> {
+    dst.copy_from_slice(src);
+    check_result(name, dst)
+}
+
 /// Owned buffers for one constraint set's terms (allocate once, evaluate many times).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ConstraintBuffers {

@@ -215,7 +215,7 @@ pub fn simulate(
             stage(
                 plant,
                 controller,
-                substeps,
+                substeps == 0,
                 t + c * dt,
                 (&qs, &vs),
                 (&mut kq[st], &mut kv[st]),
@@ -242,7 +242,7 @@ pub fn simulate(
     Ok(log)
 }
 
-/// `f(t, y)` for `y = (q, q̇)`: the controller runs when `continuous`, else the held torque.
+/// `f(t, y)` for `y = (q, q̇)` stored contiguously (the adaptive integrator's layout).
 #[allow(clippy::too_many_arguments)]
 fn derivative(
     plant: &mut Plant<'_>,
@@ -256,15 +256,18 @@ fn derivative(
     log: &mut Trajectory,
 ) -> Result<(), DynamicsError> {
     let n = plant.nv();
-    let (q, qd) = y.split_at(n);
-    if continuous {
-        controller(t, q, qd, tau)?;
-        log.control_calls += 1;
-    } else {
-        tau.copy_from_slice(held);
-    }
-    out[..n].copy_from_slice(qd);
-    plant.acceleration(q, qd, tau, &mut out[n..])
+    let (dq, dqd) = out.split_at_mut(n);
+    stage(
+        plant,
+        controller,
+        continuous,
+        t,
+        y.split_at(n),
+        (dq, dqd),
+        held,
+        tau,
+        &mut log.control_calls,
+    )
 }
 
 /// One RK4 stage: the derivative of `(q, q̇)` at time `t` (the controller runs here in
@@ -273,7 +276,7 @@ fn derivative(
 fn stage(
     plant: &mut Plant<'_>,
     controller: &mut Controller<'_>,
-    substeps: usize,
+    continuous: bool,
     t: f64,
     (q, qd): (&[f64], &[f64]),
     (dq, dqd): (&mut [f64], &mut [f64]),
@@ -281,7 +284,7 @@ fn stage(
     tau: &mut [f64],
     calls: &mut usize,
 ) -> Result<(), DynamicsError> {
-    if substeps == 0 {
+    if continuous {
         controller(t, q, qd, tau)?;
         *calls += 1;
     } else {

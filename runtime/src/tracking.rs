@@ -728,23 +728,25 @@ impl<N: Size, M: Size> Tracker<N, M> {
         constraint: &mut dyn Constraint,
         state: &ConstraintState<'_>,
     ) -> Result<&[f64], DynamicsError> {
-        let fused = self.fused_kernels
-            && constraint.evaluate_with_dynamics(
+        // With `fused_kernels`, a generated set may also supply M and h (same kinematics).
+        let have_dynamics = if self.fused_kernels {
+            constraint.evaluate_with_dynamics(
                 state,
                 &mut self.terms.terms(),
                 &mut self.mass,
                 &mut self.h,
-            )?;
-        if !fused {
+            )?
+        } else {
+            constraint.evaluate(state, &mut self.terms.terms())?;
+            false
+        };
+        if !have_dynamics {
             robot.mass_matrix_and_nonlinear_effects(
                 state.q,
                 state.qd,
                 &mut self.mass,
                 &mut self.h,
             )?;
-            if !self.fused_kernels {
-                constraint.evaluate(state, &mut self.terms.terms())?;
-            }
         }
         let (alpha, beta, gamma) = self.baumgarte;
         self.terms.stabilised_b(alpha, beta, gamma, &mut self.b);

@@ -35,6 +35,46 @@ fn state<'a>(q: &'a [f64], qd: &'a [f64], t: f64, params: &'a [f64]) -> Constrai
     }
 }
 
+/// Coordinates and velocities on the circle `params` at t = 0, from `Q0` at rest
+/// (minimum-norm projection).
+fn start_on_circle(params: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
+    consistent_state(
+        &mut gendyn_robots::PandaCircle,
+        &state(&[], &[], 0.0, params),
+        &mut q,
+        &mut qd,
+        1e-13,
+        20,
+    )
+    .unwrap();
+    (q, qd)
+}
+
+/// Φ of the circle `params` at every logged sample.
+fn phi_along(tr: &Trajectory, params: &[f64]) -> Vec<Vec<f64>> {
+    let mut con = gendyn_robots::PandaCircle;
+    let mut out = ConstraintBuffers::new(&con);
+    (0..tr.t.len())
+        .map(|k| {
+            con.evaluate(
+                &state(&tr.q[k], &tr.qd[k], tr.t[k], params),
+                &mut out.terms(),
+            )
+            .unwrap();
+            out.phi.clone()
+        })
+        .collect()
+}
+
+/// max over the run of ‖Φ‖₂.
+fn max_phi(tr: &Trajectory, params: &[f64]) -> f64 {
+    phi_along(tr, params)
+        .iter()
+        .map(|p| p.iter().map(|x| x * x).sum::<f64>().sqrt())
+        .fold(0.0f64, f64::max)
+}
+
 struct Run {
     trajectory: Trajectory,
     /// ‖Φ‖₂ per logged sample.
@@ -57,19 +97,9 @@ fn run_with(
     compensate: bool,
 ) -> Run {
     let params = circle_params(0.0);
-    let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
-    let mut circle = gendyn_robots::PandaCircle;
     // Start on the circle lifted by `start_lift` (so Φ_z(0) = start_lift, Φ̇(0) = 0).
-    let start = circle_params(start_lift);
-    consistent_state(
-        &mut circle,
-        &state(&[], &[], 0.0, &start),
-        &mut q,
-        &mut qd,
-        1e-13,
-        20,
-    )
-    .unwrap();
+    let (q, qd) = start_on_circle(&circle_params(start_lift));
+    let mut circle = gendyn_robots::PandaCircle;
     let mut model = gendyn_robots::Panda;
     let mut tracker =
         Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
@@ -91,18 +121,12 @@ fn run_with(
         log_every: (1e-2 / dt).round() as usize,
     };
     let trajectory = simulate(&mut plant, &mut controller, &q, &qd, &options).unwrap();
-    let mut con = gendyn_robots::PandaCircle;
-    let mut out = ConstraintBuffers::new(&con);
-    let (mut phi, mut phi_z) = (Vec::new(), Vec::new());
-    for (k, t) in trajectory.t.iter().enumerate() {
-        con.evaluate(
-            &state(&trajectory.q[k], &trajectory.qd[k], *t, &params),
-            &mut out.terms(),
-        )
-        .unwrap();
-        phi.push(out.phi.iter().map(|x| x * x).sum::<f64>().sqrt());
-        phi_z.push(out.phi[2]);
-    }
+    let along = phi_along(&trajectory, &params);
+    let phi = along
+        .iter()
+        .map(|p| p.iter().map(|x| x * x).sum::<f64>().sqrt())
+        .collect();
+    let phi_z = along.iter().map(|p| p[2]).collect();
     let limits: Vec<f64> = (0..7).map(robot_effort).collect();
     let torque_ratio = trajectory
         .tau
@@ -176,17 +200,8 @@ fn without_a_secondary_objective_the_null_space_runs_away() {
     // z = 0, τ₀ = 0, τ_known = 0 (the minimal control): the constraint still holds, but the
     // redundant joints are free, sag under gravity and spin up.
     let params = circle_params(0.0);
-    let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
+    let (q, qd) = start_on_circle(&params);
     let mut circle = gendyn_robots::PandaCircle;
-    consistent_state(
-        &mut circle,
-        &state(&[], &[], 0.0, &params),
-        &mut q,
-        &mut qd,
-        1e-13,
-        20,
-    )
-    .unwrap();
     let mut model = gendyn_robots::Panda;
     let mut tracker =
         Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
@@ -230,17 +245,8 @@ fn a_secondary_objective_changes_the_joints_not_the_tracked_rows() {
         .into_iter()
         .map(|rest| {
             let params = circle_params(0.0);
-            let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
+            let (q, qd) = start_on_circle(&params);
             let mut circle = gendyn_robots::PandaCircle;
-            consistent_state(
-                &mut circle,
-                &state(&[], &[], 0.0, &params),
-                &mut q,
-                &mut qd,
-                1e-13,
-                20,
-            )
-            .unwrap();
             let mut model = gendyn_robots::Panda;
             let mut tracker =
                 Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default())
@@ -264,18 +270,7 @@ fn a_secondary_objective_changes_the_joints_not_the_tracked_rows() {
                 log_every: 10,
             };
             let tr = simulate(&mut plant, &mut controller, &q, &qd, &options).unwrap();
-            let mut con = gendyn_robots::PandaCircle;
-            let mut out = ConstraintBuffers::new(&con);
-            let worst = (0..tr.t.len())
-                .map(|k| {
-                    con.evaluate(
-                        &state(&tr.q[k], &tr.qd[k], tr.t[k], &params),
-                        &mut out.terms(),
-                    )
-                    .unwrap();
-                    out.phi.iter().map(|x| x * x).sum::<f64>().sqrt()
-                })
-                .fold(0.0f64, f64::max);
+            let worst = max_phi(&tr, &params);
             (tr.q, worst)
         })
         .collect();
@@ -330,17 +325,8 @@ fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
     assert!((tr.t.last().unwrap() - 2.0).abs() < 1e-12);
     // The tracking law under the adaptive integrator.
     let params = circle_params(0.0);
-    let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
+    let (q, qd) = start_on_circle(&params);
     let mut circle = gendyn_robots::PandaCircle;
-    consistent_state(
-        &mut circle,
-        &state(&[], &[], 0.0, &params),
-        &mut q,
-        &mut qd,
-        1e-13,
-        20,
-    )
-    .unwrap();
     let mut model = gendyn_robots::Panda;
     let mut tracker =
         Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
@@ -360,18 +346,7 @@ fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
         mode: ControlMode::Continuous,
     };
     let tr = simulate_adaptive(&mut plant, &mut controller, &q, &qd, &options).unwrap();
-    let mut con = gendyn_robots::PandaCircle;
-    let mut out = ConstraintBuffers::new(&con);
-    let worst = (0..tr.t.len())
-        .map(|k| {
-            con.evaluate(
-                &state(&tr.q[k], &tr.qd[k], tr.t[k], &params),
-                &mut out.terms(),
-            )
-            .unwrap();
-            out.phi.iter().map(|x| x * x).sum::<f64>().sqrt()
-        })
-        .fold(0.0f64, f64::max);
+    let worst = max_phi(&tr, &params);
     println!(
         "adaptive DP45, circle 10 s: {} steps, max ‖Φ‖ {worst:.1e} m",
         tr.t.len() - 1
@@ -384,17 +359,8 @@ fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
 fn sampled_adaptive_run() {
     use gendyn_runtime::simulate::{simulate_adaptive, AdaptiveOptions};
     let params = circle_params(0.0);
-    let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
+    let (q, qd) = start_on_circle(&params);
     let mut circle = gendyn_robots::PandaCircle;
-    consistent_state(
-        &mut circle,
-        &state(&[], &[], 0.0, &params),
-        &mut q,
-        &mut qd,
-        1e-13,
-        20,
-    )
-    .unwrap();
     let mut model = gendyn_robots::Panda;
     let mut tracker =
         Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
@@ -416,18 +382,7 @@ fn sampled_adaptive_run() {
     };
     let tr = simulate_adaptive(&mut plant, &mut controller, &q, &qd, &options).unwrap();
     assert_eq!(tr.control_calls, 1001);
-    let mut con = gendyn_robots::PandaCircle;
-    let mut out = ConstraintBuffers::new(&con);
-    let worst = (0..tr.t.len())
-        .map(|k| {
-            con.evaluate(
-                &state(&tr.q[k], &tr.qd[k], tr.t[k], &params),
-                &mut out.terms(),
-            )
-            .unwrap();
-            out.phi.iter().map(|x| x * x).sum::<f64>().sqrt()
-        })
-        .fold(0.0f64, f64::max);
+    let worst = max_phi(&tr, &params);
     println!("adaptive DP45, sampled 1 kHz, 1 s: max ‖Φ‖ {worst:.1e} m");
     assert!(worst < 1e-4, "{worst:e}");
 }

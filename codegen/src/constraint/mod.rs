@@ -19,7 +19,7 @@ use crate::diff;
 use crate::graph::{Graph, Sym, Tape};
 use crate::kernels::{self, Arg, Kernel, PartShape};
 use gendyn_runtime::constraint::{
-    check_derivatives, check_result, check_state, check_terms, ConstraintDerivatives,
+    check_derivatives, check_state, check_terms, copy_checked, ConstraintDerivatives,
     ConstraintState, ConstraintTerms,
 };
 use gendyn_runtime::{Constraint, DynamicsError, Model, Scalar};
@@ -142,7 +142,7 @@ impl ConstraintSet {
         };
         let (graph, lowered) = lower(model, &stmts, &layout, Outputs::Terms);
         let lowered = lowered?;
-        check_rows(model, &graph, &lowered, &layout)?;
+        check_rows(&graph, &lowered)?;
         let holonomic = lowered.holonomic.iter().filter(|h| **h).count();
         let order = row_order(&lowered.holonomic);
         let rows: Vec<Row> = order
@@ -362,7 +362,7 @@ fn lower(
 /// Reject rows that constrain nothing and nonholonomic rows that are not affine in `q̇`.
 /// Structural zeros decide quickly; a structurally non-zero curvature is evaluated at
 /// random states before the row is rejected (an expression may cancel numerically).
-fn check_rows(model: &Model, graph: &Graph, lowered: &Lowered, layout: &Layout) -> syn::Result<()> {
+fn check_rows(graph: &Graph, lowered: &Lowered) -> syn::Result<()> {
     let zero = |s: &Sym| graph.node(s.node()).constant() == Some(0.0);
     for (i, a) in lowered.a_rows.iter().enumerate() {
         if a.iter().all(zero) {
@@ -405,7 +405,6 @@ fn check_rows(model: &Model, graph: &Graph, lowered: &Lowered, layout: &Layout) 
             ));
         }
     }
-    let _ = (model, layout);
     Ok(())
 }
 
@@ -470,8 +469,7 @@ fn scatter(src: &[f64], dst: &mut [(&'static str, &mut [f64])]) -> Result<(), Dy
     let mut at = 0;
     for (name, d) in dst.iter_mut() {
         let len = d.len();
-        d.copy_from_slice(&src[at..at + len]);
-        check_result(name, d)?;
+        copy_checked(name, d, &src[at..at + len])?;
         at += len;
     }
     Ok(())
