@@ -399,7 +399,90 @@ fn bench_tracking(c: &mut Criterion) {
     g.finish();
 }
 
+/// TOPP on the reference problem 0 of tests/reference/topp.json (toppra's duration for it is
+/// stored there): the full solve, path dynamics on the grid included.
+fn bench_topp(c: &mut Criterion) {
+    use gendyn_runtime::path::{CubicSpline, SplineEnd};
+    use gendyn_runtime::topp::{solve, Bounds, Discretisation, Method, ToppLimits, ToppOptions};
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/reference/topp.json"
+    ))
+    .expect("tests/reference/topp.json");
+    let reference: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let floats = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    for entry in reference["problems"].as_array().unwrap().iter().take(2) {
+        let p = &entry["problem"];
+        let way: Vec<Vec<f64>> = p["waypoints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(floats)
+            .collect();
+        let path =
+            CubicSpline::new(&floats(&p["ss_waypoints"]), &way, SplineEnd::NotAKnot).unwrap();
+        let limits = ToppLimits::new(
+            7,
+            Bounds::symmetric(&floats(&p["torque_limit"])),
+            Bounds::symmetric(&floats(&p["velocity_limit"])),
+            None,
+        )
+        .unwrap();
+        let variant = entry["variant"].as_str().unwrap();
+        let mut g = c.benchmark_group(format!("panda/topp 1000 stages ({variant} limits)"));
+        let mut generated = gendyn_robots::Panda;
+        let mut generic = ModelDynamics::new(gendyn_robots::PANDA.model().unwrap());
+        for (label, method, d) in [
+            (
+                "reach interpolation",
+                Method::Reach,
+                Discretisation::Interpolation,
+            ),
+            (
+                "reach collocation",
+                Method::Reach,
+                Discretisation::Collocation,
+            ),
+            (
+                "integrate interpolation",
+                Method::Integrate,
+                Discretisation::Interpolation,
+            ),
+        ] {
+            let options = ToppOptions {
+                method,
+                discretisation: d,
+                ..Default::default()
+            };
+            g.bench_function(format!("generated/{label}"), |b| {
+                b.iter(|| {
+                    solve(&mut generated, &path, &limits, &options)
+                        .unwrap()
+                        .duration
+                })
+            });
+            if method == Method::Reach && d == Discretisation::Interpolation {
+                g.bench_function(format!("generic/{label}"), |b| {
+                    b.iter(|| {
+                        solve(&mut generic, &path, &limits, &options)
+                            .unwrap()
+                            .duration
+                    })
+                });
+            }
+        }
+        g.finish();
+    }
+}
+
 fn bench(c: &mut Criterion) {
+    bench_topp(c);
     bench_tracking(c);
     bench_constraints(c);
     bench_generated!(c, "panda", gendyn_robots::Panda, 7);

@@ -632,6 +632,29 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
     } else {
         quote!()
     };
+    let path_impl = if has(OptionalKernel::PathCoefficients) {
+        quote! {
+            fn path_coefficients(&mut self, q: &[f64], dq: &[f64], ddq: &[f64], a: &mut [f64], b: &mut [f64], c: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #rt::dynamics::check_input("path", q, #n)?;
+                #rt::dynamics::check_input("path_d", dq, #n)?;
+                #rt::dynamics::check_input("path_dd", ddq, #n)?;
+                for (name, out) in [("a", &*a), ("b", &*b), ("c", &*c)] {
+                    #rt::dynamics::check_output(name, out, #n)?;
+                }
+                let (aa, bb, cc) = Self::path_coefficients(
+                    &#rt::nalgebra::SVector::from_column_slice(q),
+                    &#rt::nalgebra::SVector::from_column_slice(dq),
+                    &#rt::nalgebra::SVector::from_column_slice(ddq),
+                );
+                a.copy_from_slice(aa.as_slice());
+                b.copy_from_slice(bb.as_slice());
+                c.copy_from_slice(cc.as_slice());
+                Ok(())
+            }
+        }
+    } else {
+        quote!()
+    };
     let jdot_links: Vec<&&String> = if has(OptionalKernel::JacobianDerivatives) {
         links.iter().collect()
     } else {
@@ -761,6 +784,7 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
                 #c_impl
             }
             #fused_impl
+            #path_impl
         }
     }
 }

@@ -66,6 +66,29 @@ pub trait Dynamics {
         self.mass_matrix(q, m)?;
         self.nonlinear_effects(q, qd, h)
     }
+    /// The path-dynamics coefficients of DESIGN.md §5.4 at `(γ, γ′, γ″)`: `a = M γ′`,
+    /// `b = M γ″ + C(γ, γ′) γ′`, `c = g(γ)`, so that `τ = a s̈ + b ṡ² + c` along the path.
+    /// The default takes three inverse-dynamics calls (`g`, RNEA at `(γ, 0, γ′)` and at
+    /// `(γ, γ′, γ″)`, minus `g`); generated robots with the path kernel do it in one.
+    fn path_coefficients(
+        &mut self,
+        q: &[f64],
+        dq: &[f64],
+        ddq: &[f64],
+        a: &mut [f64],
+        b: &mut [f64],
+        c: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.gravity_torque(q, c)?;
+        b.fill(0.0);
+        self.inverse_dynamics(q, b, dq, a)?;
+        self.inverse_dynamics(q, dq, ddq, b)?;
+        for ((a, b), c) in a.iter_mut().zip(b.iter_mut()).zip(c.iter()) {
+            *a -= c;
+            *b -= c;
+        }
+        Ok(())
+    }
 }
 
 /// The generic (model-driven) numeric path: a [`Model`] and its [`Work`] buffers.

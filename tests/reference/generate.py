@@ -2,8 +2,8 @@
 """Reference data for gendyn's tests: CasADi SX dynamics checked against numeric Pinocchio.
 
 For each shipped robot (robots/urdf/*.urdf), and for the shipped constraint sets
-(constraints.py -> constraints.json), and the cubic-spline paths (paths.py, scipy ->
-paths.json):
+(constraints.py -> constraints.json), the cubic-spline paths (paths.py, scipy ->
+paths.json) and the time-optimal path parameterisations (topp.py, toppra -> topp.json):
   1. Pinocchio (pin, PyPI) loads the URDF; its numeric algorithms are the independent truth.
   2. This script builds the dynamics itself as CasADi SX expressions from Pinocchio's joint
      placements, axes and inertias (the PyPI pin wheel has no CasADi bindings): forward
@@ -284,7 +284,10 @@ def main():
     ap.add_argument("robots", nargs="*", default=ROBOTS)
     ap.add_argument("--seed", type=int, default=20261213)
     ap.add_argument("--no-constraints", action="store_true", help="skip tests/reference/constraints.json")
+    ap.add_argument("--only-topp", action="store_true", help="write only tests/reference/topp.json")
     args = ap.parse_args()
+    if args.only_topp:
+        return write_topp(args.seed)
     for k, robot in enumerate(args.robots):
         ref = generate(robot, args.seed + k)
         out = os.path.join(HERE, robot + ".json")
@@ -308,6 +311,17 @@ def main():
         json.dump(round_floats(ref), fh, separators=(",", ":"))
         fh.write("\n")
     print(f"paths: {len(ref['cases'])} spline cases -> {os.path.relpath(out, ROOT)}")
+    write_topp(args.seed)
+
+
+def write_topp(seed):
+    import topp
+    ref = topp.generate(ROOT, seed + 300)
+    out = os.path.join(HERE, "topp.json")
+    with open(out, "w") as fh:
+        json.dump(round_floats(ref), fh, separators=(",", ":"))
+        fh.write("\n")
+    print(f"topp: {len(ref['problems'])} toppra problems -> {os.path.relpath(out, ROOT)}")
 
 
 if __name__ == "__main__":

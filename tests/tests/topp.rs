@@ -5,7 +5,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use gendyn_runtime::path::{CubicSpline, SplineEnd};
-use gendyn_runtime::topp::{acceleration_interval, velocity_limit, Bounds, PathDynamics};
+use gendyn_runtime::topp::{
+    acceleration_interval, velocity_limit, Bounds, PathDynamics, ToppLimits,
+};
 use gendyn_runtime::Dynamics;
 use gendyn_tests::{deviation, TestRng};
 
@@ -20,12 +22,11 @@ fn path_dynamics_reproduce_rnea_along_the_path() {
     let mut rng = TestRng::new(41);
     let mut robot = gendyn_robots::Panda;
     let mut pd = PathDynamics::new(7);
-    let (mut q, mut work) = (vec![0.0; 7], vec![0.0; 56]);
+    let mut q = vec![0.0; 7];
     for _ in 0..10 {
         let path = panda_path(&mut rng);
         let s = rng.range(0.0, 1.0);
-        pd.evaluate(&mut robot, &path, s, &mut q, &mut work)
-            .unwrap();
+        pd.evaluate(&mut robot, &path, s, &mut q).unwrap();
         let (sd, sdd) = (rng.range(0.0, 2.0), rng.range(-3.0, 3.0));
         // q̇ = γ′ ṡ, q̈ = γ′ s̈ + γ″ ṡ²  ⇒  τ = a s̈ + b ṡ² + c.
         let qd: Vec<f64> = pd.dq.iter().map(|d| d * sd).collect();
@@ -45,6 +46,12 @@ fn path_dynamics_reproduce_rnea_along_the_path() {
         assert!(deviation(&pd.a, a.as_slice()) < 1e-10);
         assert!(deviation(&pd.b, b.as_slice()) < 1e-10);
         assert!(deviation(&pd.c, c.as_slice()) < 1e-10);
+        // And so does the generic model's default (three inverse-dynamics calls).
+        let mut generic = gendyn_runtime::ModelDynamics::new(gendyn_robots::PANDA.model().unwrap());
+        let mut pg = PathDynamics::new(7);
+        pg.evaluate(&mut generic, &path, s, &mut q).unwrap();
+        assert!(deviation(&pg.a, &pd.a) < 1e-10 && deviation(&pg.b, &pd.b) < 1e-10);
+        assert!(deviation(&pg.c, &pd.c) < 1e-10);
     }
 }
 
@@ -56,11 +63,11 @@ fn acceleration_interval_is_tight() {
     let torque = Bounds::symmetric(&effort);
     let accel = Bounds::symmetric(&[15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]);
     let mut pd = PathDynamics::new(7);
-    let (mut q, mut work) = (vec![0.0; 7], vec![0.0; 56]);
+    let mut q = vec![0.0; 7];
     let mut checked = 0;
     for _ in 0..40 {
         let path = panda_path(&mut rng);
-        pd.evaluate(&mut robot, &path, rng.range(0.0, 1.0), &mut q, &mut work)
+        pd.evaluate(&mut robot, &path, rng.range(0.0, 1.0), &mut q)
             .unwrap();
         let sd = rng.range(0.0, 1.0);
         for acc in [None, Some(&accel)] {
@@ -98,7 +105,7 @@ fn acceleration_interval_is_tight() {
         }
     }
     assert!(checked > 20);
-    let v = velocity_limit(&pd, &[2.0; 7]);
+    let v = velocity_limit(&pd, &Bounds::symmetric(&[2.0; 7]));
     assert!(pd.dq.iter().all(|d| (d * v).abs() <= 2.0 + 1e-12));
 }
 
@@ -141,16 +148,17 @@ fn maximum_velocity_is_where_the_s_ddot_interval_closes() {
         .collect();
     let torque = Bounds::symmetric(&effort);
     let mut pd = PathDynamics::new(7);
-    let (mut q, mut work) = (vec![0.0; 7], vec![0.0; 56]);
+    let mut q = vec![0.0; 7];
     let mut torque_limited = 0;
     for _ in 0..30 {
         let path = panda_path(&mut rng);
-        pd.evaluate(&mut robot, &path, rng.range(0.0, 1.0), &mut q, &mut work)
+        pd.evaluate(&mut robot, &path, rng.range(0.0, 1.0), &mut q)
             .unwrap();
-        let Some(v) = maximum_velocity(&pd, &torque, None, &vel, 1e-12) else {
+        let limits = ToppLimits::new(7, torque.clone(), Bounds::symmetric(&vel), None).unwrap();
+        let Some(v) = maximum_velocity(&pd, &limits) else {
             continue;
         };
-        let cap = velocity_limit(&pd, &vel);
+        let cap = velocity_limit(&pd, &limits.velocity);
         assert!(v <= cap * (1.0 + 1e-12));
         assert!(acceleration_interval(&pd, v * (1.0 - 1e-9), &torque, None).is_some());
         if v < cap * (1.0 - 1e-6) {

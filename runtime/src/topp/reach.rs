@@ -1,0 +1,195 @@
+//! Reachability analysis (TOPP-RA, Pham & Pham 2018): backward controllable sets
+//! `K_i = {x : some admissible u at stage i gives x + 2Δu ∈ K_{i+1}}` from
+//! `K_N = {sd_end²}`, then a forward greedy pass from `x₀ = sd_start²` taking at every stage
+//! the largest admissible `u` that keeps `x_{i+1}` in `K_{i+1}`. Both passes solve each stage
+//! exactly ([`super::stage`]); the stage lines are built once, in the backward pass, and
+//! reused forward.
+
+use super::stage::{Line, Stage, StageView};
+use super::{
+    describe_row, diagnose_point, point_stage, PathTable, Profile, ToppError, ToppLimits,
+    ToppOptions, TRANSITION,
+};
+
+/// The lines of every stage, flat, with per-stage offsets.
+#[derive(Default)]
+pub(crate) struct StageStore {
+    lower: Vec<Line>,
+    upper: Vec<Line>,
+    /// `(lower end, upper end, x_lo, x_hi)` per stage.
+    ends: Vec<(usize, usize, f64, f64)>,
+}
+
+impl StageStore {
+    pub(crate) fn with_capacity(stages: usize, lines: usize) -> Self {
+        StageStore {
+            lower: Vec::with_capacity(stages * lines),
+            upper: Vec::with_capacity(stages * lines),
+            ends: Vec::with_capacity(stages),
+        }
+    }
+
+    /// Append a stage.
+    pub(crate) fn push(&mut self, st: &Stage) {
+        self.lower.extend_from_slice(&st.lower);
+        self.upper.extend_from_slice(&st.upper);
+        self.ends
+            .push((self.lower.len(), self.upper.len(), st.x_lo, st.x_hi));
+    }
+
+    /// The `k`-th pushed stage.
+    pub(crate) fn view(&self, k: usize) -> StageView<'_> {
+        let (l0, u0) = if k == 0 {
+            (0, 0)
+        } else {
+            (self.ends[k - 1].0, self.ends[k - 1].1)
+        };
+        let (l1, u1, x_lo, x_hi) = self.ends[k];
+        StageView {
+            lower: &self.lower[l0..l1],
+            upper: &self.upper[u0..u1],
+            x_lo,
+            x_hi,
+            violated: None,
+        }
+    }
+}
+
+/// The lines `K_lo ≤ x + 2Δu ≤ K_hi` as a lower and an upper line in `u`.
+pub(crate) fn transition(two_delta: f64, k: (f64, f64)) -> (Line, Line) {
+    let inv = 1.0 / two_delta;
+    let line = |x: f64| Line {
+        alpha: x * inv,
+        beta: -inv,
+        row: TRANSITION,
+    };
+    (line(k.0), line(k.1))
+}
+
+/// Check `x_end = sd_end²` against the last point's own bounds.
+pub(crate) fn end_set(
+    table: &PathTable,
+    limits: &ToppLimits,
+    options: &ToppOptions,
+) -> Result<(f64, f64), ToppError> {
+    let last = table.stages();
+    let x_end = options.sd_end * options.sd_end;
+    let mut st = Stage::default();
+    point_stage(&mut st, &table.point(last), limits);
+    let v = st.view();
+    let s = table.s[last];
+    match (v.min_x(None), v.max_x(None)) {
+        (Some(lo), Some(hi)) if x_end >= lo * (1.0 - 1e-9) && x_end <= hi * (1.0 + 1e-9) => {
+            Ok((x_end, x_end))
+        }
+        (Some(lo), Some(hi)) => Err(ToppError::Infeasible {
+            s,
+            reason: format!(
+                "the end speed ṡ = {} is outside what the bounds admit there ([{:.6}, {:.6}])",
+                options.sd_end,
+                lo.sqrt(),
+                hi.sqrt()
+            ),
+        }),
+        _ => Err(ToppError::Infeasible {
+            s,
+            reason: diagnose_point(table, limits, last),
+        }),
+    }
+}
+
+/// The backward pass: controllable sets `K_0 … K_N` and the stage lines (store index
+/// `N − 1 − i` for stage `i`).
+fn controllable_sets(
+    table: &PathTable,
+    limits: &ToppLimits,
+    options: &ToppOptions,
+) -> Result<(Vec<(f64, f64)>, StageStore), ToppError> {
+    let stages = table.stages();
+    let mut k = vec![(0.0, 0.0); stages + 1];
+    k[stages] = end_set(table, limits, options)?;
+    let mut st = Stage::default();
+    let mut store = StageStore::with_capacity(stages, 4 * table.n + 2);
+    for i in (0..stages).rev() {
+        table.stage(&mut st, i, limits, options.discretisation);
+        let (lo_line, hi_line) = transition(2.0 * (table.s[i + 1] - table.s[i]), k[i + 1]);
+        let v = st.view();
+        let extra = Some((&lo_line, &hi_line));
+        match (v.min_x(extra), v.max_x(extra)) {
+            (Some(lo), Some(hi)) => k[i] = (lo, hi.max(lo)),
+            _ => {
+                return Err(ToppError::Infeasible {
+                    s: table.s[i],
+                    reason: if v.max_x(None).is_none() {
+                        diagnose_point(table, limits, i)
+                    } else {
+                        format!(
+                            "no admissible s̈ there reaches the speeds from which the rest of \
+                             the path can still be followed (ṡ² in [{:.6e}, {:.6e}] at s = {:.6})",
+                            k[i + 1].0,
+                            k[i + 1].1,
+                            table.s[i + 1]
+                        )
+                    },
+                })
+            }
+        }
+        store.push(&st);
+    }
+    Ok((k, store))
+}
+
+/// Solve by reachability.
+pub(crate) fn solve(
+    table: &PathTable,
+    limits: &ToppLimits,
+    options: &ToppOptions,
+) -> Result<Profile, ToppError> {
+    let stages = table.stages();
+    let (k, store) = controllable_sets(table, limits, options)?;
+    let x0 = options.sd_start * options.sd_start;
+    if x0 < k[0].0 * (1.0 - 1e-9) || x0 > k[0].1 * (1.0 + 1e-9) {
+        return Err(ToppError::Infeasible {
+            s: table.s[0],
+            reason: format!(
+                "the start speed ṡ = {} is outside the controllable set there (ṡ in [{:.6}, {:.6}])",
+                options.sd_start,
+                k[0].0.sqrt(),
+                k[0].1.sqrt()
+            ),
+        });
+    }
+    let mut x = vec![0.0; stages + 1];
+    let mut u = vec![0.0; stages];
+    x[0] = x0.clamp(k[0].0, k[0].1);
+    for i in 0..stages {
+        let two_delta = 2.0 * (table.s[i + 1] - table.s[i]);
+        let (lo_line, hi_line) = transition(two_delta, k[i + 1]);
+        let v = store.view(stages - 1 - i);
+        let (u_lo, u_hi) = v.u_interval(x[i], Some((&lo_line, &hi_line)));
+        if u_hi < u_lo - 1e-9 * (1.0 + u_lo.abs()) {
+            let names = |j: usize| format!("\"{}\"", table.names[j]);
+            let (a, b) = v.binding_rows(x[i]);
+            return Err(ToppError::Infeasible {
+                s: table.s[i],
+                reason: format!(
+                    "the forward pass left the controllable set ({} against {}); \
+                     the problem is numerically degenerate there",
+                    a.map_or("?".into(), |r| describe_row(r, table.n, &names)),
+                    b.map_or("?".into(), |r| describe_row(r, table.n, &names))
+                ),
+            });
+        }
+        let next = (x[i] + two_delta * u_hi)
+            .clamp(k[i + 1].0, k[i + 1].1)
+            .max(0.0);
+        x[i + 1] = next;
+        u[i] = (next - x[i]) / two_delta;
+    }
+    Ok(Profile {
+        x,
+        u,
+        envelope: k,
+        switching: Vec::new(),
+    })
+}

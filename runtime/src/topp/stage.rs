@@ -1,0 +1,226 @@
+//! The per-stage problem of the reachability and integration passes, in `(u, x) = (s̈, ṡ²)`:
+//! rows `lo ≤ p u + r x ≤ hi` (torques, accelerations, the move to the next stage) and a box
+//! on `x`. Eliminating `u` (Fourier–Motzkin) leaves, for every row with `p ≠ 0`, a lower or
+//! an upper *line* `u ≥ α + β x`, `u ≤ α + β x`; `x` is feasible when the highest lower line
+//! is below the lowest upper line. That gap is concave and piecewise linear in `x`, so the
+//! largest (smallest) feasible `x` is found exactly by Newton steps from the top (bottom) of
+//! the box: each step lands on the root of an active pair of lines, never past the answer,
+//! and there are finitely many pairs — in practice one to three steps, O(n) each.
+
+/// `u ≥ α + β x` (a lower line) or `u ≤ α + β x` (an upper line).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Line {
+    pub alpha: f64,
+    pub beta: f64,
+    /// Index of the row the line came from (for reports of the active bound).
+    pub row: u32,
+}
+
+impl Line {
+    #[inline(always)]
+    fn at(&self, x: f64) -> f64 {
+        self.alpha + self.beta * x
+    }
+}
+
+/// One row `lo ≤ p u + r x ≤ hi`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Row {
+    pub p: f64,
+    pub r: f64,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// The lines and the `x` box of one stage, built once from its rows.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Stage {
+    pub lower: Vec<Line>,
+    pub upper: Vec<Line>,
+    /// `x` box: the velocity bounds, `x ≥ 0`, and rows without `u` (zero inertia).
+    pub x_lo: f64,
+    pub x_hi: f64,
+    /// A row without `u` and without `x` is violated (`lo ≤ 0 ≤ hi` fails): the stage is
+    /// infeasible at every `(u, x)`; the row's index.
+    pub violated: Option<u32>,
+}
+
+/// `|p|` at or below this fraction of the largest `|p|` of the stage counts as zero: the
+/// row bounds only `x` (a joint without inertia along the path).
+const ZERO_P: f64 = 1e-12;
+
+/// Relative tolerance on the line gap at which `x` counts as feasible.
+pub(crate) const GAP_TOL: f64 = 1e-12;
+
+impl Stage {
+    /// Clear, keeping capacity, with `x ∈ [x_lo, x_hi]`.
+    pub fn reset(&mut self, x_lo: f64, x_hi: f64) {
+        self.lower.clear();
+        self.upper.clear();
+        self.x_lo = x_lo;
+        self.x_hi = x_hi;
+        self.violated = None;
+    }
+
+    /// Add one row.
+    #[inline(always)]
+    pub fn add_row(&mut self, row: &Row, index: u32, scale: f64) {
+        let Row { p, r, lo, hi } = *row;
+        if p.abs() <= ZERO_P * scale {
+            // lo ≤ r x ≤ hi.
+            if r > 0.0 {
+                self.x_lo = self.x_lo.max(lo / r);
+                self.x_hi = self.x_hi.min(hi / r);
+            } else if r < 0.0 {
+                self.x_lo = self.x_lo.max(hi / r);
+                self.x_hi = self.x_hi.min(lo / r);
+            } else if lo > 0.0 || hi < 0.0 {
+                self.violated = Some(index);
+            }
+            return;
+        }
+        let inv = 1.0 / p;
+        let beta = -r * inv;
+        let (l, h) = if p > 0.0 { (lo, hi) } else { (hi, lo) };
+        if l.is_finite() {
+            self.lower.push(Line {
+                alpha: l * inv,
+                beta,
+                row: index,
+            });
+        }
+        if h.is_finite() {
+            self.upper.push(Line {
+                alpha: h * inv,
+                beta,
+                row: index,
+            });
+        }
+    }
+
+    /// The stage's lines and box, for queries.
+    pub fn view(&self) -> StageView<'_> {
+        StageView {
+            lower: &self.lower,
+            upper: &self.upper,
+            x_lo: self.x_lo,
+            x_hi: self.x_hi,
+            violated: self.violated,
+        }
+    }
+}
+
+/// A stage's lines and box, borrowed (from a [`Stage`] or from the passes' flat storage).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StageView<'a> {
+    pub lower: &'a [Line],
+    pub upper: &'a [Line],
+    pub x_lo: f64,
+    pub x_hi: f64,
+    pub violated: Option<u32>,
+}
+
+impl StageView<'_> {
+    /// The highest lower line and the lowest upper line at `x`, and their slopes.
+    #[inline(always)]
+    fn envelope(&self, x: f64, extra: Option<(&Line, &Line)>) -> (f64, f64, f64, f64) {
+        let (mut lo, mut lo_slope) = (f64::NEG_INFINITY, 0.0);
+        let (mut hi, mut hi_slope) = (f64::INFINITY, 0.0);
+        let mut low = |l: &Line| {
+            let v = l.at(x);
+            if v > lo {
+                lo = v;
+                lo_slope = l.beta;
+            }
+        };
+        for l in self.lower {
+            low(l);
+        }
+        if let Some((l, _)) = extra {
+            low(l);
+        }
+        let mut high = |l: &Line| {
+            let v = l.at(x);
+            if v < hi {
+                hi = v;
+                hi_slope = l.beta;
+            }
+        };
+        for l in self.upper {
+            high(l);
+        }
+        if let Some((_, h)) = extra {
+            high(h);
+        }
+        (lo, lo_slope, hi, hi_slope)
+    }
+
+    /// The rows of the highest lower line and of the lowest upper line at `x`.
+    pub fn binding_rows(&self, x: f64) -> (Option<u32>, Option<u32>) {
+        let lo = self.lower.iter().max_by(|p, q| p.at(x).total_cmp(&q.at(x)));
+        let hi = self.upper.iter().min_by(|p, q| p.at(x).total_cmp(&q.at(x)));
+        (lo.map(|l| l.row), hi.map(|l| l.row))
+    }
+
+    /// The interval of `u` at `x`, with an optional extra pair of lines (the move to the
+    /// next stage), as `(lowest, highest)`; may be empty (`lowest > highest`).
+    #[inline(always)]
+    pub fn u_interval(&self, x: f64, extra: Option<(&Line, &Line)>) -> (f64, f64) {
+        let (lo, _, hi, _) = self.envelope(x, extra);
+        (lo, hi)
+    }
+
+    /// Whether the gap at `x` counts as non-negative.
+    #[inline(always)]
+    fn feasible(lo: f64, hi: f64) -> bool {
+        hi - lo >= -GAP_TOL * (1.0 + lo.abs().max(hi.abs()))
+    }
+
+    /// The largest `x` in the box at which some `u` satisfies every line (and `extra`).
+    pub fn max_x(&self, extra: Option<(&Line, &Line)>) -> Option<f64> {
+        self.extreme_x(extra, true)
+    }
+
+    /// The smallest such `x`.
+    pub fn min_x(&self, extra: Option<(&Line, &Line)>) -> Option<f64> {
+        self.extreme_x(extra, false)
+    }
+
+    fn extreme_x(&self, extra: Option<(&Line, &Line)>, from_top: bool) -> Option<f64> {
+        if self.violated.is_some() || self.x_lo > self.x_hi {
+            return None;
+        }
+        let mut x = if from_top { self.x_hi } else { self.x_lo };
+        // Each step moves to the root of an active pair; a pair is never chosen twice, so
+        // 2 + (lines) steps bound the loop (the bound only guards against rounding cycles).
+        for _ in 0..(4 + self.lower.len() + self.upper.len()) {
+            let (lo, lo_slope, hi, hi_slope) = self.envelope(x, extra);
+            if Self::feasible(lo, hi) {
+                return Some(x);
+            }
+            // gap(x′) ≥ (hi − lo) + (hi_slope − lo_slope)(x′ − x) fails to reach 0 on the
+            // side we move to unless the slope points the right way.
+            let slope = hi_slope - lo_slope;
+            if (from_top && slope >= 0.0) || (!from_top && slope <= 0.0) {
+                return None;
+            }
+            let next = x - (hi - lo) / slope;
+            if !next.is_finite() {
+                return None;
+            }
+            if (from_top && next >= x) || (!from_top && next <= x) {
+                // The step is below the resolution of x: the root is x, up to rounding in
+                // the lines (steep lines at zero-inertia points carry large α, β).
+                return Some(x);
+            }
+            if (from_top && next < self.x_lo) || (!from_top && next > self.x_hi) {
+                // Past the box: only its edge can be feasible (up to rounding).
+                let edge = if from_top { self.x_lo } else { self.x_hi };
+                let (lo, _, hi, _) = self.envelope(edge, extra);
+                return Self::feasible(lo, hi).then_some(edge);
+            }
+            x = next;
+        }
+        None
+    }
+}
