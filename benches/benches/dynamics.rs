@@ -438,6 +438,23 @@ fn bench_topp(c: &mut Criterion) {
         let mut g = c.benchmark_group(format!("panda/topp 1000 stages ({variant} limits)"));
         let mut generated = gendyn_robots::Panda;
         let mut generic = ModelDynamics::new(gendyn_robots::PANDA.model().unwrap());
+        // The path-dynamics part alone: γ, γ′, γ″ and a, b, c at the 1001 grid points.
+        let mut table = vec![0.0; 6 * 7];
+        g.bench_function("generated/path dynamics only", |b| {
+            use gendyn_runtime::path::Path;
+            b.iter(|| {
+                for i in 0..=1000 {
+                    let (geo, abc) = table.split_at_mut(21);
+                    let (q, rest) = geo.split_at_mut(7);
+                    let (dq, ddq) = rest.split_at_mut(7);
+                    path.eval(i as f64 / 1000.0, q, dq, ddq);
+                    let (a, rest) = abc.split_at_mut(7);
+                    let (bb, cc) = rest.split_at_mut(7);
+                    generated.path_coefficients(q, dq, ddq, a, bb, cc).unwrap();
+                }
+                table[30]
+            })
+        });
         for (label, method, d) in [
             (
                 "reach interpolation",

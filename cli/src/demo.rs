@@ -1,6 +1,6 @@
-//! `gendyn demo`: the main job on the built-in Panda. For now: evaluate the dynamics along
-//! a short joint-space motion and summarise torques, inertia, energy, consistency and
-//! per-call cost of the generic path. Later issues add tracking, TOPP and the comparison.
+//! `gendyn demo`: the main job on the built-in Panda: the dynamics along a short joint-space
+//! motion (torques, inertia, energy, consistency, per-call cost generic and generated), exact
+//! tracking of a circle, and time-optimal motion along a spline by both TOPP algorithms.
 
 use gendyn_runtime::{Dynamics, ModelDynamics};
 use std::time::Instant;
@@ -49,6 +49,64 @@ fn track_circle() -> Result<(), String> {
     println!("  plot: {}", plot.display());
     if max > 1e-8 {
         return Err(format!("tracking check failed: max ‖Φ‖ = {max:.3e} m"));
+    }
+    Ok(())
+}
+
+/// Time-optimal motion: the `gendyn topp` defaults (a seeded 5-waypoint spline, URDF
+/// torque and velocity limits, 1000 stages) by both algorithms, with the phase-plane plot
+/// written to the temporary directory.
+fn topp_spline() -> Result<(), String> {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        topp: crate::topp::ToppArgs,
+    }
+    let parse = |extra: &[&str]| -> Result<crate::topp::ToppArgs, String> {
+        let mut all = vec!["topp"];
+        all.extend_from_slice(extra);
+        Ok(Wrapper::try_parse_from(all)
+            .map_err(|e| e.to_string())?
+            .topp)
+    };
+    println!("\ntime-optimal motion (`gendyn topp`): Panda on a seeded 5-waypoint spline, URDF torque and velocity limits");
+    let reach = crate::topp::run_topp(&parse(&[])?)?;
+    // Five times the velocity limits: the torques bind, and the integration switches.
+    let problem =
+        std::env::temp_dir().join(format!("gendyn-demo-topp-{}.json", std::process::id()));
+    let spline_file = serde_json::json!({
+        "waypoints": (0..5).map(|i| {
+            let (q, _) = reach.solution.path_point(i * reach.solution.stages() / 4);
+            q.to_vec()
+        }).collect::<Vec<_>>(),
+        "velocity_limit": reach.solution.limits().velocity.upper.iter().map(|v| 5.0 * v).collect::<Vec<_>>(),
+    });
+    std::fs::write(&problem, spline_file.to_string()).map_err(|e| e.to_string())?;
+    let fast = problem.to_string_lossy().into_owned();
+    let integrate = crate::topp::run_topp(&parse(&["--problem", &fast, "--method", "integrate"])?)?;
+    let fast_reach = crate::topp::run_topp(&parse(&["--problem", &fast])?)?;
+    let _ = std::fs::remove_file(&problem);
+    for (what, run) in [
+        ("URDF limits, reach", &reach),
+        ("5× velocity limits, reach", &fast_reach),
+        ("5× velocity limits, integrate", &integrate),
+    ] {
+        println!("  {what}:");
+        for line in crate::topp::summary(run) {
+            println!("    {line}");
+        }
+    }
+    let plot = std::env::temp_dir().join("gendyn-demo-topp.svg");
+    crate::topp::write_plot(&plot, &integrate, "Panda, 5× velocity limits")?;
+    println!("  plot: {}", plot.display());
+    let gap = (integrate.solution.duration - fast_reach.solution.duration).abs()
+        / fast_reach.solution.duration;
+    if gap > 5e-3 {
+        return Err(format!(
+            "TOPP check failed: the two algorithms differ by {:.2} %",
+            100.0 * gap
+        ));
     }
     Ok(())
 }
@@ -190,12 +248,14 @@ pub fn run(duration: f64) -> Result<(), String> {
         ));
     }
     track_circle()?;
+    topp_spline()?;
     println!(
         "\nnext: `gendyn inspect panda`, `gendyn eval panda --q 0,0,0,-1.5,0,1.5,0.7 --json`,"
     );
     println!(
         "      `gendyn track --sampled --plot track.svg` (a 1 kHz loop with Baumgarte terms),"
     );
+    println!("      `gendyn topp --seed 3 --method integrate --plot phase.svg` (time-optimal along a path),");
     println!("      `gendyn generate panda --links panda_hand -o panda.rs` to read the generated kernels");
     Ok(())
 }

@@ -6,6 +6,7 @@ mod demo;
 mod eval;
 mod generate;
 mod inspect;
+mod topp;
 mod track;
 
 use clap::{Parser, Subcommand};
@@ -41,6 +42,9 @@ enum Command {
     /// Simulate exact tracking of a constraint set (default: the Panda hand on the shipped
     /// circle) and report residuals, peak torques and the control-step cost.
     Track(track::TrackArgs),
+    /// Time-optimal motion along a spline path under torque and velocity limits (TOPP):
+    /// duration, solve time, phase-plane plot, resampled trajectory.
+    Topp(topp::ToppArgs),
     /// Median ns per call of every kernel, generated (shipped robots) and generic.
     Bench(bench::BenchArgs),
     /// Generate the kernels of a URDF to a Rust file (exactly what the build.rs Builder writes).
@@ -63,6 +67,39 @@ pub(crate) fn load_model(urdf: &str) -> Result<Model, String> {
     Model::from_urdf_file(urdf).map_err(|e| e.to_string())
 }
 
+/// `--robot NAME` (a shipped robot, default panda) or `--urdf FILE` (the generic model).
+pub(crate) fn select_robot(
+    robot: Option<&str>,
+    urdf: Option<&Path>,
+) -> Result<(Option<&'static gendyn_robots::ShippedRobot>, Model), String> {
+    if let Some(path) = urdf {
+        return Ok((
+            None,
+            Model::from_urdf_file(path).map_err(|e| e.to_string())?,
+        ));
+    }
+    let name = robot.unwrap_or("panda");
+    let shipped = gendyn_robots::by_name(name).ok_or_else(|| {
+        let all: Vec<&str> = gendyn_robots::ALL.iter().map(|r| r.name).collect();
+        format!(
+            "--robot: no shipped robot `{name}` (there are: {})",
+            all.join(", ")
+        )
+    })?;
+    Ok((Some(shipped), shipped.model().map_err(|e| e.to_string())?))
+}
+
+/// The generated kernels of a shipped robot, or the generic model.
+pub(crate) fn robot_dynamics(
+    shipped: Option<&gendyn_robots::ShippedRobot>,
+    model: &Model,
+) -> Box<dyn gendyn_runtime::Dynamics> {
+    match shipped {
+        Some(r) => (r.generated)(),
+        None => Box::new(gendyn_runtime::ModelDynamics::new(model.clone())),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -72,6 +109,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(&args),
         Command::Constraint(args) => constraint::run(&args),
         Command::Track(args) => track::run(&args),
+        Command::Topp(args) => topp::run(&args),
         Command::Demo { duration } => demo::run(duration),
     };
     match result {

@@ -6,7 +6,7 @@ use crate::eval::parse_vector;
 use gendyn_codegen::{ConstraintSet, Interpreted};
 use gendyn_runtime::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
 use gendyn_runtime::tracking::{consistent_state, Posture, Tracker, TrackingOptions};
-use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState, Dynamics, ModelDynamics};
+use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState, ModelDynamics};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -156,32 +156,11 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
         return Err(format!("--rate must be in [10, 1e6] Hz, got {}", args.rate));
     }
     // Robot (controller model and plant) and constraint.
-    let (robot_name, model) = match (&args.urdf, &args.robot) {
-        (Some(path), _) => (
-            None,
-            gendyn_runtime::Model::from_urdf_file(path).map_err(|e| e.to_string())?,
-        ),
-        (None, name) => {
-            let name = name.as_deref().unwrap_or("panda");
-            let shipped = gendyn_robots::by_name(name).ok_or_else(|| {
-                let all: Vec<&str> = gendyn_robots::ALL.iter().map(|r| r.name).collect();
-                format!(
-                    "--robot: no shipped robot `{name}` (there are: {})",
-                    all.join(", ")
-                )
-            })?;
-            (Some(shipped), shipped.model().map_err(|e| e.to_string())?)
-        }
-    };
+    let (robot_name, model) = crate::select_robot(args.robot.as_deref(), args.urdf.as_deref())?;
     let n = model.nv();
     let joints: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
     let joint_refs: Vec<&str> = joints.iter().map(String::as_str).collect();
-    let new_dynamics = || -> Box<dyn Dynamics> {
-        match robot_name {
-            Some(r) => (r.generated)(),
-            None => Box::new(ModelDynamics::new(model.clone())),
-        }
-    };
+    let new_dynamics = || crate::robot_dynamics(robot_name, &model);
     let (mut controller_model, mut plant_model) = (new_dynamics(), new_dynamics());
     let (set_name, text) = match (&args.constraint, &args.expr) {
         (_, Some(expr)) => ("expr".to_string(), expr.clone()),

@@ -409,3 +409,141 @@ fn track_passive_four_bar_balances_energy_and_work() {
     );
     assert!(v["max_residual"].as_f64().unwrap() < 1e-9, "{out}");
 }
+
+fn topp_reference_problem(k: usize) -> (serde_json::Value, f64) {
+    let text = std::fs::read_to_string(format!(
+        "{}/../tests/reference/topp.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let e = &v["problems"][k];
+    (
+        e["problem"].clone(),
+        e["duration_collocation"].as_f64().unwrap(),
+    )
+}
+
+#[test]
+fn topp_json_has_the_documented_keys() {
+    let (code, out, err) = gendyn(&["topp", "--json", "--repeat", "3"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in ["duration", "solve_seconds", "grid", "method"] {
+        assert!(v.get(key).is_some(), "{key} missing: {out}");
+    }
+    assert_eq!(v["grid"], 1000);
+    assert_eq!(v["method"], "reach");
+    assert!(v["duration"].as_f64().unwrap() > 0.1);
+    assert!(v["max_torque_ratio"].as_f64().unwrap() <= 1.0 + 1e-6);
+    assert!(v["max_velocity_ratio"].as_f64().unwrap() <= 1.0 + 1e-6);
+}
+
+#[test]
+fn topp_solves_a_problem_file_like_toppra_and_writes_plot_and_csv() {
+    let dir = std::env::temp_dir();
+    let id = std::process::id();
+    let (problem, toppra) = topp_reference_problem(1);
+    let file = dir.join(format!("gendyn-topp-{id}.json"));
+    std::fs::write(&file, problem.to_string()).unwrap();
+    let (plot, csv) = (
+        dir.join(format!("gendyn-topp-{id}.svg")),
+        dir.join(format!("gendyn-topp-{id}.csv")),
+    );
+    let f = file.to_str().unwrap();
+    let mut durations = Vec::new();
+    for method in ["reach", "integrate"] {
+        let (code, out, err) = gendyn(&[
+            "topp",
+            "--problem",
+            f,
+            "--method",
+            method,
+            "--json",
+            "--repeat",
+            "1",
+            "--discretisation",
+            "collocation",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        durations.push(v["duration"].as_f64().unwrap());
+    }
+    assert!(
+        (durations[0] - toppra).abs() < 1e-2 * toppra,
+        "{durations:?} vs toppra {toppra}"
+    );
+    assert!(
+        (durations[1] - durations[0]).abs() < 5e-3 * durations[0],
+        "{durations:?}"
+    );
+    let (code, out, err) = gendyn(&[
+        "topp",
+        "--problem",
+        f,
+        "--method",
+        "integrate",
+        "--plot",
+        plot.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--rate",
+        "100",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("duration") && out.contains("switching points"),
+        "{out}"
+    );
+    let svg = std::fs::read_to_string(&plot).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("maximum velocity curve"));
+    let table = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = table.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("t,s,sd,sdd,q_panda_joint1") && header.contains("tau_panda_joint7"));
+    let rows = lines.count() as f64;
+    // 100 Hz from t = 0 plus the end sample (interpolation, so ≈ the collocation duration).
+    assert!((rows - durations[1] * 100.0).abs() <= 3.0, "{rows} rows");
+    for p in [&file, &plot, &csv] {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+#[test]
+fn topp_rejects_bad_input_with_the_reason() {
+    let dir = std::env::temp_dir();
+    let id = std::process::id();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(format!("gendyn-topp-bad-{name}-{id}.json"));
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let short = write("short", r#"{"waypoints": [[0, 0], [1, 1]]}"#);
+    let weak = write(
+        "weak",
+        r#"{"waypoints": [[0, 0.3, 0, -1.5, 0, 1.8, 0.7], [0.5, 0.6, 0, -1.2, 0, 1.8, 0.7]],
+            "torque_limit": [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]}"#,
+    );
+    let typo = write(
+        "typo",
+        r#"{"waypoints": [[0,0,0,0,0,0,0],[1,1,1,1,1,1,1]], "torque_limits": [1]}"#,
+    );
+    for (args, expect) in [
+        (vec!["--problem", short.as_str()], "7 coordinates"),
+        (vec!["--problem", weak.as_str()], "infeasible at s = "),
+        (vec!["--problem", typo.as_str()], "unknown field"),
+        (vec!["--problem", "/nonexistent/p.json"], "cannot read"),
+        (vec!["--method", "fastest"], "--method"),
+        (vec!["--grid", "0"], "--grid"),
+        (vec!["--robot", "r2d2"], "no shipped robot"),
+    ] {
+        let mut all = vec!["topp"];
+        all.extend(args.iter().copied());
+        let (code, _, err) = gendyn(&all);
+        assert_ne!(code, 0, "{args:?}");
+        assert!(err.contains(expect), "{args:?}: {err}");
+    }
+    for p in [short, weak, typo] {
+        let _ = std::fs::remove_file(p);
+    }
+}

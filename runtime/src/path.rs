@@ -216,14 +216,22 @@ impl Path for CubicSpline {
         let (s0, s1) = (self.knots[i], self.knots[i + 1]);
         let h = s1 - s0;
         let (a, b) = (s1 - s, s - s0);
+        // One division per call: TOPP evaluates the path at every grid point.
+        let inv_h = 1.0 / h;
+        let (h6, a_h, b_h) = (h / 6.0, a * inv_h, b * inv_h);
+        let (m0s, m1s, v0, v1) = (
+            &self.moments[i],
+            &self.moments[i + 1],
+            &self.values[i],
+            &self.values[i + 1],
+        );
         for j in 0..self.dof() {
-            let (m0, m1) = (self.moments[i][j], self.moments[i + 1][j]);
-            let (y0, y1) = (self.values[i][j], self.values[i + 1][j]);
-            let c0 = y0 / h - m0 * h / 6.0;
-            let c1 = y1 / h - m1 * h / 6.0;
-            q[j] = m0 * a * a * a / (6.0 * h) + m1 * b * b * b / (6.0 * h) + c0 * a + c1 * b;
-            dq[j] = -m0 * a * a / (2.0 * h) + m1 * b * b / (2.0 * h) - c0 + c1;
-            ddq[j] = m0 * a / h + m1 * b / h;
+            let (m0, m1) = (m0s[j], m1s[j]);
+            let c0 = v0[j] * inv_h - m0 * h6;
+            let c1 = v1[j] * inv_h - m1 * h6;
+            q[j] = (m0 * a * a * a_h + m1 * b * b * b_h) * (1.0 / 6.0) + c0 * a + c1 * b;
+            dq[j] = 0.5 * (m1 * b * b_h - m0 * a * a_h) - c0 + c1;
+            ddq[j] = m0 * a_h + m1 * b_h;
         }
     }
 }

@@ -8,7 +8,8 @@
 
 use gendyn_runtime::path::{CubicSpline, SplineEnd, StraightPath};
 use gendyn_runtime::topp::{
-    solve, Bounds, Discretisation, Method, ToppError, ToppLimits, ToppOptions, ToppSolution,
+    solve, Bounds, Discretisation, Method, SwitchingKind, ToppError, ToppLimits, ToppOptions,
+    ToppSolution,
 };
 use gendyn_runtime::{Dynamics, Model, ModelDynamics};
 use serde::Deserialize;
@@ -367,6 +368,7 @@ fn the_integration_uses_switching_points_on_torque_limited_problems() {
     let r = reference();
     let mut robot = gendyn_robots::Panda;
     let mut with_switches = 0;
+    let mut kinds = std::collections::BTreeMap::new();
     for e in r.problems.iter().filter(|e| e.variant == "vel_x5") {
         let (path, lim) = (spline(&e.problem), limits(&e.problem));
         let sol = solve(
@@ -377,18 +379,25 @@ fn the_integration_uses_switching_points_on_torque_limited_problems() {
         )
         .unwrap();
         let mvc = sol.maximum_velocity_curve();
+        // Switching points lie on the stage's MVC, at or below the point's.
         for sw in &sol.switching {
             assert!(
-                (sw.sd - mvc[sw.index]).abs() <= 1e-6 * mvc[sw.index].max(1.0)
-                    || sw.sd <= mvc[sw.index]
+                sw.sd <= mvc[sw.index] * (1.0 + 1e-9),
+                "{sw:?} above {}",
+                mvc[sw.index]
             );
+            assert!((sol.s[sw.index] - sw.s).abs() < 1e-15);
         }
         // The profile never exceeds the MVC.
         for i in 0..sol.s.len() {
             assert!(sol.sd[i] <= mvc[i] * (1.0 + 1e-9) + 1e-12);
         }
         with_switches += usize::from(!sol.switching.is_empty());
+        for sw in &sol.switching {
+            *kinds.entry(format!("{:?}", sw.kind)).or_insert(0) += 1;
+        }
     }
+    eprintln!("switching points by kind: {kinds:?}");
     assert!(
         with_switches >= 5,
         "{with_switches} problems used switching points"
@@ -527,4 +536,73 @@ fn degenerate_paths_are_handled_not_nan() {
             .all(|x| x.is_finite()));
         assert!(grid_excess(&mut robot, &sol, &path, &lim) <= 1e-6);
     }
+}
+
+/// A user's own path (the `Path` trait): a straight line up to `s = ½`, then bending,
+/// `γ = q₀ + d s + e (s − ½)²` for `s ≥ ½` — C¹ with a jump in `γ″`, so the maximum velocity
+/// curve drops there: a discontinuity switching point.
+struct LineThenBend {
+    q0: Vec<f64>,
+    d: Vec<f64>,
+    e: Vec<f64>,
+}
+
+impl gendyn_runtime::path::Path for LineThenBend {
+    fn dof(&self) -> usize {
+        self.q0.len()
+    }
+    fn domain(&self) -> (f64, f64) {
+        (0.0, 1.0)
+    }
+    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
+        let r = (s - 0.5).max(0.0);
+        let bend = if s >= 0.5 { 1.0 } else { 0.0 };
+        for j in 0..self.q0.len() {
+            q[j] = self.q0[j] + self.d[j] * s + self.e[j] * r * r;
+            dq[j] = self.d[j] + 2.0 * self.e[j] * r;
+            ddq[j] = 2.0 * self.e[j] * bend;
+        }
+    }
+}
+
+#[test]
+fn a_users_path_with_a_curvature_jump() {
+    let mut robot = gendyn_robots::Panda;
+    let urdf = ToppLimits::from_robot(&robot).unwrap();
+    // Velocity limits out of the way: the torques shape the MVC.
+    let fast: Vec<f64> = urdf.velocity.upper.iter().map(|v| 50.0 * v).collect();
+    let lim = ToppLimits::new(7, urdf.torque, Bounds::symmetric(&fast), None).unwrap();
+    let path = LineThenBend {
+        q0: vec![0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.5],
+        d: vec![0.6, 0.4, -0.5, 0.5, 0.6, -0.3, 0.5],
+        e: vec![4.0, 3.0, -3.0, 3.0, 3.0, -2.0, 3.0],
+    };
+    let reach = solve(&mut robot, &path, &lim, &ToppOptions::default()).unwrap();
+    let integ = solve(
+        &mut robot,
+        &path,
+        &lim,
+        &ToppOptions {
+            method: Method::Integrate,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        rel(integ.duration, reach.duration) < 5e-3,
+        "{} vs {}",
+        integ.duration,
+        reach.duration
+    );
+    // The MVC drops by 40 % across the jump, and the integration switches there.
+    let mvc = reach.maximum_velocity_curve();
+    assert!(mvc[501] < 0.6 * mvc[499], "{:?}", &mvc[498..503]);
+    assert!(
+        integ
+            .switching
+            .iter()
+            .any(|p| p.kind == SwitchingKind::Discontinuity && (p.s - 0.5).abs() < 2e-3),
+        "{:?}",
+        integ.switching
+    );
 }

@@ -177,12 +177,24 @@ fn classify(table: &PathTable, limits: &ToppLimits, cap: &[f64], j: usize) -> Sw
     if cap[j] >= vel * (1.0 - 1e-9) {
         return SwitchingKind::Velocity;
     }
-    if cap[j - 1] > 1.05 * cap[j] + 1e-12 {
-        return SwitchingKind::Discontinuity;
-    }
-    let (before, after) = (table.point(j - 1), table.point((j + 1).min(cap.len() - 1)));
+    // A joint's path inertia changing sign next to j explains a cusp of the MVC. A jump of
+    // the path's curvature shows as a drop over one stage far larger than over the stages
+    // beside it (a steep but smooth MVC drops alike over neighbouring stages).
+    let last = cap.len() - 1;
+    let (before, after) = (table.point(j - 1), table.point((j + 1).min(last)));
     if (0..table.n).any(|m| before.a[m] * after.a[m] <= 0.0) {
         return SwitchingKind::Singular;
+    }
+    let drop = |k: usize| {
+        if k >= 1 && k <= last {
+            cap[k - 1] - cap[k]
+        } else {
+            0.0
+        }
+    };
+    let here = drop(j);
+    if here > 0.01 * cap[j] && here > 3.0 * drop(j - 1).abs().max(drop(j + 1).abs()) {
+        return SwitchingKind::Discontinuity;
     }
     SwitchingKind::Tangent
 }

@@ -609,7 +609,7 @@ pub(crate) fn diagnose_point(table: &PathTable, limits: &ToppLimits, i: usize) -
         );
     }
     let (u_lo, u_hi) = view.u_interval(view.x_lo, None);
-    match view.binding_rows(view.x_lo) {
+    match stage.binding_rows(view.x_lo, None) {
         (Some(lo), Some(hi)) => format!(
             "even at the slowest ṡ, {} needs s̈ ≥ {u_lo:.6} but {} allows s̈ ≤ {u_hi:.6} \
              (gravity beyond the torque bounds?)",

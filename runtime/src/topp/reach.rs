@@ -8,7 +8,7 @@
 use super::stage::{Line, Stage, StageView};
 use super::{
     describe_row, diagnose_point, point_stage, PathTable, Profile, ToppError, ToppLimits,
-    ToppOptions, TRANSITION,
+    ToppOptions,
 };
 
 /// The lines of every stage, flat, with per-stage offsets.
@@ -61,7 +61,6 @@ pub(crate) fn transition(two_delta: f64, k: (f64, f64)) -> (Line, Line) {
     let line = |x: f64| Line {
         alpha: x * inv,
         beta: -inv,
-        row: TRANSITION,
     };
     (line(k.0), line(k.1))
 }
@@ -169,7 +168,9 @@ pub(crate) fn solve(
         let (u_lo, u_hi) = v.u_interval(x[i], Some((&lo_line, &hi_line)));
         if u_hi < u_lo - 1e-9 * (1.0 + u_lo.abs()) {
             let names = |j: usize| format!("\"{}\"", table.names[j]);
-            let (a, b) = v.binding_rows(x[i]);
+            let mut st = Stage::default();
+            table.stage(&mut st, i, limits, options.discretisation);
+            let (a, b) = st.binding_rows(x[i], Some((&lo_line, &hi_line)));
             return Err(ToppError::Infeasible {
                 s: table.s[i],
                 reason: format!(

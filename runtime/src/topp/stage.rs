@@ -12,8 +12,6 @@
 pub(crate) struct Line {
     pub alpha: f64,
     pub beta: f64,
-    /// Index of the row the line came from (for reports of the active bound).
-    pub row: u32,
 }
 
 impl Line {
@@ -37,6 +35,9 @@ pub(crate) struct Row {
 pub(crate) struct Stage {
     pub lower: Vec<Line>,
     pub upper: Vec<Line>,
+    /// The row index of each line (for reports of the binding bound).
+    pub lower_rows: Vec<u32>,
+    pub upper_rows: Vec<u32>,
     /// `x` box: the velocity bounds, `x ≥ 0`, and rows without `u` (zero inertia).
     pub x_lo: f64,
     pub x_hi: f64,
@@ -57,6 +58,8 @@ impl Stage {
     pub fn reset(&mut self, x_lo: f64, x_hi: f64) {
         self.lower.clear();
         self.upper.clear();
+        self.lower_rows.clear();
+        self.upper_rows.clear();
         self.x_lo = x_lo;
         self.x_hi = x_hi;
         self.violated = None;
@@ -86,16 +89,40 @@ impl Stage {
             self.lower.push(Line {
                 alpha: l * inv,
                 beta,
-                row: index,
             });
+            self.lower_rows.push(index);
         }
         if h.is_finite() {
             self.upper.push(Line {
                 alpha: h * inv,
                 beta,
-                row: index,
             });
+            self.upper_rows.push(index);
         }
+    }
+
+    /// The rows of the highest lower line and of the lowest upper line at `x` (for
+    /// messages; `extra` lines report as [`super::TRANSITION`]).
+    pub fn binding_rows(
+        &self,
+        x: f64,
+        extra: Option<(&Line, &Line)>,
+    ) -> (Option<u32>, Option<u32>) {
+        let pick = |lines: &[Line], rows: &[u32], extra: Option<&Line>, lower: bool| {
+            let mut best: Option<(f64, u32)> = None;
+            let all = lines.iter().zip(rows.iter().copied());
+            for (l, row) in all.chain(extra.map(|e| (e, super::TRANSITION))) {
+                let v = l.at(x);
+                if best.is_none_or(|(b, _)| if lower { v > b } else { v < b }) {
+                    best = Some((v, row));
+                }
+            }
+            best.map(|(_, r)| r)
+        };
+        (
+            pick(&self.lower, &self.lower_rows, extra.map(|e| e.0), true),
+            pick(&self.upper, &self.upper_rows, extra.map(|e| e.1), false),
+        )
     }
 
     /// The stage's lines and box, for queries.
@@ -153,13 +180,6 @@ impl StageView<'_> {
             high(h);
         }
         (lo, lo_slope, hi, hi_slope)
-    }
-
-    /// The rows of the highest lower line and of the lowest upper line at `x`.
-    pub fn binding_rows(&self, x: f64) -> (Option<u32>, Option<u32>) {
-        let lo = self.lower.iter().max_by(|p, q| p.at(x).total_cmp(&q.at(x)));
-        let hi = self.upper.iter().min_by(|p, q| p.at(x).total_cmp(&q.at(x)));
-        (lo.map(|l| l.row), hi.map(|l| l.row))
     }
 
     /// The interval of `u` at `x`, with an optional extra pair of lines (the move to the

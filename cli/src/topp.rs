@@ -1,0 +1,527 @@
+//! `gendyn topp`: the time-optimal motion along a spline path (DESIGN.md §5.4) on a robot,
+//! from a problem file or a seeded random problem: duration, solve time, which bounds are
+//! active, a phase-plane plot and the resampled joint trajectory.
+
+use gendyn_runtime::path::{CubicSpline, SplineEnd};
+use gendyn_runtime::topp::{
+    solve, ActiveBound, Bounds, Discretisation, Method, ToppLimits, ToppOptions, ToppSolution,
+};
+use gendyn_runtime::{Dynamics, Model};
+use serde::Deserialize;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `gendyn topp`.
+#[derive(clap::Args)]
+pub struct ToppArgs {
+    /// A shipped robot (default panda; generated kernels).
+    #[arg(long, conflicts_with = "urdf")]
+    robot: Option<String>,
+    /// Or a URDF file (generic model).
+    #[arg(long)]
+    urdf: Option<PathBuf>,
+    /// A problem file: `{"waypoints": [[…], …], "ss_waypoints": […], "spline":
+    /// "not-a-knot", "velocity_limit": […], "torque_limit": […]}` (waypoint columns in the
+    /// robot's coordinate order, as `gendyn inspect` prints it; limits symmetric, one value
+    /// per joint, default the URDF's; optional "acceleration_limit").
+    #[arg(long, conflicts_with = "seed")]
+    problem: Option<PathBuf>,
+    /// Or a seeded random problem: 5 waypoints uniform in the central 80 % of each joint's
+    /// range at s = 0, ¼, ½, ¾, 1, not-a-knot spline, URDF limits.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Number of stages N (N + 1 grid points, as toppra counts).
+    #[arg(long, default_value_t = 1000)]
+    grid: usize,
+    /// Algorithm: `reach` (reachability, TOPP-RA) or `integrate` (bang-bang numerical
+    /// integration with switching points).
+    #[arg(long, default_value = "reach")]
+    method: String,
+    /// Where bounds are enforced: `interpolation` (both ends of every stage) or
+    /// `collocation` (the stage's start, as toppra's default).
+    #[arg(long, default_value = "interpolation")]
+    discretisation: String,
+    /// Solves to time (the reported solve time is their median).
+    #[arg(long, default_value_t = 10)]
+    repeat: usize,
+    /// Write an SVG: the phase plane (ṡ over s: maximum velocity curve, optimal profile,
+    /// switching points) and the normalised torques.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Write the joint trajectory resampled at --rate as CSV (t, s, ṡ, s̈, q…, q̇…, q̈…, τ…).
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Output rate of --csv (Hz).
+    #[arg(long, default_value_t = 1000.0)]
+    rate: f64,
+    /// Print JSON: `{"duration", "solve_seconds", "grid", "method", …}`.
+    #[arg(long)]
+    json: bool,
+}
+
+/// A problem file.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProblemFile {
+    waypoints: Vec<Vec<f64>>,
+    #[serde(default)]
+    ss_waypoints: Option<Vec<f64>>,
+    #[serde(default)]
+    spline: Option<String>,
+    #[serde(default)]
+    velocity_limit: Option<Vec<f64>>,
+    #[serde(default)]
+    torque_limit: Option<Vec<f64>>,
+    #[serde(default)]
+    acceleration_limit: Option<Vec<f64>>,
+}
+
+/// A path and its limits, ready to solve.
+pub struct Problem {
+    /// The path.
+    pub path: CubicSpline,
+    /// Its limits.
+    pub limits: ToppLimits,
+    /// Where it came from (for the report).
+    pub source: String,
+}
+
+/// SplitMix64: a small, fixed random sequence for `--seed` problems.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The seeded random problem of `--seed`.
+pub fn seeded_problem(model: &Model, seed: u64, robot: &dyn Dynamics) -> Result<Problem, String> {
+    let mut rng = SplitMix(seed);
+    let ranges: Vec<(f64, f64)> = model
+        .joints()
+        .iter()
+        .map(|j| {
+            let (lo, hi) = (j.limits.lower, j.limits.upper);
+            if lo.is_finite() && hi.is_finite() && hi > lo {
+                (lo, hi)
+            } else {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            }
+        })
+        .collect();
+    let waypoints: Vec<Vec<f64>> = (0..5)
+        .map(|_| {
+            ranges
+                .iter()
+                .map(|(lo, hi)| lo + (hi - lo) * (0.1 + 0.8 * rng.uniform()))
+                .collect()
+        })
+        .collect();
+    let ss = [0.0, 0.25, 0.5, 0.75, 1.0];
+    let path = CubicSpline::new(&ss, &waypoints, SplineEnd::NotAKnot).map_err(|e| e.to_string())?;
+    let limits = ToppLimits::from_robot(robot).map_err(|e| e.to_string())?;
+    Ok(Problem {
+        path,
+        limits,
+        source: format!("--seed {seed}: 5 random waypoints, not-a-knot spline, URDF limits"),
+    })
+}
+
+/// Read a problem file for `robot`.
+pub fn read_problem(file: &Path, robot: &dyn Dynamics) -> Result<Problem, String> {
+    let at = |what: &str| format!("{}: {what}", file.display());
+    let text = std::fs::read_to_string(file).map_err(|e| at(&format!("cannot read: {e}")))?;
+    let p: ProblemFile = serde_json::from_str(&text).map_err(|e| at(&e.to_string()))?;
+    let n = robot.nv();
+    let k = p.waypoints.len();
+    if k < 2 {
+        return Err(at(&format!("\"waypoints\": need at least 2, got {k}")));
+    }
+    if let Some(i) = p.waypoints.iter().position(|w| w.len() != n) {
+        return Err(at(&format!(
+            "\"waypoints\"[{i}] has {} values, the robot has {n} coordinates ({})",
+            p.waypoints[i].len(),
+            (0..n)
+                .map(|j| robot.joint_name(j))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    let ss = p
+        .ss_waypoints
+        .unwrap_or_else(|| (0..k).map(|i| i as f64 / (k - 1) as f64).collect());
+    let end = match p.spline.as_deref().unwrap_or("not-a-knot") {
+        "not-a-knot" => SplineEnd::NotAKnot,
+        "natural" => SplineEnd::Natural,
+        "clamped" => SplineEnd::Clamped {
+            start: vec![0.0; n],
+            end: vec![0.0; n],
+        },
+        other => {
+            return Err(at(&format!(
+                "\"spline\": `{other}` is not one of not-a-knot, natural, clamped (zero end slopes)"
+            )))
+        }
+    };
+    let path = CubicSpline::new(&ss, &p.waypoints, end).map_err(|e| at(&e.to_string()))?;
+    let urdf = ToppLimits::from_robot(robot);
+    let limit = |what: &str, given: Option<Vec<f64>>, default: Option<&Bounds>| match given {
+        Some(v) if v.len() != n => Err(at(&format!(
+            "\"{what}\" has {} values for {n} joints",
+            v.len()
+        ))),
+        Some(v) if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) => Err(at(&format!(
+            "\"{what}\": every value must be finite and > 0"
+        ))),
+        Some(v) => Ok(Bounds::symmetric(&v)),
+        None => default.cloned().ok_or_else(|| {
+            at(&format!(
+                "no \"{what}\" given and the URDF's are missing: {}",
+                urdf.as_ref()
+                    .err()
+                    .map(|e| e.to_string())
+                    .unwrap_or_default()
+            ))
+        }),
+    };
+    let defaults = urdf.as_ref().ok();
+    let torque = limit("torque_limit", p.torque_limit, defaults.map(|l| &l.torque))?;
+    let velocity = limit(
+        "velocity_limit",
+        p.velocity_limit,
+        defaults.map(|l| &l.velocity),
+    )?;
+    let acceleration = match p.acceleration_limit {
+        Some(v) => Some(limit("acceleration_limit", Some(v), None)?),
+        None => None,
+    };
+    let limits =
+        ToppLimits::new(n, torque, velocity, acceleration).map_err(|e| at(&e.to_string()))?;
+    Ok(Problem {
+        path,
+        limits,
+        source: file.display().to_string(),
+    })
+}
+
+/// A solved run: the solution, its median solve time, and the problem.
+pub struct ToppRun {
+    /// The solution of the last solve.
+    pub solution: ToppSolution,
+    /// Median wall time of the full solve (path dynamics + algorithm), s.
+    pub solve_seconds: f64,
+    /// The problem.
+    pub problem: Problem,
+    /// Joint names.
+    pub joints: Vec<String>,
+    /// The dynamics solved with (for replaying the output).
+    pub robot: Box<dyn Dynamics>,
+}
+
+fn parse_method(method: &str, discretisation: &str) -> Result<(Method, Discretisation), String> {
+    let m = match method {
+        "reach" => Method::Reach,
+        "integrate" => Method::Integrate,
+        other => return Err(format!("--method: `{other}` is not reach or integrate")),
+    };
+    let d = match discretisation {
+        "interpolation" => Discretisation::Interpolation,
+        "collocation" => Discretisation::Collocation,
+        other => {
+            return Err(format!(
+                "--discretisation: `{other}` is not interpolation or collocation"
+            ))
+        }
+    };
+    Ok((m, d))
+}
+
+/// Solve the problem described by `args`.
+pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
+    let (method, discretisation) = parse_method(&args.method, &args.discretisation)?;
+    if !(1..=1_000_000).contains(&args.grid) {
+        return Err(format!("--grid must be in [1, 1000000], got {}", args.grid));
+    }
+    if !(1..=10_000).contains(&args.repeat) {
+        return Err(format!(
+            "--repeat must be in [1, 10000], got {}",
+            args.repeat
+        ));
+    }
+    let (shipped, model) = crate::select_robot(args.robot.as_deref(), args.urdf.as_deref())?;
+    let mut robot = crate::robot_dynamics(shipped, &model);
+    let problem = match &args.problem {
+        Some(file) => read_problem(file, robot.as_ref())?,
+        None => seeded_problem(&model, args.seed.unwrap_or(0), robot.as_ref())?,
+    };
+    let options = ToppOptions {
+        stages: args.grid,
+        method,
+        discretisation,
+        ..Default::default()
+    };
+    let mut times = Vec::with_capacity(args.repeat);
+    let mut solution = None;
+    for _ in 0..args.repeat {
+        let start = Instant::now();
+        let sol = solve(robot.as_mut(), &problem.path, &problem.limits, &options)
+            .map_err(|e| e.to_string())?;
+        times.push(start.elapsed().as_secs_f64());
+        solution = Some(sol);
+    }
+    times.sort_by(|a, b| a.total_cmp(b));
+    let joints = (0..model.nv())
+        .map(|j| robot.joint_name(j).to_string())
+        .collect();
+    Ok(ToppRun {
+        solution: solution.expect("repeat ≥ 1"),
+        solve_seconds: times[times.len() / 2],
+        problem,
+        joints,
+        robot,
+    })
+}
+
+/// Largest `|τ|/limit` and `|q̇|/limit` over the grid, and the share of grid points with a
+/// torque or a velocity bound active.
+fn usage(sol: &ToppSolution) -> (f64, f64, f64, f64) {
+    let (n, l) = (sol.nv(), sol.limits());
+    let tau = sol.torques();
+    let (mut torque, mut velocity) = (0.0f64, 0.0f64);
+    let (mut t_active, mut v_active) = (0usize, 0usize);
+    for i in 0..sol.s.len() {
+        let (_, dq) = sol.path_point(i);
+        for j in 0..n {
+            torque = torque.max(tau[i * n + j].abs() / l.torque.upper[j].max(-l.torque.lower[j]));
+            velocity = velocity
+                .max((dq[j] * sol.sd[i]).abs() / l.velocity.upper[j].max(-l.velocity.lower[j]));
+        }
+        let active = sol.active_bounds(i);
+        t_active += usize::from(
+            active
+                .iter()
+                .any(|b| matches!(b, ActiveBound::Torque { .. })),
+        );
+        v_active += usize::from(
+            active
+                .iter()
+                .any(|b| matches!(b, ActiveBound::Velocity { .. })),
+        );
+    }
+    let points = sol.s.len() as f64;
+    (
+        torque,
+        velocity,
+        t_active as f64 / points,
+        v_active as f64 / points,
+    )
+}
+
+fn write_csv(path: &Path, run: &mut ToppRun, rate: f64) -> Result<(), String> {
+    let traj = run.solution.resample(&run.problem.path, rate);
+    let n = traj.n;
+    let mut s = String::from("t,s,sd,sdd");
+    for prefix in ["q", "qd", "qdd", "tau"] {
+        for j in &run.joints {
+            s.push_str(&format!(",{prefix}_{j}"));
+        }
+    }
+    s.push('\n');
+    let mut tau = vec![0.0; n];
+    for k in 0..traj.len() {
+        let (q, qd, qdd) = traj.state(k);
+        // τ by inverse dynamics of the resampled state (what a controller would feed forward).
+        run.robot
+            .inverse_dynamics(q, qd, qdd, &mut tau)
+            .map_err(|e| e.to_string())?;
+        s.push_str(&format!(
+            "{},{},{},{}",
+            traj.t[k], traj.s[k], traj.sd[k], traj.sdd[k]
+        ));
+        for x in q.iter().chain(qd).chain(qdd).chain(&tau) {
+            s.push_str(&format!(",{x}"));
+        }
+        s.push('\n');
+    }
+    std::fs::write(path, s).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+}
+
+/// The phase plane (ṡ over s: the maximum velocity curve, the profile, the switching
+/// points) above the torques normalised by their bounds, over s.
+pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String> {
+    use plotters::prelude::*;
+    let fail = |e: &dyn std::fmt::Display| format!("{}: cannot plot: {e}", path.display());
+    let sol = &run.solution;
+    let root = SVGBackend::new(path, (900, 750)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fail(&e))?;
+    let (top, bottom) = root.split_vertically(420);
+    let mvc = sol.maximum_velocity_curve();
+    let peak = sol.sd.iter().fold(1e-9f64, |a, b| a.max(*b));
+    // The MVC shoots up where the path barely moves; show it up to twice the profile's peak.
+    let ymax = 2.0 * peak;
+    let (s0, s1) = (sol.s[0], *sol.s.last().unwrap());
+    let every = (sol.s.len() / 2000).max(1);
+    let mut c = ChartBuilder::on(&top)
+        .caption(
+            format!(
+                "{title}: phase plane, T = {:.4} s ({:?}, {} stages)",
+                sol.duration,
+                sol.method(),
+                sol.stages()
+            ),
+            ("sans-serif", 18),
+        )
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(60)
+        .build_cartesian_2d(s0..s1, 0f64..ymax)
+        .map_err(|e| fail(&e))?;
+    c.configure_mesh()
+        .x_desc("s")
+        .y_desc("ṡ (1/s)")
+        .draw()
+        .map_err(|e| fail(&e))?;
+    c.draw_series(LineSeries::new(
+        sol.s
+            .iter()
+            .zip(&mvc)
+            .step_by(every)
+            .map(|(s, v)| (*s, v.min(ymax))),
+        &RED,
+    ))
+    .map_err(|e| fail(&e))?
+    .label("maximum velocity curve")
+    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
+    c.draw_series(LineSeries::new(
+        sol.s
+            .iter()
+            .zip(&sol.sd)
+            .step_by(every)
+            .map(|(s, v)| (*s, *v)),
+        BLUE.stroke_width(2),
+    ))
+    .map_err(|e| fail(&e))?
+    .label("time-optimal ṡ(s)")
+    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+    c.draw_series(
+        sol.switching
+            .iter()
+            .map(|p| Circle::new((p.s, p.sd.min(ymax)), 4, BLACK.filled())),
+    )
+    .map_err(|e| fail(&e))?
+    .label("switching points")
+    .legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.filled()));
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| fail(&e))?;
+    let n = sol.nv();
+    let tau = sol.torques();
+    let l = sol.limits();
+    let mut c = ChartBuilder::on(&bottom)
+        .caption("torques / bounds", ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(60)
+        .build_cartesian_2d(s0..s1, -1.1f64..1.1)
+        .map_err(|e| fail(&e))?;
+    c.configure_mesh()
+        .x_desc("s")
+        .draw()
+        .map_err(|e| fail(&e))?;
+    for j in 0..n {
+        let color = Palette99::pick(j).to_rgba();
+        c.draw_series(LineSeries::new(
+            (0..sol.s.len()).step_by(every).map(|i| {
+                let t = tau[i * n + j];
+                let bound = if t >= 0.0 {
+                    l.torque.upper[j]
+                } else {
+                    -l.torque.lower[j]
+                };
+                (sol.s[i], t / bound)
+            }),
+            &color,
+        ))
+        .map_err(|e| fail(&e))?
+        .label(run.joints[j].clone())
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+    }
+    c.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| fail(&e))?;
+    root.present().map_err(|e| fail(&e))
+}
+
+/// One-paragraph summary lines of a run (shared with the demo).
+pub fn summary(run: &ToppRun) -> Vec<String> {
+    let sol = &run.solution;
+    let (torque, velocity, t_active, v_active) = usage(sol);
+    vec![
+        format!(
+            "duration {:.6} s — {:?}, {:?}, {} stages; full solve (path dynamics + algorithm) median {:.3} ms",
+            sol.duration,
+            sol.method(),
+            sol.discretisation(),
+            sol.stages(),
+            1e3 * run.solve_seconds
+        ),
+        format!(
+            "bounds at the grid points: max |τ|/limit {torque:.6}, max |q̇|/limit {velocity:.6}; \
+             torque active at {:.0} %, velocity at {:.0} % of them{}",
+            100.0 * t_active,
+            100.0 * v_active,
+            if sol.switching.is_empty() {
+                String::new()
+            } else {
+                format!("; {} switching points", sol.switching.len())
+            }
+        ),
+    ]
+}
+
+pub fn run(args: &ToppArgs) -> Result<(), String> {
+    let mut r = run_topp(args)?;
+    if let Some(path) = &args.csv {
+        if !(args.rate > 0.0 && args.rate <= 1e6) {
+            return Err(format!("--rate must be in (0, 1e6] Hz, got {}", args.rate));
+        }
+        write_csv(path, &mut r, args.rate)?;
+    }
+    if let Some(path) = &args.plot {
+        write_plot(path, &r, "gendyn topp")?;
+    }
+    let sol = &r.solution;
+    if args.json {
+        let (torque, velocity, t_active, v_active) = usage(sol);
+        let j = json!({
+            "duration": sol.duration,
+            "solve_seconds": r.solve_seconds,
+            "grid": sol.stages(),
+            "method": args.method,
+            "discretisation": args.discretisation,
+            "repeat": args.repeat,
+            "switching_points": sol.switching.len(),
+            "max_torque_ratio": torque,
+            "max_velocity_ratio": velocity,
+            "torque_active_fraction": t_active,
+            "velocity_active_fraction": v_active,
+        });
+        println!("{}", serde_json::to_string(&j).map_err(|e| e.to_string())?);
+        return Ok(());
+    }
+    println!("problem: {}", r.problem.source);
+    for line in summary(&r) {
+        println!("{line}");
+    }
+    Ok(())
+}
