@@ -12,6 +12,7 @@ pub mod constraint;
 pub mod dynamics;
 pub mod error;
 pub mod linalg;
+pub mod lp;
 pub mod model;
 pub mod path;
 pub mod scalar;
