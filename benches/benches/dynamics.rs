@@ -493,6 +493,21 @@ fn bench_topp(c: &mut Criterion) {
                     })
                 });
             }
+            if method == Method::Reach {
+                // The general stage LP (issue 8) on the same problem, B = I, no forces.
+                use gendyn_runtime::topp::{solve_general, Actuation, GeneralSystem};
+                let mut run = || {
+                    let mut system = GeneralSystem {
+                        actuation: Actuation::Identity,
+                        internal: None,
+                    };
+                    solve_general(&mut generated, &path, &mut system, &limits, &options).unwrap()
+                };
+                eprintln!("general LP, {label}: {} LPs per solve", run().lp_solves);
+                g.bench_function(format!("generated/general LP {label}"), |b| {
+                    b.iter(|| run().duration)
+                });
+            }
         }
         g.finish();
     }

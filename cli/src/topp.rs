@@ -4,7 +4,8 @@
 
 use gendyn_runtime::path::{CubicSpline, SplineEnd};
 use gendyn_runtime::topp::{
-    solve, ActiveBound, Bounds, Discretisation, Method, ToppLimits, ToppOptions, ToppSolution,
+    solve, solve_general, ActiveBound, Actuation, Arc, Bounds, Discretisation, GeneralSystem,
+    Method, ToppLimits, ToppOptions, ToppSolution,
 };
 use gendyn_runtime::{Dynamics, Model};
 use serde::Deserialize;
@@ -42,6 +43,14 @@ pub struct ToppArgs {
     /// `collocation` (the stage's start, as toppra's default).
     #[arg(long, default_value = "interpolation")]
     discretisation: String,
+    /// Which bounds apply: `all` (torques and the velocity limits) or `torque` (torque
+    /// bounds only: Theorem 4's setting).
+    #[arg(long, default_value = "all")]
+    limits: String,
+    /// Solve every stage as the general LP over (τ, λ, s̈, ṡ²) instead of the closed form
+    /// (the same answer for one actuator per coordinate; slower).
+    #[arg(long)]
+    lp: bool,
     /// Solves to time (the reported solve time is their median).
     #[arg(long, default_value_t = 10)]
     repeat: usize,
@@ -256,10 +265,19 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
     }
     let (shipped, model) = crate::select_robot(args.robot.as_deref(), args.urdf.as_deref())?;
     let mut robot = crate::robot_dynamics(shipped, &model);
-    let problem = match &args.problem {
+    let mut problem = match &args.problem {
         Some(file) => read_problem(file, robot.as_ref())?,
         None => seeded_problem(&model, args.seed.unwrap_or(0), robot.as_ref())?,
     };
+    match args.limits.as_str() {
+        "all" => {}
+        "torque" => {
+            let n = model.nv();
+            problem.limits.velocity = Bounds::symmetric(&vec![f64::INFINITY; n]);
+            problem.limits.acceleration = None;
+        }
+        other => return Err(format!("--limits: `{other}` is not all or torque")),
+    }
     let options = ToppOptions {
         stages: args.grid,
         method,
@@ -270,8 +288,22 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
     let mut solution = None;
     for _ in 0..args.repeat {
         let start = Instant::now();
-        let sol = solve(robot.as_mut(), &problem.path, &problem.limits, &options)
-            .map_err(|e| e.to_string())?;
+        let sol = if args.lp {
+            let mut system = GeneralSystem {
+                actuation: Actuation::Identity,
+                internal: None,
+            };
+            solve_general(
+                robot.as_mut(),
+                &problem.path,
+                &mut system,
+                &problem.limits,
+                &options,
+            )
+        } else {
+            solve(robot.as_mut(), &problem.path, &problem.limits, &options)
+        }
+        .map_err(|e| e.to_string())?;
         times.push(start.elapsed().as_secs_f64());
         solution = Some(sol);
     }
@@ -321,6 +353,23 @@ fn usage(sol: &ToppSolution) -> (f64, f64, f64, f64) {
         t_active as f64 / points,
         v_active as f64 / points,
     )
+}
+
+/// Theorem 4 on a solution: `L = p + m + 1 − n` and the minimum, over the grid points on
+/// bang-bang arcs (s̈ at the LP's max or min), of the actuator and internal-force bounds
+/// active within 1e-9 relative at the LP's vertex; and the minimum over all points.
+pub fn saturation_report(sol: &ToppSolution) -> (i64, Option<usize>, Option<usize>) {
+    let (mut on_arcs, mut everywhere) = (None::<usize>, None::<usize>);
+    for i in 0..sol.s.len() {
+        if let Some(sat) = sol.saturation(i, 1e-9) {
+            let c = sat.count();
+            everywhere = Some(everywhere.map_or(c, |m| m.min(c)));
+            if sat.arc != Arc::Interior {
+                on_arcs = Some(on_arcs.map_or(c, |m| m.min(c)));
+            }
+        }
+    }
+    (sol.theorem_bound(), on_arcs, everywhere)
 }
 
 fn write_csv(path: &Path, run: &mut ToppRun, rate: f64) -> Result<(), String> {
@@ -515,7 +564,14 @@ pub fn run(args: &ToppArgs) -> Result<(), String> {
             "max_velocity_ratio": velocity,
             "torque_active_fraction": t_active,
             "velocity_active_fraction": v_active,
+            "limits": args.limits,
+            "lp_solves": sol.lp_solves,
         });
+        let (l, on_arcs, everywhere) = saturation_report(sol);
+        let mut j = j;
+        j["L"] = json!(l);
+        j["saturated_min"] = json!(on_arcs.unwrap_or(0));
+        j["saturated_min_all_points"] = json!(everywhere.unwrap_or(0));
         println!("{}", serde_json::to_string(&j).map_err(|e| e.to_string())?);
         return Ok(());
     }
@@ -523,5 +579,17 @@ pub fn run(args: &ToppArgs) -> Result<(), String> {
     for line in summary(&r) {
         println!("{line}");
     }
+    let (l, on_arcs, everywhere) = saturation_report(sol);
+    println!(
+        "Theorem 4: L = p + m + 1 − n = {l}; saturated actuator/force bounds, minimum over the \
+         bang-bang arcs {} (over all grid points {}){}",
+        on_arcs.map_or("–".into(), |c| c.to_string()),
+        everywhere.map_or("–".into(), |c| c.to_string()),
+        if args.limits == "all" {
+            " — velocity bounds are not counted; --limits torque is the theorem's setting"
+        } else {
+            ""
+        }
+    );
     Ok(())
 }

@@ -11,6 +11,9 @@
 //! recomputed from `B⁻¹ f` at the end. The solver keeps its buffers between calls and does
 //! not allocate once sized.
 
+// Index loops over tableau rows and columns read as the algorithm does.
+#![allow(clippy::needless_range_loop)]
+
 /// Outcome of [`LpSolver::maximize`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LpStatus {
@@ -131,7 +134,13 @@ impl LpSolver {
         self.t.clear();
         self.t.resize(m * w, 0.0);
         self.basis.clear();
-        for v in [&mut self.lo, &mut self.hi, &mut self.cost, &mut self.value, &mut self.reduced] {
+        for v in [
+            &mut self.lo,
+            &mut self.hi,
+            &mut self.cost,
+            &mut self.value,
+            &mut self.reduced,
+        ] {
             v.clear();
             v.resize(total, 0.0);
         }
@@ -239,8 +248,7 @@ impl LpSolver {
                 let better = match leave {
                     None => limit < step,
                     Some((r, _)) => {
-                        limit < step
-                            || (bland && limit == step && self.basis[i] < self.basis[r])
+                        limit < step || (bland && limit == step && self.basis[i] < self.basis[r])
                     }
                 };
                 if better {

@@ -3,6 +3,8 @@
 //! one-sided contact forces, free `s̈` — and on small hand-made ones: same optimum, feasible,
 //! and a vertex (at least `n − m` variables at a bound).
 
+#![allow(clippy::needless_range_loop)]
+
 use gendyn_runtime::lp::{LpSolver, LpStatus};
 use gendyn_tests::TestRng;
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
@@ -18,7 +20,9 @@ struct Lp {
 fn oracle(lp: &Lp) -> Option<f64> {
     let (m, n) = (lp.f.len(), lp.c.len());
     let mut p = Problem::new(OptimizationDirection::Maximize);
-    let vars: Vec<_> = (0..n).map(|j| p.add_var(lp.c[j], (lp.lo[j], lp.hi[j]))).collect();
+    let vars: Vec<_> = (0..n)
+        .map(|j| p.add_var(lp.c[j], (lp.lo[j], lp.hi[j])))
+        .collect();
     for i in 0..m {
         let row: Vec<_> = (0..n).map(|j| (vars[j], lp.e[i * n + j])).collect();
         p.add_constraint(&row[..], ComparisonOp::Eq, lp.f[i]);
@@ -54,7 +58,11 @@ fn stage_lp(rng: &mut TestRng, n: usize, p: usize, k: usize, objective_u: bool) 
     }
     for j in 0..k {
         // Contact-like: the first is one-sided, the others boxed.
-        (lo[p + j], hi[p + j]) = if j == 0 { (0.0, f64::INFINITY) } else { (-10.0, 10.0) };
+        (lo[p + j], hi[p + j]) = if j == 0 {
+            (0.0, f64::INFINITY)
+        } else {
+            (-10.0, 10.0)
+        };
     }
     (lo[p + k], hi[p + k]) = (f64::NEG_INFINITY, f64::INFINITY);
     (lo[p + k + 1], hi[p + k + 1]) = (0.0, rng.range(1.0, 10.0));
@@ -82,7 +90,10 @@ fn agrees_with_microlp_on_stage_shaped_lps() {
                 optimal += 1;
                 let y = solver.solution();
                 let ours: f64 = y.iter().zip(&lp.c).map(|(a, b)| a * b).sum();
-                assert!((ours - obj).abs() <= 1e-7 * (1.0 + obj.abs()), "case {case}: {ours} vs {obj}");
+                assert!(
+                    (ours - obj).abs() <= 1e-7 * (1.0 + obj.abs()),
+                    "case {case}: {ours} vs {obj}"
+                );
                 let nv = lp.c.len();
                 for i in 0..n {
                     let r: f64 = (0..nv).map(|j| lp.e[i * nv + j] * y[j]).sum::<f64>() - lp.f[i];
@@ -90,7 +101,10 @@ fn agrees_with_microlp_on_stage_shaped_lps() {
                 }
                 let mut at_bound = 0;
                 for j in 0..nv {
-                    assert!(y[j] >= lp.lo[j] - 1e-9 && y[j] <= lp.hi[j] + 1e-9, "case {case}: y[{j}]");
+                    assert!(
+                        y[j] >= lp.lo[j] - 1e-9 && y[j] <= lp.hi[j] + 1e-9,
+                        "case {case}: y[{j}]"
+                    );
                     at_bound += usize::from(
                         (y[j] - lp.lo[j]).abs() <= 1e-9 * (1.0 + lp.lo[j].abs())
                             || (y[j] - lp.hi[j]).abs() <= 1e-9 * (1.0 + lp.hi[j].abs()),
@@ -98,32 +112,65 @@ fn agrees_with_microlp_on_stage_shaped_lps() {
                 }
                 // A vertex: nv − n non-basic variables at bounds (u is free but basic here
                 // or its reduced cost vanishes; allow one for it).
-                assert!(at_bound + 1 >= nv - n, "case {case}: only {at_bound} of {nv} at a bound");
+                assert!(
+                    at_bound + 1 >= nv - n,
+                    "case {case}: only {at_bound} of {nv} at a bound"
+                );
             }
             (LpStatus::Infeasible, None) => infeasible += 1,
             (s, r) => panic!("case {case}: ours {s:?}, microlp {r:?}"),
         }
     }
-    assert!(optimal > 150 && infeasible > 10, "{optimal} optimal, {infeasible} infeasible");
+    assert!(
+        optimal > 150 && infeasible > 10,
+        "{optimal} optimal, {infeasible} infeasible"
+    );
 }
 
 #[test]
 fn small_cases_infeasible_unbounded_degenerate() {
     let mut s = LpSolver::new();
     // max y0 + y1, y0 + y1 = 1, y ∈ [0, 2]²: optimum 1 on an edge; a vertex is returned.
-    assert_eq!(s.maximize(&[1.0, 1.0], &[1.0], &[0.0, 0.0], &[2.0, 2.0], &[1.0, 1.0]), LpStatus::Optimal);
+    assert_eq!(
+        s.maximize(&[1.0, 1.0], &[1.0], &[0.0, 0.0], &[2.0, 2.0], &[1.0, 1.0]),
+        LpStatus::Optimal
+    );
     let y = s.solution();
-    assert!((y[0] + y[1] - 1.0).abs() < 1e-12 && (y[0] * y[1]).abs() < 1e-12, "{y:?}");
+    assert!(
+        (y[0] + y[1] - 1.0).abs() < 1e-12 && (y[0] * y[1]).abs() < 1e-12,
+        "{y:?}"
+    );
     // y0 − y1 = 5 with y ∈ [0, 2]²: infeasible.
-    assert_eq!(s.maximize(&[1.0, -1.0], &[5.0], &[0.0, 0.0], &[2.0, 2.0], &[1.0, 0.0]), LpStatus::Infeasible);
+    assert_eq!(
+        s.maximize(&[1.0, -1.0], &[5.0], &[0.0, 0.0], &[2.0, 2.0], &[1.0, 0.0]),
+        LpStatus::Infeasible
+    );
     // max y0 with y0 − y1 = 0, y1 free above: unbounded.
     let inf = f64::INFINITY;
-    assert_eq!(s.maximize(&[1.0, -1.0], &[0.0], &[0.0, 0.0], &[inf, inf], &[1.0, 0.0]), LpStatus::Unbounded);
+    assert_eq!(
+        s.maximize(&[1.0, -1.0], &[0.0], &[0.0, 0.0], &[inf, inf], &[1.0, 0.0]),
+        LpStatus::Unbounded
+    );
     // Free variables and a degenerate vertex: max u with τ = a u (a = 2), τ ∈ [−4, 4].
     let ninf = f64::NEG_INFINITY;
-    assert_eq!(s.maximize(&[1.0, -2.0], &[0.0], &[-4.0, ninf], &[4.0, inf], &[0.0, 1.0]), LpStatus::Optimal);
+    assert_eq!(
+        s.maximize(
+            &[1.0, -2.0],
+            &[0.0],
+            &[-4.0, ninf],
+            &[4.0, inf],
+            &[0.0, 1.0]
+        ),
+        LpStatus::Optimal
+    );
     assert!((s.solution()[1] - 2.0).abs() < 1e-12);
     // Bounds crossed or NaN: infeasible, not a panic.
-    assert_eq!(s.maximize(&[1.0], &[0.0], &[1.0], &[0.0], &[1.0]), LpStatus::Infeasible);
-    assert_eq!(s.maximize(&[1.0], &[0.0], &[f64::NAN], &[0.0], &[1.0]), LpStatus::Infeasible);
+    assert_eq!(
+        s.maximize(&[1.0], &[0.0], &[1.0], &[0.0], &[1.0]),
+        LpStatus::Infeasible
+    );
+    assert_eq!(
+        s.maximize(&[1.0], &[0.0], &[f64::NAN], &[0.0], &[1.0]),
+        LpStatus::Infeasible
+    );
 }

@@ -14,11 +14,11 @@
 //! of the tangent, singular (zero-inertia) and discontinuity points; where a velocity-limited
 //! arc of the MVC can be followed, the forward integration slides along it.
 
-use super::reach::{end_set, transition, StageStore};
-use super::stage::Stage;
+use super::reach::end_set;
+use super::stages::Stages;
 use super::{
-    diagnose_point, point_stage, velocity_cap_sq, PathTable, Profile, SwitchingKind,
-    SwitchingPoint, ToppError, ToppLimits, ToppOptions,
+    velocity_cap_sq, PathTable, Profile, SwitchingKind, SwitchingPoint, ToppError, ToppLimits,
+    ToppOptions,
 };
 
 /// Relative slack in comparisons against the MVC.
@@ -28,34 +28,24 @@ const TOL: f64 = 1e-12;
 pub(crate) fn solve(
     table: &PathTable,
     limits: &ToppLimits,
+    stages: &mut dyn Stages,
     options: &ToppOptions,
 ) -> Result<Profile, ToppError> {
-    let stages = table.stages();
-    let x_end = end_set(table, limits, options)?.0;
-    // Stage lines (forward order) and the MVC: cap[i] the largest x at which stage i (and
-    // for i = N the last point) admits some s̈.
-    let mut store = StageStore::with_capacity(stages, 4 * table.n);
-    let mut st = Stage::default();
-    let mut cap = vec![0.0; stages + 1];
-    for i in 0..=stages {
-        if i < stages {
-            table.stage(&mut st, i, limits, options.discretisation);
-        } else {
-            point_stage(&mut st, &table.point(i), limits);
-        }
-        cap[i] = st.view().max_x(None).ok_or_else(|| ToppError::Infeasible {
+    let n_stages = table.stages();
+    let x_end = end_set(table, stages, options)?.0;
+    // The MVC: cap[i] the largest x at which stage i (for i = N the last point) admits
+    // some s̈.
+    let mut cap = vec![0.0; n_stages + 1];
+    for i in 0..=n_stages {
+        cap[i] = stages.max_x(i, None).ok_or_else(|| ToppError::Infeasible {
             s: table.s[i],
-            reason: diagnose_point(table, limits, i),
+            reason: stages.why_infeasible(i),
         })?;
-        if i < stages {
-            store.push(&st);
-        }
     }
     let two_delta = |i: usize| 2.0 * (table.s[i + 1] - table.s[i]);
-    let u_range = |i: usize, x: f64| store.view(i).u_interval(x, None);
     // Can the profile leave the MVC forward at j without crossing it at j + 1?
-    let exitable = |j: usize| -> bool {
-        let (lo, _) = u_range(j, cap[j]);
+    let exitable = |stages: &mut dyn Stages, j: usize| -> bool {
+        let (lo, _) = stages.u_interval(j, cap[j], None);
         cap[j] + two_delta(j) * lo <= cap[j + 1] * (1.0 + TOL) + TOL
     };
 
@@ -70,15 +60,14 @@ pub(crate) fn solve(
             ),
         });
     }
-    let mut x = vec![f64::NAN; stages + 1];
+    let mut x = vec![f64::NAN; n_stages + 1];
     x[0] = x0.min(cap[0]);
     let mut switching = Vec::new();
-    // `known`: x[0..=known] is set.
     let mut i = 0;
     loop {
         // Forward with the maximum s̈, sliding along the MVC where it can be followed.
-        while i < stages {
-            let (lo, hi) = u_range(i, x[i]);
+        while i < n_stages {
+            let (lo, hi) = stages.u_interval(i, x[i], None);
             let next = x[i] + two_delta(i) * hi;
             if next <= cap[i + 1] {
                 x[i + 1] = next.max(0.0);
@@ -89,11 +78,21 @@ pub(crate) fn solve(
             }
             i += 1;
         }
-        if i == stages {
+        if i == n_stages {
             break;
         }
         // The forward curve would cross the MVC after i: the next switching point.
-        let Some(j) = (i + 1..stages).find(|&j| exitable(j) && !exitable(j - 1)) else {
+        let mut found = None;
+        let mut previous = exitable(stages, i);
+        for j in i + 1..n_stages {
+            let here = exitable(stages, j);
+            if here && !previous {
+                found = Some(j);
+                break;
+            }
+            previous = here;
+        }
+        let Some(j) = found else {
             // None ahead: the end's backward integration bounds the rest.
             x[i + 1..].copy_from_slice(&cap[i + 1..]);
             break;
@@ -106,11 +105,11 @@ pub(crate) fn solve(
         });
         x[i + 1..j].fill(f64::INFINITY);
         x[j] = cap[j];
-        integrate_backward(table, &store, &mut x, j)?;
+        integrate_backward(table, stages, &mut x, j)?;
         i = j;
     }
-    x[stages] = x_end;
-    integrate_backward(table, &store, &mut x, stages)?;
+    x[n_stages] = x_end;
+    integrate_backward(table, stages, &mut x, n_stages)?;
     if x[0] < x0 * (1.0 - 1e-9) {
         return Err(ToppError::Infeasible {
             s: table.s[0],
@@ -123,11 +122,12 @@ pub(crate) fn solve(
     }
     // Forward under the envelope: maximum s̈, switching to the backward arcs where they meet.
     let envelope: Vec<(f64, f64)> = x.iter().map(|&v| (0.0, v)).collect();
-    let mut u = vec![0.0; stages];
+    let mut u = vec![0.0; n_stages];
     x[0] = x0.min(envelope[0].1);
-    for i in 0..stages {
-        let (lo_line, hi_line) = transition(two_delta(i), (0.0, envelope[i + 1].1));
-        let (_, hi) = store.view(i).u_interval(x[i], Some((&lo_line, &hi_line)));
+    for i in 0..n_stages {
+        let hi = stages
+            .u_max(i, x[i], Some((0.0, envelope[i + 1].1)))
+            .unwrap_or((envelope[i + 1].1 - x[i]) / two_delta(i));
         let next = (x[i] + two_delta(i) * hi).clamp(0.0, envelope[i + 1].1);
         u[i] = (next - x[i]) / two_delta(i);
         x[i + 1] = next;
@@ -137,6 +137,7 @@ pub(crate) fn solve(
         u,
         envelope,
         switching,
+        lp_solves: 0,
     })
 }
 
@@ -144,14 +145,13 @@ pub(crate) fn solve(
 /// is below the profile already there (unset entries are `∞` or NaN), lowering it.
 fn integrate_backward(
     table: &PathTable,
-    store: &StageStore,
+    stages: &mut dyn Stages,
     x: &mut [f64],
     from: usize,
 ) -> Result<(), ToppError> {
     let mut next = x[from];
     for k in (0..from).rev() {
-        let (lo_line, hi_line) = transition(2.0 * (table.s[k + 1] - table.s[k]), (0.0, next));
-        let Some(xb) = store.view(k).max_x(Some((&lo_line, &hi_line))) else {
+        let Some(xb) = stages.max_x(k, Some((0.0, next))) else {
             return Err(ToppError::Infeasible {
                 s: table.s[k],
                 reason: format!(

@@ -26,11 +26,14 @@
 // Index loops over joints and grid points read as the formulas do.
 #![allow(clippy::needless_range_loop)]
 
+mod general;
 mod integrate;
 mod reach;
 mod solution;
 mod stage;
+mod stages;
 
+pub use general::{Actuation, Arc, GeneralSystem, InternalForces, Saturation};
 pub use solution::{ActiveBound, JointTrajectory, SwitchingKind, SwitchingPoint, ToppSolution};
 
 use crate::dynamics::Dynamics;
@@ -281,6 +284,9 @@ pub struct ToppLimits {
     pub velocity: Bounds,
     /// Optional joint acceleration bounds.
     pub acceleration: Option<Bounds>,
+    /// Bounds of the internal forces `λ` of a [`GeneralSystem`] (unilateral contact:
+    /// `λ_n ≥ 0`); `None` leaves them free.
+    pub internal: Option<Bounds>,
 }
 
 impl ToppLimits {
@@ -351,7 +357,31 @@ impl ToppLimits {
             torque,
             velocity,
             acceleration,
+            internal: None,
         })
+    }
+
+    /// Bounds for a general system: `torque` per actuator (`p` of them), `internal` per
+    /// internal force (`m`), velocity and acceleration per coordinate (`n`).
+    pub fn general(
+        n: usize,
+        torque: Bounds,
+        internal: Option<Bounds>,
+        velocity: Bounds,
+        acceleration: Option<Bounds>,
+    ) -> Result<Self, ToppError> {
+        let p = torque.lower.len();
+        // The actuator and force bounds are checked as intervals of their own length.
+        Self::new(p, torque.clone(), Bounds::symmetric(&vec![1.0; p]), None)?;
+        if let Some(f) = &internal {
+            let m = f.lower.len();
+            Self::new(m, f.clone(), Bounds::symmetric(&vec![1.0; m]), None)
+                .map_err(|e| ToppError::Limits(format!("internal forces: {e}")))?;
+        }
+        let mut l = Self::new(n, Bounds::symmetric(&vec![1.0; n]), velocity, acceleration)?;
+        l.torque = torque;
+        l.internal = internal;
+        Ok(l)
     }
 }
 
@@ -430,6 +460,12 @@ pub enum ToppError {
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct PathTable {
     pub n: usize,
+    /// Actuators and internal forces (general systems; `p = n`, `m = 0` otherwise).
+    pub p: usize,
+    pub m: usize,
+    /// `B̄` per point (`n × p` column-major), empty for `B = I`; `Āᵀ` per point (`n × m`).
+    pub actuation: Vec<f64>,
+    pub forces: Vec<f64>,
     pub names: Vec<String>,
     pub s: Vec<f64>,
     pub q: Vec<f64>,
@@ -448,6 +484,10 @@ impl PathTable {
         let len = (stages + 1) * n;
         let mut t = PathTable {
             n,
+            p: n,
+            m: 0,
+            actuation: Vec::new(),
+            forces: Vec::new(),
             names: (0..n).map(|j| robot.joint_name(j).to_string()).collect(),
             s: (0..=stages)
                 .map(|i| s0 + (s1 - s0) * i as f64 / stages as f64)
@@ -530,6 +570,71 @@ pub fn solve(
     options: &ToppOptions,
 ) -> Result<ToppSolution, ToppError> {
     let n = robot.nv();
+    check_options(path, options)?;
+    let limits = ToppLimits::new(
+        n,
+        limits.torque.clone(),
+        limits.velocity.clone(),
+        limits.acceleration.clone(),
+    )?;
+    let table = PathTable::new(robot, path, options.stages)?;
+    let mut stages = stages::LineStages::new(&table, &limits, options.discretisation);
+    let profile = match options.method {
+        Method::Reach => reach::solve(&table, &mut stages, options)?,
+        Method::Integrate => integrate::solve(&table, &limits, &mut stages, options)?,
+    };
+    ToppSolution::new(table, limits, *options, profile)
+}
+
+/// The fastest motion along `path` for a general system (seed 002 eqs. 7–11): actuation
+/// `B(q)` and internal forces `Āᵀ λ` from `system`, `limits.torque` per actuator,
+/// `limits.internal` per force. Each stage is an LP (`crate::lp`); with `B = I` and no
+/// internal forces it gives [`solve`]'s answer. The path must satisfy the constraint rows
+/// (`A γ′ = 0`): it is not projected.
+pub fn solve_general(
+    robot: &mut dyn Dynamics,
+    path: &dyn Path,
+    system: &mut GeneralSystem<'_>,
+    limits: &ToppLimits,
+    options: &ToppOptions,
+) -> Result<ToppSolution, ToppError> {
+    let n = robot.nv();
+    check_options(path, options)?;
+    let (p, m) = (system.actuators(n), system.forces());
+    if limits.torque.lower.len() != p {
+        return Err(ToppError::Limits(format!(
+            "{} actuator bounds for {p} actuators",
+            limits.torque.lower.len()
+        )));
+    }
+    if let Some(b) = &limits.internal {
+        if b.lower.len() != m {
+            return Err(ToppError::Limits(format!(
+                "{} internal-force bounds for {m} constraint rows",
+                b.lower.len()
+            )));
+        }
+    }
+    let limits = ToppLimits::general(
+        n,
+        limits.torque.clone(),
+        limits.internal.clone(),
+        limits.velocity.clone(),
+        limits.acceleration.clone(),
+    )?;
+    let mut table = PathTable::new(robot, path, options.stages)?;
+    system.tabulate(robot, &mut table)?;
+    let mut stages = general::LpStages::new(&table, &limits, options.discretisation);
+    let mut profile = match options.method {
+        Method::Reach => reach::solve(&table, &mut stages, options)?,
+        Method::Integrate => integrate::solve(&table, &limits, &mut stages, options)?,
+    };
+    profile.lp_solves = stages.solves;
+    ToppSolution::new(table, limits, *options, profile)
+}
+
+/// Check the options and the path's domain.
+fn check_options(path: &dyn Path, options: &ToppOptions) -> Result<(), ToppError> {
     if options.stages == 0 {
         return Err(ToppError::Options("stages must be at least 1".into()));
     }
@@ -546,18 +651,7 @@ pub fn solve(
             "path domain [{s0}, {s1}] is empty or not finite"
         )));
     }
-    let limits = ToppLimits::new(
-        n,
-        limits.torque.clone(),
-        limits.velocity.clone(),
-        limits.acceleration.clone(),
-    )?;
-    let table = PathTable::new(robot, path, options.stages)?;
-    let profile = match options.method {
-        Method::Reach => reach::solve(&table, &limits, options)?,
-        Method::Integrate => integrate::solve(&table, &limits, options)?,
-    };
-    ToppSolution::new(table, limits, *options, profile)
+    Ok(())
 }
 
 /// What an algorithm returns: `x = ṡ²` at the grid points, `u = s̈` per stage, the upper
@@ -569,6 +663,7 @@ pub(crate) struct Profile {
     pub u: Vec<f64>,
     pub envelope: Vec<(f64, f64)>,
     pub switching: Vec<SwitchingPoint>,
+    pub lp_solves: usize,
 }
 
 /// The row index of the move to the next stage (`x + 2Δu ∈ K_{i+1}`).

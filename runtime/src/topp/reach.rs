@@ -2,14 +2,11 @@
 //! `K_i = {x : some admissible u at stage i gives x + 2Δu ∈ K_{i+1}}` from
 //! `K_N = {sd_end²}`, then a forward greedy pass from `x₀ = sd_start²` taking at every stage
 //! the largest admissible `u` that keeps `x_{i+1}` in `K_{i+1}`. Both passes solve each stage
-//! exactly ([`super::stage`]); the stage lines are built once, in the backward pass, and
-//! reused forward.
+//! exactly through [`Stages`] (the closed-form lines or the general LP).
 
 use super::stage::{Line, Stage, StageView};
-use super::{
-    describe_row, diagnose_point, point_stage, PathTable, Profile, ToppError, ToppLimits,
-    ToppOptions,
-};
+use super::stages::Stages;
+use super::{PathTable, Profile, ToppError, ToppOptions};
 
 /// The lines of every stage, flat, with per-stage offsets.
 #[derive(Default)]
@@ -68,16 +65,13 @@ pub(crate) fn transition(two_delta: f64, k: (f64, f64)) -> (Line, Line) {
 /// Check `x_end = sd_end²` against the last point's own bounds.
 pub(crate) fn end_set(
     table: &PathTable,
-    limits: &ToppLimits,
+    stages: &mut dyn Stages,
     options: &ToppOptions,
 ) -> Result<(f64, f64), ToppError> {
     let last = table.stages();
     let x_end = options.sd_end * options.sd_end;
-    let mut st = Stage::default();
-    point_stage(&mut st, &table.point(last), limits);
-    let v = st.view();
     let s = table.s[last];
-    match (v.min_x(None), v.max_x(None)) {
+    match (stages.min_x(last, None), stages.max_x(last, None)) {
         (Some(lo), Some(hi)) if x_end >= lo * (1.0 - 1e-9) && x_end <= hi * (1.0 + 1e-9) => {
             Ok((x_end, x_end))
         }
@@ -92,35 +86,29 @@ pub(crate) fn end_set(
         }),
         _ => Err(ToppError::Infeasible {
             s,
-            reason: diagnose_point(table, limits, last),
+            reason: stages.why_infeasible(last),
         }),
     }
 }
 
-/// The backward pass: controllable sets `K_0 … K_N` and the stage lines (store index
-/// `N − 1 − i` for stage `i`).
+/// The backward pass: controllable sets `K_0 … K_N`.
 fn controllable_sets(
     table: &PathTable,
-    limits: &ToppLimits,
+    stages: &mut dyn Stages,
     options: &ToppOptions,
-) -> Result<(Vec<(f64, f64)>, StageStore), ToppError> {
-    let stages = table.stages();
-    let mut k = vec![(0.0, 0.0); stages + 1];
-    k[stages] = end_set(table, limits, options)?;
-    let mut st = Stage::default();
-    let mut store = StageStore::with_capacity(stages, 4 * table.n + 2);
-    for i in (0..stages).rev() {
-        table.stage(&mut st, i, limits, options.discretisation);
-        let (lo_line, hi_line) = transition(2.0 * (table.s[i + 1] - table.s[i]), k[i + 1]);
-        let v = st.view();
-        let extra = Some((&lo_line, &hi_line));
-        match (v.min_x(extra), v.max_x(extra)) {
+) -> Result<Vec<(f64, f64)>, ToppError> {
+    let n_stages = table.stages();
+    let mut k = vec![(0.0, 0.0); n_stages + 1];
+    k[n_stages] = end_set(table, stages, options)?;
+    for i in (0..n_stages).rev() {
+        let next = Some(k[i + 1]);
+        match (stages.min_x(i, next), stages.max_x(i, next)) {
             (Some(lo), Some(hi)) => k[i] = (lo, hi.max(lo)),
             _ => {
                 return Err(ToppError::Infeasible {
                     s: table.s[i],
-                    reason: if v.max_x(None).is_none() {
-                        diagnose_point(table, limits, i)
+                    reason: if stages.max_x(i, None).is_none() {
+                        stages.why_infeasible(i)
                     } else {
                         format!(
                             "no admissible s̈ there reaches the speeds from which the rest of \
@@ -133,19 +121,18 @@ fn controllable_sets(
                 })
             }
         }
-        store.push(&st);
     }
-    Ok((k, store))
+    Ok(k)
 }
 
 /// Solve by reachability.
 pub(crate) fn solve(
     table: &PathTable,
-    limits: &ToppLimits,
+    stages: &mut dyn Stages,
     options: &ToppOptions,
 ) -> Result<Profile, ToppError> {
-    let stages = table.stages();
-    let (k, store) = controllable_sets(table, limits, options)?;
+    let n_stages = table.stages();
+    let k = controllable_sets(table, stages, options)?;
     let x0 = options.sd_start * options.sd_start;
     if x0 < k[0].0 * (1.0 - 1e-9) || x0 > k[0].1 * (1.0 + 1e-9) {
         return Err(ToppError::Infeasible {
@@ -158,39 +145,33 @@ pub(crate) fn solve(
             ),
         });
     }
-    let mut x = vec![0.0; stages + 1];
-    let mut u = vec![0.0; stages];
+    let mut x = vec![0.0; n_stages + 1];
+    let mut u = vec![0.0; n_stages];
     x[0] = x0.clamp(k[0].0, k[0].1);
-    for i in 0..stages {
+    for i in 0..n_stages {
         let two_delta = 2.0 * (table.s[i + 1] - table.s[i]);
-        let (lo_line, hi_line) = transition(two_delta, k[i + 1]);
-        let v = store.view(stages - 1 - i);
-        let (u_lo, u_hi) = v.u_interval(x[i], Some((&lo_line, &hi_line)));
-        if u_hi < u_lo - 1e-9 * (1.0 + u_lo.abs()) {
-            let names = |j: usize| format!("\"{}\"", table.names[j]);
-            let mut st = Stage::default();
-            table.stage(&mut st, i, limits, options.discretisation);
-            let (a, b) = st.binding_rows(x[i], Some((&lo_line, &hi_line)));
+        let next = Some(k[i + 1]);
+        let Some(u_hi) = stages.u_max(i, x[i], next) else {
             return Err(ToppError::Infeasible {
                 s: table.s[i],
                 reason: format!(
-                    "the forward pass left the controllable set ({} against {}); \
-                     the problem is numerically degenerate there",
-                    a.map_or("?".into(), |r| describe_row(r, table.n, &names)),
-                    b.map_or("?".into(), |r| describe_row(r, table.n, &names))
+                    "the forward pass left the controllable set ({}); the problem is \
+                     numerically degenerate there",
+                    stages.binding(i, x[i], next)
                 ),
             });
-        }
-        let next = (x[i] + two_delta * u_hi)
+        };
+        let next_x = (x[i] + two_delta * u_hi)
             .clamp(k[i + 1].0, k[i + 1].1)
             .max(0.0);
-        x[i + 1] = next;
-        u[i] = (next - x[i]) / two_delta;
+        x[i + 1] = next_x;
+        u[i] = (next_x - x[i]) / two_delta;
     }
     Ok(Profile {
         x,
         u,
         envelope: k,
         switching: Vec::new(),
+        lp_solves: 0,
     })
 }

@@ -10,9 +10,9 @@ use crate::topp::stage::Stage;
 /// A bound that holds with equality (to 1e-6 of its size) at a grid point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ActiveBound {
-    /// The torque of `joint` at its upper (`upper = true`) or lower bound.
+    /// The torque of actuator `joint` at its upper (`upper = true`) or lower bound.
     Torque {
-        /// Coordinate index.
+        /// Actuator index (the coordinate for one actuator per coordinate).
         joint: usize,
         /// Which side.
         upper: bool,
@@ -79,6 +79,8 @@ pub struct ToppSolution {
     pub envelope: Vec<(f64, f64)>,
     /// Switching points (integrate; empty for reach).
     pub switching: Vec<SwitchingPoint>,
+    /// Stage LPs solved (general systems; 0 for the closed form).
+    pub lp_solves: usize,
     table: PathTable,
     limits: ToppLimits,
 }
@@ -152,6 +154,7 @@ impl ToppSolution {
             options,
             envelope: profile.envelope,
             switching: profile.switching,
+            lp_solves: profile.lp_solves,
             table,
             limits,
         })
@@ -194,9 +197,51 @@ impl ToppSolution {
         i.min(self.stages() - 1)
     }
 
+    /// Whether the solve was for a general system (actuation matrix or internal forces)
+    /// rather than one actuator per coordinate.
+    pub fn is_general(&self) -> bool {
+        !self.table.actuation.is_empty() || self.table.m > 0
+    }
+
+    /// Number of actuators `p`.
+    pub fn actuators(&self) -> usize {
+        self.table.p
+    }
+
+    /// Number of internal forces `m`.
+    pub fn internal_forces(&self) -> usize {
+        self.table.m
+    }
+
+    /// Theorem 4's lower bound on the saturated actuators and internal forces,
+    /// `L = p + m + 1 − n` (may be ≤ 0: no guarantee).
+    pub fn theorem_bound(&self) -> i64 {
+        self.table.p as i64 + self.table.m as i64 + 1 - self.table.n as i64
+    }
+
+    /// The actuator torques and internal forces at grid point `i` and which are at a bound
+    /// (within `rel` of its size), from a vertex of the point's LP at the profile's
+    /// `(s̈, ṡ²)` (see [`super::general::Saturation`] for the rule; at the last point, where
+    /// no stage starts, the minimum `s̈`). `None` if the point's LP
+    /// has no solution there (cannot happen on a solved collocation problem).
+    pub fn saturation(&self, i: usize, rel: f64) -> Option<super::general::Saturation> {
+        let mut lp =
+            super::general::LpStages::new(&self.table, &self.limits, self.options.discretisation);
+        let x = self.sd[i] * self.sd[i];
+        let u = (i < self.stages()).then(|| self.sdd[i]);
+        lp.saturation(i, u, x, rel)
+    }
+
     /// `τ = a s̈ + b ṡ² + c` at grid point `i` with the `s̈` of `stage` (`i` or `i − 1`:
-    /// the torque jumps where `s̈` does).
+    /// the torque jumps where `s̈` does), for one actuator per coordinate; for a general
+    /// system, the actuator torques of [`ToppSolution::saturation`] (`stage` ignored).
     pub fn torque_at(&self, i: usize, stage: usize, tau: &mut [f64]) {
+        if self.is_general() {
+            if let Some(sat) = self.saturation(i, 1e-9) {
+                tau.copy_from_slice(&sat.tau);
+            }
+            return;
+        }
         let p = self.table.point(i);
         let (u, x) = (self.sdd[stage], self.sd[i] * self.sd[i]);
         for j in 0..self.table.n {
@@ -204,12 +249,13 @@ impl ToppSolution {
         }
     }
 
-    /// Torques at every grid point (with the stage starting there), flat `(N + 1) × n`.
+    /// Actuator torques at every grid point (with the stage starting there), flat
+    /// `(N + 1) × p`.
     pub fn torques(&self) -> Vec<f64> {
-        let n = self.table.n;
-        let mut out = vec![0.0; self.s.len() * n];
+        let p = self.table.p;
+        let mut out = vec![0.0; self.s.len() * p];
         for i in 0..self.s.len() {
-            self.torque_at(i, self.stage_of(i), &mut out[i * n..(i + 1) * n]);
+            self.torque_at(i, self.stage_of(i), &mut out[i * p..(i + 1) * p]);
         }
         out
     }
@@ -218,19 +264,23 @@ impl ToppSolution {
     pub fn active_bounds(&self, i: usize) -> Vec<ActiveBound> {
         let n = self.table.n;
         let p = self.table.point(i);
-        let mut tau = vec![0.0; n];
+        let mut tau = vec![0.0; self.table.p];
         self.torque_at(i, self.stage_of(i), &mut tau);
         let (u, sd) = (self.sdd[self.stage_of(i)], self.sd[i]);
-        let near = |v: f64, bound: f64| (v - bound).abs() <= 1e-6 * bound.abs().max(1e-9);
+        let near = |v: f64, bound: f64| {
+            bound.is_finite() && (v - bound).abs() <= 1e-6 * bound.abs().max(1e-9)
+        };
         let mut out = Vec::new();
         let l = &self.limits;
-        for j in 0..n {
+        for j in 0..self.table.p {
             if near(tau[j], l.torque.upper[j]) || near(tau[j], l.torque.lower[j]) {
                 out.push(ActiveBound::Torque {
                     joint: j,
                     upper: near(tau[j], l.torque.upper[j]),
                 });
             }
+        }
+        for j in 0..n {
             let v = p.dq[j] * sd;
             if near(v, l.velocity.upper[j]) || near(v, l.velocity.lower[j]) {
                 out.push(ActiveBound::Velocity { joint: j });
@@ -252,6 +302,17 @@ impl ToppSolution {
     /// at each point on its own ([`super::maximum_velocity`]); 0 where even rest is
     /// infeasible (cannot happen on a solved problem).
     pub fn maximum_velocity_curve(&self) -> Vec<f64> {
+        if self.is_general() {
+            use super::stages::Stages;
+            let mut lp = super::general::LpStages::new(
+                &self.table,
+                &self.limits,
+                Discretisation::Collocation,
+            );
+            return (0..self.s.len())
+                .map(|i| lp.max_x(i, None).map_or(0.0, f64::sqrt))
+                .collect();
+        }
         let mut st = Stage::default();
         (0..self.s.len())
             .map(|i| {

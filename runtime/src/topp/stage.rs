@@ -150,14 +150,14 @@ pub(crate) struct StageView<'a> {
 impl StageView<'_> {
     /// The highest lower line and the lowest upper line at `x`, and their slopes.
     #[inline(always)]
-    fn envelope(&self, x: f64, extra: Option<(&Line, &Line)>) -> (f64, f64, f64, f64) {
-        let (mut lo, mut lo_slope) = (f64::NEG_INFINITY, 0.0);
-        let (mut hi, mut hi_slope) = (f64::INFINITY, 0.0);
+    fn envelope(&self, x: f64, extra: Option<(&Line, &Line)>) -> (f64, Line, f64, Line) {
+        let (mut lo, mut lo_line) = (f64::NEG_INFINITY, Line::default());
+        let (mut hi, mut hi_line) = (f64::INFINITY, Line::default());
         let mut low = |l: &Line| {
             let v = l.at(x);
             if v > lo {
                 lo = v;
-                lo_slope = l.beta;
+                lo_line = *l;
             }
         };
         for l in self.lower {
@@ -170,7 +170,7 @@ impl StageView<'_> {
             let v = l.at(x);
             if v < hi {
                 hi = v;
-                hi_slope = l.beta;
+                hi_line = *l;
             }
         };
         for l in self.upper {
@@ -179,7 +179,7 @@ impl StageView<'_> {
         if let Some((_, h)) = extra {
             high(h);
         }
-        (lo, lo_slope, hi, hi_slope)
+        (lo, lo_line, hi, hi_line)
     }
 
     /// The interval of `u` at `x`, with an optional extra pair of lines (the move to the
@@ -214,17 +214,19 @@ impl StageView<'_> {
         // Each step moves to the root of an active pair; a pair is never chosen twice, so
         // 2 + (lines) steps bound the loop (the bound only guards against rounding cycles).
         for _ in 0..(4 + self.lower.len() + self.upper.len()) {
-            let (lo, lo_slope, hi, hi_slope) = self.envelope(x, extra);
+            let (lo, lo_line, hi, hi_line) = self.envelope(x, extra);
             if Self::feasible(lo, hi) {
                 return Some(x);
             }
             // gap(x′) ≥ (hi − lo) + (hi_slope − lo_slope)(x′ − x) fails to reach 0 on the
             // side we move to unless the slope points the right way.
-            let slope = hi_slope - lo_slope;
+            let slope = hi_line.beta - lo_line.beta;
             if (from_top && slope >= 0.0) || (!from_top && slope <= 0.0) {
                 return None;
             }
-            let next = x - (hi - lo) / slope;
+            // The pair's crossing from its own coefficients, not x − gap/slope: that would
+            // cancel digits when x starts far away (X_MAX where nothing bounds ṡ).
+            let next = (lo_line.alpha - hi_line.alpha) / slope;
             if !next.is_finite() {
                 return None;
             }

@@ -1,0 +1,109 @@
+//! The stage problems of a discretised TOPP instance as the algorithms query them, so that
+//! reachability and integration are written once for every system: [`LineStages`] for the
+//! fully actuated closed form (the line envelopes of [`super::stage`]) and
+//! [`super::general::LpStages`] for the general LP over torques, internal forces and `s̈`.
+//!
+//! Stage `i < N` is `[sᵢ, sᵢ₊₁]` with the chosen discretisation; "stage" `N` is the last
+//! point alone. `next = Some((lo, hi))` adds the move `lo ≤ x + 2Δu ≤ hi` to stage `i`.
+
+use super::reach::{transition, StageStore};
+use super::stage::{Stage, StageView};
+use super::{describe_row, diagnose_point, point_stage, Discretisation, PathTable, ToppLimits};
+
+/// What the algorithms ask of a stage.
+pub(crate) trait Stages {
+    /// The largest `x = ṡ²` at which stage `i` admits some `s̈` (and the move, if given).
+    fn max_x(&mut self, i: usize, next: Option<(f64, f64)>) -> Option<f64>;
+    /// The smallest such `x`.
+    fn min_x(&mut self, i: usize, next: Option<(f64, f64)>) -> Option<f64>;
+    /// The admissible `s̈` at `x` as `(lowest, highest)`; empty (`lowest > highest`) if none.
+    fn u_interval(&mut self, i: usize, x: f64, next: Option<(f64, f64)>) -> (f64, f64);
+    /// The largest admissible `s̈` at `x`, if any (the forward pass's question).
+    fn u_max(&mut self, i: usize, x: f64, next: Option<(f64, f64)>) -> Option<f64> {
+        let (lo, hi) = self.u_interval(i, x, next);
+        (hi >= lo - 1e-9 * (1.0 + lo.abs())).then_some(hi)
+    }
+    /// Why point `i` admits no motion at all (for errors).
+    fn why_infeasible(&mut self, i: usize) -> String;
+    /// Which bounds pin `s̈` at `x` on stage `i` (for errors).
+    fn binding(&mut self, i: usize, x: f64, next: Option<(f64, f64)>) -> String;
+}
+
+/// The closed form: every stage's lines, built once.
+pub(crate) struct LineStages<'a> {
+    table: &'a PathTable,
+    limits: &'a ToppLimits,
+    discretisation: Discretisation,
+    store: StageStore,
+}
+
+impl<'a> LineStages<'a> {
+    /// Build the `N + 1` stages.
+    pub fn new(table: &'a PathTable, limits: &'a ToppLimits, d: Discretisation) -> Self {
+        let stages = table.stages();
+        let mut store = StageStore::with_capacity(stages + 1, 4 * table.n);
+        let mut st = Stage::default();
+        for i in 0..=stages {
+            if i < stages {
+                table.stage(&mut st, i, limits, d);
+            } else {
+                point_stage(&mut st, &table.point(i), limits);
+            }
+            store.push(&st);
+        }
+        LineStages {
+            table,
+            limits,
+            discretisation: d,
+            store,
+        }
+    }
+
+    fn with<R>(
+        &self,
+        i: usize,
+        next: Option<(f64, f64)>,
+        f: impl FnOnce(StageView<'_>, Option<(&super::stage::Line, &super::stage::Line)>) -> R,
+    ) -> R {
+        let v = self.store.view(i);
+        match next {
+            Some(k) => {
+                let (lo, hi) = transition(2.0 * (self.table.s[i + 1] - self.table.s[i]), k);
+                f(v, Some((&lo, &hi)))
+            }
+            None => f(v, None),
+        }
+    }
+}
+
+impl Stages for LineStages<'_> {
+    fn max_x(&mut self, i: usize, next: Option<(f64, f64)>) -> Option<f64> {
+        self.with(i, next, |v, e| v.max_x(e))
+    }
+    fn min_x(&mut self, i: usize, next: Option<(f64, f64)>) -> Option<f64> {
+        self.with(i, next, |v, e| v.min_x(e))
+    }
+    fn u_interval(&mut self, i: usize, x: f64, next: Option<(f64, f64)>) -> (f64, f64) {
+        self.with(i, next, |v, e| v.u_interval(x, e))
+    }
+    fn why_infeasible(&mut self, i: usize) -> String {
+        diagnose_point(self.table, self.limits, i)
+    }
+    fn binding(&mut self, i: usize, x: f64, next: Option<(f64, f64)>) -> String {
+        let mut st = Stage::default();
+        if i < self.table.stages() {
+            self.table
+                .stage(&mut st, i, self.limits, self.discretisation);
+        } else {
+            point_stage(&mut st, &self.table.point(i), self.limits);
+        }
+        let names = |j: usize| format!("\"{}\"", self.table.names[j]);
+        let lines = next.map(|k| transition(2.0 * (self.table.s[i + 1] - self.table.s[i]), k));
+        let (a, b) = st.binding_rows(x, lines.as_ref().map(|(l, h)| (l, h)));
+        format!(
+            "{} against {}",
+            a.map_or("?".into(), |r| describe_row(r, self.table.n, &names)),
+            b.map_or("?".into(), |r| describe_row(r, self.table.n, &names))
+        )
+    }
+}

@@ -1,0 +1,350 @@
+//! TOPP for general systems (issue 8, first part): the LP over `(τ, λ, s̈, ṡ²)` reproduces
+//! the fully actuated closed form, and the saturation count of seed 002's Theorem 4
+//! (`L = p + m + 1 − n` actuators or internal forces at a bound on the bang-bang arcs) holds
+//! on a free 6-DoF arm (L = 1), an over-actuated Panda (L = 2) and a robot whose coupled
+//! joints exchange an internal force (L = 2); replayed, the torques and forces respect their
+//! bounds and balance the dynamics.
+
+#![allow(clippy::needless_range_loop)]
+
+use gendyn_runtime::path::{CubicSpline, Path, SplineEnd, StraightPath};
+use gendyn_runtime::topp::{
+    solve, solve_general, Actuation, Arc, Bounds, Discretisation, GeneralSystem, InternalForces,
+    Method, ToppLimits, ToppOptions, ToppSolution,
+};
+use gendyn_runtime::Dynamics;
+use gendyn_tests::TestRng;
+
+fn spline(rng: &mut TestRng, robot: &dyn Dynamics) -> CubicSpline {
+    let n = robot.nv();
+    let way: Vec<Vec<f64>> = (0..5)
+        .map(|_| {
+            (0..n)
+                .map(|j| {
+                    let l = robot.joint_limits(j);
+                    let (lo, hi) = if l.lower.is_finite() {
+                        (l.lower, l.upper)
+                    } else {
+                        (-3.0, 3.0)
+                    };
+                    lo + (hi - lo) * rng.range(0.1, 0.9)
+                })
+                .collect()
+        })
+        .collect();
+    CubicSpline::new(&[0.0, 0.25, 0.5, 0.75, 1.0], &way, SplineEnd::NotAKnot).unwrap()
+}
+
+fn options(method: Method, d: Discretisation, stages: usize) -> ToppOptions {
+    ToppOptions {
+        stages,
+        method,
+        discretisation: d,
+        ..Default::default()
+    }
+}
+
+/// Torque (and force) limits only, as Theorem 4 is stated: velocity bounds far away.
+fn torque_only(robot: &dyn Dynamics) -> ToppLimits {
+    let urdf = ToppLimits::from_robot(robot).unwrap();
+    let far: Vec<f64> = urdf.velocity.upper.iter().map(|v| 1e3 * v).collect();
+    ToppLimits::new(robot.nv(), urdf.torque, Bounds::symmetric(&far), None).unwrap()
+}
+
+#[test]
+fn the_general_lp_gives_the_closed_form_durations() {
+    let mut rng = TestRng::new(808);
+    let mut robot = gendyn_robots::Panda;
+    let urdf = ToppLimits::from_robot(&robot).unwrap();
+    let fast: Vec<f64> = urdf.velocity.upper.iter().map(|v| 5.0 * v).collect();
+    let lim = ToppLimits::new(7, urdf.torque.clone(), Bounds::symmetric(&fast), None).unwrap();
+    for (k, (method, d)) in [
+        (Method::Reach, Discretisation::Interpolation),
+        (Method::Reach, Discretisation::Collocation),
+        (Method::Integrate, Discretisation::Interpolation),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let path = spline(&mut rng, &robot);
+        let o = options(method, d, 300);
+        let closed = solve(&mut robot, &path, &lim, &o).unwrap();
+        let mut system = GeneralSystem {
+            actuation: Actuation::Identity,
+            internal: None,
+        };
+        let lp = solve_general(&mut robot, &path, &mut system, &lim, &o).unwrap();
+        let rel = (lp.duration - closed.duration).abs() / closed.duration;
+        assert!(
+            rel <= 1e-9,
+            "case {k} {method:?} {d:?}: LP {} vs closed form {} ({rel:e})",
+            lp.duration,
+            closed.duration
+        );
+        let worst = lp
+            .sd
+            .iter()
+            .zip(&closed.sd)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst <= 1e-8, "case {k}: ṡ differs by {worst:e}");
+    }
+    // Torque bounds only, no velocity bound at all (ṡ² starts at X_MAX in every stage):
+    // the closed form keeps every digit (it once lost 1e-4 to cancellation here).
+    let mut ur5 = gendyn_robots::Ur5;
+    let urdf = ToppLimits::from_robot(&ur5).unwrap();
+    let lim =
+        ToppLimits::new(6, urdf.torque, Bounds::symmetric(&[f64::INFINITY; 6]), None).unwrap();
+    for d in [Discretisation::Collocation, Discretisation::Interpolation] {
+        let path = spline(&mut rng, &ur5);
+        let o = options(Method::Reach, d, 300);
+        let closed = solve(&mut ur5, &path, &lim, &o).unwrap();
+        let mut system = GeneralSystem {
+            actuation: Actuation::Identity,
+            internal: None,
+        };
+        let lp = solve_general(&mut ur5, &path, &mut system, &lim, &o).unwrap();
+        let rel = (lp.duration - closed.duration).abs() / closed.duration;
+        assert!(
+            rel <= 1e-9,
+            "ur5 {d:?} torque only: LP {} vs closed form {} ({rel:e})",
+            lp.duration,
+            closed.duration
+        );
+    }
+}
+
+/// Check Theorem 4 at every grid point of a torque-limited solution: on the bang-bang arcs
+/// (the profile's s̈ at the LP's max or min) at least L bounds are saturated. Returns the
+/// minimum count there and how many points were on such arcs.
+fn check_theorem(sol: &ToppSolution, what: &str) -> (usize, usize) {
+    let l = sol.theorem_bound();
+    let (mut min_count, mut on_arcs) = (usize::MAX, 0);
+    for i in 0..sol.s.len() {
+        let sat = sol
+            .saturation(i, 1e-9)
+            .unwrap_or_else(|| panic!("{what}: no LP solution at {i}"));
+        // The vertex respects the bounds.
+        let lim = sol.limits();
+        for (j, t) in sat.tau.iter().enumerate() {
+            assert!(
+                *t >= lim.torque.lower[j] * (1.0 + 1e-6) - 1e-9
+                    && *t <= lim.torque.upper[j] * (1.0 + 1e-6) + 1e-9
+            );
+        }
+        if sat.arc != Arc::Interior {
+            on_arcs += 1;
+            min_count = min_count.min(sat.count());
+            assert!(
+                sat.count() as i64 >= l,
+                "{what}: point {i} ({:?}): {} saturated < L = {l}",
+                sat.arc,
+                sat.count()
+            );
+        }
+    }
+    (min_count, on_arcs)
+}
+
+#[test]
+fn theorem_4_on_a_free_six_dof_arm() {
+    let mut rng = TestRng::new(809);
+    let mut robot = gendyn_robots::Ur5;
+    let lim = torque_only(&robot);
+    let path = spline(&mut rng, &robot);
+    let mut system = GeneralSystem {
+        actuation: Actuation::Identity,
+        internal: None,
+    };
+    let sol = solve_general(
+        &mut robot,
+        &path,
+        &mut system,
+        &lim,
+        &options(Method::Reach, Discretisation::Collocation, 300),
+    )
+    .unwrap();
+    assert_eq!(sol.theorem_bound(), 1);
+    let (min_count, on_arcs) = check_theorem(&sol, "ur5");
+    assert!(on_arcs > 250, "{on_arcs} of 301 points on bang-bang arcs");
+    eprintln!("ur5: L = 1, min saturated on arcs {min_count}, {on_arcs} points on arcs");
+}
+
+#[test]
+fn theorem_4_on_an_over_actuated_arm() {
+    // Panda with an eighth actuator driving joints 2 and 4 together (a tendon): p = 8, L = 2.
+    let mut rng = TestRng::new(810);
+    let mut robot = gendyn_robots::Panda;
+    let urdf = ToppLimits::from_robot(&robot).unwrap();
+    let mut torque = urdf.torque.clone();
+    torque.lower.push(-20.0);
+    torque.upper.push(20.0);
+    let far: Vec<f64> = urdf.velocity.upper.iter().map(|v| 1e3 * v).collect();
+    let lim = ToppLimits::general(7, torque, None, Bounds::symmetric(&far), None).unwrap();
+    let matrix = |_q: &[f64], b: &mut [f64]| {
+        b.fill(0.0);
+        for j in 0..7 {
+            b[j + 7 * j] = 1.0;
+        }
+        b[1 + 7 * 7] = 1.0;
+        b[3 + 7 * 7] = 0.5;
+    };
+    let mut system = GeneralSystem {
+        actuation: Actuation::Matrix {
+            actuators: 8,
+            matrix: &matrix,
+        },
+        internal: None,
+    };
+    let path = spline(&mut rng, &robot);
+    let o = options(Method::Reach, Discretisation::Collocation, 300);
+    let sol = solve_general(&mut robot, &path, &mut system, &lim, &o).unwrap();
+    assert_eq!(sol.theorem_bound(), 2);
+    let (min_count, on_arcs) = check_theorem(&sol, "panda + tendon");
+    eprintln!("panda + tendon: L = 2, min saturated on arcs {min_count}, {on_arcs} points on arcs");
+    // The extra actuator makes the robot faster than the Panda alone.
+    let alone = solve(
+        &mut robot,
+        &path,
+        &ToppLimits::new(7, urdf.torque, Bounds::symmetric(&far), None).unwrap(),
+        &o,
+    )
+    .unwrap();
+    assert!(
+        sol.duration < alone.duration,
+        "{} vs {}",
+        sol.duration,
+        alone.duration
+    );
+    // Replay: B τ = M q̈ + h at the grid points, τ within bounds.
+    let mut tau_j = vec![0.0; 7];
+    let (mut q, mut dq, mut ddq) = (vec![0.0; 7], vec![0.0; 7], vec![0.0; 7]);
+    for i in (0..sol.s.len()).step_by(7) {
+        let sat = sol.saturation(i, 1e-9).unwrap();
+        path.eval(sol.s[i], &mut q, &mut dq, &mut ddq);
+        let (sd, u) = (sol.sd[i], sol.sdd[i.min(sol.stages() - 1)]);
+        let qd: Vec<f64> = dq.iter().map(|d| d * sd).collect();
+        let qdd: Vec<f64> = (0..7).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();
+        robot.inverse_dynamics(&q, &qd, &qdd, &mut tau_j).unwrap();
+        let mut b = vec![0.0; 56];
+        matrix(&q, &mut b);
+        for j in 0..7 {
+            let bt: f64 = (0..8).map(|l| b[j + 7 * l] * sat.tau[l]).sum();
+            assert!(
+                (bt - tau_j[j]).abs() <= 1e-7 * (1.0 + tau_j[j].abs()),
+                "point {i} joint {j}: Bτ {bt} vs RNEA {}",
+                tau_j[j]
+            );
+        }
+    }
+}
+
+#[test]
+fn theorem_4_with_an_internal_force() {
+    // Testbot's mimic row couples finger to zeta_aux (finger = 0.01 zeta + 0.02); its force λ
+    // is bounded. A straight path in joint space that satisfies the row stays on it.
+    let mut robot = gendyn_robots::Testbot;
+    let mut con = gendyn_robots::generated_constraint("testbot", "mimic").unwrap();
+    let q0 = vec![-0.2, -0.5, -1.0, 0.0, 0.0];
+    let q1 = vec![0.3, 1.0, 1.2, 2.0, 0.0];
+    let (mut a, mut b) = (q0.clone(), q1.clone());
+    a[4] = 0.01 * a[1] + 0.02;
+    b[4] = 0.01 * b[1] + 0.02;
+    let path = StraightPath::new(&a, &b).unwrap();
+    let urdf = ToppLimits::from_robot(&robot).unwrap();
+    let far: Vec<f64> = urdf.velocity.upper.iter().map(|v| 1e3 * v).collect();
+    let lim = ToppLimits::general(
+        5,
+        urdf.torque,
+        Some(Bounds::symmetric(&[5.0])),
+        Bounds::symmetric(&far),
+        None,
+    )
+    .unwrap();
+    let mut system = GeneralSystem {
+        actuation: Actuation::Identity,
+        internal: Some(InternalForces {
+            constraint: con.as_mut(),
+            params: &[],
+        }),
+    };
+    let sol = solve_general(
+        &mut robot,
+        &path,
+        &mut system,
+        &lim,
+        &options(Method::Reach, Discretisation::Collocation, 300),
+    )
+    .unwrap();
+    assert_eq!(
+        (sol.actuators(), sol.internal_forces(), sol.theorem_bound()),
+        (5, 1, 2)
+    );
+    let (min_count, on_arcs) = check_theorem(&sol, "testbot mimic");
+    assert!(on_arcs > 200, "{on_arcs}");
+    eprintln!("testbot mimic: L = 2, min saturated on arcs {min_count}, {on_arcs} points on arcs");
+    // Integration and reachability agree on the general system too.
+    let mut system = GeneralSystem {
+        actuation: Actuation::Identity,
+        internal: Some(InternalForces {
+            constraint: con.as_mut(),
+            params: &[],
+        }),
+    };
+    let integ = solve_general(
+        &mut robot,
+        &path,
+        &mut system,
+        &lim,
+        &options(Method::Integrate, Discretisation::Collocation, 300),
+    )
+    .unwrap();
+    assert!(
+        (integ.duration - sol.duration).abs() < 5e-3 * sol.duration,
+        "{} vs {}",
+        integ.duration,
+        sol.duration
+    );
+}
+
+#[test]
+fn general_limits_are_checked() {
+    let mut robot = gendyn_robots::Panda;
+    let path = StraightPath::new(&[0.0; 7], &[0.5; 7]).unwrap();
+    let lim = ToppLimits::from_robot(&robot).unwrap();
+    let matrix = |_q: &[f64], b: &mut [f64]| b.fill(0.0);
+    let mut system = GeneralSystem {
+        actuation: Actuation::Matrix {
+            actuators: 8,
+            matrix: &matrix,
+        },
+        internal: None,
+    };
+    let err = solve_general(
+        &mut robot,
+        &path,
+        &mut system,
+        &lim,
+        &ToppOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("7 actuator bounds for 8 actuators"),
+        "{err}"
+    );
+    // No actuation at all: infeasible, with where.
+    let mut torque = lim.torque.clone();
+    torque.lower.push(-1.0);
+    torque.upper.push(1.0);
+    let lim8 = ToppLimits::general(7, torque, None, lim.velocity.clone(), None).unwrap();
+    let err = solve_general(
+        &mut robot,
+        &path,
+        &mut system,
+        &lim8,
+        &options(Method::Reach, Discretisation::Collocation, 50),
+    )
+    .unwrap_err();
+    assert!(err.to_string().starts_with("infeasible at s = "), "{err}");
+}
