@@ -437,6 +437,27 @@ fn topp_json_has_the_documented_keys() {
     assert!(v["duration"].as_f64().unwrap() > 0.1);
     assert!(v["max_torque_ratio"].as_f64().unwrap() <= 1.0 + 1e-6);
     assert!(v["max_velocity_ratio"].as_f64().unwrap() <= 1.0 + 1e-6);
+    assert_eq!(v["L"], 1);
+    assert!(v.get("saturated_min").is_some());
+    // Theorem 4's setting on the free UR5: torque bounds only, at least L = 1 saturated on
+    // the bang-bang arcs; the general LP gives the same duration.
+    let mut durations = Vec::new();
+    for extra in [None, Some("--lp")] {
+        let mut args = vec![
+            "topp", "--robot", "ur5", "--limits", "torque", "--json", "--repeat", "1",
+        ];
+        args.extend(extra);
+        let (code, out, err) = gendyn(&args);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["L"], 1);
+        assert!(v["saturated_min"].as_i64().unwrap() >= 1, "{out}");
+        durations.push(v["duration"].as_f64().unwrap());
+    }
+    assert!(
+        (durations[0] - durations[1]).abs() <= 1e-9 * durations[0],
+        "{durations:?}"
+    );
 }
 
 #[test]
