@@ -280,3 +280,250 @@ impl Path for StraightPath {
         }
     }
 }
+
+/// A path on the manifold of holonomic constraints `Φ(q) = 0` by coordinate partitioning
+/// (DESIGN.md §5.4, issue 8): a base path prescribes `d` independent coordinates, the other
+/// `h = n − d` solve the square system `Φ = 0` by Newton, and their derivatives are the
+/// implicit function's: `J_dep γ′_dep = −J_ind γ′_ind`, `J_dep γ″_dep = b(γ, γ′) − J_ind γ″_ind`
+/// (`b = −J̇ γ′` is the constraint's acceleration-level right-hand side at `q̇ = γ′`). So `γ′`,
+/// `γ″` are the exact derivatives of `γ` (a pseudo-inverse resolution would not give that).
+///
+/// The constraint must be holonomic and time-invariant, without reference signals. At
+/// construction the dependent coordinates are followed along the path from `guess` (one
+/// Newton solve per sample, warm-started), and every evaluation starts Newton from the
+/// nearest sample, so the branch is the one continued from the guess. If Newton fails at an
+/// evaluated `s` (cannot happen at the samples), the outputs are NaN, which TOPP reports as
+/// an error naming `s`.
+pub struct ConstrainedPath<P: Path> {
+    base: P,
+    n: usize,
+    independent: Vec<usize>,
+    dependent: Vec<usize>,
+    samples: Vec<f64>,
+    seeds: Vec<Vec<f64>>,
+    inner: std::cell::RefCell<ConstrainedInner>,
+}
+
+struct ConstrainedInner {
+    constraint: Box<dyn crate::constraint::Constraint>,
+    params: Vec<f64>,
+    buffers: crate::constraint::ConstraintBuffers,
+}
+
+impl<P: Path> ConstrainedPath<P> {
+    /// Partition by `independent` (indices of the coordinates `base` gives, in its order);
+    /// `guess` is a full `q` near the manifold at the start; `samples` (≥ 2) points follow
+    /// the branch along the domain.
+    pub fn new(
+        base: P,
+        constraint: Box<dyn crate::constraint::Constraint>,
+        params: Vec<f64>,
+        independent: &[usize],
+        guess: &[f64],
+        samples: usize,
+    ) -> Result<Self, PathError> {
+        let n = constraint.nv();
+        let h = constraint.rows();
+        let bad = |why: String| Err(PathError::Waypoints(format!("constrained path: {why}")));
+        if constraint.holonomic_rows() != h {
+            return bad("every constraint row must be holonomic (Φ(q) = 0)".into());
+        }
+        if constraint.reference_count() > 0 {
+            return bad("the constraint uses reference signals".into());
+        }
+        if params.len() != constraint.parameter_count() {
+            return bad(format!(
+                "{} parameters given, the constraint has {}",
+                params.len(),
+                constraint.parameter_count()
+            ));
+        }
+        if independent.len() + h != n || base.dof() != independent.len() {
+            return bad(format!(
+                "{} independent coordinates and {h} rows for {n} coordinates (the base path has {})",
+                independent.len(),
+                base.dof()
+            ));
+        }
+        if independent.iter().any(|&j| j >= n)
+            || (1..independent.len()).any(|k| independent[..k].contains(&independent[k]))
+        {
+            return bad(format!(
+                "independent coordinates {independent:?} are not distinct indices below {n}"
+            ));
+        }
+        if guess.len() != n || guess.iter().any(|x| !x.is_finite()) {
+            return bad(format!("the guess must have {n} finite values"));
+        }
+        let dependent: Vec<usize> = (0..n).filter(|j| !independent.contains(j)).collect();
+        let buffers = crate::constraint::ConstraintBuffers::new(constraint.as_ref());
+        let mut path = ConstrainedPath {
+            base,
+            n,
+            independent: independent.to_vec(),
+            dependent,
+            samples: Vec::new(),
+            seeds: Vec::new(),
+            inner: std::cell::RefCell::new(ConstrainedInner {
+                constraint,
+                params,
+                buffers,
+            }),
+        };
+        let (s0, s1) = path.base.domain();
+        let count = samples.max(2);
+        let mut q = guess.to_vec();
+        for k in 0..count {
+            let s = s0 + (s1 - s0) * k as f64 / (count - 1) as f64;
+            path.set_independent(s, &mut q);
+            if let Err(why) = path.project(&mut q) {
+                return bad(format!("at s = {s:.6}: {why}"));
+            }
+            path.samples.push(s);
+            path.seeds
+                .push(path.dependent.iter().map(|&j| q[j]).collect());
+        }
+        Ok(path)
+    }
+
+    fn set_independent(&self, s: f64, q: &mut [f64]) {
+        let d = self.independent.len();
+        let (mut qi, mut dqi, mut ddqi) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+        self.base.eval(s, &mut qi, &mut dqi, &mut ddqi);
+        for (k, &j) in self.independent.iter().enumerate() {
+            q[j] = qi[k];
+        }
+    }
+
+    /// Evaluate the rows at `(q, q̇)`: fills the inner buffers (`A`, `b`, `Φ`).
+    fn evaluate(&self, q: &[f64], qd: &[f64]) -> Result<(), String> {
+        let mut inner = self.inner.borrow_mut();
+        let ConstrainedInner {
+            constraint,
+            params,
+            buffers,
+        } = &mut *inner;
+        let state = crate::constraint::ConstraintState {
+            q,
+            qd,
+            t: 0.0,
+            params,
+            reference: &[],
+            reference_d: &[],
+            reference_dd: &[],
+        };
+        constraint
+            .evaluate(&state, &mut buffers.terms())
+            .map_err(|e| e.to_string())
+    }
+
+    /// `J_dep` (h × h) and `J_ind` columns from the last evaluation.
+    fn dependent_jacobian(&self) -> nalgebra::DMatrix<f64> {
+        let inner = self.inner.borrow();
+        let h = self.dependent.len();
+        nalgebra::DMatrix::from_fn(h, h, |r, c| inner.buffers.a[r + h * self.dependent[c]])
+    }
+
+    /// Newton on the dependent coordinates until `‖Φ‖∞ ≤ 1e-13`.
+    fn project(&self, q: &mut [f64]) -> Result<(), String> {
+        let zero = vec![0.0; self.n];
+        for _ in 0..50 {
+            self.evaluate(q, &zero)?;
+            let phi = nalgebra::DVector::from_column_slice(&self.inner.borrow().buffers.phi);
+            if phi.amax() <= 1e-13 {
+                return Ok(());
+            }
+            let step = self
+                .dependent_jacobian()
+                .lu()
+                .solve(&phi)
+                .ok_or("the constraint Jacobian of the dependent coordinates is singular")?;
+            for (k, &j) in self.dependent.iter().enumerate() {
+                q[j] -= step[k];
+            }
+            if q.iter().any(|x| !x.is_finite()) {
+                break;
+            }
+        }
+        Err("Newton on Φ(q) = 0 did not converge (no solution near the branch)".into())
+    }
+
+    /// The full coordinates, derivatives as for [`Path::eval`], or why not.
+    pub fn try_eval(
+        &self,
+        s: f64,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+    ) -> Result<(), String> {
+        let (n, d) = (self.n, self.independent.len());
+        let h = n - d;
+        let (mut qi, mut dqi, mut ddqi) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+        self.base.eval(s, &mut qi, &mut dqi, &mut ddqi);
+        // Start from the nearest sample's dependent coordinates.
+        let k = match self.samples.binary_search_by(|x| x.total_cmp(&s)) {
+            Ok(k) => k,
+            Err(0) => 0,
+            Err(k) if k >= self.samples.len() => self.samples.len() - 1,
+            Err(k) => {
+                if s - self.samples[k - 1] < self.samples[k] - s {
+                    k - 1
+                } else {
+                    k
+                }
+            }
+        };
+        for (m, &j) in self.dependent.iter().enumerate() {
+            q[j] = self.seeds[k][m];
+        }
+        for (m, &j) in self.independent.iter().enumerate() {
+            q[j] = qi[m];
+            dq[j] = dqi[m];
+            ddq[j] = ddqi[m];
+        }
+        self.project(q)?;
+        let jd = self.dependent_jacobian().lu();
+        let a = self.inner.borrow().buffers.a.clone();
+        let ind = |v: &[f64]| -> nalgebra::DVector<f64> {
+            nalgebra::DVector::from_fn(h, |r, _| {
+                self.independent
+                    .iter()
+                    .enumerate()
+                    .map(|(m, &j)| a[r + h * j] * v[m])
+                    .sum::<f64>()
+            })
+        };
+        let dd = jd
+            .solve(&(-ind(&dqi)))
+            .ok_or("the constraint Jacobian of the dependent coordinates is singular")?;
+        for (m, &j) in self.dependent.iter().enumerate() {
+            dq[j] = dd[m];
+        }
+        // b(γ, γ′) = −J̇ γ′: the acceleration-level right-hand side with q̇ = γ′.
+        self.evaluate(q, dq)?;
+        let b = nalgebra::DVector::from_column_slice(&self.inner.borrow().buffers.b);
+        let ddd = jd
+            .solve(&(b - ind(&ddqi)))
+            .ok_or("the constraint Jacobian of the dependent coordinates is singular")?;
+        for (m, &j) in self.dependent.iter().enumerate() {
+            ddq[j] = ddd[m];
+        }
+        Ok(())
+    }
+}
+
+impl<P: Path> Path for ConstrainedPath<P> {
+    fn dof(&self) -> usize {
+        self.n
+    }
+    fn domain(&self) -> (f64, f64) {
+        self.base.domain()
+    }
+    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
+        if self.try_eval(s, q, dq, ddq).is_err() {
+            for v in q.iter_mut().chain(dq.iter_mut()).chain(ddq.iter_mut()) {
+                *v = f64::NAN;
+            }
+        }
+    }
+}

@@ -348,3 +348,168 @@ fn general_limits_are_checked() {
     .unwrap_err();
     assert!(err.to_string().starts_with("infeasible at s = "), "{err}");
 }
+
+/// The UR5 start pose with the tool pointing down (as `gendyn track` uses).
+fn ur5_down() -> Vec<f64> {
+    let h = std::f64::consts::FRAC_PI_2;
+    vec![0.0, -h, h, -h, -h, 0.0]
+}
+
+/// The UR5 keeping planar contact with a table (the shipped three rows: tool height, two
+/// tilts), on a path given by pan, elbow and wrist-3 (coordinate partitioning).
+fn ur5_plane_path() -> (gendyn_runtime::path::ConstrainedPath<CubicSpline>, f64) {
+    use gendyn_runtime::path::ConstrainedPath;
+    let q0 = ur5_down();
+    let mut generic = gendyn_runtime::ModelDynamics::new(gendyn_robots::UR5.model().unwrap());
+    let height = generic.link_placement(&q0, "tool0").unwrap().trans.0[2];
+    let con = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
+    let base = CubicSpline::new(
+        &[0.0, 0.5, 1.0],
+        &[
+            vec![0.0, q0[2], 0.0],
+            vec![0.6, q0[2] + 0.3, 0.8],
+            vec![1.2, q0[2] - 0.1, 1.5],
+        ],
+        SplineEnd::NotAKnot,
+    )
+    .unwrap();
+    (
+        ConstrainedPath::new(base, con, vec![height], &[0, 2, 5], &q0, 200).unwrap(),
+        height,
+    )
+}
+
+#[test]
+fn a_path_on_the_constraint_manifold_has_exact_derivatives() {
+    let (path, height) = ur5_plane_path();
+    let mut con = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
+    let mut buf = gendyn_runtime::ConstraintBuffers::new(con.as_ref());
+    let (mut q, mut dq, mut ddq) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
+    let (mut qp, mut dqp, mut ddqp) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
+    let (mut qm, mut dqm, mut ddqm) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
+    let e = 1e-5;
+    for k in 1..20 {
+        let s = k as f64 / 20.0;
+        path.eval(s, &mut q, &mut dq, &mut ddq);
+        let state = gendyn_runtime::ConstraintState {
+            q: &q,
+            qd: &dq,
+            t: 0.0,
+            params: &[height],
+            reference: &[],
+            reference_d: &[],
+            reference_dd: &[],
+        };
+        con.evaluate(&state, &mut buf.terms()).unwrap();
+        assert!(buf.phi.iter().all(|p| p.abs() < 1e-12), "Φ = {:?}", buf.phi);
+        // A γ′ = 0: the path's velocity is tangent to the manifold.
+        for r in 0..3 {
+            let v: f64 = (0..6).map(|j| buf.a[r + 3 * j] * dq[j]).sum();
+            assert!(v.abs() < 1e-10, "row {r}: A γ′ = {v}");
+        }
+        // γ′ and γ″ against central differences of γ and γ′ (independent of the formulas).
+        path.eval(s + e, &mut qp, &mut dqp, &mut ddqp);
+        path.eval(s - e, &mut qm, &mut dqm, &mut ddqm);
+        for j in 0..6 {
+            let fd1 = (qp[j] - qm[j]) / (2.0 * e);
+            let fd2 = (dqp[j] - dqm[j]) / (2.0 * e);
+            assert!(
+                (fd1 - dq[j]).abs() < 1e-7 * (1.0 + dq[j].abs()),
+                "γ′[{j}] {} vs {fd1}",
+                dq[j]
+            );
+            assert!(
+                (fd2 - ddq[j]).abs() < 1e-5 * (1.0 + ddq[j].abs()),
+                "γ″[{j}] {} vs {fd2}",
+                ddq[j]
+            );
+        }
+    }
+}
+
+#[test]
+fn theorem_4_on_the_ur5_in_planar_contact() {
+    // n = 6, p = 6, m = 3 (normal force λ_n ≥ 0 and two contact moments): d = 3, L = 4.
+    let (path, height) = ur5_plane_path();
+    let mut robot = gendyn_robots::Ur5;
+    let mut con = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
+    let urdf = ToppLimits::from_robot(&robot).unwrap();
+    let forces = Bounds {
+        lower: vec![0.0, -30.0, -30.0],
+        upper: vec![f64::INFINITY, 30.0, 30.0],
+    };
+    let lim = ToppLimits::general(
+        6,
+        urdf.torque,
+        Some(forces),
+        Bounds::symmetric(&[f64::INFINITY; 6]),
+        None,
+    )
+    .unwrap();
+    let params = [height];
+    let mut system = GeneralSystem {
+        actuation: Actuation::Identity,
+        internal: Some(InternalForces {
+            constraint: con.as_mut(),
+            params: &params,
+        }),
+    };
+    let sol = solve_general(
+        &mut robot,
+        &path,
+        &mut system,
+        &lim,
+        &options(Method::Reach, Discretisation::Collocation, 300),
+    )
+    .unwrap();
+    assert_eq!(sol.theorem_bound(), 4);
+    let (min_count, on_arcs) = check_theorem(&sol, "ur5 plane");
+    eprintln!(
+        "ur5 plane: L = 4, min saturated on arcs {min_count}, {on_arcs} points on arcs, T = {}",
+        sol.duration
+    );
+    assert!(on_arcs > 200, "{on_arcs}");
+    // Replay through the constrained inverse dynamics: M q̈ + h = τ + Aᵀ λ, bounds held.
+    let mut con = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
+    let mut buf = gendyn_runtime::ConstraintBuffers::new(con.as_ref());
+    let (mut q, mut dq, mut ddq, mut rnea) =
+        (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
+    for i in 0..sol.stages() {
+        let sat = sol.saturation(i, 1e-9).unwrap();
+        assert!(
+            sat.lambda[0] >= -1e-9,
+            "contact pulls at {i}: {}",
+            sat.lambda[0]
+        );
+        for k in 1..3 {
+            assert!(sat.lambda[k].abs() <= 30.0 * (1.0 + 1e-6));
+        }
+        path.eval(sol.s[i], &mut q, &mut dq, &mut ddq);
+        let (sd, u) = (sol.sd[i], sol.sdd[i]);
+        let qd: Vec<f64> = dq.iter().map(|d| d * sd).collect();
+        let qdd: Vec<f64> = (0..6).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();
+        robot.inverse_dynamics(&q, &qd, &qdd, &mut rnea).unwrap();
+        let state = gendyn_runtime::ConstraintState {
+            q: &q,
+            qd: &qd,
+            t: 0.0,
+            params: &params,
+            reference: &[],
+            reference_d: &[],
+            reference_dd: &[],
+        };
+        con.evaluate(&state, &mut buf.terms()).unwrap();
+        for j in 0..6 {
+            let force = sat.tau[j]
+                + (0..3)
+                    .map(|r| buf.a[r + 3 * j] * sat.lambda[r])
+                    .sum::<f64>();
+            assert!(
+                (force - rnea[j]).abs() <= 1e-6 * (1.0 + rnea[j].abs()),
+                "point {i} joint {j}: τ + Aᵀλ = {force}, RNEA {}",
+                rnea[j]
+            );
+            assert!(sat.tau[j].abs() <= lim.torque.upper[j] * (1.0 + 1e-6));
+        }
+    }
+}
