@@ -2,10 +2,10 @@
 //! from a problem file or a seeded random problem: duration, solve time, which bounds are
 //! active, a phase-plane plot and the resampled joint trajectory.
 
-use gendyn_runtime::path::{CubicSpline, SplineEnd};
+use gendyn_runtime::path::{CubicSpline, Path as GeometricPath, SplineEnd};
 use gendyn_runtime::topp::{
     solve, solve_general, ActiveBound, Actuation, Arc, Bounds, Discretisation, GeneralSystem,
-    Method, ToppLimits, ToppOptions, ToppSolution,
+    InternalForces, Method, ToppLimits, ToppOptions, ToppSolution,
 };
 use gendyn_runtime::{Dynamics, Model};
 use serde::Deserialize;
@@ -89,7 +89,7 @@ pub struct ProblemFile {
 /// A path and its limits, ready to solve.
 pub struct Problem {
     /// The path.
-    pub path: CubicSpline,
+    pub path: Box<dyn GeometricPath>,
     /// Its limits.
     pub limits: ToppLimits,
     /// Where it came from (for the report).
@@ -136,7 +136,7 @@ pub fn seeded_problem(model: &Model, seed: u64, robot: &dyn Dynamics) -> Result<
     let path = CubicSpline::new(&ss, &waypoints, SplineEnd::NotAKnot).map_err(|e| e.to_string())?;
     let limits = ToppLimits::from_robot(robot).map_err(|e| e.to_string())?;
     Ok(Problem {
-        path,
+        path: Box::new(path),
         limits,
         source: format!("--seed {seed}: 5 random waypoints, not-a-knot spline, URDF limits"),
     })
@@ -213,7 +213,7 @@ pub fn read_problem(file: &Path, robot: &dyn Dynamics) -> Result<Problem, String
     let limits =
         ToppLimits::new(n, torque, velocity, acceleration).map_err(|e| at(&e.to_string()))?;
     Ok(Problem {
-        path,
+        path: Box::new(path),
         limits,
         source: file.display().to_string(),
     })
@@ -263,12 +263,52 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
             args.repeat
         ));
     }
-    let (shipped, model) = crate::select_robot(args.robot.as_deref(), args.urdf.as_deref())?;
-    let mut robot = crate::robot_dynamics(shipped, &model);
-    let mut problem = match &args.problem {
-        Some(file) => read_problem(file, robot.as_ref())?,
-        None => seeded_problem(&model, args.seed.unwrap_or(0), robot.as_ref())?,
+    // A seed-002 example with its own path and internal forces (`--robot ur5-plane`).
+    let example = match args
+        .robot
+        .as_deref()
+        .and_then(gendyn_robots::topp_examples::topp_example)
+    {
+        Some(built) => {
+            if args.problem.is_some() || args.seed.is_some() {
+                return Err(format!(
+                    "--robot {}: the example has its built-in path on its constraint manifold; \
+                     --problem and --seed are for free robots",
+                    args.robot.as_deref().unwrap_or_default()
+                ));
+            }
+            Some(built?)
+        }
+        None => None,
     };
+    let (mut robot, model, mut problem, mut internal): (Box<dyn Dynamics>, Model, Problem, _) =
+        match example {
+            Some(ex) => {
+                let model = gendyn_robots::UR5.model().map_err(|e| e.to_string())?;
+                let problem = Problem {
+                    path: ex.path,
+                    limits: ex.limits,
+                    source: format!(
+                        "{}: {}",
+                        args.robot.as_deref().unwrap_or_default(),
+                        ex.about
+                    ),
+                };
+                (ex.robot, model, problem, Some((ex.constraint, ex.params)))
+            }
+            None => {
+                let names = gendyn_robots::topp_examples::TOPP_EXAMPLES.join(", ");
+                let (shipped, model) =
+                    crate::select_robot(args.robot.as_deref(), args.urdf.as_deref())
+                        .map_err(|e| format!("{e}; TOPP examples: {names}"))?;
+                let robot = crate::robot_dynamics(shipped, &model);
+                let problem = match &args.problem {
+                    Some(file) => read_problem(file, robot.as_ref())?,
+                    None => seeded_problem(&model, args.seed.unwrap_or(0), robot.as_ref())?,
+                };
+                (robot, model, problem, None)
+            }
+        };
     match args.limits.as_str() {
         "all" => {}
         "torque" => {
@@ -288,10 +328,13 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
     let mut solution = None;
     for _ in 0..args.repeat {
         let start = Instant::now();
-        let sol = if args.lp {
+        let sol = if args.lp || internal.is_some() {
             let mut system = GeneralSystem {
                 actuation: Actuation::Identity,
-                internal: None,
+                internal: internal.as_mut().map(|(c, params)| InternalForces {
+                    constraint: c.as_mut(),
+                    params: params.as_slice(),
+                }),
             };
             solve_general(
                 robot.as_mut(),

@@ -458,6 +458,26 @@ fn topp_json_has_the_documented_keys() {
         (durations[0] - durations[1]).abs() <= 1e-9 * durations[0],
         "{durations:?}"
     );
+    // The UR5 in planar contact with a table: m = 3 internal forces, L = 4.
+    let (code, out, err) = gendyn(&[
+        "topp",
+        "--robot",
+        "ur5-plane",
+        "--limits",
+        "torque",
+        "--json",
+        "--repeat",
+        "1",
+        "--grid",
+        "300",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["L"], 4);
+    assert!(v["saturated_min"].as_i64().unwrap() >= 4, "{out}");
+    let (code, _, err) = gendyn(&["topp", "--robot", "ur5-plane", "--seed", "1"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("built-in path"), "{err}");
 }
 
 #[test]

@@ -28,6 +28,19 @@ pub trait Path {
     fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]);
 }
 
+/// A boxed path is a path (so examples can hand out `Box<dyn Path>`).
+impl<P: Path + ?Sized> Path for Box<P> {
+    fn dof(&self) -> usize {
+        (**self).dof()
+    }
+    fn domain(&self) -> (f64, f64) {
+        (**self).domain()
+    }
+    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
+        (**self).eval(s, q, dq, ddq)
+    }
+}
+
 /// End conditions of a [`CubicSpline`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum SplineEnd {

@@ -349,39 +349,19 @@ fn general_limits_are_checked() {
     assert!(err.to_string().starts_with("infeasible at s = "), "{err}");
 }
 
-/// The UR5 start pose with the tool pointing down (as `gendyn track` uses).
-fn ur5_down() -> Vec<f64> {
-    let h = std::f64::consts::FRAC_PI_2;
-    vec![0.0, -h, h, -h, -h, 0.0]
-}
-
-/// The UR5 keeping planar contact with a table (the shipped three rows: tool height, two
-/// tilts), on a path given by pan, elbow and wrist-3 (coordinate partitioning).
-fn ur5_plane_path() -> (gendyn_runtime::path::ConstrainedPath<CubicSpline>, f64) {
-    use gendyn_runtime::path::ConstrainedPath;
-    let q0 = ur5_down();
-    let mut generic = gendyn_runtime::ModelDynamics::new(gendyn_robots::UR5.model().unwrap());
-    let height = generic.link_placement(&q0, "tool0").unwrap().trans.0[2];
-    let con = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
-    let base = CubicSpline::new(
-        &[0.0, 0.5, 1.0],
-        &[
-            vec![0.0, q0[2], 0.0],
-            vec![0.6, q0[2] + 0.3, 0.8],
-            vec![1.2, q0[2] - 0.1, 1.5],
-        ],
-        SplineEnd::NotAKnot,
-    )
-    .unwrap();
-    (
-        ConstrainedPath::new(base, con, vec![height], &[0, 2, 5], &q0, 200).unwrap(),
-        height,
-    )
+/// The shipped `ur5-plane` example: the UR5 keeping planar contact with a table (three
+/// rows: tool height, two tilts), its path given by pan, elbow and wrist 3 (coordinate
+/// partitioning).
+fn ur5_plane() -> gendyn_robots::topp_examples::ToppExample {
+    gendyn_robots::topp_examples::topp_example("ur5-plane")
+        .unwrap()
+        .unwrap()
 }
 
 #[test]
 fn a_path_on_the_constraint_manifold_has_exact_derivatives() {
-    let (path, height) = ur5_plane_path();
+    let ex = ur5_plane();
+    let (path, height) = (ex.path, ex.params[0]);
     let mut con = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
     let mut buf = gendyn_runtime::ConstraintBuffers::new(con.as_ref());
     let (mut q, mut dq, mut ddq) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
@@ -430,18 +410,16 @@ fn a_path_on_the_constraint_manifold_has_exact_derivatives() {
 #[test]
 fn theorem_4_on_the_ur5_in_planar_contact() {
     // n = 6, p = 6, m = 3 (normal force λ_n ≥ 0 and two contact moments): d = 3, L = 4.
-    let (path, height) = ur5_plane_path();
+    let ex = ur5_plane();
+    let (path, height) = (ex.path, ex.params[0]);
     let mut robot = gendyn_robots::Ur5;
-    let mut con = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
-    let urdf = ToppLimits::from_robot(&robot).unwrap();
-    let forces = Bounds {
-        lower: vec![0.0, -30.0, -30.0],
-        upper: vec![f64::INFINITY, 30.0, 30.0],
-    };
+    let mut con = ex.constraint;
+    // Torque and force bounds only (Theorem 4's setting).
+    let l = ex.limits;
     let lim = ToppLimits::general(
         6,
-        urdf.torque,
-        Some(forces),
+        l.torque,
+        l.internal,
         Bounds::symmetric(&[f64::INFINITY; 6]),
         None,
     )
@@ -482,7 +460,8 @@ fn theorem_4_on_the_ur5_in_planar_contact() {
             sat.lambda[0]
         );
         for k in 1..3 {
-            assert!(sat.lambda[k].abs() <= 30.0 * (1.0 + 1e-6));
+            let bound = gendyn_robots::topp_examples::UR5_PLANE_MOMENT;
+            assert!(sat.lambda[k].abs() <= bound * (1.0 + 1e-6));
         }
         path.eval(sol.s[i], &mut q, &mut dq, &mut ddq);
         let (sd, u) = (sol.sd[i], sol.sdd[i]);

@@ -1,0 +1,93 @@
+//! Seed 002's time-optimal-motion examples that need more than a robot (issue 8), each with
+//! its default path: `ur5-plane`, the UR5 keeping planar contact with a table (the shipped
+//! `planar_contact` rows as internal forces: the normal force `λ_n ≥ 0` and two contact
+//! moments), so `n = 6`, `p = 6`, `m = 3`, `d = 3` and Theorem 4's `L = 4`.
+
+use gendyn_runtime::path::{ConstrainedPath, CubicSpline, Path, SplineEnd};
+use gendyn_runtime::topp::{Bounds, ToppLimits};
+use gendyn_runtime::{Constraint, Dynamics, ModelDynamics};
+
+/// A built example: robot, path on its constraint manifold, the constraint rows whose forces
+/// act, their parameters, and the bounds (URDF torques and velocities, force bounds).
+pub struct ToppExample {
+    /// Generated dynamics of the robot.
+    pub robot: Box<dyn Dynamics + Send>,
+    /// The default path.
+    pub path: Box<dyn Path>,
+    /// The rows carrying internal forces.
+    pub constraint: Box<dyn Constraint + Send>,
+    /// Their parameters.
+    pub params: Vec<f64>,
+    /// Torque, internal-force and velocity bounds.
+    pub limits: ToppLimits,
+    /// One line on what it is.
+    pub about: &'static str,
+}
+
+/// The examples' names.
+pub const TOPP_EXAMPLES: &[&str] = &["ur5-plane"];
+
+/// Contact-moment bound of `ur5-plane` (N·m): the tool's footprint on the table.
+pub const UR5_PLANE_MOMENT: f64 = 30.0;
+
+/// Build an example by name (`None` if there is no such example).
+pub fn topp_example(name: &str) -> Option<Result<ToppExample, String>> {
+    match name {
+        "ur5-plane" => Some(ur5_plane()),
+        _ => None,
+    }
+}
+
+/// The UR5 start pose with the tool pointing down.
+pub fn ur5_tool_down() -> Vec<f64> {
+    let h = std::f64::consts::FRAC_PI_2;
+    vec![0.0, -h, h, -h, -h, 0.0]
+}
+
+fn ur5_plane() -> Result<ToppExample, String> {
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    let q0 = ur5_tool_down();
+    let model = crate::UR5.model().map_err(|x| e(&x))?;
+    let mut generic = ModelDynamics::new(model);
+    // The table at the tool's height in the start pose.
+    let height = generic
+        .link_placement(&q0, "tool0")
+        .map_err(|x| e(&x))?
+        .trans
+        .0[2];
+    let constraint =
+        crate::generated_constraint("ur5", "planar_contact").ok_or("no planar_contact set")?;
+    // Pan, elbow and wrist 3 prescribed (a sweep across the table while turning the tool);
+    // shoulder lift and wrists 1, 2 keep the tool on the table and level.
+    let base = CubicSpline::new(
+        &[0.0, 0.5, 1.0],
+        &[
+            vec![0.0, q0[2], 0.0],
+            vec![0.6, q0[2] + 0.3, 0.8],
+            vec![1.2, q0[2] - 0.1, 1.5],
+        ],
+        SplineEnd::NotAKnot,
+    )
+    .map_err(|x| e(&x))?;
+    let checker =
+        crate::generated_constraint("ur5", "planar_contact").ok_or("no planar_contact set")?;
+    let path = ConstrainedPath::new(base, checker, vec![height], &[0, 2, 5], &q0, 200)
+        .map_err(|x| e(&x))?;
+    let robot: Box<dyn Dynamics + Send> = Box::new(crate::Ur5);
+    let urdf = ToppLimits::from_robot(robot.as_ref()).map_err(|x| e(&x))?;
+    let forces = Bounds {
+        lower: vec![0.0, -UR5_PLANE_MOMENT, -UR5_PLANE_MOMENT],
+        upper: vec![f64::INFINITY, UR5_PLANE_MOMENT, UR5_PLANE_MOMENT],
+    };
+    let limits = ToppLimits::general(6, urdf.torque, Some(forces), urdf.velocity, None)
+        .map_err(|x| e(&x))?;
+    Ok(ToppExample {
+        robot,
+        path: Box::new(path),
+        constraint,
+        params: vec![height],
+        limits,
+        about: "UR5 keeping its tool flat on a table (planar contact: λ_n ≥ 0, two moments \
+                ±30 N·m); pan, elbow and wrist 3 prescribed, the rest on the manifold",
+    })
+}
