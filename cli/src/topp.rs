@@ -281,38 +281,35 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
         }
         None => None,
     };
-    let (mut robot, model, mut problem, mut internal): (Box<dyn Dynamics>, Model, Problem, _) =
-        match example {
-            Some(ex) => {
-                let model = gendyn_robots::UR5.model().map_err(|e| e.to_string())?;
-                let problem = Problem {
-                    path: ex.path,
-                    limits: ex.limits,
-                    source: format!(
-                        "{}: {}",
-                        args.robot.as_deref().unwrap_or_default(),
-                        ex.about
-                    ),
-                };
-                (ex.robot, model, problem, Some((ex.constraint, ex.params)))
-            }
-            None => {
-                let names = gendyn_robots::topp_examples::TOPP_EXAMPLES.join(", ");
-                let (shipped, model) =
-                    crate::select_robot(args.robot.as_deref(), args.urdf.as_deref())
-                        .map_err(|e| format!("{e}; TOPP examples: {names}"))?;
-                let robot = crate::robot_dynamics(shipped, &model);
-                let problem = match &args.problem {
-                    Some(file) => read_problem(file, robot.as_ref())?,
-                    None => seeded_problem(&model, args.seed.unwrap_or(0), robot.as_ref())?,
-                };
-                (robot, model, problem, None)
-            }
-        };
+    let (mut robot, mut problem, mut internal): (Box<dyn Dynamics>, Problem, _) = match example {
+        Some(ex) => {
+            let problem = Problem {
+                path: ex.path,
+                limits: ex.limits,
+                source: format!(
+                    "{}: {}",
+                    args.robot.as_deref().unwrap_or_default(),
+                    ex.about
+                ),
+            };
+            (ex.robot, problem, Some((ex.constraint, ex.params)))
+        }
+        None => {
+            let names = gendyn_robots::topp_examples::TOPP_EXAMPLES.join(", ");
+            let (shipped, model) = crate::select_robot(args.robot.as_deref(), args.urdf.as_deref())
+                .map_err(|e| format!("{e}; TOPP examples: {names}"))?;
+            let robot = crate::robot_dynamics(shipped, &model);
+            let problem = match &args.problem {
+                Some(file) => read_problem(file, robot.as_ref())?,
+                None => seeded_problem(&model, args.seed.unwrap_or(0), robot.as_ref())?,
+            };
+            (robot, problem, None)
+        }
+    };
     match args.limits.as_str() {
         "all" => {}
         "torque" => {
-            let n = model.nv();
+            let n = robot.nv();
             problem.limits.velocity = Bounds::symmetric(&vec![f64::INFINITY; n]);
             problem.limits.acceleration = None;
         }
@@ -351,7 +348,7 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
         solution = Some(sol);
     }
     times.sort_by(|a, b| a.total_cmp(b));
-    let joints = (0..model.nv())
+    let joints = (0..robot.nv())
         .map(|j| robot.joint_name(j).to_string())
         .collect();
     Ok(ToppRun {

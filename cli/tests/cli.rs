@@ -475,6 +475,25 @@ fn topp_json_has_the_documented_keys() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["L"], 4);
     assert!(v["saturated_min"].as_i64().unwrap() >= 4, "{out}");
+    // Two arms holding one workpiece: m = 6, L = 7.
+    let (code, out, err) = gendyn(&[
+        "topp",
+        "--robot",
+        "dual-arm",
+        "--limits",
+        "torque",
+        "--json",
+        "--repeat",
+        "1",
+        "--grid",
+        "100",
+        "--discretisation",
+        "collocation",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["L"], 7);
+    assert!(v["saturated_min"].as_i64().unwrap() >= 7, "{out}");
     let (code, _, err) = gendyn(&["topp", "--robot", "ur5-plane", "--seed", "1"]);
     assert_ne!(code, 0);
     assert!(err.contains("built-in path"), "{err}");

@@ -1,7 +1,12 @@
 //! Seed 002's time-optimal-motion examples that need more than a robot (issue 8), each with
-//! its default path: `ur5-plane`, the UR5 keeping planar contact with a table (the shipped
-//! `planar_contact` rows as internal forces: the normal force `λ_n ≥ 0` and two contact
-//! moments), so `n = 6`, `p = 6`, `m = 3`, `d = 3` and Theorem 4's `L = 4`.
+//! its default path:
+//! - `ur5-plane`: the UR5 keeping planar contact with a table (the shipped `planar_contact`
+//!   rows as internal forces: the normal force `λ_n ≥ 0` and two contact moments), so
+//!   `n = 6`, `p = 6`, `m = 3`, `d = 3` and Theorem 4's `L = 4`;
+//! - `dual-arm`: two Pandas holding one rigid workpiece (`robots/urdf/dual_panda.urdf`, six
+//!   grasp rows: the right hand's pose fixed in the left hand's frame), `n = p = 14`,
+//!   `m = 6`, `d = 8`, `L = 7`. The generic model and the interpreted rows serve it (a
+//!   14-coordinate robot is not generated, to keep build times down).
 
 use gendyn_runtime::path::{ConstrainedPath, CubicSpline, Path, SplineEnd};
 use gendyn_runtime::topp::{Bounds, ToppLimits};
@@ -25,7 +30,31 @@ pub struct ToppExample {
 }
 
 /// The examples' names.
-pub const TOPP_EXAMPLES: &[&str] = &["ur5-plane"];
+pub const TOPP_EXAMPLES: &[&str] = &["ur5-plane", "dual-arm"];
+
+/// The two-Panda URDF.
+pub const DUAL_PANDA_URDF: &str = include_str!("../urdf/dual_panda.urdf");
+
+/// The grasp rows of `dual-arm`: the right hand's position and two axes' directions in the
+/// left hand's frame stay what they were at the start (parameters `d0…d2`, `c0…c2`).
+pub const DUAL_ARM_GRASP: &str = r#"
+    let d = position("right_panda_hand_tcp") - position("left_panda_hand_tcp");
+    let lx = axis("left_panda_hand_tcp", 0);
+    let ly = axis("left_panda_hand_tcp", 1);
+    let lz = axis("left_panda_hand_tcp", 2);
+    let rx = axis("right_panda_hand_tcp", 0);
+    let ry = axis("right_panda_hand_tcp", 1);
+    [
+        dot(lx, d) - param("d0"),
+        dot(ly, d) - param("d1"),
+        dot(lz, d) - param("d2"),
+        dot(rx, ly) - param("c0"),
+        dot(rx, lz) - param("c1"),
+        dot(ry, lz) - param("c2"),
+    ]"#;
+
+/// Internal-force bounds of `dual-arm` (N on the position rows, N·m on the orientation rows).
+pub const DUAL_ARM_FORCE: f64 = 100.0;
 
 /// Contact-moment bound of `ur5-plane` (N·m): the tool's footprint on the table.
 pub const UR5_PLANE_MOMENT: f64 = 30.0;
@@ -34,6 +63,7 @@ pub const UR5_PLANE_MOMENT: f64 = 30.0;
 pub fn topp_example(name: &str) -> Option<Result<ToppExample, String>> {
     match name {
         "ur5-plane" => Some(ur5_plane()),
+        "dual-arm" => Some(dual_arm()),
         _ => None,
     }
 }
@@ -89,5 +119,90 @@ fn ur5_plane() -> Result<ToppExample, String> {
         limits,
         about: "UR5 keeping its tool flat on a table (planar contact: λ_n ≥ 0, two moments \
                 ±30 N·m); pan, elbow and wrist 3 prescribed, the rest on the manifold",
+    })
+}
+
+/// The two arms' start: each turned 0.6 rad towards the other, elbows bent.
+pub fn dual_arm_start() -> Vec<f64> {
+    let arm = |pan: f64| [pan, 0.3, 0.0, -2.0, 0.0, 2.3, 0.785];
+    arm(-0.6).iter().chain(arm(0.6).iter()).copied().collect()
+}
+
+fn dual_arm() -> Result<ToppExample, String> {
+    use gendyn_codegen::{ConstraintSet, Interpreted};
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    let model = gendyn_runtime::Model::from_urdf_str(DUAL_PANDA_URDF, "dual_panda.urdf")
+        .map_err(|x| e(&x))?;
+    let set = ConstraintSet::from_text(&model, "grasp", DUAL_ARM_GRASP)?;
+    let q0 = dual_arm_start();
+    // The grasp as it is at the start.
+    let mut generic = ModelDynamics::new(model.clone());
+    let (l, r) = (
+        generic
+            .link_placement(&q0, "left_panda_hand_tcp")
+            .map_err(|x| e(&x))?,
+        generic
+            .link_placement(&q0, "right_panda_hand_tcp")
+            .map_err(|x| e(&x))?,
+    );
+    let axis = |t: &gendyn_runtime::spatial::Transform<f64>, k: usize| {
+        [t.rot.0[0][k], t.rot.0[1][k], t.rot.0[2][k]]
+    };
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let d = [0, 1, 2].map(|k| r.trans.0[k] - l.trans.0[k]);
+    let params = vec![
+        dot(axis(&l, 0), d),
+        dot(axis(&l, 1), d),
+        dot(axis(&l, 2), d),
+        dot(axis(&r, 0), axis(&l, 1)),
+        dot(axis(&r, 0), axis(&l, 2)),
+        dot(axis(&r, 1), axis(&l, 2)),
+    ];
+    // The left arm's seven joints and the right arm's first prescribed (d = 8); the right
+    // arm's joints 2–7 hold the grasp.
+    let mid: Vec<f64> = q0[..8]
+        .iter()
+        .zip([0.08, 0.05, 0.05, 0.08, 0.05, -0.05, 0.1, 0.05])
+        .map(|(q, dq)| q + dq)
+        .collect();
+    let end: Vec<f64> = q0[..8]
+        .iter()
+        .zip([0.15, 0.08, 0.1, 0.12, 0.1, -0.08, 0.2, 0.1])
+        .map(|(q, dq)| q + dq)
+        .collect();
+    let base = CubicSpline::new(
+        &[0.0, 0.5, 1.0],
+        &[q0[..8].to_vec(), mid, end],
+        SplineEnd::NotAKnot,
+    )
+    .map_err(|x| e(&x))?;
+    let independent: Vec<usize> = (0..8).collect();
+    let path = ConstrainedPath::new(
+        base,
+        Box::new(Interpreted::new(&set)),
+        params.clone(),
+        &independent,
+        &q0,
+        200,
+    )
+    .map_err(|x| e(&x))?;
+    let robot: Box<dyn Dynamics + Send> = Box::new(generic);
+    let urdf = ToppLimits::from_robot(robot.as_ref()).map_err(|x| e(&x))?;
+    let limits = ToppLimits::general(
+        14,
+        urdf.torque,
+        Some(Bounds::symmetric(&[DUAL_ARM_FORCE; 6])),
+        urdf.velocity,
+        None,
+    )
+    .map_err(|x| e(&x))?;
+    Ok(ToppExample {
+        robot,
+        path: Box::new(path),
+        constraint: Box::new(Interpreted::new(&set)),
+        params,
+        limits,
+        about: "two Pandas holding one rigid workpiece (six grasp rows, internal forces ±100); \
+                the left arm and the right arm's first joint prescribed, the rest on the manifold",
     })
 }

@@ -7,7 +7,10 @@ transmission and material elements (they reference meshes we do not ship). The P
 finger joints are made fixed (fingers locked at q = 0, their mass kept): a 7-DoF arm, the
 same structure as the peers' `panda_arm.urdf`.
 
+Also writes dual_panda.urdf (two shipped Pandas on one base) from panda.urdf.
+
 Run: python robots/urdf/derive.py [--iiwa PATH_TO_iiwa14_no_collision.urdf]
+     python robots/urdf/derive.py --dual-panda-only   (no example-robot-data needed)
 """
 import argparse, os
 import xml.etree.ElementTree as ET
@@ -67,5 +70,37 @@ def main():
                      "robots/urdf/derive.py: visual elements removed.")
 
 
+def dual_panda(src, dst):
+    """Two shipped Pandas on one base, 0.8 m apart along y, every link and joint prefixed
+    `left_` / `right_`: the two-arm example of seed 002 (14 coordinates)."""
+    arm = ET.parse(src).getroot()
+    root = ET.Element("robot", name="dual_panda")
+    root.append(ET.Comment(" Two Franka Emika Pandas (robots/urdf/panda.urdf, Apache-2.0) on one base, "
+                           "0.8 m apart along y. Derived by robots/urdf/derive.py (dual_panda). "))
+    ET.SubElement(root, "link", name="world")
+    for side, y in (("left", 0.4), ("right", -0.4)):
+        mount = ET.SubElement(root, "joint", name=f"{side}_mount", type="fixed")
+        ET.SubElement(mount, "parent", link="world")
+        ET.SubElement(mount, "child", link=f"{side}_panda_link0")
+        ET.SubElement(mount, "origin", xyz=f"0 {y} 0", rpy="0 0 0")
+        for e in arm:
+            if e.tag not in ("link", "joint"):
+                continue
+            c = ET.fromstring(ET.tostring(e))
+            c.set("name", f"{side}_{c.get('name')}")
+            for tag in ("parent", "child"):
+                for x in c.findall(tag):
+                    x.set("link", f"{side}_{x.get('link')}")
+            root.append(c)
+    tree = ET.ElementTree(root)
+    ET.indent(tree, "  ")
+    tree.write(dst, xml_declaration=True, encoding="utf-8")
+
+
 if __name__ == "__main__":
-    main()
+    import sys
+    if sys.argv[1:] == ["--dual-panda-only"]:
+        dual_panda(os.path.join(HERE, "panda.urdf"), os.path.join(HERE, "dual_panda.urdf"))
+    else:
+        main()
+        dual_panda(os.path.join(HERE, "panda.urdf"), os.path.join(HERE, "dual_panda.urdf"))

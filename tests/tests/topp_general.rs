@@ -492,3 +492,76 @@ fn theorem_4_on_the_ur5_in_planar_contact() {
         }
     }
 }
+
+#[test]
+fn theorem_4_on_two_arms_holding_one_workpiece() {
+    // n = p = 14, m = 6 grasp rows, d = 8: L = 7.
+    let ex = gendyn_robots::topp_examples::topp_example("dual-arm")
+        .unwrap()
+        .unwrap();
+    let (mut robot, path, mut con) = (ex.robot, ex.path, ex.constraint);
+    let l = ex.limits;
+    let lim = ToppLimits::general(
+        14,
+        l.torque,
+        l.internal,
+        Bounds::symmetric(&[f64::INFINITY; 14]),
+        None,
+    )
+    .unwrap();
+    let mut system = GeneralSystem {
+        actuation: Actuation::Identity,
+        internal: Some(InternalForces {
+            constraint: con.as_mut(),
+            params: &ex.params,
+        }),
+    };
+    let sol = solve_general(
+        robot.as_mut(),
+        &path,
+        &mut system,
+        &lim,
+        &options(Method::Reach, Discretisation::Collocation, 200),
+    )
+    .unwrap();
+    assert_eq!(sol.theorem_bound(), 7);
+    let (min_count, on_arcs) = check_theorem(&sol, "dual arm");
+    eprintln!(
+        "dual arm: L = 7, min saturated on arcs {min_count}, {on_arcs} points on arcs, T = {}",
+        sol.duration
+    );
+    assert!(on_arcs > 150, "{on_arcs}");
+}
+
+#[test]
+fn kutzbach_grubler_gives_the_seeds_counts() {
+    use gendyn_runtime::topp::{kutzbach_grubler, saturation_bound};
+    // A 6-DoF arm: ground + 6 links, 6 revolute joints: d = 6, L = 6 + 0 + 1 − 6 = 1.
+    let d = kutzbach_grubler(7, &[1; 6], false);
+    assert_eq!((d, saturation_bound(6, 0, d)), (6, 1));
+    // Keeping the end-effector on a plane: a planar joint (3 freedoms) closes the loop.
+    let d = kutzbach_grubler(7, &[1, 1, 1, 1, 1, 1, 3], false);
+    assert_eq!((d, saturation_bound(6, 0, d)), (3, 4));
+    // …plus a nonholonomic (rolling without slip) row: one more.
+    assert_eq!(saturation_bound(6, 1, d), 5);
+    // Two 7-DoF arms rigidly holding one workpiece: ground + 14 links + workpiece, 14
+    // revolute joints and two rigid grasps: d = 8, L = 7.
+    let mut joints = vec![1; 14];
+    joints.extend([0, 0]);
+    let d = kutzbach_grubler(16, &joints, false);
+    assert_eq!((d, saturation_bound(14, 0, d)), (8, 7));
+    // Planar four-bar: 4 bodies, 4 revolute joints: d = 1.
+    assert_eq!(kutzbach_grubler(4, &[1; 4], true), 1);
+    // They agree with the solver's L = p + m + 1 − n on the shipped examples.
+    for (name, l) in [("ur5-plane", 4), ("dual-arm", 7)] {
+        let ex = gendyn_robots::topp_examples::topp_example(name)
+            .unwrap()
+            .unwrap();
+        let (n, p, m) = (
+            ex.robot.nv(),
+            ex.limits.torque.lower.len(),
+            ex.constraint.rows(),
+        );
+        assert_eq!(p as i64 + m as i64 + 1 - n as i64, l, "{name}");
+    }
+}

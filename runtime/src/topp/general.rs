@@ -416,3 +416,17 @@ impl Stages for LpStages<'_> {
         "the stage LP has no solution at the speed reached".into()
     }
 }
+
+/// Kutzbach–Grübler mobility of a mechanism with `bodies` bodies (ground included) and
+/// joints of `freedoms[k]` degrees of freedom each: `d = 6 (N − 1 − M) + Σ fᵢ` in space,
+/// `3 (N − 1 − M) + Σ fᵢ` in the plane.
+pub fn kutzbach_grubler(bodies: usize, freedoms: &[usize], planar: bool) -> i64 {
+    let per_body = if planar { 3 } else { 6 };
+    per_body * (bodies as i64 - 1 - freedoms.len() as i64) + freedoms.iter().sum::<usize>() as i64
+}
+
+/// Theorem 4's corollary: at least `L = p + k + 1 − d` actuators or internal forces are at a
+/// bound, with `k` nonholonomic constraints and mobility `d` ([`kutzbach_grubler`]).
+pub fn saturation_bound(actuators: usize, nonholonomic: usize, mobility: i64) -> i64 {
+    actuators as i64 + nonholonomic as i64 + 1 - mobility
+}

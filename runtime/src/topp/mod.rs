@@ -33,7 +33,9 @@ mod solution;
 mod stage;
 mod stages;
 
-pub use general::{Actuation, Arc, GeneralSystem, InternalForces, Saturation};
+pub use general::{
+    kutzbach_grubler, saturation_bound, Actuation, Arc, GeneralSystem, InternalForces, Saturation,
+};
 pub use solution::{ActiveBound, JointTrajectory, SwitchingKind, SwitchingPoint, ToppSolution};
 
 use crate::dynamics::Dynamics;
