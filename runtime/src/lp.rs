@@ -53,6 +53,11 @@ pub struct LpSolver {
     m: usize,
     /// Pivots of the last solve (both phases).
     pub pivots: usize,
+    warm: bool,
+    have_basis: bool,
+    assigned: Vec<bool>,
+    new_basis_row: Vec<usize>,
+    scratch_basis: Vec<usize>,
 }
 
 /// Relative tolerances.
@@ -92,6 +97,18 @@ impl LpSolver {
         if (0..n).any(|j| lo[j] > hi[j] || lo[j].is_nan() || hi[j].is_nan()) {
             return LpStatus::Infeasible;
         }
+        // Warm start: the previous optimal basis, if it fits and is feasible here.
+        if self.warm && self.try_warm_start(e, f, lo, hi, m, n) {
+            for j in 0..n + m {
+                self.cost[j] = if j < n { c[j] } else { 0.0 };
+            }
+            if self.iterate() == LpStatus::Optimal {
+                self.recompute_basic_values(true);
+                return LpStatus::Optimal;
+            }
+            // Trouble from the inherited basis: solve from scratch.
+        }
+        self.have_basis = false;
         self.setup(e, f, lo, hi, m, n);
         // Phase 1: maximise −Σ artificials.
         for j in 0..n + m {
@@ -121,9 +138,108 @@ impl LpSolver {
         }
         let status = self.iterate();
         if status == LpStatus::Optimal {
-            self.recompute_basic_values();
+            self.recompute_basic_values(true);
+            // A basis with an artificial left in it (redundant rows) is not reused.
+            self.have_basis = self.basis.iter().all(|&b| b < n);
         }
         status
+    }
+
+    /// Solve the next problems from the last optimal basis when they have the same shape
+    /// (consecutive TOPP stages differ little, so few pivots remain); the answer is a
+    /// vertex as before, only the work changes.
+    pub fn set_warm_start(&mut self, on: bool) {
+        self.warm = on;
+        self.have_basis = false;
+    }
+
+    /// Rebuild the tableau for the stored basis on new data; `false` if the shape differs,
+    /// the basis is singular here, or its vertex is infeasible for the new bounds.
+    fn try_warm_start(
+        &mut self,
+        e: &[f64],
+        f: &[f64],
+        lo: &[f64],
+        hi: &[f64],
+        m: usize,
+        n: usize,
+    ) -> bool {
+        if !self.have_basis || self.m != m || self.n != n {
+            return false;
+        }
+        let w = n + m + 1;
+        // Non-basic values on the new bounds, keeping the side they were on.
+        for j in 0..n {
+            self.lo[j] = lo[j];
+            self.hi[j] = hi[j];
+            if self.state[j] == At::Basic {
+                continue;
+            }
+            let (state, value) = match self.state[j] {
+                At::Upper if hi[j].is_finite() => (At::Upper, hi[j]),
+                _ if lo[j].is_finite() => (At::Lower, lo[j]),
+                _ if hi[j].is_finite() => (At::Upper, hi[j]),
+                _ => (At::Zero, 0.0),
+            };
+            self.state[j] = state;
+            self.value[j] = value;
+        }
+        for j in n..n + m {
+            self.lo[j] = 0.0;
+            self.hi[j] = 0.0;
+            self.state[j] = At::Lower;
+            self.value[j] = 0.0;
+        }
+        // Tableau [E | 0 | f], then Gauss–Jordan on the basic columns (partial pivoting).
+        self.t.clear();
+        self.t.resize(m * w, 0.0);
+        for i in 0..m {
+            self.t[i * w..i * w + n].copy_from_slice(&e[i * n..(i + 1) * n]);
+            self.t[i * w + w - 1] = f[i];
+        }
+        self.assigned.clear();
+        self.assigned.resize(m, false);
+        self.new_basis_row.clear();
+        self.new_basis_row.resize(m, 0);
+        for k in 0..m {
+            let j = self.basis[k];
+            let mut best: Option<(usize, f64)> = None;
+            for r in 0..m {
+                let v = self.t[r * w + j].abs();
+                if !self.assigned[r] && best.is_none_or(|(_, b)| v > b) {
+                    best = Some((r, v));
+                }
+            }
+            match best {
+                Some((r, v)) if v > 1e-9 => {
+                    self.assigned[r] = true;
+                    self.pivot(r, j);
+                    self.new_basis_row[k] = r;
+                }
+                _ => {
+                    self.have_basis = false;
+                    return false;
+                }
+            }
+        }
+        self.scratch_basis.clear();
+        self.scratch_basis.extend_from_slice(&self.basis);
+        for k in 0..m {
+            self.basis[self.new_basis_row[k]] = self.scratch_basis[k];
+        }
+        self.recompute_basic_values(false);
+        let scale = 1.0 + f.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for i in 0..m {
+            let b = self.basis[i];
+            let v = self.value[b];
+            if v < self.lo[b] - FEAS_TOL * scale || v > self.hi[b] + FEAS_TOL * scale {
+                self.have_basis = false;
+                return false;
+            }
+            self.value[b] = v.clamp(self.lo[b], self.hi[b]);
+        }
+        self.pivots = 0;
+        true
     }
 
     fn setup(&mut self, e: &[f64], f: &[f64], lo: &[f64], hi: &[f64], m: usize, n: usize) {
@@ -305,8 +421,8 @@ impl LpSolver {
         }
     }
 
-    /// `x_B = B⁻¹ f − Σ_{non-basic} T_j v_j`, clamped to the bounds (rounding).
-    fn recompute_basic_values(&mut self) {
+    /// `x_B = B⁻¹ f − Σ_{non-basic} T_j v_j`, clamped to the bounds (rounding) if asked.
+    fn recompute_basic_values(&mut self, clamp: bool) {
         let (n, m) = (self.n, self.m);
         let w = n + m + 1;
         for i in 0..m {
@@ -318,7 +434,7 @@ impl LpSolver {
                 }
             }
             let b = self.basis[i];
-            self.value[b] = v.clamp(self.lo[b], self.hi[b]);
+            self.value[b] = if clamp { v.clamp(self.lo[b], self.hi[b]) } else { v };
         }
     }
 }

@@ -133,7 +133,11 @@ pub(crate) struct LpStages<'a> {
     table: &'a PathTable,
     limits: &'a ToppLimits,
     discretisation: Discretisation,
-    lp: LpSolver,
+    /// One solver per goal, each warm-started from its own last basis (consecutive stages
+    /// are close, so few pivots remain).
+    lp: [LpSolver; 5],
+    /// The solver of the last solve.
+    last: usize,
     e: Vec<f64>,
     f: Vec<f64>,
     lo: Vec<f64>,
@@ -163,7 +167,12 @@ impl<'a> LpStages<'a> {
             table,
             limits,
             discretisation: d,
-            lp: LpSolver::new(),
+            lp: std::array::from_fn(|_| {
+                let mut s = LpSolver::new();
+                s.set_warm_start(true);
+                s
+            }),
+            last: 0,
             e: Vec::new(),
             f: Vec::new(),
             lo: Vec::new(),
@@ -289,11 +298,17 @@ impl<'a> LpStages<'a> {
         };
         self.c[target] = sign;
         self.solves += 1;
-        match self
-            .lp
-            .maximize(&self.e, &self.f, &self.lo, &self.hi, &self.c)
-        {
-            LpStatus::Optimal => Some(self.lp.solution()[target]),
+        let k = match goal {
+            Goal::MaxX => 0,
+            Goal::MinX => 1,
+            Goal::MaxU => 2,
+            Goal::MinU => 3,
+            Goal::Vertex(_) => 4,
+        };
+        self.last = k;
+        let lp = &mut self.lp[k];
+        match lp.maximize(&self.e, &self.f, &self.lo, &self.hi, &self.c) {
+            LpStatus::Optimal => Some(lp.solution()[target]),
             // An unbounded s̈ (no inertia along the path and no bound on it) is clipped by
             // the caller's next set; report it as a large value.
             LpStatus::Unbounded => Some(sign * f64::INFINITY),
@@ -339,7 +354,7 @@ impl<'a> LpStages<'a> {
         }
         self.discretisation = d;
         let (p, m) = (self.table.p, self.table.m);
-        let y = self.lp.solution();
+        let y = self.lp[self.last].solution();
         let at = |j: usize| {
             let (v, lo, hi) = (y[j], self.lo[j], self.hi[j]);
             (lo.is_finite() && (v - lo).abs() <= rel * lo.abs().max(1.0))
