@@ -70,4 +70,16 @@ fn main() {
             std::process::exit(1);
         }
     }
+    // The two-arm TOPP example: core kernels, path coefficients and its grasp rows only.
+    let grasp = &constraint_sets::DUAL_PANDA_GRASP;
+    let result = Robot::from_urdf(manifest.join("urdf").join("dual_panda.urdf")).and_then(|r| {
+        r.name("DualPanda")
+            .kernel(OptionalKernel::PathCoefficients)
+            .constraint(grasp.name, grasp.expression)
+            .write(out.join("dual_panda.rs"))
+    });
+    if let Err(e) = result {
+        eprintln!("error: generating dual_panda.urdf: {e}");
+        std::process::exit(1);
+    }
 }

@@ -513,7 +513,56 @@ fn bench_topp(c: &mut Criterion) {
     }
 }
 
+/// TOPP on seed 002's two-arm example (14 coordinates, 6 grasp rows, internal forces),
+/// 1000 stages, torque and force bounds only: the full solve through the stage LP.
+fn bench_topp_dual_arm(c: &mut Criterion) {
+    use gendyn_runtime::topp::{
+        solve_general, Actuation, Bounds, Discretisation, GeneralSystem, InternalForces,
+        ToppLimits, ToppOptions,
+    };
+    let ex = gendyn_robots::topp_examples::topp_example("dual-arm")
+        .unwrap()
+        .unwrap();
+    let (mut robot, path, mut con) = (ex.robot, ex.path, ex.constraint);
+    let l = ex.limits;
+    let limits = ToppLimits::general(
+        14,
+        l.torque,
+        l.internal,
+        Bounds::symmetric(&[f64::INFINITY; 14]),
+        None,
+    )
+    .unwrap();
+    let mut g = c.benchmark_group("dual-arm/topp 1000 stages (torque + force limits)");
+    g.sample_size(10);
+    for (label, d) in [
+        ("collocation", Discretisation::Collocation),
+        ("interpolation", Discretisation::Interpolation),
+    ] {
+        let options = ToppOptions {
+            discretisation: d,
+            ..Default::default()
+        };
+        let mut run = || {
+            let mut system = GeneralSystem {
+                actuation: Actuation::Identity,
+                internal: Some(InternalForces {
+                    constraint: con.as_mut(),
+                    params: &ex.params,
+                }),
+            };
+            solve_general(robot.as_mut(), &path, &mut system, &limits, &options).unwrap()
+        };
+        eprintln!("dual-arm {label}: {} LPs per solve", run().lp_solves);
+        g.bench_function(format!("generated/reach {label}"), |b| {
+            b.iter(|| run().duration)
+        });
+    }
+    g.finish();
+}
+
 fn bench(c: &mut Criterion) {
+    bench_topp_dual_arm(c);
     bench_topp(c);
     bench_tracking(c);
     bench_constraints(c);

@@ -107,3 +107,28 @@ pub const ALL_CONSTRAINTS: [ShippedConstraint; 6] = [
     UR5_PLANAR_CONTACT,
     TESTBOT_MIMIC,
 ];
+
+/// Two Pandas holding one rigid workpiece (`dual_panda.urdf`): the right hand's position and
+/// two axes' directions in the left hand's frame stay fixed (`d0…d2`, `c0…c2`, set from the
+/// start pose). Used by the `dual-arm` TOPP example; not in [`ALL_CONSTRAINTS`] (the
+/// 14-coordinate robot has only its core and path kernels generated).
+pub const DUAL_PANDA_GRASP: ShippedConstraint = ShippedConstraint {
+    robot: "dual_panda",
+    name: "grasp",
+    expression: r#"
+        let d = position("right_panda_hand_tcp") - position("left_panda_hand_tcp");
+        let lx = axis("left_panda_hand_tcp", 0);
+        let ly = axis("left_panda_hand_tcp", 1);
+        let lz = axis("left_panda_hand_tcp", 2);
+        let rx = axis("right_panda_hand_tcp", 0);
+        let ry = axis("right_panda_hand_tcp", 1);
+        [
+            dot(lx, d) - param("d0"),
+            dot(ly, d) - param("d1"),
+            dot(lz, d) - param("d2"),
+            dot(rx, ly) - param("c0"),
+            dot(rx, lz) - param("c1"),
+            dot(ry, lz) - param("c2"),
+        ]"#,
+    about: "two Panda hands rigidly holding one workpiece (6 grasp rows)",
+};

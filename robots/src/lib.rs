@@ -31,6 +31,10 @@ pub mod generated {
     pub mod iiwa14 {
         include!(concat!(env!("OUT_DIR"), "/iiwa14.rs"));
     }
+    /// Two Pandas on one base (the two-arm TOPP example; core and path kernels, grasp rows).
+    pub mod dual_panda {
+        include!(concat!(env!("OUT_DIR"), "/dual_panda.rs"));
+    }
     /// The URDF edge-case test robot.
     pub mod testbot {
         include!(concat!(env!("OUT_DIR"), "/testbot.rs"));
@@ -63,6 +67,7 @@ pub fn generated_constraint(robot: &str, set: &str) -> Option<Box<dyn Constraint
         _ => return None,
     })
 }
+pub use generated::dual_panda::{DualPanda, DualPandaGrasp};
 pub use generated::testbot::Testbot;
 pub use generated::ur5::Ur5;
 

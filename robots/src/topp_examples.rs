@@ -5,8 +5,8 @@
 //!   `n = 6`, `p = 6`, `m = 3`, `d = 3` and Theorem 4's `L = 4`;
 //! - `dual-arm`: two Pandas holding one rigid workpiece (`robots/urdf/dual_panda.urdf`, six
 //!   grasp rows: the right hand's pose fixed in the left hand's frame), `n = p = 14`,
-//!   `m = 6`, `d = 8`, `L = 7`. The generic model and the interpreted rows serve it (a
-//!   14-coordinate robot is not generated, to keep build times down).
+//!   `m = 6`, `d = 8`, `L = 7`. `DualPanda` has its core and path kernels generated, and
+//!   the grasp rows (`constraint_sets::DUAL_PANDA_GRASP`) as `DualPandaGrasp`.
 
 use gendyn_runtime::path::{ConstrainedPath, CubicSpline, Path, SplineEnd};
 use gendyn_runtime::topp::{Bounds, ToppLimits};
@@ -34,24 +34,6 @@ pub const TOPP_EXAMPLES: &[&str] = &["ur5-plane", "dual-arm"];
 
 /// The two-Panda URDF.
 pub const DUAL_PANDA_URDF: &str = include_str!("../urdf/dual_panda.urdf");
-
-/// The grasp rows of `dual-arm`: the right hand's position and two axes' directions in the
-/// left hand's frame stay what they were at the start (parameters `d0…d2`, `c0…c2`).
-pub const DUAL_ARM_GRASP: &str = r#"
-    let d = position("right_panda_hand_tcp") - position("left_panda_hand_tcp");
-    let lx = axis("left_panda_hand_tcp", 0);
-    let ly = axis("left_panda_hand_tcp", 1);
-    let lz = axis("left_panda_hand_tcp", 2);
-    let rx = axis("right_panda_hand_tcp", 0);
-    let ry = axis("right_panda_hand_tcp", 1);
-    [
-        dot(lx, d) - param("d0"),
-        dot(ly, d) - param("d1"),
-        dot(lz, d) - param("d2"),
-        dot(rx, ly) - param("c0"),
-        dot(rx, lz) - param("c1"),
-        dot(ry, lz) - param("c2"),
-    ]"#;
 
 /// Internal-force bounds of `dual-arm` (N on the position rows, N·m on the orientation rows).
 pub const DUAL_ARM_FORCE: f64 = 100.0;
@@ -129,14 +111,12 @@ pub fn dual_arm_start() -> Vec<f64> {
 }
 
 fn dual_arm() -> Result<ToppExample, String> {
-    use gendyn_codegen::{ConstraintSet, Interpreted};
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let model = gendyn_runtime::Model::from_urdf_str(DUAL_PANDA_URDF, "dual_panda.urdf")
         .map_err(|x| e(&x))?;
-    let set = ConstraintSet::from_text(&model, "grasp", DUAL_ARM_GRASP)?;
     let q0 = dual_arm_start();
     // The grasp as it is at the start.
-    let mut generic = ModelDynamics::new(model.clone());
+    let mut generic = ModelDynamics::new(model);
     let (l, r) = (
         generic
             .link_placement(&q0, "left_panda_hand_tcp")
@@ -179,14 +159,14 @@ fn dual_arm() -> Result<ToppExample, String> {
     let independent: Vec<usize> = (0..8).collect();
     let path = ConstrainedPath::new(
         base,
-        Box::new(Interpreted::new(&set)),
+        Box::new(crate::DualPandaGrasp),
         params.clone(),
         &independent,
         &q0,
         200,
     )
     .map_err(|x| e(&x))?;
-    let robot: Box<dyn Dynamics + Send> = Box::new(generic);
+    let robot: Box<dyn Dynamics + Send> = Box::new(crate::DualPanda);
     let urdf = ToppLimits::from_robot(robot.as_ref()).map_err(|x| e(&x))?;
     let limits = ToppLimits::general(
         14,
@@ -199,7 +179,7 @@ fn dual_arm() -> Result<ToppExample, String> {
     Ok(ToppExample {
         robot,
         path: Box::new(path),
-        constraint: Box::new(Interpreted::new(&set)),
+        constraint: Box::new(crate::DualPandaGrasp),
         params,
         limits,
         about: "two Pandas holding one rigid workpiece (six grasp rows, internal forces ±100); \

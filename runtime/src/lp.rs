@@ -434,7 +434,11 @@ impl LpSolver {
                 }
             }
             let b = self.basis[i];
-            self.value[b] = if clamp { v.clamp(self.lo[b], self.hi[b]) } else { v };
+            self.value[b] = if clamp {
+                v.clamp(self.lo[b], self.hi[b])
+            } else {
+                v
+            };
         }
     }
 }

@@ -565,3 +565,56 @@ fn kutzbach_grubler_gives_the_seeds_counts() {
         assert_eq!(p as i64 + m as i64 + 1 - n as i64, l, "{name}");
     }
 }
+
+#[test]
+fn the_generated_two_arm_robot_and_grasp_match_the_generic_path() {
+    use gendyn_codegen::{ConstraintSet, Interpreted};
+    use gendyn_runtime::Constraint;
+    let model = gendyn_runtime::Model::from_urdf_str(
+        gendyn_robots::topp_examples::DUAL_PANDA_URDF,
+        "dual_panda.urdf",
+    )
+    .unwrap();
+    let set = ConstraintSet::from_text(
+        &model,
+        "grasp",
+        gendyn_robots::constraint_sets::DUAL_PANDA_GRASP.expression,
+    )
+    .unwrap();
+    let (mut interpreted, mut generated) = (Interpreted::new(&set), gendyn_robots::DualPandaGrasp);
+    let mut generic = gendyn_runtime::ModelDynamics::new(model);
+    let mut robot = gendyn_robots::DualPanda;
+    let mut rng = TestRng::new(811);
+    let params = rng.vector(6, 0.5);
+    let (mut bi, mut bg) = (
+        gendyn_runtime::ConstraintBuffers::new(&interpreted),
+        gendyn_runtime::ConstraintBuffers::new(&generated),
+    );
+    for _ in 0..10 {
+        let (q, qd, qdd) = (
+            rng.vector(14, 1.5),
+            rng.vector(14, 1.0),
+            rng.vector(14, 1.0),
+        );
+        let st = gendyn_runtime::ConstraintState {
+            q: &q,
+            qd: &qd,
+            t: 0.0,
+            params: &params,
+            reference: &[],
+            reference_d: &[],
+            reference_dd: &[],
+        };
+        interpreted.evaluate(&st, &mut bi.terms()).unwrap();
+        generated.evaluate(&st, &mut bg.terms()).unwrap();
+        assert!(
+            gendyn_tests::deviation(&bg.a, &bi.a) < 1e-12
+                && gendyn_tests::deviation(&bg.b, &bi.b) < 1e-12
+        );
+        assert!(gendyn_tests::deviation(&bg.phi, &bi.phi) < 1e-12);
+        let (mut t1, mut t2) = (vec![0.0; 14], vec![0.0; 14]);
+        robot.inverse_dynamics(&q, &qd, &qdd, &mut t1).unwrap();
+        generic.inverse_dynamics(&q, &qd, &qdd, &mut t2).unwrap();
+        assert!(gendyn_tests::deviation(&t1, &t2) < 1e-10);
+    }
+}
