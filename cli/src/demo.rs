@@ -100,6 +100,21 @@ fn topp_spline() -> Result<(), String> {
     let plot = std::env::temp_dir().join("gendyn-demo-topp.svg");
     crate::topp::write_plot(&plot, &integrate, "Panda, 5× velocity limits")?;
     println!("  plot: {}", plot.display());
+    // Seed 002's Theorem 4 on its two-arm example: torque and internal-force bounds only.
+    let dual = crate::topp::run_topp(&parse(&[
+        "--robot", "dual-arm", "--limits", "torque", "--repeat", "3",
+    ])?)?;
+    let (l, on_arcs, _) = crate::topp::saturation_report(&dual.solution);
+    println!(
+        "  two Pandas holding one workpiece (`--robot dual-arm`, 14 coordinates, 6 grasp rows): \
+         T = {:.4} s, solved in {:.1} ms; Theorem 4: L = {l}, fewest saturated on the arcs {}",
+        dual.solution.duration,
+        1e3 * dual.solve_seconds,
+        on_arcs.map_or("–".into(), |c| c.to_string())
+    );
+    if on_arcs.is_none_or(|c| (c as i64) < l) {
+        return Err("Theorem 4 check failed on the two-arm example".into());
+    }
     let gap = (integrate.solution.duration - fast_reach.solution.duration).abs()
         / fast_reach.solution.duration;
     if gap > 5e-3 {
@@ -256,6 +271,7 @@ pub fn run(duration: f64) -> Result<(), String> {
         "      `gendyn track --sampled --plot track.svg` (a 1 kHz loop with Baumgarte terms),"
     );
     println!("      `gendyn topp --seed 3 --method integrate --plot phase.svg` (time-optimal along a path),");
+    println!("      `gendyn topp --robot ur5-plane --limits torque` (internal forces, Theorem 4),");
     println!("      `gendyn generate panda --links panda_hand -o panda.rs` to read the generated kernels");
     Ok(())
 }

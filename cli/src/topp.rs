@@ -511,11 +511,14 @@ pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String>
         .border_style(BLACK)
         .draw()
         .map_err(|e| fail(&e))?;
-    let n = sol.nv();
+    let n = sol.actuators();
     let tau = sol.torques();
     let l = sol.limits();
     let mut c = ChartBuilder::on(&bottom)
-        .caption("torques / bounds", ("sans-serif", 18))
+        .caption(
+            "actuator torques / bounds (dots: at a bound)",
+            ("sans-serif", 18),
+        )
         .margin(10)
         .x_label_area_size(30)
         .y_label_area_size(60)
@@ -540,8 +543,26 @@ pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String>
             &color,
         ))
         .map_err(|e| fail(&e))?
-        .label(run.joints[j].clone())
+        .label(
+            run.joints
+                .get(j)
+                .filter(|_| n == sol.nv())
+                .cloned()
+                .unwrap_or_else(|| format!("actuator {j}")),
+        )
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        // The saturated bounds (Theorem 4 counts them).
+        c.draw_series((0..sol.s.len()).step_by(every).filter_map(|i| {
+            let t = tau[i * n + j];
+            let bound = if t >= 0.0 {
+                l.torque.upper[j]
+            } else {
+                -l.torque.lower[j]
+            };
+            let r = t / bound;
+            (r.abs() >= 1.0 - 1e-9).then(|| Circle::new((sol.s[i], r), 2, color.filled()))
+        }))
+        .map_err(|e| fail(&e))?;
     }
     c.configure_series_labels()
         .background_style(WHITE.mix(0.8))
