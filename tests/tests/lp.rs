@@ -174,3 +174,45 @@ fn small_cases_infeasible_unbounded_degenerate() {
         LpStatus::Infeasible
     );
 }
+
+#[test]
+fn warm_starts_give_the_same_optima() {
+    // A sequence of neighbouring stage LPs (as TOPP's consecutive stages): warm and cold
+    // solves and microlp agree.
+    let mut rng = TestRng::new(78);
+    let (mut warm, mut cold) = (LpSolver::new(), LpSolver::new());
+    warm.set_warm_start(true);
+    let base = stage_lp(&mut rng, 7, 7, 3, true);
+    let mut compared = 0;
+    for step in 0..200 {
+        let mut lp = Lp {
+            e: base.e.clone(),
+            f: base.f.clone(),
+            lo: base.lo.clone(),
+            hi: base.hi.clone(),
+            c: base.c.clone(),
+        };
+        let t = step as f64 * 0.01;
+        for v in lp.e.iter_mut() {
+            *v *= 1.0 + 0.05 * t.sin();
+        }
+        for (i, v) in lp.f.iter_mut().enumerate() {
+            *v += 0.3 * (t + i as f64).cos();
+        }
+        let sw = warm.maximize(&lp.e, &lp.f, &lp.lo, &lp.hi, &lp.c);
+        let sc = cold.maximize(&lp.e, &lp.f, &lp.lo, &lp.hi, &lp.c);
+        assert_eq!(sw, sc, "step {step}");
+        if sw == LpStatus::Optimal {
+            let obj = |y: &[f64]| y.iter().zip(&lp.c).map(|(a, b)| a * b).sum::<f64>();
+            let (ow, oc) = (obj(warm.solution()), obj(cold.solution()));
+            let reference = oracle(&lp).unwrap();
+            assert!(
+                (ow - oc).abs() <= 1e-8 * (1.0 + oc.abs())
+                    && (ow - reference).abs() <= 1e-7 * (1.0 + reference.abs()),
+                "step {step}: {ow} {oc} {reference}"
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared > 100, "{compared}");
+}

@@ -449,46 +449,67 @@ fn theorem_4_on_the_ur5_in_planar_contact() {
     assert!(on_arcs > 200, "{on_arcs}");
     // Replay through the constrained inverse dynamics: M q̈ + h = τ + Aᵀ λ, bounds held.
     let mut con = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
-    let mut buf = gendyn_runtime::ConstraintBuffers::new(con.as_ref());
+    replay_constrained(&sol, &mut robot, &path, con.as_mut(), &params);
+}
+
+/// Replay a solution with internal forces at its grid points: `M q̈ + h = B τ + Aᵀ λ`
+/// (`B = I`) by RNEA and the constraint's `A` at the replayed state, and `τ`, `λ` within
+/// their bounds to 1e-6 relative.
+fn replay_constrained(
+    sol: &ToppSolution,
+    robot: &mut dyn Dynamics,
+    path: &dyn Path,
+    con: &mut dyn gendyn_runtime::Constraint,
+    params: &[f64],
+) {
+    let (n, m) = (sol.nv(), sol.internal_forces());
+    let lim = sol.limits();
+    let forces = lim.internal.as_ref().expect("internal-force bounds");
+    let mut buf = gendyn_runtime::ConstraintBuffers::new(con);
     let (mut q, mut dq, mut ddq, mut rnea) =
-        (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let within = |v: f64, lo: f64, hi: f64| {
+        v >= lo - 1e-6 * lo.abs().max(1.0) && v <= hi + 1e-6 * hi.abs().max(1.0)
+    };
     for i in 0..sol.stages() {
         let sat = sol.saturation(i, 1e-9).unwrap();
-        assert!(
-            sat.lambda[0] >= -1e-9,
-            "contact pulls at {i}: {}",
-            sat.lambda[0]
-        );
-        for k in 1..3 {
-            let bound = gendyn_robots::topp_examples::UR5_PLANE_MOMENT;
-            assert!(sat.lambda[k].abs() <= bound * (1.0 + 1e-6));
+        for k in 0..m {
+            assert!(
+                within(sat.lambda[k], forces.lower[k], forces.upper[k]),
+                "point {i}: λ[{k}] = {}",
+                sat.lambda[k]
+            );
         }
         path.eval(sol.s[i], &mut q, &mut dq, &mut ddq);
         let (sd, u) = (sol.sd[i], sol.sdd[i]);
         let qd: Vec<f64> = dq.iter().map(|d| d * sd).collect();
-        let qdd: Vec<f64> = (0..6).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();
+        let qdd: Vec<f64> = (0..n).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();
         robot.inverse_dynamics(&q, &qd, &qdd, &mut rnea).unwrap();
         let state = gendyn_runtime::ConstraintState {
             q: &q,
             qd: &qd,
             t: 0.0,
-            params: &params,
+            params,
             reference: &[],
             reference_d: &[],
             reference_dd: &[],
         };
         con.evaluate(&state, &mut buf.terms()).unwrap();
-        for j in 0..6 {
+        for j in 0..n {
             let force = sat.tau[j]
-                + (0..3)
-                    .map(|r| buf.a[r + 3 * j] * sat.lambda[r])
+                + (0..m)
+                    .map(|r| buf.a[r + m * j] * sat.lambda[r])
                     .sum::<f64>();
             assert!(
                 (force - rnea[j]).abs() <= 1e-6 * (1.0 + rnea[j].abs()),
                 "point {i} joint {j}: τ + Aᵀλ = {force}, RNEA {}",
                 rnea[j]
             );
-            assert!(sat.tau[j].abs() <= lim.torque.upper[j] * (1.0 + 1e-6));
+            assert!(
+                within(sat.tau[j], lim.torque.lower[j], lim.torque.upper[j]),
+                "point {i}: τ[{j}] = {}",
+                sat.tau[j]
+            );
         }
     }
 }
@@ -526,6 +547,8 @@ fn theorem_4_on_two_arms_holding_one_workpiece() {
     .unwrap();
     assert_eq!(sol.theorem_bound(), 7);
     let (min_count, on_arcs) = check_theorem(&sol, "dual arm");
+    let mut checker = gendyn_robots::DualPandaGrasp;
+    replay_constrained(&sol, robot.as_mut(), &path, &mut checker, &ex.params);
     eprintln!(
         "dual arm: L = 7, min saturated on arcs {min_count}, {on_arcs} points on arcs, T = {}",
         sol.duration
