@@ -363,16 +363,18 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
 /// Largest `|τ|/limit` and `|q̇|/limit` over the grid, and the share of grid points with a
 /// torque or a velocity bound active.
 fn usage(sol: &ToppSolution) -> (f64, f64, f64, f64) {
-    let (n, l) = (sol.nv(), sol.limits());
+    let (p, l) = (sol.actuators(), sol.limits());
     let tau = sol.torques();
     let (mut torque, mut velocity) = (0.0f64, 0.0f64);
     let (mut t_active, mut v_active) = (0usize, 0usize);
     for i in 0..sol.s.len() {
         let (_, dq) = sol.path_point(i);
-        for j in 0..n {
-            torque = torque.max(tau[i * n + j].abs() / l.torque.upper[j].max(-l.torque.lower[j]));
-            velocity = velocity
-                .max((dq[j] * sol.sd[i]).abs() / l.velocity.upper[j].max(-l.velocity.lower[j]));
+        for j in 0..p {
+            torque = torque.max(tau[i * p + j].abs() / l.torque.upper[j].max(-l.torque.lower[j]));
+        }
+        for (j, d) in dq.iter().enumerate() {
+            velocity =
+                velocity.max((d * sol.sd[i]).abs() / l.velocity.upper[j].max(-l.velocity.lower[j]));
         }
         let active = sol.active_bounds(i);
         t_active += usize::from(

@@ -573,6 +573,11 @@ pub fn solve(
 ) -> Result<ToppSolution, ToppError> {
     let n = robot.nv();
     check_options(path, options)?;
+    if limits.internal.is_some() {
+        return Err(ToppError::Limits(
+            "internal-force bounds need a system with constraint forces: use solve_general".into(),
+        ));
+    }
     let limits = ToppLimits::new(
         n,
         limits.torque.clone(),
