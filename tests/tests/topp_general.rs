@@ -641,3 +641,90 @@ fn the_generated_two_arm_robot_and_grasp_match_the_generic_path() {
         assert!(gendyn_tests::deviation(&t1, &t2) < 1e-10);
     }
 }
+
+#[test]
+fn an_under_actuated_joint_driven_through_its_constraint_force() {
+    // Testbot's finger without a motor (p = 4 for n = 5): the mimic row's force moves it.
+    // L = 4 + 1 + 1 − 5 = 1.
+    let mut robot = gendyn_robots::Testbot;
+    let mut con = gendyn_robots::generated_constraint("testbot", "mimic").unwrap();
+    let (mut a, mut b) = (
+        vec![-0.2, -0.5, -1.0, 0.0, 0.0],
+        vec![0.3, 1.0, 1.2, 2.0, 0.0],
+    );
+    a[4] = 0.01 * a[1] + 0.02;
+    b[4] = 0.01 * b[1] + 0.02;
+    let path = StraightPath::new(&a, &b).unwrap();
+    let urdf = ToppLimits::from_robot(&robot).unwrap();
+    let torque = Bounds {
+        lower: urdf.torque.lower[..4].to_vec(),
+        upper: urdf.torque.upper[..4].to_vec(),
+    };
+    let lim = ToppLimits::general(
+        5,
+        torque,
+        Some(Bounds::symmetric(&[5.0])),
+        Bounds::symmetric(&[f64::INFINITY; 5]),
+        None,
+    )
+    .unwrap();
+    let matrix = |_q: &[f64], b: &mut [f64]| {
+        b.fill(0.0);
+        for j in 0..4 {
+            b[j + 5 * j] = 1.0;
+        }
+    };
+    let mut system = GeneralSystem {
+        actuation: Actuation::Matrix {
+            actuators: 4,
+            matrix: &matrix,
+        },
+        internal: Some(InternalForces {
+            constraint: con.as_mut(),
+            params: &[],
+        }),
+    };
+    let sol = solve_general(
+        &mut robot,
+        &path,
+        &mut system,
+        &lim,
+        &options(Method::Reach, Discretisation::Collocation, 200),
+    )
+    .unwrap();
+    assert_eq!((sol.actuators(), sol.theorem_bound()), (4, 1));
+    let (min_count, on_arcs) = check_theorem(&sol, "testbot, finger unactuated");
+    assert!(on_arcs > 150 && min_count >= 1, "{on_arcs} {min_count}");
+    // Replay: the finger's row balances with the constraint force alone (B has no column
+    // for it), the others with τ + Aᵀλ.
+    let (mut q, mut dq, mut ddq, mut rnea) =
+        (vec![0.0; 5], vec![0.0; 5], vec![0.0; 5], vec![0.0; 5]);
+    let mut buf = gendyn_runtime::ConstraintBuffers::new(con.as_ref());
+    for i in (0..sol.stages()).step_by(7) {
+        let sat = sol.saturation(i, 1e-9).unwrap();
+        assert_eq!(sat.tau.len(), 4);
+        path.eval(sol.s[i], &mut q, &mut dq, &mut ddq);
+        let (sd, u) = (sol.sd[i], sol.sdd[i]);
+        let qd: Vec<f64> = dq.iter().map(|d| d * sd).collect();
+        let qdd: Vec<f64> = (0..5).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();
+        robot.inverse_dynamics(&q, &qd, &qdd, &mut rnea).unwrap();
+        let state = gendyn_runtime::ConstraintState {
+            q: &q,
+            qd: &qd,
+            t: 0.0,
+            params: &[],
+            reference: &[],
+            reference_d: &[],
+            reference_dd: &[],
+        };
+        con.evaluate(&state, &mut buf.terms()).unwrap();
+        for j in 0..5 {
+            let force = sat.tau.get(j).copied().unwrap_or(0.0) + buf.a[j] * sat.lambda[0];
+            assert!(
+                (force - rnea[j]).abs() <= 1e-6 * (1.0 + rnea[j].abs()),
+                "point {i} joint {j}: {force} vs {}",
+                rnea[j]
+            );
+        }
+    }
+}
