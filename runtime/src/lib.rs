@@ -9,6 +9,7 @@
 
 pub mod algo;
 pub mod constraint;
+pub mod dcal;
 pub mod dynamics;
 pub mod error;
 pub mod linalg;

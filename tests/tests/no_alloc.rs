@@ -177,3 +177,29 @@ fn tracking_control_step_does_not_allocate() {
     std::hint::black_box(acc);
     assert_eq!(during, 0, "{during} allocations in 1000 control steps");
 }
+
+#[test]
+fn dcal_control_step_does_not_allocate() {
+    use gendyn_runtime::dcal::{DcalGains, DcalLaw};
+    use gendyn_runtime::nalgebra::SVector;
+    let mut robot = gendyn_robots::Panda;
+    let law = DcalLaw::new(
+        &robot,
+        DcalGains::<7>::diagonal(100.0, 10.0, 5.0, 1.0, 5.0, 0.1),
+    )
+    .unwrap();
+    let q = SVector::<f64, 7>::from([0.1, -0.4, 0.2, -1.9, 0.3, 1.4, 0.6]);
+    let qd = SVector::<f64, 7>::repeat(0.3);
+    let before = allocations();
+    let mut acc = 0.0;
+    for k in 0..1000 {
+        let q_des = q.add_scalar(1e-4 * k as f64);
+        acc += law
+            .control(&mut robot, &q, &qd, &q_des, &qd, &qd)
+            .unwrap()
+            .tau[0];
+    }
+    let during = allocations() - before;
+    std::hint::black_box(acc);
+    assert_eq!(during, 0, "{during} allocations in 1000 DCAL steps");
+}
