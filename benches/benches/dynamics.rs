@@ -561,7 +561,50 @@ fn bench_topp_dual_arm(c: &mut Criterion) {
     g.finish();
 }
 
+/// One DCAL-like control step on the Panda (generated RNEA for the desired compensation),
+/// and the law alone on a precomputed compensation; beside the tracking step above.
+fn bench_dcal(c: &mut Criterion) {
+    use gendyn_runtime::dcal::{DcalGains, DcalLaw};
+    let (q, qd) = (states(7, 2.0, 1), states(7, 1.0, 2));
+    let v = |x: &[f64]| SVector::<f64, 7>::from_column_slice(x);
+    let mut robot = gendyn_robots::Panda;
+    let law = DcalLaw::new(
+        &robot,
+        DcalGains::<7>::diagonal(100.0, 10.0, 5.0, 1.0, 5.0, 0.1),
+    )
+    .unwrap();
+    let mut g = c.benchmark_group("panda/dcal step");
+    let mut k = 0;
+    g.bench_function("generated compensation + law", |b| {
+        b.iter(|| {
+            k = (k + 1) % q.len();
+            let j = (k + 1) % q.len();
+            law.control(
+                &mut robot,
+                &v(&q[k]),
+                &v(&qd[k]),
+                &v(&q[j]),
+                &v(&qd[j]),
+                &v(&qd[k]),
+            )
+            .unwrap()
+            .tau[0]
+        })
+    });
+    let comp = SVector::<f64, 7>::repeat(1.0);
+    g.bench_function("law alone (precomputed compensation)", |b| {
+        b.iter(|| {
+            k = (k + 1) % q.len();
+            let j = (k + 1) % q.len();
+            law.control_with_compensation(&comp, &v(&q[k]), &v(&qd[k]), &v(&q[j]), &v(&qd[j]))
+                .tau[0]
+        })
+    });
+    g.finish();
+}
+
 fn bench(c: &mut Criterion) {
+    bench_dcal(c);
     bench_topp_dual_arm(c);
     bench_topp(c);
     bench_tracking(c);
