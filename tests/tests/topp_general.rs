@@ -35,6 +35,17 @@ fn spline(rng: &mut TestRng, robot: &dyn Dynamics) -> CubicSpline {
     CubicSpline::new(&[0.0, 0.25, 0.5, 0.75, 1.0], &way, SplineEnd::NotAKnot).unwrap()
 }
 
+/// `B = I` with the rows' forces acting.
+fn with_forces<'a>(
+    constraint: &'a mut dyn gendyn_runtime::Constraint,
+    params: &'a [f64],
+) -> GeneralSystem<'a> {
+    GeneralSystem {
+        actuation: Actuation::Identity,
+        internal: Some(InternalForces { constraint, params }),
+    }
+}
+
 fn options(method: Method, d: Discretisation, stages: usize) -> ToppOptions {
     ToppOptions {
         stages,
@@ -261,13 +272,7 @@ fn theorem_4_with_an_internal_force() {
         None,
     )
     .unwrap();
-    let mut system = GeneralSystem {
-        actuation: Actuation::Identity,
-        internal: Some(InternalForces {
-            constraint: con.as_mut(),
-            params: &[],
-        }),
-    };
+    let mut system = with_forces(con.as_mut(), &[]);
     let sol = solve_general(
         &mut robot,
         &path,
@@ -284,13 +289,7 @@ fn theorem_4_with_an_internal_force() {
     assert!(on_arcs > 200, "{on_arcs}");
     eprintln!("testbot mimic: L = 2, min saturated on arcs {min_count}, {on_arcs} points on arcs");
     // Integration and reachability agree on the general system too.
-    let mut system = GeneralSystem {
-        actuation: Actuation::Identity,
-        internal: Some(InternalForces {
-            constraint: con.as_mut(),
-            params: &[],
-        }),
-    };
+    let mut system = with_forces(con.as_mut(), &[]);
     let integ = solve_general(
         &mut robot,
         &path,
@@ -425,13 +424,7 @@ fn theorem_4_on_the_ur5_in_planar_contact() {
     )
     .unwrap();
     let params = [height];
-    let mut system = GeneralSystem {
-        actuation: Actuation::Identity,
-        internal: Some(InternalForces {
-            constraint: con.as_mut(),
-            params: &params,
-        }),
-    };
+    let mut system = with_forces(con.as_mut(), &params);
     let sol = solve_general(
         &mut robot,
         &path,
@@ -530,13 +523,7 @@ fn theorem_4_on_two_arms_holding_one_workpiece() {
         None,
     )
     .unwrap();
-    let mut system = GeneralSystem {
-        actuation: Actuation::Identity,
-        internal: Some(InternalForces {
-            constraint: con.as_mut(),
-            params: &ex.params,
-        }),
-    };
+    let mut system = with_forces(con.as_mut(), &ex.params);
     let sol = solve_general(
         robot.as_mut(),
         &path,

@@ -207,13 +207,14 @@ fn grid_excess(
     sol: &ToppSolution,
     path: &CubicSpline,
     lim: &ToppLimits,
+    points: usize,
 ) -> f64 {
     let n = sol.nv();
     let (mut q, mut dq, mut ddq, mut tau) =
         (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut worst = f64::NEG_INFINITY;
     use gendyn_runtime::path::Path;
-    for i in 0..sol.s.len() {
+    for i in 0..points {
         path.eval(sol.s[i], &mut q, &mut dq, &mut ddq);
         let sd = sol.sd[i];
         let mut stages = vec![i.min(sol.stages() - 1)];
@@ -250,7 +251,7 @@ fn replayed_through_inverse_dynamics_the_bounds_hold() {
                 &options(m, Discretisation::Interpolation, e.stages),
             )
             .unwrap();
-            let g = grid_excess(&mut robot, &sol, &path, &lim);
+            let g = grid_excess(&mut robot, &sol, &path, &lim, sol.s.len());
             assert!(
                 g <= 1e-6,
                 "problem {} {} {m:?}: grid excess {g:e}",
@@ -280,7 +281,8 @@ fn replayed_through_inverse_dynamics_the_bounds_hold() {
                 }
             }
         }
-        // Collocation is exact at the grid points (its own stage), as toppra's.
+        // Collocation is exact at the grid points where its stages start, as toppra's (the
+        // last point is not bound with the last stage's s̈ there).
         let col = solve(
             &mut robot,
             &path,
@@ -288,9 +290,12 @@ fn replayed_through_inverse_dynamics_the_bounds_hold() {
             &options(Method::Reach, Discretisation::Collocation, e.stages),
         )
         .unwrap();
+        let g = grid_excess(&mut robot, &col, &path, &lim, col.stages());
         assert!(
-            grid_excess(&mut robot, &col, &path, &lim) <= 1e-6
-                || col.discretisation() == Discretisation::Collocation
+            g <= 1e-6,
+            "problem {} {}: collocation grid excess {g:e}",
+            e.index,
+            e.variant
         );
     }
     eprintln!("worst excess: grid {worst_grid:e}, 10 kHz {worst_10k:e}");
@@ -534,7 +539,7 @@ fn degenerate_paths_are_handled_not_nan() {
             .chain(&sol.sdd)
             .chain(&sol.t)
             .all(|x| x.is_finite()));
-        assert!(grid_excess(&mut robot, &sol, &path, &lim) <= 1e-6);
+        assert!(grid_excess(&mut robot, &sol, &path, &lim, sol.s.len()) <= 1e-6);
     }
 }
 

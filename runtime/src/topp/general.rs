@@ -68,17 +68,17 @@ impl GeneralSystem<'_> {
         let points = table.s.len();
         let p = self.actuators(n);
         table.p = p;
-        table.actuation = vec![0.0; points * n * p];
-        for i in 0..points {
+        // B = I stays implicit (an empty table), as for the closed form.
+        table.actuation = match self.actuation {
+            Actuation::Identity => Vec::new(),
+            Actuation::Matrix { .. } => vec![0.0; points * n * p],
+        };
+        let explicit = !table.actuation.is_empty();
+        for i in (0..points).filter(|_| explicit) {
             let q = &table.q[i * n..(i + 1) * n];
             let out = &mut table.actuation[i * n * p..(i + 1) * n * p];
-            match &self.actuation {
-                Actuation::Identity => {
-                    for j in 0..n {
-                        out[j + n * j] = 1.0;
-                    }
-                }
-                Actuation::Matrix { matrix, .. } => matrix(q, out),
+            if let Actuation::Matrix { matrix, .. } = &self.actuation {
+                matrix(q, out);
             }
             if let Some(k) = out.iter().position(|v| !v.is_finite()) {
                 return Err(DynamicsError::NonFiniteResult {

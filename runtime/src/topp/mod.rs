@@ -327,40 +327,8 @@ impl ToppLimits {
         velocity: Bounds,
         acceleration: Option<Bounds>,
     ) -> Result<Self, ToppError> {
-        let check = |what: &str, b: &Bounds, around_zero: bool| -> Result<(), ToppError> {
-            if b.lower.len() != n || b.upper.len() != n {
-                return Err(ToppError::Limits(format!(
-                    "{what} bounds: {} lower and {} upper values for {n} joints",
-                    b.lower.len(),
-                    b.upper.len()
-                )));
-            }
-            for j in 0..n {
-                let (l, u) = (b.lower[j], b.upper[j]);
-                if l.is_nan() || u.is_nan() || l > u || (around_zero && (l > 0.0 || u < 0.0)) {
-                    return Err(ToppError::Limits(format!(
-                        "{what} bounds of joint {j}: [{l}, {u}] is not {}",
-                        if around_zero {
-                            "an interval around 0"
-                        } else {
-                            "an interval"
-                        }
-                    )));
-                }
-            }
-            Ok(())
-        };
-        check("torque", &torque, false)?;
-        check("velocity", &velocity, true)?;
-        if let Some(acc) = &acceleration {
-            check("acceleration", acc, true)?;
-        }
-        Ok(ToppLimits {
-            torque,
-            velocity,
-            acceleration,
-            internal: None,
-        })
+        check_bounds("torque", &torque, n, false)?;
+        Self::general(n, torque, None, velocity, acceleration)
     }
 
     /// Bounds for a general system: `torque` per actuator (`p` of them), `internal` per
@@ -372,19 +340,47 @@ impl ToppLimits {
         velocity: Bounds,
         acceleration: Option<Bounds>,
     ) -> Result<Self, ToppError> {
-        let p = torque.lower.len();
-        // The actuator and force bounds are checked as intervals of their own length.
-        Self::new(p, torque.clone(), Bounds::symmetric(&vec![1.0; p]), None)?;
+        check_bounds("torque", &torque, torque.lower.len(), false)?;
         if let Some(f) = &internal {
-            let m = f.lower.len();
-            Self::new(m, f.clone(), Bounds::symmetric(&vec![1.0; m]), None)
-                .map_err(|e| ToppError::Limits(format!("internal forces: {e}")))?;
+            check_bounds("internal-force", f, f.lower.len(), false)?;
         }
-        let mut l = Self::new(n, Bounds::symmetric(&vec![1.0; n]), velocity, acceleration)?;
-        l.torque = torque;
-        l.internal = internal;
-        Ok(l)
+        check_bounds("velocity", &velocity, n, true)?;
+        if let Some(acc) = &acceleration {
+            check_bounds("acceleration", acc, n, true)?;
+        }
+        Ok(ToppLimits {
+            torque,
+            velocity,
+            acceleration,
+            internal,
+        })
     }
+}
+
+/// `n` lower and `n` upper values, `lower ≤ upper`, no NaN; around 0 if asked (velocities and
+/// accelerations: the path starts and ends at rest).
+fn check_bounds(what: &str, b: &Bounds, n: usize, around_zero: bool) -> Result<(), ToppError> {
+    if b.lower.len() != n || b.upper.len() != n {
+        return Err(ToppError::Limits(format!(
+            "{what} bounds: {} lower and {} upper values for {n}",
+            b.lower.len(),
+            b.upper.len()
+        )));
+    }
+    for j in 0..n {
+        let (l, u) = (b.lower[j], b.upper[j]);
+        if l.is_nan() || u.is_nan() || l > u || (around_zero && (l > 0.0 || u < 0.0)) {
+            return Err(ToppError::Limits(format!(
+                "{what} bounds of joint {j}: [{l}, {u}] is not {}",
+                if around_zero {
+                    "an interval around 0"
+                } else {
+                    "an interval"
+                }
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Where the bounds are enforced on each stage `[sᵢ, sᵢ₊₁]` (constant `s̈ = uᵢ`).
