@@ -1,0 +1,216 @@
+//! Joint-space references `t ↦ (q_d, q̇_d, q̈_d)` for tracking controllers (issue 9): the
+//! [`JointReference`] trait, piecewise quintic segments ([`QuinticSegments`], C² through
+//! waypoints), and the time-optimal motion of a TOPP solution along its path
+//! ([`ToppReference`]). [`reference_bounds`] gives `sup ‖q̇_d‖, sup ‖q̈_d‖`, the numbers the
+//! DCAL analysis needs.
+//!
+//! Outside `[0, duration]` a reference holds its end values (`q` at the nearer end, the
+//! velocity and acceleration of that end).
+
+use crate::error::DynamicsError;
+use crate::path::Path;
+use crate::topp::ToppSolution;
+
+/// A desired joint motion.
+pub trait JointReference {
+    /// Number of coordinates.
+    fn nv(&self) -> usize;
+    /// Its length in time (s).
+    fn duration(&self) -> f64;
+    /// `q_d(t)`, `q̇_d(t)`, `q̈_d(t)` into slices of length [`JointReference::nv`].
+    fn sample(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]);
+}
+
+/// Piecewise quintic polynomials: on each segment `[t_k, t_{k+1}]` the quintic that meets
+/// the knots' positions, velocities and accelerations — C² in time, with `q̇_d`, `q̈_d` as
+/// given at the knots.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QuinticSegments {
+    n: usize,
+    times: Vec<f64>,
+    /// Per segment, per joint: the six coefficients in `τ = (t − t_k)/T_k ∈ [0, 1]`.
+    coefficients: Vec<[f64; 6]>,
+}
+
+fn invalid(name: &'static str, index: usize) -> DynamicsError {
+    DynamicsError::NonFinite { name, index }
+}
+
+impl QuinticSegments {
+    /// Segments through knots at strictly increasing `times` with positions `q[k]`,
+    /// velocities `qd[k]` and accelerations `qdd[k]` (each of one length `n ≥ 1`).
+    pub fn new(
+        times: &[f64],
+        q: &[Vec<f64>],
+        qd: &[Vec<f64>],
+        qdd: &[Vec<f64>],
+    ) -> Result<Self, DynamicsError> {
+        let knots = times.len();
+        if knots < 2 {
+            return Err(DynamicsError::Dimension {
+                name: "times (at least two knots)",
+                got: knots,
+                expected: 2,
+            });
+        }
+        let n = q.first().map_or(0, Vec::len);
+        if n == 0 {
+            return Err(DynamicsError::Dimension {
+                name: "waypoint",
+                got: 0,
+                expected: 1,
+            });
+        }
+        for (name, rows) in [("q", q), ("qd", qd), ("qdd", qdd)] {
+            if rows.len() != knots {
+                return Err(DynamicsError::Dimension {
+                    name,
+                    got: rows.len(),
+                    expected: knots,
+                });
+            }
+            for row in rows {
+                crate::dynamics::check_input(name, row, n)?;
+            }
+        }
+        if let Some(k) = (0..knots).find(|&k| {
+            !times[k].is_finite()
+                || (k > 0 && times[k] <= times[k - 1])
+                || (k == 0 && times[0] != 0.0)
+        }) {
+            // Times must start at 0 and increase strictly.
+            return Err(invalid("times (start at 0, strictly increasing)", k));
+        }
+        let mut coefficients = Vec::with_capacity((knots - 1) * n);
+        for k in 0..knots - 1 {
+            let h = times[k + 1] - times[k];
+            for i in 0..n {
+                let (p0, v0, a0) = (q[k][i], qd[k][i] * h, qdd[k][i] * h * h);
+                let (p1, v1, a1) = (q[k + 1][i], qd[k + 1][i] * h, qdd[k + 1][i] * h * h);
+                let d = p1 - p0;
+                coefficients.push([
+                    p0,
+                    v0,
+                    0.5 * a0,
+                    10.0 * d - 6.0 * v0 - 4.0 * v1 - 1.5 * a0 + 0.5 * a1,
+                    -15.0 * d + 8.0 * v0 + 7.0 * v1 + 1.5 * a0 - a1,
+                    6.0 * d - 3.0 * (v0 + v1) - 0.5 * (a0 - a1),
+                ]);
+            }
+        }
+        Ok(QuinticSegments {
+            n,
+            times: times.to_vec(),
+            coefficients,
+        })
+    }
+
+    /// Segments through `waypoints` at `times`, accelerations zero at every knot, velocities
+    /// zero at the two ends (rest to rest) and the central difference
+    /// `(q_{k+1} − q_{k−1}) / (t_{k+1} − t_{k−1})` at interior knots (so the motion does not
+    /// stop at each waypoint).
+    pub fn through(times: &[f64], waypoints: &[Vec<f64>]) -> Result<Self, DynamicsError> {
+        let knots = waypoints.len();
+        let n = waypoints.first().map_or(0, Vec::len);
+        let mut qd = vec![vec![0.0; n]; knots];
+        if times.len() == knots {
+            for k in 1..knots.saturating_sub(1) {
+                let h = times[k + 1] - times[k - 1];
+                for i in 0..n.min(waypoints[k + 1].len()).min(waypoints[k - 1].len()) {
+                    qd[k][i] = (waypoints[k + 1][i] - waypoints[k - 1][i]) / h;
+                }
+            }
+        }
+        QuinticSegments::new(times, waypoints, &qd, &vec![vec![0.0; n]; knots])
+    }
+
+    /// The knot times.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+}
+
+impl JointReference for QuinticSegments {
+    fn nv(&self) -> usize {
+        self.n
+    }
+    fn duration(&self) -> f64 {
+        self.times[self.times.len() - 1]
+    }
+    fn sample(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        let last = self.times.len() - 2;
+        let k = match self.times.binary_search_by(|x| x.total_cmp(&t)) {
+            Ok(k) => k.min(last),
+            Err(k) => k.saturating_sub(1).min(last),
+        };
+        let h = self.times[k + 1] - self.times[k];
+        let tau = ((t - self.times[k]) / h).clamp(0.0, 1.0);
+        for i in 0..self.n {
+            let c = &self.coefficients[k * self.n + i];
+            let p = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))));
+            let v = c[1]
+                + tau * (2.0 * c[2] + tau * (3.0 * c[3] + tau * (4.0 * c[4] + tau * 5.0 * c[5])));
+            let a = 2.0 * c[2] + tau * (6.0 * c[3] + tau * (12.0 * c[4] + tau * 20.0 * c[5]));
+            q[i] = p;
+            qd[i] = v / h;
+            qdd[i] = a / (h * h);
+        }
+    }
+}
+
+/// The motion of a [`ToppSolution`] along its path: `q = γ(s(t))`, `q̇ = γ′ ṡ`,
+/// `q̈ = γ″ ṡ² + γ′ s̈`, with `s(t)` exact within each stage (constant `s̈`).
+pub struct ToppReference<'a, P: Path> {
+    solution: &'a ToppSolution,
+    path: P,
+}
+
+impl<'a, P: Path> ToppReference<'a, P> {
+    /// The reference of `solution` on `path` (the path it was solved on).
+    pub fn new(solution: &'a ToppSolution, path: P) -> Result<Self, DynamicsError> {
+        if path.dof() != solution.nv() {
+            return Err(DynamicsError::Dimension {
+                name: "path coordinates",
+                got: path.dof(),
+                expected: solution.nv(),
+            });
+        }
+        Ok(ToppReference { solution, path })
+    }
+}
+
+impl<P: Path> JointReference for ToppReference<'_, P> {
+    fn nv(&self) -> usize {
+        self.path.dof()
+    }
+    fn duration(&self) -> f64 {
+        self.solution.duration
+    }
+    fn sample(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        let (s, sd, sdd) = self
+            .solution
+            .path_state(t.clamp(0.0, self.solution.duration));
+        self.path.eval(s, q, qd, qdd);
+        for i in 0..q.len() {
+            let (d1, d2) = (qd[i], qdd[i]);
+            qd[i] = d1 * sd;
+            qdd[i] = d2 * sd * sd + d1 * sdd;
+        }
+    }
+}
+
+/// `(sup ‖q̇_d‖₂, sup ‖q̈_d‖₂)` over `[0, duration]`, sampled every `dt` seconds (and at the
+/// end).
+pub fn reference_bounds(reference: &dyn JointReference, dt: f64) -> (f64, f64) {
+    let n = reference.nv();
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut v, mut a) = (0.0f64, 0.0f64);
+    let steps = (reference.duration() / dt.max(1e-6)).ceil() as usize;
+    for k in 0..=steps {
+        let t = (k as f64 * dt).min(reference.duration());
+        reference.sample(t, &mut q, &mut qd, &mut qdd);
+        v = v.max(qd.iter().map(|x| x * x).sum::<f64>().sqrt());
+        a = a.max(qdd.iter().map(|x| x * x).sum::<f64>().sqrt());
+    }
+    (v, a)
+}
