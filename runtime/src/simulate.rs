@@ -21,6 +21,11 @@ pub struct Plant<'a> {
     pub damping: Vec<f64>,
     /// Coulomb friction per joint (N·m), `τ −= fᵢ sign(q̇ᵢ)` (default 0).
     pub friction: Vec<f64>,
+    /// With `v_s > 0`, Coulomb friction is regularised to `fᵢ tanh(q̇ᵢ / v_s)` (rad/s;
+    /// default 0, the ideal `sign`). The ideal law makes an explicit integrator chatter
+    /// while a joint sticks (measured on the Panda: 670k adaptive steps for 2 s against 30k
+    /// with `v_s = 0.01`); the regularised force has the same bound `fᵢ`.
+    pub coulomb_velocity: f64,
     tau: Vec<f64>,
 }
 
@@ -36,6 +41,7 @@ impl<'a> Plant<'a> {
             clamp_torque: true,
             damping: vec![0.0; n],
             friction: vec![0.0; n],
+            coulomb_velocity: 0.0,
             tau: vec![0.0; n],
         }
     }
@@ -66,7 +72,9 @@ impl<'a> Plant<'a> {
             if self.clamp_torque {
                 t = t.clamp(-self.effort[i], self.effort[i]);
             }
-            let sign = if qd[i] > 0.0 {
+            let sign = if self.coulomb_velocity > 0.0 {
+                (qd[i] / self.coulomb_velocity).tanh()
+            } else if qd[i] > 0.0 {
                 1.0
             } else if qd[i] < 0.0 {
                 -1.0

@@ -1,11 +1,23 @@
 //! The DCAL-like law (issue 9, first piece): each term against the formula of dcal.md written
 //! out independently, bad gains rejected, and with an exact model the closed loop converges
-//! from an offset start (`M ṙ + C r + K_v r + K_p e + k_n‖e‖² r = 0`).
+//! from an offset start (`M ṙ + C r + K_v r + K_p e + k_n‖e‖² r = 0`); and each step of the
+//! derivation in `gendyn_runtime::dcal`'s docs (`step_1_…` to `step_5_…`; step 6, the
+//! simulated `V(t)` under its bound and the ε-dependence, is `compare_*` in `cli/tests`),
+//! on the Panda with the plants of the uncertainty box of `gendyn_robots::robust_example`.
 
-use gendyn_runtime::dcal::{DcalGains, DcalLaw};
+use gendyn_robots::robust_example::{
+    panda_plant, panda_reference, panda_uncertainty, PANDA_FLANGE,
+};
+use gendyn_runtime::dcal::analysis::payload_parameter_box;
+use gendyn_runtime::dcal::{
+    BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains, DcalLaw, Uncertainty,
+};
 use gendyn_runtime::nalgebra::{SMatrix, SVector};
+use gendyn_runtime::reference::{JointReference, QuinticSegments};
 use gendyn_runtime::simulate::{simulate, ControlMode, Plant, SimOptions};
+use gendyn_runtime::{Dynamics, Model, ModelDynamics};
 use gendyn_tests::TestRng;
+use std::sync::OnceLock;
 
 type V7 = SVector<f64, 7>;
 
@@ -98,7 +110,7 @@ fn bad_gains_and_sizes_are_errors() {
 
 /// The reference: ready pose + 0.2 sin(ωᵢ t), ωᵢ = 1 + 0.2 i rad/s.
 fn reference(t: f64) -> (V7, V7, V7) {
-    let ready = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    let ready = gendyn_robots::PANDA_READY;
     let w = |i: usize| 1.0 + 0.2 * i as f64;
     (
         V7::from_fn(|i, _| ready[i] + 0.2 * (w(i) * t).sin()),
@@ -153,5 +165,567 @@ fn with_an_exact_model_the_error_converges() {
     assert!(
         tail < 1e-6 && last < 1e-6,
         "error over the last second {tail:e}, at the end {last:e}"
+    );
+}
+
+type M7 = SMatrix<f64, 7, 7>;
+
+struct Setup {
+    nominal: Model,
+    reference: QuinticSegments,
+    uncertainty: Uncertainty,
+    bounds: DcalBounds,
+    gains: DcalGains<7>,
+}
+
+/// The comparison's setup: 10 s reference, +2 kg payload box, and its gains (ω = 10, λ = 1,
+/// k_n = 10, ε = 1).
+fn setup() -> &'static Setup {
+    static SETUP: OnceLock<Setup> = OnceLock::new();
+    SETUP.get_or_init(|| {
+        let nominal = gendyn_robots::by_name("panda").unwrap().model().unwrap();
+        let reference = panda_reference(10.0);
+        let uncertainty = panda_uncertainty(2.0);
+        let bounds =
+            DcalBounds::estimate(&nominal, &uncertainty, &reference, &BoundOptions::default())
+                .unwrap();
+        let gains = DcalGains::critically_damped(
+            10.0,
+            bounds.dynamics.m_max,
+            1.0,
+            10.0,
+            bounds.robust.rho,
+            1.0,
+        )
+        .unwrap();
+        Setup {
+            nominal,
+            reference,
+            uncertainty,
+            bounds,
+            gains,
+        }
+    })
+}
+
+/// A plant drawn from inside the uncertainty box: payload mass and centre of mass, each
+/// link's mass scale, viscous and Coulomb friction per joint.
+struct RandomPlant {
+    dynamics: ModelDynamics,
+    viscous: V7,
+    coulomb: V7,
+}
+
+fn random_plant(rng: &mut TestRng, s: &Setup) -> RandomPlant {
+    let mut m = s.nominal.clone();
+    let sigma = s.uncertainty.link_mass_scale;
+    for link in s.nominal.frame_names() {
+        m.scale_link_mass(link, rng.range(1.0 - sigma, 1.0 + sigma))
+            .unwrap();
+    }
+    let p = s.uncertainty.payload.as_ref().unwrap();
+    let com = [0, 1, 2].map(|i| rng.range(p.com_min[i], p.com_max[i]));
+    m.add_payload(&p.link, rng.range(p.mass[0], p.mass[1]), com, [[0.0; 3]; 3])
+        .unwrap();
+    RandomPlant {
+        dynamics: ModelDynamics::new(m),
+        viscous: V7::from_fn(|i, _| rng.range(0.0, s.uncertainty.viscous[i])),
+        coulomb: V7::from_fn(|i, _| rng.range(0.0, s.uncertainty.coulomb[i])),
+    }
+}
+
+fn sign(x: &V7) -> V7 {
+    x.map(|v| {
+        if v > 0.0 {
+            1.0
+        } else if v < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
+    })
+}
+
+/// Everything at one closed-loop state of the DCAL law on a random plant.
+struct LoopState {
+    e: V7,
+    r: V7,
+    /// `ṙ` from the plant's forward dynamics under the law's torque.
+    r_dot: V7,
+    m: M7,
+    c: M7,
+    /// `χ̃` and `w` by their definitions (step 1).
+    chi: V7,
+    w: V7,
+    v_robust: V7,
+    q: V7,
+    qd: V7,
+}
+
+fn rnea(d: &mut dyn Dynamics, q: &V7, qd: &V7, qdd: &V7) -> V7 {
+    let mut out = V7::zeros();
+    d.inverse_dynamics(
+        q.as_slice(),
+        qd.as_slice(),
+        qdd.as_slice(),
+        out.as_mut_slice(),
+    )
+    .unwrap();
+    out
+}
+
+fn loop_state(rng: &mut TestRng, s: &Setup, plant: &mut RandomPlant, e_size: f64) -> LoopState {
+    let g = &s.gains;
+    let t = rng.range(0.0, s.reference.duration());
+    let (mut q_d, mut qd_d, mut qdd_d) = (V7::zeros(), V7::zeros(), V7::zeros());
+    s.reference.sample(
+        t,
+        q_d.as_mut_slice(),
+        qd_d.as_mut_slice(),
+        qdd_d.as_mut_slice(),
+    );
+    let dir = |rng: &mut TestRng| V7::from_column_slice(&rng.vector(7, 1.0)).normalize();
+    let e = dir(rng) * rng.range(0.0, e_size);
+    let r = dir(rng) * rng.range(0.0, 2.0);
+    let q = q_d - e;
+    let qd = qd_d + e * g.lambda - r;
+    let d = &mut plant.dynamics;
+    let (mut m, mut c) = (M7::zeros(), M7::zeros());
+    d.mass_matrix(q.as_slice(), m.as_mut_slice()).unwrap();
+    d.coriolis_matrix(q.as_slice(), qd.as_slice(), c.as_mut_slice())
+        .unwrap();
+    let mut gq = V7::zeros();
+    d.gravity_torque(q.as_slice(), gq.as_mut_slice()).unwrap();
+    let e_dot = qd_d - qd;
+    let fv = M7::from_diagonal(&plant.viscous);
+    let plant_on_reference = rnea(d, &q_d, &qd_d, &qdd_d);
+    let chi = m * (qdd_d + e_dot * g.lambda) + c * (qd_d + e * g.lambda) + gq + fv * (qd - qd_d)
+        - plant_on_reference;
+    let mut nominal = ModelDynamics::new(s.nominal.clone());
+    let nominal_on_reference = rnea(&mut nominal, &q_d, &qd_d, &qdd_d);
+    let friction = fv * qd + plant.coulomb.component_mul(&sign(&qd));
+    let w = plant_on_reference - nominal_on_reference
+        + fv * qd_d
+        + plant.coulomb.component_mul(&sign(&qd));
+    // The law (generated nominal Panda), then the plant.
+    let law = DcalLaw::new(&gendyn_robots::Panda, *g).unwrap();
+    let step = law
+        .control(&mut gendyn_robots::Panda, &q, &qd, &q_d, &qd_d, &qdd_d)
+        .unwrap();
+    let mut qdd = V7::zeros();
+    d.forward_dynamics(
+        q.as_slice(),
+        qd.as_slice(),
+        (step.tau - friction).as_slice(),
+        qdd.as_mut_slice(),
+    )
+    .unwrap();
+    let v_robust = r * (g.rho * g.rho / (g.rho * r.norm() + g.eps));
+    LoopState {
+        e,
+        r,
+        r_dot: qdd_d - qdd + e_dot * g.lambda,
+        m,
+        c,
+        chi,
+        w,
+        v_robust,
+        q,
+        qd,
+    }
+}
+
+#[test]
+fn step_1_error_dynamics() {
+    // M ṙ = −C r − K_v r − K_p e − k_n‖e‖² r + χ̃ + w − v_R, on random plants and states.
+    let s = setup();
+    let g = &s.gains;
+    let mut rng = TestRng::new(901);
+    for _ in 0..30 {
+        let mut plant = random_plant(&mut rng, s);
+        let x = loop_state(&mut rng, s, &mut plant, 0.5);
+        let lhs = x.m * x.r_dot;
+        let rhs =
+            -x.c * x.r - g.kv * x.r - g.kp * x.e - x.r * (g.kn * x.e.norm_squared()) + x.chi + x.w
+                - x.v_robust;
+        let scale = (g.kv * x.r).norm() + (g.kp * x.e).norm() + x.chi.norm() + 1.0;
+        assert!((lhs - rhs).norm() < 1e-9 * scale, "{lhs} vs {rhs}");
+    }
+}
+
+#[test]
+fn step_2_rho_covers_the_mismatch() {
+    let s = setup();
+    let rho = s.bounds.robust.rho;
+    let mut rng = TestRng::new(902);
+    let mut largest = 0.0f64;
+    for _ in 0..30 {
+        let mut plant = random_plant(&mut rng, s);
+        for _ in 0..10 {
+            let x = loop_state(&mut rng, s, &mut plant, 0.5);
+            largest = largest.max(x.w.norm());
+            assert!(x.w.norm() <= rho, "‖w‖ = {} > ρ = {rho}", x.w.norm());
+        }
+    }
+    // Not vacuous: the random plants reach a good part of it.
+    assert!(largest > 0.3 * rho, "largest ‖w‖ {largest} of ρ = {rho}");
+    // The θ box contains every point mass of the payload box (I_o = m(|c|²1 − ccᵀ)).
+    let p = s.uncertainty.payload.as_ref().unwrap();
+    let b = payload_parameter_box(p);
+    for _ in 0..1000 {
+        let m = rng.range(p.mass[0], p.mass[1]);
+        let c = [0, 1, 2].map(|i| rng.range(p.com_min[i], p.com_max[i]));
+        let c2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+        let theta = [
+            m,
+            m * c[0],
+            m * c[1],
+            m * c[2],
+            m * (c2 - c[0] * c[0]),
+            m * (c2 - c[1] * c[1]),
+            m * (c2 - c[2] * c[2]),
+            -m * c[0] * c[1],
+            -m * c[0] * c[2],
+            -m * c[1] * c[2],
+        ];
+        for j in 0..10 {
+            assert!(
+                b[j][0] - 1e-15 <= theta[j] && theta[j] <= b[j][1] + 1e-15,
+                "{j}"
+            );
+        }
+    }
+    // The payload's regressor columns reproduce a real payload's torque: the nominal model
+    // plus a point mass, against the bound for a box holding just that mass.
+    let mut exact = Uncertainty::none(7);
+    exact.payload = Some(gendyn_runtime::dcal::PayloadBox {
+        link: PANDA_FLANGE.into(),
+        mass: [1.5, 1.5],
+        com_min: [0.01, -0.02, 0.03],
+        com_max: [0.01, -0.02, 0.03],
+    });
+    let one = gendyn_runtime::dcal::analysis::robust_bound(&s.nominal, &exact, &s.reference, 0.01)
+        .unwrap();
+    let mut heavy = s.nominal.clone();
+    heavy
+        .add_payload(PANDA_FLANGE, 1.5, [0.01, -0.02, 0.03], [[0.0; 3]; 3])
+        .unwrap();
+    let (mut hd, mut nd) = (
+        ModelDynamics::new(heavy),
+        ModelDynamics::new(s.nominal.clone()),
+    );
+    let mut direct = 0.0f64;
+    for k in 0..=1000 {
+        let t = (k as f64 * 0.01).min(s.reference.duration());
+        let (mut q, mut v, mut a) = (V7::zeros(), V7::zeros(), V7::zeros());
+        s.reference
+            .sample(t, q.as_mut_slice(), v.as_mut_slice(), a.as_mut_slice());
+        direct = direct.max((rnea(&mut hd, &q, &v, &a) - rnea(&mut nd, &q, &v, &a)).norm());
+    }
+    assert!(
+        (one.payload - direct).abs() < 1e-9 * direct,
+        "{} vs {direct}",
+        one.payload
+    );
+}
+
+#[test]
+fn step_3_zeta_bounds_chi() {
+    let s = setup();
+    let zeta = s.bounds.zeta(s.gains.lambda);
+    let mut rng = TestRng::new(903);
+    let mut tightest = 0.0f64;
+    for _ in 0..40 {
+        let mut plant = random_plant(&mut rng, s);
+        for e_size in [1e-3, 0.1, 1.0, 2.0] {
+            let x = loop_state(&mut rng, s, &mut plant, e_size);
+            let bound = zeta.bound(x.e.norm(), x.r.norm());
+            tightest = tightest.max(x.chi.norm() / bound);
+            assert!(x.chi.norm() <= bound, "‖χ̃‖ = {} > {bound}", x.chi.norm());
+        }
+    }
+    assert!(
+        tightest > 0.01,
+        "the bound is {:.0}× loose at best",
+        1.0 / tightest
+    );
+}
+
+#[test]
+fn step_4_v_dot() {
+    // V̇ = rᵀMṙ + ½rᵀṀr + eᵀK_p ė ≤ −a‖e‖² − b‖r‖² + ζ₁‖e‖‖r‖ + ε ≤ −λ₃‖x‖² + ε.
+    let s = setup();
+    let g = &s.gains;
+    let an = DcalAnalysis::new(g, &s.bounds).unwrap();
+    let mut rng = TestRng::new(904);
+    for _ in 0..40 {
+        let mut plant = random_plant(&mut rng, s);
+        let x = loop_state(&mut rng, s, &mut plant, 0.5);
+        let h = 1e-6;
+        let (mut mp, mut mm) = (M7::zeros(), M7::zeros());
+        let d = &mut plant.dynamics;
+        d.mass_matrix((x.q + x.qd * h).as_slice(), mp.as_mut_slice())
+            .unwrap();
+        d.mass_matrix((x.q - x.qd * h).as_slice(), mm.as_mut_slice())
+            .unwrap();
+        let m_dot = (mp - mm) / (2.0 * h);
+        // Ṁ − 2C is skew (the Christoffel form the analysis relies on).
+        let skew = m_dot - x.c * 2.0;
+        assert!((skew + skew.transpose()).amax() < 1e-6 * (1.0 + m_dot.amax()));
+        let e_dot = x.r - x.e * g.lambda;
+        let v_dot =
+            x.r.dot(&(x.m * x.r_dot)) + 0.5 * x.r.dot(&(m_dot * x.r)) + x.e.dot(&(g.kp * e_dot));
+        let (en, rn) = (x.e.norm(), x.r.norm());
+        let quadratic = -an.a * en * en - an.b * rn * rn + an.zeta.z1 * en * rn + g.eps;
+        assert!(
+            v_dot <= quadratic + 1e-6 * quadratic.abs(),
+            "V̇ = {v_dot} > {quadratic}"
+        );
+        let rate = -an.lambda3 * (en * en + rn * rn) + g.eps;
+        assert!(
+            quadratic <= rate + 1e-9 * rate.abs(),
+            "{quadratic} > {rate}"
+        );
+    }
+}
+
+#[test]
+fn step_5_gain_conditions() {
+    let s = setup();
+    let g = s.gains;
+    let an = DcalAnalysis::new(&g, &s.bounds).unwrap();
+    // λ₃ is the smallest eigenvalue of Q; λ₁ ≤ V/‖x‖² ≤ λ₂.
+    let q = SMatrix::<f64, 2, 2>::new(an.a, -0.5 * an.zeta.z1, -0.5 * an.zeta.z1, an.b);
+    let eig = q.symmetric_eigenvalues();
+    assert!(
+        (eig.min() - an.lambda3).abs() < 1e-9 * an.lambda3,
+        "{eig} vs {}",
+        an.lambda3
+    );
+    assert!(an.lambda3 > 0.0 && an.lambda1 > 0.0 && an.lambda2 >= an.lambda1);
+    // Each condition fails on its own, naming itself.
+    let fails = |gains: DcalGains<7>, condition: &str| match DcalAnalysis::new(&gains, &s.bounds) {
+        Err(DcalError::GainCondition { condition: c, .. }) => {
+            assert!(c.contains(condition), "{c} vs {condition}")
+        }
+        other => panic!("expected `{condition}` to fail, got {other:?}"),
+    };
+    fails(
+        DcalGains {
+            rho: 0.5 * g.rho,
+            ..g
+        },
+        "rho",
+    );
+    fails(DcalGains { kn: 0.0, ..g }, "k_n > 0");
+    fails(
+        DcalGains {
+            kv: g.kv * 0.1,
+            ..g
+        },
+        "k_v,min",
+    );
+    fails(
+        DcalGains {
+            kp: g.kp * 0.005,
+            ..g
+        },
+        "λ k_p,min",
+    );
+    // a, b > 0 but the coupling ζ₁ too strong: shrink K_p until 4ab ≤ ζ₁² first.
+    let zeta = s.bounds.zeta(g.lambda);
+    let needed = zeta.z1 * zeta.z1 / (4.0 * an.b);
+    let kp = (needed + zeta.z2 * zeta.z2 / (2.0 * g.kn)) / g.lambda * 0.99;
+    fails(
+        DcalGains {
+            kp: M7::identity() * kp,
+            ..g
+        },
+        "4ab",
+    );
+    // Bigger gains or smaller ε shrink the predicted ultimate error.
+    let stiffer = DcalAnalysis::new(
+        &DcalGains {
+            kv: g.kv * 2.0,
+            kp: g.kp * 2.0,
+            ..g
+        },
+        &s.bounds,
+    )
+    .unwrap();
+    let finer = DcalAnalysis::new(
+        &DcalGains {
+            eps: 0.5 * g.eps,
+            ..g
+        },
+        &s.bounds,
+    )
+    .unwrap();
+    assert!(stiffer.ultimate_error_bound() < an.ultimate_error_bound());
+    assert!(
+        (finer.ultimate_error_bound() / an.ultimate_error_bound() - 0.5f64.sqrt()).abs() < 1e-12
+    );
+    // The V bound: V(0) at t = 0, the ultimate level as t → ∞, monotone in between.
+    let v0 = 3.0;
+    assert_eq!(an.v_bound(0.0, v0), v0);
+    let limit = an.lambda2 * g.eps / an.lambda3;
+    assert!((an.v_bound(1e6, v0) - limit).abs() < 1e-12 * limit);
+    assert!((an.error_bound(1e6, v0) - an.ultimate_error_bound()).abs() < 1e-9);
+}
+
+#[test]
+fn an_empty_uncertainty_needs_no_robust_term_and_bad_boxes_are_errors() {
+    let s = setup();
+    let none = DcalBounds::estimate(
+        &s.nominal,
+        &Uncertainty::none(7),
+        &s.reference,
+        &BoundOptions {
+            samples: 20,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(none.robust.rho, 0.0);
+    let mut bad = s.uncertainty.clone();
+    bad.viscous.pop();
+    assert!(matches!(
+        DcalBounds::estimate(&s.nominal, &bad, &s.reference, &BoundOptions::default()),
+        Err(DcalError::Uncertainty { .. })
+    ));
+    let mut bad = s.uncertainty.clone();
+    bad.payload.as_mut().unwrap().link = "panda_link99".into();
+    let err = DcalBounds::estimate(&s.nominal, &bad, &s.reference, &BoundOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("panda_link99") && err.contains("panda_link8"),
+        "{err}"
+    );
+    let mut bad = s.uncertainty.clone();
+    bad.payload.as_mut().unwrap().mass = [2.0, 1.0];
+    assert!(
+        DcalBounds::estimate(&s.nominal, &bad, &s.reference, &BoundOptions::default()).is_err()
+    );
+    let mut bad = s.uncertainty.clone();
+    bad.link_mass_scale = 1.5;
+    assert!(
+        DcalBounds::estimate(&s.nominal, &bad, &s.reference, &BoundOptions::default()).is_err()
+    );
+    assert!(
+        DcalGains::<7>::critically_damped(10.0, 1.0, 6.0, 1.0, 1.0, 1.0).is_err(),
+        "λ ≥ ω/2"
+    );
+}
+
+#[test]
+fn the_plant_of_the_comparison_is_inside_the_box() {
+    // panda_plant: +3 % links (σ = 5 %), payload 2 kg at (0, 0, 0.05) (box x, y ± 5 cm,
+    // z 0…10 cm), friction 0.1 / 0.3 (bounds 0.2 / 0.5).
+    let s = setup();
+    let plant = panda_plant(&s.nominal, 2.0).unwrap();
+    let extra = plant.total_mass() - s.nominal.total_mass();
+    assert!(
+        (extra - (2.0 + 0.03 * s.nominal.total_mass())).abs() < 1e-9,
+        "{extra}"
+    );
+    for (j, u) in plant.joints().iter().zip(&s.uncertainty.viscous) {
+        assert!(j.damping <= *u);
+    }
+    for (j, u) in plant.joints().iter().zip(&s.uncertainty.coulomb) {
+        assert!(j.friction <= *u);
+    }
+}
+
+#[test]
+fn step_3_each_sampled_constant_bounds_and_nearly_attains() {
+    // On random plants of the box and random pairs q, q′: the Lipschitz and norm bounds hold,
+    // and the largest observed ratio is not far below the constant (not vacuous).
+    let s = setup();
+    let d = s.bounds.dynamics;
+    let mut rng = TestRng::new(905);
+    let (mut g_ratio, mut m_ratio, mut c_ratio, mut eig_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let mut eig_min = f64::INFINITY;
+    let spectral = |a: &M7| a.singular_values().max();
+    for _ in 0..20 {
+        let mut plant = random_plant(&mut rng, s);
+        let p = &mut plant.dynamics;
+        for _ in 0..20 {
+            let q = V7::from_column_slice(&rng.vector(7, std::f64::consts::PI));
+            let step =
+                V7::from_column_slice(&rng.vector(7, 1.0)).normalize() * rng.range(1e-3, 0.3);
+            let q2 = q + step;
+            let (mut m1, mut m2, mut c) = (M7::zeros(), M7::zeros(), M7::zeros());
+            p.mass_matrix(q.as_slice(), m1.as_mut_slice()).unwrap();
+            p.mass_matrix(q2.as_slice(), m2.as_mut_slice()).unwrap();
+            let eig = m1.symmetric_eigenvalues();
+            eig_max = eig_max.max(eig.max());
+            eig_min = eig_min.min(eig.min());
+            let dm = spectral(&(m2 - m1)) / step.norm();
+            assert!(dm <= d.mass_lipschitz, "L_M: {dm} > {}", d.mass_lipschitz);
+            let (mut g1, mut g2) = (V7::zeros(), V7::zeros());
+            p.gravity_torque(q.as_slice(), g1.as_mut_slice()).unwrap();
+            p.gravity_torque(q2.as_slice(), g2.as_mut_slice()).unwrap();
+            let dg = (g2 - g1).norm() / step.norm();
+            assert!(
+                dg <= d.gravity_lipschitz,
+                "L_g: {dg} > {}",
+                d.gravity_lipschitz
+            );
+            let x = V7::from_column_slice(&rng.vector(7, 1.0));
+            let y = V7::from_column_slice(&rng.vector(7, 1.0));
+            p.coriolis_matrix(q.as_slice(), x.as_slice(), c.as_mut_slice())
+                .unwrap();
+            let cb = (c * y).norm() / (x.norm() * y.norm());
+            assert!(cb <= d.coriolis, "c_b: {cb} > {}", d.coriolis);
+            g_ratio = g_ratio.max(dg / d.gravity_lipschitz);
+            m_ratio = m_ratio.max(dm / d.mass_lipschitz);
+            c_ratio = c_ratio.max(cb / d.coriolis);
+        }
+    }
+    assert!(
+        eig_min >= d.m_min && eig_max <= d.m_max,
+        "{eig_min} {eig_max} vs {d:?}"
+    );
+    assert!(
+        eig_max > d.m_max / 3.0,
+        "m₂ = {} far above {eig_max}",
+        d.m_max
+    );
+    // (L_M and c_b bound every direction through Frobenius norms of ∂M/∂q, C(q, e_k): a
+    // few times above what random directions reach.)
+    for (name, ratio, at_least) in [
+        ("L_g", g_ratio, 0.5),
+        ("L_M", m_ratio, 0.2),
+        ("c_b", c_ratio, 0.1),
+    ] {
+        assert!(ratio > at_least, "{name}: best observed ratio {ratio}");
+    }
+}
+
+#[test]
+fn step_2_coulomb_alone_is_covered_exactly() {
+    // Only Coulomb friction uncertain: ρ = ‖F_c‖, attained by the plant at the bound whenever
+    // every joint moves.
+    let s = setup();
+    let mut u = Uncertainty::none(7);
+    u.coulomb = (0..7).map(|i| 0.1 + 0.05 * i as f64).collect();
+    let b =
+        gendyn_runtime::dcal::analysis::robust_bound(&s.nominal, &u, &s.reference, 0.01).unwrap();
+    let norm = u.coulomb.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!((b.rho - norm).abs() < 1e-15 && b.payload == 0.0 && b.viscous == 0.0);
+    let mut rng = TestRng::new(906);
+    let mut plant = RandomPlant {
+        dynamics: ModelDynamics::new(s.nominal.clone()),
+        viscous: V7::zeros(),
+        coulomb: V7::from_column_slice(&u.coulomb),
+    };
+    let x = loop_state(&mut rng, s, &mut plant, 0.5);
+    assert!(x.qd.iter().all(|v| *v != 0.0));
+    assert!(
+        (x.w.norm() - b.rho).abs() < 1e-9,
+        "{} vs {}",
+        x.w.norm(),
+        b.rho
     );
 }

@@ -7,7 +7,7 @@ use gendyn_runtime::simulate::{simulate, ControlMode, Plant, SimOptions, Traject
 use gendyn_runtime::tracking::{consistent_state, Posture, Tracker, TrackingOptions};
 use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState, Dynamics, ModelDynamics};
 
-const Q0: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+const Q0: [f64; 7] = gendyn_robots::PANDA_READY;
 const RADIUS: f64 = 0.1;
 const OMEGA: f64 = 2.0 * std::f64::consts::PI / 5.0;
 
@@ -408,4 +408,22 @@ fn weighted_projection_keeps_heavy_joints_still() {
         moved.push((q[0] - Q0[0]).abs());
     }
     assert!(moved[1] < 1e-2 * moved[0].max(1e-9), "{moved:?}");
+}
+
+#[test]
+fn the_plant_applies_damping_and_coulomb_friction_ideal_or_regularised() {
+    let mut robot = gendyn_robots::Planar2;
+    let mut plant = gendyn_runtime::simulate::Plant::new(&mut robot);
+    plant.clamp_torque = false;
+    plant.damping = vec![0.5, 0.0];
+    plant.friction = vec![0.3, 0.2];
+    let mut out = [0.0; 2];
+    plant.applied_torque(&[2.0, -1e-6], &[1.0, 1.0], &mut out);
+    assert_eq!(out, [1.0 - 1.0 - 0.3, 1.0 + 0.2]);
+    plant.applied_torque(&[0.0, 0.0], &[1.0, 1.0], &mut out);
+    assert_eq!(out, [1.0, 1.0], "no friction at rest (sign 0)");
+    plant.coulomb_velocity = 0.01;
+    plant.applied_torque(&[2.0, -0.005], &[1.0, 1.0], &mut out);
+    let expect = [1.0 - 1.0 - 0.3 * 200f64.tanh(), 1.0 + 0.2 * 0.5f64.tanh()];
+    assert!((out[0] - expect[0]).abs() < 1e-15 && (out[1] - expect[1]).abs() < 1e-15);
 }

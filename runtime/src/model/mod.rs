@@ -293,6 +293,13 @@ impl Model {
         Ok(())
     }
 
+    /// Replace frame `k`'s spatial inertia as is (no physical-validity check: the DCAL
+    /// analysis builds regressor columns from unit inertial parameters this way).
+    pub(crate) fn set_frame_inertia(&mut self, k: usize, inertia: Inertia<f64>) {
+        self.frames[k].inertia = inertia;
+        self.rebuild_body_inertias();
+    }
+
     fn frame_for_edit(&self, link: &str) -> Result<usize, ModelError> {
         self.frame_index(link).ok_or_else(|| ModelError::Edit {
             element: format!("link \"{link}\""),
