@@ -1,12 +1,13 @@
 //! `gendyn demo`: the main job on the built-in Panda: the dynamics along a short joint-space
 //! motion (torques, inertia, energy, consistency, per-call cost generic and generated), exact
-//! tracking of a circle, and time-optimal motion along a spline by both TOPP algorithms.
+//! tracking of a circle, time-optimal motion along a spline by both TOPP algorithms, and
+//! robust tracking under model error (four controllers, the DCAL bound checked).
 
 use gendyn_runtime::{Dynamics, ModelDynamics};
 use std::time::Instant;
 
 /// The Panda's "ready" pose.
-pub(crate) const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+pub(crate) const READY: [f64; 7] = gendyn_robots::PANDA_READY;
 
 /// The demo motion at time `t`: ready pose + 0.3·sin(2π fᵢ t), fᵢ = 0.4 + 0.1·i Hz.
 fn motion(t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
@@ -49,6 +50,44 @@ fn track_circle() -> Result<(), String> {
     println!("  plot: {}", plot.display());
     if max > 1e-8 {
         return Err(format!("tracking check failed: max ‖Φ‖ = {max:.3e} m"));
+    }
+    Ok(())
+}
+
+/// Robust tracking under model error: the `gendyn compare` defaults (Panda, +2 kg unknown
+/// payload, friction; PD, computed torque, tracking, DCAL), plot to the temporary directory,
+/// and the DCAL's Lyapunov bound checked.
+fn robust_comparison() -> Result<(), String> {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        compare: crate::compare::CompareArgs,
+    }
+    let args = Wrapper::try_parse_from(["compare"])
+        .map_err(|e| e.to_string())?
+        .compare;
+    let r = crate::compare::run_compare(&args)?;
+    println!(
+        "\nrobust tracking (`gendyn compare`): Panda with an unknown +{} kg payload and joint friction, {:.0} s, ω = {} rad/s for every controller",
+        args.payload, r.duration, args.omega
+    );
+    for c in &r.runs {
+        println!(
+            "  {:<16} RMS ‖e‖ {:.2e}  ultimate ‖e‖ {:.2e} rad  peak |τ| {:.1} N·m",
+            c.name, c.rms_error, c.ultimate_error, c.peak_torque
+        );
+    }
+    let d = &r.dcal;
+    println!(
+        "  dcal: ρ = {:.2} N·m, predicted ultimate ‖e‖ ≤ {:.2e} rad (‖x‖ ≤ {:.1}), V(t) under its bound: {}",
+        d.bounds.robust.rho, d.predicted_error_bound, d.predicted_bound, d.v_bound_held
+    );
+    let plot = std::env::temp_dir().join("gendyn-demo-compare.svg");
+    crate::compare::write_plot(&plot, &r)?;
+    println!("  plot: {}", plot.display());
+    if !(d.v_bound_held && d.error_bound_held) {
+        return Err("DCAL check failed: V(t) or ‖e(t)‖ left its predicted bound".into());
     }
     Ok(())
 }
@@ -264,6 +303,7 @@ pub fn run(duration: f64) -> Result<(), String> {
     }
     track_circle()?;
     topp_spline()?;
+    robust_comparison()?;
     println!(
         "\nnext: `gendyn inspect panda`, `gendyn eval panda --q 0,0,0,-1.5,0,1.5,0.7 --json`,"
     );
@@ -272,6 +312,9 @@ pub fn run(duration: f64) -> Result<(), String> {
     );
     println!("      `gendyn topp --seed 3 --method integrate --plot phase.svg` (time-optimal along a path),");
     println!("      `gendyn topp --robot ur5-plane --limits torque` (internal forces, Theorem 4),");
+    println!(
+        "      `gendyn compare --payload 2 --plot err.svg` (robust tracking under model error),"
+    );
     println!("      `gendyn generate panda --links panda_hand -o panda.rs` to read the generated kernels");
     Ok(())
 }

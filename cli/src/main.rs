@@ -1,6 +1,7 @@
 //! `gendyn`: inspect a URDF, evaluate its dynamics, run the demo.
 
 mod bench;
+mod compare;
 mod constraint;
 mod demo;
 mod eval;
@@ -45,6 +46,10 @@ enum Command {
     /// Time-optimal motion along a spline path under torque and velocity limits (TOPP):
     /// duration, solve time, phase-plane plot, resampled trajectory.
     Topp(topp::ToppArgs),
+    /// Robust tracking under model error: PD, computed torque, the Moore–Penrose law and the
+    /// DCAL-like controller on a Panda carrying a payload they do not know; RMS, max and
+    /// ultimate error, peak torque, the DCAL's predicted bounds and their check.
+    Compare(compare::CompareArgs),
     /// Median ns per call of every kernel, generated (shipped robots) and generic.
     Bench(bench::BenchArgs),
     /// Generate the kernels of a URDF to a Rust file (exactly what the build.rs Builder writes).
@@ -110,6 +115,7 @@ fn main() -> ExitCode {
         Command::Constraint(args) => constraint::run(&args),
         Command::Track(args) => track::run(&args),
         Command::Topp(args) => topp::run(&args),
+        Command::Compare(args) => compare::run(&args),
         Command::Demo { duration } => demo::run(duration),
     };
     match result {

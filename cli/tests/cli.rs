@@ -607,3 +607,82 @@ fn topp_rejects_bad_input_with_the_reason() {
         let _ = std::fs::remove_file(p);
     }
 }
+
+fn compare_json(args: &[&str]) -> serde_json::Value {
+    let mut all = vec!["compare", "--json"];
+    all.extend_from_slice(args);
+    let (code, out, err) = gendyn(&all);
+    assert_eq!(code, 0, "{err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
+}
+
+#[test]
+fn compare_dcal_stays_under_its_bounds_and_epsilon_shrinks_the_error() {
+    // Step 6 of the DCAL derivation (runtime/src/dcal/mod.rs): with the +2 kg payload,
+    // heavier links and friction, over 10 s from a 0.05 rad offset, V(t) stays under
+    // V(0)e^{−(λ₃/λ₂)t} + (λ₂ε/λ₃)(1 − e^{…}) at every step, ‖e‖ under √(2V_bound/k_p,min),
+    // the ultimate error (last half) inside both asymptotic bounds; halving ε shrinks it.
+    let full = compare_json(&[]);
+    let half = compare_json(&["--epsilon", "0.5"]);
+    for (j, eps) in [(&full, 1.0), (&half, 0.5)] {
+        let d = &j["dcal"];
+        assert_eq!(d["epsilon"].as_f64().unwrap(), eps);
+        assert_eq!(d["v_bound_held"], true, "{d}");
+        assert_eq!(d["error_bound_held"], true, "{d}");
+        let ult = d["ultimate_error"].as_f64().unwrap();
+        let bound = d["predicted_error_bound"].as_f64().unwrap();
+        assert!(
+            ult < bound && bound < d["predicted_bound"].as_f64().unwrap(),
+            "{d}"
+        );
+        for key in ["pd", "computed_torque", "tracking", "dcal"] {
+            for field in ["rms_error", "max_error", "ultimate_error", "peak_torque"] {
+                let v = j[key][field].as_f64().unwrap_or(f64::NAN);
+                assert!(v.is_finite() && v >= 0.0, "{key}.{field} = {v}");
+            }
+        }
+    }
+    let (u1, u2) = (
+        full["dcal"]["ultimate_error"].as_f64().unwrap(),
+        half["dcal"]["ultimate_error"].as_f64().unwrap(),
+    );
+    assert!(u2 < 0.9 * u1, "ε = 0.5: {u2}, ε = 1: {u1}");
+    // The trade-off: under the unknown payload the robust law beats computed torque at the
+    // same nominal bandwidth; the tracking law on joint rows is computed torque (A = I).
+    let ct = full["computed_torque"]["ultimate_error"].as_f64().unwrap();
+    assert!(u1 < ct, "dcal {u1} vs computed torque {ct}");
+    let tr = full["tracking"]["ultimate_error"].as_f64().unwrap();
+    assert!(
+        (tr - ct).abs() < 1e-6 * ct,
+        "tracking {tr} vs computed torque {ct}"
+    );
+}
+
+#[test]
+fn compare_with_an_exact_model_tracks_exactly() {
+    // No model error, start on the reference: the Moore–Penrose law (and computed torque)
+    // track to ≤ 1e-8, the DCAL-like law stays inside its (ρ = 0) bound.
+    let j = compare_json(&["--exact", "--offset", "0", "--duration", "5"]);
+    for key in ["tracking", "computed_torque"] {
+        let e = j[key]["max_error"].as_f64().unwrap();
+        assert!(e <= 1e-8, "{key}: {e}");
+    }
+    let d = &j["dcal"];
+    assert_eq!(d["rho"].as_f64().unwrap(), 0.0);
+    assert!(d["max_error"].as_f64().unwrap() <= d["predicted_error_bound"].as_f64().unwrap());
+    assert_eq!(d["v_bound_held"], true);
+}
+
+#[test]
+fn compare_rejects_bad_options() {
+    for args in [
+        &["compare", "--payload", "-1"][..],
+        &["compare", "--epsilon", "0"],
+        &["compare", "--duration", "nan"],
+        &["compare", "--omega", "1"],
+    ] {
+        let (code, _, err) = gendyn(args);
+        assert_ne!(code, 0, "{args:?}");
+        assert!(err.contains("--"), "{args:?}: {err}");
+    }
+}
