@@ -97,7 +97,8 @@ pub struct DcalReport {
     pub v_bound_held: bool,
     /// `‖e(t)‖ ≤ √(2 V_bound(t) / k_p,min)` at every logged step.
     pub error_bound_held: bool,
-    /// `max_{t > 0} V(t) / V_bound(t)`.
+    /// `max V(t) / V_bound(t)` over the last half of the run (how much of the bound the
+    /// ultimate motion uses).
     pub v_ratio: f64,
     /// The error bound from the level of V along the run.
     pub error_bound: Vec<f64>,
@@ -321,10 +322,10 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
     let v0 = v[0];
     let mut v_ratio = 0.0f64;
     let mut held = true;
-    for (k, (&v_k, &t)) in v.iter().zip(&dcal.t).enumerate() {
+    for (&v_k, &t) in v.iter().zip(&dcal.t) {
         let bound = analysis.v_bound(t, v0);
         held &= v_k <= bound * (1.0 + 1e-9) + 1e-15;
-        if k > 0 && bound > 0.0 {
+        if t >= 0.5 * duration && bound > 0.0 {
             v_ratio = v_ratio.max(v_k / bound);
         }
     }
@@ -524,7 +525,7 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
         a.zeta.z4
     );
     println!(
-        "      λ₁ = {:.3e}, λ₂ = {:.3}, λ₃ = {:.3}; ultimate bounds ‖x‖ ≤ {:.3}, ‖e‖ ≤ {:.3e} rad; V(t) under its bound: {} (max V/V_bound = {:.3})",
+        "      λ₁ = {:.3e}, λ₂ = {:.3}, λ₃ = {:.3}; ultimate bounds ‖x‖ ≤ {:.3}, ‖e‖ ≤ {:.3e} rad; V(t) under its bound: {} (last half: max V/V_bound = {:.3})",
         a.lambda1, a.lambda2, a.lambda3, d.predicted_bound, d.predicted_error_bound, d.v_bound_held, d.v_ratio
     );
     Ok(())

@@ -24,18 +24,26 @@ fn median_ns(samples: &mut [f64]) -> f64 {
     samples[samples.len() / 2]
 }
 
+/// A subcommand's arguments parsed as the CLI would parse `name extra…` (its defaults plus
+/// `extra`).
+fn parse_args<A: clap::Args>(name: &str, extra: &[&str]) -> Result<A, String> {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Wrapper<A: clap::Args> {
+        #[command(flatten)]
+        args: A,
+    }
+    let mut all = vec![name];
+    all.extend_from_slice(extra);
+    Ok(Wrapper::<A>::try_parse_from(all)
+        .map_err(|e| e.to_string())?
+        .args)
+}
+
 /// Exact tracking: the Panda hand on the shipped circle for 10 s (the `gendyn track`
 /// defaults), with the plot written to the temporary directory.
 fn track_circle() -> Result<(), String> {
-    use clap::Parser;
-    #[derive(Parser)]
-    struct Wrapper {
-        #[command(flatten)]
-        track: crate::track::TrackArgs,
-    }
-    let args = Wrapper::try_parse_from(["track"])
-        .map_err(|e| e.to_string())?
-        .track;
+    let args: crate::track::TrackArgs = parse_args("track", &[])?;
     let report = crate::track::run_tracking(&args)?;
     let max = report.residual.iter().fold(0.0f64, |a, b| a.max(*b));
     println!(
@@ -58,15 +66,7 @@ fn track_circle() -> Result<(), String> {
 /// payload, friction; PD, computed torque, tracking, DCAL), plot to the temporary directory,
 /// and the DCAL's Lyapunov bound checked.
 fn robust_comparison() -> Result<(), String> {
-    use clap::Parser;
-    #[derive(Parser)]
-    struct Wrapper {
-        #[command(flatten)]
-        compare: crate::compare::CompareArgs,
-    }
-    let args = Wrapper::try_parse_from(["compare"])
-        .map_err(|e| e.to_string())?
-        .compare;
+    let args: crate::compare::CompareArgs = parse_args("compare", &[])?;
     let r = crate::compare::run_compare(&args)?;
     println!(
         "\nrobust tracking (`gendyn compare`): Panda with an unknown +{} kg payload and joint friction, {:.0} s, ω = {} rad/s for every controller",
@@ -96,19 +96,8 @@ fn robust_comparison() -> Result<(), String> {
 /// torque and velocity limits, 1000 stages) by both algorithms, with the phase-plane plot
 /// written to the temporary directory.
 fn topp_spline() -> Result<(), String> {
-    use clap::Parser;
-    #[derive(Parser)]
-    struct Wrapper {
-        #[command(flatten)]
-        topp: crate::topp::ToppArgs,
-    }
-    let parse = |extra: &[&str]| -> Result<crate::topp::ToppArgs, String> {
-        let mut all = vec!["topp"];
-        all.extend_from_slice(extra);
-        Ok(Wrapper::try_parse_from(all)
-            .map_err(|e| e.to_string())?
-            .topp)
-    };
+    let parse =
+        |extra: &[&str]| -> Result<crate::topp::ToppArgs, String> { parse_args("topp", extra) };
     println!("\ntime-optimal motion (`gendyn topp`): Panda on a seeded 5-waypoint spline, URDF torque and velocity limits");
     let reach = crate::topp::run_topp(&parse(&[])?)?;
     // Five times the velocity limits: the torques bind, and the integration switches.
