@@ -97,6 +97,9 @@ pub struct DcalReport {
     pub v_bound_held: bool,
     /// `‖e(t)‖ ≤ √(2 V_bound(t) / k_p,min)` at every logged step.
     pub error_bound_held: bool,
+    /// The time from which `‖e‖` stays inside `predicted_error_bound` (`None`: it never
+    /// settled there).
+    pub entered_at: Option<f64>,
     /// `max V(t) / V_bound(t)` over the last half of the run (how much of the bound the
     /// ultimate motion uses).
     pub v_ratio: f64,
@@ -335,6 +338,14 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         .map(|&t| analysis.error_bound(t, v0))
         .collect();
     let dcal_run = summarise("dcal", &dcal, &reference);
+    // When ‖e‖ entered the asymptotic error bound for good (the first logged time after
+    // which it never leaves), if it did.
+    let ultimate = analysis.ultimate_error_bound();
+    let entered_at = match dcal_run.error.iter().rposition(|e| *e > ultimate) {
+        None => Some(0.0),
+        Some(k) if k + 1 < dcal_run.t.len() => Some(dcal_run.t[k + 1]),
+        Some(_) => None,
+    };
     let error_bound_held = dcal_run
         .error
         .iter()
@@ -352,6 +363,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
             predicted_error_bound: analysis.ultimate_error_bound(),
             v_bound_held: held,
             error_bound_held,
+            entered_at,
             v_ratio,
             error_bound,
             analysis,
@@ -474,6 +486,7 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
             "predicted_error_bound": d.predicted_error_bound,
             "v_bound_held": d.v_bound_held, "v_ratio_max": d.v_ratio,
             "error_bound_held": d.error_bound_held,
+            "entered_bound_at": d.entered_at,
             "rho": d.bounds.robust.rho, "epsilon": a.gains.eps,
             "lambda1": a.lambda1, "lambda2": a.lambda2, "lambda3": a.lambda3,
             "zeta": [a.zeta.z1, a.zeta.z2, a.zeta.z3, a.zeta.z4],
@@ -525,8 +538,9 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
         a.zeta.z4
     );
     println!(
-        "      λ₁ = {:.3e}, λ₂ = {:.3}, λ₃ = {:.3}; ultimate bounds ‖x‖ ≤ {:.3}, ‖e‖ ≤ {:.3e} rad; V(t) under its bound: {} (last half: max V/V_bound = {:.3})",
-        a.lambda1, a.lambda2, a.lambda3, d.predicted_bound, d.predicted_error_bound, d.v_bound_held, d.v_ratio
+        "      λ₁ = {:.3e}, λ₂ = {:.3}, λ₃ = {:.3}; ultimate bounds ‖x‖ ≤ {:.3}, ‖e‖ ≤ {:.3e} rad; V(t) under its bound: {} (last half: max V/V_bound = {:.3}); ‖e‖ inside its ultimate bound from t = {}",
+        a.lambda1, a.lambda2, a.lambda3, d.predicted_bound, d.predicted_error_bound, d.v_bound_held, d.v_ratio,
+        d.entered_at.map_or("never".into(), |t| format!("{t:.3} s"))
     );
     Ok(())
 }

@@ -635,6 +635,10 @@ fn compare_dcal_stays_under_its_bounds_and_epsilon_shrinks_the_error() {
             ult < bound && bound < d["predicted_bound"].as_f64().unwrap(),
             "{d}"
         );
+        // The 0.13 rad start is outside; the error enters the bound and stays (well before
+        // the last half).
+        let entered = d["entered_bound_at"].as_f64().expect("entered the bound");
+        assert!(entered > 0.0 && entered < 0.5 * 10.0, "{d}");
         for key in ["pd", "computed_torque", "tracking", "dcal"] {
             for field in ["rms_error", "max_error", "ultimate_error", "peak_torque"] {
                 let v = j[key][field].as_f64().unwrap_or(f64::NAN);

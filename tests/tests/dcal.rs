@@ -729,3 +729,42 @@ fn step_2_coulomb_alone_is_covered_exactly() {
         b.rho
     );
 }
+
+#[test]
+fn the_stored_compensation_is_the_on_line_one() {
+    let s = setup();
+    let dt = 0.01;
+    let table =
+        gendyn_runtime::dcal::compensation_table::<7>(&mut gendyn_robots::Panda, &s.reference, dt)
+            .unwrap();
+    assert_eq!(
+        table.len(),
+        (s.reference.duration() / dt).ceil() as usize + 1
+    );
+    let law = DcalLaw::new(&gendyn_robots::Panda, s.gains).unwrap();
+    let mut generic = ModelDynamics::new(s.nominal.clone());
+    let mut rng = TestRng::new(907);
+    for k in [0, 1, 333, table.len() - 1] {
+        let t = (k as f64 * dt).min(s.reference.duration());
+        let (mut qd_, mut v, mut a) = (V7::zeros(), V7::zeros(), V7::zeros());
+        s.reference
+            .sample(t, qd_.as_mut_slice(), v.as_mut_slice(), a.as_mut_slice());
+        let q = qd_ + V7::from_column_slice(&rng.vector(7, 0.1));
+        let qdot = V7::from_column_slice(&rng.vector(7, 0.5));
+        let stored = law.control_with_compensation(&table[k], &q, &qdot, &qd_, &v);
+        let online = law.control(&mut generic, &q, &qdot, &qd_, &v, &a).unwrap();
+        assert!((stored.tau - online.tau).norm() < 1e-9 * (1.0 + online.tau.norm()));
+    }
+    assert!(gendyn_runtime::dcal::compensation_table::<7>(
+        &mut gendyn_robots::Panda,
+        &s.reference,
+        0.0
+    )
+    .is_err());
+    assert!(gendyn_runtime::dcal::compensation_table::<6>(
+        &mut gendyn_robots::Ur5,
+        &s.reference,
+        dt
+    )
+    .is_err());
+}

@@ -142,7 +142,12 @@ impl Uncertainty {
     /// Plants at the corners of the uncertainty, for the sampled constants: the lightest
     /// (links at `1 − σ`, the smallest payload at the box's lower corner) and, for each
     /// corner of the centre-of-mass box, the heaviest (links at `1 + σ`, the largest
-    /// payload there). Viscous friction enters the constants separately.
+    /// payload there). Viscous friction enters the constants separately. For the inertia
+    /// extremes these corners are the right ones: more mass adds a positive semi-definite
+    /// term to `M`, so `λ_min` is smallest on the lightest plant; a point mass's term
+    /// `m J_c(q)ᵀ J_c(q)` is convex in its centre of mass (`J_c` is affine in it), so `λ_max`
+    /// peaks at a corner of the box. The Lipschitz constants have no such order: they are
+    /// sampled over these plants and carry the margin.
     pub fn corner_models(&self, nominal: &Model) -> Result<Vec<Model>, DcalError> {
         self.check(nominal)?;
         let scaled = |f: f64| -> Result<Model, DcalError> {

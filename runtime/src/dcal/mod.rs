@@ -95,6 +95,7 @@ pub use analysis::{
 
 use crate::dynamics::Dynamics;
 use crate::error::DynamicsError;
+use crate::reference::JointReference;
 use nalgebra::{SMatrix, SVector};
 
 /// Gains of [`DcalLaw`].
@@ -166,6 +167,54 @@ pub struct DcalStep<const N: usize> {
     pub r: SVector<f64, N>,
     /// The commanded torque.
     pub tau: SVector<f64, N>,
+}
+
+/// The desired compensation `Y_d θ₀ = RNEA₀(q_d, q̇_d, q̈_d)` of `nominal` along `reference`
+/// at `t_k = k·dt`, `k = 0 … ⌈T/dt⌉` (the last at `T`): the stored table a sampled loop
+/// indexes by its step count, for [`DcalLaw::control_with_compensation`].
+pub fn compensation_table<const N: usize>(
+    nominal: &mut dyn Dynamics,
+    reference: &dyn JointReference,
+    dt: f64,
+) -> Result<Vec<SVector<f64, N>>, DynamicsError> {
+    for (name, got) in [
+        ("robot coordinates", nominal.nv()),
+        ("reference coordinates", reference.nv()),
+    ] {
+        if got != N {
+            return Err(DynamicsError::Dimension {
+                name,
+                got,
+                expected: N,
+            });
+        }
+    }
+    if !(dt.is_finite() && dt > 0.0 && reference.duration() / dt <= 1e8) {
+        return Err(DynamicsError::NonFinite {
+            name: "dt (finite, > 0, at most 1e8 samples)",
+            index: 0,
+        });
+    }
+    let steps = (reference.duration() / dt).ceil() as usize;
+    let (mut q, mut qd, mut qdd) = (
+        SVector::<f64, N>::zeros(),
+        SVector::<f64, N>::zeros(),
+        SVector::<f64, N>::zeros(),
+    );
+    (0..=steps)
+        .map(|k| {
+            let t = (k as f64 * dt).min(reference.duration());
+            reference.sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice());
+            let mut tau = SVector::<f64, N>::zeros();
+            nominal.inverse_dynamics(
+                q.as_slice(),
+                qd.as_slice(),
+                qdd.as_slice(),
+                tau.as_mut_slice(),
+            )?;
+            Ok(tau)
+        })
+        .collect()
 }
 
 /// The DCAL-like law for a robot with `N` coordinates.
