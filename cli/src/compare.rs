@@ -219,9 +219,9 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         bounds.robust.rho,
         args.epsilon,
     )
-    .map_err(e)?;
+    .map_err(|e| e.to_string())?;
     let analysis = DcalAnalysis::new(&gains, &bounds).map_err(|e| e.to_string())?;
-    let law = DcalLaw::new(&gendyn_robots::Panda, gains).map_err(e)?;
+    let law = DcalLaw::new(&gendyn_robots::Panda, gains).map_err(|e| e.to_string())?;
     let (mut q0, _, _) = sample(&reference, 0.0);
     q0.add_scalar_mut(args.offset);
     let options = AdaptiveOptions {

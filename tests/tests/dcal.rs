@@ -96,7 +96,11 @@ fn bad_gains_and_sizes_are_errors() {
         },
         DcalGains { kn: -1.0, ..ok },
     ] {
-        assert!(DcalLaw::new(&robot, bad).is_err());
+        let err = DcalLaw::new(&robot, bad).unwrap_err().to_string();
+        assert!(
+            err.starts_with("DCAL gain `") && err.contains("must be"),
+            "{err}"
+        );
     }
     let mut skew = ok;
     skew.kp[(0, 1)] = 1.0;

@@ -20,6 +20,14 @@ pub enum DcalError {
     /// A dynamics call failed.
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),
+    /// A gain of the law is out of its range.
+    #[error("DCAL gain `{name}`: {reason}")]
+    Gain {
+        /// The gain.
+        name: &'static str,
+        /// Why.
+        reason: String,
+    },
     /// The uncertainty description is unusable.
     #[error("uncertainty `{what}`: {reason}")]
     Uncertainty {

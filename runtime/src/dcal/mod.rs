@@ -127,18 +127,20 @@ impl<const N: usize> DcalGains<N> {
         kn: f64,
         rho: f64,
         eps: f64,
-    ) -> Result<Self, DynamicsError> {
-        if !(omega.is_finite() && omega > 0.0 && inertia.is_finite() && inertia > 0.0) {
-            return Err(DynamicsError::NonFinite {
-                name: "omega, inertia (finite, > 0)",
-                index: 0,
-            });
+    ) -> Result<Self, DcalError> {
+        for (name, v) in [("omega", omega), ("inertia", inertia)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad_gain(name, format!("must be finite and > 0, got {v}")));
+            }
         }
         if !(lambda > 0.0 && lambda < 0.5 * omega) {
-            return Err(DynamicsError::NonFinite {
-                name: "lambda (0 < λ < ω/2)",
-                index: 0,
-            });
+            return Err(bad_gain(
+                "lambda",
+                format!(
+                    "must be in (0, ω/2) = (0, {}) so that K_p > 0, got {lambda}",
+                    0.5 * omega
+                ),
+            ));
         }
         let kv = 2.0 * omega * inertia;
         let kp = omega * omega * inertia - lambda * kv;
@@ -223,6 +225,10 @@ pub struct DcalLaw<const N: usize> {
     gains: DcalGains<N>,
 }
 
+fn bad_gain(name: &'static str, reason: String) -> DcalError {
+    DcalError::Gain { name, reason }
+}
+
 fn is_spd<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
     (m - m.transpose()).amax() <= 1e-12 * m.amax().max(1.0) && m.cholesky().is_some()
 }
@@ -230,28 +236,35 @@ fn is_spd<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
 impl<const N: usize> DcalLaw<N> {
     /// Check the gains (`K_p`, `K_v` SPD, `λ > 0`, `k_n, ρ ≥ 0`, `ε > 0`, all finite) and the
     /// robot's size.
-    pub fn new(robot: &dyn Dynamics, gains: DcalGains<N>) -> Result<Self, DynamicsError> {
+    pub fn new(robot: &dyn Dynamics, gains: DcalGains<N>) -> Result<Self, DcalError> {
         if robot.nv() != N {
             return Err(DynamicsError::Dimension {
                 name: "robot coordinates (DcalLaw<N>)",
                 got: robot.nv(),
                 expected: N,
-            });
+            }
+            .into());
         }
         for (name, m) in [("K_p", &gains.kp), ("K_v", &gains.kv)] {
             if !m.iter().all(|x| x.is_finite()) || !is_spd(m) {
-                return Err(DynamicsError::NotPositiveDefinite { name, column: 0 });
+                return Err(bad_gain(
+                    name,
+                    "must be finite, symmetric and positive definite".into(),
+                ));
             }
         }
         let scalars = [
-            ("lambda", gains.lambda, gains.lambda > 0.0),
-            ("k_n", gains.kn, gains.kn >= 0.0),
-            ("rho", gains.rho, gains.rho >= 0.0),
-            ("epsilon", gains.eps, gains.eps > 0.0),
+            ("lambda", gains.lambda, gains.lambda > 0.0, "> 0"),
+            ("k_n", gains.kn, gains.kn >= 0.0, "≥ 0"),
+            ("rho", gains.rho, gains.rho >= 0.0, "≥ 0"),
+            ("epsilon", gains.eps, gains.eps > 0.0, "> 0"),
         ];
-        for (name, v, ok) in scalars {
+        for (name, v, ok, need) in scalars {
             if !(ok && v.is_finite()) {
-                return Err(DynamicsError::NonFinite { name, index: 0 });
+                return Err(bad_gain(
+                    name,
+                    format!("must be finite and {need}, got {v}"),
+                ));
             }
         }
         Ok(DcalLaw { gains })
