@@ -449,7 +449,7 @@ fn step_3_zeta_bounds_chi() {
         }
     }
     assert!(
-        tightest > 0.01,
+        tightest > 0.05,
         "the bound is {:.0}× loose at best",
         1.0 / tightest
     );

@@ -15,8 +15,9 @@
 //!
 //! # Why the error is ultimately bounded, and by how much
 //!
-//! The derivation behind [`analysis`]; every step is checked numerically in
-//! `tests/tests/dcal.rs` (named in brackets).
+//! The derivation behind [`analysis`]; every step is checked numerically by the test named
+//! after it, in `tests/tests/dcal.rs` (steps 1–5, on random plants of the box) and
+//! `cli/tests/cli.rs` (step 6, the closed loop of `gendyn compare`).
 //!
 //! **Plant.** `M(q) q̈ + C(q, q̇) q̇ + g(q) + F_v q̇ + F_c sign(q̇) + T_d = τ`, with `C` in
 //! Christoffel form (so `Ṁ − 2C` is skew), parameters `θ` in a box around the nominal `θ₀`
@@ -78,7 +79,7 @@
 //! `V(t) ≤ V(0)e^{−(λ₃/λ₂)t} + (λ₂ε/λ₃)(1 − e^{−(λ₃/λ₂)t})` (comparison lemma), giving
 //! `‖x‖ → √(λ₂ε/(λ₁λ₃))` and, sharper since `m₁` is small, `‖e‖ ≤ √(2V/k_p,min) →
 //! √(2λ₂ε/(λ₃k_p,min))`. Both shrink with `ε` and with the gains.
-//! (test `step_6_v_stays_under_its_bound`)
+//! (test `compare_dcal_stays_under_its_bounds_and_epsilon_shrinks_the_error`)
 //!
 //! The sampled constants are estimates (a sampled supremum is a lower bound of the true
 //! one; the margin of [`analysis::BoundOptions`] covers the gap seen in the tests), and the
