@@ -3,7 +3,8 @@
 //! tracking law on joint-reference rows, and the DCAL-like robust law with its predicted
 //! bounds.
 //!
-//! Same reference ([`panda_reference`]), same plant ([`panda_plant`]: a payload at the flange,
+//! Same reference ([`panda_reference`], or with `--reference topp` the time-optimal motion
+//! along a spline through the same waypoints under half the URDF limits), same plant ([`panda_plant`]: a payload at the flange,
 //! links 3 % heavier, viscous and Coulomb friction), same nominal bandwidth `ω`, critically
 //! damped:
 //! - computed torque `τ = M₀(q)(q̈_d + 2ω ė + ω² e) + h₀(q, q̇)` — exactly `ω` on the nominal
@@ -21,13 +22,17 @@
 //! 1 ms RK4 step cannot take (shared/dcal.md).
 
 use gendyn_codegen::{ConstraintSet, Interpreted};
-use gendyn_robots::robust_example::{panda_plant, panda_reference, panda_uncertainty};
-use gendyn_runtime::dcal::{BoundOptions, DcalAnalysis, DcalBounds, DcalGains, DcalLaw};
+use gendyn_robots::robust_example::{
+    panda_plant, panda_reference, panda_uncertainty, panda_waypoints,
+};
+use gendyn_runtime::dcal::{BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains, DcalLaw};
 use gendyn_runtime::nalgebra::{SMatrix, SVector};
-use gendyn_runtime::reference::{JointReference, QuinticSegments};
+use gendyn_runtime::path::{CubicSpline, SplineEnd};
+use gendyn_runtime::reference::{JointReference, ToppReference};
 use gendyn_runtime::simulate::{
     simulate_adaptive, AdaptiveOptions, ControlMode, Plant, Trajectory,
 };
+use gendyn_runtime::topp::{solve, ToppLimits, ToppOptions};
 use gendyn_runtime::tracking::{Tracker, TrackingOptions};
 use gendyn_runtime::{ConstraintState, Dynamics, DynamicsError, Model, ModelDynamics};
 use serde_json::json;
@@ -56,6 +61,11 @@ pub struct CompareArgs {
     /// Start offset from the reference on every joint (rad).
     #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
     pub offset: f64,
+    /// The reference: `quintic` (C² segments through waypoints around the ready pose) or
+    /// `topp` (the time-optimal motion along a spline through the same waypoints, under half
+    /// the URDF's torque and velocity limits).
+    #[arg(long, default_value = "quintic")]
+    pub reference: String,
     /// The plant is the nominal model exactly (no payload, mass change or friction).
     #[arg(long)]
     pub exact: bool,
@@ -66,6 +76,10 @@ pub struct CompareArgs {
     #[arg(long)]
     pub json: bool,
 }
+
+/// The share of the URDF's torque and velocity limits the time-optimal reference may use
+/// (the rest is the controllers' margin).
+pub const TOPP_FRACTION: f64 = 0.5;
 
 /// One controller's run.
 pub struct ControllerRun {
@@ -121,13 +135,17 @@ pub struct CompareReport {
     pub duration: f64,
 }
 
-fn sample(reference: &QuinticSegments, t: f64) -> (V7, V7, V7) {
+fn sample(reference: &dyn JointReference, t: f64) -> (V7, V7, V7) {
     let (mut q, mut qd, mut qdd) = (V7::zeros(), V7::zeros(), V7::zeros());
     reference.sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice());
     (q, qd, qdd)
 }
 
-fn summarise(name: &'static str, run: &Trajectory, reference: &QuinticSegments) -> ControllerRun {
+fn summarise(
+    name: &'static str,
+    run: &Trajectory,
+    reference: &dyn JointReference,
+) -> ControllerRun {
     let error: Vec<f64> = (0..run.t.len())
         .map(|k| (sample(reference, run.t[k]).0 - V7::from_column_slice(&run.q[k])).norm())
         .collect();
@@ -197,7 +215,41 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         .expect("shipped")
         .model()
         .map_err(|e| e.to_string())?;
-    let reference = panda_reference(args.duration);
+    // The reference: quintic segments, or the time-optimal motion along a spline through
+    // the same waypoints.
+    let quintic = panda_reference(args.duration);
+    let (topp_solution, spline, topp_reference);
+    let reference: &dyn JointReference = match args.reference.as_str() {
+        "quintic" => &quintic,
+        "topp" => {
+            let (times, waypoints) = panda_waypoints(args.duration);
+            spline = CubicSpline::new(&times, &waypoints, SplineEnd::NotAKnot)
+                .map_err(|e| e.to_string())?;
+            let mut limits =
+                ToppLimits::from_robot(&gendyn_robots::Panda).map_err(|e| e.to_string())?;
+            for b in [&mut limits.torque, &mut limits.velocity] {
+                b.lower
+                    .iter_mut()
+                    .chain(b.upper.iter_mut())
+                    .for_each(|x| *x *= TOPP_FRACTION);
+            }
+            topp_solution = solve(
+                &mut gendyn_robots::Panda,
+                &spline,
+                &limits,
+                &ToppOptions::default(),
+            )
+            .map_err(|e| format!("time-optimal reference: {e}"))?;
+            topp_reference =
+                ToppReference::new(&topp_solution, &spline).map_err(|e| e.to_string())?;
+            &topp_reference
+        }
+        other => {
+            return Err(format!(
+                "--reference must be `quintic` or `topp`, got `{other}`"
+            ));
+        }
+    };
     let duration = reference.duration();
     let (plant_model, uncertainty) = if args.exact {
         (nominal.clone(), gendyn_runtime::dcal::Uncertainty::none(7))
@@ -208,7 +260,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         )
     };
     // DCAL bounds and gains.
-    let bounds = DcalBounds::estimate(&nominal, &uncertainty, &reference, &BoundOptions::default())
+    let bounds = DcalBounds::estimate(&nominal, &uncertainty, reference, &BoundOptions::default())
         .map_err(|e| e.to_string())?;
     let (lambda, kn) = (1.0, 10.0);
     let gains = DcalGains::<7>::critically_damped(
@@ -220,9 +272,15 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         args.epsilon,
     )
     .map_err(|e| e.to_string())?;
-    let analysis = DcalAnalysis::new(&gains, &bounds).map_err(|e| e.to_string())?;
+    let analysis = DcalAnalysis::new(&gains, &bounds).map_err(|e| match e {
+        DcalError::GainCondition { .. } => format!(
+            "{e}: the analysis predicts no bound for this reference at ω = {} rad/s (raise --omega)",
+            args.omega
+        ),
+        e => e.to_string(),
+    })?;
     let law = DcalLaw::new(&gendyn_robots::Panda, gains).map_err(|e| e.to_string())?;
-    let (mut q0, _, _) = sample(&reference, 0.0);
+    let (mut q0, _, _) = sample(reference, 0.0);
     q0.add_scalar_mut(args.offset);
     let options = AdaptiveOptions {
         duration,
@@ -260,7 +318,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
     let kp_pd = gains.kp + gains.kv * lambda;
     // PD with gravity compensation.
     let pd = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, _) = sample(&reference, t);
+        let (q_d, qd_d, _) = sample(reference, t);
         nom.gravity_torque(q.as_slice(), tau.as_mut_slice())?;
         *tau += kp_pd * (q_d - q) + gains.kv * (qd_d - qd);
         Ok(())
@@ -270,7 +328,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
     let w = args.omega;
     let (mut m, mut h) = (M7::zeros(), V7::zeros());
     let ct = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, qdd_d) = sample(&reference, t);
+        let (q_d, qd_d, qdd_d) = sample(reference, t);
         nom.mass_matrix_and_nonlinear_effects(
             q.as_slice(),
             qd.as_slice(),
@@ -289,7 +347,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
     tracker.posture = None;
     tracker.baumgarte = (w, w, w);
     let tracking = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, qdd_d) = sample(&reference, t);
+        let (q_d, qd_d, qdd_d) = sample(reference, t);
         let s = ConstraintState {
             q: q.as_slice(),
             qd: qd.as_slice(),
@@ -305,7 +363,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
     .map_err(e)?;
     // DCAL.
     let dcal = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, qdd_d) = sample(&reference, t);
+        let (q_d, qd_d, qdd_d) = sample(reference, t);
         *tau = law.control(&mut nom, q, qd, &q_d, &qd_d, &qdd_d)?.tau;
         Ok(())
     })
@@ -314,7 +372,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
     let mut plant_dynamics = ModelDynamics::new(plant_model.clone());
     let mut v = Vec::with_capacity(dcal.t.len());
     for k in 0..dcal.t.len() {
-        let (q_d, qd_d, _) = sample(&reference, dcal.t[k]);
+        let (q_d, qd_d, _) = sample(reference, dcal.t[k]);
         let e_k = q_d - V7::from_column_slice(&dcal.q[k]);
         let r_k = qd_d - V7::from_column_slice(&dcal.qd[k]) + e_k * lambda;
         plant_dynamics
@@ -337,7 +395,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         .iter()
         .map(|&t| analysis.error_bound(t, v0))
         .collect();
-    let dcal_run = summarise("dcal", &dcal, &reference);
+    let dcal_run = summarise("dcal", &dcal, reference);
     // When ‖e‖ entered the asymptotic error bound for good (the first logged time after
     // which it never leaves), if it did.
     let ultimate = analysis.ultimate_error_bound();
@@ -353,9 +411,9 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         .all(|(e, b)| *e <= b * (1.0 + 1e-9) + 1e-15);
     Ok(CompareReport {
         runs: vec![
-            summarise("pd", &pd, &reference),
-            summarise("computed_torque", &ct, &reference),
-            summarise("tracking", &tracking, &reference),
+            summarise("pd", &pd, reference),
+            summarise("computed_torque", &ct, reference),
+            summarise("tracking", &tracking, reference),
             dcal_run,
         ],
         dcal: DcalReport {
@@ -501,8 +559,13 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
         return Ok(());
     }
     println!(
-        "Panda, {:.2} s quintic reference, plant: {}; ω = {} rad/s critically damped",
+        "Panda, {:.2} s {} reference, plant: {}; ω = {} rad/s critically damped",
         r.duration,
+        if args.reference == "topp" {
+            "time-optimal (half the URDF limits)"
+        } else {
+            "quintic"
+        },
         if args.exact {
             "the nominal model (exact)".to_string()
         } else {

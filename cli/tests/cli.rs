@@ -678,12 +678,31 @@ fn compare_with_an_exact_model_tracks_exactly() {
 }
 
 #[test]
+fn compare_follows_a_time_optimal_reference() {
+    // The TOPP motion along a spline through the same waypoints (half the URDF limits): at
+    // ω = 10 the reference is too fast for the analysis (the error says which condition
+    // fails); at ω = 20 the bounds hold.
+    let (code, _, err) = gendyn(&["compare", "--reference", "topp", "--duration", "5"]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("4ab > ζ₁²") && err.contains("--omega"),
+        "{err}"
+    );
+    let j = compare_json(&["--reference", "topp", "--duration", "5", "--omega", "20"]);
+    let d = &j["dcal"];
+    assert_eq!(d["v_bound_held"], true, "{d}");
+    assert_eq!(d["error_bound_held"], true, "{d}");
+    assert!(d["ultimate_error"].as_f64().unwrap() < d["predicted_error_bound"].as_f64().unwrap());
+}
+
+#[test]
 fn compare_rejects_bad_options() {
     for args in [
         &["compare", "--payload", "-1"][..],
         &["compare", "--epsilon", "0"],
         &["compare", "--duration", "nan"],
         &["compare", "--omega", "1"],
+        &["compare", "--reference", "spline"],
     ] {
         let (code, _, err) = gendyn(args);
         assert_ne!(code, 0, "{args:?}");

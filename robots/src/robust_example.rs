@@ -34,19 +34,25 @@ const OFFSETS: [[f64; 7]; 4] = [
     [0.2, -0.2, -0.3, 0.4, -0.5, -0.2, -0.4],
 ];
 
-/// The reference: from rest at the ready pose through waypoints `ready + offset` (cycling
-/// through four offsets, one every [`SEGMENT_TIME`]) back to rest at the ready pose, lasting
-/// `duration` rounded up to whole segments (at least two). C² quintic segments, velocities at
-/// interior waypoints by central differences.
-pub fn panda_reference(duration: f64) -> QuinticSegments {
-    let segments = ((duration / SEGMENT_TIME).ceil() as usize).max(2);
+/// The reference's knots: from the ready pose through waypoints `ready + offset` (cycling
+/// through four offsets, one every [`SEGMENT_TIME`]) back to the ready pose, for `duration`
+/// rounded up to whole segments (at least two). Returns `(times, waypoints)`.
+pub fn panda_waypoints(duration: f64) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let segments = ((duration.max(0.0) / SEGMENT_TIME).ceil() as usize).clamp(2, 100_000);
     let mut waypoints = vec![PANDA_READY.to_vec()];
     for k in 1..segments {
         let d = &OFFSETS[(k - 1) % OFFSETS.len()];
         waypoints.push((0..7).map(|i| PANDA_READY[i] + d[i]).collect());
     }
     waypoints.push(PANDA_READY.to_vec());
-    let times: Vec<f64> = (0..=segments).map(|k| k as f64 * SEGMENT_TIME).collect();
+    let times = (0..=segments).map(|k| k as f64 * SEGMENT_TIME).collect();
+    (times, waypoints)
+}
+
+/// The reference: C² quintic segments through [`panda_waypoints`], from rest to rest,
+/// velocities at interior waypoints by central differences.
+pub fn panda_reference(duration: f64) -> QuinticSegments {
+    let (times, waypoints) = panda_waypoints(duration);
     QuinticSegments::through(&times, &waypoints).expect("valid by construction")
 }
 
