@@ -133,6 +133,8 @@ pub struct CompareReport {
     pub dcal: DcalReport,
     /// Reference duration (s).
     pub duration: f64,
+    /// Wall time of the DCAL bounds (`ρ`, the sampled constants) and of the four simulations (s).
+    pub wall_time: (f64, f64),
 }
 
 fn sample(reference: &dyn JointReference, t: f64) -> (V7, V7, V7) {
@@ -260,6 +262,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         )
     };
     // DCAL bounds and gains.
+    let start = std::time::Instant::now();
     let bounds = DcalBounds::estimate(&nominal, &uncertainty, reference, &BoundOptions::default())
         .map_err(|e| e.to_string())?;
     let (lambda, kn) = (1.0, 10.0);
@@ -317,6 +320,8 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
     let mut nom = gendyn_robots::Panda;
     let kp_pd = gains.kp + gains.kv * lambda;
     // PD with gravity compensation.
+    let bounds_time = start.elapsed().as_secs_f64();
+    let start = std::time::Instant::now();
     let pd = simulate(&mut |t, q, qd, tau| {
         let (q_d, qd_d, _) = sample(reference, t);
         nom.gravity_torque(q.as_slice(), tau.as_mut_slice())?;
@@ -368,6 +373,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         Ok(())
     })
     .map_err(e)?;
+    let simulation_time = start.elapsed().as_secs_f64();
     // V along the DCAL run, with the plant's M.
     let mut plant_dynamics = ModelDynamics::new(plant_model.clone());
     let mut v = Vec::with_capacity(dcal.t.len());
@@ -428,6 +434,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
             bounds,
         },
         duration,
+        wall_time: (bounds_time, simulation_time),
     })
 }
 
@@ -544,6 +551,7 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
             "predicted_error_bound": d.predicted_error_bound,
             "v_bound_held": d.v_bound_held, "v_ratio_max": d.v_ratio,
             "error_bound_held": d.error_bound_held,
+            "bounds_seconds": r.wall_time.0, "simulation_seconds": r.wall_time.1,
             "entered_bound_at": d.entered_at,
             "rho": d.bounds.robust.rho, "epsilon": a.gains.eps,
             "lambda1": a.lambda1, "lambda2": a.lambda2, "lambda3": a.lambda3,
@@ -604,6 +612,10 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
         "      λ₁ = {:.3e}, λ₂ = {:.3}, λ₃ = {:.3}; ultimate bounds ‖x‖ ≤ {:.3}, ‖e‖ ≤ {:.3e} rad; V(t) under its bound: {} (last half: max V/V_bound = {:.3}); ‖e‖ inside its ultimate bound from t = {}",
         a.lambda1, a.lambda2, a.lambda3, d.predicted_bound, d.predicted_error_bound, d.v_bound_held, d.v_ratio,
         d.entered_at.map_or("never".into(), |t| format!("{t:.3} s"))
+    );
+    println!(
+        "wall time: DCAL bounds {:.2} s, the four simulations {:.2} s",
+        r.wall_time.0, r.wall_time.1
     );
     Ok(())
 }
