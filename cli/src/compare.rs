@@ -49,7 +49,8 @@ pub struct CompareArgs {
     /// Payload the controllers do not know (kg, a point mass 5 cm below the flange).
     #[arg(long, default_value_t = 2.0)]
     pub payload: f64,
-    /// Duration (s), rounded up to whole 1.25 s reference segments.
+    /// Duration (s), rounded up to whole 1.25 s reference segments (with `--reference topp`:
+    /// the waypoints of that many segments, the run as long as the time-optimal motion).
     #[arg(long, default_value_t = 10.0)]
     pub duration: f64,
     /// Nominal closed-loop bandwidth ω (rad/s), critically damped.
@@ -319,9 +320,9 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
     };
     let mut nom = gendyn_robots::Panda;
     let kp_pd = gains.kp + gains.kv * lambda;
-    // PD with gravity compensation.
     let bounds_time = start.elapsed().as_secs_f64();
     let start = std::time::Instant::now();
+    // PD with gravity compensation.
     let pd = simulate(&mut |t, q, qd, tau| {
         let (q_d, qd_d, _) = sample(reference, t);
         nom.gravity_torque(q.as_slice(), tau.as_mut_slice())?;
