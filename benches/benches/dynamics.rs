@@ -495,12 +495,9 @@ fn bench_topp(c: &mut Criterion) {
             }
             if method == Method::Reach {
                 // The general stage LP (issue 8) on the same problem, B = I, no forces.
-                use gendyn_runtime::topp::{solve_general, Actuation, GeneralSystem};
+                use gendyn_runtime::topp::{solve_general, GeneralSystem};
                 let mut run = || {
-                    let mut system = GeneralSystem {
-                        actuation: Actuation::Identity,
-                        internal: None,
-                    };
+                    let mut system = GeneralSystem::fully_actuated();
                     solve_general(&mut generated, &path, &mut system, &limits, &options).unwrap()
                 };
                 eprintln!("general LP, {label}: {} LPs per solve", run().lp_solves);
@@ -516,23 +513,12 @@ fn bench_topp(c: &mut Criterion) {
 /// TOPP on seed 002's two-arm example (14 coordinates, 6 grasp rows, internal forces),
 /// 1000 stages, torque and force bounds only: the full solve through the stage LP.
 fn bench_topp_dual_arm(c: &mut Criterion) {
-    use gendyn_runtime::topp::{
-        solve_general, Actuation, Bounds, Discretisation, GeneralSystem, InternalForces,
-        ToppLimits, ToppOptions,
-    };
+    use gendyn_runtime::topp::{solve_general, Discretisation, GeneralSystem, ToppOptions};
     let ex = gendyn_robots::topp_examples::topp_example("dual-arm")
         .unwrap()
         .unwrap();
     let (mut robot, path, mut con) = (ex.robot, ex.path, ex.constraint);
-    let l = ex.limits;
-    let limits = ToppLimits::general(
-        14,
-        l.torque,
-        l.internal,
-        Bounds::symmetric(&[f64::INFINITY; 14]),
-        None,
-    )
-    .unwrap();
+    let limits = ex.limits.forces_only();
     let mut g = c.benchmark_group("dual-arm/topp 1000 stages (torque + force limits)");
     g.sample_size(10);
     for (label, d) in [
@@ -544,13 +530,7 @@ fn bench_topp_dual_arm(c: &mut Criterion) {
             ..Default::default()
         };
         let mut run = || {
-            let mut system = GeneralSystem {
-                actuation: Actuation::Identity,
-                internal: Some(InternalForces {
-                    constraint: con.as_mut(),
-                    params: &ex.params,
-                }),
-            };
+            let mut system = GeneralSystem::with_forces(con.as_mut(), &ex.params);
             solve_general(robot.as_mut(), &path, &mut system, &limits, &options).unwrap()
         };
         eprintln!("dual-arm {label}: {} LPs per solve", run().lp_solves);

@@ -4,8 +4,8 @@
 
 use gendyn_runtime::path::{CubicSpline, Path as GeometricPath, SplineEnd};
 use gendyn_runtime::topp::{
-    solve, solve_general, ActiveBound, Actuation, Arc, Bounds, Discretisation, GeneralSystem,
-    InternalForces, Method, ToppLimits, ToppOptions, ToppSolution,
+    solve, solve_general, ActiveBound, Arc, Bounds, Discretisation, GeneralSystem, Method,
+    ToppLimits, ToppOptions, ToppSolution,
 };
 use gendyn_runtime::{Dynamics, Model};
 use serde::Deserialize;
@@ -308,11 +308,7 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
     };
     match args.limits.as_str() {
         "all" => {}
-        "torque" => {
-            let n = robot.nv();
-            problem.limits.velocity = Bounds::symmetric(&vec![f64::INFINITY; n]);
-            problem.limits.acceleration = None;
-        }
+        "torque" => problem.limits = problem.limits.forces_only(),
         other => return Err(format!("--limits: `{other}` is not all or torque")),
     }
     let options = ToppOptions {
@@ -326,12 +322,9 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
     for _ in 0..args.repeat {
         let start = Instant::now();
         let sol = if args.lp || internal.is_some() {
-            let mut system = GeneralSystem {
-                actuation: Actuation::Identity,
-                internal: internal.as_mut().map(|(c, params)| InternalForces {
-                    constraint: c.as_mut(),
-                    params: params.as_slice(),
-                }),
+            let mut system = match internal.as_mut() {
+                Some((c, params)) => GeneralSystem::with_forces(c.as_mut(), params),
+                None => GeneralSystem::fully_actuated(),
             };
             solve_general(
                 robot.as_mut(),

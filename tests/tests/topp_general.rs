@@ -35,17 +35,6 @@ fn spline(rng: &mut TestRng, robot: &dyn Dynamics) -> CubicSpline {
     CubicSpline::new(&[0.0, 0.25, 0.5, 0.75, 1.0], &way, SplineEnd::NotAKnot).unwrap()
 }
 
-/// `B = I` with the rows' forces acting.
-fn with_forces<'a>(
-    constraint: &'a mut dyn gendyn_runtime::Constraint,
-    params: &'a [f64],
-) -> GeneralSystem<'a> {
-    GeneralSystem {
-        actuation: Actuation::Identity,
-        internal: Some(InternalForces { constraint, params }),
-    }
-}
-
 fn options(method: Method, d: Discretisation, stages: usize) -> ToppOptions {
     ToppOptions {
         stages,
@@ -60,6 +49,27 @@ fn torque_only(robot: &dyn Dynamics) -> ToppLimits {
     let urdf = ToppLimits::from_robot(robot).unwrap();
     let far: Vec<f64> = urdf.velocity.upper.iter().map(|v| 1e3 * v).collect();
     ToppLimits::new(robot.nv(), urdf.torque, Bounds::symmetric(&far), None).unwrap()
+}
+
+/// Solve by the closed form and by the general LP (`B = I`, no forces); their durations
+/// must agree to 1e-9.
+fn closed_form_and_lp(
+    robot: &mut dyn Dynamics,
+    path: &CubicSpline,
+    lim: &ToppLimits,
+    o: &ToppOptions,
+    what: &str,
+) -> (ToppSolution, ToppSolution) {
+    let closed = solve(robot, path, lim, o).unwrap();
+    let lp = solve_general(robot, path, &mut GeneralSystem::fully_actuated(), lim, o).unwrap();
+    let rel = (lp.duration - closed.duration).abs() / closed.duration;
+    assert!(
+        rel <= 1e-9,
+        "{what}: LP {} vs closed form {} ({rel:e})",
+        lp.duration,
+        closed.duration
+    );
+    (closed, lp)
 }
 
 #[test]
@@ -79,18 +89,12 @@ fn the_general_lp_gives_the_closed_form_durations() {
     {
         let path = spline(&mut rng, &robot);
         let o = options(method, d, 300);
-        let closed = solve(&mut robot, &path, &lim, &o).unwrap();
-        let mut system = GeneralSystem {
-            actuation: Actuation::Identity,
-            internal: None,
-        };
-        let lp = solve_general(&mut robot, &path, &mut system, &lim, &o).unwrap();
-        let rel = (lp.duration - closed.duration).abs() / closed.duration;
-        assert!(
-            rel <= 1e-9,
-            "case {k} {method:?} {d:?}: LP {} vs closed form {} ({rel:e})",
-            lp.duration,
-            closed.duration
+        let (closed, lp) = closed_form_and_lp(
+            &mut robot,
+            &path,
+            &lim,
+            &o,
+            &format!("case {k} {method:?} {d:?}"),
         );
         let worst = lp
             .sd
@@ -103,25 +107,11 @@ fn the_general_lp_gives_the_closed_form_durations() {
     // Torque bounds only, no velocity bound at all (ṡ² starts at X_MAX in every stage):
     // the closed form keeps every digit (it once lost 1e-4 to cancellation here).
     let mut ur5 = gendyn_robots::Ur5;
-    let urdf = ToppLimits::from_robot(&ur5).unwrap();
-    let lim =
-        ToppLimits::new(6, urdf.torque, Bounds::symmetric(&[f64::INFINITY; 6]), None).unwrap();
+    let lim = ToppLimits::from_robot(&ur5).unwrap().forces_only();
     for d in [Discretisation::Collocation, Discretisation::Interpolation] {
         let path = spline(&mut rng, &ur5);
         let o = options(Method::Reach, d, 300);
-        let closed = solve(&mut ur5, &path, &lim, &o).unwrap();
-        let mut system = GeneralSystem {
-            actuation: Actuation::Identity,
-            internal: None,
-        };
-        let lp = solve_general(&mut ur5, &path, &mut system, &lim, &o).unwrap();
-        let rel = (lp.duration - closed.duration).abs() / closed.duration;
-        assert!(
-            rel <= 1e-9,
-            "ur5 {d:?} torque only: LP {} vs closed form {} ({rel:e})",
-            lp.duration,
-            closed.duration
-        );
+        closed_form_and_lp(&mut ur5, &path, &lim, &o, &format!("ur5 {d:?} torque only"));
     }
 }
 
@@ -163,10 +153,7 @@ fn theorem_4_on_a_free_six_dof_arm() {
     let mut robot = gendyn_robots::Ur5;
     let lim = torque_only(&robot);
     let path = spline(&mut rng, &robot);
-    let mut system = GeneralSystem {
-        actuation: Actuation::Identity,
-        internal: None,
-    };
+    let mut system = GeneralSystem::fully_actuated();
     let sol = solve_general(
         &mut robot,
         &path,
@@ -272,7 +259,7 @@ fn theorem_4_with_an_internal_force() {
         None,
     )
     .unwrap();
-    let mut system = with_forces(con.as_mut(), &[]);
+    let mut system = GeneralSystem::with_forces(con.as_mut(), &[]);
     let sol = solve_general(
         &mut robot,
         &path,
@@ -289,7 +276,7 @@ fn theorem_4_with_an_internal_force() {
     assert!(on_arcs > 200, "{on_arcs}");
     eprintln!("testbot mimic: L = 2, min saturated on arcs {min_count}, {on_arcs} points on arcs");
     // Integration and reachability agree on the general system too.
-    let mut system = with_forces(con.as_mut(), &[]);
+    let mut system = GeneralSystem::with_forces(con.as_mut(), &[]);
     let integ = solve_general(
         &mut robot,
         &path,
@@ -414,17 +401,9 @@ fn theorem_4_on_the_ur5_in_planar_contact() {
     let mut robot = gendyn_robots::Ur5;
     let mut con = ex.constraint;
     // Torque and force bounds only (Theorem 4's setting).
-    let l = ex.limits;
-    let lim = ToppLimits::general(
-        6,
-        l.torque,
-        l.internal,
-        Bounds::symmetric(&[f64::INFINITY; 6]),
-        None,
-    )
-    .unwrap();
+    let lim = ex.limits.forces_only();
     let params = [height];
-    let mut system = with_forces(con.as_mut(), &params);
+    let mut system = GeneralSystem::with_forces(con.as_mut(), &params);
     let sol = solve_general(
         &mut robot,
         &path,
@@ -514,16 +493,8 @@ fn theorem_4_on_two_arms_holding_one_workpiece() {
         .unwrap()
         .unwrap();
     let (mut robot, path, mut con) = (ex.robot, ex.path, ex.constraint);
-    let l = ex.limits;
-    let lim = ToppLimits::general(
-        14,
-        l.torque,
-        l.internal,
-        Bounds::symmetric(&[f64::INFINITY; 14]),
-        None,
-    )
-    .unwrap();
-    let mut system = with_forces(con.as_mut(), &ex.params);
+    let lim = ex.limits.forces_only();
+    let mut system = GeneralSystem::with_forces(con.as_mut(), &ex.params);
     let sol = solve_general(
         robot.as_mut(),
         &path,

@@ -44,7 +44,24 @@ pub struct GeneralSystem<'a> {
     pub internal: Option<InternalForces<'a>>,
 }
 
-impl GeneralSystem<'_> {
+impl<'a> GeneralSystem<'a> {
+    /// Every joint actuated (`B = I`), no internal forces: the fully actuated problem of
+    /// [`solve`](super::solve), through the stage LP.
+    pub fn fully_actuated() -> Self {
+        GeneralSystem {
+            actuation: Actuation::Identity,
+            internal: None,
+        }
+    }
+
+    /// Every joint actuated (`B = I`) and the forces of `constraint`'s rows acting.
+    pub fn with_forces(constraint: &'a mut dyn Constraint, params: &'a [f64]) -> Self {
+        GeneralSystem {
+            actuation: Actuation::Identity,
+            internal: Some(InternalForces { constraint, params }),
+        }
+    }
+
     /// Number of actuators for `n` coordinates.
     pub fn actuators(&self, n: usize) -> usize {
         match self.actuation {

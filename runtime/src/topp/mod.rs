@@ -331,6 +331,15 @@ impl ToppLimits {
         Self::general(n, torque, None, velocity, acceleration)
     }
 
+    /// The same torque and internal-force bounds with no velocity or acceleration bound
+    /// (the setting of seed 002's Theorem 4).
+    pub fn forces_only(mut self) -> Self {
+        let n = self.velocity.lower.len();
+        self.velocity = Bounds::symmetric(&vec![f64::INFINITY; n]);
+        self.acceleration = None;
+        self
+    }
+
     /// Bounds for a general system: `torque` per actuator (`p` of them), `internal` per
     /// internal force (`m`), velocity and acceleration per coordinate (`n`).
     pub fn general(
