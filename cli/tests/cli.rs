@@ -14,6 +14,13 @@ fn gendyn(args: &[&str]) -> (i32, String, String) {
     )
 }
 
+/// Run `gendyn`, expect success, parse its standard output as JSON.
+fn gendyn_json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = gendyn(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: {e}: {out}"))
+}
+
 fn urdf_path(name: &str) -> String {
     format!("{}/../robots/urdf/{name}", env!("CARGO_MANIFEST_DIR"))
 }
@@ -49,7 +56,7 @@ fn inspect_lists_joints_in_coordinate_order() {
 
 #[test]
 fn eval_json_has_the_documented_keys() {
-    let (code, out, err) = gendyn(&[
+    let v = gendyn_json(&[
         "eval",
         &urdf_path("planar2.urdf"),
         "--q",
@@ -58,8 +65,6 @@ fn eval_json_has_the_documented_keys() {
         "1,2",
         "--json",
     ]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["joint_names"], serde_json::json!(["joint1", "joint2"]));
     assert_eq!(v["M"].as_array().unwrap().len(), 2);
     assert_eq!(v["M"][0].as_array().unwrap().len(), 2);
@@ -161,19 +166,17 @@ fn generate_writes_exactly_what_the_builder_writes() {
 
 #[test]
 fn bench_json_has_the_documented_shape() {
-    let (code, out, err) = gendyn(&["bench", "--robot", "planar2", "--rounds", "3", "--json"]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let v = gendyn_json(&["bench", "--robot", "planar2", "--rounds", "3", "--json"]);
     assert_eq!(v["robot"], "planar2");
     for k in ["M", "h", "rnea", "aba"] {
         let g = v["kernels"][k]["generated_ns"]
             .as_f64()
-            .unwrap_or_else(|| panic!("{k}: {out}"));
+            .unwrap_or_else(|| panic!("{k}: {v}"));
         let c = v["kernels"][k]["generic_ns"].as_f64().unwrap();
         assert!(g > 0.0 && c > 0.0, "{k}: {g} {c}");
     }
     // Any URDF: generic only, generated is null.
-    let (code, out, err) = gendyn(&[
+    let v = gendyn_json(&[
         "bench",
         "--urdf",
         &urdf_path("testbot.urdf"),
@@ -181,8 +184,6 @@ fn bench_json_has_the_documented_shape() {
         "2",
         "--json",
     ]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!(
         v["kernels"]["M"]["generated_ns"].is_null()
             && v["kernels"]["M"]["generic_ns"].as_f64().is_some()
@@ -288,9 +289,7 @@ fn generate_emits_constraint_types_and_rejects_bad_ones() {
 
 #[test]
 fn track_json_has_the_documented_keys_and_meets_the_targets() {
-    let (code, out, err) = gendyn(&["track", "--json"]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let v = gendyn_json(&["track", "--json"]);
     for key in [
         "max_residual",
         "rms_residual",
@@ -299,17 +298,15 @@ fn track_json_has_the_documented_keys_and_meets_the_targets() {
         "steps",
         "control_step_ns_median",
     ] {
-        assert!(v.get(key).is_some(), "missing {key}: {out}");
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
     }
-    assert!(v["max_residual"].as_f64().unwrap() <= 1e-8, "{out}");
-    assert!(v["torque_limit_ratio"].as_f64().unwrap() <= 1.0, "{out}");
+    assert!(v["max_residual"].as_f64().unwrap() <= 1e-8, "{v}");
+    assert!(v["torque_limit_ratio"].as_f64().unwrap() <= 1.0, "{v}");
     assert_eq!(v["steps"], 10000);
     assert_eq!(v["peak_torque"].as_array().unwrap().len(), 7);
     // Sampled at 1 kHz with the default Baumgarte gains.
-    let (code, out, err) = gendyn(&["track", "--sampled", "--json"]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert!(v["max_residual"].as_f64().unwrap() <= 1e-4, "{out}");
+    let v = gendyn_json(&["track", "--sampled", "--json"]);
+    assert!(v["max_residual"].as_f64().unwrap() <= 1e-4, "{v}");
 }
 
 #[test]
@@ -379,7 +376,7 @@ fn track_rejects_bad_input_with_the_reason() {
 #[test]
 fn track_passive_four_bar_balances_energy_and_work() {
     // §5.3: the shipped four-bar with joint friction as the non-ideal force, no actuation.
-    let (code, out, err) = gendyn(&[
+    let v = gendyn_json(&[
         "track",
         "--robot",
         "planar3",
@@ -396,18 +393,16 @@ fn track_passive_four_bar_balances_energy_and_work() {
         "3",
         "--json",
     ]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let (de, work) = (
         v["energy_change"].as_f64().unwrap(),
         v["friction_work"].as_f64().unwrap(),
     );
-    assert!(work < -1e-3, "{out}");
+    assert!(work < -1e-3, "{v}");
     assert!(
         (de - work).abs() < 1e-6 * de.abs(),
         "ΔE {de} vs work {work}"
     );
-    assert!(v["max_residual"].as_f64().unwrap() < 1e-9, "{out}");
+    assert!(v["max_residual"].as_f64().unwrap() < 1e-9, "{v}");
 }
 
 fn topp_reference_problem(k: usize) -> (serde_json::Value, f64) {
@@ -426,11 +421,9 @@ fn topp_reference_problem(k: usize) -> (serde_json::Value, f64) {
 
 #[test]
 fn topp_json_has_the_documented_keys() {
-    let (code, out, err) = gendyn(&["topp", "--json", "--repeat", "3"]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let v = gendyn_json(&["topp", "--json", "--repeat", "3"]);
     for key in ["duration", "solve_seconds", "grid", "method"] {
-        assert!(v.get(key).is_some(), "{key} missing: {out}");
+        assert!(v.get(key).is_some(), "{key} missing: {v}");
     }
     assert_eq!(v["grid"], 1000);
     assert_eq!(v["method"], "reach");
@@ -447,11 +440,9 @@ fn topp_json_has_the_documented_keys() {
             "topp", "--robot", "ur5", "--limits", "torque", "--json", "--repeat", "1",
         ];
         args.extend(extra);
-        let (code, out, err) = gendyn(&args);
-        assert_eq!(code, 0, "{err}");
-        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let v = gendyn_json(&args);
         assert_eq!(v["L"], 1);
-        assert!(v["saturated_min"].as_i64().unwrap() >= 1, "{out}");
+        assert!(v["saturated_min"].as_i64().unwrap() >= 1, "{v}");
         durations.push(v["duration"].as_f64().unwrap());
     }
     assert!(
@@ -459,7 +450,7 @@ fn topp_json_has_the_documented_keys() {
         "{durations:?}"
     );
     // The UR5 in planar contact with a table: m = 3 internal forces, L = 4.
-    let (code, out, err) = gendyn(&[
+    let v = gendyn_json(&[
         "topp",
         "--robot",
         "ur5-plane",
@@ -471,12 +462,10 @@ fn topp_json_has_the_documented_keys() {
         "--grid",
         "300",
     ]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["L"], 4);
-    assert!(v["saturated_min"].as_i64().unwrap() >= 4, "{out}");
+    assert!(v["saturated_min"].as_i64().unwrap() >= 4, "{v}");
     // Two arms holding one workpiece: m = 6, L = 7.
-    let (code, out, err) = gendyn(&[
+    let v = gendyn_json(&[
         "topp",
         "--robot",
         "dual-arm",
@@ -490,10 +479,8 @@ fn topp_json_has_the_documented_keys() {
         "--discretisation",
         "collocation",
     ]);
-    assert_eq!(code, 0, "{err}");
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["L"], 7);
-    assert!(v["saturated_min"].as_i64().unwrap() >= 7, "{out}");
+    assert!(v["saturated_min"].as_i64().unwrap() >= 7, "{v}");
     let (code, _, err) = gendyn(&["topp", "--robot", "ur5-plane", "--seed", "1"]);
     assert_ne!(code, 0);
     assert!(err.contains("built-in path"), "{err}");
@@ -513,7 +500,7 @@ fn topp_solves_a_problem_file_like_toppra_and_writes_plot_and_csv() {
     let f = file.to_str().unwrap();
     let mut durations = Vec::new();
     for method in ["reach", "integrate"] {
-        let (code, out, err) = gendyn(&[
+        let v = gendyn_json(&[
             "topp",
             "--problem",
             f,
@@ -525,8 +512,6 @@ fn topp_solves_a_problem_file_like_toppra_and_writes_plot_and_csv() {
             "--discretisation",
             "collocation",
         ]);
-        assert_eq!(code, 0, "{err}");
-        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
         durations.push(v["duration"].as_f64().unwrap());
     }
     assert!(
@@ -611,9 +596,7 @@ fn topp_rejects_bad_input_with_the_reason() {
 fn compare_json(args: &[&str]) -> serde_json::Value {
     let mut all = vec!["compare", "--json"];
     all.extend_from_slice(args);
-    let (code, out, err) = gendyn(&all);
-    assert_eq!(code, 0, "{err}");
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
+    gendyn_json(&all)
 }
 
 #[test]
