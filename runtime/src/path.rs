@@ -41,19 +41,6 @@ impl<P: Path + ?Sized> Path for Box<P> {
     }
 }
 
-/// A borrowed path is a path (so a reference can follow a path the caller keeps).
-impl<P: Path + ?Sized> Path for &P {
-    fn dof(&self) -> usize {
-        (**self).dof()
-    }
-    fn domain(&self) -> (f64, f64) {
-        (**self).domain()
-    }
-    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
-        (**self).eval(s, q, dq, ddq)
-    }
-}
-
 /// End conditions of a [`CubicSpline`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum SplineEnd {

@@ -160,14 +160,14 @@ impl JointReference for QuinticSegments {
 
 /// The motion of a [`ToppSolution`] along its path: `q = γ(s(t))`, `q̇ = γ′ ṡ`,
 /// `q̈ = γ″ ṡ² + γ′ s̈`, with `s(t)` exact within each stage (constant `s̈`).
-pub struct ToppReference<'a, P: Path> {
+pub struct ToppReference<'a> {
     solution: &'a ToppSolution,
-    path: P,
+    path: &'a dyn Path,
 }
 
-impl<'a, P: Path> ToppReference<'a, P> {
+impl<'a> ToppReference<'a> {
     /// The reference of `solution` on `path` (the path it was solved on).
-    pub fn new(solution: &'a ToppSolution, path: P) -> Result<Self, DynamicsError> {
+    pub fn new(solution: &'a ToppSolution, path: &'a dyn Path) -> Result<Self, DynamicsError> {
         if path.dof() != solution.nv() {
             return Err(DynamicsError::Dimension {
                 name: "path coordinates",
@@ -179,7 +179,7 @@ impl<'a, P: Path> ToppReference<'a, P> {
     }
 }
 
-impl<P: Path> JointReference for ToppReference<'_, P> {
+impl JointReference for ToppReference<'_> {
     fn nv(&self) -> usize {
         self.path.dof()
     }

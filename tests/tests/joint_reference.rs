@@ -135,6 +135,6 @@ fn a_topp_solution_is_the_bang_bang_motion() {
     }
     assert!((at(&r, r.duration()).0[0] - len).abs() < 1e-9);
     assert!(
-        ToppReference::new(&sol, StraightPath::new(&[0.0, 0.0], &[1.0, 1.0]).unwrap()).is_err()
+        ToppReference::new(&sol, &StraightPath::new(&[0.0, 0.0], &[1.0, 1.0]).unwrap()).is_err()
     );
 }
