@@ -161,34 +161,9 @@ pub fn deviation(x: &[f64], reference: &[f64]) -> f64 {
     diff / scale
 }
 
-/// A deterministic pseudo-random generator for tests (SplitMix64), so no test depends on
-/// an RNG crate's version.
-#[derive(Clone, Debug)]
-pub struct TestRng(u64);
-
-impl TestRng {
-    /// Seeded generator.
-    pub fn new(seed: u64) -> Self {
-        TestRng(seed)
-    }
-    /// Uniform in `[0, 1)`.
-    pub fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform in `[lo, hi)`.
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    /// A vector uniform in `[−a, a)ⁿ`.
-    pub fn vector(&mut self, n: usize, a: f64) -> Vec<f64> {
-        (0..n).map(|_| self.range(-a, a)).collect()
-    }
-}
+/// The tests' deterministic pseudo-random generator (the runtime's SplitMix64), so no test
+/// depends on an RNG crate's version.
+pub type TestRng = gendyn_runtime::random::SplitMix64;
 
 /// The model and the derived set of a shipped constraint (the mimic set's text comes
 /// from the URDF, as the robots' build script makes it).

@@ -25,16 +25,6 @@ pub struct BenchArgs {
 
 const STATES: usize = 64;
 
-/// SplitMix64 uniform in [−a, a).
-fn random(state: &mut u64, a: f64) -> f64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    a * (2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
-}
-
 struct States {
     q: Vec<Vec<f64>>,
     qd: Vec<Vec<f64>>,
@@ -133,12 +123,8 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         return Err("--rounds must be at least 1".into());
     }
     let n = model.nv();
-    let mut seed = 7u64;
-    let mut gen_vec = |a: f64| -> Vec<Vec<f64>> {
-        (0..STATES)
-            .map(|_| (0..n).map(|_| random(&mut seed, a)).collect())
-            .collect()
-    };
+    let mut rng = gendyn_runtime::random::SplitMix64::new(7);
+    let mut gen_vec = |a: f64| -> Vec<Vec<f64>> { (0..STATES).map(|_| rng.vector(n, a)).collect() };
     let states = States {
         q: gen_vec(2.0),
         qd: gen_vec(1.0),

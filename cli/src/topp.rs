@@ -96,22 +96,9 @@ pub struct Problem {
     pub source: String,
 }
 
-/// SplitMix64: a small, fixed random sequence for `--seed` problems.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// The seeded random problem of `--seed`.
 pub fn seeded_problem(model: &Model, seed: u64, robot: &dyn Dynamics) -> Result<Problem, String> {
-    let mut rng = SplitMix(seed);
+    let mut rng = gendyn_runtime::random::SplitMix64::new(seed);
     let ranges: Vec<(f64, f64)> = model
         .joints()
         .iter()

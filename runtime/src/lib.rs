@@ -16,6 +16,7 @@ pub mod linalg;
 pub mod lp;
 pub mod model;
 pub mod path;
+pub mod random;
 pub mod reference;
 pub mod scalar;
 pub mod simulate;

@@ -9,6 +9,7 @@ use super::DcalGains;
 use crate::dynamics::{Dynamics, ModelDynamics};
 use crate::error::DynamicsError;
 use crate::model::Model;
+use crate::random::SplitMix64;
 use crate::reference::{reference_bounds, JointReference};
 use crate::spatial::Inertia;
 use crate::JointKind;
@@ -476,15 +477,6 @@ impl Default for BoundOptions {
     }
 }
 
-/// SplitMix64 in `[0, 1)`.
-fn uniform(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-}
-
 fn frobenius(a: &[f64]) -> f64 {
     a.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -634,7 +626,7 @@ impl DcalBounds {
         let robust = robust_bound(nominal, uncertainty, reference, options.dt)?;
         let (velocity, acceleration) = reference_bounds(reference, options.dt);
         let n = nominal.nv();
-        let mut state = options.seed;
+        let mut rng = SplitMix64::new(options.seed);
         let mut qs: Vec<Vec<f64>> = (0..32)
             .map(|k| {
                 let (mut q, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -652,7 +644,7 @@ impl DcalBounds {
                 .joints()
                 .iter()
                 .map(|j| {
-                    let u = uniform(&mut state);
+                    let u = rng.uniform();
                     let prismatic = j.kind == JointKind::Prismatic;
                     if prismatic && j.limits.lower.is_finite() && j.limits.upper.is_finite() {
                         j.limits.lower + u * (j.limits.upper - j.limits.lower)

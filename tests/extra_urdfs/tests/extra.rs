@@ -2,20 +2,6 @@
 
 use gendyn_runtime::{Dynamics, Model, ModelDynamics};
 
-/// SplitMix64 in [-a, a).
-fn vector(state: &mut u64, n: usize, a: f64) -> Vec<f64> {
-    (0..n)
-        .map(|_| {
-            *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = *state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            a * (2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
-        })
-        .collect()
-}
-
 fn deviation(x: &[f64], r: &[f64]) -> f64 {
     let d = x
         .iter()
@@ -44,14 +30,10 @@ fn generated_matches_generic_on_extra_urdfs() {
         let n = model.nv();
         let mut generic = ModelDynamics::new(model);
         let mut gen = ctor();
-        let mut seed = 42u64;
+        let mut rng = gendyn_runtime::random::SplitMix64::new(42);
         let mut worst = 0.0f64;
         for _ in 0..20 {
-            let (q, qd, qdd) = (
-                vector(&mut seed, n, 2.0),
-                vector(&mut seed, n, 1.0),
-                vector(&mut seed, n, 2.0),
-            );
+            let (q, qd, qdd) = (rng.vector(n, 2.0), rng.vector(n, 1.0), rng.vector(n, 2.0));
             let (mut a, mut b) = (vec![0.0; n * n], vec![0.0; n * n]);
             gen.mass_matrix(&q, &mut a).unwrap();
             generic.mass_matrix(&q, &mut b).unwrap();
