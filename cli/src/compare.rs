@@ -104,15 +104,11 @@ pub struct ControllerRun {
 
 /// The DCAL-specific results.
 pub struct DcalReport {
-    /// `√(λ₂ε/(λ₁λ₃))`, the asymptotic bound on `‖x‖` (and `‖e‖`).
-    pub predicted_bound: f64,
-    /// `√(2λ₂ε/(λ₃ k_p,min))`, the sharper asymptotic bound on `‖e‖`.
-    pub predicted_error_bound: f64,
     /// `V(t) ≤ V(0)e^{−(λ₃/λ₂)t} + (λ₂ε/λ₃)(1 − e^{…})` at every logged step.
     pub v_bound_held: bool,
     /// `‖e(t)‖ ≤ √(2 V_bound(t) / k_p,min)` at every logged step.
     pub error_bound_held: bool,
-    /// The time from which `‖e‖` stays inside `predicted_error_bound` (`None`: it never
+    /// The time from which `‖e‖` stays inside the asymptotic error bound (`None`: it never
     /// settled there).
     pub entered_at: Option<f64>,
     /// `max V(t) / V_bound(t)` over the last half of the run (how much of the bound the
@@ -424,8 +420,6 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
             dcal_run,
         ],
         dcal: DcalReport {
-            predicted_bound: analysis.ultimate_state_bound(),
-            predicted_error_bound: analysis.ultimate_error_bound(),
             v_bound_held: held,
             error_bound_held,
             entered_at,
@@ -454,13 +448,14 @@ pub fn write_plot(path: &PathBuf, r: &CompareReport) -> Result<(), String> {
         .fold(f64::INFINITY, |a, b| a.min(*b))
         .max(1e-12)
         / 3.0;
+    let x_bound = r.dcal.analysis.ultimate_state_bound();
     let top = r
         .runs
         .iter()
         .flat_map(|c| c.error.iter())
         .chain(r.dcal.error_bound.iter())
-        .chain([&r.dcal.predicted_bound])
         .fold(floor, |a, b| a.max(*b))
+        .max(x_bound)
         * 3.0;
     let mut c = ChartBuilder::on(&root)
         .caption("gendyn compare: ‖q_d − q‖ (rad)", ("sans-serif", 18))
@@ -507,10 +502,7 @@ pub fn write_plot(path: &PathBuf, r: &CompareReport) -> Result<(), String> {
     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], dashed));
     let grey = BLACK.mix(0.5);
     c.draw_series(DashedLineSeries::new(
-        [
-            (0.0, r.dcal.predicted_bound),
-            (r.duration, r.dcal.predicted_bound),
-        ],
+        [(0.0, x_bound), (r.duration, x_bound)],
         3,
         3,
         grey.stroke_width(1),
@@ -548,8 +540,8 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
         }
         let a = &d.analysis;
         let extra = json!({
-            "predicted_bound": d.predicted_bound,
-            "predicted_error_bound": d.predicted_error_bound,
+            "predicted_bound": d.analysis.ultimate_state_bound(),
+            "predicted_error_bound": d.analysis.ultimate_error_bound(),
             "v_bound_held": d.v_bound_held, "v_ratio_max": d.v_ratio,
             "error_bound_held": d.error_bound_held,
             "bounds_seconds": r.wall_time.0, "simulation_seconds": r.wall_time.1,
@@ -611,7 +603,7 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
     );
     println!(
         "      λ₁ = {:.3e}, λ₂ = {:.3}, λ₃ = {:.3}; ultimate bounds ‖x‖ ≤ {:.3}, ‖e‖ ≤ {:.3e} rad; V(t) under its bound: {} (last half: max V/V_bound = {:.3}); ‖e‖ inside its ultimate bound from t = {}",
-        a.lambda1, a.lambda2, a.lambda3, d.predicted_bound, d.predicted_error_bound, d.v_bound_held, d.v_ratio,
+        a.lambda1, a.lambda2, a.lambda3, a.ultimate_state_bound(), a.ultimate_error_bound(), d.v_bound_held, d.v_ratio,
         d.entered_at.map_or("never".into(), |t| format!("{t:.3} s"))
     );
     println!(

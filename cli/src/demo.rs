@@ -81,7 +81,10 @@ fn robust_comparison() -> Result<(), String> {
     let d = &r.dcal;
     println!(
         "  dcal: ρ = {:.2} N·m, predicted ultimate ‖e‖ ≤ {:.2e} rad (‖x‖ ≤ {:.1}), V(t) under its bound: {}",
-        d.bounds.robust.rho, d.predicted_error_bound, d.predicted_bound, d.v_bound_held
+        d.bounds.robust.rho,
+        d.analysis.ultimate_error_bound(),
+        d.analysis.ultimate_state_bound(),
+        d.v_bound_held
     );
     let plot = std::env::temp_dir().join("gendyn-demo-compare.svg");
     crate::compare::write_plot(&plot, &r)?;
