@@ -115,9 +115,21 @@ fn the_general_lp_gives_the_closed_form_durations() {
     }
 }
 
+/// Solve a general system by reachability on a collocation grid of `stages` stages.
+fn solve_reach(
+    robot: &mut dyn Dynamics,
+    path: &dyn Path,
+    system: &mut GeneralSystem<'_>,
+    lim: &ToppLimits,
+    stages: usize,
+) -> ToppSolution {
+    let o = options(Method::Reach, Discretisation::Collocation, stages);
+    solve_general(robot, path, system, lim, &o).unwrap()
+}
+
 /// Check Theorem 4 at every grid point of a torque-limited solution: on the bang-bang arcs
 /// (the profile's s̈ at the LP's max or min) at least L bounds are saturated. Returns the
-/// minimum count there and how many points were on such arcs.
+/// minimum count there and how many points were on such arcs (and print them).
 fn check_theorem(sol: &ToppSolution, what: &str) -> (usize, usize) {
     let l = sol.theorem_bound();
     let (mut min_count, mut on_arcs) = (usize::MAX, 0);
@@ -144,6 +156,10 @@ fn check_theorem(sol: &ToppSolution, what: &str) -> (usize, usize) {
             );
         }
     }
+    eprintln!(
+        "{what}: L = {l}, min saturated on arcs {min_count}, {on_arcs} points on arcs, T = {}",
+        sol.duration
+    );
     (min_count, on_arcs)
 }
 
@@ -154,18 +170,10 @@ fn theorem_4_on_a_free_six_dof_arm() {
     let lim = torque_only(&robot);
     let path = spline(&mut rng, &robot);
     let mut system = GeneralSystem::fully_actuated();
-    let sol = solve_general(
-        &mut robot,
-        &path,
-        &mut system,
-        &lim,
-        &options(Method::Reach, Discretisation::Collocation, 300),
-    )
-    .unwrap();
+    let sol = solve_reach(&mut robot, &path, &mut system, &lim, 300);
     assert_eq!(sol.theorem_bound(), 1);
-    let (min_count, on_arcs) = check_theorem(&sol, "ur5");
+    let (_, on_arcs) = check_theorem(&sol, "ur5");
     assert!(on_arcs > 250, "{on_arcs} of 301 points on bang-bang arcs");
-    eprintln!("ur5: L = 1, min saturated on arcs {min_count}, {on_arcs} points on arcs");
 }
 
 #[test]
@@ -198,8 +206,7 @@ fn theorem_4_on_an_over_actuated_arm() {
     let o = options(Method::Reach, Discretisation::Collocation, 300);
     let sol = solve_general(&mut robot, &path, &mut system, &lim, &o).unwrap();
     assert_eq!(sol.theorem_bound(), 2);
-    let (min_count, on_arcs) = check_theorem(&sol, "panda + tendon");
-    eprintln!("panda + tendon: L = 2, min saturated on arcs {min_count}, {on_arcs} points on arcs");
+    check_theorem(&sol, "panda + tendon");
     // The extra actuator makes the robot faster than the Panda alone.
     let alone = solve(
         &mut robot,
@@ -260,21 +267,13 @@ fn theorem_4_with_an_internal_force() {
     )
     .unwrap();
     let mut system = GeneralSystem::with_forces(con.as_mut(), &[]);
-    let sol = solve_general(
-        &mut robot,
-        &path,
-        &mut system,
-        &lim,
-        &options(Method::Reach, Discretisation::Collocation, 300),
-    )
-    .unwrap();
+    let sol = solve_reach(&mut robot, &path, &mut system, &lim, 300);
     assert_eq!(
         (sol.actuators(), sol.internal_forces(), sol.theorem_bound()),
         (5, 1, 2)
     );
-    let (min_count, on_arcs) = check_theorem(&sol, "testbot mimic");
+    let (_, on_arcs) = check_theorem(&sol, "testbot mimic");
     assert!(on_arcs > 200, "{on_arcs}");
-    eprintln!("testbot mimic: L = 2, min saturated on arcs {min_count}, {on_arcs} points on arcs");
     // Integration and reachability agree on the general system too.
     let mut system = GeneralSystem::with_forces(con.as_mut(), &[]);
     let integ = solve_general(
@@ -404,20 +403,9 @@ fn theorem_4_on_the_ur5_in_planar_contact() {
     let lim = ex.limits.forces_only();
     let params = [height];
     let mut system = GeneralSystem::with_forces(con.as_mut(), &params);
-    let sol = solve_general(
-        &mut robot,
-        &path,
-        &mut system,
-        &lim,
-        &options(Method::Reach, Discretisation::Collocation, 300),
-    )
-    .unwrap();
+    let sol = solve_reach(&mut robot, &path, &mut system, &lim, 300);
     assert_eq!(sol.theorem_bound(), 4);
-    let (min_count, on_arcs) = check_theorem(&sol, "ur5 plane");
-    eprintln!(
-        "ur5 plane: L = 4, min saturated on arcs {min_count}, {on_arcs} points on arcs, T = {}",
-        sol.duration
-    );
+    let (_, on_arcs) = check_theorem(&sol, "ur5 plane");
     assert!(on_arcs > 200, "{on_arcs}");
     // Replay through the constrained inverse dynamics: M q̈ + h = τ + Aᵀ λ, bounds held.
     let mut con = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
@@ -495,22 +483,11 @@ fn theorem_4_on_two_arms_holding_one_workpiece() {
     let (mut robot, path, mut con) = (ex.robot, ex.path, ex.constraint);
     let lim = ex.limits.forces_only();
     let mut system = GeneralSystem::with_forces(con.as_mut(), &ex.params);
-    let sol = solve_general(
-        robot.as_mut(),
-        &path,
-        &mut system,
-        &lim,
-        &options(Method::Reach, Discretisation::Collocation, 200),
-    )
-    .unwrap();
+    let sol = solve_reach(robot.as_mut(), &path, &mut system, &lim, 200);
     assert_eq!(sol.theorem_bound(), 7);
-    let (min_count, on_arcs) = check_theorem(&sol, "dual arm");
+    let (_, on_arcs) = check_theorem(&sol, "dual arm");
     let mut checker = gendyn_robots::DualPandaGrasp;
     replay_constrained(&sol, robot.as_mut(), &path, &mut checker, &ex.params);
-    eprintln!(
-        "dual arm: L = 7, min saturated on arcs {min_count}, {on_arcs} points on arcs, T = {}",
-        sol.duration
-    );
     assert!(on_arcs > 150, "{on_arcs}");
 }
 
@@ -642,14 +619,7 @@ fn an_under_actuated_joint_driven_through_its_constraint_force() {
             params: &[],
         }),
     };
-    let sol = solve_general(
-        &mut robot,
-        &path,
-        &mut system,
-        &lim,
-        &options(Method::Reach, Discretisation::Collocation, 200),
-    )
-    .unwrap();
+    let sol = solve_reach(&mut robot, &path, &mut system, &lim, 200);
     assert_eq!((sol.actuators(), sol.theorem_bound()), (4, 1));
     let (min_count, on_arcs) = check_theorem(&sol, "testbot, finger unactuated");
     assert!(on_arcs > 150 && min_count >= 1, "{on_arcs} {min_count}");
