@@ -4,7 +4,7 @@
 //! produces the rigid-body dynamics of that robot and a runtime that uses them for exact
 //! tracking control, time-optimal motion along a path and robust control.
 //!
-//! This facade re-exports [`gendyn_runtime`]; depend on `gendyn` alone.
+//! This facade re-exports [`gendyn_core`]; depend on `gendyn` alone.
 //!
 //! ```
 //! use gendyn::{Dynamics, Model, ModelDynamics};
@@ -33,7 +33,12 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub use gendyn_runtime::*;
+pub use gendyn_core::*;
+
+/// Controllers and their simulation (`gendyn-control`).
+pub use gendyn_control as control;
+/// Paths and time-optimal motion along them (`gendyn-planning`).
+pub use gendyn_planning as planning;
 
 /// Generate a robot's dynamics and constraint sets at compile time (see
 /// [`gendyn_macros::robot`]).

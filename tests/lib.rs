@@ -2,7 +2,7 @@
 //! written by `tests/reference/generate.py` and mapping its joints (Pinocchio order) to
 //! gendyn's coordinate order by name.
 
-use gendyn_runtime::Model;
+use gendyn_core::Model;
 use serde::Deserialize;
 use std::collections::HashMap;
 
@@ -150,7 +150,7 @@ pub fn to_ours(perm: &[usize], x: &[f64]) -> Vec<f64> {
     out
 }
 
-/// The agreement norm of DESIGN.md §4: `‖x − ref‖∞ / max(1, ‖ref‖∞)`.
+/// The agreement norm of docs/theory.md §1: `‖x − ref‖∞ / max(1, ‖ref‖∞)`.
 pub fn deviation(x: &[f64], reference: &[f64]) -> f64 {
     assert_eq!(x.len(), reference.len());
     let diff = x
@@ -163,7 +163,7 @@ pub fn deviation(x: &[f64], reference: &[f64]) -> f64 {
 
 /// The tests' deterministic pseudo-random generator (the runtime's SplitMix64), so no test
 /// depends on an RNG crate's version.
-pub type TestRng = gendyn_runtime::random::SplitMix64;
+pub type TestRng = gendyn_core::random::SplitMix64;
 
 /// The model and the derived set of a shipped constraint (the mimic set's text comes
 /// from the URDF, as the robots' build script makes it).

@@ -2,8 +2,8 @@
 //! same inputs, side by side. Run: `cargo bench -p gendyn-benches` (HTML in
 //! target/criterion); the table and the peer comparison are in benches/README.md.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use gendyn_runtime::nalgebra::SVector;
-use gendyn_runtime::{Dynamics, ModelDynamics};
+use gendyn_core::nalgebra::SVector;
+use gendyn_core::{Dynamics, ModelDynamics};
 use std::hint::black_box;
 
 const STATES: usize = 64;
@@ -169,7 +169,7 @@ fn bench_fused(c: &mut Criterion) {
 /// Constraint sets: the generated type against the interpreter of the same graphs, both
 /// through the `Constraint` trait (slices in, slices out), plus the typed generated call.
 fn bench_constraints(c: &mut Criterion) {
-    use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState};
+    use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState};
     for shipped in &gendyn_robots::ALL_CONSTRAINTS {
         if shipped.expression.is_empty() {
             continue;
@@ -215,9 +215,9 @@ fn bench_constraints(c: &mut Criterion) {
 /// One tracking control step (M, h, A, b, Baumgarte, posture damping, the law) for Panda
 /// on the shipped circle: generated kernels against the generic model + interpreter.
 fn bench_tracking(c: &mut Criterion) {
-    use gendyn_runtime::linalg::Fixed;
-    use gendyn_runtime::tracking::{Tracker, TrackingOptions};
-    use gendyn_runtime::{Constraint, ConstraintState};
+    use gendyn_control::linalg::Fixed;
+    use gendyn_control::tracking::{Tracker, TrackingOptions};
+    use gendyn_core::{Constraint, ConstraintState};
     let (q, qd) = (states(7, 2.0, 1), states(7, 1.0, 2));
     let params = [0.1, 1.5, 0.4, 0.0, 0.5];
     let model = gendyn_robots::PANDA.model().unwrap();
@@ -240,7 +240,7 @@ fn bench_tracking(c: &mut Criterion) {
     let mut g = c.benchmark_group("panda/tracking step (circle)");
     {
         // The law alone on precomputed M, h, A, b (and with posture damping through τ₀).
-        use gendyn_runtime::tracking::TrackingLaw;
+        use gendyn_control::tracking::TrackingLaw;
         let (mut robot, mut con) = (gendyn_robots::Panda, gendyn_robots::PandaCircle);
         let s = ConstraintState {
             q: &q[0],
@@ -251,7 +251,7 @@ fn bench_tracking(c: &mut Criterion) {
             reference_d: &[],
             reference_dd: &[],
         };
-        let mut terms = gendyn_runtime::ConstraintBuffers::new(&con);
+        let mut terms = gendyn_core::ConstraintBuffers::new(&con);
         con.evaluate(&s, &mut terms.terms()).unwrap();
         let (mut m, mut h) = (vec![0.0; 49], vec![0.0; 7]);
         robot.mass_matrix(&q[0], &mut m).unwrap();
@@ -275,7 +275,7 @@ fn bench_tracking(c: &mut Criterion) {
                 tau[0]
             })
         });
-        let mut fixed = gendyn_runtime::tracking::TrackingLaw::<Fixed<7>, Fixed<3>>::fixed(
+        let mut fixed = gendyn_control::tracking::TrackingLaw::<Fixed<7>, Fixed<3>>::fixed(
             TrackingOptions::default(),
         )
         .unwrap();
@@ -402,8 +402,8 @@ fn bench_tracking(c: &mut Criterion) {
 /// TOPP on the reference problem 0 of tests/reference/topp.json (toppra's duration for it is
 /// stored there): the full solve, path dynamics on the grid included.
 fn bench_topp(c: &mut Criterion) {
-    use gendyn_runtime::path::{CubicSpline, SplineEnd};
-    use gendyn_runtime::topp::{solve, Bounds, Discretisation, Method, ToppLimits, ToppOptions};
+    use gendyn_planning::path::{CubicSpline, SplineEnd};
+    use gendyn_planning::topp::{solve, Bounds, Discretisation, Method, ToppLimits, ToppOptions};
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../tests/reference/topp.json"
@@ -441,7 +441,7 @@ fn bench_topp(c: &mut Criterion) {
         // The path-dynamics part alone: γ, γ′, γ″ and a, b, c at the 1001 grid points.
         let mut table = vec![0.0; 6 * 7];
         g.bench_function("generated/path dynamics only", |b| {
-            use gendyn_runtime::path::Path;
+            use gendyn_planning::path::Path;
             b.iter(|| {
                 for i in 0..=1000 {
                     let (geo, abc) = table.split_at_mut(21);
@@ -494,8 +494,8 @@ fn bench_topp(c: &mut Criterion) {
                 });
             }
             if method == Method::Reach {
-                // The general stage LP (issue 8) on the same problem, B = I, no forces.
-                use gendyn_runtime::topp::{solve_general, GeneralSystem};
+                // The general stage LP on the same problem, B = I, no forces.
+                use gendyn_planning::topp::{solve_general, GeneralSystem};
                 let mut run = || {
                     let mut system = GeneralSystem::fully_actuated();
                     solve_general(&mut generated, &path, &mut system, &limits, &options).unwrap()
@@ -510,10 +510,10 @@ fn bench_topp(c: &mut Criterion) {
     }
 }
 
-/// TOPP on seed 002's two-arm example (14 coordinates, 6 grasp rows, internal forces),
+/// TOPP on McCarthy & Bobrow's two-arm example (14 coordinates, 6 grasp rows, internal forces),
 /// 1000 stages, torque and force bounds only: the full solve through the stage LP.
 fn bench_topp_dual_arm(c: &mut Criterion) {
-    use gendyn_runtime::topp::{solve_general, Discretisation, GeneralSystem, ToppOptions};
+    use gendyn_planning::topp::{solve_general, Discretisation, GeneralSystem, ToppOptions};
     let ex = gendyn_robots::topp_examples::topp_example("dual-arm")
         .unwrap()
         .unwrap();
@@ -544,7 +544,7 @@ fn bench_topp_dual_arm(c: &mut Criterion) {
 /// One DCAL-like control step on the Panda (generated RNEA for the desired compensation),
 /// and the law alone on a precomputed compensation; beside the tracking step above.
 fn bench_dcal(c: &mut Criterion) {
-    use gendyn_runtime::dcal::{DcalGains, DcalLaw};
+    use gendyn_control::dcal::{DcalGains, DcalLaw};
     let (q, qd) = (states(7, 2.0, 1), states(7, 1.0, 2));
     let v = |x: &[f64]| SVector::<f64, 7>::from_column_slice(x);
     let mut robot = gendyn_robots::Panda;

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Needs the peers built first (../shared/peers: setup_venv.sh, build.sh, casadi_codegen_bench.py), a
+# Needs the peers built first (Pinocchio C++ and CasADi-generated C from their PyPI wheels, outside this
+# repository, in /tmp/peers-build), a
 # release build of the benches (cargo bench -p gendyn-benches --no-run) and one with
 # RUSTFLAGS="-C target-cpu=native" CARGO_TARGET_DIR=/tmp/native-target. Paths below are those defaults.
 # Interleaved rounds: CasADi C, Pinocchio C++, gendyn (criterion, default and native targets).

@@ -1,7 +1,7 @@
 //! `gendyn bench`: median ns per call of every kernel, generated and generic, on
 //! precomputed random states.
 
-use gendyn_runtime::{Dynamics, ModelDynamics};
+use gendyn_core::{Dynamics, ModelDynamics};
 use serde_json::json;
 use std::hint::black_box;
 use std::time::Instant;
@@ -123,7 +123,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         return Err("--rounds must be at least 1".into());
     }
     let n = model.nv();
-    let mut rng = gendyn_runtime::random::SplitMix64::new(7);
+    let mut rng = gendyn_core::random::SplitMix64::new(7);
     let mut gen_vec = |a: f64| -> Vec<Vec<f64>> { (0..STATES).map(|_| rng.vector(n, a)).collect() };
     let states = States {
         q: gen_vec(2.0),

@@ -1,5 +1,5 @@
 //! `gendyn compare`: four tracking controllers on one Panda plant the controllers do not know
-//! exactly (issue 9) — PD with gravity compensation, computed torque, the Moore–Penrose
+//! exactly — PD with gravity compensation, computed torque, the Moore–Penrose
 //! tracking law on joint-reference rows, and the DCAL-like robust law with its predicted
 //! bounds.
 //!
@@ -19,22 +19,23 @@
 //! torques are not clamped (the analysis assumes no saturation; peak torques are reported).
 //! Integration: adaptive Dormand–Prince 5(4), `rtol = 1e-8`, `atol = 1e-10`, steps ≤ 1 ms —
 //! the stiff DCAL and PD gains (`K_v/m₁` ≈ 4·10⁴ /s) need steps of ~15 µs, which a fixed
-//! 1 ms RK4 step cannot take (shared/dcal.md).
+//! 1 ms RK4 step cannot take (docs/theory.md §6).
 
 use gendyn_codegen::{ConstraintSet, Interpreted};
+use gendyn_control::dcal::{BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains, DcalLaw};
+use gendyn_control::reference::JointReference;
+use gendyn_control::simulate::{
+    simulate_adaptive, AdaptiveOptions, ControlMode, Plant, Trajectory,
+};
+use gendyn_control::tracking::{Tracker, TrackingOptions};
+use gendyn_core::nalgebra::{SMatrix, SVector};
+use gendyn_core::{ConstraintState, Dynamics, DynamicsError, Model, ModelDynamics};
+use gendyn_planning::path::{CubicSpline, SplineEnd};
+use gendyn_planning::topp::ToppReference;
+use gendyn_planning::topp::{solve, ToppLimits, ToppOptions};
 use gendyn_robots::robust_example::{
     panda_plant, panda_reference, panda_uncertainty, panda_waypoints,
 };
-use gendyn_runtime::dcal::{BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains, DcalLaw};
-use gendyn_runtime::nalgebra::{SMatrix, SVector};
-use gendyn_runtime::path::{CubicSpline, SplineEnd};
-use gendyn_runtime::reference::{JointReference, ToppReference};
-use gendyn_runtime::simulate::{
-    simulate_adaptive, AdaptiveOptions, ControlMode, Plant, Trajectory,
-};
-use gendyn_runtime::topp::{solve, ToppLimits, ToppOptions};
-use gendyn_runtime::tracking::{Tracker, TrackingOptions};
-use gendyn_runtime::{ConstraintState, Dynamics, DynamicsError, Model, ModelDynamics};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -251,7 +252,7 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
     };
     let duration = reference.duration();
     let (plant_model, uncertainty) = if args.exact {
-        (nominal.clone(), gendyn_runtime::dcal::Uncertainty::none(7))
+        (nominal.clone(), gendyn_control::dcal::Uncertainty::none(7))
     } else {
         (
             panda_plant(&nominal, args.payload).map_err(|e| e.to_string())?,

@@ -3,7 +3,7 @@
 
 use crate::eval::parse_vector;
 use gendyn_codegen::{ConstraintSet, Interpreted};
-use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState};
+use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState};
 use serde_json::json;
 
 /// Arguments of `gendyn constraint`.
@@ -86,7 +86,7 @@ pub(crate) fn parse_params(
 pub(crate) fn shipped_set(
     robot: &str,
     set: Option<&str>,
-    model: &gendyn_runtime::Model,
+    model: &gendyn_core::Model,
     option: &str,
 ) -> Result<(String, String), String> {
     let shipped = gendyn_robots::ALL_CONSTRAINTS

@@ -3,7 +3,7 @@
 //! tracking of a circle, time-optimal motion along a spline by both TOPP algorithms, and
 //! robust tracking under model error (four controllers, the DCAL bound checked).
 
-use gendyn_runtime::{Dynamics, ModelDynamics};
+use gendyn_core::{Dynamics, ModelDynamics};
 use std::time::Instant;
 
 /// The Panda's "ready" pose.
@@ -207,7 +207,7 @@ pub fn run(duration: f64) -> Result<(), String> {
             peak_qd[i] = peak_qd[i].max(qd[i].abs());
             worst_roundtrip = worst_roundtrip.max((back[i] - qdd[i]).abs());
         }
-        let mm = gendyn_runtime::nalgebra::DMatrix::from_column_slice(n, n, &m);
+        let mm = gendyn_core::nalgebra::DMatrix::from_column_slice(n, n, &m);
         let eig = mm.symmetric_eigenvalues();
         let cond = eig.max() / eig.min();
         cond_min = cond_min.min(cond);

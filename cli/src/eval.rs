@@ -1,6 +1,6 @@
 //! `gendyn eval`.
 
-use gendyn_runtime::{Dynamics, ModelDynamics};
+use gendyn_core::{Dynamics, ModelDynamics};
 use serde_json::json;
 
 /// Arguments of `gendyn eval`.
@@ -53,7 +53,7 @@ pub(crate) fn parse_vector(
     Ok(values)
 }
 
-fn rows(m: &gendyn_runtime::nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
+fn rows(m: &gendyn_core::nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows())
         .map(|i| m.row(i).iter().copied().collect())
         .collect()
@@ -68,7 +68,7 @@ pub fn run(args: &EvalArgs) -> Result<(), String> {
     let qd = parse_vector("qd", args.qd.as_deref(), n, &name_refs)?;
     let qdd = parse_vector("qdd", args.qdd.as_deref(), n, &name_refs)?;
     let mut d = ModelDynamics::new(model);
-    let e = |e: gendyn_runtime::DynamicsError| e.to_string();
+    let e = |e: gendyn_core::DynamicsError| e.to_string();
     let m = d.mass_matrix_owned(&q).map_err(e)?;
     let (mut h, mut g) = (vec![0.0; n], vec![0.0; n]);
     d.nonlinear_effects(&q, &qd, &mut h).map_err(e)?;

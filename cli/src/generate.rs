@@ -25,8 +25,8 @@ pub struct GenerateArgs {
     /// Name of the generated type (default: the URDF robot name in CamelCase).
     #[arg(long)]
     name: Option<String>,
-    /// Path of the runtime crate in the generated code (`gendyn_runtime` or `gendyn`).
-    #[arg(long, default_value = "gendyn_runtime")]
+    /// Path of the runtime crate in the generated code (`gendyn_core` or `gendyn`).
+    #[arg(long, default_value = "gendyn_core")]
     runtime_crate: String,
     /// Output file.
     #[arg(short, long)]

@@ -1,6 +1,6 @@
 //! `gendyn inspect`.
 
-use gendyn_runtime::model::{JointKind, Model};
+use gendyn_core::model::{JointKind, Model};
 use serde_json::json;
 
 fn fmt_limit(x: f64) -> String {

@@ -11,7 +11,7 @@ mod topp;
 mod track;
 
 use clap::{Parser, Subcommand};
-use gendyn_runtime::Model;
+use gendyn_core::Model;
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -98,10 +98,10 @@ pub(crate) fn select_robot(
 pub(crate) fn robot_dynamics(
     shipped: Option<&gendyn_robots::ShippedRobot>,
     model: &Model,
-) -> Box<dyn gendyn_runtime::Dynamics> {
+) -> Box<dyn gendyn_core::Dynamics> {
     match shipped {
         Some(r) => (r.generated)(),
-        None => Box::new(gendyn_runtime::ModelDynamics::new(model.clone())),
+        None => Box::new(gendyn_core::ModelDynamics::new(model.clone())),
     }
 }
 

@@ -1,13 +1,13 @@
-//! `gendyn topp`: the time-optimal motion along a spline path (DESIGN.md §5.4) on a robot,
+//! `gendyn topp`: the time-optimal motion along a spline path (docs/theory.md §5) on a robot,
 //! from a problem file or a seeded random problem: duration, solve time, which bounds are
 //! active, a phase-plane plot and the resampled joint trajectory.
 
-use gendyn_runtime::path::{CubicSpline, Path as GeometricPath, SplineEnd};
-use gendyn_runtime::topp::{
+use gendyn_core::{Dynamics, Model};
+use gendyn_planning::path::{CubicSpline, Path as GeometricPath, SplineEnd};
+use gendyn_planning::topp::{
     solve, solve_general, ActiveBound, Arc, Bounds, Discretisation, GeneralSystem, Method,
     ToppLimits, ToppOptions, ToppSolution,
 };
-use gendyn_runtime::{Dynamics, Model};
 use serde::Deserialize;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -98,7 +98,7 @@ pub struct Problem {
 
 /// The seeded random problem of `--seed`.
 pub fn seeded_problem(model: &Model, seed: u64, robot: &dyn Dynamics) -> Result<Problem, String> {
-    let mut rng = gendyn_runtime::random::SplitMix64::new(seed);
+    let mut rng = gendyn_core::random::SplitMix64::new(seed);
     let ranges: Vec<(f64, f64)> = model
         .joints()
         .iter()

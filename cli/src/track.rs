@@ -1,12 +1,12 @@
-//! `gendyn track`: simulate the exact tracking law (DESIGN.md §5.2) on a robot and a
+//! `gendyn track`: simulate the exact tracking law (docs/theory.md §3) on a robot and a
 //! constraint set, and report residuals, peak torques and the cost of a control step.
 
 use crate::constraint::parse_params;
 use crate::eval::parse_vector;
 use gendyn_codegen::{ConstraintSet, Interpreted};
-use gendyn_runtime::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
-use gendyn_runtime::tracking::{consistent_state, Posture, Tracker, TrackingOptions};
-use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState, ModelDynamics};
+use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
+use gendyn_control::tracking::{consistent_state, Posture, Tracker, TrackingOptions};
+use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState, ModelDynamics};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -64,7 +64,7 @@ pub struct TrackArgs {
     #[arg(long, allow_hyphen_values = true)]
     qd0: Option<String>,
     /// No actuation: the constraints are physical (a closed chain, a contact) and the run is
-    /// the explicit constrained motion of DESIGN.md §5.3, with joint friction `--friction`
+    /// the explicit constrained motion of docs/theory.md §4, with joint friction `--friction`
     /// as the non-ideal force; reports the energy balance. The torques shown are the
     /// constraint forces.
     #[arg(long)]
@@ -113,7 +113,7 @@ fn shipped_defaults(
     robot: &str,
     set: &str,
     q0: &[f64],
-    model: &gendyn_runtime::Model,
+    model: &gendyn_core::Model,
 ) -> Result<Option<Vec<f64>>, String> {
     let mut generic = ModelDynamics::new(model.clone());
     let mut at = |link: &str| -> Result<[f64; 3], String> {
@@ -145,7 +145,7 @@ fn shipped_defaults(
 
 /// Run the simulation described by `args`.
 pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
-    let e = |e: gendyn_runtime::DynamicsError| e.to_string();
+    let e = |e: gendyn_core::DynamicsError| e.to_string();
     if !(args.duration > 0.0 && args.duration <= 600.0) {
         return Err(format!(
             "--duration must be in (0, 600] s, got {}",
@@ -263,7 +263,7 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     }
     let mut step_ns: Vec<f64> = Vec::new();
     // --passive: the constraint force of §5.3 (the law with P = M, τ₀ = F_ni = −c q̇).
-    let mut law = gendyn_runtime::tracking::TrackingLaw::new(
+    let mut law = gendyn_control::tracking::TrackingLaw::new(
         n,
         constraint.rows(),
         TrackingOptions::default(),

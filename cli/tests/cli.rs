@@ -601,7 +601,7 @@ fn compare_json(args: &[&str]) -> serde_json::Value {
 
 #[test]
 fn compare_dcal_stays_under_its_bounds_and_epsilon_shrinks_the_error() {
-    // Step 6 of the DCAL derivation (runtime/src/dcal/mod.rs): with the +2 kg payload,
+    // Step 6 of the DCAL derivation (runtime/control/src/dcal/mod.rs): with the +2 kg payload,
     // heavier links and friction, over 10 s from a 0.05 rad offset, V(t) stays under
     // V(0)e^{−(λ₃/λ₂)t} + (λ₂ε/λ₃)(1 − e^{…}) at every step, ‖e‖ under √(2V_bound/k_p,min),
     // the ultimate error (last half) inside both asymptotic bounds; halving ε shrinks it.

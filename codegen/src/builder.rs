@@ -20,7 +20,7 @@
 use crate::constraint::ConstraintSet;
 use crate::emit;
 use crate::kernels::{self, Kernel};
-use gendyn_runtime::{Model, ModelError};
+use gendyn_core::{Model, ModelError};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 use std::path::{Path, PathBuf};
@@ -267,7 +267,7 @@ impl Robot {
             type_name,
             links: Vec::new(),
             optional: Vec::new(),
-            runtime_crate: "gendyn_runtime".into(),
+            runtime_crate: "gendyn_core".into(),
             constraints: Vec::new(),
         }
     }
@@ -330,7 +330,7 @@ impl Robot {
         self
     }
 
-    /// Path of the runtime crate in the generated code (default `gendyn_runtime`; use
+    /// Path of the runtime crate in the generated code (default `gendyn_core`; use
     /// `gendyn` when the user crate depends on the facade only).
     pub fn runtime_crate(mut self, path: &str) -> Self {
         self.runtime_crate = path.to_string();

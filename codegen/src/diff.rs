@@ -5,7 +5,7 @@
 //! and the simplifications apply to them (zeros vanish).
 
 use crate::graph::{Binary, Graph, Node, NodeId, Sym, Unary};
-use gendyn_runtime::Scalar;
+use gendyn_core::Scalar;
 
 fn sym_of(id: NodeId) -> Sym {
     Graph::current_handle(id)

@@ -12,7 +12,7 @@
 //! duration of a closure. Using a handle from another graph panics with a clear message
 //! (a programming error inside the generator, never a user-input path).
 
-use gendyn_runtime::Scalar;
+use gendyn_core::Scalar;
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU32, Ordering};

@@ -1,14 +1,14 @@
 //! Kernels: the runtime's generic algorithms run once on the symbolic scalar.
 //!
 //! Each kernel is built in its own [`Graph`] scope by calling the very function the
-//! generic path calls (`gendyn_runtime::algo::*`) with `S = Sym`; there is no second
+//! generic path calls (`gendyn_core::algo::*`) with `S = Sym`; there is no second
 //! implementation. The result is a graph plus the output handles, in the layout the
 //! emitted function returns.
 
 use crate::diff;
 use crate::graph::{Graph, Sym};
-use gendyn_runtime::algo::{self, Work};
-use gendyn_runtime::{Model, Scalar};
+use gendyn_core::algo::{self, Work};
+use gendyn_core::{Model, Scalar};
 
 /// The shape of one returned value of a kernel.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -251,7 +251,7 @@ pub fn coriolis_matrix(model: &Model) -> Kernel {
     )
 }
 
-/// Path coefficients of DESIGN.md §5.4 at `(γ, γ′, γ″)`: `a = M γ′`,
+/// Path coefficients of docs/theory.md §5 at `(γ, γ′, γ″)`: `a = M γ′`,
 /// `b = M γ″ + C(γ, γ′) γ′`, `c = g(γ)`.
 pub fn path_coefficients(model: &Model) -> Kernel {
     let n = model.nv();

@@ -1,12 +1,13 @@
 //! # gendyn-codegen
 //!
-//! The code generator: a symbolic scalar ([`Sym`]) implementing the runtime's
-//! [`Scalar`](gendyn_runtime::Scalar), a hash-consed expression [`Graph`], kernels built by
-//! running the runtime's generic algorithms on it ([`kernels`]), emission of straight-line
+//! The code generator: a symbolic scalar ([`Sym`]) implementing the core's
+//! [`Scalar`](gendyn_core::Scalar), a hash-consed expression [`Graph`], kernels built by
+//! running the core's generic algorithms on it ([`kernels`]), emission of straight-line
 //! Rust ([`emit`]), constraint expressions and their derivation to `A q̈ = b`
 //! ([`constraint`], with a run-time interpreter), and the [`Robot`] builder for `build.rs`.
 //!
-//! Emitted code depends only on `gendyn-runtime` (and nalgebra, which it re-exports).
+//! Emitted code depends only on `gendyn-core` (and nalgebra, which it re-exports); so does
+//! this crate, never on the control or planning crates.
 //! Generation is deterministic: the same URDF gives byte-identical files on every host.
 
 pub mod builder;
@@ -18,6 +19,6 @@ pub mod kernels;
 
 pub use builder::{CodegenError, Generated, OptionalKernel, Robot};
 pub use constraint::{ConstraintSet, Interpreted};
-/// The runtime this generator instantiates symbolically.
-pub use gendyn_runtime as runtime;
+/// The core this generator instantiates symbolically.
+pub use gendyn_core as core;
 pub use graph::{Graph, Sym};

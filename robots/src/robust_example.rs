@@ -1,12 +1,12 @@
-//! The setup of issue 9's controller comparison (`gendyn compare`, the DCAL tests): the
+//! The setup of the controller comparison (`gendyn compare`, the DCAL tests): the
 //! Panda following a quintic reference through waypoints around its ready pose, a plant
 //! with an unknown payload at the flange, heavier links and joint friction, and the
 //! uncertainty box the DCAL-like controller's bounds are computed for.
 
 use crate::PANDA_READY;
-use gendyn_runtime::dcal::{PayloadBox, Uncertainty};
-use gendyn_runtime::reference::QuinticSegments;
-use gendyn_runtime::{Model, ModelError};
+use gendyn_control::dcal::{PayloadBox, Uncertainty};
+use gendyn_control::reference::QuinticSegments;
+use gendyn_core::{Model, ModelError};
 
 /// The link the payload hangs on.
 pub const PANDA_FLANGE: &str = "panda_link8";

@@ -1,4 +1,4 @@
-//! Seed 002's time-optimal-motion examples that need more than a robot (issue 8), each with
+//! McCarthy & Bobrow's time-optimal-motion examples that need more than a robot, each with
 //! its default path:
 //! - `ur5-plane`: the UR5 keeping planar contact with a table (the shipped `planar_contact`
 //!   rows as internal forces: the normal force `λ_n ≥ 0` and two contact moments), so
@@ -8,9 +8,9 @@
 //!   `m = 6`, `d = 8`, `L = 7`. `DualPanda` has its core and path kernels generated, and
 //!   the grasp rows (`constraint_sets::DUAL_PANDA_GRASP`) as `DualPandaGrasp`.
 
-use gendyn_runtime::path::{ConstrainedPath, CubicSpline, Path, SplineEnd};
-use gendyn_runtime::topp::{Bounds, ToppLimits};
-use gendyn_runtime::{Constraint, Dynamics, ModelDynamics};
+use gendyn_core::{Constraint, Dynamics, ModelDynamics};
+use gendyn_planning::path::{ConstrainedPath, CubicSpline, Path, SplineEnd};
+use gendyn_planning::topp::{Bounds, ToppLimits};
 
 /// A built example: robot, path on its constraint manifold, the constraint rows whose forces
 /// act, their parameters, and the bounds (URDF torques and velocities, force bounds).
@@ -112,8 +112,8 @@ pub fn dual_arm_start() -> Vec<f64> {
 
 fn dual_arm() -> Result<ToppExample, String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
-    let model = gendyn_runtime::Model::from_urdf_str(DUAL_PANDA_URDF, "dual_panda.urdf")
-        .map_err(|x| e(&x))?;
+    let model =
+        gendyn_core::Model::from_urdf_str(DUAL_PANDA_URDF, "dual_panda.urdf").map_err(|x| e(&x))?;
     let q0 = dual_arm_start();
     // The grasp as it is at the start.
     let mut generic = ModelDynamics::new(model);
@@ -125,7 +125,7 @@ fn dual_arm() -> Result<ToppExample, String> {
             .link_placement(&q0, "right_panda_hand_tcp")
             .map_err(|x| e(&x))?,
     );
-    let axis = |t: &gendyn_runtime::spatial::Transform<f64>, k: usize| {
+    let axis = |t: &gendyn_core::spatial::Transform<f64>, k: usize| {
         [t.rot.0[0][k], t.rot.0[1][k], t.rot.0[2][k]]
     };
     let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];

@@ -72,7 +72,7 @@ def main():
 
 def dual_panda(src, dst):
     """Two shipped Pandas on one base, 0.8 m apart along y, every link and joint prefixed
-    `left_` / `right_`: the two-arm example of seed 002 (14 coordinates)."""
+    `left_` / `right_`: the two-arm example of McCarthy & Bobrow (14 coordinates)."""
     arm = ET.parse(src).getroot()
     root = ET.Element("robot", name="dual_panda")
     root.append(ET.Comment(" Two Franka Emika Pandas (robots/urdf/panda.urdf, Apache-2.0) on one base, "

@@ -50,7 +50,7 @@ def sample_state(model, rng):
 
 
 def close(a, b, tol):
-    """The norm of DESIGN.md §4: ||a - b||_inf <= tol * max(1, ||b||_inf)."""
+    """The norm of docs/theory.md §1: ||a - b||_inf <= tol * max(1, ||b||_inf)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     return np.max(np.abs(a - b), initial=0.0) <= tol * max(1.0, np.max(np.abs(b), initial=0.0))
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Conformance: run `gendyn eval` on every URDF that example-robot-data ships and compare
 M, h, g and tau with numeric Pinocchio (joints mapped by name, continuous joints as one
-angle), at 3 seeded random states each, to 1e-10 in the norm of DESIGN.md section 4.
+angle), at 3 seeded random states each, to 1e-10 in the norm of docs/theory.md §1.
 
 Pinocchio builds every URDF as a fixed-base tree (the root link is welded to the world), so
 legged robots and humanoids are checked as branched fixed-base trees. Files that Pinocchio
@@ -44,7 +44,7 @@ def indefinite_link(path, message):
     if ev[0] >= -1e-9 * abs(ev).max():
         return None
     return (f"indefinite inertia tensor at link {m.group(1)} (eigenvalues {ev[0]:.2e}..{ev[-1]:.2e}, checked "
-            "here with numpy): gendyn rejects it by design (DESIGN.md section 4), Pinocchio accepts it")
+            "here with numpy): gendyn rejects it by design (docs/theory.md §1), Pinocchio accepts it")
 
 
 def check(path, exe, rng):

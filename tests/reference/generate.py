@@ -9,7 +9,7 @@ paths.json) and the time-optimal path parameterisations (topp.py, toppra -> topp
      placements, axes and inertias (the PyPI pin wheel has no CasADi bindings): forward
      kinematics, RNEA; M = d(tau)/d(qdd) and the Jacobians by CasADi's symbolic jacobian.
   3. At >= 50 seeded random states within joint limits, every SX value is asserted to agree
-     with Pinocchio to 1e-12 (the norm of DESIGN.md section 4) before anything is written.
+     with Pinocchio to 1e-12 (the norm of docs/theory.md §1) before anything is written.
   4. JSON per robot: tests/reference/<robot>.json, joints in Pinocchio's order *with names*
      (tests map them to gendyn's order by name); continuous joints as one angle.
 

@@ -1,4 +1,4 @@
-"""Reference durations for gendyn's time-optimal path parameterisation (issue 7): the toppra
+"""Reference durations for gendyn's time-optimal path parameterisation: the toppra
 package (TOPPRA, default seidel LP solver, collocation) on the shipped Panda
 (robots/urdf/panda.urdf, inverse dynamics by pinocchio.rnea), joint velocity and torque
 limits, on seeded random 5-waypoint not-a-knot spline paths.

@@ -1,6 +1,6 @@
 //! Bad input gets a clear error naming the file, the element and the reason; no panic.
 
-use gendyn_runtime::{Dynamics, DynamicsError, Model, ModelDynamics, ModelError};
+use gendyn_core::{Dynamics, DynamicsError, Model, ModelDynamics, ModelError};
 
 /// A valid two-joint chain with hooks to break it: `{base_inertial}`, `{j1}`, `{j2_type}`,
 /// `{axis2}`, `{l2_inertial}`, `{extra}`.

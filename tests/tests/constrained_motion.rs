@@ -1,13 +1,13 @@
-//! Explicit constrained motion with non-ideal forces (DESIGN.md §5.3): the stacked form of
+//! Explicit constrained motion with non-ideal forces (docs/theory.md §4): the stacked form of
 //! seed eq. 29 and the closed form (the tracking law with `P = M`, `τ₀ = F_ni`) agree; a
 //! four-bar linkage (planar3 + loop closure) simulated with joint friction as the
 //! non-ideal force loses exactly the energy that friction dissipates.
 
-use gendyn_runtime::simulate::{simulate, ControlMode, Plant, SimOptions};
-use gendyn_runtime::tracking::{
+use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions};
+use gendyn_control::tracking::{
     consistent_state, constrained_acceleration_stacked, TrackingLaw, TrackingOptions,
 };
-use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState, Dynamics, ModelDynamics};
+use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState, Dynamics, ModelDynamics};
 use gendyn_tests::TestRng;
 
 fn state<'a>(q: &'a [f64], qd: &'a [f64], t: f64, params: &'a [f64]) -> ConstraintState<'a> {

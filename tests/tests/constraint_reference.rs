@@ -1,10 +1,10 @@
 //! Generated and interpreted constraint kernels against the CasADi references
 //! (`tests/reference/constraints.json`, written by `generate.py`): `A`, `b`, `Φ`, `Φ̇`, `Ψ`
-//! to 1e-10 and `∂A/∂q`, `∂b/∂q`, `∂b/∂q̇` to 1e-9 in the norm of DESIGN.md §4.
+//! to 1e-10 and `∂A/∂q`, `∂b/∂q`, `∂b/∂q̇` to 1e-9 in the norm of docs/theory.md §1.
 
 use gendyn_codegen::Interpreted;
-use gendyn_runtime::constraint::DerivativeBuffers;
-use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState};
+use gendyn_core::constraint::DerivativeBuffers;
+use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState};
 use gendyn_tests::{deviation, permutation_by_name, rows_to_ours, shipped_constraint_set, to_ours};
 use serde::Deserialize;
 

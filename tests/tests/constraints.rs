@@ -5,8 +5,8 @@
 //! naming the reason. (CasADi references: `constraint_reference.rs`.)
 
 use gendyn_codegen::{ConstraintSet, Interpreted};
-use gendyn_runtime::constraint::DerivativeBuffers;
-use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState, Model};
+use gendyn_core::constraint::DerivativeBuffers;
+use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState, Model};
 use gendyn_tests::{deviation, shipped_constraint_set, TestRng};
 
 fn derive(c: &gendyn_robots::ShippedConstraint) -> (Model, ConstraintSet) {

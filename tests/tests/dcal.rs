@@ -1,21 +1,21 @@
-//! The DCAL-like law (issue 9, first piece): each term against the formula of dcal.md written
+//! The DCAL-like law: each term against the formula of docs/theory.md §6 written
 //! out independently, bad gains rejected, and with an exact model the closed loop converges
 //! from an offset start (`M ṙ + C r + K_v r + K_p e + k_n‖e‖² r = 0`); and each step of the
-//! derivation in `gendyn_runtime::dcal`'s docs (`step_1_…` to `step_5_…`; step 6, the
+//! derivation in `gendyn_control::dcal`'s docs (`step_1_…` to `step_5_…`; step 6, the
 //! simulated `V(t)` under its bound and the ε-dependence, is `compare_*` in `cli/tests`),
 //! on the Panda with the plants of the uncertainty box of `gendyn_robots::robust_example`.
 
+use gendyn_control::dcal::analysis::payload_parameter_box;
+use gendyn_control::dcal::{
+    BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains, DcalLaw, Uncertainty,
+};
+use gendyn_control::reference::{JointReference, QuinticSegments};
+use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions};
+use gendyn_core::nalgebra::{SMatrix, SVector};
+use gendyn_core::{Dynamics, Model, ModelDynamics};
 use gendyn_robots::robust_example::{
     panda_plant, panda_reference, panda_uncertainty, PANDA_FLANGE,
 };
-use gendyn_runtime::dcal::analysis::payload_parameter_box;
-use gendyn_runtime::dcal::{
-    BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains, DcalLaw, Uncertainty,
-};
-use gendyn_runtime::nalgebra::{SMatrix, SVector};
-use gendyn_runtime::reference::{JointReference, QuinticSegments};
-use gendyn_runtime::simulate::{simulate, ControlMode, Plant, SimOptions};
-use gendyn_runtime::{Dynamics, Model, ModelDynamics};
 use gendyn_tests::TestRng;
 use std::sync::OnceLock;
 
@@ -402,13 +402,13 @@ fn step_2_rho_covers_the_mismatch() {
     // The payload's regressor columns reproduce a real payload's torque: the nominal model
     // plus a point mass, against the bound for a box holding just that mass.
     let mut exact = Uncertainty::none(7);
-    exact.payload = Some(gendyn_runtime::dcal::PayloadBox {
+    exact.payload = Some(gendyn_control::dcal::PayloadBox {
         link: PANDA_FLANGE.into(),
         mass: [1.5, 1.5],
         com_min: [0.01, -0.02, 0.03],
         com_max: [0.01, -0.02, 0.03],
     });
-    let one = gendyn_runtime::dcal::analysis::robust_bound(&s.nominal, &exact, &s.reference, 0.01)
+    let one = gendyn_control::dcal::analysis::robust_bound(&s.nominal, &exact, &s.reference, 0.01)
         .unwrap();
     let mut heavy = s.nominal.clone();
     heavy
@@ -715,7 +715,7 @@ fn step_2_coulomb_alone_is_covered_exactly() {
     let mut u = Uncertainty::none(7);
     u.coulomb = (0..7).map(|i| 0.1 + 0.05 * i as f64).collect();
     let b =
-        gendyn_runtime::dcal::analysis::robust_bound(&s.nominal, &u, &s.reference, 0.01).unwrap();
+        gendyn_control::dcal::analysis::robust_bound(&s.nominal, &u, &s.reference, 0.01).unwrap();
     let norm = u.coulomb.iter().map(|x| x * x).sum::<f64>().sqrt();
     assert!((b.rho - norm).abs() < 1e-15 && b.payload == 0.0 && b.viscous == 0.0);
     let mut rng = TestRng::new(906);
@@ -739,7 +739,7 @@ fn the_stored_compensation_is_the_on_line_one() {
     let s = setup();
     let dt = 0.01;
     let table =
-        gendyn_runtime::dcal::compensation_table::<7>(&mut gendyn_robots::Panda, &s.reference, dt)
+        gendyn_control::dcal::compensation_table::<7>(&mut gendyn_robots::Panda, &s.reference, dt)
             .unwrap();
     assert_eq!(
         table.len(),
@@ -759,13 +759,13 @@ fn the_stored_compensation_is_the_on_line_one() {
         let online = law.control(&mut generic, &q, &qdot, &qd_, &v, &a).unwrap();
         assert!((stored.tau - online.tau).norm() < 1e-9 * (1.0 + online.tau.norm()));
     }
-    assert!(gendyn_runtime::dcal::compensation_table::<7>(
+    assert!(gendyn_control::dcal::compensation_table::<7>(
         &mut gendyn_robots::Panda,
         &s.reference,
         0.0
     )
     .is_err());
-    assert!(gendyn_runtime::dcal::compensation_table::<6>(
+    assert!(gendyn_control::dcal::compensation_table::<6>(
         &mut gendyn_robots::Ur5,
         &s.reference,
         dt

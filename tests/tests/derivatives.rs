@@ -1,8 +1,8 @@
 //! Generated derivative kernels against Pinocchio's numeric derivatives (reference JSON,
 //! 1e-9) and against central finite differences of the generic path.
 
-use gendyn_runtime::nalgebra::{SMatrix, SVector};
-use gendyn_runtime::{Dynamics, JacobianFrame, ModelDynamics};
+use gendyn_core::nalgebra::{SMatrix, SVector};
+use gendyn_core::{Dynamics, JacobianFrame, ModelDynamics};
 use gendyn_tests::{
     deviation, joint_permutation, load_reference, matrix_to_ours, to_ours, TestRng,
 };

@@ -3,8 +3,8 @@
 //! CasADi's; deterministic generation.
 
 use gendyn_codegen::Robot;
-use gendyn_runtime::algo::{jacobian_from_world, JacobianFrame};
-use gendyn_runtime::{Dynamics, ModelDynamics};
+use gendyn_core::algo::{jacobian_from_world, JacobianFrame};
+use gendyn_core::{Dynamics, ModelDynamics};
 use gendyn_tests::{
     deviation, jacobian_to_ours, joint_permutation, load_reference, matrix_to_ours, to_ours,
     TestRng,
@@ -55,7 +55,7 @@ fn generated_kernels_match_the_reference_json() {
                 let theirs = r.to_array();
                 assert_close(&at(&format!("placement of {link}")), &kin[..12], &theirs);
                 let placement =
-                    gendyn_runtime::spatial::Transform::from_array(kin[..12].try_into().unwrap());
+                    gendyn_core::spatial::Transform::from_array(kin[..12].try_into().unwrap());
                 for frame in [
                     JacobianFrame::Local,
                     JacobianFrame::World,
@@ -135,8 +135,8 @@ fn generated_kernels_match_the_generic_path() {
 
 #[test]
 fn path_coefficients_are_m_gamma_prime_and_friends() {
+    use gendyn_core::nalgebra::{SMatrix, SVector};
     use gendyn_robots::Panda;
-    use gendyn_runtime::nalgebra::{SMatrix, SVector};
     let model = gendyn_robots::PANDA.model().unwrap();
     let mut generic = ModelDynamics::new(model);
     let mut rng = TestRng::new(12);
@@ -167,8 +167,8 @@ fn path_coefficients_are_m_gamma_prime_and_friends() {
 
 #[test]
 fn fused_mass_matrix_and_h_equal_the_separate_kernels_and_share_work() {
+    use gendyn_core::nalgebra::SVector;
     use gendyn_robots::Panda;
-    use gendyn_runtime::nalgebra::SVector;
     let mut rng = TestRng::new(14);
     for _ in 0..20 {
         let q = SVector::<f64, 7>::from_column_slice(&rng.vector(7, 2.0));
@@ -202,7 +202,7 @@ fn fused_mass_matrix_and_h_equal_the_separate_kernels_and_share_work() {
 
 #[test]
 fn panda_operation_counts_beat_casadi() {
-    // CasADi SX of Pinocchio's algorithms on the same Panda structure (../shared/peers):
+    // CasADi SX of Pinocchio's algorithms on the same Panda structure (measured with the peer benchmarks, outside this repository):
     // M 1085, h 1195 arithmetic operations.
     let count = |k: &str| {
         gendyn_robots::Panda::OPERATION_COUNTS

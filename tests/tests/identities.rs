@@ -4,8 +4,8 @@
 //! Jacobian against finite differences of the placement, energy balance dE/dt = q̇ᵀτ along
 //! a simulated motion, closed forms for the planar arm, and payload edits.
 
-use gendyn_runtime::nalgebra::{DMatrix, DVector};
-use gendyn_runtime::{Dynamics, JacobianFrame, Model, ModelDynamics};
+use gendyn_core::nalgebra::{DMatrix, DVector};
+use gendyn_core::{Dynamics, JacobianFrame, Model, ModelDynamics};
 use gendyn_tests::TestRng;
 
 fn robots() -> Vec<(&'static str, Model)> {
@@ -197,8 +197,8 @@ fn jacobians_match_finite_differences_of_placements() {
                     qm[k] -= eps;
                     let pp = d.link_placement(&qp, link).unwrap();
                     let pm = d.link_placement(&qm, link).unwrap();
-                    let point = |p: &gendyn_runtime::spatial::Transform<f64>| {
-                        p.act_point(gendyn_runtime::spatial::Vec3(offset)).0
+                    let point = |p: &gendyn_core::spatial::Transform<f64>| {
+                        p.act_point(gendyn_core::spatial::Vec3(offset)).0
                     };
                     let (a, b) = (point(&pp), point(&pm));
                     for r in 0..3 {

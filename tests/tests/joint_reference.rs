@@ -1,11 +1,12 @@
-//! Joint-space references (issue 9): quintic segments against their knot conditions, finite
+//! Joint-space references: quintic segments against their knot conditions, finite
 //! differences and the minimum-jerk closed form; a TOPP solution's motion against the
 //! closed-form bang-bang motion of a pushed mass.
 
-use gendyn_runtime::path::StraightPath;
-use gendyn_runtime::reference::{reference_bounds, JointReference, QuinticSegments, ToppReference};
-use gendyn_runtime::topp::{solve, Discretisation, Method, ToppLimits, ToppOptions};
-use gendyn_runtime::{Model, ModelDynamics};
+use gendyn_control::reference::{reference_bounds, JointReference, QuinticSegments};
+use gendyn_core::{Model, ModelDynamics};
+use gendyn_planning::path::StraightPath;
+use gendyn_planning::topp::ToppReference;
+use gendyn_planning::topp::{solve, Discretisation, Method, ToppLimits, ToppOptions};
 use gendyn_tests::TestRng;
 
 fn at(r: &dyn JointReference, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {

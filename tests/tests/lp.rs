@@ -1,11 +1,11 @@
-//! The TOPP simplex (`gendyn_runtime::lp`) against the microlp crate on random LPs of the
-//! stage shape of seed 002 eqs. 7–11 — `[B̄, Φ̄ᵀ, −a, −b] (τ, λ, s̈, ṡ²) = c`, box bounds,
+//! The TOPP simplex (`gendyn_planning::lp`) against the microlp crate on random LPs of the
+//! stage shape of McCarthy & Bobrow's eqs. 7–11 — `[B̄, Φ̄ᵀ, −a, −b] (τ, λ, s̈, ṡ²) = c`, box bounds,
 //! one-sided contact forces, free `s̈` — and on small hand-made ones: same optimum, feasible,
 //! and a vertex (at least `n − m` variables at a bound).
 
 #![allow(clippy::needless_range_loop)]
 
-use gendyn_runtime::lp::{LpSolver, LpStatus};
+use gendyn_planning::lp::{LpSolver, LpStatus};
 use gendyn_tests::TestRng;
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
 

@@ -2,7 +2,7 @@
 //! allocator in this test binary counts allocations made by the current thread only (the
 //! harness runs tests on parallel threads).
 
-use gendyn_runtime::{Dynamics, JacobianFrame, ModelDynamics};
+use gendyn_core::{Dynamics, JacobianFrame, ModelDynamics};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -74,8 +74,8 @@ fn generic_dynamics_calls_do_not_allocate() {
 
 #[test]
 fn generated_kernel_calls_do_not_allocate() {
+    use gendyn_core::nalgebra::SVector;
     use gendyn_robots::Panda;
-    use gendyn_runtime::nalgebra::SVector;
     let mut robot = Panda;
     let q = SVector::<f64, 7>::from_column_slice(&[0.1, -0.4, 0.2, -1.9, 0.3, 1.4, 0.6]);
     let qd = SVector::<f64, 7>::from_element(0.3);
@@ -113,8 +113,8 @@ fn generated_kernel_calls_do_not_allocate() {
 
 #[test]
 fn constraint_evaluation_does_not_allocate() {
-    use gendyn_runtime::constraint::DerivativeBuffers;
-    use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState};
+    use gendyn_core::constraint::DerivativeBuffers;
+    use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState};
     for c in &gendyn_robots::ALL_CONSTRAINTS {
         let (_, set) = gendyn_tests::shipped_constraint_set(c);
         let interpreted: Box<dyn Constraint> = Box::new(gendyn_codegen::Interpreted::new(&set));
@@ -148,9 +148,9 @@ fn constraint_evaluation_does_not_allocate() {
 
 #[test]
 fn tracking_control_step_does_not_allocate() {
-    use gendyn_runtime::linalg::Fixed;
-    use gendyn_runtime::tracking::{Tracker, TrackingOptions};
-    use gendyn_runtime::ConstraintState;
+    use gendyn_control::linalg::Fixed;
+    use gendyn_control::tracking::{Tracker, TrackingOptions};
+    use gendyn_core::ConstraintState;
     let (mut robot, mut circle) = (gendyn_robots::Panda, gendyn_robots::PandaCircle);
     let mut tracker =
         Tracker::<Fixed<7>, Fixed<3>>::fixed(&robot, &circle, TrackingOptions::default()).unwrap();
@@ -180,8 +180,8 @@ fn tracking_control_step_does_not_allocate() {
 
 #[test]
 fn dcal_control_step_does_not_allocate() {
-    use gendyn_runtime::dcal::{DcalGains, DcalLaw};
-    use gendyn_runtime::nalgebra::SVector;
+    use gendyn_control::dcal::{DcalGains, DcalLaw};
+    use gendyn_core::nalgebra::SVector;
     let mut robot = gendyn_robots::Panda;
     let law = DcalLaw::new(
         &robot,

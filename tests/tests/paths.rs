@@ -1,9 +1,9 @@
-//! Paths for time-optimal motion (DESIGN.md §5.4): cubic splines against scipy's
+//! Paths for time-optimal motion (docs/theory.md §5): cubic splines against scipy's
 //! `CubicSpline` (`tests/reference/paths.json`, 45 cases, three end conditions, 2–7
 //! waypoints, including extrapolation), derivatives against finite differences, the
 //! straight segment against its closed form, and bad input.
 
-use gendyn_runtime::path::{CubicSpline, Path, PathError, SplineEnd, StraightPath};
+use gendyn_planning::path::{CubicSpline, Path, PathError, SplineEnd, StraightPath};
 use gendyn_tests::deviation;
 use serde::Deserialize;
 

@@ -1,8 +1,8 @@
 //! The generic path against the Pinocchio/CasADi reference JSON: M, h, g, RNEA, ABA, link
 //! placements and Jacobians (LOCAL, WORLD, LOCAL_WORLD_ALIGNED) of every link, for every
-//! shipped robot at every stored state, to 1e-10 in the norm of DESIGN.md §4.
+//! shipped robot at every stored state, to 1e-10 in the norm of docs/theory.md §1.
 
-use gendyn_runtime::{Dynamics, JacobianFrame, ModelDynamics};
+use gendyn_core::{Dynamics, JacobianFrame, ModelDynamics};
 use gendyn_tests::{
     deviation, jacobian_to_ours, joint_permutation, load_reference, matrix_to_ours, to_ours,
 };

@@ -1,11 +1,11 @@
-//! Closed-loop runs of the tracking law (DESIGN.md §5.2) on the Panda hand circle:
+//! Closed-loop runs of the tracking law (docs/theory.md §3) on the Panda hand circle:
 //! continuous-time law exact to 1e-8 over 10 s; sampled at 1 kHz with Baumgarte terms to
 //! 1e-4 m; an initial 1 cm error decays as the closed form of `Φ̈ + 2αΦ̇ + β²Φ = 0` says.
 
-use gendyn_runtime::linalg::Fixed;
-use gendyn_runtime::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
-use gendyn_runtime::tracking::{consistent_state, Posture, Tracker, TrackingOptions};
-use gendyn_runtime::{Constraint, ConstraintBuffers, ConstraintState, Dynamics, ModelDynamics};
+use gendyn_control::linalg::Fixed;
+use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
+use gendyn_control::tracking::{consistent_state, Posture, Tracker, TrackingOptions};
+use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState, Dynamics, ModelDynamics};
 
 const Q0: [f64; 7] = gendyn_robots::PANDA_READY;
 const RADIUS: f64 = 0.1;
@@ -293,7 +293,7 @@ fn a_secondary_objective_changes_the_joints_not_the_tracked_rows() {
 
 #[test]
 fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
-    use gendyn_runtime::simulate::{simulate_adaptive, AdaptiveOptions};
+    use gendyn_control::simulate::{simulate_adaptive, AdaptiveOptions};
     // Free motion under gravity compensation (τ = g): kinetic energy is conserved.
     let mut model = gendyn_robots::Panda;
     let mut gravity =
@@ -357,7 +357,7 @@ fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
 }
 
 fn sampled_adaptive_run() {
-    use gendyn_runtime::simulate::{simulate_adaptive, AdaptiveOptions};
+    use gendyn_control::simulate::{simulate_adaptive, AdaptiveOptions};
     let params = circle_params(0.0);
     let (q, qd) = start_on_circle(&params);
     let mut circle = gendyn_robots::PandaCircle;
@@ -389,7 +389,7 @@ fn sampled_adaptive_run() {
 
 #[test]
 fn weighted_projection_keeps_heavy_joints_still() {
-    use gendyn_runtime::tracking::consistent_state_weighted;
+    use gendyn_control::tracking::consistent_state_weighted;
     // Start 2 cm off the circle; a large weight on joint 1 keeps it (almost) where it was.
     let params = circle_params(0.02);
     let mut circle = gendyn_robots::PandaCircle;
@@ -413,7 +413,7 @@ fn weighted_projection_keeps_heavy_joints_still() {
 #[test]
 fn the_plant_applies_damping_and_coulomb_friction_ideal_or_regularised() {
     let mut robot = gendyn_robots::Planar2;
-    let mut plant = gendyn_runtime::simulate::Plant::new(&mut robot);
+    let mut plant = gendyn_control::simulate::Plant::new(&mut robot);
     plant.clamp_torque = false;
     plant.damping = vec![0.5, 0.0];
     plant.friction = vec![0.3, 0.2];

@@ -1,14 +1,14 @@
-//! TOPP's first pieces (DESIGN.md §5.4): path dynamics against RNEA along the path (an
+//! TOPP's first pieces (docs/theory.md §5): path dynamics against RNEA along the path (an
 //! identity, independent of how a, b, c are formed) and the generated kernel; the s̈
 //! interval puts a joint exactly on its bound at each end and nothing beyond.
 
 #![allow(clippy::needless_range_loop)]
 
-use gendyn_runtime::path::{CubicSpline, SplineEnd};
-use gendyn_runtime::topp::{
+use gendyn_core::Dynamics;
+use gendyn_planning::path::{CubicSpline, SplineEnd};
+use gendyn_planning::topp::{
     acceleration_interval, velocity_limit, Bounds, PathDynamics, ToppLimits,
 };
-use gendyn_runtime::Dynamics;
 use gendyn_tests::{deviation, TestRng};
 
 fn panda_path(rng: &mut TestRng) -> CubicSpline {
@@ -40,14 +40,14 @@ fn path_dynamics_reproduce_rnea_along_the_path() {
             .collect();
         assert!(deviation(&ours, &tau) < 1e-10, "{}", deviation(&ours, &tau));
         // The generated path-coefficient kernel gives the same a, b, c.
-        use gendyn_runtime::nalgebra::SVector;
+        use gendyn_core::nalgebra::SVector;
         let v = |x: &[f64]| SVector::<f64, 7>::from_column_slice(x);
         let (a, b, c) = gendyn_robots::Panda::path_coefficients(&v(&q), &v(&pd.dq), &v(&pd.ddq));
         assert!(deviation(&pd.a, a.as_slice()) < 1e-10);
         assert!(deviation(&pd.b, b.as_slice()) < 1e-10);
         assert!(deviation(&pd.c, c.as_slice()) < 1e-10);
         // And so does the generic model's default (three inverse-dynamics calls).
-        let mut generic = gendyn_runtime::ModelDynamics::new(gendyn_robots::PANDA.model().unwrap());
+        let mut generic = gendyn_core::ModelDynamics::new(gendyn_robots::PANDA.model().unwrap());
         let mut pg = PathDynamics::new(7);
         pg.evaluate(&mut generic, &path, s, &mut q).unwrap();
         assert!(deviation(&pg.a, &pd.a) < 1e-10 && deviation(&pg.b, &pd.b) < 1e-10);
@@ -138,7 +138,7 @@ fn zero_inertia_joints_and_empty_intervals() {
 
 #[test]
 fn maximum_velocity_is_where_the_s_ddot_interval_closes() {
-    use gendyn_runtime::topp::maximum_velocity;
+    use gendyn_planning::topp::maximum_velocity;
     let mut rng = TestRng::new(43);
     let mut robot = gendyn_robots::Panda;
     let effort: Vec<f64> = (0..7).map(|i| robot.joint_limits(i).effort).collect();

@@ -1,5 +1,5 @@
-//! TOPP for general systems (issue 8, first part): the LP over `(τ, λ, s̈, ṡ²)` reproduces
-//! the fully actuated closed form, and the saturation count of seed 002's Theorem 4
+//! TOPP for general systems: the LP over `(τ, λ, s̈, ṡ²)` reproduces
+//! the fully actuated closed form, and the saturation count of McCarthy & Bobrow's Theorem 4
 //! (`L = p + m + 1 − n` actuators or internal forces at a bound on the bang-bang arcs) holds
 //! on a free 6-DoF arm (L = 1), an over-actuated Panda (L = 2) and a robot whose coupled
 //! joints exchange an internal force (L = 2); replayed, the torques and forces respect their
@@ -7,12 +7,12 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use gendyn_runtime::path::{CubicSpline, Path, SplineEnd, StraightPath};
-use gendyn_runtime::topp::{
+use gendyn_core::Dynamics;
+use gendyn_planning::path::{CubicSpline, Path, SplineEnd, StraightPath};
+use gendyn_planning::topp::{
     solve, solve_general, Actuation, Arc, Bounds, Discretisation, GeneralSystem, InternalForces,
     Method, ToppLimits, ToppOptions, ToppSolution,
 };
-use gendyn_runtime::Dynamics;
 use gendyn_tests::TestRng;
 
 fn spline(rng: &mut TestRng, robot: &dyn Dynamics) -> CubicSpline {
@@ -348,7 +348,7 @@ fn a_path_on_the_constraint_manifold_has_exact_derivatives() {
     let ex = ur5_plane();
     let (path, height) = (ex.path, ex.params[0]);
     let mut con = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
-    let mut buf = gendyn_runtime::ConstraintBuffers::new(con.as_ref());
+    let mut buf = gendyn_core::ConstraintBuffers::new(con.as_ref());
     let (mut q, mut dq, mut ddq) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
     let (mut qp, mut dqp, mut ddqp) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
     let (mut qm, mut dqm, mut ddqm) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
@@ -356,7 +356,7 @@ fn a_path_on_the_constraint_manifold_has_exact_derivatives() {
     for k in 1..20 {
         let s = k as f64 / 20.0;
         path.eval(s, &mut q, &mut dq, &mut ddq);
-        let state = gendyn_runtime::ConstraintState {
+        let state = gendyn_core::ConstraintState {
             q: &q,
             qd: &dq,
             t: 0.0,
@@ -419,13 +419,13 @@ fn replay_constrained(
     sol: &ToppSolution,
     robot: &mut dyn Dynamics,
     path: &dyn Path,
-    con: &mut dyn gendyn_runtime::Constraint,
+    con: &mut dyn gendyn_core::Constraint,
     params: &[f64],
 ) {
     let (n, m) = (sol.nv(), sol.internal_forces());
     let lim = sol.limits();
     let forces = lim.internal.as_ref().expect("internal-force bounds");
-    let mut buf = gendyn_runtime::ConstraintBuffers::new(con);
+    let mut buf = gendyn_core::ConstraintBuffers::new(con);
     let (mut q, mut dq, mut ddq, mut rnea) =
         (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let within = |v: f64, lo: f64, hi: f64| {
@@ -445,7 +445,7 @@ fn replay_constrained(
         let qd: Vec<f64> = dq.iter().map(|d| d * sd).collect();
         let qdd: Vec<f64> = (0..n).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();
         robot.inverse_dynamics(&q, &qd, &qdd, &mut rnea).unwrap();
-        let state = gendyn_runtime::ConstraintState {
+        let state = gendyn_core::ConstraintState {
             q: &q,
             qd: &qd,
             t: 0.0,
@@ -493,7 +493,7 @@ fn theorem_4_on_two_arms_holding_one_workpiece() {
 
 #[test]
 fn kutzbach_grubler_gives_the_seeds_counts() {
-    use gendyn_runtime::topp::{kutzbach_grubler, saturation_bound};
+    use gendyn_planning::topp::{kutzbach_grubler, saturation_bound};
     // A 6-DoF arm: ground + 6 links, 6 revolute joints: d = 6, L = 6 + 0 + 1 − 6 = 1.
     let d = kutzbach_grubler(7, &[1; 6], false);
     assert_eq!((d, saturation_bound(6, 0, d)), (6, 1));
@@ -527,8 +527,8 @@ fn kutzbach_grubler_gives_the_seeds_counts() {
 #[test]
 fn the_generated_two_arm_robot_and_grasp_match_the_generic_path() {
     use gendyn_codegen::{ConstraintSet, Interpreted};
-    use gendyn_runtime::Constraint;
-    let model = gendyn_runtime::Model::from_urdf_str(
+    use gendyn_core::Constraint;
+    let model = gendyn_core::Model::from_urdf_str(
         gendyn_robots::topp_examples::DUAL_PANDA_URDF,
         "dual_panda.urdf",
     )
@@ -540,13 +540,13 @@ fn the_generated_two_arm_robot_and_grasp_match_the_generic_path() {
     )
     .unwrap();
     let (mut interpreted, mut generated) = (Interpreted::new(&set), gendyn_robots::DualPandaGrasp);
-    let mut generic = gendyn_runtime::ModelDynamics::new(model);
+    let mut generic = gendyn_core::ModelDynamics::new(model);
     let mut robot = gendyn_robots::DualPanda;
     let mut rng = TestRng::new(811);
     let params = rng.vector(6, 0.5);
     let (mut bi, mut bg) = (
-        gendyn_runtime::ConstraintBuffers::new(&interpreted),
-        gendyn_runtime::ConstraintBuffers::new(&generated),
+        gendyn_core::ConstraintBuffers::new(&interpreted),
+        gendyn_core::ConstraintBuffers::new(&generated),
     );
     for _ in 0..10 {
         let (q, qd, qdd) = (
@@ -554,7 +554,7 @@ fn the_generated_two_arm_robot_and_grasp_match_the_generic_path() {
             rng.vector(14, 1.0),
             rng.vector(14, 1.0),
         );
-        let st = gendyn_runtime::ConstraintState {
+        let st = gendyn_core::ConstraintState {
             q: &q,
             qd: &qd,
             t: 0.0,
@@ -627,7 +627,7 @@ fn an_under_actuated_joint_driven_through_its_constraint_force() {
     // for it), the others with τ + Aᵀλ.
     let (mut q, mut dq, mut ddq, mut rnea) =
         (vec![0.0; 5], vec![0.0; 5], vec![0.0; 5], vec![0.0; 5]);
-    let mut buf = gendyn_runtime::ConstraintBuffers::new(con.as_ref());
+    let mut buf = gendyn_core::ConstraintBuffers::new(con.as_ref());
     for i in (0..sol.stages()).step_by(7) {
         let sat = sol.saturation(i, 1e-9).unwrap();
         assert_eq!(sat.tau.len(), 4);
@@ -636,7 +636,7 @@ fn an_under_actuated_joint_driven_through_its_constraint_force() {
         let qd: Vec<f64> = dq.iter().map(|d| d * sd).collect();
         let qdd: Vec<f64> = (0..5).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();
         robot.inverse_dynamics(&q, &qd, &qdd, &mut rnea).unwrap();
-        let state = gendyn_runtime::ConstraintState {
+        let state = gendyn_core::ConstraintState {
             q: &q,
             qd: &qd,
             t: 0.0,

@@ -1,4 +1,4 @@
-//! Time-optimal path parameterisation (issue 7) against independent references: toppra's
+//! Time-optimal path parameterisation against independent references: toppra's
 //! durations on the same problems (tests/reference/topp.json, written by topp.py), the
 //! closed-form bang-bang time of a pushed mass, replay through inverse dynamics (every bound
 //! at the grid points and on the 10 kHz output), the two algorithms against each other, and
@@ -6,12 +6,12 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use gendyn_runtime::path::{CubicSpline, SplineEnd, StraightPath};
-use gendyn_runtime::topp::{
+use gendyn_core::{Dynamics, Model, ModelDynamics};
+use gendyn_planning::path::{CubicSpline, SplineEnd, StraightPath};
+use gendyn_planning::topp::{
     solve, Bounds, Discretisation, Method, SwitchingKind, ToppError, ToppLimits, ToppOptions,
     ToppSolution,
 };
-use gendyn_runtime::{Dynamics, Model, ModelDynamics};
 use serde::Deserialize;
 
 #[derive(Deserialize)]
@@ -213,7 +213,7 @@ fn grid_excess(
     let (mut q, mut dq, mut ddq, mut tau) =
         (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut worst = f64::NEG_INFINITY;
-    use gendyn_runtime::path::Path;
+    use gendyn_planning::path::Path;
     for i in 0..points {
         path.eval(sol.s[i], &mut q, &mut dq, &mut ddq);
         let sd = sol.sd[i];
@@ -325,7 +325,7 @@ fn collocation_is_exact_at_its_own_grid_points() {
         .filter(|&i| {
             sol.active_bounds(i)
                 .iter()
-                .any(|b| matches!(b, gendyn_runtime::topp::ActiveBound::Torque { .. }))
+                .any(|b| matches!(b, gendyn_planning::topp::ActiveBound::Torque { .. }))
         })
         .count();
     assert!(active > 500, "torque active at {active} of 1000 points");
@@ -552,7 +552,7 @@ struct LineThenBend {
     e: Vec<f64>,
 }
 
-impl gendyn_runtime::path::Path for LineThenBend {
+impl gendyn_planning::path::Path for LineThenBend {
     fn dof(&self) -> usize {
         self.q0.len()
     }

@@ -1,13 +1,13 @@
-//! The tracking law of DESIGN.md §5.2 against independent facts: `A q̈ = b` to rounding for
+//! The tracking law of docs/theory.md §3 against independent facts: `A q̈ = b` to rounding for
 //! any SPD weighting and any `z`; `z = 0` is the minimiser of `Q_cᵀ P⁻¹ Q_c` (a KKT system
 //! solved by nalgebra's LU); `m = n` rows `q − r(t)` reduce to computed torque (RNEA); the
 //! null-space and projected parts do not accelerate the rows; redundant rows are fine and
 //! inconsistent ones give the least-squares control, never NaN.
 
-use gendyn_runtime::constraint::ConstraintState;
-use gendyn_runtime::nalgebra::{DMatrix, DVector};
-use gendyn_runtime::tracking::{Tracker, TrackingLaw, TrackingOptions, Weighting};
-use gendyn_runtime::{Constraint, ConstraintBuffers, Dynamics};
+use gendyn_control::tracking::{Tracker, TrackingLaw, TrackingOptions, Weighting};
+use gendyn_core::constraint::ConstraintState;
+use gendyn_core::nalgebra::{DMatrix, DVector};
+use gendyn_core::{Constraint, ConstraintBuffers, Dynamics};
 use gendyn_tests::TestRng;
 
 /// M, h, A, b of the Panda circle at a random state.
@@ -349,8 +349,8 @@ fn every_part_matches_an_independent_nalgebra_evaluation() {
 #[test]
 fn acceleration_secondary_equals_its_torque() {
     // Secondary::Acceleration(w) is τ₀ = M w without the solve; also through a fixed-size law.
-    use gendyn_runtime::linalg::Fixed;
-    use gendyn_runtime::tracking::Secondary;
+    use gendyn_control::linalg::Fixed;
+    use gendyn_control::tracking::Secondary;
     let mut rng = TestRng::new(8);
     let p = panda_circle(&mut rng);
     let w = rng.vector(p.n, 3.0);

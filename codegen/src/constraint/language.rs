@@ -24,9 +24,9 @@
 use crate::builder::suggestion_among;
 use crate::diff;
 use crate::graph::{Binary, Sym, Unary};
-use gendyn_runtime::algo::{self, JacobianFrame, Work};
-use gendyn_runtime::spatial::{Mat3, Transform, Vec3};
-use gendyn_runtime::{Model, Scalar};
+use gendyn_core::algo::{self, JacobianFrame, Work};
+use gendyn_core::spatial::{Mat3, Transform, Vec3};
+use gendyn_core::{Model, Scalar};
 use proc_macro2::{Span, TokenStream};
 use quote::ToTokens;
 use syn::{BinOp, Expr, Lit, Stmt, UnOp};

@@ -1,4 +1,4 @@
-//! Constraints: expression text → rows → `A(q, q̇, t) q̈ = b(q, q̇, t)` (DESIGN.md §5.1).
+//! Constraints: expression text → rows → `A(q, q̇, t) q̈ = b(q, q̇, t)` (docs/theory.md §2).
 //!
 //! [`ConstraintSet::new`] evaluates the expression ([`language`]) on the symbolic scalar,
 //! classifies each row — holonomic `Φ(q, t)` when it has no velocity term, nonholonomic
@@ -18,11 +18,11 @@ pub mod language;
 use crate::diff;
 use crate::graph::{Graph, Sym, Tape};
 use crate::kernels::{self, Arg, Kernel, PartShape};
-use gendyn_runtime::constraint::{
+use gendyn_core::constraint::{
     check_derivatives, check_state, check_terms, copy_checked, ConstraintDerivatives,
     ConstraintState, ConstraintTerms,
 };
-use gendyn_runtime::{Constraint, DynamicsError, Model, Scalar};
+use gendyn_core::{Constraint, DynamicsError, Model, Scalar};
 use proc_macro2::TokenStream;
 use syn::Stmt;
 
@@ -332,12 +332,12 @@ fn lower(
             if what == Outputs::TermsWithDynamics {
                 // The runtime's CRBA and RNEA on the same inputs: hash-consing shares the
                 // joint transforms and trigonometry with the constraint's kinematics.
-                let mut w = gendyn_runtime::algo::Work::new(model);
+                let mut w = gendyn_core::algo::Work::new(model);
                 let mut mm = vec![Sym::zero(); n * n];
-                gendyn_runtime::algo::crba(model, &mut w, &q, &mut mm)
+                gendyn_core::algo::crba(model, &mut w, &q, &mut mm)
                     .expect("symbolic CRBA on a checked model");
                 let mut h = vec![Sym::zero(); n];
-                gendyn_runtime::algo::nonlinear_effects(model, &mut w, &q, &qd, &mut h)
+                gendyn_core::algo::nonlinear_effects(model, &mut w, &q, &qd, &mut h)
                     .expect("symbolic RNEA on a checked model");
                 out.extend(mm);
                 out.extend(h);

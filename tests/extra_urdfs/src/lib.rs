@@ -9,7 +9,7 @@
 //! per file: `<file stem>: worst error …` (or why it was skipped).
 
 /// Makes the generated robot of one URDF.
-pub type Constructor = fn() -> Box<dyn gendyn_runtime::Dynamics>;
+pub type Constructor = fn() -> Box<dyn gendyn_core::Dynamics>;
 
 /// One URDF found under `$GENDYN_EXTRA_URDFS`.
 pub struct ExtraUrdf {

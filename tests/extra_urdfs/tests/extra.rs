@@ -1,6 +1,6 @@
 //! Generated vs generic on every URDF in `$GENDYN_EXTRA_URDFS` (see the crate docs).
 
-use gendyn_runtime::{Dynamics, Model, ModelDynamics};
+use gendyn_core::{Dynamics, Model, ModelDynamics};
 
 fn deviation(x: &[f64], r: &[f64]) -> f64 {
     let d = x
@@ -30,7 +30,7 @@ fn generated_matches_generic_on_extra_urdfs() {
         let n = model.nv();
         let mut generic = ModelDynamics::new(model);
         let mut gen = ctor();
-        let mut rng = gendyn_runtime::random::SplitMix64::new(42);
+        let mut rng = gendyn_core::random::SplitMix64::new(42);
         let mut worst = 0.0f64;
         for _ in 0..20 {
             let (q, qd, qdd) = (rng.vector(n, 2.0), rng.vector(n, 1.0), rng.vector(n, 2.0));

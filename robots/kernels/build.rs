@@ -1,0 +1,88 @@
+//! Generates the kernels of every shipped robot into `$OUT_DIR` (see `src/lib.rs`).
+
+use gendyn_codegen::{OptionalKernel, Robot};
+use std::path::PathBuf;
+
+/// The shipped constraint sets (the same file is the crate's `constraint_sets` module).
+#[allow(dead_code)]
+mod constraint_sets {
+    include!("src/constraint_sets.rs");
+}
+use constraint_sets::ALL_CONSTRAINTS;
+
+const ALL: &[OptionalKernel] = &OptionalKernel::ALL;
+/// (URDF file, type name, links with kinematics kernels, optional kernels)
+const ROBOTS: &[(&str, &str, &[&str], &[OptionalKernel])] = &[
+    ("planar2.urdf", "Planar2", &["tip"], ALL),
+    ("planar3.urdf", "Planar3", &["tip"], ALL),
+    ("panda.urdf", "Panda", &["panda_hand", "panda_link8"], ALL),
+    (
+        "ur5.urdf",
+        "Ur5",
+        &["tool0"],
+        &[
+            OptionalKernel::ForwardDynamics,
+            OptionalKernel::PathCoefficients,
+            OptionalKernel::ConstraintDerivatives,
+        ],
+    ),
+    (
+        "iiwa14.urdf",
+        "Iiwa14",
+        &["iiwa_link_ee"],
+        &[
+            OptionalKernel::ForwardDynamics,
+            OptionalKernel::PathCoefficients,
+        ],
+    ),
+    ("testbot.urdf", "Testbot", &["tool", "aux_link"], ALL),
+];
+
+fn main() {
+    let manifest =
+        PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
+    // The URDFs are shared with `gendyn-robots` (one copy, beside both crates).
+    let urdf_dir = manifest.join("..").join("urdf");
+    println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=../urdf");
+    println!("cargo:rerun-if-changed=src/constraint_sets.rs");
+    for (file, name, links, kernels) in ROBOTS {
+        let path = urdf_dir.join(file);
+        let result = Robot::from_urdf(&path).and_then(|r| {
+            let r = kernels
+                .iter()
+                .fold(r.name(name).links(links.iter().copied()), |r, k| {
+                    r.kernel(*k)
+                });
+            let robot = file.trim_end_matches(".urdf");
+            let r = ALL_CONSTRAINTS
+                .iter()
+                .filter(|c| c.robot == robot)
+                .fold(r, |r, c| {
+                    if c.expression.is_empty() {
+                        r.mimic_constraints()
+                    } else {
+                        r.constraint(c.name, c.expression)
+                    }
+                });
+            r.write(out.join(format!("{}.rs", name.to_lowercase())))
+        });
+        if let Err(e) = result {
+            eprintln!("error: generating {file}: {e}");
+            std::process::exit(1);
+        }
+    }
+    // The two-arm TOPP example: core kernels, path coefficients and its grasp rows only.
+    let grasp = &constraint_sets::DUAL_PANDA_GRASP;
+    let result = Robot::from_urdf(urdf_dir.join("dual_panda.urdf")).and_then(|r| {
+        r.name("DualPanda")
+            .kernel(OptionalKernel::PathCoefficients)
+            .constraint(grasp.name, grasp.expression)
+            .write(out.join("dual_panda.rs"))
+    });
+    if let Err(e) = result {
+        eprintln!("error: generating dual_panda.urdf: {e}");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,328 @@
+//! The DCAL-like robust tracking law (docs/theory.md §6; *On the Global Uniform Ultimate
+//! Boundedness of a DCAL-Like Robot Controller*):
+//! PD on the tracking error plus the nominal dynamics evaluated on the **desired**
+//! trajectory, a nonlinear term growing with the error, and a smooth robust term,
+//!
+//! ```text
+//! e = q_d − q,  ė = q̇_d − q̇,  r = ė + λ e,
+//! τ = Y_d θ₀ + K_v r + K_p e + k_n ‖e‖² r + ρ² r / (ρ ‖r‖ + ε),
+//! Y_d θ₀ = M₀(q_d) q̈_d + C₀(q_d, q̇_d) q̇_d + g₀(q_d)  (= RNEA₀(q_d, q̇_d, q̈_d)).
+//! ```
+//!
+//! `Y_d θ₀` depends on the reference only, so it can be precomputed along it
+//! ([`DcalLaw::control_with_compensation`]) or evaluated on line through any [`Dynamics`]
+//! ([`DcalLaw::control`]). The nominal model carries no friction (docs/theory.md §1), so the
+//! compensation has none. Fixed size (`N` coordinates), allocation-free per step.
+//!
+//! # Why the error is ultimately bounded, and by how much
+//!
+//! The derivation behind [`analysis`]; every step is checked numerically by the test named
+//! after it, in `tests/tests/dcal.rs` (steps 1–5, on random plants of the box) and
+//! `cli/tests/cli.rs` (step 6, the closed loop of `gendyn compare`).
+//!
+//! **Plant.** `M(q) q̈ + C(q, q̇) q̇ + g(q) + F_v q̇ + F_c sign(q̇) + T_d = τ`, with `C` in
+//! Christoffel form (so `Ṁ − 2C` is skew), parameters `θ` in a box around the nominal `θ₀`
+//! ([`Uncertainty`]: a payload box, per-link mass scale `1 ± σ`, friction `0 ≤ F_v, F_c`
+//! up to bounds, `‖T_d‖ ≤ d`).
+//!
+//! **Step 1 — error dynamics.** From `q̇ = q̇_d + λe − r` and `q̈ = q̈_d + λė − ṙ`,
+//!
+//! ```text
+//! M ṙ = −C r − K_v r − K_p e − k_n‖e‖² r + χ̃ + w − v_R,
+//! χ̃ = M(q)(q̈_d + λė) + C(q, q̇)(q̇_d + λe) + g(q) + F_v(q̇ − q̇_d) − RNEA_θ(q_d, q̇_d, q̈_d),
+//! w  = RNEA_θ(q_d, q̇_d, q̈_d) − RNEA_θ₀(q_d, q̇_d, q̈_d) + F_v q̇_d + F_c sign(q̇) + T_d.
+//! ```
+//! `χ̃` vanishes on the reference and is Lipschitz; `w` depends on the reference only, up to
+//! the bounded Coulomb and disturbance terms. (test `step_1_error_dynamics`)
+//!
+//! **Step 2 — ρ.** `RNEA_θ − RNEA_θ₀ = Y(q_d, q̇_d, q̈_d)(θ − θ₀)` is linear in the
+//! parameters, so `‖·‖` is convex in them and peaks at a vertex of the box. A payload
+//! (point mass `m` in a COM box) is bilinear in `(m, c)`; [`analysis::payload_parameter_box`]
+//! puts it in a box of `θ = (m, mc, I_o)`. With the triangle inequality between the pieces,
+//! `‖w‖ ≤ ρ = max_t[max_vertices ‖Y_p Δθ_p‖ + max_δ ‖Σ_l δ_l τ_l‖ + ‖F_v q̇_d‖] + ‖F_c‖ + d`
+//! ([`analysis::robust_bound`]). The compensation has no Coulomb term, so the whole
+//! `F_c sign(q̇)` (norm ≤ `‖F_c‖`) is covered; a law compensating a nominal Coulomb
+//! `F_c sign(q̇_d)` would need `2‖F_c‖` instead (the jump of the nominal friction's sign).
+//! (test `step_2_rho_covers_the_mismatch`)
+//!
+//! **Step 3 — ζ.** With `m₂ ≥ ‖M‖`, `‖C(q, x)y‖ ≤ c_b‖x‖‖y‖`, and Lipschitz constants
+//! `L_M, L_C, L_g` of `M`, `C` and `g` in `q` (mean value theorem along `q_d → q`;
+//! [`analysis::DynamicsBounds`], sampled over the corner plants and multiplied by a margin),
+//! expanding `χ̃` term by term with `ė = r − λe`:
+//!
+//! ```text
+//! [M(q) − M(q_d)] q̈_d + λ M(q) r − λ² M(q) e          ≤ (L_M a_d + λ² m₂)‖e‖ + λ m₂ ‖r‖
+//! [C(q, q̇_d) − C(q_d, q̇_d)] q̇_d                      ≤ L_C v_d² ‖e‖
+//! λ C(q, q̇_d) e + λ C(q, e) q̇_d + λ² C(q, e) e         ≤ 2λ c_b v_d ‖e‖ + λ² c_b ‖e‖²
+//! −C(q, r)(q̇_d + λe)                                  ≤ c_b v_d ‖r‖ + λ c_b ‖r‖‖e‖
+//! g(q) − g(q_d) + F_v(λe − r)                          ≤ (L_g + λ f_v)‖e‖ + f_v ‖r‖
+//! ```
+//! so `‖χ̃‖ ≤ ζ₁‖e‖ + ζ₂‖e‖² + ζ₃‖r‖ + ζ₄‖r‖‖e‖` with the [`analysis::Zeta`] of
+//! [`analysis::DcalBounds::zeta`] (`v_d, a_d = sup ‖q̇_d‖, ‖q̈_d‖`). (test `step_3_zeta_bounds_chi`)
+//!
+//! **Step 4 — V̇.** `V = ½ rᵀM r + ½ eᵀK_p e`. By skew symmetry and `K_p = K_pᵀ` the
+//! cross terms cancel:
+//! `V̇ = −rᵀK_v r − λ eᵀK_p e − k_n‖e‖²‖r‖² + rᵀχ̃ + rᵀw − rᵀv_R`.
+//! The robust term: `rᵀw − ρ²‖r‖²/(ρ‖r‖ + ε) ≤ ρ‖r‖ε/(ρ‖r‖ + ε) ≤ ε`. Young's inequality,
+//! `ζ₂‖e‖²‖r‖ ≤ ‖e‖²(k_n‖r‖²/2 + ζ₂²/(2k_n))` and `ζ₄‖r‖²‖e‖ ≤ ‖r‖²(k_n‖e‖²/2 + ζ₄²/(2k_n))`,
+//! spends exactly the `k_n` term, leaving
+//! `V̇ ≤ −a‖e‖² − b‖r‖² + ζ₁‖e‖‖r‖ + ε`, `a = λk_p,min − ζ₂²/(2k_n)`,
+//! `b = k_v,min − ζ₃ − ζ₄²/(2k_n)`. (test `step_4_v_dot`)
+//!
+//! **Step 5 — gain conditions.** `a > 0`, `b > 0`, `4ab > ζ₁²` (the 2×2 form
+//! `Q = [[a, −ζ₁/2], [−ζ₁/2, b]]` positive definite), `k_n > 0`, the law's `ρ` ≥ step 2's.
+//! Then `V̇ ≤ −λ₃‖x‖² + ε` with `λ₃ = λ_min(Q)` and `x = [‖e‖, ‖r‖]`
+//! ([`analysis::DcalAnalysis::new`] errs naming the first condition that fails).
+//! (test `step_5_gain_conditions`)
+//!
+//! **Step 6 — bounds.** `λ₁‖x‖² ≤ V ≤ λ₂‖x‖²` with `λ₁ = ½min(m₁, k_p,min)`,
+//! `λ₂ = ½max(m₂, k_p,max)`, so `V̇ ≤ −(λ₃/λ₂)V + ε` and
+//! `V(t) ≤ V(0)e^{−(λ₃/λ₂)t} + (λ₂ε/λ₃)(1 − e^{−(λ₃/λ₂)t})` (comparison lemma), giving
+//! `‖x‖ → √(λ₂ε/(λ₁λ₃))` and, sharper since `m₁` is small, `‖e‖ ≤ √(2V/k_p,min) →
+//! √(2λ₂ε/(λ₃k_p,min))`. Both shrink with `ε` and with the gains.
+//! (test `compare_dcal_stays_under_its_bounds_and_epsilon_shrinks_the_error`)
+//!
+//! The sampled constants are estimates (a sampled supremum is a lower bound of the true
+//! one; the margin of [`analysis::BoundOptions`] covers the gap seen in the tests), and the
+//! analysis assumes the torque is not saturated.
+//!
+//! [`Uncertainty`]: analysis::Uncertainty
+
+pub mod analysis;
+
+pub use analysis::{
+    BoundOptions, DcalAnalysis, DcalBounds, DcalError, DynamicsBounds, PayloadBox, RobustBound,
+    Uncertainty, Zeta,
+};
+
+use crate::reference::JointReference;
+use gendyn_core::dynamics::Dynamics;
+use gendyn_core::error::DynamicsError;
+use nalgebra::{SMatrix, SVector};
+
+/// Gains of [`DcalLaw`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DcalGains<const N: usize> {
+    /// `K_p`, symmetric positive definite.
+    pub kp: SMatrix<f64, N, N>,
+    /// `K_v`, symmetric positive definite.
+    pub kv: SMatrix<f64, N, N>,
+    /// `λ > 0` of the filtered error `r = ė + λ e` (scalar: the analysis needs `K_p λ` SPD).
+    pub lambda: f64,
+    /// `k_n ≥ 0`, the gain of `‖e‖² r`.
+    pub kn: f64,
+    /// `ρ ≥ 0`, the bound on the mismatch the robust term covers.
+    pub rho: f64,
+    /// `ε > 0`, the boundary layer of the robust term.
+    pub eps: f64,
+}
+
+impl<const N: usize> DcalGains<N> {
+    /// Isotropic gains whose nominal linear part is critically damped at `omega` (rad/s)
+    /// for the inertia `inertia` (kg·m², e.g. the largest eigenvalue of `M`, so every mode
+    /// is at least that fast): the loop `inertia·ë + K_v ė + (K_p + λK_v) e = 0` with
+    /// `K_v = 2ω·inertia`, `K_p + λK_v = ω²·inertia`. Needs `0 < λ < ω/2` (so `K_p > 0`).
+    pub fn critically_damped(
+        omega: f64,
+        inertia: f64,
+        lambda: f64,
+        kn: f64,
+        rho: f64,
+        eps: f64,
+    ) -> Result<Self, DcalError> {
+        for (name, v) in [("omega", omega), ("inertia", inertia)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad_gain(name, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        if !(lambda > 0.0 && lambda < 0.5 * omega) {
+            return Err(bad_gain(
+                "lambda",
+                format!(
+                    "must be in (0, ω/2) = (0, {}) so that K_p > 0, got {lambda}",
+                    0.5 * omega
+                ),
+            ));
+        }
+        let kv = 2.0 * omega * inertia;
+        let kp = omega * omega * inertia - lambda * kv;
+        Ok(DcalGains::diagonal(kp, kv, lambda, kn, rho, eps))
+    }
+
+    /// Diagonal gains: `K_p = kp I`, `K_v = kv I`.
+    pub fn diagonal(kp: f64, kv: f64, lambda: f64, kn: f64, rho: f64, eps: f64) -> Self {
+        DcalGains {
+            kp: SMatrix::identity() * kp,
+            kv: SMatrix::identity() * kv,
+            lambda,
+            kn,
+            rho,
+            eps,
+        }
+    }
+}
+
+/// The parts of one control step, for analysis and plots.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DcalStep<const N: usize> {
+    /// `e = q_d − q`.
+    pub e: SVector<f64, N>,
+    /// `r = ė + λ e`.
+    pub r: SVector<f64, N>,
+    /// The commanded torque.
+    pub tau: SVector<f64, N>,
+}
+
+/// The desired compensation `Y_d θ₀ = RNEA₀(q_d, q̇_d, q̈_d)` of `nominal` along `reference`
+/// at `t_k = k·dt`, `k = 0 … ⌈T/dt⌉` (the last at `T`): the stored table a sampled loop
+/// indexes by its step count, for [`DcalLaw::control_with_compensation`].
+pub fn compensation_table<const N: usize>(
+    nominal: &mut dyn Dynamics,
+    reference: &dyn JointReference,
+    dt: f64,
+) -> Result<Vec<SVector<f64, N>>, DynamicsError> {
+    for (name, got) in [
+        ("robot coordinates", nominal.nv()),
+        ("reference coordinates", reference.nv()),
+    ] {
+        if got != N {
+            return Err(DynamicsError::Dimension {
+                name,
+                got,
+                expected: N,
+            });
+        }
+    }
+    if !(dt.is_finite() && dt > 0.0 && reference.duration() / dt <= 1e8) {
+        return Err(DynamicsError::NonFinite {
+            name: "dt (finite, > 0, at most 1e8 samples)",
+            index: 0,
+        });
+    }
+    let steps = (reference.duration() / dt).ceil() as usize;
+    let (mut q, mut qd, mut qdd) = (
+        SVector::<f64, N>::zeros(),
+        SVector::<f64, N>::zeros(),
+        SVector::<f64, N>::zeros(),
+    );
+    (0..=steps)
+        .map(|k| {
+            let t = (k as f64 * dt).min(reference.duration());
+            reference.sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice());
+            let mut tau = SVector::<f64, N>::zeros();
+            nominal.inverse_dynamics(
+                q.as_slice(),
+                qd.as_slice(),
+                qdd.as_slice(),
+                tau.as_mut_slice(),
+            )?;
+            Ok(tau)
+        })
+        .collect()
+}
+
+/// The DCAL-like law for a robot with `N` coordinates.
+#[derive(Clone, Debug)]
+pub struct DcalLaw<const N: usize> {
+    gains: DcalGains<N>,
+}
+
+fn bad_gain(name: &'static str, reason: String) -> DcalError {
+    DcalError::Gain { name, reason }
+}
+
+fn is_spd<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
+    (m - m.transpose()).amax() <= 1e-12 * m.amax().max(1.0) && m.cholesky().is_some()
+}
+
+impl<const N: usize> DcalLaw<N> {
+    /// Check the gains (`K_p`, `K_v` SPD, `λ > 0`, `k_n, ρ ≥ 0`, `ε > 0`, all finite) and the
+    /// robot's size.
+    pub fn new(robot: &dyn Dynamics, gains: DcalGains<N>) -> Result<Self, DcalError> {
+        if robot.nv() != N {
+            return Err(DynamicsError::Dimension {
+                name: "robot coordinates (DcalLaw<N>)",
+                got: robot.nv(),
+                expected: N,
+            }
+            .into());
+        }
+        for (name, m) in [("K_p", &gains.kp), ("K_v", &gains.kv)] {
+            if !m.iter().all(|x| x.is_finite()) || !is_spd(m) {
+                return Err(bad_gain(
+                    name,
+                    "must be finite, symmetric and positive definite".into(),
+                ));
+            }
+        }
+        let scalars = [
+            ("lambda", gains.lambda, gains.lambda > 0.0, "> 0"),
+            ("k_n", gains.kn, gains.kn >= 0.0, "≥ 0"),
+            ("rho", gains.rho, gains.rho >= 0.0, "≥ 0"),
+            ("epsilon", gains.eps, gains.eps > 0.0, "> 0"),
+        ];
+        for (name, v, ok, need) in scalars {
+            if !(ok && v.is_finite()) {
+                return Err(bad_gain(
+                    name,
+                    format!("must be finite and {need}, got {v}"),
+                ));
+            }
+        }
+        Ok(DcalLaw { gains })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &DcalGains<N> {
+        &self.gains
+    }
+
+    /// One step with the compensation `Y_d θ₀` given (precomputed along the reference).
+    #[allow(clippy::too_many_arguments)]
+    pub fn control_with_compensation(
+        &self,
+        compensation: &SVector<f64, N>,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        q_des: &SVector<f64, N>,
+        qd_des: &SVector<f64, N>,
+    ) -> DcalStep<N> {
+        let g = &self.gains;
+        let e = q_des - q;
+        let r = (qd_des - qd) + e * g.lambda;
+        let robust = if g.rho > 0.0 {
+            r * (g.rho * g.rho / (g.rho * r.norm() + g.eps))
+        } else {
+            SVector::zeros()
+        };
+        let tau = compensation + g.kv * r + g.kp * e + r * (g.kn * e.norm_squared()) + robust;
+        DcalStep { e, r, tau }
+    }
+
+    /// One step with `Y_d θ₀ = RNEA(q_d, q̇_d, q̈_d)` of `nominal` (generated or generic).
+    pub fn control(
+        &self,
+        nominal: &mut dyn Dynamics,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        q_des: &SVector<f64, N>,
+        qd_des: &SVector<f64, N>,
+        qdd_des: &SVector<f64, N>,
+    ) -> Result<DcalStep<N>, DynamicsError> {
+        let mut comp = SVector::<f64, N>::zeros();
+        nominal.inverse_dynamics(
+            q_des.as_slice(),
+            qd_des.as_slice(),
+            qdd_des.as_slice(),
+            comp.as_mut_slice(),
+        )?;
+        let step = self.control_with_compensation(&comp, q, qd, q_des, qd_des);
+        if let Some(i) = step.tau.iter().position(|x| !x.is_finite()) {
+            return Err(DynamicsError::NonFiniteResult {
+                name: "DCAL torque",
+                index: i,
+            });
+        }
+        Ok(step)
+    }
+}

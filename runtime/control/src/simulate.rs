@@ -1,0 +1,519 @@
+//! Closed-loop simulation: a plant (forward dynamics of a [`Dynamics`], with joint damping,
+//! Coulomb friction and torque limits applied at the plant) driven by a controller, either
+//! evaluated at every integrator stage (a continuous-time law) or sampled with a
+//! zero-order hold (a real control loop). Fixed-step RK4 ([`simulate`]) or adaptive
+//! Dormand–Prince 5(4) ([`simulate_adaptive`]).
+//!
+//! The plant may differ from the controller's model: build it from an edited
+//! [`Model`](gendyn_core::Model) (payloads, scaled masses) through [`ModelDynamics`].
+
+use gendyn_core::dynamics::{check_input, Dynamics, ModelDynamics};
+use gendyn_core::error::DynamicsError;
+
+/// The simulated robot: its forward dynamics plus the effects a real joint adds.
+pub struct Plant<'a> {
+    dynamics: &'a mut dyn Dynamics,
+    /// Effort limits (|τᵢ| is clamped to them when `clamp_torque`).
+    pub effort: Vec<f64>,
+    /// Clamp commanded torques to `effort` (default true).
+    pub clamp_torque: bool,
+    /// Viscous damping per joint (N·m·s/rad), `τ −= dᵢ q̇ᵢ` (default 0).
+    pub damping: Vec<f64>,
+    /// Coulomb friction per joint (N·m), `τ −= fᵢ sign(q̇ᵢ)` (default 0).
+    pub friction: Vec<f64>,
+    /// With `v_s > 0`, Coulomb friction is regularised to `fᵢ tanh(q̇ᵢ / v_s)` (rad/s;
+    /// default 0, the ideal `sign`). The ideal law makes an explicit integrator chatter
+    /// while a joint sticks (measured on the Panda: 670k adaptive steps for 2 s against 30k
+    /// with `v_s = 0.01`); the regularised force has the same bound `fᵢ`.
+    pub coulomb_velocity: f64,
+    tau: Vec<f64>,
+}
+
+impl<'a> Plant<'a> {
+    /// A plant from any [`Dynamics`] (effort limits from its joint limits; no damping or
+    /// friction).
+    pub fn new(dynamics: &'a mut dyn Dynamics) -> Plant<'a> {
+        let n = dynamics.nv();
+        let effort = (0..n).map(|i| dynamics.joint_limits(i).effort).collect();
+        Plant {
+            dynamics,
+            effort,
+            clamp_torque: true,
+            damping: vec![0.0; n],
+            friction: vec![0.0; n],
+            coulomb_velocity: 0.0,
+            tau: vec![0.0; n],
+        }
+    }
+
+    /// A plant from a generic model, with the URDF's `<dynamics damping friction>`.
+    pub fn from_model(model: &'a mut ModelDynamics) -> Plant<'a> {
+        let (damping, friction): (Vec<f64>, Vec<f64>) = model
+            .model()
+            .joints()
+            .iter()
+            .map(|j| (j.damping, j.friction))
+            .unzip();
+        let mut p = Plant::new(model);
+        p.damping = damping;
+        p.friction = friction;
+        p
+    }
+
+    /// Number of coordinates.
+    pub fn nv(&self) -> usize {
+        self.dynamics.nv()
+    }
+
+    /// The torque that reaches the joints for a command `tau` at velocity `qd`.
+    pub fn applied_torque(&self, qd: &[f64], tau: &[f64], out: &mut [f64]) {
+        for i in 0..tau.len() {
+            let mut t = tau[i];
+            if self.clamp_torque {
+                t = t.clamp(-self.effort[i], self.effort[i]);
+            }
+            let sign = if self.coulomb_velocity > 0.0 {
+                (qd[i] / self.coulomb_velocity).tanh()
+            } else if qd[i] > 0.0 {
+                1.0
+            } else if qd[i] < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+            out[i] = t - self.damping[i] * qd[i] - self.friction[i] * sign;
+        }
+    }
+
+    /// `q̈` for command `tau`.
+    pub fn acceleration(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let mut applied = std::mem::take(&mut self.tau);
+        self.applied_torque(qd, tau, &mut applied);
+        let r = self.dynamics.forward_dynamics(q, qd, &applied, qdd);
+        self.tau = applied;
+        r
+    }
+}
+
+/// When the controller runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControlMode {
+    /// At every RK4 stage (the continuous-time law).
+    Continuous,
+    /// Every `period` seconds, the torque held in between (zero-order hold); `period` must be
+    /// a whole number of integrator steps.
+    Sampled {
+        /// The control period (s).
+        period: f64,
+    },
+}
+
+/// Simulation settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimOptions {
+    /// Integrator step (s).
+    pub dt: f64,
+    /// Duration (s).
+    pub duration: f64,
+    /// Controller timing.
+    pub mode: ControlMode,
+    /// Log every `log_every` integrator steps (and the last).
+    pub log_every: usize,
+}
+
+/// The logged run: samples at the logged steps.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trajectory {
+    /// Times.
+    pub t: Vec<f64>,
+    /// Coordinates.
+    pub q: Vec<Vec<f64>>,
+    /// Velocities.
+    pub qd: Vec<Vec<f64>>,
+    /// Commanded torques (before the plant's clamp), as the controller returned them at the
+    /// start of the step.
+    pub tau: Vec<Vec<f64>>,
+    /// Controller evaluations.
+    pub control_calls: usize,
+}
+
+/// A controller: `(t, q, q̇) → τ`.
+pub type Controller<'c> =
+    dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> Result<(), DynamicsError> + 'c;
+
+/// Integrate from `(q0, q̇0)` at `t = 0`. Errs on bad options, controller or plant errors,
+/// and a non-finite state (the step and time are named).
+pub fn simulate(
+    plant: &mut Plant<'_>,
+    controller: &mut Controller<'_>,
+    q0: &[f64],
+    qd0: &[f64],
+    options: &SimOptions,
+) -> Result<Trajectory, DynamicsError> {
+    let n = plant.nv();
+    check_input("q0", q0, n)?;
+    check_input("qd0", qd0, n)?;
+    let bad = |name: &'static str| DynamicsError::NonFinite { name, index: 0 };
+    if !(options.dt > 0.0 && options.dt.is_finite()) {
+        return Err(bad("dt"));
+    }
+    if !(options.duration >= 0.0 && options.duration.is_finite()) {
+        return Err(bad("duration"));
+    }
+    let steps = (options.duration / options.dt).round() as usize;
+    let substeps = match options.mode {
+        ControlMode::Continuous => 0,
+        ControlMode::Sampled { period } => {
+            let k = (period / options.dt).round();
+            if !(k >= 1.0 && (k * options.dt - period).abs() <= 1e-9 * period) {
+                return Err(DynamicsError::Dimension {
+                    name: "control period in integrator steps",
+                    got: (period / options.dt) as usize,
+                    expected: k.max(1.0) as usize,
+                });
+            }
+            k as usize
+        }
+    };
+    let (mut q, mut qd) = (q0.to_vec(), qd0.to_vec());
+    let mut tau = vec![0.0; n];
+    let mut held = vec![0.0; n];
+    let mut log = Trajectory::default();
+    // Stage derivatives (q̇, q̈) of the four RK4 stages.
+    let mut kq = vec![vec![0.0; n]; 4];
+    let mut kv = vec![vec![0.0; n]; 4];
+    let (mut qs, mut vs) = (vec![0.0; n], vec![0.0; n]);
+    let dt = options.dt;
+    let log_every = options.log_every.max(1);
+    for step in 0..=steps {
+        let t = step as f64 * dt;
+        if substeps > 0 && step % substeps == 0 {
+            controller(t, &q, &qd, &mut held)?;
+            log.control_calls += 1;
+        }
+        if step == steps {
+            // Log the final state (with the torque a controller would command there).
+            if substeps == 0 {
+                controller(t, &q, &qd, &mut tau)?;
+                log.control_calls += 1;
+            } else {
+                tau.copy_from_slice(&held);
+            }
+            push(&mut log, t, &q, &qd, &tau);
+            break;
+        }
+        let mut calls = 0;
+        // Classical RK4: stage s at t + cₛ dt from (q, q̇) + cₛ dt · k_{s−1}.
+        for (st, c) in [0.0, 0.5, 0.5, 1.0].into_iter().enumerate() {
+            if st == 0 {
+                qs.copy_from_slice(&q);
+                vs.copy_from_slice(&qd);
+            } else {
+                for i in 0..n {
+                    qs[i] = q[i] + c * dt * kq[st - 1][i];
+                    vs[i] = qd[i] + c * dt * kv[st - 1][i];
+                }
+            }
+            stage(
+                plant,
+                controller,
+                substeps == 0,
+                t + c * dt,
+                (&qs, &vs),
+                (&mut kq[st], &mut kv[st]),
+                &held,
+                &mut tau,
+                &mut calls,
+            )?;
+            if st == 0 && step % log_every == 0 {
+                push(&mut log, t, &q, &qd, &tau);
+            }
+        }
+        log.control_calls += calls;
+        for i in 0..n {
+            q[i] += dt / 6.0 * (kq[0][i] + 2.0 * kq[1][i] + 2.0 * kq[2][i] + kq[3][i]);
+            qd[i] += dt / 6.0 * (kv[0][i] + 2.0 * kv[1][i] + 2.0 * kv[2][i] + kv[3][i]);
+        }
+        if q.iter().chain(&qd).any(|x| !x.is_finite()) {
+            return Err(DynamicsError::NonFiniteResult {
+                name: "simulated state (index = step)",
+                index: step,
+            });
+        }
+    }
+    Ok(log)
+}
+
+/// `f(t, y)` for `y = (q, q̇)` stored contiguously (the adaptive integrator's layout).
+#[allow(clippy::too_many_arguments)]
+fn derivative(
+    plant: &mut Plant<'_>,
+    controller: &mut Controller<'_>,
+    continuous: bool,
+    t: f64,
+    y: &[f64],
+    out: &mut [f64],
+    held: &[f64],
+    tau: &mut [f64],
+    log: &mut Trajectory,
+) -> Result<(), DynamicsError> {
+    let n = plant.nv();
+    let (dq, dqd) = out.split_at_mut(n);
+    stage(
+        plant,
+        controller,
+        continuous,
+        t,
+        y.split_at(n),
+        (dq, dqd),
+        held,
+        tau,
+        &mut log.control_calls,
+    )
+}
+
+/// One RK4 stage: the derivative of `(q, q̇)` at time `t` (the controller runs here in
+/// continuous mode; sampled mode uses the held torque).
+#[allow(clippy::too_many_arguments)]
+fn stage(
+    plant: &mut Plant<'_>,
+    controller: &mut Controller<'_>,
+    continuous: bool,
+    t: f64,
+    (q, qd): (&[f64], &[f64]),
+    (dq, dqd): (&mut [f64], &mut [f64]),
+    held: &[f64],
+    tau: &mut [f64],
+    calls: &mut usize,
+) -> Result<(), DynamicsError> {
+    if continuous {
+        controller(t, q, qd, tau)?;
+        *calls += 1;
+    } else {
+        tau.copy_from_slice(held);
+    }
+    dq.copy_from_slice(qd);
+    plant.acceleration(q, qd, tau, dqd)
+}
+
+fn push(log: &mut Trajectory, t: f64, q: &[f64], qd: &[f64], tau: &[f64]) {
+    log.t.push(t);
+    log.q.push(q.to_vec());
+    log.qd.push(qd.to_vec());
+    log.tau.push(tau.to_vec());
+}
+
+/// Settings of the adaptive integrator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdaptiveOptions {
+    /// Duration (s).
+    pub duration: f64,
+    /// Relative tolerance per component of `(q, q̇)`.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// Largest step (s); with [`ControlMode::Sampled`] steps also end on sample times.
+    pub max_step: f64,
+    /// Controller timing.
+    pub mode: ControlMode,
+}
+
+// Dormand–Prince 5(4) tableau.
+const DP_C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+const DP_A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+const DP_B: [f64; 7] = [
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+    0.0,
+];
+const DP_B4: [f64; 7] = [
+    5179.0 / 57600.0,
+    0.0,
+    7571.0 / 16695.0,
+    393.0 / 640.0,
+    -92097.0 / 339200.0,
+    187.0 / 2100.0,
+    1.0 / 40.0,
+];
+
+/// Integrate with the adaptive Dormand–Prince 5(4) method (error per step within
+/// `atol + rtol·|y|` in the RMS norm, step ×0.2…×5 per attempt). Logs every accepted step.
+/// Errs like [`simulate`], and when the step falls below 1e-12 s (a stiff or singular
+/// problem).
+pub fn simulate_adaptive(
+    plant: &mut Plant<'_>,
+    controller: &mut Controller<'_>,
+    q0: &[f64],
+    qd0: &[f64],
+    options: &AdaptiveOptions,
+) -> Result<Trajectory, DynamicsError> {
+    let n = plant.nv();
+    check_input("q0", q0, n)?;
+    check_input("qd0", qd0, n)?;
+    let bad = |name: &'static str| DynamicsError::NonFinite { name, index: 0 };
+    for (name, v) in [
+        ("duration", options.duration),
+        ("rtol", options.rtol),
+        ("atol", options.atol),
+        ("max_step", options.max_step),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(bad(name));
+        }
+    }
+    let period = match options.mode {
+        ControlMode::Continuous => None,
+        ControlMode::Sampled { period } if period > 0.0 && period.is_finite() => Some(period),
+        ControlMode::Sampled { .. } => return Err(bad("period")),
+    };
+    let mut y: Vec<f64> = q0.iter().chain(qd0).copied().collect();
+    let mut k = vec![vec![0.0; 2 * n]; 7];
+    let (mut ys, mut ynew) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
+    let (mut tau, mut held) = (vec![0.0; n], vec![0.0; n]);
+    let mut log = Trajectory::default();
+    let mut t = 0.0f64;
+    let mut next_sample = f64::INFINITY;
+    let mut h = options.max_step.min(options.duration);
+    // A sampled controller runs at the start and at every sample time.
+    let sample = |t: f64,
+                  y: &[f64],
+                  held: &mut [f64],
+                  controller: &mut Controller<'_>,
+                  log: &mut Trajectory|
+     -> Result<(), DynamicsError> {
+        let (q, qd) = y.split_at(n);
+        controller(t, q, qd, held)?;
+        log.control_calls += 1;
+        Ok(())
+    };
+    if let Some(p) = period {
+        sample(t, &y, &mut held, controller, &mut log)?;
+        next_sample = p;
+    }
+    derivative(
+        plant,
+        controller,
+        period.is_none(),
+        t,
+        &y,
+        &mut k[0],
+        &held,
+        &mut tau,
+        &mut log,
+    )?;
+    push(&mut log, t, &y[..n], &y[n..], &tau);
+    while t < options.duration - 1e-12 * options.duration {
+        let mut end = (t + h).min(options.duration);
+        if period.is_some() {
+            end = end.min(next_sample);
+        }
+        let step = end - t;
+        if step < 1e-12 {
+            return Err(DynamicsError::NotConverged {
+                what: "adaptive step (below 1e-12 s)",
+                residual: t,
+            });
+        }
+        // Stages 2…7 (stage 1 is k[0], first-same-as-last).
+        for s in 1..7 {
+            for i in 0..2 * n {
+                ys[i] = y[i] + step * (0..s).map(|j| DP_A[s][j] * k[j][i]).sum::<f64>();
+            }
+            derivative(
+                plant,
+                controller,
+                period.is_none(),
+                t + DP_C[s] * step,
+                &ys,
+                &mut k[s],
+                &held,
+                &mut tau,
+                &mut log,
+            )?;
+        }
+        let mut err2 = 0.0;
+        for i in 0..2 * n {
+            ynew[i] = y[i] + step * (0..7).map(|j| DP_B[j] * k[j][i]).sum::<f64>();
+            let e = step * (0..7).map(|j| (DP_B[j] - DP_B4[j]) * k[j][i]).sum::<f64>();
+            let scale = options.atol + options.rtol * y[i].abs().max(ynew[i].abs());
+            err2 += (e / scale) * (e / scale);
+        }
+        let err = (err2 / (2 * n) as f64).sqrt();
+        if !err.is_finite() {
+            return Err(DynamicsError::NonFiniteResult {
+                name: "simulated state (index = accepted steps)",
+                index: log.t.len(),
+            });
+        }
+        let factor = if err == 0.0 {
+            5.0
+        } else {
+            (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+        };
+        if err <= 1.0 {
+            t = end;
+            y.copy_from_slice(&ynew);
+            if let Some(p) = period {
+                if t >= next_sample - 1e-12 {
+                    sample(t, &y, &mut held, controller, &mut log)?;
+                    next_sample += p;
+                }
+            }
+            // f at the new point (re-evaluated rather than reused from stage 7, so a
+            // sampled torque change and the logged torque are exact).
+            derivative(
+                plant,
+                controller,
+                period.is_none(),
+                t,
+                &y,
+                &mut k[0],
+                &held,
+                &mut tau,
+                &mut log,
+            )?;
+            push(&mut log, t, &y[..n], &y[n..], &tau);
+        }
+        h = (step * factor).min(options.max_step);
+    }
+    Ok(log)
+}

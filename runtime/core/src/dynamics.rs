@@ -1,0 +1,275 @@
+//! The numeric dynamics interface shared by the generic model and generated robots.
+//!
+//! [`Dynamics`] takes and fills `f64` slices (layout in [`crate::algo`]: joint vectors of
+//! length `nv`, matrices column-major) so that one trait serves any robot size without
+//! nalgebra dimension generics. Controllers and TOPP take `impl Dynamics`; fixed-size
+//! controllers check `nv() == N` once at construction. Implementations do not allocate.
+
+use crate::algo::{self, JacobianFrame, Work};
+use crate::error::DynamicsError;
+use crate::model::{JointLimits, Model};
+use crate::spatial::Transform;
+use nalgebra::{DMatrix, DVector};
+
+/// Numeric rigid-body dynamics of one robot: `M(q) q̈ + h(q, q̇) = τ`, `h = C q̇ + g`
+/// (no damping or friction: those are plant terms, see [`crate::model::Joint::damping`]).
+pub trait Dynamics {
+    /// Number of coordinates.
+    fn nv(&self) -> usize;
+    /// Name of joint `i` (coordinate order).
+    fn joint_name(&self, i: usize) -> &str;
+    /// Limits of joint `i`.
+    fn joint_limits(&self, i: usize) -> JointLimits;
+    /// `M(q)`, nv×nv column-major.
+    fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError>;
+    /// `h(q, q̇) = C(q, q̇) q̇ + g(q)`.
+    fn nonlinear_effects(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        h: &mut [f64],
+    ) -> Result<(), DynamicsError>;
+    /// `g(q)`.
+    fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), DynamicsError>;
+    /// `τ = M q̈ + h` (RNEA).
+    fn inverse_dynamics(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError>;
+    /// `q̈ = M⁻¹ (τ − h)` (ABA). Errs if `M` is singular.
+    fn forward_dynamics(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError>;
+    /// The Christoffel-form Coriolis matrix, nv×nv column-major.
+    fn coriolis_matrix(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        c: &mut [f64],
+    ) -> Result<(), DynamicsError>;
+    /// `M(q)` and `h(q, q̇)` in one call (what a tracking controller needs every step);
+    /// generated robots with the fused kernel compute their shared kinematics once.
+    fn mass_matrix_and_nonlinear_effects(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        m: &mut [f64],
+        h: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.mass_matrix(q, m)?;
+        self.nonlinear_effects(q, qd, h)
+    }
+    /// The path-dynamics coefficients of docs/theory.md §5 at `(γ, γ′, γ″)`: `a = M γ′`,
+    /// `b = M γ″ + C(γ, γ′) γ′`, `c = g(γ)`, so that `τ = a s̈ + b ṡ² + c` along the path.
+    /// The default takes three inverse-dynamics calls (`g`, RNEA at `(γ, 0, γ′)` and at
+    /// `(γ, γ′, γ″)`, minus `g`); generated robots with the path kernel do it in one.
+    fn path_coefficients(
+        &mut self,
+        q: &[f64],
+        dq: &[f64],
+        ddq: &[f64],
+        a: &mut [f64],
+        b: &mut [f64],
+        c: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.gravity_torque(q, c)?;
+        b.fill(0.0);
+        self.inverse_dynamics(q, b, dq, a)?;
+        self.inverse_dynamics(q, dq, ddq, b)?;
+        for ((a, b), c) in a.iter_mut().zip(b.iter_mut()).zip(c.iter()) {
+            *a -= c;
+            *b -= c;
+        }
+        Ok(())
+    }
+}
+
+/// The generic (model-driven) numeric path: a [`Model`] and its [`Work`] buffers.
+/// Allocation-free per call once constructed; checks lengths and finiteness of inputs.
+#[derive(Clone, Debug)]
+pub struct ModelDynamics {
+    model: Model,
+    work: Work<f64>,
+}
+
+/// Check an input slice: length `n` and every entry finite. Used by every implementation
+/// of [`Dynamics`], generated ones included.
+pub fn check_input(name: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsError> {
+    algo::check_len(name, x, n)?;
+    match x.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(DynamicsError::NonFinite { name, index }),
+    }
+}
+
+/// The joint whose articulated-body pivot `Dᵢ` vanished (relative to the largest), if any:
+/// `M` is singular there. A vanishing pivot poisons its ancestors' pivots with NaN, so this
+/// reports the deepest finite vanishing one, else the first non-finite.
+pub fn singular_pivot(pivots: &[f64]) -> Option<usize> {
+    let scale = pivots
+        .iter()
+        .filter(|d| d.is_finite())
+        .fold(0.0f64, |a, &d| a.max(d.abs()));
+    pivots
+        .iter()
+        .rposition(|&d| d.is_finite() && d <= 1e-12 * scale)
+        .or_else(|| pivots.iter().position(|d| !d.is_finite()))
+}
+
+/// Check an output slice's length.
+pub fn check_output(name: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsError> {
+    algo::check_len(name, x, n)
+}
+
+impl ModelDynamics {
+    /// Wrap a model, allocating its work buffers once.
+    pub fn new(model: Model) -> Self {
+        let work = Work::new(&model);
+        ModelDynamics { model, work }
+    }
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// Change the model (e.g. add a payload); the buffers are resized if needed.
+    pub fn model_mut(&mut self) -> &mut Model {
+        &mut self.model
+    }
+    fn checked(&self, args: &[(&'static str, &[f64])]) -> Result<(), DynamicsError> {
+        for &(name, x) in args {
+            check_input(name, x, self.model.nv())?;
+        }
+        Ok(())
+    }
+    /// Placement of a link (root frame) at `q`.
+    pub fn link_placement(
+        &mut self,
+        q: &[f64],
+        link: &str,
+    ) -> Result<Transform<f64>, DynamicsError> {
+        self.checked(&[("q", q)])?;
+        let f = self.frame(link)?;
+        algo::forward_kinematics(&self.model, &mut self.work, q)?;
+        algo::frame_placement(&self.model, &self.work, f)
+    }
+    /// 6×nv Jacobian (column-major, rows `[v; ω]`) of the point `offset` (link
+    /// coordinates) of `link` at `q`, in `reference`.
+    pub fn link_jacobian(
+        &mut self,
+        q: &[f64],
+        link: &str,
+        offset: [f64; 3],
+        reference: JacobianFrame,
+        jac: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q)])?;
+        let f = self.frame(link)?;
+        algo::forward_kinematics(&self.model, &mut self.work, q)?;
+        algo::frame_jacobian(&self.model, &self.work, f, offset, reference, jac)
+    }
+    /// Kinetic energy at `(q, q̇)`.
+    pub fn kinetic_energy(&mut self, q: &[f64], qd: &[f64]) -> Result<f64, DynamicsError> {
+        self.checked(&[("q", q), ("qd", qd)])?;
+        algo::kinetic_energy(&self.model, &mut self.work, q, qd)
+    }
+    /// Potential energy at `q`.
+    pub fn potential_energy(&mut self, q: &[f64]) -> Result<f64, DynamicsError> {
+        self.checked(&[("q", q)])?;
+        algo::potential_energy(&self.model, &mut self.work, q)
+    }
+    /// `M(q)` as a new matrix (allocates; for tools, not control loops).
+    pub fn mass_matrix_owned(&mut self, q: &[f64]) -> Result<DMatrix<f64>, DynamicsError> {
+        let n = self.model.nv();
+        let mut m = DMatrix::zeros(n, n);
+        self.mass_matrix(q, m.as_mut_slice())?;
+        Ok(m)
+    }
+    /// `τ = RNEA(q, q̇, q̈)` as a new vector (allocates; for tools, not control loops).
+    pub fn inverse_dynamics_owned(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> Result<DVector<f64>, DynamicsError> {
+        let mut t = DVector::zeros(self.model.nv());
+        self.inverse_dynamics(q, qd, qdd, t.as_mut_slice())?;
+        Ok(t)
+    }
+    fn frame(&self, link: &str) -> Result<usize, DynamicsError> {
+        self.model
+            .frame_index(link)
+            .ok_or_else(|| DynamicsError::UnknownLink(link.to_string()))
+    }
+}
+
+impl Dynamics for ModelDynamics {
+    fn nv(&self) -> usize {
+        self.model.nv()
+    }
+    fn joint_name(&self, i: usize) -> &str {
+        &self.model.joints()[i].name
+    }
+    fn joint_limits(&self, i: usize) -> JointLimits {
+        self.model.joints()[i].limits
+    }
+    fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q)])?;
+        algo::crba(&self.model, &mut self.work, q, m)
+    }
+    fn nonlinear_effects(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        h: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q), ("qd", qd)])?;
+        algo::nonlinear_effects(&self.model, &mut self.work, q, qd, h)
+    }
+    fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q)])?;
+        algo::gravity_torque(&self.model, &mut self.work, q, g)
+    }
+    fn inverse_dynamics(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q), ("qd", qd), ("qdd", qdd)])?;
+        algo::rnea(&self.model, &mut self.work, q, qd, qdd, tau)
+    }
+    fn forward_dynamics(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q), ("qd", qd), ("tau", tau)])?;
+        algo::aba(&self.model, &mut self.work, q, qd, tau, qdd)?;
+        if let Some(i) = singular_pivot(self.work.aba_pivots()) {
+            qdd.iter_mut().for_each(|x| *x = 0.0);
+            return Err(DynamicsError::SingularInertia {
+                joint: self.model.joints()[i].name.clone(),
+            });
+        }
+        Ok(())
+    }
+    fn coriolis_matrix(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        c: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.checked(&[("q", q), ("qd", qd)])?;
+        algo::coriolis_matrix(&self.model, &mut self.work, q, qd, c)
+    }
+}

@@ -1,0 +1,30 @@
+//! # gendyn-core
+//!
+//! The core of gendyn: the robot [`Model`] loaded from URDF, the rigid-body algorithms
+//! ([`algo`]) written once over a [`Scalar`] so that the code generator can run them
+//! symbolically, the numeric [`Dynamics`] interface that the generic model
+//! ([`ModelDynamics`]) and generated robots both implement, the [`Constraint`] interface of
+//! constraint sets, joint-space references ([`trajectory`]) and the errors.
+//!
+//! The code generator and every generated robot depend on this crate only; the control
+//! laws (`gendyn-control`) and the planners (`gendyn-planning`) build on it. No `syn`, no
+//! `quote`: parsing and code generation live in `gendyn-codegen`.
+
+pub mod algo;
+pub mod constraint;
+pub mod dynamics;
+pub mod error;
+pub mod model;
+pub mod random;
+pub mod scalar;
+pub mod spatial;
+pub mod trajectory;
+
+pub use algo::JacobianFrame;
+pub use constraint::{Constraint, ConstraintBuffers, ConstraintState, ConstraintTerms};
+pub use dynamics::{Dynamics, ModelDynamics};
+pub use error::{DynamicsError, ModelError};
+pub use model::{Joint, JointKind, JointLimits, Model};
+pub use nalgebra;
+pub use scalar::Scalar;
+pub use trajectory::JointReference;

@@ -1,0 +1,376 @@
+//! The robot model: kinematic tree, inertial parameters, limits.
+//!
+//! A [`Model`] holds structure and `f64` parameters and is never changed by an algorithm
+//! (Pinocchio's Model/Data split; per-call scratch lives in [`crate::algo::Work`]). Only
+//! [`urdf`] knows XML.
+//!
+//! Structure: body 0 is the root link (fixed to the world) with every link attached to it
+//! through fixed joints merged in. Each moving joint `i` (one coordinate `q[i]`) moves body
+//! `i + 1`, into which the fixed-joint descendants of its child link are merged. Joints are
+//! numbered depth-first from the root, children in document order, so a joint's parent
+//! body always has a smaller index. Every link stays addressable as a [`Frame`]: a body and
+//! a constant placement in it.
+
+pub mod urdf;
+
+use crate::error::ModelError;
+use crate::spatial::{Inertia, Mat3, Transform, Vec3};
+
+/// The kind of a moving joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis, bounded by position limits.
+    Revolute,
+    /// Rotation about the axis, unbounded: one angle (Pinocchio stores `(cos, sin)`).
+    Continuous,
+    /// Translation along the axis.
+    Prismatic,
+}
+
+impl JointKind {
+    /// The URDF type name.
+    pub fn urdf_name(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+        }
+    }
+}
+
+/// Position, velocity and effort limits of a joint, as given in the URDF.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimits {
+    /// Lower position limit (rad or m); `−∞` for continuous joints.
+    pub lower: f64,
+    /// Upper position limit (rad or m); `+∞` for continuous joints.
+    pub upper: f64,
+    /// Velocity limit (rad/s or m/s); 0 when the file gives none.
+    pub velocity: f64,
+    /// Effort limit (N·m or N); 0 when the file gives none.
+    pub effort: f64,
+}
+
+/// A moving joint: one coordinate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// The URDF joint name.
+    pub name: String,
+    /// Revolute, continuous or prismatic.
+    pub kind: JointKind,
+    /// The body it is attached to (0 = root body).
+    pub parent: usize,
+    /// Placement of the joint frame in the parent body frame at `q = 0` (fixed joints on
+    /// the way from the parent body are folded in).
+    pub placement: Transform<f64>,
+    /// Unit axis in the joint frame.
+    pub axis: [f64; 3],
+    /// The URDF child link (the link whose frame is this joint's body frame).
+    pub child_link: String,
+    /// Limits.
+    pub limits: JointLimits,
+    /// Viscous damping coefficient from `<dynamics damping>` (N·m·s/rad or N·s/m).
+    pub damping: f64,
+    /// Coulomb friction from `<dynamics friction>` (N·m or N).
+    pub friction: f64,
+}
+
+impl Joint {
+    /// True for revolute and continuous joints.
+    pub fn is_rotational(&self) -> bool {
+        !matches!(self.kind, JointKind::Prismatic)
+    }
+}
+
+/// A rigid body: one or more links welded by fixed joints.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body {
+    /// Name of the link whose frame is the body frame.
+    pub name: String,
+    /// Total spatial inertia in the body frame.
+    pub inertia: Inertia<f64>,
+}
+
+/// A link frame: a body and a constant placement in it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    /// The URDF link name.
+    pub name: String,
+    /// The body it belongs to (0 = root body).
+    pub body: usize,
+    /// Placement of the link frame in the body frame.
+    pub placement: Transform<f64>,
+    /// The link's own spatial inertia, in the link frame.
+    pub inertia: Inertia<f64>,
+}
+
+/// A `<mimic>` relation `q[joint] = multiplier · q[leader] + offset`. The mimic joint keeps
+/// its own coordinate (as Pinocchio does by default); the relation is recorded for the
+/// constraint machinery.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mimic {
+    /// Coordinate index of the mimicking joint.
+    pub joint: usize,
+    /// Coordinate index of the joint it follows.
+    pub leader: usize,
+    /// Multiplier `k`.
+    pub multiplier: f64,
+    /// Offset.
+    pub offset: f64,
+}
+
+/// The robot model. See the [module docs](self) for the structure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    /// The robot name from the URDF.
+    pub name: String,
+    pub(crate) bodies: Vec<Body>,
+    pub(crate) joints: Vec<Joint>,
+    pub(crate) frames: Vec<Frame>,
+    pub(crate) mimics: Vec<Mimic>,
+    pub(crate) gravity: [f64; 3],
+    pub(crate) warnings: Vec<String>,
+}
+
+/// Default gravity: `[0, 0, −9.81]` m/s² in the root frame.
+pub const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
+
+impl Model {
+    /// Number of coordinates (= number of velocities): one per moving joint.
+    pub fn nv(&self) -> usize {
+        self.joints.len()
+    }
+    /// The moving joints, in coordinate order.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+    /// The bodies; `bodies()[0]` is the root, `bodies()[i + 1]` is moved by joint `i`.
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+    /// Every link frame, in depth-first order.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+    /// The `<mimic>` relations.
+    pub fn mimics(&self) -> &[Mimic] {
+        &self.mimics
+    }
+    /// Gravity in the root frame (m/s²).
+    pub fn gravity(&self) -> [f64; 3] {
+        self.gravity
+    }
+    /// Warnings raised while loading (e.g. inertia violating the triangle inequality).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+    /// Joint names in coordinate order.
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.joints.iter().map(|j| j.name.as_str()).collect()
+    }
+    /// The name of the root link.
+    pub fn root_link(&self) -> &str {
+        &self.bodies[0].name
+    }
+    /// Coordinate index of a joint by name.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+    /// Frame index of a link by name.
+    pub fn frame_index(&self, link: &str) -> Option<usize> {
+        self.frames.iter().position(|f| f.name == link)
+    }
+    /// The parent body of body `b ≥ 1`.
+    #[inline]
+    pub fn parent_body(&self, b: usize) -> usize {
+        self.joints[b - 1].parent
+    }
+    /// Total mass.
+    pub fn total_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.inertia.mass).sum()
+    }
+    /// Whether body `b` is `a` or a descendant of `a`.
+    pub fn is_in_subtree(&self, b: usize, a: usize) -> bool {
+        let mut k = b;
+        loop {
+            if k == a {
+                return true;
+            }
+            if k == 0 {
+                return false;
+            }
+            k = self.parent_body(k);
+        }
+    }
+
+    /// Set gravity in the root frame (m/s²).
+    pub fn set_gravity(&mut self, g: [f64; 3]) -> Result<(), ModelError> {
+        if g.iter().any(|x| !x.is_finite()) {
+            return Err(ModelError::Edit {
+                element: "gravity".into(),
+                reason: "non-finite entry".into(),
+            });
+        }
+        self.gravity = g;
+        Ok(())
+    }
+
+    /// Replace a link's inertial parameters: mass, centre of mass and inertia about the
+    /// centre of mass, both in the link frame. Checked like the URDF's `<inertial>`.
+    pub fn set_link_inertial(
+        &mut self,
+        link: &str,
+        mass: f64,
+        com: [f64; 3],
+        inertia_com: [[f64; 3]; 3],
+    ) -> Result<(), ModelError> {
+        let k = self.frame_for_edit(link)?;
+        let element = format!("link \"{link}\"");
+        let inertia = urdf::checked_inertia(mass, com, inertia_com)
+            .map_err(|reason| ModelError::Edit { element, reason })?;
+        self.frames[k].inertia = inertia;
+        self.rebuild_body_inertias();
+        Ok(())
+    }
+
+    /// Add a payload (point mass plus inertia about its centre of mass, `com` in the link
+    /// frame) to a link, e.g. a tool at the flange.
+    pub fn add_payload(
+        &mut self,
+        link: &str,
+        mass: f64,
+        com: [f64; 3],
+        inertia_com: [[f64; 3]; 3],
+    ) -> Result<(), ModelError> {
+        let k = self.frame_for_edit(link)?;
+        let element = format!("payload on link \"{link}\"");
+        let payload = urdf::checked_inertia(mass, com, inertia_com)
+            .map_err(|reason| ModelError::Edit { element, reason })?;
+        self.frames[k].inertia = self.frames[k].inertia.add(&payload);
+        self.rebuild_body_inertias();
+        Ok(())
+    }
+
+    /// Scale a link's mass (and with it its inertia, keeping the centre of mass) by
+    /// `factor ≥ 0`.
+    pub fn scale_link_mass(&mut self, link: &str, factor: f64) -> Result<(), ModelError> {
+        let k = self.frame_for_edit(link)?;
+        if !(factor >= 0.0 && factor.is_finite()) {
+            return Err(ModelError::Edit {
+                element: format!("link \"{link}\""),
+                reason: format!("mass scale factor must be finite and ≥ 0, got {factor}"),
+            });
+        }
+        let i = &mut self.frames[k].inertia;
+        i.mass *= factor;
+        i.first_moment = i.first_moment.scale(factor);
+        i.rot_inertia = i.rot_inertia.scale(factor);
+        self.rebuild_body_inertias();
+        Ok(())
+    }
+
+    /// Set a joint's viscous damping and Coulomb friction.
+    pub fn set_joint_friction(
+        &mut self,
+        joint: &str,
+        damping: f64,
+        friction: f64,
+    ) -> Result<(), ModelError> {
+        let Some(i) = self.joint_index(joint) else {
+            return Err(ModelError::Edit {
+                element: format!("joint \"{joint}\""),
+                reason: "no such joint".into(),
+            });
+        };
+        if !(damping.is_finite() && friction.is_finite() && damping >= 0.0 && friction >= 0.0) {
+            return Err(ModelError::Edit {
+                element: format!("joint \"{joint}\""),
+                reason: "damping and friction must be finite and ≥ 0".into(),
+            });
+        }
+        self.joints[i].damping = damping;
+        self.joints[i].friction = friction;
+        Ok(())
+    }
+
+    /// Replace frame `k`'s spatial inertia (in the frame, linear form) as is, with no
+    /// physical-validity check — for models that are not bodies but regressor columns (a
+    /// unit inertial parameter on one link, as the DCAL analysis builds them). Use
+    /// [`Model::set_link_inertial`] for a real inertial. Panics if `k ≥ frames().len()`.
+    pub fn set_frame_inertia_unvalidated(&mut self, k: usize, inertia: Inertia<f64>) {
+        self.frames[k].inertia = inertia;
+        self.rebuild_body_inertias();
+    }
+
+    fn frame_for_edit(&self, link: &str) -> Result<usize, ModelError> {
+        self.frame_index(link).ok_or_else(|| ModelError::Edit {
+            element: format!("link \"{link}\""),
+            reason: format!("no such link; links are: {}", self.frame_names().join(", ")),
+        })
+    }
+
+    /// Link names in frame order.
+    pub fn frame_names(&self) -> Vec<&str> {
+        self.frames.iter().map(|f| f.name.as_str()).collect()
+    }
+
+    pub(crate) fn rebuild_body_inertias(&mut self) {
+        for b in &mut self.bodies {
+            b.inertia = Inertia::zero();
+        }
+        for f in &self.frames {
+            let i = f.placement.act_inertia(&f.inertia);
+            self.bodies[f.body].inertia = self.bodies[f.body].inertia.add(&i);
+        }
+    }
+}
+
+/// The placement of joint `joint`'s body in its parent body at coordinate `q`:
+/// `placement ∘ motion(q)`, composed with the joint's structure in mind (it comes from the
+/// `f64` model, so branching on it is fine for the symbolic scalar too): for a rotation
+/// about a coordinate axis only two columns of the constant placement rotate (12 products
+/// instead of a 3×3 product), a prismatic joint only moves the origin. Used by every
+/// algorithm.
+#[inline]
+pub(crate) fn joint_placement<S: crate::Scalar>(joint: &Joint, q: S) -> Transform<S> {
+    let p = Transform::<S>::from_f64(&joint.placement);
+    match joint.kind {
+        JointKind::Revolute | JointKind::Continuous => {
+            let (s, c) = q.sin_cos();
+            let a = joint.axis;
+            let coordinate_axis = (0..3).find(|&k| {
+                (a[k] == 1.0 || a[k] == -1.0) && a[(k + 1) % 3] == 0.0 && a[(k + 2) % 3] == 0.0
+            });
+            match coordinate_axis {
+                Some(k) => {
+                    // R0 · R_k(±θ): column k is unchanged; columns i, j rotate in their plane.
+                    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+                    let s = if a[k] > 0.0 { s } else { -s };
+                    let (ci, cj) = (p.rot.col(i), p.rot.col(j));
+                    let new_i = ci.scale(c) + cj.scale(s);
+                    let new_j = cj.scale(c) - ci.scale(s);
+                    let mut rot = p.rot;
+                    for r in 0..3 {
+                        rot.0[r][i] = new_i.0[r];
+                        rot.0[r][j] = new_j.0[r];
+                    }
+                    Transform {
+                        rot,
+                        trans: p.trans,
+                    }
+                }
+                None => Transform {
+                    rot: p.rot.mul_mat(&Mat3::axis_angle(a, s, c)),
+                    trans: p.trans,
+                },
+            }
+        }
+        JointKind::Prismatic => {
+            let axis = p.rot.mul_vec(Vec3::<S>::from_f64(joint.axis));
+            Transform {
+                rot: p.rot,
+                trans: axis.scale(q) + p.trans,
+            }
+        }
+    }
+}

@@ -1,0 +1,403 @@
+//! URDF → [`Model`]. The only module that knows the XML format.
+//!
+//! Conventions (docs/theory.md §1): `rpy` is `R = Rz(yaw)·Ry(pitch)·Rx(roll)`; inertial origins
+//! may be rotated (the tensor is rotated into the link frame); joint axes are normalised
+//! and a zero axis on a moving joint is an error (a fixed joint's axis is ignored); fixed
+//! joints are merged into their parent body; negative masses and indefinite inertia
+//! tensors are rejected, zero or semi-definite ones accepted; a tensor violating the
+//! triangle inequality is a warning. Floating, planar and spherical joints are not supported
+//! yet and say so.
+
+use super::{Body, Frame, Joint, JointKind, JointLimits, Mimic, Model, DEFAULT_GRAVITY};
+use crate::error::ModelError;
+use crate::spatial::{Inertia, Mat3, Transform, Vec3};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// Constants this close to 0 or ±1 in joint origins are snapped to exactly 0 or ±1
+/// (`cos(π/2)` is 6.1e-17, not 0), so generated code sees the structural zeros.
+pub const SNAP_TOLERANCE: f64 = 1e-15;
+
+impl Model {
+    /// Load a URDF file.
+    pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, ModelError> {
+        let path = path.as_ref();
+        let xml = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        Model::from_urdf_str(&xml, path)
+    }
+
+    /// Load a URDF from a string; `file` names it in error messages.
+    pub fn from_urdf_str(xml: &str, file: impl AsRef<Path>) -> Result<Model, ModelError> {
+        let file = file.as_ref().to_path_buf();
+        let parse_error = |reason: String| ModelError::Parse {
+            file: file.clone(),
+            reason,
+        };
+        let dynamics_only = strip_geometry(xml).map_err(parse_error)?;
+        let robot =
+            urdf_rs::read_from_string(&dynamics_only).map_err(|e| parse_error(e.to_string()))?;
+        build(&robot, &file)
+    }
+}
+
+/// Remove what dynamics does not read — `<visual>`, `<collision>` and `<material>` — so
+/// that malformed geometry (a `<texture/>` without a file, a mesh we never load) cannot
+/// reject a model whose kinematics and inertias are fine.
+fn strip_geometry(text: &str) -> Result<String, String> {
+    let mut root: xml::Element = text.parse().map_err(|e: xml::BuilderError| e.to_string())?;
+    if root.name != "robot" {
+        return Err(format!(
+            "the root element is <{}>, expected <robot>",
+            root.name
+        ));
+    }
+    root.children
+        .retain(|c| !matches!(c, xml::Xml::ElementNode(e) if e.name == "material"));
+    for child in &mut root.children {
+        if let xml::Xml::ElementNode(link) = child {
+            if link.name == "link" {
+                link.children.retain(|c| !matches!(c, xml::Xml::ElementNode(e) if e.name == "visual" || e.name == "collision"));
+            }
+        }
+    }
+    Ok(root.to_string())
+}
+
+/// Check inertial parameters (mass, centre of mass and the tensor about it, all in the link
+/// frame) and build the inertia. `Err` carries the reason.
+pub(crate) fn checked_inertia(
+    mass: f64,
+    com: [f64; 3],
+    inertia_com: [[f64; 3]; 3],
+) -> Result<Inertia<f64>, String> {
+    if !mass.is_finite() {
+        return Err(format!("mass is not finite ({mass})"));
+    }
+    if mass < 0.0 {
+        return Err(format!("negative mass {mass}"));
+    }
+    if com.iter().any(|x| !x.is_finite()) {
+        return Err("centre of mass has a non-finite entry".into());
+    }
+    if inertia_com.iter().flatten().any(|x| !x.is_finite()) {
+        return Err("inertia tensor has a non-finite entry".into());
+    }
+    let t = nalgebra::Matrix3::from_fn(|i, j| 0.5 * (inertia_com[i][j] + inertia_com[j][i]));
+    let eig = t.symmetric_eigenvalues();
+    let scale = eig.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+    let min = eig.min();
+    if min < -1e-9 * scale - 1e-14 {
+        return Err(format!(
+            "inertia tensor is not positive semi-definite (eigenvalues {:.6e}, {:.6e}, {:.6e})",
+            eig[0], eig[1], eig[2]
+        ));
+    }
+    Ok(Inertia::from_mass_com(mass, Vec3(com), &Mat3(t.into())))
+}
+
+/// Principal moments violating `I₁ + I₂ ≥ I₃` (beyond rounding), as a warning text.
+fn triangle_warning(inertia_com: &Mat3<f64>) -> Option<String> {
+    let t = nalgebra::Matrix3::from_fn(|i, j| inertia_com.0[i][j]);
+    let mut e: Vec<f64> = t.symmetric_eigenvalues().iter().copied().collect();
+    e.sort_by(|a, b| a.total_cmp(b));
+    let tol = 1e-9 * e[2].abs();
+    (e[0] + e[1] < e[2] - tol).then(|| {
+        format!(
+            "principal moments {:.4e}, {:.4e}, {:.4e} violate the triangle inequality",
+            e[0], e[1], e[2]
+        )
+    })
+}
+
+fn finite(vals: &[f64]) -> bool {
+    vals.iter().all(|x| x.is_finite())
+}
+
+fn origin_transform(pose: &urdf_rs::Pose) -> Transform<f64> {
+    Transform::from_xyz_rpy(pose.xyz.0, pose.rpy.0).snapped(SNAP_TOLERANCE)
+}
+
+fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
+    let invalid = |element: String, reason: String| ModelError::Invalid {
+        file: file.to_path_buf(),
+        element,
+        reason,
+    };
+
+    // Links: unique names, valid inertials.
+    let mut link_index: HashMap<&str, usize> = HashMap::new();
+    let mut link_inertia = Vec::with_capacity(robot.links.len());
+    let mut warnings = Vec::new();
+    for (k, link) in robot.links.iter().enumerate() {
+        let el = format!("link \"{}\"", link.name);
+        if link_index.insert(link.name.as_str(), k).is_some() {
+            return Err(invalid(el, "duplicate link name".into()));
+        }
+        let inl = &link.inertial;
+        if !finite(&inl.origin.xyz.0) || !finite(&inl.origin.rpy.0) {
+            return Err(invalid(
+                el,
+                "<inertial><origin> has a non-finite entry".into(),
+            ));
+        }
+        let i = &inl.inertia;
+        let tensor = [
+            [i.ixx, i.ixy, i.ixz],
+            [i.ixy, i.iyy, i.iyz],
+            [i.ixz, i.iyz, i.izz],
+        ];
+        if !finite(&tensor.concat()) {
+            return Err(invalid(el, "<inertia> has a non-finite entry".into()));
+        }
+        // Rotate the tensor from the inertial frame into the link frame.
+        let r = Transform::from_xyz_rpy(inl.origin.xyz.0, inl.origin.rpy.0).rot;
+        let tensor_link = Mat3(tensor).congruence_sym(&r);
+        let inertia = checked_inertia(inl.mass.value, inl.origin.xyz.0, tensor_link.0)
+            .map_err(|reason| invalid(format!("link \"{}\" <inertial>", link.name), reason))?;
+        if let Some(w) = triangle_warning(&Mat3(tensor)) {
+            warnings.push(format!("link \"{}\": {w}", link.name));
+        }
+        link_inertia.push(inertia);
+    }
+
+    // Joints: unique names, known links, at most one parent per link, supported types.
+    let mut joint_names: HashMap<&str, usize> = HashMap::new();
+    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+    for (k, j) in robot.joints.iter().enumerate() {
+        let el = format!("joint \"{}\"", j.name);
+        if joint_names.insert(j.name.as_str(), k).is_some() {
+            return Err(invalid(el, "duplicate joint name".into()));
+        }
+        let Some(&p) = link_index.get(j.parent.link.as_str()) else {
+            return Err(invalid(
+                el,
+                format!("unknown parent link \"{}\"", j.parent.link),
+            ));
+        };
+        let Some(&c) = link_index.get(j.child.link.as_str()) else {
+            return Err(invalid(
+                el,
+                format!("unknown child link \"{}\"", j.child.link),
+            ));
+        };
+        if let Some(other) = parent_joint[c] {
+            return Err(invalid(
+                el,
+                format!(
+                    "link \"{}\" is already the child of joint \"{}\" (a link has one parent; closed loops are constraints)",
+                    j.child.link, robot.joints[other].name
+                ),
+            ));
+        }
+        parent_joint[c] = Some(k);
+        children[p].push(k);
+        match j.joint_type {
+            urdf_rs::JointType::Revolute
+            | urdf_rs::JointType::Continuous
+            | urdf_rs::JointType::Prismatic
+            | urdf_rs::JointType::Fixed => {}
+            ref other => {
+                let name = match other {
+                    urdf_rs::JointType::Floating => "floating",
+                    urdf_rs::JointType::Planar => "planar",
+                    urdf_rs::JointType::Spherical => "spherical",
+                    _ => "this",
+                };
+                return Err(invalid(
+                    el,
+                    format!(
+                        "joint type `{name}` is not supported yet (supported: revolute, continuous, prismatic, fixed)"
+                    ),
+                ));
+            }
+        }
+        if !finite(&j.origin.xyz.0) || !finite(&j.origin.rpy.0) {
+            return Err(invalid(el, "<origin> has a non-finite entry".into()));
+        }
+    }
+
+    // The root: the one link without a parent joint.
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&k| parent_joint[k].is_none())
+        .collect();
+    let root = match roots.as_slice() {
+        [r] => *r,
+        [] if robot.links.is_empty() => return Err(invalid("robot".into(), "has no links".into())),
+        [] => {
+            return Err(invalid(
+                "robot".into(),
+                "has no root link: the joints form a cycle".into(),
+            ))
+        }
+        many => {
+            let names: Vec<String> = many
+                .iter()
+                .map(|&k| format!("\"{}\"", robot.links[k].name))
+                .collect();
+            return Err(invalid(
+                "robot".into(),
+                format!(
+                    "has {} root links ({}); the links must form one tree",
+                    many.len(),
+                    names.join(", ")
+                ),
+            ));
+        }
+    };
+
+    // Depth-first from the root, children in document order.
+    let mut bodies = vec![Body {
+        name: robot.links[root].name.clone(),
+        inertia: Inertia::zero(),
+    }];
+    let mut joints: Vec<Joint> = Vec::new();
+    let mut frames: Vec<Frame> = Vec::new();
+    let mut pending_mimic: Vec<(usize, &urdf_rs::Mimic, &str)> = Vec::new();
+    let mut visited = vec![false; robot.links.len()];
+    // (link, body, placement of the link frame in the body frame)
+    let mut stack: Vec<(usize, usize, Transform<f64>)> = vec![(root, 0, Transform::identity())];
+    while let Some((link, body, placement)) = stack.pop() {
+        visited[link] = true;
+        frames.push(Frame {
+            name: robot.links[link].name.clone(),
+            body,
+            placement,
+            inertia: link_inertia[link],
+        });
+        let mut next = Vec::new();
+        for &jk in &children[link] {
+            let j = &robot.joints[jk];
+            let el = format!("joint \"{}\"", j.name);
+            let child = link_index[j.child.link.as_str()];
+            let origin = placement.compose(&origin_transform(&j.origin));
+            let kind = match j.joint_type {
+                urdf_rs::JointType::Fixed => {
+                    next.push((child, body, origin));
+                    continue;
+                }
+                urdf_rs::JointType::Revolute => JointKind::Revolute,
+                urdf_rs::JointType::Continuous => JointKind::Continuous,
+                _ => JointKind::Prismatic,
+            };
+            let a = j.axis.xyz.0;
+            if !finite(&a) {
+                return Err(invalid(el, "<axis> has a non-finite entry".into()));
+            }
+            let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            if norm < 1e-12 {
+                return Err(invalid(el, "<axis> is the zero vector".into()));
+            }
+            let mut axis = a.map(|x| x / norm);
+            for x in &mut axis {
+                for c in [0.0, 1.0, -1.0] {
+                    if (*x - c).abs() <= SNAP_TOLERANCE {
+                        *x = c;
+                    }
+                }
+            }
+            let l = &j.limit;
+            if [l.effort, l.velocity, l.lower, l.upper]
+                .iter()
+                .any(|x| x.is_nan())
+            {
+                return Err(invalid(el, "<limit> has a NaN entry".into()));
+            }
+            let (lower, upper) = match kind {
+                JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+                _ => (l.lower, l.upper),
+            };
+            if lower > upper {
+                warnings.push(format!(
+                    "joint \"{}\": lower limit {lower} > upper limit {upper}",
+                    j.name
+                ));
+            }
+            let (damping, friction) = j
+                .dynamics
+                .as_ref()
+                .map_or((0.0, 0.0), |d| (d.damping, d.friction));
+            if !finite(&[damping, friction]) {
+                return Err(invalid(el, "<dynamics> has a non-finite entry".into()));
+            }
+            if damping < 0.0 || friction < 0.0 {
+                warnings.push(format!(
+                    "joint \"{}\": negative damping or friction",
+                    j.name
+                ));
+            }
+            let index = joints.len();
+            if let Some(m) = &j.mimic {
+                pending_mimic.push((index, m, j.name.as_str()));
+            }
+            joints.push(Joint {
+                name: j.name.clone(),
+                kind,
+                parent: body,
+                placement: origin,
+                axis,
+                child_link: j.child.link.clone(),
+                limits: JointLimits {
+                    lower,
+                    upper,
+                    velocity: l.velocity,
+                    effort: l.effort,
+                },
+                damping,
+                friction,
+            });
+            bodies.push(Body {
+                name: j.child.link.clone(),
+                inertia: Inertia::zero(),
+            });
+            next.push((child, index + 1, Transform::identity()));
+        }
+        // Push in reverse so the first child in document order is visited first.
+        stack.extend(next.into_iter().rev());
+    }
+    if let Some(k) = visited.iter().position(|v| !v) {
+        return Err(invalid(
+            format!("link \"{}\"", robot.links[k].name),
+            "is not reachable from the root link (the joints form a cycle)".into(),
+        ));
+    }
+
+    let mut mimics = Vec::new();
+    for (index, m, name) in pending_mimic {
+        let el = format!("joint \"{name}\" <mimic>");
+        let Some(leader) = joints.iter().position(|j| j.name == m.joint) else {
+            // The mimic joint keeps its own coordinate either way; only the relation is lost.
+            warnings.push(format!(
+                "{el}: mimics unknown or fixed joint \"{}\"; relation ignored",
+                m.joint
+            ));
+            continue;
+        };
+        let multiplier = m.multiplier.unwrap_or(1.0);
+        let offset = m.offset.unwrap_or(0.0);
+        if !finite(&[multiplier, offset]) {
+            return Err(invalid(el, "non-finite multiplier or offset".into()));
+        }
+        mimics.push(Mimic {
+            joint: index,
+            leader,
+            multiplier,
+            offset,
+        });
+    }
+
+    let mut model = Model {
+        name: robot.name.clone(),
+        bodies,
+        joints,
+        frames,
+        mimics,
+        gravity: DEFAULT_GRAVITY,
+        warnings,
+    };
+    model.rebuild_body_inertias();
+    Ok(model)
+}

@@ -1,0 +1,730 @@
+//! Time-optimal motion along a path (docs/theory.md §5; McCarthy & Bobrow) for fully actuated robots
+//! (`B` invertible, no internal forces): given a path `q = γ(s)`, `s ∈ [s₀, s₁]`, torque,
+//! joint-velocity and optional joint-acceleration bounds, find the fastest `s(t)` from rest
+//! to rest (or between given path speeds).
+//!
+//! Along the path `q̇ = γ′ ṡ`, `q̈ = γ″ ṡ² + γ′ s̈`, so the torques are
+//! `τ = a(s) s̈ + b(s) ṡ² + c(s)` ([`PathDynamics`]) and every bound is linear in
+//! `(u, x) = (s̈, ṡ²)`. [`solve`] tabulates `a, b, c` on a grid of `N` stages (`N + 1` points,
+//! as toppra counts) and runs one of two algorithms that return the same [`ToppSolution`]:
+//! - [`Method::Reach`] (default): reachability analysis as in TOPP-RA — backward controllable
+//!   sets `K_i` (the `x` from which the end can still be reached), then a forward greedy pass
+//!   taking the largest admissible `s̈` that stays in `K_{i+1}`. Each stage is a two-variable
+//!   LP solved exactly in O(n) (module `stage`). [`Discretisation`] picks where the bounds
+//!   are enforced: at the stage's start only (collocation, toppra's default) or at both ends
+//!   (interpolation, the default here: the output then respects the bounds between grid
+//!   points too, to second order in the grid step).
+//! - [`Method::Integrate`]: the seed's bang-bang numerical integration: the maximum velocity
+//!   curve, its switching points, maximum deceleration backward from each and from the end,
+//!   maximum acceleration forward.
+//!
+//! Damping is left out of the path dynamics: a viscous term `D q̇ = D γ′ ṡ` is linear in
+//! `ṡ`, which breaks the `(s̈, ṡ²)` structure the algorithms rely on (as in toppra and the
+//! seed); leave torque margin for it, or compensate it at run time. Coulomb friction at
+//! constant sign would fit `c`; it is left to the caller's torque margin likewise.
+
+// Index loops over joints and grid points read as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
+mod general;
+mod integrate;
+mod reach;
+mod reference;
+mod solution;
+mod stage;
+mod stages;
+
+pub use general::{
+    kutzbach_grubler, saturation_bound, Actuation, Arc, GeneralSystem, InternalForces, Saturation,
+};
+pub use reference::ToppReference;
+pub use solution::{ActiveBound, JointTrajectory, SwitchingKind, SwitchingPoint, ToppSolution};
+
+use crate::path::Path;
+use gendyn_core::dynamics::Dynamics;
+use gendyn_core::error::DynamicsError;
+use stage::{Row, Stage};
+
+/// The path-dynamics coefficients at one `s`: `τ = a s̈ + b ṡ² + c`, with the path's
+/// `γ′`, `γ″` (for velocity and acceleration bounds).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PathDynamics {
+    /// `a = M(γ) γ′`.
+    pub a: Vec<f64>,
+    /// `b = M(γ) γ″ + C(γ, γ′) γ′`.
+    pub b: Vec<f64>,
+    /// `c = g(γ)`.
+    pub c: Vec<f64>,
+    /// `γ′(s)`.
+    pub dq: Vec<f64>,
+    /// `γ″(s)`.
+    pub ddq: Vec<f64>,
+}
+
+impl PathDynamics {
+    /// Buffers for `n` coordinates.
+    pub fn new(n: usize) -> Self {
+        PathDynamics {
+            a: vec![0.0; n],
+            b: vec![0.0; n],
+            c: vec![0.0; n],
+            dq: vec![0.0; n],
+            ddq: vec![0.0; n],
+        }
+    }
+
+    /// Evaluate at `s` through any [`Dynamics`] ([`Dynamics::path_coefficients`]: the
+    /// generated kernel where the robot has one); `q` receives `γ(s)`.
+    pub fn evaluate(
+        &mut self,
+        robot: &mut dyn Dynamics,
+        path: &dyn Path,
+        s: f64,
+        q: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        check_path(robot, path)?;
+        path.eval(s, q, &mut self.dq, &mut self.ddq);
+        robot.path_coefficients(
+            q,
+            &self.dq,
+            &self.ddq,
+            &mut self.a,
+            &mut self.b,
+            &mut self.c,
+        )
+    }
+}
+
+fn check_path(robot: &dyn Dynamics, path: &dyn Path) -> Result<(), DynamicsError> {
+    if path.dof() != robot.nv() {
+        return Err(DynamicsError::Dimension {
+            name: "path coordinates",
+            got: path.dof(),
+            expected: robot.nv(),
+        });
+    }
+    Ok(())
+}
+
+/// Symmetric or asymmetric bounds per joint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bounds {
+    /// Lower bounds.
+    pub lower: Vec<f64>,
+    /// Upper bounds.
+    pub upper: Vec<f64>,
+}
+
+impl Bounds {
+    /// `−limit ≤ x ≤ limit`.
+    pub fn symmetric(limit: &[f64]) -> Bounds {
+        Bounds {
+            lower: limit.iter().map(|l| -l).collect(),
+            upper: limit.to_vec(),
+        }
+    }
+}
+
+/// The interval of `s̈` allowed at `(s, ṡ)` by torque bounds (and optional joint
+/// acceleration bounds): `lower ≤ aᵢ s̈ + bᵢ ṡ² + cᵢ ≤ upper` per joint, intersected in
+/// closed form (O(n)). A joint with `aᵢ = 0` (zero inertia along the path, |aᵢ| ≤ 1e-12 of
+/// the largest) bounds only `ṡ`; if it is violated, or the interval is empty, `None`.
+pub fn acceleration_interval(
+    pd: &PathDynamics,
+    sd: f64,
+    torque: &Bounds,
+    acceleration: Option<&Bounds>,
+) -> Option<(f64, f64)> {
+    let sd2 = sd * sd;
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    let mut narrow = |coef: f64, offset: f64, lower: f64, upper: f64, scale: f64| -> bool {
+        // lower ≤ coef·s̈ + offset ≤ upper
+        if coef.abs() <= 1e-12 * scale {
+            return lower <= offset && offset <= upper;
+        }
+        let (a, b) = ((lower - offset) / coef, (upper - offset) / coef);
+        let (l, h) = if coef > 0.0 { (a, b) } else { (b, a) };
+        lo = lo.max(l);
+        hi = hi.min(h);
+        true
+    };
+    let scale = pd.a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for i in 0..pd.a.len() {
+        if !narrow(
+            pd.a[i],
+            pd.b[i] * sd2 + pd.c[i],
+            torque.lower[i],
+            torque.upper[i],
+            scale,
+        ) {
+            return None;
+        }
+    }
+    if let Some(acc) = acceleration {
+        let scale = pd.dq.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for i in 0..pd.dq.len() {
+            if !narrow(pd.dq[i], pd.ddq[i] * sd2, acc.lower[i], acc.upper[i], scale) {
+                return None;
+            }
+        }
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// The largest `ṡ` the joint velocity bounds allow at a point: `min vᵢ / |γ′ᵢ|` over the
+/// joints that move along the path, `vᵢ` the upper bound where `γ′ᵢ > 0` and minus the lower
+/// one where `γ′ᵢ < 0` (∞ if no joint moves).
+pub fn velocity_limit(pd: &PathDynamics, velocity: &Bounds) -> f64 {
+    velocity_cap_sq(&pd.dq, velocity).sqrt()
+}
+
+/// `ṡ²` at most [`X_MAX`]: the speed used where nothing limits `ṡ` (a path that stands still).
+pub const X_MAX: f64 = 1e12;
+
+/// `(velocity_limit)²`, without the cap.
+fn velocity_cap_sq(dq: &[f64], velocity: &Bounds) -> f64 {
+    let mut cap = f64::INFINITY;
+    for j in 0..dq.len() {
+        let v = if dq[j] > 0.0 {
+            velocity.upper[j] / dq[j]
+        } else if dq[j] < 0.0 {
+            velocity.lower[j] / dq[j]
+        } else {
+            continue;
+        };
+        cap = cap.min(v * v);
+    }
+    cap
+}
+
+/// The maximum velocity curve at one point: the largest `ṡ` for which an admissible `s̈`
+/// exists under the torque (and acceleration) bounds and the velocity bounds allow, found
+/// exactly (the line-envelope solve of the stage problem, no bisection). `None` when even
+/// `ṡ = 0` is infeasible (the torques cannot hold the robot on the path, e.g. gravity beyond
+/// the bounds). Where nothing limits `ṡ` it returns `√X_MAX` = 1e6.
+pub fn maximum_velocity(pd: &PathDynamics, limits: &ToppLimits) -> Option<f64> {
+    let mut stage = Stage::default();
+    point_stage(&mut stage, &pd.point(), limits);
+    stage.view().max_x(None).map(f64::sqrt)
+}
+
+/// The coefficients at one grid point, borrowed.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Point<'a> {
+    pub a: &'a [f64],
+    pub b: &'a [f64],
+    pub c: &'a [f64],
+    pub dq: &'a [f64],
+    pub ddq: &'a [f64],
+}
+
+impl PathDynamics {
+    fn point(&self) -> Point<'_> {
+        Point {
+            a: &self.a,
+            b: &self.b,
+            c: &self.c,
+            dq: &self.dq,
+            ddq: &self.ddq,
+        }
+    }
+}
+
+/// Row indices in a stage: torques at the stage's point, accelerations there, torques at
+/// the next point, accelerations there (interpolation); see [`ActiveBound`].
+pub(crate) fn row_kind(row: u32, n: usize) -> (usize, usize) {
+    let row = row as usize;
+    (row / n, row % n)
+}
+
+/// Add the bounds at one point to a stage. `shift = None`: the point's own `(u, x)`
+/// (collocation); `Some(2Δ)`: the next point reached with `x + 2Δ u` (interpolation), so
+/// `p = a + 2Δ b`. Row indices start at `first`.
+pub(crate) fn add_point_rows(
+    stage: &mut Stage,
+    pt: &Point<'_>,
+    limits: &ToppLimits,
+    shift: Option<f64>,
+    first: u32,
+) {
+    let n = pt.a.len();
+    let h = shift.unwrap_or(0.0);
+    let scale = (0..n).fold(0.0f64, |m, j| m.max((pt.a[j] + h * pt.b[j]).abs()));
+    for j in 0..n {
+        let row = Row {
+            p: pt.a[j] + h * pt.b[j],
+            r: pt.b[j],
+            lo: limits.torque.lower[j] - pt.c[j],
+            hi: limits.torque.upper[j] - pt.c[j],
+        };
+        stage.add_row(&row, first + j as u32, scale);
+    }
+    if let Some(acc) = &limits.acceleration {
+        let scale = (0..n).fold(0.0f64, |m, j| m.max((pt.dq[j] + h * pt.ddq[j]).abs()));
+        for j in 0..n {
+            let row = Row {
+                p: pt.dq[j] + h * pt.ddq[j],
+                r: pt.ddq[j],
+                lo: acc.lower[j],
+                hi: acc.upper[j],
+            };
+            stage.add_row(&row, first + (n + j) as u32, scale);
+        }
+    }
+}
+
+/// The stage problem of a single point: its own bounds, `0 ≤ x ≤ min(velocity cap², X_MAX)`.
+pub(crate) fn point_stage(stage: &mut Stage, pt: &Point<'_>, limits: &ToppLimits) {
+    stage.reset(0.0, velocity_cap_sq(pt.dq, &limits.velocity).min(X_MAX));
+    add_point_rows(stage, pt, limits, None, 0);
+}
+
+/// The bounds of a TOPP problem, in the robot's coordinate order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ToppLimits {
+    /// Joint torque (force) bounds.
+    pub torque: Bounds,
+    /// Joint velocity bounds (`lower ≤ 0 ≤ upper`).
+    pub velocity: Bounds,
+    /// Optional joint acceleration bounds.
+    pub acceleration: Option<Bounds>,
+    /// Bounds of the internal forces `λ` of a [`GeneralSystem`] (unilateral contact:
+    /// `λ_n ≥ 0`); `None` leaves them free.
+    pub internal: Option<Bounds>,
+}
+
+impl ToppLimits {
+    /// The URDF's effort and velocity limits, symmetric. A joint whose file gives none (0)
+    /// is an error naming it: pass limits with [`ToppLimits::new`] instead.
+    pub fn from_robot(robot: &dyn Dynamics) -> Result<Self, ToppError> {
+        let n = robot.nv();
+        let mut effort = Vec::with_capacity(n);
+        let mut velocity = Vec::with_capacity(n);
+        for i in 0..n {
+            let l = robot.joint_limits(i);
+            for (what, v) in [("effort", l.effort), ("velocity", l.velocity)] {
+                if !(v > 0.0 && v.is_finite()) {
+                    return Err(ToppError::Limits(format!(
+                        "joint \"{}\" has no {what} limit in the robot description ({v}); give one explicitly",
+                        robot.joint_name(i)
+                    )));
+                }
+            }
+            effort.push(l.effort);
+            velocity.push(l.velocity);
+        }
+        Self::new(
+            n,
+            Bounds::symmetric(&effort),
+            Bounds::symmetric(&velocity),
+            None,
+        )
+    }
+
+    /// Check and bundle bounds for `n` joints: lengths `n`, `lower ≤ upper`, no NaN,
+    /// velocity bounds around 0 (the path starts and ends at rest).
+    pub fn new(
+        n: usize,
+        torque: Bounds,
+        velocity: Bounds,
+        acceleration: Option<Bounds>,
+    ) -> Result<Self, ToppError> {
+        check_bounds("torque", &torque, n, false)?;
+        Self::general(n, torque, None, velocity, acceleration)
+    }
+
+    /// The same torque and internal-force bounds with no velocity or acceleration bound
+    /// (the setting of McCarthy & Bobrow's Theorem 4).
+    pub fn forces_only(mut self) -> Self {
+        let n = self.velocity.lower.len();
+        self.velocity = Bounds::symmetric(&vec![f64::INFINITY; n]);
+        self.acceleration = None;
+        self
+    }
+
+    /// Bounds for a general system: `torque` per actuator (`p` of them), `internal` per
+    /// internal force (`m`), velocity and acceleration per coordinate (`n`).
+    pub fn general(
+        n: usize,
+        torque: Bounds,
+        internal: Option<Bounds>,
+        velocity: Bounds,
+        acceleration: Option<Bounds>,
+    ) -> Result<Self, ToppError> {
+        check_bounds("torque", &torque, torque.lower.len(), false)?;
+        if let Some(f) = &internal {
+            check_bounds("internal-force", f, f.lower.len(), false)?;
+        }
+        check_bounds("velocity", &velocity, n, true)?;
+        if let Some(acc) = &acceleration {
+            check_bounds("acceleration", acc, n, true)?;
+        }
+        Ok(ToppLimits {
+            torque,
+            velocity,
+            acceleration,
+            internal,
+        })
+    }
+}
+
+/// `n` lower and `n` upper values, `lower ≤ upper`, no NaN; around 0 if asked (velocities and
+/// accelerations: the path starts and ends at rest).
+fn check_bounds(what: &str, b: &Bounds, n: usize, around_zero: bool) -> Result<(), ToppError> {
+    if b.lower.len() != n || b.upper.len() != n {
+        return Err(ToppError::Limits(format!(
+            "{what} bounds: {} lower and {} upper values for {n}",
+            b.lower.len(),
+            b.upper.len()
+        )));
+    }
+    for j in 0..n {
+        let (l, u) = (b.lower[j], b.upper[j]);
+        if l.is_nan() || u.is_nan() || l > u || (around_zero && (l > 0.0 || u < 0.0)) {
+            return Err(ToppError::Limits(format!(
+                "{what} bounds of joint {j}: [{l}, {u}] is not {}",
+                if around_zero {
+                    "an interval around 0"
+                } else {
+                    "an interval"
+                }
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Where the bounds are enforced on each stage `[sᵢ, sᵢ₊₁]` (constant `s̈ = uᵢ`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Discretisation {
+    /// At `sᵢ` only (toppra's default): exact at the grid points, unchecked between.
+    Collocation,
+    /// At `sᵢ` with `(uᵢ, xᵢ)` and at `sᵢ₊₁` with `(uᵢ, xᵢ + 2Δ uᵢ)`: both ends of every
+    /// stage, so the torque jump at a switch is inside the bounds on both sides.
+    #[default]
+    Interpolation,
+}
+
+/// The algorithm of [`solve`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Method {
+    /// Reachability analysis (TOPP-RA): backward controllable sets, forward greedy pass.
+    #[default]
+    Reach,
+    /// Bang-bang numerical integration with the maximum velocity curve and its switching
+    /// points (McCarthy & Bobrow).
+    Integrate,
+}
+
+/// Options of [`solve`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ToppOptions {
+    /// Number of stages `N` (`N + 1` grid points, uniform in `s`).
+    pub stages: usize,
+    /// The algorithm.
+    pub method: Method,
+    /// Where bounds are enforced.
+    pub discretisation: Discretisation,
+    /// `ṡ` at the start (≥ 0).
+    pub sd_start: f64,
+    /// `ṡ` at the end (≥ 0).
+    pub sd_end: f64,
+}
+
+impl Default for ToppOptions {
+    fn default() -> Self {
+        ToppOptions {
+            stages: 1000,
+            method: Method::Reach,
+            discretisation: Discretisation::Interpolation,
+            sd_start: 0.0,
+            sd_end: 0.0,
+        }
+    }
+}
+
+/// Why [`solve`] failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ToppError {
+    /// The dynamics rejected an input (wrong length, NaN on the path).
+    #[error(transparent)]
+    Dynamics(#[from] DynamicsError),
+    /// Bad limits.
+    #[error("limits: {0}")]
+    Limits(String),
+    /// Bad options.
+    #[error("options: {0}")]
+    Options(String),
+    /// No motion along the path satisfies the bounds; `s` is where it fails.
+    #[error("infeasible at s = {s:.6}: {reason}")]
+    Infeasible {
+        /// The path parameter where the problem first fails.
+        s: f64,
+        /// Why, naming the joint and bound where known.
+        reason: String,
+    },
+}
+
+/// The path dynamics tabulated on the grid: point `i` at `s[i]`, joint `j` at `[i·n + j]`.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct PathTable {
+    pub n: usize,
+    /// Actuators and internal forces (general systems; `p = n`, `m = 0` otherwise).
+    pub p: usize,
+    pub m: usize,
+    /// `B̄` per point (`n × p` column-major), empty for `B = I`; `Āᵀ` per point (`n × m`).
+    pub actuation: Vec<f64>,
+    pub forces: Vec<f64>,
+    pub names: Vec<String>,
+    pub s: Vec<f64>,
+    pub q: Vec<f64>,
+    pub dq: Vec<f64>,
+    pub ddq: Vec<f64>,
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
+    pub c: Vec<f64>,
+}
+
+impl PathTable {
+    fn new(robot: &mut dyn Dynamics, path: &dyn Path, stages: usize) -> Result<Self, ToppError> {
+        check_path(robot, path)?;
+        let n = robot.nv();
+        let (s0, s1) = path.domain();
+        let len = (stages + 1) * n;
+        let mut t = PathTable {
+            n,
+            p: n,
+            m: 0,
+            actuation: Vec::new(),
+            forces: Vec::new(),
+            names: (0..n).map(|j| robot.joint_name(j).to_string()).collect(),
+            s: (0..=stages)
+                .map(|i| s0 + (s1 - s0) * i as f64 / stages as f64)
+                .collect(),
+            q: vec![0.0; len],
+            dq: vec![0.0; len],
+            ddq: vec![0.0; len],
+            a: vec![0.0; len],
+            b: vec![0.0; len],
+            c: vec![0.0; len],
+        };
+        for i in 0..=stages {
+            let r = i * n..(i + 1) * n;
+            path.eval(
+                t.s[i],
+                &mut t.q[r.clone()],
+                &mut t.dq[r.clone()],
+                &mut t.ddq[r.clone()],
+            );
+            robot
+                .path_coefficients(
+                    &t.q[r.clone()],
+                    &t.dq[r.clone()],
+                    &t.ddq[r.clone()],
+                    &mut t.a[r.clone()],
+                    &mut t.b[r.clone()],
+                    &mut t.c[r.clone()],
+                )
+                .map_err(|e| match e {
+                    DynamicsError::NonFinite { .. } => ToppError::Infeasible {
+                        s: t.s[i],
+                        reason: format!("the path is not finite there ({e})"),
+                    },
+                    e => e.into(),
+                })?;
+        }
+        Ok(t)
+    }
+
+    /// Number of stages.
+    pub fn stages(&self) -> usize {
+        self.s.len() - 1
+    }
+
+    /// Point `i`.
+    pub fn point(&self, i: usize) -> Point<'_> {
+        let r = i * self.n..(i + 1) * self.n;
+        Point {
+            a: &self.a[r.clone()],
+            b: &self.b[r.clone()],
+            c: &self.c[r.clone()],
+            dq: &self.dq[r.clone()],
+            ddq: &self.ddq[r],
+        }
+    }
+
+    /// The stage problem of stage `i` under a discretisation (no move-to-next rows).
+    pub fn stage(&self, stage: &mut Stage, i: usize, limits: &ToppLimits, d: Discretisation) {
+        point_stage(stage, &self.point(i), limits);
+        if d == Discretisation::Interpolation && i < self.stages() {
+            let two_delta = 2.0 * (self.s[i + 1] - self.s[i]);
+            add_point_rows(
+                stage,
+                &self.point(i + 1),
+                limits,
+                Some(two_delta),
+                2 * self.n as u32,
+            );
+        }
+    }
+}
+
+/// The fastest motion along `path` within `limits`, from `ṡ = sd_start` to `ṡ = sd_end`.
+/// The full solve: the path dynamics on the grid (the robot's generated kernel if it has
+/// one), then the chosen algorithm. Errors say where (`s`) and why.
+pub fn solve(
+    robot: &mut dyn Dynamics,
+    path: &dyn Path,
+    limits: &ToppLimits,
+    options: &ToppOptions,
+) -> Result<ToppSolution, ToppError> {
+    let n = robot.nv();
+    check_options(path, options)?;
+    if limits.internal.is_some() {
+        return Err(ToppError::Limits(
+            "internal-force bounds need a system with constraint forces: use solve_general".into(),
+        ));
+    }
+    let limits = ToppLimits::new(
+        n,
+        limits.torque.clone(),
+        limits.velocity.clone(),
+        limits.acceleration.clone(),
+    )?;
+    let table = PathTable::new(robot, path, options.stages)?;
+    let mut stages = stages::LineStages::new(&table, &limits, options.discretisation);
+    let profile = match options.method {
+        Method::Reach => reach::solve(&table, &mut stages, options)?,
+        Method::Integrate => integrate::solve(&table, &limits, &mut stages, options)?,
+    };
+    ToppSolution::new(table, limits, *options, profile)
+}
+
+/// The fastest motion along `path` for a general system (McCarthy & Bobrow's eqs. 7–11): actuation
+/// `B(q)` and internal forces `Āᵀ λ` from `system`, `limits.torque` per actuator,
+/// `limits.internal` per force. Each stage is an LP (`crate::lp`); with `B = I` and no
+/// internal forces it gives [`solve`]'s answer. The path must satisfy the constraint rows
+/// (`A γ′ = 0`): it is not projected.
+pub fn solve_general(
+    robot: &mut dyn Dynamics,
+    path: &dyn Path,
+    system: &mut GeneralSystem<'_>,
+    limits: &ToppLimits,
+    options: &ToppOptions,
+) -> Result<ToppSolution, ToppError> {
+    let n = robot.nv();
+    check_options(path, options)?;
+    let (p, m) = (system.actuators(n), system.forces());
+    if limits.torque.lower.len() != p {
+        return Err(ToppError::Limits(format!(
+            "{} actuator bounds for {p} actuators",
+            limits.torque.lower.len()
+        )));
+    }
+    if let Some(b) = &limits.internal {
+        if b.lower.len() != m {
+            return Err(ToppError::Limits(format!(
+                "{} internal-force bounds for {m} constraint rows",
+                b.lower.len()
+            )));
+        }
+    }
+    let limits = ToppLimits::general(
+        n,
+        limits.torque.clone(),
+        limits.internal.clone(),
+        limits.velocity.clone(),
+        limits.acceleration.clone(),
+    )?;
+    let mut table = PathTable::new(robot, path, options.stages)?;
+    system.tabulate(robot, &mut table)?;
+    let mut stages = general::LpStages::new(&table, &limits, options.discretisation);
+    let mut profile = match options.method {
+        Method::Reach => reach::solve(&table, &mut stages, options)?,
+        Method::Integrate => integrate::solve(&table, &limits, &mut stages, options)?,
+    };
+    profile.lp_solves = stages.solves;
+    ToppSolution::new(table, limits, *options, profile)
+}
+
+/// Check the options and the path's domain.
+fn check_options(path: &dyn Path, options: &ToppOptions) -> Result<(), ToppError> {
+    if options.stages == 0 {
+        return Err(ToppError::Options("stages must be at least 1".into()));
+    }
+    for (what, v) in [("sd_start", options.sd_start), ("sd_end", options.sd_end)] {
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err(ToppError::Options(format!(
+                "{what} = {v}: must be finite and ≥ 0"
+            )));
+        }
+    }
+    let (s0, s1) = path.domain();
+    if !(s0.is_finite() && s1.is_finite() && s1 > s0) {
+        return Err(ToppError::Options(format!(
+            "path domain [{s0}, {s1}] is empty or not finite"
+        )));
+    }
+    Ok(())
+}
+
+/// What an algorithm returns: `x = ṡ²` at the grid points, `u = s̈` per stage, the upper
+/// envelope it respected (controllable sets, or the integrated backward profiles), and the
+/// switching points it used.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct Profile {
+    pub x: Vec<f64>,
+    pub u: Vec<f64>,
+    pub envelope: Vec<(f64, f64)>,
+    pub switching: Vec<SwitchingPoint>,
+    pub lp_solves: usize,
+}
+
+/// The row index of the move to the next stage (`x + 2Δu ∈ K_{i+1}`).
+pub(crate) const TRANSITION: u32 = u32::MAX;
+
+/// Words for a stage row, for error messages.
+pub(crate) fn describe_row(row: u32, n: usize, names: &dyn Fn(usize) -> String) -> String {
+    if row == TRANSITION {
+        return "reaching the next stage's controllable set".into();
+    }
+    let (group, j) = row_kind(row, n);
+    let what = if group % 2 == 0 {
+        "torque"
+    } else {
+        "acceleration"
+    };
+    let at = if group < 2 { "" } else { " at the stage's end" };
+    format!("the {what} bound of joint {}{at}", names(j))
+}
+
+/// Why point `i` admits no motion at all: which bounds conflict at `ṡ = 0`.
+pub(crate) fn diagnose_point(table: &PathTable, limits: &ToppLimits, i: usize) -> String {
+    let n = table.n;
+    let name = |j: usize| format!("\"{}\"", table.names[j]);
+    let mut stage = Stage::default();
+    point_stage(&mut stage, &table.point(i), limits);
+    let view = stage.view();
+    if let Some(row) = view.violated {
+        return format!(
+            "{} cannot hold the robot still on the path (the joint has no inertia along it there)",
+            describe_row(row, n, &name)
+        );
+    }
+    if view.x_lo > view.x_hi {
+        return format!(
+            "the bounds need ṡ² ≥ {:.6e} but the velocity bounds allow at most {:.6e}",
+            view.x_lo, view.x_hi
+        );
+    }
+    let (u_lo, u_hi) = view.u_interval(view.x_lo, None);
+    match stage.binding_rows(view.x_lo, None) {
+        (Some(lo), Some(hi)) => format!(
+            "even at the slowest ṡ, {} needs s̈ ≥ {u_lo:.6} but {} allows s̈ ≤ {u_hi:.6} \
+             (gravity beyond the torque bounds?)",
+            describe_row(lo, n, &name),
+            describe_row(hi, n, &name)
+        ),
+        _ => "the bounds admit no motion there".into(),
+    }
+}

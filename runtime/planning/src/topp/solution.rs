@@ -1,0 +1,384 @@
+//! The result of [`super::solve`]: the optimal `ṡ(s)` on the grid, `s̈` per stage, time
+//! stamps, torques, the active bounds, and the joint trajectory resampled at a rate.
+
+use super::{
+    point_stage, Discretisation, Method, PathTable, Profile, ToppError, ToppLimits, ToppOptions,
+};
+use crate::path::Path;
+use crate::topp::stage::Stage;
+
+/// A bound that holds with equality (to 1e-6 of its size) at a grid point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ActiveBound {
+    /// The torque of actuator `joint` at its upper (`upper = true`) or lower bound.
+    Torque {
+        /// Actuator index (the coordinate for one actuator per coordinate).
+        joint: usize,
+        /// Which side.
+        upper: bool,
+    },
+    /// The velocity of `joint` at its bound.
+    Velocity {
+        /// Coordinate index.
+        joint: usize,
+    },
+    /// The acceleration of `joint` at its upper or lower bound.
+    Acceleration {
+        /// Coordinate index.
+        joint: usize,
+        /// Which side.
+        upper: bool,
+    },
+}
+
+/// What kind of point of the maximum velocity curve a switch of the bang-bang control
+/// happens at (McCarthy & Bobrow; Pham 2014).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwitchingKind {
+    /// The curve's slope equals the admissible `s̈` there.
+    Tangent,
+    /// A joint's path inertia `aⱼ` crosses zero on the curve (zero-inertia / singular point).
+    Singular,
+    /// The curve jumps down (e.g. a path-curvature discontinuity at a spline knot).
+    Discontinuity,
+    /// Where a velocity-limited arc of the curve can be followed.
+    Velocity,
+}
+
+/// A switching point used by [`super::Method::Integrate`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwitchingPoint {
+    /// Grid index.
+    pub index: usize,
+    /// Path parameter.
+    pub s: f64,
+    /// `ṡ` the backward integration started from.
+    pub sd: f64,
+    /// Why it is a switching point.
+    pub kind: SwitchingKind,
+}
+
+/// The time-optimal parameterisation on the grid. Stage `i` is `[s[i], s[i+1]]` with
+/// constant `s̈ = sdd[i]`, so `ṡ²` is linear and `s(t)` quadratic on it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ToppSolution {
+    /// Grid points (`N + 1`).
+    pub s: Vec<f64>,
+    /// `ṡ` at the grid points.
+    pub sd: Vec<f64>,
+    /// `s̈` per stage (`N`).
+    pub sdd: Vec<f64>,
+    /// Time at the grid points, from 0.
+    pub t: Vec<f64>,
+    /// Total time.
+    pub duration: f64,
+    /// The options solved with (method, discretisation, grid).
+    pub options: ToppOptions,
+    /// The `ṡ²` interval the algorithm kept the profile in at each grid point: the
+    /// controllable sets (reach) or `[0, backward profile]` (integrate).
+    pub envelope: Vec<(f64, f64)>,
+    /// Switching points (integrate; empty for reach).
+    pub switching: Vec<SwitchingPoint>,
+    /// Stage LPs solved (general systems; 0 for the closed form).
+    pub lp_solves: usize,
+    table: PathTable,
+    limits: ToppLimits,
+}
+
+/// A joint trajectory sampled at a fixed rate: sample `k` at `t[k]`, joint `j` at
+/// `[k·n + j]`; the last sample is at the end of the motion.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct JointTrajectory {
+    /// Coordinates per sample.
+    pub n: usize,
+    /// Times.
+    pub t: Vec<f64>,
+    /// `s`, `ṡ`, `s̈`.
+    pub s: Vec<f64>,
+    /// `ṡ`.
+    pub sd: Vec<f64>,
+    /// `s̈`.
+    pub sdd: Vec<f64>,
+    /// `q = γ(s)`.
+    pub q: Vec<f64>,
+    /// `q̇ = γ′ ṡ`.
+    pub qd: Vec<f64>,
+    /// `q̈ = γ″ ṡ² + γ′ s̈`.
+    pub qdd: Vec<f64>,
+}
+
+impl JointTrajectory {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+    /// `(q, q̇, q̈)` of sample `k`.
+    pub fn state(&self, k: usize) -> (&[f64], &[f64], &[f64]) {
+        let r = k * self.n..(k + 1) * self.n;
+        (&self.q[r.clone()], &self.qd[r.clone()], &self.qdd[r])
+    }
+}
+
+impl ToppSolution {
+    pub(crate) fn new(
+        table: PathTable,
+        limits: ToppLimits,
+        options: ToppOptions,
+        profile: Profile,
+    ) -> Result<Self, ToppError> {
+        let stages = table.stages();
+        let sd: Vec<f64> = profile.x.iter().map(|x| x.max(0.0).sqrt()).collect();
+        let mut t = vec![0.0; stages + 1];
+        for i in 0..stages {
+            let v = sd[i] + sd[i + 1];
+            if v <= 0.0 {
+                return Err(ToppError::Infeasible {
+                    s: table.s[i],
+                    reason: "the path speed stays 0 over a whole stage: the bounds allow no \
+                             motion from rest there"
+                        .into(),
+                });
+            }
+            t[i + 1] = t[i] + 2.0 * (table.s[i + 1] - table.s[i]) / v;
+        }
+        Ok(ToppSolution {
+            s: table.s.clone(),
+            sd,
+            sdd: profile.u,
+            duration: t[stages],
+            t,
+            options,
+            envelope: profile.envelope,
+            switching: profile.switching,
+            lp_solves: profile.lp_solves,
+            table,
+            limits,
+        })
+    }
+
+    /// Number of stages.
+    pub fn stages(&self) -> usize {
+        self.sdd.len()
+    }
+
+    /// Number of coordinates.
+    pub fn nv(&self) -> usize {
+        self.table.n
+    }
+
+    /// The method solved with.
+    pub fn method(&self) -> Method {
+        self.options.method
+    }
+
+    /// The discretisation solved with.
+    pub fn discretisation(&self) -> Discretisation {
+        self.options.discretisation
+    }
+
+    /// The limits solved with.
+    pub fn limits(&self) -> &ToppLimits {
+        &self.limits
+    }
+
+    /// `γ(s_i)`, `γ′(s_i)` at grid point `i`.
+    pub fn path_point(&self, i: usize) -> (&[f64], &[f64]) {
+        let r = i * self.table.n..(i + 1) * self.table.n;
+        (&self.table.q[r.clone()], &self.table.dq[r])
+    }
+
+    /// The stage whose `s̈` applies at grid point `i` going forward (the last point takes
+    /// the last stage's).
+    fn stage_of(&self, i: usize) -> usize {
+        i.min(self.stages() - 1)
+    }
+
+    /// Whether the solve was for a general system (actuation matrix or internal forces)
+    /// rather than one actuator per coordinate.
+    pub fn is_general(&self) -> bool {
+        !self.table.actuation.is_empty() || self.table.m > 0
+    }
+
+    /// Number of actuators `p`.
+    pub fn actuators(&self) -> usize {
+        self.table.p
+    }
+
+    /// Number of internal forces `m`.
+    pub fn internal_forces(&self) -> usize {
+        self.table.m
+    }
+
+    /// Theorem 4's lower bound on the saturated actuators and internal forces,
+    /// `L = p + m + 1 − n` (may be ≤ 0: no guarantee).
+    pub fn theorem_bound(&self) -> i64 {
+        self.table.p as i64 + self.table.m as i64 + 1 - self.table.n as i64
+    }
+
+    /// The actuator torques and internal forces at grid point `i` and which are at a bound
+    /// (within `rel` of its size), from a vertex of the point's LP at the profile's
+    /// `(s̈, ṡ²)` (see [`super::general::Saturation`] for the rule; at the last point, where
+    /// no stage starts, the minimum `s̈`). `None` if the point's LP
+    /// has no solution there (cannot happen on a solved collocation problem).
+    pub fn saturation(&self, i: usize, rel: f64) -> Option<super::general::Saturation> {
+        let mut lp =
+            super::general::LpStages::new(&self.table, &self.limits, self.options.discretisation);
+        let x = self.sd[i] * self.sd[i];
+        let u = (i < self.stages()).then(|| self.sdd[i]);
+        lp.saturation(i, u, x, rel)
+    }
+
+    /// `τ = a s̈ + b ṡ² + c` at grid point `i` with the `s̈` of `stage` (`i` or `i − 1`:
+    /// the torque jumps where `s̈` does), for one actuator per coordinate; for a general
+    /// system, the actuator torques of [`ToppSolution::saturation`] (`stage` ignored).
+    pub fn torque_at(&self, i: usize, stage: usize, tau: &mut [f64]) {
+        if self.is_general() {
+            if let Some(sat) = self.saturation(i, 1e-9) {
+                tau.copy_from_slice(&sat.tau);
+            }
+            return;
+        }
+        let p = self.table.point(i);
+        let (u, x) = (self.sdd[stage], self.sd[i] * self.sd[i]);
+        for j in 0..self.table.n {
+            tau[j] = p.a[j] * u + p.b[j] * x + p.c[j];
+        }
+    }
+
+    /// Actuator torques at every grid point (with the stage starting there), flat
+    /// `(N + 1) × p`.
+    pub fn torques(&self) -> Vec<f64> {
+        let p = self.table.p;
+        let mut out = vec![0.0; self.s.len() * p];
+        for i in 0..self.s.len() {
+            self.torque_at(i, self.stage_of(i), &mut out[i * p..(i + 1) * p]);
+        }
+        out
+    }
+
+    /// The bounds active at grid point `i` (with the `s̈` of the stage starting there).
+    pub fn active_bounds(&self, i: usize) -> Vec<ActiveBound> {
+        let n = self.table.n;
+        let p = self.table.point(i);
+        let mut tau = vec![0.0; self.table.p];
+        self.torque_at(i, self.stage_of(i), &mut tau);
+        let (u, sd) = (self.sdd[self.stage_of(i)], self.sd[i]);
+        let near = |v: f64, bound: f64| {
+            bound.is_finite() && (v - bound).abs() <= 1e-6 * bound.abs().max(1e-9)
+        };
+        let mut out = Vec::new();
+        let l = &self.limits;
+        for j in 0..self.table.p {
+            if near(tau[j], l.torque.upper[j]) || near(tau[j], l.torque.lower[j]) {
+                out.push(ActiveBound::Torque {
+                    joint: j,
+                    upper: near(tau[j], l.torque.upper[j]),
+                });
+            }
+        }
+        for j in 0..n {
+            let v = p.dq[j] * sd;
+            if near(v, l.velocity.upper[j]) || near(v, l.velocity.lower[j]) {
+                out.push(ActiveBound::Velocity { joint: j });
+            }
+            if let Some(acc) = &l.acceleration {
+                let a = p.dq[j] * u + p.ddq[j] * sd * sd;
+                if near(a, acc.upper[j]) || near(a, acc.lower[j]) {
+                    out.push(ActiveBound::Acceleration {
+                        joint: j,
+                        upper: near(a, acc.upper[j]),
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// The maximum velocity curve (`ṡ`) at the grid points: the fastest the bounds allow
+    /// at each point on its own ([`super::maximum_velocity`]); 0 where even rest is
+    /// infeasible (cannot happen on a solved problem).
+    pub fn maximum_velocity_curve(&self) -> Vec<f64> {
+        if self.is_general() {
+            use super::stages::Stages;
+            let mut lp = super::general::LpStages::new(
+                &self.table,
+                &self.limits,
+                Discretisation::Collocation,
+            );
+            return (0..self.s.len())
+                .map(|i| lp.max_x(i, None).map_or(0.0, f64::sqrt))
+                .collect();
+        }
+        let mut st = Stage::default();
+        (0..self.s.len())
+            .map(|i| {
+                point_stage(&mut st, &self.table.point(i), &self.limits);
+                st.view().max_x(None).map_or(0.0, f64::sqrt)
+            })
+            .collect()
+    }
+
+    /// `(s, ṡ, s̈)` at time `t` (clamped to `[0, duration]`).
+    pub fn path_state(&self, t: f64) -> (f64, f64, f64) {
+        let i = match self.t.binary_search_by(|x| x.total_cmp(&t)) {
+            Ok(i) => i.min(self.stages() - 1),
+            Err(i) => i.saturating_sub(1).min(self.stages() - 1),
+        };
+        self.state_in_stage(i, t)
+    }
+
+    fn state_in_stage(&self, i: usize, t: f64) -> (f64, f64, f64) {
+        let tau = (t - self.t[i]).clamp(0.0, self.t[i + 1] - self.t[i]);
+        let u = self.sdd[i];
+        let s = (self.s[i] + self.sd[i] * tau + 0.5 * u * tau * tau).min(self.s[i + 1]);
+        let sd = (self.sd[i] + u * tau).max(0.0);
+        (s, sd, u)
+    }
+
+    /// The joint trajectory at `rate` samples per second from `t = 0`, with a last sample
+    /// at the end: `q = γ(s(t))`, `q̇ = γ′ ṡ`, `q̈ = γ″ ṡ² + γ′ s̈` on the path solved for
+    /// (`path` must be that path).
+    pub fn resample(&self, path: &dyn Path, rate: f64) -> JointTrajectory {
+        let n = self.table.n;
+        let steps = if rate > 0.0 && rate.is_finite() {
+            (self.duration * rate).floor() as usize
+        } else {
+            0
+        };
+        let mut out = JointTrajectory {
+            n,
+            ..Default::default()
+        };
+        let count = steps + 2;
+        for v in [&mut out.t, &mut out.s, &mut out.sd, &mut out.sdd] {
+            v.reserve(count);
+        }
+        let mut times: Vec<f64> = (0..=steps).map(|k| k as f64 / rate).collect();
+        if times.last().is_none_or(|&t| t < self.duration) {
+            times.push(self.duration);
+        }
+        let (mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n]);
+        let mut q = vec![0.0; n];
+        let mut i = 0;
+        for &t in &times {
+            while i + 1 < self.stages() && self.t[i + 1] <= t {
+                i += 1;
+            }
+            let (s, sd, sdd) = self.state_in_stage(i, t);
+            path.eval(s, &mut q, &mut dq, &mut ddq);
+            out.t.push(t);
+            out.s.push(s);
+            out.sd.push(sd);
+            out.sdd.push(sdd);
+            out.q.extend_from_slice(&q);
+            out.qd.extend(dq.iter().map(|d| d * sd));
+            out.qdd
+                .extend((0..n).map(|j| ddq[j] * sd * sd + dq[j] * sdd));
+        }
+        out
+    }
+}
