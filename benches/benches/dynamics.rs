@@ -583,6 +583,52 @@ fn bench_dcal(c: &mut Criterion) {
     g.finish();
 }
 
+/// Panda's large generated kernels (thousands of operations: the ones emitted in chunks).
+fn bench_large_kernels(c: &mut Criterion) {
+    use gendyn_robots::Panda;
+    let sv = |x: Vec<Vec<f64>>| {
+        x.iter()
+            .map(|v| SVector::<f64, 7>::from_column_slice(v))
+            .collect::<Vec<_>>()
+    };
+    let (q, qd, u) = (
+        sv(states(7, 2.0, 1)),
+        sv(states(7, 1.0, 2)),
+        sv(states(7, 2.0, 3)),
+    );
+    let mut g = c.benchmark_group("panda/generated large");
+    let mut k = 0usize;
+    let mut next = || {
+        k = (k + 1) % STATES;
+        k
+    };
+    g.bench_function("coriolis", |b| {
+        b.iter(|| {
+            let i = next();
+            Panda::coriolis_matrix(black_box(&q[i]), &qd[i])
+        })
+    });
+    g.bench_function("rnea derivatives", |b| {
+        b.iter(|| {
+            let i = next();
+            Panda::inverse_dynamics_derivatives(black_box(&q[i]), &qd[i], &u[i])
+        })
+    });
+    g.bench_function("aba derivatives", |b| {
+        b.iter(|| {
+            let i = next();
+            Panda::forward_dynamics_derivatives(black_box(&q[i]), &qd[i], &u[i])
+        })
+    });
+    g.bench_function("dM/dq v", |b| {
+        b.iter(|| {
+            let i = next();
+            Panda::mass_matrix_derivative(black_box(&q[i]), &qd[i])
+        })
+    });
+    g.finish();
+}
+
 fn bench(c: &mut Criterion) {
     bench_dcal(c);
     bench_topp_dual_arm(c);
@@ -591,6 +637,7 @@ fn bench(c: &mut Criterion) {
     bench_constraints(c);
     bench_generated!(c, "panda", gendyn_robots::Panda, 7);
     bench_fused(c);
+    bench_large_kernels(c);
     bench_generic(c, "panda", &gendyn_robots::PANDA);
     bench_dynibo(c, "panda", &gendyn_robots::PANDA);
     bench_generated!(c, "ur5", gendyn_robots::Ur5, 6);
