@@ -23,7 +23,8 @@ fn ident(id: NodeId) -> proc_macro2::Ident {
     format_ident!("x{}", id)
 }
 
-fn literal(x: f64) -> TokenStream {
+/// A float literal: suffixed (`0.5f64`) or not (`0.5`, typed by its context).
+fn literal(x: f64, suffixed: bool) -> TokenStream {
     if x.is_nan() {
         quote!(f64::NAN)
     } else if x.is_infinite() {
@@ -33,9 +34,13 @@ fn literal(x: f64) -> TokenStream {
             quote!(f64::NEG_INFINITY)
         }
     } else {
-        let l = Literal::f64_suffixed(x.abs());
+        let l = if suffixed {
+            Literal::f64_suffixed(x.abs())
+        } else {
+            Literal::f64_unsuffixed(x.abs())
+        };
         if x < 0.0 {
-            quote!((-#l))
+            quote!(-#l)
         } else {
             quote!(#l)
         }
@@ -53,8 +58,80 @@ fn read_input(k: &Kernel, x: proc_macro2::Ident, a: usize, i: usize) -> TokenStr
     }
 }
 
-/// The body of a kernel: `let` bindings for every live node.
-fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<TokenStream>) {
+/// One emitted statement: its tokens, the nodes it defines and the non-constant nodes and
+/// arguments it reads (what chunking needs to know).
+struct Statement {
+    tokens: TokenStream,
+    defines: Vec<NodeId>,
+    uses: Vec<NodeId>,
+    argument: Option<usize>,
+}
+
+/// A node as an operand: an unsuffixed literal for a constant (its type is inferred from
+/// the other operand, always `f64`), else its variable.
+fn operand(g: &crate::graph::Graph, id: NodeId) -> TokenStream {
+    match g.node(id) {
+        Node::Const(b) => literal(f64::from_bits(b), false),
+        _ => {
+            let i = ident(id);
+            quote!(#i)
+        }
+    }
+}
+
+/// A node as a method receiver: a suffixed, parenthesised literal for a constant (a bare
+/// float literal has no type to call a method on).
+fn receiver(g: &crate::graph::Graph, id: NodeId) -> TokenStream {
+    match g.node(id) {
+        Node::Const(b) => {
+            let l = literal(f64::from_bits(b), true);
+            quote!((#l))
+        }
+        _ => operand(g, id),
+    }
+}
+
+/// `−x` as an operand: a constant's literal negated, so no `-(-0.5)` is emitted.
+fn negated(g: &crate::graph::Graph, id: NodeId) -> TokenStream {
+    match g.node(id) {
+        Node::Const(b) => literal(-f64::from_bits(b), false),
+        _ => {
+            let i = ident(id);
+            quote!(-#i)
+        }
+    }
+}
+
+/// `a ± b` with a negative constant `b` turned into `a ∓ |b|` (exact in IEEE arithmetic:
+/// `a − (−c)` is `a + c`).
+fn add_or_sub(g: &crate::graph::Graph, op: Binary, a: NodeId, b: NodeId) -> TokenStream {
+    let negative_constant =
+        |id: NodeId| matches!(g.node(id), Node::Const(bits) if f64::from_bits(bits) < 0.0);
+    let oa = operand(g, a);
+    if negative_constant(b) {
+        let ob = negated(g, b);
+        return if op == Binary::Add {
+            quote!(#oa - #ob)
+        } else {
+            quote!(#oa + #ob)
+        };
+    }
+    let ob = operand(g, b);
+    if op == Binary::Add && negative_constant(a) {
+        let oa = negated(g, a);
+        return quote!(#ob - #oa);
+    }
+    if op == Binary::Add {
+        quote!(#oa + #ob)
+    } else {
+        quote!(#oa - #ob)
+    }
+}
+
+/// The statements of a kernel: a `let` per live node (inputs first, then one
+/// vectorisable `sin_cos_array` over the joint angles, then the rest in graph order), and
+/// the output operands. `ma` is the path of the `a·b + c` function.
+fn statements(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (Vec<Statement>, Vec<NodeId>) {
     let g = &k.graph;
     let live = g.live(&k.outputs);
     // input node -> (argument, index)
@@ -83,26 +160,9 @@ fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<Tok
             _ => {}
         }
     }
-    let operand = |id: NodeId| -> TokenStream {
-        match g.node(id) {
-            Node::Const(b) => literal(f64::from_bits(b)),
-            _ => {
-                let i = ident(id);
-                quote!(#i)
-            }
-        }
-    };
-    let receiver = |id: NodeId| -> TokenStream {
-        match g.node(id) {
-            Node::Const(b) => {
-                let l = literal(f64::from_bits(b));
-                quote!((#l))
-            }
-            _ => operand(id),
-        }
-    };
+    let variable = |id: NodeId| !matches!(g.node(id), Node::Const(_));
     // Uses of each node by live nodes and outputs: a product used once, by a sum, is fused
-    // into it (`scalar::mul_add`), as C compilers contract `a*b + c` by default.
+    // into it (`mul_add`), as C compilers contract `a*b + c` by default.
     let mut uses = vec![0u32; g.nodes().len()];
     for (id, n) in g.nodes().iter().enumerate() {
         if !live[id] {
@@ -139,16 +199,27 @@ fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<Tok
             }
         }
     }
-    let mut lets = TokenStream::new();
+    let mut out: Vec<Statement> = Vec::new();
+    let push = |out: &mut Vec<Statement>, tokens, defines, reads: &[NodeId]| {
+        out.push(Statement {
+            tokens,
+            defines,
+            uses: reads.iter().copied().filter(|&r| variable(r)).collect(),
+            argument: None,
+        });
+    };
     let mut paired: Vec<bool> = vec![false; g.nodes().len()];
-    // Every live input first, then one vectorisable `sin_cos_array` over all angles whose
-    // sine or cosine is used (the joint angles), then the rest.
     let mut emitted = vec![false; g.nodes().len()];
     for (id, n) in g.nodes().iter().enumerate() {
         if live[id] {
             if let Node::Input(_) = n {
                 let (a, i) = input_at[&(id as NodeId)];
-                lets.extend(read_input(k, ident(id as NodeId), a, i));
+                out.push(Statement {
+                    tokens: read_input(k, ident(id as NodeId), a, i),
+                    defines: vec![id as NodeId],
+                    uses: Vec::new(),
+                    argument: Some(a),
+                });
                 emitted[id] = true;
             }
         }
@@ -168,16 +239,21 @@ fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<Tok
         let sins = angles.iter().map(|a| name(&sin_of, a));
         let coss = angles.iter().map(|a| name(&cos_of, a));
         let args = angles.iter().map(|a| ident(*a));
-        lets.extend(
-            quote!(let ([#(#sins),*], [#(#coss),*]) = #rt::scalar::sin_cos_array([#(#args),*]);),
-        );
+        let mut defines = Vec::new();
         for a in &angles {
             for m in [&sin_of, &cos_of] {
                 if let Some(&id) = m.get(a) {
                     emitted[id as usize] = true;
+                    defines.push(id);
                 }
             }
         }
+        push(
+            &mut out,
+            quote!(let ([#(#sins),*], [#(#coss),*]) = #rt::scalar::sin_cos_array([#(#args),*]);),
+            defines,
+            &angles,
+        );
     }
     for (id, n) in g.nodes().iter().enumerate() {
         let id = id as NodeId;
@@ -185,12 +261,8 @@ fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<Tok
             continue;
         }
         let x = ident(id);
-        let stmt = match *n {
-            Node::Const(_) => continue,
-            Node::Input(_) => {
-                let (a, i) = input_at[&id];
-                read_input(k, x, a, i)
-            }
+        match *n {
+            Node::Const(_) | Node::Input(_) => continue,
             Node::Unary(Unary::Sin | Unary::Cos, a)
                 if sin_of.contains_key(&a) && cos_of.contains_key(&a) =>
             {
@@ -200,16 +272,18 @@ fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<Tok
                 let (sn, cn) = (sin_of[&a], cos_of[&a]);
                 paired[sn as usize] = true;
                 paired[cn as usize] = true;
-                let (sx, cx, o) = (ident(sn), ident(cn), operand(a));
-                quote!(let (#sx, #cx) = #rt::scalar::sin_cos(#o);)
+                let (sx, cx, o) = (ident(sn), ident(cn), operand(g, a));
+                push(
+                    &mut out,
+                    quote!(let (#sx, #cx) = #rt::scalar::sin_cos(#o);),
+                    vec![sn, cn],
+                    &[a],
+                );
             }
             Node::Unary(op, a) => {
-                let r = receiver(a);
+                let r = receiver(g, a);
                 let e = match op {
-                    Unary::Neg => {
-                        let o = operand(a);
-                        quote!(-#o)
-                    }
+                    Unary::Neg => negated(g, a),
                     Unary::Sin => quote!(#r.sin()),
                     Unary::Cos => quote!(#r.cos()),
                     Unary::Sqrt => quote!(#r.sqrt()),
@@ -218,58 +292,61 @@ fn body(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (TokenStream, Vec<Tok
                     Unary::Abs => quote!(#r.abs()),
                     Unary::Tan => quote!(#r.tan()),
                 };
-                quote!(let #x = #e;)
+                push(&mut out, quote!(let #x = #e;), vec![id], &[a]);
             }
             Node::Binary(Binary::Mul, _, _) if fused[id as usize] => continue,
             Node::Binary(op @ (Binary::Add | Binary::Sub), a, b)
                 if fused[a as usize] || fused[b as usize] =>
             {
-                let fma = |m: NodeId| {
-                    let (x, y) = fusable(m).expect("fused product");
-                    (operand(x), operand(y))
-                };
+                let (product, other) = if fused[a as usize] { (a, b) } else { (b, a) };
+                let (p, r) = fusable(product).expect("fused product");
                 let e = if fused[a as usize] {
-                    // x·y ± b
-                    let ((p, r), ob) = (fma(a), operand(b));
-                    if op == Binary::Add {
-                        quote!(#ma(#p, #r, #ob))
+                    // p·r ± b
+                    let (op_, or_) = (operand(g, p), operand(g, r));
+                    let ob = if op == Binary::Add {
+                        operand(g, b)
                     } else {
-                        quote!(#ma(#p, #r, -#ob))
-                    }
+                        negated(g, b)
+                    };
+                    quote!(#ma(#op_, #or_, #ob))
                 } else {
-                    // a ± x·y
-                    let ((p, r), oa) = (fma(b), operand(a));
-                    if op == Binary::Add {
-                        quote!(#ma(#p, #r, #oa))
+                    // a ± p·r
+                    let op_ = if op == Binary::Add {
+                        operand(g, p)
                     } else {
-                        quote!(#ma(-#p, #r, #oa))
-                    }
+                        negated(g, p)
+                    };
+                    let (or_, oa) = (operand(g, r), operand(g, a));
+                    quote!(#ma(#op_, #or_, #oa))
                 };
-                quote!(let #x = #e;)
+                push(&mut out, quote!(let #x = #e;), vec![id], &[p, r, other]);
             }
             Node::Binary(op, a, b) => {
-                let (oa, ob) = (operand(a), operand(b));
                 let e = match op {
-                    Binary::Add => quote!(#oa + #ob),
-                    Binary::Sub => quote!(#oa - #ob),
-                    Binary::Mul => quote!(#oa * #ob),
-                    Binary::Div => quote!(#oa / #ob),
+                    Binary::Add | Binary::Sub => add_or_sub(g, op, a, b),
+                    Binary::Mul => {
+                        let (oa, ob) = (operand(g, a), operand(g, b));
+                        quote!(#oa * #ob)
+                    }
+                    Binary::Div => {
+                        let (oa, ob) = (operand(g, a), operand(g, b));
+                        quote!(#oa / #ob)
+                    }
                     Binary::Pow => {
-                        let r = receiver(a);
+                        let (r, ob) = (receiver(g, a), operand(g, b));
                         quote!(#r.powf(#ob))
                     }
                     Binary::Atan2 => {
-                        let r = receiver(a);
+                        let (r, ob) = (receiver(g, a), operand(g, b));
                         quote!(#r.atan2(#ob))
                     }
                 };
-                quote!(let #x = #e;)
+                push(&mut out, quote!(let #x = #e;), vec![id], &[a, b]);
             }
-        };
-        lets.extend(stmt);
+        }
     }
-    let outs = k.outputs.iter().map(|o| operand(o.node())).collect();
-    (lets, outs)
+    let outs = k.outputs.iter().map(|o| o.node()).collect();
+    (out, outs)
 }
 
 /// The Rust type of a returned part.
@@ -308,16 +385,21 @@ fn part_value(shape: &PartShape, vals: &[TokenStream], rt: &TokenStream) -> Toke
     }
 }
 
-/// One kernel as an associated function. `doc_suffix` is appended to its doc comment.
-pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream {
-    let name = format_ident!("{}", k.name);
-    let arg_names: Vec<proc_macro2::Ident> =
+/// Kernels with more statements than this are emitted in chunks of at most this many:
+/// with debug info, rustc's LLVM backend recurses once per nested `let` scope and
+/// overflows its stack between 2000 and 3000 nested `let`s (measured with rustc 1.95 on a
+/// plain `let` chain), so a chunk stays well under that.
+const CHUNK_STATEMENTS: usize = 1000;
+
+/// The argument list `name: type` of a kernel, and the argument names.
+fn arguments(k: &Kernel, rt: &TokenStream) -> (Vec<TokenStream>, Vec<proc_macro2::Ident>) {
+    let names: Vec<proc_macro2::Ident> =
         k.args.iter().map(|a| format_ident!("{}", a.name)).collect();
-    let args: Vec<TokenStream> = k
+    let typed = k
         .args
         .iter()
-        .map(|arg| {
-            let a = format_ident!("{}", arg.name);
+        .zip(&names)
+        .map(|(arg, a)| {
             let n = lit_usize(arg.len);
             if arg.scalar {
                 quote!(#a: f64)
@@ -326,34 +408,185 @@ pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream 
             }
         })
         .collect();
-    let mut ret_types = Vec::new();
+    (typed, names)
+}
+
+/// The kernel's return value built from output operands.
+fn return_value(k: &Kernel, outs: &[TokenStream], rt: &TokenStream) -> TokenStream {
+    let mut at = 0;
+    let mut values = Vec::new();
     for (_, shape) in &k.parts {
-        ret_types.push(part_type(shape, rt));
+        values.push(part_value(shape, &outs[at..at + shape.len()], rt));
+        at += shape.len();
     }
+    if values.len() == 1 {
+        values.remove(0)
+    } else {
+        quote!((#(#values),*))
+    }
+}
+
+/// The body of a kernel (statements, then the return value) and, when it has more than
+/// [`CHUNK_STATEMENTS`] statements, the chunk functions it calls. A chunk is an
+/// `#[inline(always)]` associated function `{name}_chunk{i}` that reads the arguments it
+/// needs and the values earlier chunks left in a carry array `c`, and stores there the
+/// values later chunks or the return value read. Carry slots are reused once their value's
+/// last reader has run. Optimised builds inline the chunks back into one function (the
+/// loads of a slot forward from its store); debug builds get one lexical scope chain per
+/// chunk.
+fn chunked_body(
+    k: &Kernel,
+    rt: &TokenStream,
+    ma: &TokenStream,
+    generic: &TokenStream,
+    turbofish: &TokenStream,
+) -> (TokenStream, TokenStream) {
+    let g = &k.graph;
+    let (stmts, outs) = statements(k, rt, ma);
+    if stmts.len() <= CHUNK_STATEMENTS {
+        let lets = stmts.iter().map(|s| &s.tokens);
+        let outs: Vec<TokenStream> = outs.iter().map(|&o| operand(g, o)).collect();
+        let value = return_value(k, &outs, rt);
+        return (quote!(#(#lets)* #value), quote!());
+    }
+    let chunks = stmts.len().div_ceil(CHUNK_STATEMENTS);
+    let per_chunk = stmts.len().div_ceil(chunks);
+    let chunk_of_stmt = |i: usize| i / per_chunk;
+    // Where each node is defined, and the last chunk that reads it (`chunks` = the return
+    // value).
+    let mut defined_in: HashMap<NodeId, usize> = HashMap::new();
+    for (i, st) in stmts.iter().enumerate() {
+        for &d in &st.defines {
+            defined_in.insert(d, chunk_of_stmt(i));
+        }
+    }
+    let mut last_read: HashMap<NodeId, usize> = HashMap::new();
+    let mut reads: Vec<Vec<NodeId>> = vec![Vec::new(); chunks + 1];
+    let mut note_read = |node: NodeId, chunk: usize, reads: &mut Vec<Vec<NodeId>>| {
+        if defined_in[&node] < chunk {
+            let l = last_read.entry(node).or_insert(chunk);
+            *l = (*l).max(chunk);
+            if !reads[chunk].contains(&node) {
+                reads[chunk].push(node);
+            }
+        }
+    };
+    for (i, st) in stmts.iter().enumerate() {
+        for &u in &st.uses {
+            note_read(u, chunk_of_stmt(i), &mut reads);
+        }
+    }
+    for &o in &outs {
+        if !matches!(g.node(o), Node::Const(_)) {
+            note_read(o, chunks, &mut reads);
+        }
+    }
+    // Slots: a value is stored at the end of its chunk and read at the start of later
+    // ones, so a slot is free again for values stored at the end of its last reader.
+    let mut slot: HashMap<NodeId, usize> = HashMap::new();
+    let mut free: Vec<usize> = Vec::new();
+    let mut slots = 0usize;
+    let mut stores: Vec<Vec<NodeId>> = vec![Vec::new(); chunks];
+    for (c, stores_c) in stores.iter_mut().enumerate() {
+        let mut released: Vec<usize> = slot
+            .iter()
+            .filter(|(n, _)| last_read[n] == c)
+            .map(|(_, &s)| s)
+            .collect();
+        released.sort_unstable();
+        free.extend(released.into_iter().rev());
+        for st in &stmts[c * per_chunk..((c + 1) * per_chunk).min(stmts.len())] {
+            for &d in &st.defines {
+                if last_read.contains_key(&d) {
+                    let s = free.pop().unwrap_or_else(|| {
+                        slots += 1;
+                        slots - 1
+                    });
+                    slot.insert(d, s);
+                    stores_c.push(d);
+                }
+            }
+        }
+    }
+    let carry = lit_usize(slots);
+    let mut chunk_fns = TokenStream::new();
+    let mut calls = TokenStream::new();
+    for c in 0..chunks {
+        let range = c * per_chunk..((c + 1) * per_chunk).min(stmts.len());
+        let mut used_args: Vec<usize> = stmts[range.clone()]
+            .iter()
+            .filter_map(|s| s.argument)
+            .collect();
+        used_args.sort_unstable();
+        used_args.dedup();
+        let (typed, names) = arguments(k, rt);
+        let params = used_args.iter().map(|&a| &typed[a]);
+        let passed = used_args.iter().map(|&a| &names[a]);
+        let loads = reads[c].iter().map(|&n| {
+            let (x, s) = (ident(n), lit_usize(slot[&n]));
+            quote!(let #x = c[#s];)
+        });
+        let lets = stmts[range].iter().map(|s| &s.tokens);
+        let saves = stores[c].iter().map(|&n| {
+            let (x, s) = (ident(n), lit_usize(slot[&n]));
+            quote!(c[#s] = #x;)
+        });
+        let f = format_ident!("{}_chunk{}", k.name, c);
+        chunk_fns.extend(quote! {
+            #[inline(always)]
+            fn #f #generic(#(#params,)* c: &mut [f64; #carry]) {
+                #(#loads)*
+                #(#lets)*
+                #(#saves)*
+            }
+        });
+        calls.extend(quote!(Self::#f #turbofish(#(#passed,)* &mut c);));
+    }
+    let outs: Vec<TokenStream> = outs
+        .iter()
+        .map(|&o| match g.node(o) {
+            Node::Const(_) => operand(g, o),
+            _ => {
+                let s = lit_usize(slot[&o]);
+                quote!(c[#s])
+            }
+        })
+        .collect();
+    let value = return_value(k, &outs, rt);
+    (
+        quote! {
+            let mut c = [0.0f64; #carry];
+            #calls
+            #value
+        },
+        chunk_fns,
+    )
+}
+
+/// One kernel as associated functions. `doc_suffix` is appended to its doc comment.
+///
+/// Small kernels (≤ [`INLINE_LIMIT`] operations) are one `#[inline]` function. A large
+/// kernel has one body, `{name}_body`, generic over `scalar::MulAdd` and
+/// `#[inline(always)]`, and thin entry points: the public function, which on x86-64 builds
+/// without FMA in their target features dispatches once on `scalar::x86_level()` to an
+/// AVX2 + FMA or an AVX-512 (VL) wrapper (`#[target_feature]`, the body inlined with
+/// `f64::mul_add`, so every product feeding a single sum is fused; AVX-512 also has 32
+/// vector registers, which the long RNEA-style chains need: measured on Panda `h`, 126 ns
+/// with AVX2 + FMA, 106 ns with AVX-512VL), and otherwise runs the portable body
+/// (`scalar::mul_add`, fused already on FMA targets such as `-C target-cpu=native`).
+pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream {
+    let name = format_ident!("{}", k.name);
+    let (args, arg_names) = arguments(k, rt);
+    let mut ret_types: Vec<TokenStream> = k.parts.iter().map(|(_, s)| part_type(s, rt)).collect();
     let ret = if ret_types.len() == 1 {
         ret_types.remove(0)
     } else {
         quote!((#(#ret_types),*))
     };
-    let body_with = |ma: &TokenStream| {
-        let (lets, outs) = body(k, rt, ma);
-        let mut at = 0;
-        let mut values = Vec::new();
-        for (_, shape) in &k.parts {
-            values.push(part_value(shape, &outs[at..at + shape.len()], rt));
-            at += shape.len();
-        }
-        let value = if values.len() == 1 {
-            values.remove(0)
-        } else {
-            quote!((#(#values),*))
-        };
-        quote!(#lets #value)
-    };
     let ops = k.operation_count();
     let doc = format!(" {}\n\n {doc_suffix} {ops} arithmetic operations.", k.doc);
     if ops <= INLINE_LIMIT {
-        let b = body_with(&quote!(#rt::scalar::mul_add));
+        let (b, chunks) = chunked_body(k, rt, &quote!(#rt::scalar::mul_add), &quote!(), &quote!());
         return quote! {
             #[doc = #doc]
             #[inline]
@@ -361,19 +594,19 @@ pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream 
             pub fn #name(#(#args),*) -> #ret {
                 #b
             }
+            #chunks
         };
     }
-    // Large kernels are emitted three times: a portable body, and for x86-64 builds without
-    // FMA in their target features an AVX2 + FMA body and an AVX-512 (VL) body, one chosen
-    // once at run time. The fused bodies fuse every product that feeds a single sum; the
-    // AVX-512 one also has 32 vector registers, which the long RNEA-style chains need
-    // (measured on Panda h: 126 ns with AVX2 + FMA, 106 ns with AVX-512VL). Builds with FMA
-    // enabled (`-C target-cpu=native`) use the portable body, fused already.
-    let portable = format_ident!("{}_portable", k.name);
+    let body = format_ident!("{}_body", k.name);
     let avx2 = format_ident!("{}_avx2_fma", k.name);
     let avx512 = format_ident!("{}_avx512", k.name);
-    let portable_body = body_with(&quote!(#rt::scalar::mul_add));
-    let fused_body = body_with(&quote!(f64::mul_add));
+    let (b, chunks) = chunked_body(
+        k,
+        rt,
+        &quote!(F::mul_add),
+        &quote!(<F: #rt::scalar::MulAdd>),
+        &quote!(::<F>),
+    );
     quote! {
         #[doc = #doc]
         #[must_use]
@@ -385,30 +618,26 @@ pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream 
                 #rt::scalar::X86Level::Avx2Fma => return unsafe { Self::#avx2(#(#arg_names),*) },
                 #rt::scalar::X86Level::Baseline => {}
             }
-            Self::#portable(#(#arg_names),*)
+            Self::#body::<#rt::scalar::PortableMulAdd>(#(#arg_names),*)
         }
 
-        #[doc(hidden)]
-        #[must_use]
-        pub fn #portable(#(#args),*) -> #ret {
-            #portable_body
-        }
-
-        #[doc(hidden)]
-        #[must_use]
         #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
         #[target_feature(enable = "avx2,fma")]
-        pub unsafe fn #avx2(#(#args),*) -> #ret {
-            #fused_body
+        unsafe fn #avx2(#(#args),*) -> #ret {
+            Self::#body::<#rt::scalar::FusedMulAdd>(#(#arg_names),*)
         }
 
-        #[doc(hidden)]
-        #[must_use]
         #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
         #[target_feature(enable = "avx2,fma,avx512f,avx512vl")]
-        pub unsafe fn #avx512(#(#args),*) -> #ret {
-            #fused_body
+        unsafe fn #avx512(#(#args),*) -> #ret {
+            Self::#body::<#rt::scalar::FusedMulAdd>(#(#arg_names),*)
         }
+
+        #[inline(always)]
+        fn #body<F: #rt::scalar::MulAdd>(#(#args),*) -> #ret {
+            #b
+        }
+        #chunks
     }
 }
 

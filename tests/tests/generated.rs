@@ -242,7 +242,8 @@ fn generation_is_deterministic() {
     };
     let (a, b) = (gen(), gen());
     assert_eq!(a, b);
-    assert_eq!(a, gendyn_robots::PANDA.generated_source);
+    let written = std::path::Path::new(gendyn_robots::GENERATED_DIR).join("panda.rs");
+    assert_eq!(a, std::fs::read_to_string(written).unwrap());
 }
 
 #[test]

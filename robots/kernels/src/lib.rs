@@ -74,6 +74,10 @@ pub use generated::dual_panda::{DualPanda, DualPandaGrasp};
 pub use generated::testbot::Testbot;
 pub use generated::ur5::Ur5;
 
+/// The directory where `build.rs` wrote the generated sources (`panda.rs`, …), to read them
+/// (the sources are not embedded in the crate: they are megabytes).
+pub const GENERATED_DIR: &str = env!("OUT_DIR");
+
 /// A shipped robot description.
 #[derive(Clone, Copy, Debug)]
 pub struct ShippedRobot {
@@ -85,8 +89,6 @@ pub struct ShippedRobot {
     pub urdf: &'static str,
     /// One line on what it is and where the numbers come from.
     pub about: &'static str,
-    /// The generated Rust source (what `build.rs` wrote), for reading and for tests.
-    pub generated_source: &'static str,
     /// The generated kernels as a [`Dynamics`] implementation.
     pub generated: fn() -> Box<dyn Dynamics + Send>,
     /// Links with generated kinematics kernels.
@@ -109,7 +111,6 @@ pub const PLANAR2: ShippedRobot = ShippedRobot {
     file: "planar2.urdf",
     urdf: include_str!("../../urdf/planar2.urdf"),
     about: "planar 2-link arm, uniform rods 1 m / 1 kg and 0.8 m / 0.5 kg (written for gendyn)",
-    generated_source: include_str!(concat!(env!("OUT_DIR"), "/planar2.rs")),
     generated: || Box::new(Planar2),
     generated_links: &Planar2::LINKS,
     link_kinematics: |link, q, out| {
@@ -123,7 +124,6 @@ pub const PLANAR3: ShippedRobot = ShippedRobot {
     file: "planar3.urdf",
     urdf: include_str!("../../urdf/planar3.urdf"),
     about: "planar 3-link arm in the horizontal plane, uniform rods 1 m / 2 kg, 0.8 m / 1.5 kg, 0.6 m / 1 kg (written for gendyn)",
-    generated_source: include_str!(concat!(env!("OUT_DIR"), "/planar3.rs")),
     generated: || Box::new(Planar3),
     generated_links: &Planar3::LINKS,
     link_kinematics: |link, q, out| {
@@ -137,7 +137,6 @@ pub const PANDA: ShippedRobot = ShippedRobot {
     file: "panda.urdf",
     urdf: include_str!("../../urdf/panda.urdf"),
     about: "Franka Emika Panda, 7-DoF, fingers fixed (example-robot-data panda.urdf, Apache-2.0)",
-    generated_source: include_str!(concat!(env!("OUT_DIR"), "/panda.rs")),
     generated: || Box::new(Panda),
     generated_links: &Panda::LINKS,
     link_kinematics: |link, q, out| {
@@ -151,7 +150,6 @@ pub const UR5: ShippedRobot = ShippedRobot {
     file: "ur5.urdf",
     urdf: include_str!("../../urdf/ur5.urdf"),
     about: "Universal Robots UR5, 6-DoF (example-robot-data ur5_robot.urdf, BSD-3-Clause)",
-    generated_source: include_str!(concat!(env!("OUT_DIR"), "/ur5.rs")),
     generated: || Box::new(Ur5),
     generated_links: &Ur5::LINKS,
     link_kinematics: |link, q, out| {
@@ -165,7 +163,6 @@ pub const IIWA14: ShippedRobot = ShippedRobot {
     file: "iiwa14.urdf",
     urdf: include_str!("../../urdf/iiwa14.urdf"),
     about: "KUKA LBR iiwa 14, 7-DoF (Drake iiwa14_no_collision.urdf, BSD-3-Clause)",
-    generated_source: include_str!(concat!(env!("OUT_DIR"), "/iiwa14.rs")),
     generated: || Box::new(Iiwa14),
     generated_links: &Iiwa14::LINKS,
     link_kinematics: |link, q, out| {
@@ -180,7 +177,6 @@ pub const TESTBOT: ShippedRobot = ShippedRobot {
     file: "testbot.urdf",
     urdf: include_str!("../../urdf/testbot.urdf"),
     about: "URDF edge cases: prismatic/continuous/mimic joints, fixed joints mid-chain, a branch, rotated inertials, non-unit axes (written for gendyn)",
-    generated_source: include_str!(concat!(env!("OUT_DIR"), "/testbot.rs")),
     generated: || Box::new(Testbot),
     generated_links: &Testbot::LINKS,
     link_kinematics: |link, q, out| link_kinematics_slices::<{Testbot::NV}>(link, q, out, Testbot::link_kinematics),

@@ -238,6 +238,39 @@ pub fn mul_add(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
+/// How a generated kernel body evaluates `a·b + c`. Each large kernel has one body, generic
+/// over this, instantiated with [`PortableMulAdd`] for the portable entry point and with
+/// [`FusedMulAdd`] inside the `#[target_feature(enable = "fma", …)]` entry points (where the
+/// inlined body is compiled with FMA).
+pub trait MulAdd {
+    /// `a·b + c`.
+    fn mul_add(a: f64, b: f64, c: f64) -> f64;
+}
+
+/// [`mul_add`]: fused when the build targets FMA, else a plain multiply and add (exactly
+/// what the generic path computes).
+#[derive(Clone, Copy, Debug)]
+pub struct PortableMulAdd;
+
+impl MulAdd for PortableMulAdd {
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        mul_add(a, b, c)
+    }
+}
+
+/// `f64::mul_add`, one rounding. Only for code compiled with FMA enabled (a
+/// `#[target_feature]` function or an FMA target): elsewhere it is a slow library call.
+#[derive(Clone, Copy, Debug)]
+pub struct FusedMulAdd;
+
+impl MulAdd for FusedMulAdd {
+    #[inline(always)]
+    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
+}
+
 /// The x86-64 feature level generated kernels dispatch on.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
