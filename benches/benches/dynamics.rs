@@ -70,10 +70,22 @@ macro_rules! bench_generated {
 
 fn bench_generic(c: &mut Criterion, name: &str, robot: &gendyn_robots::ShippedRobot) {
     let mut d = ModelDynamics::new(robot.model().expect("shipped robot loads"));
+    bench_dynamics(c, &format!("{name}/generic"), &mut d);
+}
+
+/// A generated robot through the slice-based `Dynamics` trait (checks, copies and a
+/// dynamic call included), to set beside its typed calls.
+fn bench_generated_trait(c: &mut Criterion, name: &str, robot: &gendyn_robots::ShippedRobot) {
+    let mut d = (robot.generated)();
+    bench_dynamics(c, &format!("{name}/generated via Dynamics"), d.as_mut());
+}
+
+/// M, h, g, RNEA and ABA of any `Dynamics` through `&mut dyn Dynamics`.
+fn bench_dynamics(c: &mut Criterion, group: &str, d: &mut dyn Dynamics) {
     let n = d.nv();
     let (q, qd, qdd) = (states(n, 2.0, 1), states(n, 1.0, 2), states(n, 2.0, 3));
     let (mut m, mut v) = (vec![0.0; n * n], vec![0.0; n]);
-    let mut g = c.benchmark_group(format!("{name}/generic"));
+    let mut g = c.benchmark_group(group);
     let mut k = 0usize;
     let mut next = || {
         k = (k + 1) % STATES;
@@ -636,6 +648,7 @@ fn bench(c: &mut Criterion) {
     bench_tracking(c);
     bench_constraints(c);
     bench_generated!(c, "panda", gendyn_robots::Panda, 7);
+    bench_generated_trait(c, "panda", &gendyn_robots::PANDA);
     bench_fused(c);
     bench_large_kernels(c);
     bench_generic(c, "panda", &gendyn_robots::PANDA);

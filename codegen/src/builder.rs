@@ -565,7 +565,17 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
                 qd: &#rt::nalgebra::SVector<f64, #n>,
                 tau: &#rt::nalgebra::SVector<f64, #n>,
             ) -> #rt::nalgebra::SVector<f64, #n> {
-                Self::forward_dynamics_with_pivots(q, qd, tau).0
+                let mut qdd = ::core::mem::MaybeUninit::<#rt::nalgebra::SVector<f64, #n>>::uninit();
+                let mut pivots = ::core::mem::MaybeUninit::<#rt::nalgebra::SVector<f64, #n>>::uninit();
+                Self::forward_dynamics_with_pivots_slots(
+                    q,
+                    qd,
+                    tau,
+                    #rt::kernel::matrix_slots(&mut qdd),
+                    #rt::kernel::matrix_slots(&mut pivots),
+                );
+                // SAFETY: the kernel writes every slot.
+                unsafe { qdd.assume_init() }
             }
         }
     } else {
@@ -573,20 +583,16 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
     };
     let fd_impl = if has(OptionalKernel::ForwardDynamics) {
         quote! {
-            #rt::dynamics::check_input("q", q, #n)?;
-            #rt::dynamics::check_input("qd", qd, #n)?;
-            #rt::dynamics::check_input("tau", tau, #n)?;
-            #rt::dynamics::check_output("qdd", qdd, #n)?;
-            let (a, pivots) = Self::forward_dynamics_with_pivots(
-                &#rt::nalgebra::SVector::from_column_slice(q),
-                &#rt::nalgebra::SVector::from_column_slice(qd),
-                &#rt::nalgebra::SVector::from_column_slice(tau),
-            );
-            if let Some(i) = #rt::dynamics::singular_pivot(pivots.as_slice()) {
-                qdd.iter_mut().for_each(|x| *x = 0.0);
+            let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+            let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
+            let tau = #rt::dynamics::checked_vector::<#n>("tau", tau)?;
+            let qdd = #rt::dynamics::checked_output::<#n>("qdd", qdd)?;
+            let mut pivots = [0.0f64; #n];
+            Self::forward_dynamics_with_pivots_into(&q, &qd, &tau, qdd, &mut pivots);
+            if let Some(i) = #rt::dynamics::singular_pivot(&pivots) {
+                qdd.fill(0.0);
                 return Err(#rt::DynamicsError::SingularInertia { joint: Self::JOINT_NAMES[i].to_string() });
             }
-            qdd.copy_from_slice(a.as_slice());
             Ok(())
         }
     } else {
@@ -597,14 +603,10 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
     };
     let c_impl = if has(OptionalKernel::Coriolis) {
         quote! {
-            #rt::dynamics::check_input("q", q, #n)?;
-            #rt::dynamics::check_input("qd", qd, #n)?;
-            #rt::dynamics::check_output("C", c, #nn)?;
-            let out = Self::coriolis_matrix(
-                &#rt::nalgebra::SVector::from_column_slice(q),
-                &#rt::nalgebra::SVector::from_column_slice(qd),
-            );
-            c.copy_from_slice(out.as_slice());
+            let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+            let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
+            let c = #rt::dynamics::checked_output::<#nn>("C", c)?;
+            Self::coriolis_matrix_into(&q, &qd, c);
             Ok(())
         }
     } else {
@@ -616,16 +618,11 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
     let fused_impl = if has(OptionalKernel::MassMatrixAndNonlinearEffects) {
         quote! {
             fn mass_matrix_and_nonlinear_effects(&mut self, q: &[f64], qd: &[f64], m: &mut [f64], h: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-                #rt::dynamics::check_input("q", q, #n)?;
-                #rt::dynamics::check_input("qd", qd, #n)?;
-                #rt::dynamics::check_output("M", m, #nn)?;
-                #rt::dynamics::check_output("h", h, #n)?;
-                let (mm, hh) = Self::mass_matrix_and_nonlinear_effects(
-                    &#rt::nalgebra::SVector::from_column_slice(q),
-                    &#rt::nalgebra::SVector::from_column_slice(qd),
-                );
-                m.copy_from_slice(mm.as_slice());
-                h.copy_from_slice(hh.as_slice());
+                let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+                let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
+                let m = #rt::dynamics::checked_output::<#nn>("M", m)?;
+                let h = #rt::dynamics::checked_output::<#n>("h", h)?;
+                Self::mass_matrix_and_nonlinear_effects_into(&q, &qd, m, h);
                 Ok(())
             }
         }
@@ -635,20 +632,13 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
     let path_impl = if has(OptionalKernel::PathCoefficients) {
         quote! {
             fn path_coefficients(&mut self, q: &[f64], dq: &[f64], ddq: &[f64], a: &mut [f64], b: &mut [f64], c: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-                #rt::dynamics::check_input("path", q, #n)?;
-                #rt::dynamics::check_input("path_d", dq, #n)?;
-                #rt::dynamics::check_input("path_dd", ddq, #n)?;
-                for (name, out) in [("a", &*a), ("b", &*b), ("c", &*c)] {
-                    #rt::dynamics::check_output(name, out, #n)?;
-                }
-                let (aa, bb, cc) = Self::path_coefficients(
-                    &#rt::nalgebra::SVector::from_column_slice(q),
-                    &#rt::nalgebra::SVector::from_column_slice(dq),
-                    &#rt::nalgebra::SVector::from_column_slice(ddq),
-                );
-                a.copy_from_slice(aa.as_slice());
-                b.copy_from_slice(bb.as_slice());
-                c.copy_from_slice(cc.as_slice());
+                let q = #rt::dynamics::checked_vector::<#n>("path", q)?;
+                let dq = #rt::dynamics::checked_vector::<#n>("path_d", dq)?;
+                let ddq = #rt::dynamics::checked_vector::<#n>("path_dd", ddq)?;
+                let a = #rt::dynamics::checked_output::<#n>("a", a)?;
+                let b = #rt::dynamics::checked_output::<#n>("b", b)?;
+                let c = #rt::dynamics::checked_output::<#n>("c", c)?;
+                Self::path_coefficients_into(&q, &dq, &ddq, a, b, c);
                 Ok(())
             }
         }
@@ -740,41 +730,30 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
                 Self::JOINT_LIMITS[i]
             }
             fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-                #rt::dynamics::check_input("q", q, #n)?;
-                #rt::dynamics::check_output("M", m, #nn)?;
-                let out = Self::mass_matrix(&#rt::nalgebra::SVector::from_column_slice(q));
-                m.copy_from_slice(out.as_slice());
+                let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+                let m = #rt::dynamics::checked_output::<#nn>("M", m)?;
+                Self::mass_matrix_into(&q, m);
                 Ok(())
             }
             fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], h: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-                #rt::dynamics::check_input("q", q, #n)?;
-                #rt::dynamics::check_input("qd", qd, #n)?;
-                #rt::dynamics::check_output("h", h, #n)?;
-                let out = Self::nonlinear_effects(
-                    &#rt::nalgebra::SVector::from_column_slice(q),
-                    &#rt::nalgebra::SVector::from_column_slice(qd),
-                );
-                h.copy_from_slice(out.as_slice());
+                let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+                let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
+                let h = #rt::dynamics::checked_output::<#n>("h", h)?;
+                Self::nonlinear_effects_into(&q, &qd, h);
                 Ok(())
             }
             fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-                #rt::dynamics::check_input("q", q, #n)?;
-                #rt::dynamics::check_output("g", g, #n)?;
-                let out = Self::gravity_torque(&#rt::nalgebra::SVector::from_column_slice(q));
-                g.copy_from_slice(out.as_slice());
+                let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+                let g = #rt::dynamics::checked_output::<#n>("g", g)?;
+                Self::gravity_torque_into(&q, g);
                 Ok(())
             }
             fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-                #rt::dynamics::check_input("q", q, #n)?;
-                #rt::dynamics::check_input("qd", qd, #n)?;
-                #rt::dynamics::check_input("qdd", qdd, #n)?;
-                #rt::dynamics::check_output("tau", tau, #n)?;
-                let out = Self::inverse_dynamics(
-                    &#rt::nalgebra::SVector::from_column_slice(q),
-                    &#rt::nalgebra::SVector::from_column_slice(qd),
-                    &#rt::nalgebra::SVector::from_column_slice(qdd),
-                );
-                tau.copy_from_slice(out.as_slice());
+                let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+                let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
+                let qdd = #rt::dynamics::checked_vector::<#n>("qdd", qdd)?;
+                let tau = #rt::dynamics::checked_output::<#n>("tau", tau)?;
+                Self::inverse_dynamics_into(&q, &qd, &qdd, tau);
                 Ok(())
             }
             fn forward_dynamics(&mut self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), #rt::DynamicsError> {

@@ -365,23 +365,27 @@ pub fn part_type(shape: &PartShape, rt: &TokenStream) -> TokenStream {
     }
 }
 
-fn part_value(shape: &PartShape, vals: &[TokenStream], rt: &TokenStream) -> TokenStream {
+/// For the typed function of a kernel: the uninitialised storage of a part, its slots
+/// (passed to the body) and the returned value.
+fn part_storage(
+    shape: &PartShape,
+    o: &proc_macro2::Ident,
+    rt: &TokenStream,
+) -> (TokenStream, TokenStream, TokenStream) {
     match *shape {
-        PartShape::Vector(n) => {
-            let n = lit_usize(n);
-            quote!(#rt::nalgebra::SVector::<f64, #n>::from_column_slice(&[#(#vals),*]))
+        PartShape::Vector(_) | PartShape::Matrix(..) => {
+            let ty = part_type(shape, rt);
+            (
+                quote!(let mut #o = ::core::mem::MaybeUninit::<#ty>::uninit();),
+                quote!(#rt::kernel::matrix_slots(&mut #o)),
+                quote!(#o.assume_init()),
+            )
         }
-        PartShape::Matrix(r, c) => {
-            let (r, c) = (lit_usize(r), lit_usize(c));
-            quote!(#rt::nalgebra::SMatrix::<f64, #r, #c>::from_column_slice(&[#(#vals),*]))
-        }
-        PartShape::Transform => {
-            let (r0, r1, r2, t) = (&vals[0..3], &vals[3..6], &vals[6..9], &vals[9..12]);
-            quote!(#rt::spatial::Transform {
-                rot: #rt::spatial::Mat3([[#(#r0),*], [#(#r1),*], [#(#r2),*]]),
-                trans: #rt::spatial::Vec3([#(#t),*]),
-            })
-        }
+        PartShape::Transform => (
+            quote!(let mut #o = ::core::mem::MaybeUninit::<[f64; 12]>::uninit();),
+            quote!(#rt::kernel::array_slots(&mut #o)),
+            quote!(#rt::spatial::Transform::from_array(#o.assume_init())),
+        ),
     }
 }
 
@@ -411,22 +415,43 @@ fn arguments(k: &Kernel, rt: &TokenStream) -> (Vec<TokenStream>, Vec<proc_macro2
     (typed, names)
 }
 
-/// The kernel's return value built from output operands.
-fn return_value(k: &Kernel, outs: &[TokenStream], rt: &TokenStream) -> TokenStream {
+/// `out_p[i] = value;` for every output of every part.
+fn write_outputs(k: &Kernel, outs: &[TokenStream]) -> TokenStream {
     let mut at = 0;
-    let mut values = Vec::new();
-    for (_, shape) in &k.parts {
-        values.push(part_value(shape, &outs[at..at + shape.len()], rt));
+    let mut writes = TokenStream::new();
+    for (p, (_, shape)) in k.parts.iter().enumerate() {
+        let o = out_ident(p);
+        for (i, v) in outs[at..at + shape.len()].iter().enumerate() {
+            let i = lit_usize(i);
+            writes.extend(quote!(#o[#i].write(#v);));
+        }
         at += shape.len();
     }
-    if values.len() == 1 {
-        values.remove(0)
-    } else {
-        quote!((#(#values),*))
-    }
+    writes
 }
 
-/// The body of a kernel (statements, then the return value) and, when it has more than
+/// The output array of part `p`.
+fn out_ident(p: usize) -> proc_macro2::Ident {
+    format_ident!("out_{}", p)
+}
+
+/// The output parameters of a kernel: `out_p: &mut [f64; len]` (`_into`) or
+/// `out_p: &mut Slots<len>` (the body and its entry points).
+fn output_parameters(k: &Kernel, slots: Option<&TokenStream>) -> Vec<TokenStream> {
+    k.parts
+        .iter()
+        .enumerate()
+        .map(|(p, (_, shape))| {
+            let (o, n) = (out_ident(p), lit_usize(shape.len()));
+            match slots {
+                Some(rt) => quote!(#o: &mut #rt::kernel::Slots<#n>),
+                None => quote!(#o: &mut [f64; #n]),
+            }
+        })
+        .collect()
+}
+
+/// The body of a kernel (statements, then the writes of its outputs) and, when it has more than
 /// [`CHUNK_STATEMENTS`] statements, the chunk functions it calls. A chunk is an
 /// `#[inline(always)]` associated function `{name}_chunk{i}` that reads the arguments it
 /// needs and the values earlier chunks left in a carry array `c`, and stores there the
@@ -446,8 +471,8 @@ fn chunked_body(
     if stmts.len() <= CHUNK_STATEMENTS {
         let lets = stmts.iter().map(|s| &s.tokens);
         let outs: Vec<TokenStream> = outs.iter().map(|&o| operand(g, o)).collect();
-        let value = return_value(k, &outs, rt);
-        return (quote!(#(#lets)* #value), quote!());
+        let writes = write_outputs(k, &outs);
+        return (quote!(#(#lets)* #writes), quote!());
     }
     let chunks = stmts.len().div_ceil(CHUNK_STATEMENTS);
     let per_chunk = stmts.len().div_ceil(chunks);
@@ -552,12 +577,12 @@ fn chunked_body(
             }
         })
         .collect();
-    let value = return_value(k, &outs, rt);
+    let writes = write_outputs(k, &outs);
     (
         quote! {
             let mut c = [0.0f64; #carry];
             #calls
-            #value
+            #writes
         },
         chunk_fns,
     )
@@ -576,22 +601,68 @@ fn chunked_body(
 /// (`scalar::mul_add`, fused already on FMA targets such as `-C target-cpu=native`).
 pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream {
     let name = format_ident!("{}", k.name);
+    let into = format_ident!("{}_into", k.name);
+    let slots = format_ident!("{}_slots", k.name);
     let (args, arg_names) = arguments(k, rt);
+    let outs = output_parameters(k, Some(rt));
+    let arrays = output_parameters(k, None);
+    let out_names: Vec<proc_macro2::Ident> = (0..k.parts.len()).map(out_ident).collect();
     let mut ret_types: Vec<TokenStream> = k.parts.iter().map(|(_, s)| part_type(s, rt)).collect();
     let ret = if ret_types.len() == 1 {
         ret_types.remove(0)
     } else {
         quote!((#(#ret_types),*))
     };
+    let (mut inits, mut views, mut values) = (Vec::new(), Vec::new(), Vec::new());
+    for ((_, shape), o) in k.parts.iter().zip(&out_names) {
+        let (init, view, value) = part_storage(shape, o, rt);
+        inits.push(init);
+        views.push(view);
+        values.push(value);
+    }
+    let value = if values.len() == 1 {
+        values.remove(0)
+    } else {
+        quote!((#(#values),*))
+    };
     let ops = k.operation_count();
     let doc = format!(" {}\n\n {doc_suffix} {ops} arithmetic operations.", k.doc);
+    let into_doc = format!(
+        " [`Self::{}`] written in place into column-major arrays (transforms: rotation \
+         row-major, then translation): what the slice-based trait implementations call.",
+        k.name
+    );
+    // Both entry points hand the one body its output slots: the typed function the
+    // uninitialised storage of its result (the body writes every slot, so `assume_init`
+    // is sound), `_into` the caller's arrays (the body only writes initialised values).
+    let inline = if ops <= INLINE_LIMIT {
+        quote!(#[inline])
+    } else {
+        quote!()
+    };
+    let entry_points = quote! {
+        #[doc = #doc]
+        #inline
+        #[must_use]
+        pub fn #name(#(#args),*) -> #ret {
+            #(#inits)*
+            Self::#slots(#(#arg_names,)* #(#views),*);
+            unsafe { #value }
+        }
+
+        #[doc = #into_doc]
+        #[inline]
+        pub fn #into(#(#args,)* #(#arrays),*) {
+            Self::#slots(#(#arg_names,)* #(unsafe { #rt::kernel::slots_of(#out_names) }),*);
+        }
+    };
     if ops <= INLINE_LIMIT {
         let (b, chunks) = chunked_body(k, rt, &quote!(#rt::scalar::mul_add), &quote!(), &quote!());
         return quote! {
-            #[doc = #doc]
+            #entry_points
+
             #[inline]
-            #[must_use]
-            pub fn #name(#(#args),*) -> #ret {
+            fn #slots(#(#args,)* #(#outs),*) {
                 #b
             }
             #chunks
@@ -608,33 +679,33 @@ pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream 
         &quote!(::<F>),
     );
     quote! {
-        #[doc = #doc]
-        #[must_use]
-        pub fn #name(#(#args),*) -> #ret {
+        #entry_points
+
+        fn #slots(#(#args,)* #(#outs),*) {
             #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
             match #rt::scalar::x86_level() {
                 // SAFETY: the CPU has these features (detected at run time, cached).
-                #rt::scalar::X86Level::Avx512 => return unsafe { Self::#avx512(#(#arg_names),*) },
-                #rt::scalar::X86Level::Avx2Fma => return unsafe { Self::#avx2(#(#arg_names),*) },
+                #rt::scalar::X86Level::Avx512 => return unsafe { Self::#avx512(#(#arg_names,)* #(#out_names),*) },
+                #rt::scalar::X86Level::Avx2Fma => return unsafe { Self::#avx2(#(#arg_names,)* #(#out_names),*) },
                 #rt::scalar::X86Level::Baseline => {}
             }
-            Self::#body::<#rt::scalar::PortableMulAdd>(#(#arg_names),*)
+            Self::#body::<#rt::scalar::PortableMulAdd>(#(#arg_names,)* #(#out_names),*)
         }
 
         #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
         #[target_feature(enable = "avx2,fma")]
-        unsafe fn #avx2(#(#args),*) -> #ret {
-            Self::#body::<#rt::scalar::FusedMulAdd>(#(#arg_names),*)
+        unsafe fn #avx2(#(#args,)* #(#outs),*) {
+            Self::#body::<#rt::scalar::FusedMulAdd>(#(#arg_names,)* #(#out_names),*)
         }
 
         #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
         #[target_feature(enable = "avx2,fma,avx512f,avx512vl")]
-        unsafe fn #avx512(#(#args),*) -> #ret {
-            Self::#body::<#rt::scalar::FusedMulAdd>(#(#arg_names),*)
+        unsafe fn #avx512(#(#args,)* #(#outs),*) {
+            Self::#body::<#rt::scalar::FusedMulAdd>(#(#arg_names,)* #(#out_names),*)
         }
 
         #[inline(always)]
-        fn #body<F: #rt::scalar::MulAdd>(#(#args),*) -> #ret {
+        fn #body<F: #rt::scalar::MulAdd>(#(#args,)* #(#outs),*) {
             #b
         }
         #chunks

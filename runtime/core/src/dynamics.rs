@@ -2,7 +2,7 @@
 //!
 //! [`Dynamics`] takes and fills `f64` slices (layout in [`crate::algo`]: joint vectors of
 //! length `nv`, matrices column-major) so that one trait serves any robot size without
-//! nalgebra dimension generics. Controllers and TOPP take `impl Dynamics`; fixed-size
+//! nalgebra dimension generics. Controllers and TOPP take `&mut dyn Dynamics`; fixed-size
 //! controllers check `nv() == N` once at construction. Implementations do not allocate.
 
 use crate::algo::{self, JacobianFrame, Work};
@@ -101,12 +101,65 @@ pub struct ModelDynamics {
 
 /// Check an input slice: length `n` and every entry finite. Used by every implementation
 /// of [`Dynamics`], generated ones included.
+#[inline]
 pub fn check_input(name: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsError> {
     algo::check_len(name, x, n)?;
-    match x.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(DynamicsError::NonFinite { name, index }),
+    if all_finite(x) {
+        Ok(())
+    } else {
+        Err(first_non_finite(name, x))
     }
+}
+
+/// Every entry finite: one pass without early exit, which vectorises.
+#[inline(always)]
+fn all_finite(x: &[f64]) -> bool {
+    x.iter().fold(true, |ok, v| ok & v.is_finite())
+}
+
+#[cold]
+#[inline(never)]
+fn first_non_finite(name: &'static str, x: &[f64]) -> DynamicsError {
+    let index = x.iter().position(|v| !v.is_finite()).unwrap_or(0);
+    DynamicsError::NonFinite { name, index }
+}
+
+#[cold]
+#[inline(never)]
+fn wrong_length(name: &'static str, got: usize, expected: usize) -> DynamicsError {
+    DynamicsError::Dimension {
+        name,
+        got,
+        expected,
+    }
+}
+
+/// A checked input as a fixed-size vector: length `N`, every entry finite — the checks of
+/// [`check_input`] and the copy into the typed argument in one pass (what generated robots'
+/// [`Dynamics`] implementations call before their typed kernels).
+#[inline]
+pub fn checked_vector<const N: usize>(
+    name: &'static str,
+    x: &[f64],
+) -> Result<nalgebra::SVector<f64, N>, DynamicsError> {
+    let Ok(a) = <&[f64; N]>::try_from(x) else {
+        return Err(wrong_length(name, x.len(), N));
+    };
+    if all_finite(a) {
+        Ok(nalgebra::SVector::from(*a))
+    } else {
+        Err(first_non_finite(name, x))
+    }
+}
+
+/// A checked output slice as a fixed-size array (length `N`), to copy a typed result into.
+#[inline]
+pub fn checked_output<'a, const N: usize>(
+    name: &'static str,
+    x: &'a mut [f64],
+) -> Result<&'a mut [f64; N], DynamicsError> {
+    let got = x.len();
+    <&mut [f64; N]>::try_from(x).map_err(|_| wrong_length(name, got, N))
 }
 
 /// The joint whose articulated-body pivot `Dᵢ` vanished (relative to the largest), if any:
@@ -124,6 +177,7 @@ pub fn singular_pivot(pivots: &[f64]) -> Option<usize> {
 }
 
 /// Check an output slice's length.
+#[inline]
 pub fn check_output(name: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsError> {
     algo::check_len(name, x, n)
 }

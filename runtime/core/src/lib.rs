@@ -14,6 +14,7 @@ pub mod algo;
 pub mod constraint;
 pub mod dynamics;
 pub mod error;
+pub mod kernel;
 pub mod model;
 pub mod random;
 pub mod scalar;
