@@ -550,6 +550,7 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
         quote!((#name, #c))
     });
     let n_kernels = emit::lit_usize(kernels.len());
+    let fingerprint = proc_macro2::Literal::u64_unsuffixed(model.dynamics_fingerprint());
     let links: Vec<&String> = robot.links.iter().collect();
     let n_links = emit::lit_usize(links.len());
     let has = |k: OptionalKernel| robot.optional.contains(&k);
@@ -684,6 +685,8 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             pub const LINKS: [&'static str; #n_links] = [#(#links),*];
             /// Arithmetic operations per generated kernel.
             pub const OPERATION_COUNTS: [(&'static str, usize); #n_kernels] = [#(#counts),*];
+            /// `Model::dynamics_fingerprint` of the model this was generated from.
+            pub const MODEL_FINGERPRINT: u64 = #fingerprint;
 
             #(#fns)*
 
@@ -728,6 +731,9 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             }
             fn joint_limits(&self, i: usize) -> #rt::JointLimits {
                 Self::JOINT_LIMITS[i]
+            }
+            fn model_fingerprint(&self) -> Option<u64> {
+                Some(Self::MODEL_FINGERPRINT)
             }
             fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), #rt::DynamicsError> {
                 let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
@@ -844,7 +850,11 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
     };
     let fused_impl = if with_dynamics {
         let nn = lit(n * n);
+        let fingerprint = proc_macro2::Literal::u64_unsuffixed(robot.model.dynamics_fingerprint());
         quote! {
+            fn dynamics_fingerprint(&self) -> Option<u64> {
+                Some(#fingerprint)
+            }
             fn evaluate_with_dynamics(
                 &mut self,
                 s: &#rt::ConstraintState<'_>,

@@ -381,3 +381,71 @@ fn acceleration_secondary_equals_its_torque() {
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
     assert!(d < 1e-10 * max_abs(&t1).max(1.0), "{d:e}");
 }
+
+#[test]
+fn fused_kernels_refuse_a_robot_that_is_not_the_constraints_model() {
+    use gendyn_core::{DynamicsError, ModelDynamics};
+    let (q, qd) = ([0.1, -0.7, 0.2, -2.2, 0.1, 1.6, 0.7], [0.1; 7]);
+    let params = [0.1, 1.0, 0.4, 0.0, 0.5];
+    let state = ConstraintState {
+        q: &q,
+        qd: &qd,
+        t: 0.3,
+        params: &params,
+        reference: &[],
+        reference_d: &[],
+        reference_dd: &[],
+    };
+    let mut circle = gendyn_robots::PandaCircle;
+    let nominal = gendyn_robots::PANDA.model().unwrap();
+    let mut heavier = nominal.clone();
+    heavier
+        .add_payload("panda_link8", 2.0, [0.0, 0.0, 0.05], [[0.0; 3]; 3])
+        .unwrap();
+    // The fingerprint is a function of what M and h depend on: equal for the same URDF
+    // loaded twice and for the generated type, different after a payload.
+    assert_eq!(
+        nominal.dynamics_fingerprint(),
+        gendyn_robots::PANDA.model().unwrap().dynamics_fingerprint()
+    );
+    assert_eq!(
+        nominal.dynamics_fingerprint(),
+        gendyn_robots::Panda::MODEL_FINGERPRINT
+    );
+    assert_ne!(
+        nominal.dynamics_fingerprint(),
+        heavier.dynamics_fingerprint()
+    );
+    assert_eq!(
+        circle.dynamics_fingerprint(),
+        Some(gendyn_robots::Panda::MODEL_FINGERPRINT)
+    );
+
+    let mut generated = gendyn_robots::Panda;
+    let mut same = ModelDynamics::new(nominal);
+    let mut plant = ModelDynamics::new(heavier);
+    let mut tracker = Tracker::new(&generated, &circle, TrackingOptions::default()).unwrap();
+    tracker.fused_kernels = true;
+    let with_generated = tracker
+        .control(&mut generated, &mut circle, &state)
+        .unwrap()
+        .to_vec();
+    let with_same_model = tracker
+        .control(&mut same, &mut circle, &state)
+        .unwrap()
+        .to_vec();
+    assert_eq!(with_generated, with_same_model);
+    // The heavier plant's M, h are not the fused kernel's: refused, not silently wrong.
+    let e = tracker
+        .control(&mut plant, &mut circle, &state)
+        .unwrap_err();
+    assert!(matches!(e, DynamicsError::FusedModelMismatch { .. }), "{e}");
+    assert!(e.to_string().contains("fused M, h"), "{e}");
+    // Without fused kernels the same robot is fine, and the torque differs (2 kg more).
+    tracker.fused_kernels = false;
+    let with_plant = tracker.control(&mut plant, &mut circle, &state).unwrap();
+    assert!(with_plant
+        .iter()
+        .zip(&with_generated)
+        .any(|(a, b)| (a - b).abs() > 1e-3));
+}

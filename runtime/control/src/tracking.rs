@@ -640,8 +640,11 @@ pub struct Tracker<N: Size = usize, M: Size = usize> {
     pub compensate_null_space: bool,
     /// Take `M` and `h` from the constraint's fused kernel when it has one (a generated
     /// constraint type built with `OptionalKernel::ConstraintWithDynamics`), sharing the
-    /// kinematics with `A`, `b`. Only valid when the controller's model *is* the robot the
-    /// constraint was generated for (default false: `M`, `h` come from the `Dynamics`).
+    /// kinematics with `A`, `b` (default false: `M`, `h` come from the `Dynamics`). Only
+    /// valid when the controller's robot *is* the model the constraint was generated for:
+    /// [`Tracker::control`] compares their `dynamics_fingerprint`s and errs
+    /// (`DynamicsError::FusedModelMismatch`) otherwise, instead of using another model's
+    /// `M`, `h`.
     pub fused_kernels: bool,
     mass: Vec<f64>,
     h: Vec<f64>,
@@ -730,6 +733,16 @@ impl<N: Size, M: Size> Tracker<N, M> {
     ) -> Result<&[f64], DynamicsError> {
         // With `fused_kernels`, a generated set may also supply M and h (same kinematics).
         let have_dynamics = if self.fused_kernels {
+            if let Some(constraint_model) = constraint.dynamics_fingerprint() {
+                let robot_model = robot.model_fingerprint();
+                if robot_model != Some(constraint_model) {
+                    return Err(DynamicsError::FusedModelMismatch {
+                        constraint: constraint.name().to_string(),
+                        constraint_model,
+                        robot_model: robot_model.map_or("none".into(), |f| format!("{f:#018x}")),
+                    });
+                }
+            }
             constraint.evaluate_with_dynamics(
                 state,
                 &mut self.terms.terms(),

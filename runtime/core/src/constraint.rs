@@ -97,6 +97,12 @@ pub trait Constraint {
         self.evaluate(state, out)?;
         Ok(false)
     }
+    /// For an implementation whose [`Constraint::evaluate_with_dynamics`] writes `M` and
+    /// `h`: the [`crate::Model::dynamics_fingerprint`] of the model they are computed for
+    /// (`None`, the default, when it writes none).
+    fn dynamics_fingerprint(&self) -> Option<u64> {
+        None
+    }
     /// Evaluate `∂A/∂q`, `∂b/∂q`, `∂b/∂q̇` (if generated).
     fn derivatives(
         &mut self,

@@ -66,6 +66,12 @@ pub trait Dynamics {
         self.mass_matrix(q, m)?;
         self.nonlinear_effects(q, qd, h)
     }
+    /// The [`Model::dynamics_fingerprint`] of the model these dynamics compute, if known
+    /// (the generic model computes it on each call — a hash over its parameters; generated
+    /// robots return a constant).
+    fn model_fingerprint(&self) -> Option<u64> {
+        None
+    }
     /// The path-dynamics coefficients of docs/theory.md §5 at `(γ, γ′, γ″)`: `a = M γ′`,
     /// `b = M γ″ + C(γ, γ′) γ′`, `c = g(γ)`, so that `τ = a s̈ + b ṡ² + c` along the path.
     /// The default takes three inverse-dynamics calls (`g`, RNEA at `(γ, 0, γ′)` and at
@@ -266,6 +272,9 @@ impl ModelDynamics {
 impl Dynamics for ModelDynamics {
     fn nv(&self) -> usize {
         self.model.nv()
+    }
+    fn model_fingerprint(&self) -> Option<u64> {
+        Some(self.model.dynamics_fingerprint())
     }
     fn joint_name(&self, i: usize) -> &str {
         &self.model.joints()[i].name

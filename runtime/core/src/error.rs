@@ -109,6 +109,19 @@ pub enum DynamicsError {
         /// The kernel.
         kernel: &'static str,
     },
+    /// A constraint set's fused `M`, `h` kernel was generated for another model than the
+    /// robot it is used with (e.g. a plant with a payload, or another robot).
+    #[error(
+        "constraint set `{constraint}`: its fused M, h kernel was generated for another model than this robot's (fingerprints {constraint_model:#018x} and {robot_model}); evaluate M, h through the robot instead (fused kernels off)"
+    )]
+    FusedModelMismatch {
+        /// The constraint set.
+        constraint: String,
+        /// The fingerprint of the model its fused kernel was generated from.
+        constraint_model: u64,
+        /// The robot's fingerprint, or `none` when it has none.
+        robot_model: String,
+    },
     /// A named link or frame does not exist.
     #[error("unknown link `{0}`")]
     UnknownLink(String),

@@ -309,6 +309,41 @@ impl Model {
         })
     }
 
+    /// A fingerprint of everything `M` and `h` depend on — joint kinds, parents, placements
+    /// and axes, body inertias, gravity — as a 64-bit FNV-1a hash of their bits (names,
+    /// limits, damping and friction are not part of it). Two models with the same
+    /// fingerprint have the same `M(q)` and `h(q, q̇)`; any edit that changes them (a payload,
+    /// scaled masses, another gravity) changes it. Generated robots carry the fingerprint
+    /// of the model they were generated from, so a controller can tell whether a generated
+    /// constraint's fused `M`, `h` belong to its robot.
+    pub fn dynamics_fingerprint(&self) -> u64 {
+        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |x: u64| {
+            for byte in x.to_le_bytes() {
+                hash = (hash ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        };
+        eat(self.nv() as u64);
+        self.gravity.iter().for_each(|g| eat(g.to_bits()));
+        for j in &self.joints {
+            eat(j.kind as u64);
+            eat(j.parent as u64);
+            j.placement.to_array().iter().for_each(|x| eat(x.to_bits()));
+            j.axis.iter().for_each(|x| eat(x.to_bits()));
+        }
+        for b in &self.bodies {
+            let i = &b.inertia;
+            eat(i.mass.to_bits());
+            i.first_moment.0.iter().for_each(|x| eat(x.to_bits()));
+            i.rot_inertia
+                .0
+                .iter()
+                .flatten()
+                .for_each(|x| eat(x.to_bits()));
+        }
+        hash
+    }
+
     /// Link names in frame order.
     pub fn frame_names(&self) -> Vec<&str> {
         self.frames.iter().map(|f| f.name.as_str()).collect()
