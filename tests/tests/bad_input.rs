@@ -278,3 +278,64 @@ fn singular_mass_matrix_is_an_error_where_it_is_inverted() {
     assert_eq!(e, DynamicsError::SingularInertia { joint: "j2".into() });
     assert!(qdd.iter().all(|x| x.is_finite()));
 }
+
+#[test]
+fn out_of_range_arguments_name_the_argument_and_its_range() {
+    use gendyn_control::reference::QuinticSegments;
+    use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions};
+    use gendyn_control::tracking::{TrackingLaw, TrackingOptions};
+    let invalid = |e: DynamicsError, name: &str, says: &str| match &e {
+        DynamicsError::InvalidArgument { name: n, reason } => {
+            assert_eq!(*n, name, "{e}");
+            assert!(reason.contains(says), "{e}");
+        }
+        _ => panic!("expected InvalidArgument for `{name}`, got {e}"),
+    };
+    // A negative damping factor is out of range, not "non-finite".
+    let e = TrackingLaw::new(
+        2,
+        1,
+        TrackingOptions {
+            damping: -0.1,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    invalid(e, "damping", "≥ 0, got -0.1");
+    // Knot times that go backwards.
+    let knots = vec![vec![0.0]; 3];
+    let e = QuinticSegments::new(&[0.0, 2.0, 1.0], &knots, &knots, &knots).unwrap_err();
+    invalid(e, "times", "knot 2 is at 1");
+    // A zero integrator step, and a control period that is not a whole number of steps.
+    let mut robot = ModelDynamics::new(gendyn_robots::PLANAR2.model().unwrap());
+    let mut plant = Plant::new(&mut robot);
+    let mut hold = |_: f64, _: &[f64], _: &[f64], tau: &mut [f64]| {
+        tau.fill(0.0);
+        Ok(())
+    };
+    let options = |dt: f64, mode| SimOptions {
+        dt,
+        duration: 0.1,
+        mode,
+        log_every: 1,
+    };
+    let e = simulate(
+        &mut plant,
+        &mut hold,
+        &[0.0; 2],
+        &[0.0; 2],
+        &options(0.0, ControlMode::Continuous),
+    )
+    .unwrap_err();
+    invalid(e, "dt", "> 0, got 0");
+    let sampled = ControlMode::Sampled { period: 1.5e-3 };
+    let e = simulate(
+        &mut plant,
+        &mut hold,
+        &[0.0; 2],
+        &[0.0; 2],
+        &options(1e-3, sampled),
+    )
+    .unwrap_err();
+    invalid(e, "period", "whole number");
+}

@@ -20,10 +20,6 @@ pub struct QuinticSegments {
     coefficients: Vec<[f64; 6]>,
 }
 
-fn invalid(name: &'static str, index: usize) -> DynamicsError {
-    DynamicsError::NonFinite { name, index }
-}
-
 impl QuinticSegments {
     /// Segments through knots at strictly increasing `times` with positions `q[k]`,
     /// velocities `qd[k]` and accelerations `qdd[k]` (each of one length `n ≥ 1`).
@@ -66,8 +62,13 @@ impl QuinticSegments {
                 || (k > 0 && times[k] <= times[k - 1])
                 || (k == 0 && times[0] != 0.0)
         }) {
-            // Times must start at 0 and increase strictly.
-            return Err(invalid("times (start at 0, strictly increasing)", k));
+            return Err(DynamicsError::InvalidArgument {
+                name: "times",
+                reason: format!(
+                    "must start at 0 and increase strictly; knot {k} is at {}",
+                    times[k]
+                ),
+            });
         }
         let mut coefficients = Vec::with_capacity((knots - 1) * n);
         for k in 0..knots - 1 {

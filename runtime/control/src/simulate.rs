@@ -159,12 +159,15 @@ pub fn simulate(
     let n = plant.nv();
     check_input("q0", q0, n)?;
     check_input("qd0", qd0, n)?;
-    let bad = |name: &'static str| DynamicsError::NonFinite { name, index: 0 };
+    let bad = |name: &'static str, what: &str, v: f64| DynamicsError::InvalidArgument {
+        name,
+        reason: format!("must be finite and {what}, got {v}"),
+    };
     if !(options.dt > 0.0 && options.dt.is_finite()) {
-        return Err(bad("dt"));
+        return Err(bad("dt", "> 0", options.dt));
     }
     if !(options.duration >= 0.0 && options.duration.is_finite()) {
-        return Err(bad("duration"));
+        return Err(bad("duration", "≥ 0", options.duration));
     }
     let steps = (options.duration / options.dt).round() as usize;
     let substeps = match options.mode {
@@ -172,10 +175,12 @@ pub fn simulate(
         ControlMode::Sampled { period } => {
             let k = (period / options.dt).round();
             if !(k >= 1.0 && (k * options.dt - period).abs() <= 1e-9 * period) {
-                return Err(DynamicsError::Dimension {
-                    name: "control period in integrator steps",
-                    got: (period / options.dt) as usize,
-                    expected: k.max(1.0) as usize,
+                return Err(DynamicsError::InvalidArgument {
+                    name: "period",
+                    reason: format!(
+                        "must be a whole number (≥ 1) of integrator steps dt = {}, got {period}",
+                        options.dt
+                    ),
                 });
             }
             k as usize
@@ -389,7 +394,10 @@ pub fn simulate_adaptive(
     let n = plant.nv();
     check_input("q0", q0, n)?;
     check_input("qd0", qd0, n)?;
-    let bad = |name: &'static str| DynamicsError::NonFinite { name, index: 0 };
+    let bad = |name: &'static str, v: f64| DynamicsError::InvalidArgument {
+        name,
+        reason: format!("must be finite and > 0, got {v}"),
+    };
     for (name, v) in [
         ("duration", options.duration),
         ("rtol", options.rtol),
@@ -397,13 +405,13 @@ pub fn simulate_adaptive(
         ("max_step", options.max_step),
     ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(bad(name));
+            return Err(bad(name, v));
         }
     }
     let period = match options.mode {
         ControlMode::Continuous => None,
         ControlMode::Sampled { period } if period > 0.0 && period.is_finite() => Some(period),
-        ControlMode::Sampled { .. } => return Err(bad("period")),
+        ControlMode::Sampled { period } => return Err(bad("period", period)),
     };
     let mut y: Vec<f64> = q0.iter().chain(qd0).copied().collect();
     let mut k = vec![vec![0.0; 2 * n]; 7];

@@ -241,9 +241,9 @@ impl<N: Size, M: Size> TrackingLaw<N, M> {
                 .map_err(|column| DynamicsError::NotPositiveDefinite { name: "P", column })?;
         }
         if !(options.damping >= 0.0 && options.damping.is_finite()) {
-            return Err(DynamicsError::NonFinite {
+            return Err(DynamicsError::InvalidArgument {
                 name: "damping",
-                index: 0,
+                reason: format!("must be finite and ≥ 0, got {}", options.damping),
             });
         }
         Ok(TrackingLaw {
@@ -835,9 +835,9 @@ pub fn consistent_state_weighted(
     if let Some(w) = weights {
         check_input("weights", w, n)?;
         if let Some(index) = w.iter().position(|x| *x <= 0.0) {
-            return Err(DynamicsError::NonFinite {
-                name: "weights (must be positive)",
-                index,
+            return Err(DynamicsError::InvalidArgument {
+                name: "weights",
+                reason: format!("must be > 0; entry {index} is {}", w[index]),
             });
         }
     }

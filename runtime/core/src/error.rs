@@ -62,6 +62,15 @@ pub enum DynamicsError {
         /// The first non-finite index.
         index: usize,
     },
+    /// An argument is finite but out of its range (a negative gain, a zero step, times that
+    /// do not increase).
+    #[error("argument `{name}` {reason}")]
+    InvalidArgument {
+        /// The argument.
+        name: &'static str,
+        /// What it must be, and what it was.
+        reason: String,
+    },
     /// A result is NaN or infinite (e.g. a constraint expression took `sqrt` of a negative
     /// number at this state).
     #[error("result `{name}` is not finite at index {index}")]

@@ -194,9 +194,11 @@ pub fn compensation_table<const N: usize>(
         }
     }
     if !(dt.is_finite() && dt > 0.0 && reference.duration() / dt <= 1e8) {
-        return Err(DynamicsError::NonFinite {
-            name: "dt (finite, > 0, at most 1e8 samples)",
-            index: 0,
+        return Err(DynamicsError::InvalidArgument {
+            name: "dt",
+            reason: format!(
+                "must be finite and > 0 with at most 1e8 samples over the reference, got {dt}"
+            ),
         });
     }
     let steps = (reference.duration() / dt).ceil() as usize;
