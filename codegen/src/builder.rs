@@ -833,12 +833,30 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
         vec(quote!(s.reference_d), &rl),
         vec(quote!(s.reference_dd), &rl),
     ];
+    let (mnl, mhl) = (lit(m * n), lit(m - h));
+    let (mn, mnn) = (lit(m * n), lit(m * n * n));
+    let term_outputs = [
+        quote!(#rt::dynamics::checked_output::<#mnl>("A", out.a)?),
+        quote!(#rt::dynamics::checked_output::<#ml>("b", out.b)?),
+        quote!(#rt::dynamics::checked_output::<#hl>("phi", out.phi)?),
+        quote!(#rt::dynamics::checked_output::<#hl>("phi_dot", out.phi_dot)?),
+        quote!(#rt::dynamics::checked_output::<#mhl>("psi", out.psi)?),
+    ];
+    let check_terms_results = quote! {
+        for (name, x) in [("A", &*out.a), ("b", &*out.b), ("phi", &*out.phi), ("phi_dot", &*out.phi_dot), ("psi", &*out.psi)] {
+            #rt::constraint::check_result(name, x)?;
+        }
+    };
     let derivatives_impl = if with_derivatives {
         quote! {
             #rt::constraint::check_state(self, s)?;
-            #rt::constraint::check_derivatives(self, out)?;
-            let (da, dbq, dbqd) = Self::derivatives(#(#args),*);
-            for (name, dst, src) in [("dA_dq", &mut *out.da_dq, da.as_slice()), ("db_dq", &mut *out.db_dq, dbq.as_slice()), ("db_dqd", &mut *out.db_dqd, dbqd.as_slice())] { #rt::constraint::copy_checked(name, dst, src)?; }
+            Self::derivatives_into(
+                #(#args,)*
+                #rt::dynamics::checked_output::<#mnn>("dA_dq", out.da_dq)?,
+                #rt::dynamics::checked_output::<#mn>("db_dq", out.db_dq)?,
+                #rt::dynamics::checked_output::<#mn>("db_dqd", out.db_dqd)?,
+            );
+            for (name, x) in [("dA_dq", &*out.da_dq), ("db_dq", &*out.db_dq), ("db_dqd", &*out.db_dqd)] { #rt::constraint::check_result(name, x)?; }
             Ok(())
         }
     } else {
@@ -863,13 +881,13 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
                 h: &mut [f64],
             ) -> Result<bool, #rt::DynamicsError> {
                 #rt::constraint::check_state(self, s)?;
-                #rt::constraint::check_terms(self, out)?;
-                #rt::dynamics::check_output("M", m, #nn)?;
-                #rt::dynamics::check_output("h", h, #nl)?;
-                let (mm, hh, a, b, phi, phi_dot, psi) = Self::terms_with_dynamics(#(#args),*);
-                m.copy_from_slice(mm.as_slice());
-                h.copy_from_slice(hh.as_slice());
-                for (name, dst, src) in [("A", &mut *out.a, a.as_slice()), ("b", &mut *out.b, b.as_slice()), ("phi", &mut *out.phi, phi.as_slice()), ("phi_dot", &mut *out.phi_dot, phi_dot.as_slice()), ("psi", &mut *out.psi, psi.as_slice())] { #rt::constraint::copy_checked(name, dst, src)?; }
+                Self::terms_with_dynamics_into(
+                    #(#args,)*
+                    #rt::dynamics::checked_output::<#nn>("M", m)?,
+                    #rt::dynamics::checked_output::<#nl>("h", h)?,
+                    #(#term_outputs,)*
+                );
+                #check_terms_results
                 Ok(true)
             }
         }
@@ -933,9 +951,8 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
                 out: &mut #rt::ConstraintTerms<'_>,
             ) -> Result<(), #rt::DynamicsError> {
                 #rt::constraint::check_state(self, s)?;
-                #rt::constraint::check_terms(self, out)?;
-                let (a, b, phi, phi_dot, psi) = Self::terms(#(#args),*);
-                for (name, dst, src) in [("A", &mut *out.a, a.as_slice()), ("b", &mut *out.b, b.as_slice()), ("phi", &mut *out.phi, phi.as_slice()), ("phi_dot", &mut *out.phi_dot, phi_dot.as_slice()), ("psi", &mut *out.psi, psi.as_slice())] { #rt::constraint::copy_checked(name, dst, src)?; }
+                Self::terms_into(#(#args,)* #(#term_outputs,)*);
+                #check_terms_results
                 Ok(())
             }
             fn derivatives(
