@@ -589,7 +589,7 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             let tau = #rt::dynamics::checked_vector::<#n>("tau", tau)?;
             let qdd = #rt::dynamics::checked_output::<#n>("qdd", qdd)?;
             let mut pivots = [0.0f64; #n];
-            Self::forward_dynamics_with_pivots_into(&q, &qd, &tau, qdd, &mut pivots);
+            Self::forward_dynamics_with_pivots_into(q, qd, tau, qdd, &mut pivots);
             if let Some(i) = #rt::dynamics::singular_pivot(&pivots) {
                 qdd.fill(0.0);
                 return Err(#rt::DynamicsError::SingularInertia { joint: Self::JOINT_NAMES[i].to_string() });
@@ -607,7 +607,7 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
             let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
             let c = #rt::dynamics::checked_output::<#nn>("C", c)?;
-            Self::coriolis_matrix_into(&q, &qd, c);
+            Self::coriolis_matrix_into(q, qd, c);
             Ok(())
         }
     } else {
@@ -623,7 +623,7 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
                 let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
                 let m = #rt::dynamics::checked_output::<#nn>("M", m)?;
                 let h = #rt::dynamics::checked_output::<#n>("h", h)?;
-                Self::mass_matrix_and_nonlinear_effects_into(&q, &qd, m, h);
+                Self::mass_matrix_and_nonlinear_effects_into(q, qd, m, h);
                 Ok(())
             }
         }
@@ -639,7 +639,7 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
                 let a = #rt::dynamics::checked_output::<#n>("a", a)?;
                 let b = #rt::dynamics::checked_output::<#n>("b", b)?;
                 let c = #rt::dynamics::checked_output::<#n>("c", c)?;
-                Self::path_coefficients_into(&q, &dq, &ddq, a, b, c);
+                Self::path_coefficients_into(q, dq, ddq, a, b, c);
                 Ok(())
             }
         }
@@ -738,20 +738,20 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), #rt::DynamicsError> {
                 let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
                 let m = #rt::dynamics::checked_output::<#nn>("M", m)?;
-                Self::mass_matrix_into(&q, m);
+                Self::mass_matrix_into(q, m);
                 Ok(())
             }
             fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], h: &mut [f64]) -> Result<(), #rt::DynamicsError> {
                 let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
                 let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
                 let h = #rt::dynamics::checked_output::<#n>("h", h)?;
-                Self::nonlinear_effects_into(&q, &qd, h);
+                Self::nonlinear_effects_into(q, qd, h);
                 Ok(())
             }
             fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), #rt::DynamicsError> {
                 let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
                 let g = #rt::dynamics::checked_output::<#n>("g", g)?;
-                Self::gravity_torque_into(&q, g);
+                Self::gravity_torque_into(q, g);
                 Ok(())
             }
             fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<(), #rt::DynamicsError> {
@@ -759,7 +759,7 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
                 let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
                 let qdd = #rt::dynamics::checked_vector::<#n>("qdd", qdd)?;
                 let tau = #rt::dynamics::checked_output::<#n>("tau", tau)?;
-                Self::inverse_dynamics_into(&q, &qd, &qdd, tau);
+                Self::inverse_dynamics_into(q, qd, qdd, tau);
                 Ok(())
             }
             fn forward_dynamics(&mut self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), #rt::DynamicsError> {

@@ -141,18 +141,18 @@ fn wrong_length(name: &'static str, got: usize, expected: usize) -> DynamicsErro
 }
 
 /// A checked input as a fixed-size vector: length `N`, every entry finite — the checks of
-/// [`check_input`] and the copy into the typed argument in one pass (what generated robots'
+/// [`check_input`], and the slice viewed as the typed argument (no copy) (what generated robots'
 /// [`Dynamics`] implementations call before their typed kernels).
 #[inline]
-pub fn checked_vector<const N: usize>(
+pub fn checked_vector<'a, const N: usize>(
     name: &'static str,
-    x: &[f64],
-) -> Result<nalgebra::SVector<f64, N>, DynamicsError> {
+    x: &'a [f64],
+) -> Result<&'a nalgebra::SVector<f64, N>, DynamicsError> {
     let Ok(a) = <&[f64; N]>::try_from(x) else {
         return Err(wrong_length(name, x.len(), N));
     };
     if all_finite(a) {
-        Ok(nalgebra::SVector::from(*a))
+        Ok(crate::kernel::vector_ref(a))
     } else {
         Err(first_non_finite(name, x))
     }

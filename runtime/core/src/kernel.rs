@@ -44,3 +44,12 @@ pub unsafe fn slots_of<const N: usize>(x: &mut [f64; N]) -> &mut Slots<N> {
     // SAFETY: same layout; the caller upholds that only initialised values are written.
     unsafe { &mut *(x as *mut [f64; N]).cast::<Slots<N>>() }
 }
+
+/// A fixed-size array viewed as the nalgebra vector generated kernels take (no copy).
+#[inline(always)]
+pub fn vector_ref<const N: usize>(x: &[f64; N]) -> &nalgebra::SVector<f64, N> {
+    // SAFETY: `SVector<f64, N>` is `#[repr(C)]` around `ArrayStorage<f64, N, 1>`, which is
+    // `#[repr(transparent)]` over `[[f64; N]; 1]`: the layout of `[f64; N]`, and every
+    // value of one is a valid value of the other.
+    unsafe { &*(x as *const [f64; N]).cast::<nalgebra::SVector<f64, N>>() }
+}
