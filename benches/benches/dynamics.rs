@@ -227,8 +227,8 @@ fn bench_constraints(c: &mut Criterion) {
 /// One tracking control step (M, h, A, b, Baumgarte, posture damping, the law) for Panda
 /// on the shipped circle: generated kernels against the generic model + interpreter.
 fn bench_tracking(c: &mut Criterion) {
-    use gendyn_control::linalg::Fixed;
-    use gendyn_control::tracking::{Tracker, TrackingOptions};
+    use gendyn_control::tracking::{Baumgarte, Tracker, TrackerOptions, TrackingOptions};
+    use gendyn_core::nalgebra::Const;
     use gendyn_core::{Constraint, ConstraintState};
     let (q, qd) = (states(7, 2.0, 1), states(7, 1.0, 2));
     let params = [0.1, 1.5, 0.4, 0.0, 0.5];
@@ -287,7 +287,7 @@ fn bench_tracking(c: &mut Criterion) {
                 tau[0]
             })
         });
-        let mut fixed = gendyn_control::tracking::TrackingLaw::<Fixed<7>, Fixed<3>>::fixed(
+        let mut fixed = gendyn_control::tracking::TrackingLaw::<Const<7>, Const<3>>::fixed(
             TrackingOptions::default(),
         )
         .unwrap();
@@ -344,9 +344,19 @@ fn bench_tracking(c: &mut Criterion) {
     }
     {
         let (mut robot, mut con) = (gendyn_robots::Panda, gendyn_robots::PandaCircle);
-        let mut tracker =
-            Tracker::<Fixed<7>, Fixed<3>>::fixed(&robot, &con, TrackingOptions::default()).unwrap();
-        tracker.baumgarte = (20.0, 20.0, 0.0);
+        let mut tracker = Tracker::<Const<7>, Const<3>>::fixed(
+            &robot,
+            &con,
+            TrackerOptions {
+                baumgarte: Baumgarte {
+                    alpha: 20.0,
+                    beta: 20.0,
+                    gamma: 0.0,
+                },
+                ..TrackerOptions::default()
+            },
+        )
+        .unwrap();
         let mut k = 0usize;
         g.bench_function("generated, fixed sizes", |b| {
             b.iter(|| {
@@ -366,10 +376,20 @@ fn bench_tracking(c: &mut Criterion) {
     }
     {
         let (mut robot, mut con) = (gendyn_robots::Panda, gendyn_robots::PandaCircle);
-        let mut tracker =
-            Tracker::<Fixed<7>, Fixed<3>>::fixed(&robot, &con, TrackingOptions::default()).unwrap();
-        tracker.baumgarte = (20.0, 20.0, 0.0);
-        tracker.fused_kernels = true;
+        let mut tracker = Tracker::<Const<7>, Const<3>>::fixed(
+            &robot,
+            &con,
+            TrackerOptions {
+                baumgarte: Baumgarte {
+                    alpha: 20.0,
+                    beta: 20.0,
+                    gamma: 0.0,
+                },
+                fused_kernels: true,
+                ..TrackerOptions::default()
+            },
+        )
+        .unwrap();
         let mut k = 0usize;
         g.bench_function("generated, fixed sizes, fused M, h, A, b", |b| {
             b.iter(|| {
@@ -388,9 +408,19 @@ fn bench_tracking(c: &mut Criterion) {
         });
     }
     for (label, mut robot, mut con) in paths {
-        let mut tracker =
-            Tracker::new(robot.as_ref(), con.as_ref(), TrackingOptions::default()).unwrap();
-        tracker.baumgarte = (20.0, 20.0, 0.0);
+        let mut tracker = Tracker::new(
+            robot.as_ref(),
+            con.as_ref(),
+            TrackerOptions {
+                baumgarte: Baumgarte {
+                    alpha: 20.0,
+                    beta: 20.0,
+                    gamma: 0.0,
+                },
+                ..TrackerOptions::default()
+            },
+        )
+        .unwrap();
         let mut k = 0usize;
         g.bench_function(label, |b| {
             b.iter(|| {

@@ -1,52 +1,60 @@
-//! `gendyn compare`: four tracking controllers on one Panda plant the controllers do not know
+//! `gendyn compare`: four tracking controllers on one plant the controllers do not know
 //! exactly — PD with gravity compensation, computed torque, the Moore–Penrose
 //! tracking law on joint-reference rows, and the DCAL-like robust law with its predicted
-//! bounds.
+//! bounds — on any shipped robot (default the Panda).
 //!
-//! Same reference ([`panda_reference`], or with `--reference topp` the time-optimal motion
-//! along a spline through the same waypoints under half the URDF limits), same plant ([`panda_plant`]: a payload at the flange,
-//! links 3 % heavier, viscous and Coulomb friction), same nominal bandwidth `ω`, critically
-//! damped:
-//! - computed torque `τ = M₀(q)(q̈_d + 2ω ė + ω² e) + h₀(q, q̇)` — exactly `ω` on the nominal
-//!   model;
+//! Same reference ([`RobustExample::reference`], or with `--reference topp` the time-optimal
+//! motion along a spline through the same waypoints under half the URDF limits), same plant
+//! ([`RobustExample::plant`]: a payload at the flange, links 3 % heavier, viscous and Coulomb
+//! friction), same nominal bandwidth `ω`, critically damped:
+//! - computed torque ([`ComputedTorqueLaw`]) `τ = M₀(q)(q̈_d + 2ω ė + ω² e) + h₀(q, q̇)` —
+//!   exactly `ω` on the nominal model;
 //! - tracking: rows `q_i − qd_i(t)` with Baumgarte `α = β = ω` (`Φ̈ + 2ωΦ̇ + ω²Φ = 0`); with
 //!   `A = I` the law is computed torque, so the two columns agree (a check);
 //! - DCAL: [`DcalGains::critically_damped`] at `ω` for the largest inertia `m₂` (every mode
 //!   at least as fast), `λ = 1`, `k_n = 10`, `ρ` from the uncertainty, `ε` given;
-//! - PD: the DCAL's linear part, `τ = (K_p + λK_v) e + K_v ė + g₀(q)`.
+//! - PD ([`PdGravityLaw`]): the DCAL's linear part, `τ = (K_p + λK_v) e + K_v ė + g₀(q)`.
 //!
 //! The plant's Coulomb friction is regularised (`tanh(q̇/0.01)`, the same bound) and its
 //! torques are not clamped (the analysis assumes no saturation; peak torques are reported).
 //! Integration: adaptive Dormand–Prince 5(4), `rtol = 1e-8`, `atol = 1e-10`, steps ≤ 1 ms —
-//! the stiff DCAL and PD gains (`K_v/m₁` ≈ 4·10⁴ /s) need steps of ~15 µs, which a fixed
-//! 1 ms RK4 step cannot take (docs/theory.md §6).
+//! the stiff DCAL and PD gains (`K_v/m₁` ≈ 4·10⁴ /s on the Panda) need steps of ~15 µs,
+//! which a fixed 1 ms RK4 step cannot take (docs/theory.md §6).
 
 use gendyn_codegen::{ConstraintSet, Interpreted};
-use gendyn_control::dcal::{BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains, DcalLaw};
+use gendyn_control::baseline::{ComputedTorqueLaw, PdGravityLaw};
+use gendyn_control::dcal::{
+    BoundCheck, BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains, DcalLaw, Zeta,
+};
 use gendyn_control::reference::JointReference;
 use gendyn_control::simulate::{
     simulate_adaptive, AdaptiveOptions, ControlMode, Plant, Trajectory,
 };
-use gendyn_control::tracking::{Tracker, TrackingOptions};
-use gendyn_core::nalgebra::{SMatrix, SVector};
-use gendyn_core::{ConstraintState, Dynamics, DynamicsError, Model, ModelDynamics};
+use gendyn_control::tracking::{Baumgarte, Tracker, TrackerOptions};
+use gendyn_core::nalgebra::SVector;
+use gendyn_core::{ConstraintState, DynamicsError, Model, ModelDynamics};
 use gendyn_planning::path::{CubicSpline, SplineEnd};
 use gendyn_planning::topp::ToppReference;
-use gendyn_planning::topp::{solve, ToppLimits, ToppOptions};
-use gendyn_robots::robust_example::{
-    panda_plant, panda_reference, panda_uncertainty, panda_waypoints,
-};
+use gendyn_planning::topp::{solve, ToppLimits, ToppOptions, ToppSolution};
+use gendyn_robots::robust_example::RobustExample;
 use serde_json::json;
 use std::path::PathBuf;
 
-type V7 = SVector<f64, 7>;
-type M7 = SMatrix<f64, 7, 7>;
 /// A controller on fixed-size vectors: `(t, q, q̇) → τ`.
-type JointController<'a> = dyn FnMut(f64, &V7, &V7, &mut V7) -> Result<(), DynamicsError> + 'a;
+type JointController<'a, const N: usize> = dyn FnMut(
+        f64,
+        &SVector<f64, N>,
+        &SVector<f64, N>,
+        &mut SVector<f64, N>,
+    ) -> Result<(), DynamicsError>
+    + 'a;
 
 /// Arguments of `gendyn compare`.
 #[derive(clap::Args)]
 pub struct CompareArgs {
+    /// A shipped robot (default panda).
+    #[arg(long)]
+    pub robot: Option<String>,
     /// Payload the controllers do not know (kg, a point mass 5 cm below the flange).
     #[arg(long, default_value_t = 2.0)]
     pub payload: f64,
@@ -63,7 +71,7 @@ pub struct CompareArgs {
     /// Start offset from the reference on every joint (rad).
     #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
     pub offset: f64,
-    /// The reference: `quintic` (C² segments through waypoints around the ready pose) or
+    /// The reference: `quintic` (C² segments through waypoints around the start pose) or
     /// `topp` (the time-optimal motion along a spline through the same waypoints, under half
     /// the URDF's torque and velocity limits).
     #[arg(long, default_value = "quintic")]
@@ -105,26 +113,26 @@ pub struct ControllerRun {
 
 /// The DCAL-specific results.
 pub struct DcalReport {
-    /// `V(t) ≤ V(0)e^{−(λ₃/λ₂)t} + (λ₂ε/λ₃)(1 − e^{…})` at every logged step.
-    pub v_bound_held: bool,
-    /// `‖e(t)‖ ≤ √(2 V_bound(t) / k_p,min)` at every logged step.
-    pub error_bound_held: bool,
-    /// The time from which `‖e‖` stays inside the asymptotic error bound (`None`: it never
-    /// settled there).
-    pub entered_at: Option<f64>,
-    /// `max V(t) / V_bound(t)` over the last half of the run (how much of the bound the
-    /// ultimate motion uses).
-    pub v_ratio: f64,
-    /// The error bound from the level of V along the run.
-    pub error_bound: Vec<f64>,
-    /// The analysis.
-    pub analysis: DcalAnalysis<7>,
+    /// The run held against the predicted bounds.
+    pub check: BoundCheck,
     /// `ρ` and the constants.
     pub bounds: DcalBounds,
+    /// `ε`.
+    pub epsilon: f64,
+    /// `λ₁, λ₂, λ₃` of the analysis.
+    pub lambda: [f64; 3],
+    /// `ζ₁…ζ₄`.
+    pub zeta: Zeta,
+    /// The asymptotic bound on `‖[e; r]‖`.
+    pub ultimate_state_bound: f64,
+    /// The asymptotic bound on `‖e‖`.
+    pub ultimate_error_bound: f64,
 }
 
 /// Everything `gendyn compare` computed.
 pub struct CompareReport {
+    /// The robot's name.
+    pub robot: &'static str,
     /// PD, computed torque, tracking, DCAL.
     pub runs: Vec<ControllerRun>,
     /// The DCAL bounds and their check.
@@ -135,19 +143,29 @@ pub struct CompareReport {
     pub wall_time: (f64, f64),
 }
 
-fn sample(reference: &dyn JointReference, t: f64) -> (V7, V7, V7) {
-    let (mut q, mut qd, mut qdd) = (V7::zeros(), V7::zeros(), V7::zeros());
+fn sample<const N: usize>(
+    reference: &dyn JointReference,
+    t: f64,
+) -> (SVector<f64, N>, SVector<f64, N>, SVector<f64, N>) {
+    let (mut q, mut qd, mut qdd) = (
+        SVector::<f64, N>::zeros(),
+        SVector::<f64, N>::zeros(),
+        SVector::<f64, N>::zeros(),
+    );
     reference.sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice());
     (q, qd, qdd)
 }
 
-fn summarise(
+fn summarise<const N: usize>(
     name: &'static str,
     run: &Trajectory,
     reference: &dyn JointReference,
 ) -> ControllerRun {
     let error: Vec<f64> = (0..run.t.len())
-        .map(|k| (sample(reference, run.t[k]).0 - V7::from_column_slice(&run.q[k])).norm())
+        .map(|k| {
+            (sample::<N>(reference, run.t[k]).0 - SVector::<f64, N>::from_column_slice(&run.q[k]))
+                .norm()
+        })
         .collect();
     let t_end = run.t.last().copied().unwrap_or(0.0);
     let mut integral = 0.0;
@@ -181,9 +199,7 @@ pub fn joint_reference_rows(model: &Model) -> String {
     format!("[{}]", rows.join(", "))
 }
 
-/// Run the comparison.
-pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
-    let e = |e: DynamicsError| e.to_string();
+fn check_args(args: &CompareArgs) -> Result<(), String> {
     if !(args.duration > 0.0 && args.duration <= 120.0) {
         return Err(format!(
             "--duration must be in (0, 120] s, got {}",
@@ -211,60 +227,88 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
             args.offset
         ));
     }
-    let nominal = gendyn_robots::by_name("panda")
-        .expect("shipped")
-        .model()
-        .map_err(|e| e.to_string())?;
-    // The reference: quintic segments, or the time-optimal motion along a spline through
-    // the same waypoints.
-    let quintic = panda_reference(args.duration);
-    let (topp_solution, spline, topp_reference);
+    Ok(())
+}
+
+/// Run the comparison on `--robot` (a shipped robot; its size picks the fixed-size laws).
+pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
+    check_args(args)?;
+    let (robot, _) = crate::select_robot(args.robot.as_deref(), None)?;
+    let robot = robot.expect("a shipped robot");
+    let example = RobustExample::new(robot).map_err(|e| e.to_string())?;
+    match example.nv() {
+        2 => compare_on::<2>(robot, &example, args),
+        3 => compare_on::<3>(robot, &example, args),
+        5 => compare_on::<5>(robot, &example, args),
+        6 => compare_on::<6>(robot, &example, args),
+        7 => compare_on::<7>(robot, &example, args),
+        n => Err(format!(
+            "--robot {}: the comparison's fixed-size laws are built for 2, 3, 5, 6 or 7 coordinates, not {n}",
+            robot.name
+        )),
+    }
+}
+
+/// The time-optimal motion along a not-a-knot spline through the example's waypoints,
+/// under [`TOPP_FRACTION`] of the URDF's torque and velocity limits.
+fn time_optimal_reference(
+    robot: &gendyn_robots::ShippedRobot,
+    example: &RobustExample,
+    duration: f64,
+) -> Result<(CubicSpline, ToppSolution), String> {
+    let (times, waypoints) = example.waypoints(duration);
+    let spline =
+        CubicSpline::new(&times, &waypoints, SplineEnd::NotAKnot).map_err(|e| e.to_string())?;
+    let mut dynamics = (robot.generated)();
+    let mut limits = ToppLimits::from_robot(dynamics.as_ref()).map_err(|e| e.to_string())?;
+    for b in [&mut limits.torque, &mut limits.velocity] {
+        b.lower
+            .iter_mut()
+            .chain(b.upper.iter_mut())
+            .for_each(|x| *x *= TOPP_FRACTION);
+    }
+    let solution = solve(dynamics.as_mut(), &spline, &limits, &ToppOptions::default())
+        .map_err(|e| format!("time-optimal reference: {e}"))?;
+    Ok((spline, solution))
+}
+
+fn compare_on<const N: usize>(
+    robot: &gendyn_robots::ShippedRobot,
+    example: &RobustExample,
+    args: &CompareArgs,
+) -> Result<CompareReport, String> {
+    let e = |e: DynamicsError| e.to_string();
+    let nominal = &example.nominal;
+    let quintic = example.reference(args.duration);
+    let (topp, topp_reference);
     let reference: &dyn JointReference = match args.reference.as_str() {
         "quintic" => &quintic,
         "topp" => {
-            let (times, waypoints) = panda_waypoints(args.duration);
-            spline = CubicSpline::new(&times, &waypoints, SplineEnd::NotAKnot)
-                .map_err(|e| e.to_string())?;
-            let mut limits =
-                ToppLimits::from_robot(&gendyn_robots::Panda).map_err(|e| e.to_string())?;
-            for b in [&mut limits.torque, &mut limits.velocity] {
-                b.lower
-                    .iter_mut()
-                    .chain(b.upper.iter_mut())
-                    .for_each(|x| *x *= TOPP_FRACTION);
-            }
-            topp_solution = solve(
-                &mut gendyn_robots::Panda,
-                &spline,
-                &limits,
-                &ToppOptions::default(),
-            )
-            .map_err(|e| format!("time-optimal reference: {e}"))?;
-            topp_reference =
-                ToppReference::new(&topp_solution, &spline).map_err(|e| e.to_string())?;
+            topp = time_optimal_reference(robot, example, args.duration)?;
+            topp_reference = ToppReference::new(&topp.1, &topp.0).map_err(|e| e.to_string())?;
             &topp_reference
         }
         other => {
             return Err(format!(
                 "--reference must be `quintic` or `topp`, got `{other}`"
-            ));
+            ))
         }
     };
     let duration = reference.duration();
     let (plant_model, uncertainty) = if args.exact {
-        (nominal.clone(), gendyn_control::dcal::Uncertainty::none(7))
+        (nominal.clone(), gendyn_control::dcal::Uncertainty::none(N))
     } else {
         (
-            panda_plant(&nominal, args.payload).map_err(|e| e.to_string())?,
-            panda_uncertainty(args.payload),
+            example.plant(args.payload).map_err(|e| e.to_string())?,
+            example.uncertainty(args.payload),
         )
     };
     // DCAL bounds and gains.
     let start = std::time::Instant::now();
-    let bounds = DcalBounds::estimate(&nominal, &uncertainty, reference, &BoundOptions::default())
+    let bounds = DcalBounds::estimate(nominal, &uncertainty, reference, &BoundOptions::default())
         .map_err(|e| e.to_string())?;
     let (lambda, kn) = (1.0, 10.0);
-    let gains = DcalGains::<7>::critically_damped(
+    let gains = DcalGains::<N>::critically_damped(
         args.omega,
         bounds.dynamics.m_max,
         lambda,
@@ -280,8 +324,12 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         ),
         e => e.to_string(),
     })?;
-    let law = DcalLaw::new(&gendyn_robots::Panda, gains).map_err(|e| e.to_string())?;
-    let (mut q0, _, _) = sample(reference, 0.0);
+    let mut nom = (robot.generated)();
+    let dcal_law = DcalLaw::new(nom.as_ref(), gains).map_err(|e| e.to_string())?;
+    let pd_law =
+        PdGravityLaw::new(nom.as_ref(), gains.kp + gains.kv * lambda, gains.kv).map_err(e)?;
+    let ct_law = ComputedTorqueLaw::<N>::new(nom.as_ref(), args.omega).map_err(e)?;
+    let (mut q0, _, _) = sample::<N>(reference, 0.0);
     q0.add_scalar_mut(args.offset);
     let options = AdaptiveOptions {
         duration,
@@ -291,10 +339,10 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         mode: ControlMode::Continuous,
     };
     let exact = args.exact;
-    let simulate = |control: &mut JointController<'_>| {
+    let simulate = |control: &mut JointController<'_, N>| {
         let mut dynamics = ModelDynamics::new(plant_model.clone());
         // The exact plant is the controllers' model: no friction (the URDF's `<dynamics>`
-        // would add some); the mismatched one has `panda_plant`'s.
+        // would add some); the mismatched one has the example plant's.
         let mut plant = if exact {
             Plant::new(&mut dynamics)
         } else {
@@ -303,54 +351,43 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
         plant.clamp_torque = false;
         plant.coulomb_velocity = 0.01;
         let mut f = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-            let mut out = V7::zeros();
+            let mut out = SVector::<f64, N>::zeros();
             control(
                 t,
-                &V7::from_column_slice(q),
-                &V7::from_column_slice(qd),
+                &SVector::from_column_slice(q),
+                &SVector::from_column_slice(qd),
                 &mut out,
             )?;
             tau.copy_from_slice(out.as_slice());
             Ok(())
         };
-        simulate_adaptive(&mut plant, &mut f, q0.as_slice(), &[0.0; 7], &options)
+        simulate_adaptive(&mut plant, &mut f, q0.as_slice(), &[0.0; N], &options)
     };
-    let mut nom = gendyn_robots::Panda;
-    let kp_pd = gains.kp + gains.kv * lambda;
     let bounds_time = start.elapsed().as_secs_f64();
     let start = std::time::Instant::now();
-    // PD with gravity compensation.
     let pd = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, _) = sample(reference, t);
-        nom.gravity_torque(q.as_slice(), tau.as_mut_slice())?;
-        *tau += kp_pd * (q_d - q) + gains.kv * (qd_d - qd);
+        let (q_d, qd_d, _) = sample::<N>(reference, t);
+        *tau = pd_law.control(nom.as_mut(), q, qd, &q_d, &qd_d)?;
         Ok(())
     })
     .map_err(e)?;
-    // Computed torque.
-    let w = args.omega;
-    let (mut m, mut h) = (M7::zeros(), V7::zeros());
     let ct = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, qdd_d) = sample(reference, t);
-        nom.mass_matrix_and_nonlinear_effects(
-            q.as_slice(),
-            qd.as_slice(),
-            m.as_mut_slice(),
-            h.as_mut_slice(),
-        )?;
-        *tau = m * (qdd_d + (qd_d - qd) * (2.0 * w) + (q_d - q) * (w * w)) + h;
+        let (q_d, qd_d, qdd_d) = sample::<N>(reference, t);
+        *tau = ct_law.control(nom.as_mut(), q, qd, &q_d, &qd_d, &qdd_d)?;
         Ok(())
     })
     .map_err(e)?;
     // The Moore–Penrose law on the joint-reference rows.
-    let set =
-        ConstraintSet::from_text(&nominal, "joint_reference", &joint_reference_rows(&nominal))?;
+    let set = ConstraintSet::from_text(nominal, "joint_reference", &joint_reference_rows(nominal))?;
     let mut rows = Interpreted::new(&set);
-    let mut tracker = Tracker::new(&nom, &rows, TrackingOptions::default()).map_err(e)?;
-    tracker.posture = None;
-    tracker.baumgarte = (w, w, w);
+    let options = TrackerOptions {
+        baumgarte: Baumgarte::critically_damped(args.omega),
+        posture: None,
+        ..TrackerOptions::default()
+    };
+    let mut tracker = Tracker::new(nom.as_ref(), &rows, options).map_err(e)?;
     let tracking = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, qdd_d) = sample(reference, t);
+        let (q_d, qd_d, qdd_d) = sample::<N>(reference, t);
         let s = ConstraintState {
             q: q.as_slice(),
             qd: qd.as_slice(),
@@ -360,74 +397,40 @@ pub fn run_compare(args: &CompareArgs) -> Result<CompareReport, String> {
             reference_d: qd_d.as_slice(),
             reference_dd: qdd_d.as_slice(),
         };
-        tau.copy_from_slice(tracker.control(&mut nom, &mut rows, &s)?);
+        tau.copy_from_slice(tracker.control(nom.as_mut(), &mut rows, &s)?);
         Ok(())
     })
     .map_err(e)?;
-    // DCAL.
     let dcal = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, qdd_d) = sample(reference, t);
-        *tau = law.control(&mut nom, q, qd, &q_d, &qd_d, &qdd_d)?.tau;
+        let (q_d, qd_d, qdd_d) = sample::<N>(reference, t);
+        *tau = dcal_law
+            .control(nom.as_mut(), q, qd, &q_d, &qd_d, &qdd_d)?
+            .tau;
         Ok(())
     })
     .map_err(e)?;
     let simulation_time = start.elapsed().as_secs_f64();
     // V along the DCAL run, with the plant's M.
     let mut plant_dynamics = ModelDynamics::new(plant_model.clone());
-    let mut v = Vec::with_capacity(dcal.t.len());
-    for k in 0..dcal.t.len() {
-        let (q_d, qd_d, _) = sample(reference, dcal.t[k]);
-        let e_k = q_d - V7::from_column_slice(&dcal.q[k]);
-        let r_k = qd_d - V7::from_column_slice(&dcal.qd[k]) + e_k * lambda;
-        plant_dynamics
-            .mass_matrix(&dcal.q[k], m.as_mut_slice())
-            .map_err(e)?;
-        v.push(analysis.lyapunov(&m, &e_k, &r_k));
-    }
-    let v0 = v[0];
-    let mut v_ratio = 0.0f64;
-    let mut held = true;
-    for (&v_k, &t) in v.iter().zip(&dcal.t) {
-        let bound = analysis.v_bound(t, v0);
-        held &= v_k <= bound * (1.0 + 1e-9) + 1e-15;
-        if t >= 0.5 * duration && bound > 0.0 {
-            v_ratio = v_ratio.max(v_k / bound);
-        }
-    }
-    let error_bound: Vec<f64> = dcal
-        .t
-        .iter()
-        .map(|&t| analysis.error_bound(t, v0))
-        .collect();
-    let dcal_run = summarise("dcal", &dcal, reference);
-    // When ‖e‖ entered the asymptotic error bound for good (the first logged time after
-    // which it never leaves), if it did.
-    let ultimate = analysis.ultimate_error_bound();
-    let entered_at = match dcal_run.error.iter().rposition(|e| *e > ultimate) {
-        None => Some(0.0),
-        Some(k) if k + 1 < dcal_run.t.len() => Some(dcal_run.t[k + 1]),
-        Some(_) => None,
-    };
-    let error_bound_held = dcal_run
-        .error
-        .iter()
-        .zip(&error_bound)
-        .all(|(e, b)| *e <= b * (1.0 + 1e-9) + 1e-15);
+    let check = analysis
+        .check_run(&mut plant_dynamics, reference, &dcal)
+        .map_err(e)?;
     Ok(CompareReport {
+        robot: robot.name,
         runs: vec![
-            summarise("pd", &pd, reference),
-            summarise("computed_torque", &ct, reference),
-            summarise("tracking", &tracking, reference),
-            dcal_run,
+            summarise::<N>("pd", &pd, reference),
+            summarise::<N>("computed_torque", &ct, reference),
+            summarise::<N>("tracking", &tracking, reference),
+            summarise::<N>("dcal", &dcal, reference),
         ],
         dcal: DcalReport {
-            v_bound_held: held,
-            error_bound_held,
-            entered_at,
-            v_ratio,
-            error_bound,
-            analysis,
+            check,
             bounds,
+            epsilon: gains.eps,
+            lambda: [analysis.lambda1, analysis.lambda2, analysis.lambda3],
+            zeta: analysis.zeta,
+            ultimate_state_bound: analysis.ultimate_state_bound(),
+            ultimate_error_bound: analysis.ultimate_error_bound(),
         },
         duration,
         wall_time: (bounds_time, simulation_time),
@@ -449,12 +452,12 @@ pub fn write_plot(path: &PathBuf, r: &CompareReport) -> Result<(), String> {
         .fold(f64::INFINITY, |a, b| a.min(*b))
         .max(1e-12)
         / 3.0;
-    let x_bound = r.dcal.analysis.ultimate_state_bound();
+    let x_bound = r.dcal.ultimate_state_bound;
     let top = r
         .runs
         .iter()
         .flat_map(|c| c.error.iter())
-        .chain(r.dcal.error_bound.iter())
+        .chain(r.dcal.check.error_bound.iter())
         .fold(floor, |a, b| a.max(*b))
         .max(x_bound)
         * 3.0;
@@ -491,7 +494,7 @@ pub fn write_plot(path: &PathBuf, r: &CompareReport) -> Result<(), String> {
     c.draw_series(DashedLineSeries::new(
         dcal.t
             .iter()
-            .zip(&r.dcal.error_bound)
+            .zip(&r.dcal.check.error_bound)
             .step_by(every)
             .map(|(t, b)| (*t, b.max(floor))),
         6,
@@ -539,17 +542,17 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
                 }),
             );
         }
-        let a = &d.analysis;
+        let c = &d.check;
         let extra = json!({
-            "predicted_bound": d.analysis.ultimate_state_bound(),
-            "predicted_error_bound": d.analysis.ultimate_error_bound(),
-            "v_bound_held": d.v_bound_held, "v_ratio_max": d.v_ratio,
-            "error_bound_held": d.error_bound_held,
+            "predicted_bound": d.ultimate_state_bound,
+            "predicted_error_bound": d.ultimate_error_bound,
+            "v_bound_held": c.v_bound_held, "v_ratio_max": c.v_ratio,
+            "error_bound_held": c.error_bound_held,
             "bounds_seconds": r.wall_time.0, "simulation_seconds": r.wall_time.1,
-            "entered_bound_at": d.entered_at,
-            "rho": d.bounds.robust.rho, "epsilon": a.gains.eps,
-            "lambda1": a.lambda1, "lambda2": a.lambda2, "lambda3": a.lambda3,
-            "zeta": [a.zeta.z1, a.zeta.z2, a.zeta.z3, a.zeta.z4],
+            "entered_bound_at": c.entered_at,
+            "rho": d.bounds.robust.rho, "epsilon": d.epsilon,
+            "lambda1": d.lambda[0], "lambda2": d.lambda[1], "lambda3": d.lambda[2],
+            "zeta": [d.zeta.z1, d.zeta.z2, d.zeta.z3, d.zeta.z4],
         });
         if let (Some(obj), Some(extra)) = (
             out.get_mut("dcal").and_then(|v| v.as_object_mut()),
@@ -561,7 +564,8 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
         return Ok(());
     }
     println!(
-        "Panda, {:.2} s {} reference, plant: {}; ω = {} rad/s critically damped",
+        "{}, {:.2} s {} reference, plant: {}; ω = {} rad/s critically damped",
+        display_name(r.robot),
         r.duration,
         if args.reference == "topp" {
             "time-optimal (half the URDF limits)"
@@ -588,7 +592,6 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
             c.name, c.rms_error, c.max_error, c.ultimate_error, c.peak_torque, c.steps
         );
     }
-    let a = &d.analysis;
     println!(
         "dcal: ρ = {:.3} N·m (payload {:.3}, links {:.3}, viscous {:.3}, Coulomb {:.3}), ε = {}, ζ = ({:.1}, {:.1}, {:.1}, {:.1})",
         d.bounds.robust.rho,
@@ -596,20 +599,30 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
         d.bounds.robust.link_masses,
         d.bounds.robust.viscous,
         d.bounds.robust.coulomb,
-        a.gains.eps,
-        a.zeta.z1,
-        a.zeta.z2,
-        a.zeta.z3,
-        a.zeta.z4
+        d.epsilon,
+        d.zeta.z1,
+        d.zeta.z2,
+        d.zeta.z3,
+        d.zeta.z4
     );
     println!(
         "      λ₁ = {:.3e}, λ₂ = {:.3}, λ₃ = {:.3}; ultimate bounds ‖x‖ ≤ {:.3}, ‖e‖ ≤ {:.3e} rad; V(t) under its bound: {} (last half: max V/V_bound = {:.3}); ‖e‖ inside its ultimate bound from t = {}",
-        a.lambda1, a.lambda2, a.lambda3, a.ultimate_state_bound(), a.ultimate_error_bound(), d.v_bound_held, d.v_ratio,
-        d.entered_at.map_or("never".into(), |t| format!("{t:.3} s"))
+        d.lambda[0], d.lambda[1], d.lambda[2], d.ultimate_state_bound, d.ultimate_error_bound, d.check.v_bound_held, d.check.v_ratio,
+        d.check.entered_at.map_or("never".into(), |t| format!("{t:.3} s"))
     );
     println!(
         "wall time: DCAL bounds {:.2} s, the four simulations {:.2} s",
         r.wall_time.0, r.wall_time.1
     );
     Ok(())
+}
+
+/// How the report names a shipped robot.
+fn display_name(robot: &str) -> String {
+    match robot {
+        "panda" => "Panda".into(),
+        "ur5" => "UR5".into(),
+        "iiwa14" => "iiwa 14".into(),
+        other => other.into(),
+    }
 }

@@ -4,10 +4,8 @@
 //! robust tracking under model error (four controllers, the DCAL bound checked).
 
 use gendyn_core::{Dynamics, ModelDynamics};
+use gendyn_robots::PANDA_READY as READY;
 use std::time::Instant;
-
-/// The Panda's "ready" pose.
-pub(crate) const READY: [f64; 7] = gendyn_robots::PANDA_READY;
 
 /// The demo motion at time `t`: ready pose + 0.3·sin(2π fᵢ t), fᵢ = 0.4 + 0.1·i Hz.
 fn motion(t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
@@ -82,14 +80,14 @@ fn robust_comparison() -> Result<(), String> {
     println!(
         "  dcal: ρ = {:.2} N·m, predicted ultimate ‖e‖ ≤ {:.2e} rad (‖x‖ ≤ {:.1}), V(t) under its bound: {}",
         d.bounds.robust.rho,
-        d.analysis.ultimate_error_bound(),
-        d.analysis.ultimate_state_bound(),
-        d.v_bound_held
+        d.ultimate_error_bound,
+        d.ultimate_state_bound,
+        d.check.v_bound_held
     );
     let plot = std::env::temp_dir().join("gendyn-demo-compare.svg");
     crate::compare::write_plot(&plot, &r)?;
     println!("  plot: {}", plot.display());
-    if !(d.v_bound_held && d.error_bound_held) {
+    if !(d.check.v_bound_held && d.check.error_bound_held) {
         return Err("DCAL check failed: V(t) or ‖e(t)‖ left its predicted bound".into());
     }
     Ok(())

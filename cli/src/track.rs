@@ -5,18 +5,13 @@ use crate::constraint::parse_params;
 use crate::eval::parse_vector;
 use gendyn_codegen::{ConstraintSet, Interpreted};
 use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
-use gendyn_control::tracking::{consistent_state, Posture, Tracker, TrackingOptions};
+use gendyn_control::tracking::{
+    consistent_state, Baumgarte, Posture, Tracker, TrackerOptions, TrackingOptions,
+};
 use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState, ModelDynamics};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
-
-/// Default Baumgarte gains for sampled control, `α = β = rate / 50` (critically damped
-/// error dynamics `Φ̈ + 2αΦ̇ + β²Φ = 0` with a time constant of 50 control periods: 20 /s at
-/// 1 kHz).
-pub fn default_baumgarte(rate: f64) -> (f64, f64) {
-    (rate / 50.0, rate / 50.0)
-}
 
 /// Arguments of `gendyn track`.
 #[derive(clap::Args)]
@@ -106,43 +101,6 @@ pub struct TrackReport {
     pub energy: Option<(f64, f64, f64)>,
 }
 
-/// Default parameters of shipped sets, so each run starts on its constraints from `q0`:
-/// the Panda circle (radius 0.1 m, one revolution in 5 s, centred 0.1 m behind the hand),
-/// the four-bar (ground pivot where the tip is), the UR5 table (at the tool's height).
-fn shipped_defaults(
-    robot: &str,
-    set: &str,
-    q0: &[f64],
-    model: &gendyn_core::Model,
-) -> Result<Option<Vec<f64>>, String> {
-    let mut generic = ModelDynamics::new(model.clone());
-    let mut at = |link: &str| -> Result<[f64; 3], String> {
-        Ok(generic
-            .link_placement(q0, link)
-            .map_err(|e| e.to_string())?
-            .trans
-            .0)
-    };
-    Ok(match (robot, set) {
-        ("panda", "circle") => {
-            let (p, r) = (at("panda_hand_tcp")?, 0.1);
-            Some(vec![
-                r,
-                2.0 * std::f64::consts::PI / 5.0,
-                p[0] - r,
-                p[1],
-                p[2],
-            ])
-        }
-        ("planar3", "four_bar") => {
-            let p = at("tip")?;
-            Some(vec![p[0], p[1]])
-        }
-        ("ur5", "planar_contact") => Some(vec![at("tool0")?[2]]),
-        _ => None,
-    })
-}
-
 /// Run the simulation described by `args`.
 pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     let e = |e: gendyn_core::DynamicsError| e.to_string();
@@ -189,26 +147,13 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     };
     let mut q0 = match &args.q0 {
         Some(text) => parse_vector("q0", Some(text), n, &joint_refs)?,
-        None if robot_name.is_some_and(|r| r.name == "panda") => crate::demo::READY.to_vec(),
-        // UR5 with the tool pointing down (its planar-contact set starts on the table).
-        None if robot_name.is_some_and(|r| r.name == "ur5") => {
-            let h = std::f64::consts::FRAC_PI_2;
-            vec![0.0, -h, h, -h, -h, 0.0]
-        }
-        None => model
-            .joints()
-            .iter()
-            .map(|j| {
-                if j.limits.lower.is_finite() && j.limits.upper.is_finite() {
-                    0.5 * (j.limits.lower + j.limits.upper)
-                } else {
-                    0.0
-                }
-            })
-            .collect(),
+        None => gendyn_robots::defaults::start_pose(robot_name.map(|r| r.name), &model),
     };
     let defaults = match robot_name {
-        Some(r) if args.expr.is_none() => shipped_defaults(r.name, &set_name, &q0, &model)?,
+        Some(r) if args.expr.is_none() => {
+            gendyn_robots::defaults::constraint_parameters(r.name, &set_name, &q0, &model)
+                .map_err(e)?
+        }
         _ => None,
     };
     let params = parse_params(&set.parameters, &args.param, defaults)?;
@@ -237,30 +182,37 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     )
     .map_err(|err| format!("cannot start on the constraints: {err}"))?;
     // Controller.
-    let mut tracker = Tracker::new(
-        controller_model.as_ref(),
-        constraint.as_ref(),
-        TrackingOptions::default(),
-    )
-    .map_err(e)?;
-    let (alpha, beta) = match &args.baumgarte {
-        Some(g) if g.len() == 2 && g.iter().all(|x| x.is_finite() && *x >= 0.0) => (g[0], g[1]),
+    let baumgarte = match &args.baumgarte {
+        Some(g) if g.len() == 2 && g.iter().all(|x| x.is_finite() && *x >= 0.0) => Baumgarte {
+            alpha: g[0],
+            beta: g[1],
+            gamma: g[0],
+        },
         Some(_) => return Err("--baumgarte takes two non-negative gains `α,β`".into()),
-        None if args.sampled => default_baumgarte(args.rate),
-        None => (0.0, 0.0),
+        None if args.sampled => Baumgarte::for_sample_rate(args.rate),
+        None => Baumgarte::OFF,
     };
-    tracker.baumgarte = (alpha, beta, alpha);
-    tracker.fused_kernels = fused;
-    if args.no_posture {
-        tracker.posture = None;
+    let posture = if args.no_posture {
+        None
     } else {
         let rest = match &args.rest {
             Some(text) => parse_vector("rest", Some(text), n, &joint_refs)?,
             None => q0.clone(),
         };
-        tracker.posture = Some(Posture::pd(rest));
-        tracker.compensate_null_space = true;
-    }
+        Some(Posture::pd(rest))
+    };
+    let mut tracker = Tracker::new(
+        controller_model.as_ref(),
+        constraint.as_ref(),
+        TrackerOptions {
+            baumgarte,
+            compensate_null_space: posture.is_some(),
+            posture,
+            fused_kernels: fused,
+            ..TrackerOptions::default()
+        },
+    )
+    .map_err(e)?;
     let mut step_ns: Vec<f64> = Vec::new();
     // --passive: the constraint force of §5.3 (the law with P = M, τ₀ = F_ni = −c q̇).
     let mut law = gendyn_control::tracking::TrackingLaw::new(

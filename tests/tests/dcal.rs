@@ -13,9 +13,7 @@ use gendyn_control::reference::{JointReference, QuinticSegments};
 use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions};
 use gendyn_core::nalgebra::{SMatrix, SVector};
 use gendyn_core::{Dynamics, Model, ModelDynamics};
-use gendyn_robots::robust_example::{
-    panda_plant, panda_reference, panda_uncertainty, PANDA_FLANGE,
-};
+use gendyn_robots::robust_example::{RobustExample, PANDA_FLANGE};
 use gendyn_tests::TestRng;
 use std::sync::OnceLock;
 
@@ -187,9 +185,10 @@ struct Setup {
 fn setup() -> &'static Setup {
     static SETUP: OnceLock<Setup> = OnceLock::new();
     SETUP.get_or_init(|| {
-        let nominal = gendyn_robots::by_name("panda").unwrap().model().unwrap();
-        let reference = panda_reference(10.0);
-        let uncertainty = panda_uncertainty(2.0);
+        let example = RobustExample::panda();
+        let reference = example.reference(10.0);
+        let uncertainty = example.uncertainty(2.0);
+        let nominal = example.nominal;
         let bounds =
             DcalBounds::estimate(&nominal, &uncertainty, &reference, &BoundOptions::default())
                 .unwrap();
@@ -624,10 +623,10 @@ fn an_empty_uncertainty_needs_no_robust_term_and_bad_boxes_are_errors() {
 
 #[test]
 fn the_plant_of_the_comparison_is_inside_the_box() {
-    // panda_plant: +3 % links (σ = 5 %), payload 2 kg at (0, 0, 0.05) (box x, y ± 5 cm,
+    // The plant: +3 % links (σ = 5 %), payload 2 kg at (0, 0, 0.05) (box x, y ± 5 cm,
     // z 0…10 cm), friction 0.1 / 0.3 (bounds 0.2 / 0.5).
     let s = setup();
-    let plant = panda_plant(&s.nominal, 2.0).unwrap();
+    let plant = RobustExample::panda().plant(2.0).unwrap();
     let extra = plant.total_mass() - s.nominal.total_mass();
     assert!(
         (extra - (2.0 + 0.03 * s.nominal.total_mass())).abs() < 1e-9,
@@ -771,4 +770,106 @@ fn the_stored_compensation_is_the_on_line_one() {
         dt
     )
     .is_err());
+}
+
+#[test]
+fn the_panda_reference_visits_the_ready_pose_plus_the_offsets() {
+    // Written out: the first two waypoints after the ready pose, unclipped by the limits.
+    let (times, waypoints) = RobustExample::panda().waypoints(10.0);
+    assert_eq!(times.len(), 9);
+    assert_eq!(times[8], 10.0);
+    let ready = gendyn_robots::PANDA_READY;
+    let first = [0.4, 0.3, -0.4, 0.3, 0.5, -0.3, 0.6];
+    let second = [0.0, 0.5, 0.3, 0.5, -0.4, 0.3, -0.6];
+    for i in 0..7 {
+        assert_eq!(waypoints[0][i], ready[i]);
+        assert!((waypoints[1][i] - (ready[i] + first[i])).abs() < 1e-15);
+        assert!((waypoints[2][i] - (ready[i] + second[i])).abs() < 1e-15);
+        assert_eq!(waypoints[8][i], ready[i]);
+    }
+}
+
+#[test]
+fn every_shipped_robot_has_a_comparison_setup_inside_its_limits_and_box() {
+    for robot in gendyn_robots::ALL {
+        let example = RobustExample::new(robot).unwrap();
+        let n = example.nominal.nv();
+        assert_eq!(example.nv(), n, "{}", robot.name);
+        let (_, waypoints) = example.waypoints(5.0);
+        for w in &waypoints {
+            assert_eq!(w.len(), n);
+            for (x, j) in w.iter().zip(example.nominal.joints()) {
+                assert!(
+                    !(j.limits.lower.is_finite() && j.limits.upper.is_finite())
+                        || (j.limits.lower..=j.limits.upper).contains(x),
+                    "{}: {} = {x} outside its limits",
+                    robot.name,
+                    j.name
+                );
+            }
+        }
+        let plant = example.plant(1.0).unwrap();
+        assert!((plant.total_mass() - 1.0 - 1.03 * example.nominal.total_mass()).abs() < 1e-9);
+        example
+            .uncertainty(1.0)
+            .check(&example.nominal)
+            .unwrap_or_else(|e| panic!("{}: {e}", robot.name));
+    }
+}
+
+#[test]
+fn a_run_is_checked_against_the_bounds_with_the_plants_inertia() {
+    let s = setup();
+    let analysis = DcalAnalysis::new(&s.gains, &s.bounds).unwrap();
+    let mut plant = ModelDynamics::new(s.nominal.clone());
+    // A logged "run": the reference with an error 0.01·(1 + t) rad on every joint, so the
+    // error grows while the bound decays — the bounds must fail, and V must be the formula.
+    let times: Vec<f64> = (0..=50).map(|k| 0.2 * k as f64).collect();
+    let mut run = gendyn_control::simulate::Trajectory::default();
+    for &t in &times {
+        let (mut q, mut qd, mut qdd) = (V7::zeros(), V7::zeros(), V7::zeros());
+        s.reference
+            .sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice());
+        let offset = 0.01 * (1.0 + t);
+        run.t.push(t);
+        run.q.push(q.iter().map(|x| x - offset).collect());
+        run.qd.push(qd.iter().map(|x| x - 0.01).collect());
+    }
+    let check = analysis.check_run(&mut plant, &s.reference, &run).unwrap();
+    // V at t = 2 s written out: e = 0.03, ė = 0.01 on every joint, r = ė + λe.
+    let k = 10;
+    let e = V7::repeat(0.01 * (1.0 + run.t[k]));
+    let r = V7::repeat(0.01) + e * s.gains.lambda;
+    let mut m = SMatrix::<f64, 7, 7>::zeros();
+    plant.mass_matrix(&run.q[k], m.as_mut_slice()).unwrap();
+    let v = 0.5 * (r.transpose() * m * r)[0] + 0.5 * (e.transpose() * s.gains.kp * e)[0];
+    assert!((check.v[k] - v).abs() < 1e-12 * v, "{} vs {v}", check.v[k]);
+    assert!((check.error[k] - e.norm()).abs() < 1e-12);
+    assert!(!check.v_bound_held && !check.error_bound_held);
+    // The error is 0.11·√7 ≈ 0.29 rad at the end, far outside the ultimate bound.
+    assert!(check.error[50] > analysis.ultimate_error_bound());
+    assert_eq!(check.entered_at, None);
+    // The same run on the reference exactly: V = 0 under every bound, inside from t = 0.
+    for k in 0..run.t.len() {
+        let (mut q, mut qd, mut qdd) = (V7::zeros(), V7::zeros(), V7::zeros());
+        s.reference.sample(
+            run.t[k],
+            q.as_mut_slice(),
+            qd.as_mut_slice(),
+            qdd.as_mut_slice(),
+        );
+        run.q[k] = q.as_slice().to_vec();
+        run.qd[k] = qd.as_slice().to_vec();
+    }
+    let check = analysis.check_run(&mut plant, &s.reference, &run).unwrap();
+    assert!(check.v_bound_held && check.error_bound_held, "{check:?}");
+    assert_eq!(check.entered_at, Some(0.0));
+    assert_eq!(check.v_ratio, 0.0);
+    // Wrong sizes and empty runs are errors, not panics.
+    let mut ur5 = gendyn_robots::Ur5;
+    assert!(analysis.check_run(&mut ur5, &s.reference, &run).is_err());
+    let empty = gendyn_control::simulate::Trajectory::default();
+    assert!(analysis
+        .check_run(&mut plant, &s.reference, &empty)
+        .is_err());
 }

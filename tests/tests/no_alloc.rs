@@ -148,14 +148,24 @@ fn constraint_evaluation_does_not_allocate() {
 
 #[test]
 fn tracking_control_step_does_not_allocate() {
-    use gendyn_control::linalg::Fixed;
-    use gendyn_control::tracking::{Tracker, TrackingOptions};
+    use gendyn_control::tracking::{Baumgarte, Tracker, TrackerOptions};
+    use gendyn_core::nalgebra::Const;
     use gendyn_core::ConstraintState;
     let (mut robot, mut circle) = (gendyn_robots::Panda, gendyn_robots::PandaCircle);
-    let mut tracker =
-        Tracker::<Fixed<7>, Fixed<3>>::fixed(&robot, &circle, TrackingOptions::default()).unwrap();
-    tracker.baumgarte = (10.0, 10.0, 0.0);
-    tracker.fused_kernels = true;
+    let mut tracker = Tracker::<Const<7>, Const<3>>::fixed(
+        &robot,
+        &circle,
+        TrackerOptions {
+            baumgarte: Baumgarte {
+                alpha: 10.0,
+                beta: 10.0,
+                gamma: 0.0,
+            },
+            fused_kernels: true,
+            ..TrackerOptions::default()
+        },
+    )
+    .unwrap();
     let q = [0.1, -0.4, 0.2, -1.9, 0.3, 1.4, 0.6];
     let qd = [0.3; 7];
     let params = [0.1, 1.5, 0.4, 0.0, 0.5];

@@ -2,9 +2,9 @@
 //! continuous-time law exact to 1e-8 over 10 s; sampled at 1 kHz with Baumgarte terms to
 //! 1e-4 m; an initial 1 cm error decays as the closed form of `Φ̈ + 2αΦ̇ + β²Φ = 0` says.
 
-use gendyn_control::linalg::Fixed;
 use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
-use gendyn_control::tracking::{consistent_state, Posture, Tracker, TrackingOptions};
+use gendyn_control::tracking::{consistent_state, Baumgarte, Posture, Tracker, TrackerOptions};
+use gendyn_core::nalgebra::Const;
 use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState, Dynamics, ModelDynamics};
 
 const Q0: [f64; 7] = gendyn_robots::PANDA_READY;
@@ -101,12 +101,22 @@ fn run_with(
     let (q, qd) = start_on_circle(&circle_params(start_lift));
     let mut circle = gendyn_robots::PandaCircle;
     let mut model = gendyn_robots::Panda;
-    let mut tracker =
-        Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
-    tracker.baumgarte = (baumgarte.0, baumgarte.1, 0.0);
-    tracker.posture = Some(Posture::pd(q.clone()));
-    tracker.compensate_null_space = compensate;
-    tracker.fused_kernels = true; // M, h from PandaCircle's fused kernel (same robot)
+    let mut tracker = Tracker::<Const<7>, Const<3>>::fixed(
+        &model,
+        &circle,
+        TrackerOptions {
+            baumgarte: Baumgarte {
+                alpha: baumgarte.0,
+                beta: baumgarte.1,
+                gamma: 0.0,
+            },
+            posture: Some(Posture::pd(q.clone())),
+            compensate_null_space: compensate,
+            fused_kernels: true, // M, h from PandaCircle's fused kernel (same robot)
+            ..TrackerOptions::default()
+        },
+    )
+    .unwrap();
     let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
         let s = state(q, qd, t, &params);
         tau.copy_from_slice(tracker.control(&mut model, &mut circle, &s)?);
@@ -203,9 +213,15 @@ fn without_a_secondary_objective_the_null_space_runs_away() {
     let (q, qd) = start_on_circle(&params);
     let mut circle = gendyn_robots::PandaCircle;
     let mut model = gendyn_robots::Panda;
-    let mut tracker =
-        Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
-    tracker.posture = None;
+    let mut tracker = Tracker::<Const<7>, Const<3>>::fixed(
+        &model,
+        &circle,
+        TrackerOptions {
+            posture: None,
+            ..TrackerOptions::default()
+        },
+    )
+    .unwrap();
     let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
         tau.copy_from_slice(tracker.control(&mut model, &mut circle, &state(q, qd, t, &params))?);
         Ok(())
@@ -248,11 +264,16 @@ fn a_secondary_objective_changes_the_joints_not_the_tracked_rows() {
             let (q, qd) = start_on_circle(&params);
             let mut circle = gendyn_robots::PandaCircle;
             let mut model = gendyn_robots::Panda;
-            let mut tracker =
-                Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default())
-                    .unwrap();
-            tracker.posture = Some(Posture::pd(rest));
-            tracker.compensate_null_space = true;
+            let mut tracker = Tracker::<Const<7>, Const<3>>::fixed(
+                &model,
+                &circle,
+                TrackerOptions {
+                    posture: Some(Posture::pd(rest)),
+                    compensate_null_space: true,
+                    ..TrackerOptions::default()
+                },
+            )
+            .unwrap();
             let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
                 tau.copy_from_slice(tracker.control(
                     &mut model,
@@ -328,10 +349,16 @@ fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
     let (q, qd) = start_on_circle(&params);
     let mut circle = gendyn_robots::PandaCircle;
     let mut model = gendyn_robots::Panda;
-    let mut tracker =
-        Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
-    tracker.posture = Some(Posture::pd(q.clone()));
-    tracker.compensate_null_space = true;
+    let mut tracker = Tracker::<Const<7>, Const<3>>::fixed(
+        &model,
+        &circle,
+        TrackerOptions {
+            posture: Some(Posture::pd(q.clone())),
+            compensate_null_space: true,
+            ..TrackerOptions::default()
+        },
+    )
+    .unwrap();
     let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
         tau.copy_from_slice(tracker.control(&mut model, &mut circle, &state(q, qd, t, &params))?);
         Ok(())
@@ -362,11 +389,21 @@ fn sampled_adaptive_run() {
     let (q, qd) = start_on_circle(&params);
     let mut circle = gendyn_robots::PandaCircle;
     let mut model = gendyn_robots::Panda;
-    let mut tracker =
-        Tracker::<Fixed<7>, Fixed<3>>::fixed(&model, &circle, TrackingOptions::default()).unwrap();
-    tracker.posture = Some(Posture::pd(q.clone()));
-    tracker.compensate_null_space = true;
-    tracker.baumgarte = (20.0, 20.0, 0.0);
+    let mut tracker = Tracker::<Const<7>, Const<3>>::fixed(
+        &model,
+        &circle,
+        TrackerOptions {
+            posture: Some(Posture::pd(q.clone())),
+            compensate_null_space: true,
+            baumgarte: Baumgarte {
+                alpha: 20.0,
+                beta: 20.0,
+                gamma: 0.0,
+            },
+            ..TrackerOptions::default()
+        },
+    )
+    .unwrap();
     let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
         tau.copy_from_slice(tracker.control(&mut model, &mut circle, &state(q, qd, t, &params))?);
         Ok(())
@@ -426,4 +463,138 @@ fn the_plant_applies_damping_and_coulomb_friction_ideal_or_regularised() {
     plant.applied_torque(&[2.0, -0.005], &[1.0, 1.0], &mut out);
     let expect = [1.0 - 1.0 - 0.3 * 200f64.tanh(), 1.0 + 0.2 * 0.5f64.tanh()];
     assert!((out[0] - expect[0]).abs() < 1e-15 && (out[1] - expect[1]).abs() < 1e-15);
+}
+
+/// A moving reference for the baseline laws on the two-link arm: `q_d,i = 0.3 sin((1 + i) t)`.
+fn planar2_reference(t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
+    let w = [1.0, 2.0];
+    (
+        [0.3 * (w[0] * t).sin(), 0.3 * (w[1] * t).sin()],
+        [0.3 * w[0] * (w[0] * t).cos(), 0.3 * w[1] * (w[1] * t).cos()],
+        [
+            -0.3 * w[0] * w[0] * (w[0] * t).sin(),
+            -0.3 * w[1] * w[1] * (w[1] * t).sin(),
+        ],
+    )
+}
+
+#[test]
+fn computed_torque_on_the_exact_model_decays_as_the_critically_damped_closed_form() {
+    use gendyn_control::baseline::ComputedTorqueLaw;
+    use gendyn_core::nalgebra::SVector;
+    type V2 = SVector<f64, 2>;
+    let omega = 5.0;
+    let mut nominal = gendyn_robots::Planar2;
+    let law = ComputedTorqueLaw::<2>::new(&nominal, omega).unwrap();
+    let mut plant_robot = gendyn_robots::Planar2;
+    let mut plant = Plant::new(&mut plant_robot);
+    plant.clamp_torque = false;
+    let mut control = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
+        let (a, b, c) = planar2_reference(t);
+        let out = law.control(
+            &mut nominal,
+            &V2::from_column_slice(q),
+            &V2::from_column_slice(qd),
+            &V2::from(a),
+            &V2::from(b),
+            &V2::from(c),
+        )?;
+        tau.copy_from_slice(out.as_slice());
+        Ok(())
+    };
+    // e(0) = (0.1, −0.05), ė(0) = q̇_d(0) − 0 = (0.3, 0.6): e(t) = (e₀ + (ė₀ + ω e₀) t) e^{−ωt}.
+    let e0 = [0.1, -0.05];
+    let (_, qd_d0, _) = planar2_reference(0.0);
+    let options = SimOptions {
+        dt: 1e-3,
+        duration: 2.0,
+        mode: ControlMode::Continuous,
+        log_every: 100,
+    };
+    let run = simulate(
+        &mut plant,
+        &mut control,
+        &[-e0[0], -e0[1]],
+        &[0.0; 2],
+        &options,
+    )
+    .unwrap();
+    for k in 0..run.t.len() {
+        let t = run.t[k];
+        let (q_d, _, _) = planar2_reference(t);
+        for i in 0..2 {
+            let expected = (e0[i] + (qd_d0[i] + omega * e0[i]) * t) * (-omega * t).exp();
+            let e = q_d[i] - run.q[k][i];
+            assert!(
+                (e - expected).abs() < 1e-8,
+                "t = {t}, joint {i}: {e} vs {expected}"
+            );
+        }
+    }
+    assert!(ComputedTorqueLaw::<2>::new(&nominal, -1.0).is_err());
+    assert!(ComputedTorqueLaw::<7>::new(&nominal, 1.0).is_err());
+}
+
+#[test]
+fn pd_with_gravity_compensation_holds_a_pose_and_rejects_bad_gains() {
+    use gendyn_control::baseline::PdGravityLaw;
+    use gendyn_core::nalgebra::{SMatrix, SVector};
+    type V2 = SVector<f64, 2>;
+    let mut nominal = gendyn_robots::Planar2;
+    let law = PdGravityLaw::<2>::diagonal(&nominal, 50.0, 10.0).unwrap();
+    // On the target at rest the torque is the gravity torque, RNEA(q, 0, 0) of the model.
+    let q = V2::new(0.4, -0.7);
+    let tau = law
+        .control(&mut nominal, &q, &V2::zeros(), &q, &V2::zeros())
+        .unwrap();
+    let mut generic = ModelDynamics::new(gendyn_robots::PLANAR2.model().unwrap());
+    let mut g = [0.0; 2];
+    generic
+        .inverse_dynamics(q.as_slice(), &[0.0; 2], &[0.0; 2], &mut g)
+        .unwrap();
+    assert!((tau[0] - g[0]).abs() < 1e-12 && (tau[1] - g[1]).abs() < 1e-12);
+    // Off the target it adds K_p e + K_v ė.
+    let tau = law
+        .control(
+            &mut nominal,
+            &q,
+            &V2::new(0.1, 0.0),
+            &(q + V2::new(0.0, 0.02)),
+            &V2::zeros(),
+        )
+        .unwrap();
+    assert!((tau[0] - (g[0] - 1.0)).abs() < 1e-12 && (tau[1] - (g[1] + 1.0)).abs() < 1e-12);
+    // From an offset at rest the exact plant settles on the target.
+    let mut plant_robot = gendyn_robots::Planar2;
+    let mut plant = Plant::new(&mut plant_robot);
+    plant.clamp_torque = false;
+    let mut control = |_t: f64, x: &[f64], xd: &[f64], out: &mut [f64]| {
+        let tau = law.control(
+            &mut nominal,
+            &V2::from_column_slice(x),
+            &V2::from_column_slice(xd),
+            &q,
+            &V2::zeros(),
+        )?;
+        out.copy_from_slice(tau.as_slice());
+        Ok(())
+    };
+    let options = SimOptions {
+        dt: 1e-3,
+        duration: 20.0,
+        mode: ControlMode::Continuous,
+        log_every: 1000,
+    };
+    let run = simulate(&mut plant, &mut control, &[0.0, 0.0], &[0.0; 2], &options).unwrap();
+    let last = run.q.last().unwrap();
+    assert!(
+        (last[0] - q[0]).abs() < 1e-6 && (last[1] - q[1]).abs() < 1e-6,
+        "{last:?}"
+    );
+    // Gains that are not symmetric positive semi-definite, or leave a joint free, are refused.
+    let skew = SMatrix::<f64, 2, 2>::new(1.0, 2.0, 0.0, 1.0);
+    let err = PdGravityLaw::<2>::new(&nominal, skew, SMatrix::identity()).unwrap_err();
+    assert!(err.to_string().contains("K_p"), "{err}");
+    assert!(PdGravityLaw::<2>::diagonal(&nominal, -1.0, 1.0).is_err());
+    assert!(PdGravityLaw::<2>::diagonal(&nominal, 0.0, 0.0).is_err());
 }

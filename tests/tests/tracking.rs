@@ -4,7 +4,7 @@
 //! null-space and projected parts do not accelerate the rows; redundant rows are fine and
 //! inconsistent ones give the least-squares control, never NaN.
 
-use gendyn_control::tracking::{Tracker, TrackingLaw, TrackingOptions, Weighting};
+use gendyn_control::tracking::{Tracker, TrackerOptions, TrackingLaw, TrackingOptions, Weighting};
 use gendyn_core::constraint::ConstraintState;
 use gendyn_core::nalgebra::{DMatrix, DVector};
 use gendyn_core::{Constraint, ConstraintBuffers, Dynamics};
@@ -170,8 +170,15 @@ fn full_rank_rows_reduce_to_computed_torque() {
     let mut con = gendyn_codegen::Interpreted::new(&set);
     let mut robot = gendyn_robots::Panda;
     let mut rng = TestRng::new(3);
-    let mut tracker = Tracker::new(&robot, &con, TrackingOptions::default()).unwrap();
-    tracker.posture = None;
+    let mut tracker = Tracker::new(
+        &robot,
+        &con,
+        TrackerOptions {
+            posture: None,
+            ..TrackerOptions::default()
+        },
+    )
+    .unwrap();
     for _ in 0..10 {
         let (q, qd) = (rng.vector(7, 2.0), rng.vector(7, 1.0));
         let (r, rd, rdd) = (rng.vector(7, 1.0), rng.vector(7, 1.0), rng.vector(7, 3.0));
@@ -349,8 +356,8 @@ fn every_part_matches_an_independent_nalgebra_evaluation() {
 #[test]
 fn acceleration_secondary_equals_its_torque() {
     // Secondary::Acceleration(w) is τ₀ = M w without the solve; also through a fixed-size law.
-    use gendyn_control::linalg::Fixed;
     use gendyn_control::tracking::Secondary;
+    use gendyn_core::nalgebra::Const;
     let mut rng = TestRng::new(8);
     let p = panda_circle(&mut rng);
     let w = rng.vector(p.n, 3.0);
@@ -358,7 +365,7 @@ fn acceleration_secondary_equals_its_torque() {
         .map(|i| (0..p.n).map(|k| p.mass[i + p.n * k] * w[k]).sum())
         .collect();
     let mut law = TrackingLaw::new(p.n, p.m, TrackingOptions::default()).unwrap();
-    let mut fixed = TrackingLaw::<Fixed<7>, Fixed<3>>::fixed(TrackingOptions::default()).unwrap();
+    let mut fixed = TrackingLaw::<Const<7>, Const<3>>::fixed(TrackingOptions::default()).unwrap();
     let (mut t1, mut t2) = (vec![0.0; p.n], vec![0.0; p.n]);
     law.control(&p.mass, &p.h, None, &p.a, &p.b, None, Some(&mw), &mut t1)
         .unwrap();
@@ -424,8 +431,15 @@ fn fused_kernels_refuse_a_robot_that_is_not_the_constraints_model() {
     let mut generated = gendyn_robots::Panda;
     let mut same = ModelDynamics::new(nominal);
     let mut plant = ModelDynamics::new(heavier);
-    let mut tracker = Tracker::new(&generated, &circle, TrackingOptions::default()).unwrap();
-    tracker.fused_kernels = true;
+    let mut tracker = Tracker::new(
+        &generated,
+        &circle,
+        TrackerOptions {
+            fused_kernels: true,
+            ..TrackerOptions::default()
+        },
+    )
+    .unwrap();
     let with_generated = tracker
         .control(&mut generated, &mut circle, &state)
         .unwrap()
@@ -442,7 +456,7 @@ fn fused_kernels_refuse_a_robot_that_is_not_the_constraints_model() {
     assert!(matches!(e, DynamicsError::FusedModelMismatch { .. }), "{e}");
     assert!(e.to_string().contains("fused M, h"), "{e}");
     // Without fused kernels the same robot is fine, and the torque differs (2 kg more).
-    tracker.fused_kernels = false;
+    let mut tracker = Tracker::new(&generated, &circle, TrackerOptions::default()).unwrap();
     let with_plant = tracker.control(&mut plant, &mut circle, &state).unwrap();
     assert!(with_plant
         .iter()

@@ -8,32 +8,6 @@
 // Index loops over small matrices read as the formulas do.
 #![allow(clippy::needless_range_loop)]
 
-/// A matrix dimension: known at run time (`usize`) or at compile time ([`Fixed`]). Code
-/// generic over it is one implementation; with `Fixed<N>` every loop bound is a constant
-/// after inlining, so small loops unroll.
-pub trait Size: Copy + std::fmt::Debug {
-    /// The dimension.
-    fn get(self) -> usize;
-}
-
-impl Size for usize {
-    #[inline(always)]
-    fn get(self) -> usize {
-        self
-    }
-}
-
-/// A dimension fixed at compile time.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Fixed<const N: usize>;
-
-impl<const N: usize> Size for Fixed<N> {
-    #[inline(always)]
-    fn get(self) -> usize {
-        N
-    }
-}
-
 /// In-place Cholesky `A = L Lᵀ` of a symmetric n×n matrix (only the lower triangle is
 /// read; `L` overwrites it, the strict upper triangle is zeroed) and the reciprocals of its
 /// diagonal in `inv_diag` (the solves multiply by them: a division's latency dominates

@@ -26,10 +26,11 @@
 // Index loops over small matrices read as the formulas do.
 #![allow(clippy::needless_range_loop)]
 
-use crate::linalg::{self, Fixed, Size};
+use crate::linalg;
 use gendyn_core::constraint::{Constraint, ConstraintBuffers, ConstraintState};
 use gendyn_core::dynamics::{check_input, Dynamics};
 use gendyn_core::error::DynamicsError;
+use nalgebra::{Const, Dim, Dyn};
 
 /// The weighting `P` of the control cost `Q_cᵀ P⁻¹ Q_c`.
 #[derive(Clone, Debug, PartialEq)]
@@ -68,7 +69,7 @@ impl Default for TrackingOptions {
 /// Cholesky when its pivots are well above the rank tolerance, else a Jacobi
 /// eigendecomposition with a relative rank cut.
 #[derive(Clone, Debug)]
-struct GramSolver<M: Size> {
+struct GramSolver<M: Dim> {
     m: M,
     factor: Vec<f64>,
     inv_diag: Vec<f64>,
@@ -79,9 +80,9 @@ struct GramSolver<M: Size> {
     rank: usize,
 }
 
-impl<M: Size> GramSolver<M> {
+impl<M: Dim> GramSolver<M> {
     fn new(size: M) -> Self {
-        let m = size.get();
+        let m = size.value();
         GramSolver {
             m: size,
             factor: vec![0.0; m * m],
@@ -95,7 +96,7 @@ impl<M: Size> GramSolver<M> {
 
     #[inline(always)]
     fn load(&mut self, g: &[f64], damping: f64) {
-        let m = self.m.get();
+        let m = self.m.value();
         self.factor.copy_from_slice(&g[..m * m]);
         for i in 0..m {
             self.factor[i + m * i] += damping * damping;
@@ -105,7 +106,7 @@ impl<M: Size> GramSolver<M> {
     /// Factor `g + damping²·I` (finite: the law checks its inputs).
     #[inline(always)]
     fn factor(&mut self, g: &[f64], damping: f64, tolerance: f64) {
-        let m = self.m.get();
+        let m = self.m.value();
         self.load(g, damping);
         let trace: f64 = (0..m).map(|i| self.factor[i + m * i]).sum();
         if linalg::cholesky(&mut self.factor, m, &mut self.inv_diag).is_ok() {
@@ -131,7 +132,7 @@ impl<M: Size> GramSolver<M> {
     /// `y := G⁺ y`.
     #[inline(always)]
     fn solve(&mut self, y: &mut [f64], tolerance: f64) {
-        let m = self.m.get();
+        let m = self.m.value();
         if self.cholesky {
             linalg::cholesky_solve(&self.factor, &self.inv_diag, m, y);
             return;
@@ -180,10 +181,10 @@ enum ProjectInto {
 
 /// The tracking law with its buffers for one robot size `n` and row count `m`: sizes known
 /// at run time (`TrackingLaw`, for any URDF) or at compile time
-/// (`TrackingLaw<Fixed<7>, Fixed<3>>`, the same code with every loop bound a constant —
+/// (`TrackingLaw<Const<7>, Const<3>>`, the same code with every loop bound a constant —
 /// what a control loop on a generated robot uses).
 #[derive(Clone, Debug)]
-pub struct TrackingLaw<N: Size = usize, M: Size = usize> {
+pub struct TrackingLaw<N: Dim = Dyn, M: Dim = Dyn> {
     n: N,
     m: M,
     options: TrackingOptions,
@@ -213,25 +214,25 @@ impl TrackingLaw {
     /// Buffers for `n` coordinates and `m` rows (sizes known at run time). Errs if a
     /// weighting matrix has the wrong size, is not finite, or is not positive definite.
     pub fn new(n: usize, m: usize, options: TrackingOptions) -> Result<Self, DynamicsError> {
-        TrackingLaw::with_sizes(n, m, options)
+        TrackingLaw::with_sizes(Dyn(n), Dyn(m), options)
     }
 }
 
-impl<const N: usize, const M: usize> TrackingLaw<Fixed<N>, Fixed<M>> {
+impl<const N: usize, const M: usize> TrackingLaw<Const<N>, Const<M>> {
     /// Buffers for `N` coordinates and `M` rows fixed at compile time.
     pub fn fixed(options: TrackingOptions) -> Result<Self, DynamicsError> {
-        TrackingLaw::with_sizes(Fixed, Fixed, options)
+        TrackingLaw::with_sizes(Const, Const, options)
     }
 }
 
-impl<N: Size, M: Size> TrackingLaw<N, M> {
+impl<N: Dim, M: Dim> TrackingLaw<N, M> {
     /// Buffers for the given sizes.
     pub fn with_sizes(
         size_n: N,
         size_m: M,
         options: TrackingOptions,
     ) -> Result<Self, DynamicsError> {
-        let (n, m) = (size_n.get(), size_m.get());
+        let (n, m) = (size_n.value(), size_m.value());
         let mut weight_factor = vec![0.0; n * n];
         let mut weight_inv_diag = vec![0.0; n];
         if let Weighting::Matrix(p) = &options.weighting {
@@ -318,7 +319,7 @@ impl<N: Size, M: Size> TrackingLaw<N, M> {
         tau: &mut [f64],
         check_values: bool,
     ) -> Result<(), DynamicsError> {
-        let (n, m) = (self.n.get(), self.m.get());
+        let (n, m) = (self.n.value(), self.m.value());
         if check_values {
             check_input("M", mass_matrix, n * n)?;
             check_input("h", h, n)?;
@@ -495,7 +496,7 @@ impl<N: Size, M: Size> TrackingLaw<N, M> {
     /// current call.
     #[inline(always)]
     fn project(&mut self, a: &[f64], into: ProjectInto, have_minv_u: bool) {
-        let (n, m) = (self.n.get(), self.m.get());
+        let (n, m) = (self.n.value(), self.m.value());
         let tol = self.options.rank_tolerance;
         if !have_minv_u {
             self.v.copy_from_slice(&self.u);
@@ -524,7 +525,7 @@ impl<N: Size, M: Size> TrackingLaw<N, M> {
     /// `u = Bᵀ y`.
     #[inline(always)]
     fn bt_times_y(&mut self) {
-        let n = self.n.get();
+        let n = self.n.value();
         self.u.iter_mut().for_each(|x| *x = 0.0);
         for (i, yi) in self.y.iter().enumerate() {
             linalg::axpy(*yi, &self.bt[n * i..n * (i + 1)], &mut self.u);
@@ -591,6 +592,28 @@ impl Posture {
             kd: 10.0,
         }
     }
+    /// Errs unless the gains are finite and ≥ 0 and the rest posture has `n` finite entries.
+    pub fn check(&self, n: usize) -> Result<(), DynamicsError> {
+        for (name, v) in [("posture kp", self.kp), ("posture kd", self.kd)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(DynamicsError::InvalidArgument {
+                    name,
+                    reason: format!("must be finite and ≥ 0, got {v}"),
+                });
+            }
+        }
+        if let Some(rest) = &self.rest {
+            if rest.len() != n {
+                return Err(DynamicsError::Dimension {
+                    name: "posture rest",
+                    got: rest.len(),
+                    expected: n,
+                });
+            }
+            check_input("posture rest", rest, n)?;
+        }
+        Ok(())
+    }
     /// The acceleration `w = kp (q_rest − q) − kd q̇` (so `τ₀ = M w`).
     pub fn acceleration(&self, q: &[f64], qd: &[f64], w: &mut [f64]) {
         for i in 0..q.len() {
@@ -619,24 +642,75 @@ impl Posture {
     }
 }
 
-/// A complete control step over the runtime's traits: evaluates `M`, `h` ([`Dynamics`]) and
-/// `A`, `b`, `Φ`, `Φ̇`, `Ψ` ([`Constraint`]), applies optional Baumgarte stabilisation and
-/// a [`Posture`], and runs the [`TrackingLaw`]. Buffers are allocated once in `new`.
-#[derive(Clone, Debug)]
-pub struct Tracker<N: Size = usize, M: Size = usize> {
-    law: TrackingLaw<N, M>,
-    /// Baumgarte gains `(α, β, γ)` (all 0: off, the default). Holonomic errors then obey
-    /// `Φ̈ + 2αΦ̇ + β²Φ = 0`, nonholonomic `Ψ̇ + γΨ = 0`. How to pick them: the continuous-time
-    /// law needs none; for a sampled loop take `α = β` (critically damped) well below the
-    /// sampling rate, e.g. `β = rate / 50` (20 /s at 1 kHz: an error decays as
-    /// `(1 + βt) e^{−βt}`, a quarter of a second), and `γ = β`.
-    pub baumgarte: (f64, f64, f64),
+/// Baumgarte stabilisation gains: holonomic errors obey `Φ̈ + 2αΦ̇ + β²Φ = 0`,
+/// nonholonomic ones `Ψ̇ + γΨ = 0` (docs/theory.md §3). All zero ([`Baumgarte::OFF`], the
+/// default): the continuous-time law needs none. For a sampled loop take them critically
+/// damped well below the sampling rate ([`Baumgarte::for_sample_rate`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Baumgarte {
+    /// `α` (1/s), the velocity gain of the holonomic rows.
+    pub alpha: f64,
+    /// `β` (1/s), the position gain of the holonomic rows.
+    pub beta: f64,
+    /// `γ` (1/s), the gain of the nonholonomic rows.
+    pub gamma: f64,
+}
+
+impl Baumgarte {
+    /// No stabilisation.
+    pub const OFF: Baumgarte = Baumgarte {
+        alpha: 0.0,
+        beta: 0.0,
+        gamma: 0.0,
+    };
+
+    /// `α = β = γ = ω`: a holonomic error decays as `(1 + ωt) e^{−ωt}`, a nonholonomic one
+    /// as `e^{−ωt}`.
+    pub fn critically_damped(omega: f64) -> Baumgarte {
+        Baumgarte {
+            alpha: omega,
+            beta: omega,
+            gamma: omega,
+        }
+    }
+
+    /// Critically damped with a time constant of 50 control periods, `ω = rate / 50`
+    /// (20 /s at 1 kHz: an error decays in about a quarter of a second).
+    pub fn for_sample_rate(rate_hz: f64) -> Baumgarte {
+        Baumgarte::critically_damped(rate_hz / 50.0)
+    }
+
+    fn check(&self) -> Result<(), DynamicsError> {
+        for (name, v) in [
+            ("Baumgarte alpha", self.alpha),
+            ("Baumgarte beta", self.beta),
+            ("Baumgarte gamma", self.gamma),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(DynamicsError::InvalidArgument {
+                    name,
+                    reason: format!("must be finite and ≥ 0 (1/s), got {v}"),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How a [`Tracker`] runs, fixed when it is built.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackerOptions {
+    /// The law's weighting, damping and rank tolerance.
+    pub law: TrackingOptions,
+    /// Baumgarte stabilisation (default [`Baumgarte::OFF`]).
+    pub baumgarte: Baumgarte,
     /// Secondary objective (default: [`Posture::damping`]).
     pub posture: Option<Posture>,
     /// Apply `h = C q̇ + g` as the known torque (`τ_known = h`, so `Q = 0`): the law then
     /// compensates gravity and Coriolis in the null space too, and a posture objective holds
     /// the redundant joints instead of fighting gravity (default false: `τ_known = 0`, the
-    /// minimal control of the exact-tracking paper, under which a redundant arm sags in its null space).
+    /// minimal control of the exact-tracking paper, under which a redundant arm sags in its
+    /// null space).
     pub compensate_null_space: bool,
     /// Take `M` and `h` from the constraint's fused kernel when it has one (a generated
     /// constraint type built with `OptionalKernel::ConstraintWithDynamics`), sharing the
@@ -646,6 +720,32 @@ pub struct Tracker<N: Size = usize, M: Size = usize> {
     /// (`DynamicsError::FusedModelMismatch`) otherwise, instead of using another model's
     /// `M`, `h`.
     pub fused_kernels: bool,
+}
+
+impl Default for TrackerOptions {
+    fn default() -> Self {
+        TrackerOptions {
+            law: TrackingOptions::default(),
+            baumgarte: Baumgarte::OFF,
+            posture: Some(Posture::damping()),
+            compensate_null_space: false,
+            fused_kernels: false,
+        }
+    }
+}
+
+/// A complete control step over the runtime's traits: evaluates `M`, `h` ([`Dynamics`]) and
+/// `A`, `b`, `Φ`, `Φ̇`, `Ψ` ([`Constraint`]), applies optional Baumgarte stabilisation and
+/// a [`Posture`], and runs the [`TrackingLaw`], as its [`TrackerOptions`] say. Buffers are
+/// allocated once in `new`; sizes known at run time (`Tracker`) or at compile time
+/// (`Tracker<Const<7>, Const<3>>`, every loop bound a constant).
+#[derive(Clone, Debug)]
+pub struct Tracker<N: Dim = Dyn, M: Dim = Dyn> {
+    law: TrackingLaw<N, M>,
+    baumgarte: Baumgarte,
+    posture: Option<Posture>,
+    compensate_null_space: bool,
+    fused_kernels: bool,
     mass: Vec<f64>,
     h: Vec<f64>,
     terms: ConstraintBuffers,
@@ -656,22 +756,28 @@ pub struct Tracker<N: Size = usize, M: Size = usize> {
 
 impl Tracker {
     /// Size the buffers for `robot` and `constraint` (sizes known at run time); errs if
-    /// their `nv` differ.
+    /// their `nv` differ or an option is out of range.
     pub fn new(
         robot: &dyn Dynamics,
         constraint: &dyn Constraint,
-        options: TrackingOptions,
+        options: TrackerOptions,
     ) -> Result<Self, DynamicsError> {
-        Tracker::with_sizes(robot.nv(), constraint.rows(), robot, constraint, options)
+        Tracker::with_sizes(
+            Dyn(robot.nv()),
+            Dyn(constraint.rows()),
+            robot,
+            constraint,
+            options,
+        )
     }
 }
 
-impl<const N: usize, const M: usize> Tracker<Fixed<N>, Fixed<M>> {
+impl<const N: usize, const M: usize> Tracker<Const<N>, Const<M>> {
     /// Sizes fixed at compile time; errs unless `robot.nv() == N` and `constraint.rows() == M`.
     pub fn fixed(
         robot: &dyn Dynamics,
         constraint: &dyn Constraint,
-        options: TrackingOptions,
+        options: TrackerOptions,
     ) -> Result<Self, DynamicsError> {
         if robot.nv() != N {
             return Err(DynamicsError::Dimension {
@@ -687,17 +793,17 @@ impl<const N: usize, const M: usize> Tracker<Fixed<N>, Fixed<M>> {
                 expected: M,
             });
         }
-        Tracker::with_sizes(Fixed, Fixed, robot, constraint, options)
+        Tracker::with_sizes(Const, Const, robot, constraint, options)
     }
 }
 
-impl<N: Size, M: Size> Tracker<N, M> {
+impl<N: Dim, M: Dim> Tracker<N, M> {
     fn with_sizes(
         size_n: N,
         size_m: M,
         robot: &dyn Dynamics,
         constraint: &dyn Constraint,
-        options: TrackingOptions,
+        options: TrackerOptions,
     ) -> Result<Self, DynamicsError> {
         let n = robot.nv();
         if constraint.nv() != n {
@@ -707,13 +813,17 @@ impl<N: Size, M: Size> Tracker<N, M> {
                 expected: n,
             });
         }
+        options.baumgarte.check()?;
+        if let Some(p) = &options.posture {
+            p.check(n)?;
+        }
         let m = constraint.rows();
         Ok(Tracker {
-            law: TrackingLaw::with_sizes(size_n, size_m, options)?,
-            baumgarte: (0.0, 0.0, 0.0),
-            posture: Some(Posture::damping()),
-            compensate_null_space: false,
-            fused_kernels: false,
+            law: TrackingLaw::with_sizes(size_n, size_m, options.law)?,
+            baumgarte: options.baumgarte,
+            posture: options.posture,
+            compensate_null_space: options.compensate_null_space,
+            fused_kernels: options.fused_kernels,
             mass: vec![0.0; n * n],
             h: vec![0.0; n],
             terms: ConstraintBuffers::new(constraint),
@@ -761,7 +871,7 @@ impl<N: Size, M: Size> Tracker<N, M> {
                 &mut self.h,
             )?;
         }
-        let (alpha, beta, gamma) = self.baumgarte;
+        let Baumgarte { alpha, beta, gamma } = self.baumgarte;
         self.terms.stabilised_b(alpha, beta, gamma, &mut self.b);
         let secondary = match &self.posture {
             Some(p) => {
@@ -787,6 +897,14 @@ impl<N: Size, M: Size> Tracker<N, M> {
         Ok(&self.tau)
     }
 
+    /// The Baumgarte gains.
+    pub fn baumgarte(&self) -> Baumgarte {
+        self.baumgarte
+    }
+    /// The secondary objective.
+    pub fn posture(&self) -> Option<&Posture> {
+        self.posture.as_ref()
+    }
     /// The law (its parts, residual, rank after the last call).
     pub fn law(&self) -> &TrackingLaw<N, M> {
         &self.law

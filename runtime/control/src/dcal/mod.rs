@@ -89,6 +89,9 @@
 //! [`Uncertainty`]: analysis::Uncertainty
 
 pub mod analysis;
+pub mod check;
+
+pub use check::BoundCheck;
 
 pub use analysis::{
     BoundOptions, DcalAnalysis, DcalBounds, DcalError, DynamicsBounds, PayloadBox, RobustBound,
