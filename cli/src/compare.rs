@@ -438,11 +438,8 @@ fn compare_on<const N: usize>(
 }
 
 /// Plot `‖e‖` of every controller (log scale) with the DCAL bounds.
-pub fn write_plot(path: &PathBuf, r: &CompareReport) -> Result<(), String> {
-    use plotters::prelude::*;
-    let fail = |e: &dyn std::fmt::Display| format!("{}: cannot plot: {e}", path.display());
-    let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| fail(&e))?;
+pub fn write_plot(path: &std::path::Path, r: &CompareReport) -> Result<(), String> {
+    use crate::plot::{Axis, Legend, Panel, Series, Stroke, BLACK, BLUE, GREEN, MAGENTA, RED};
     // From a third of the smallest error seen (at least 1e-12) to 3× the largest bound.
     let floor = r
         .runs
@@ -461,66 +458,62 @@ pub fn write_plot(path: &PathBuf, r: &CompareReport) -> Result<(), String> {
         .fold(floor, |a, b| a.max(*b))
         .max(x_bound)
         * 3.0;
-    let mut c = ChartBuilder::on(&root)
-        .caption("gendyn compare: ‖q_d − q‖ (rad)", ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0f64..r.duration, (floor..top).log_scale())
-        .map_err(|e| fail(&e))?;
-    c.configure_mesh()
-        .x_desc("t (s)")
-        .y_label_formatter(&|y| format!("{y:.0e}"))
-        .draw()
-        .map_err(|e| fail(&e))?;
-    let colours = [BLUE, GREEN, MAGENTA, RED];
-    for (run, colour) in r.runs.iter().zip(colours) {
-        let every = (run.t.len() / 3000).max(1);
-        c.draw_series(LineSeries::new(
-            run.t
-                .iter()
-                .zip(&run.error)
-                .step_by(every)
-                .map(|(t, e)| (*t, e.max(floor))),
-            colour,
-        ))
-        .map_err(|e| fail(&e))?
-        .label(run.name)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
-    }
+    let above_floor = |t: &[f64], v: &[f64]| -> Vec<(f64, f64)> {
+        t.iter().zip(v).map(|(t, v)| (*t, v.max(floor))).collect()
+    };
+    let mut series: Vec<Series> = r
+        .runs
+        .iter()
+        .zip([BLUE, GREEN, MAGENTA, RED])
+        .map(|(run, colour)| {
+            Series::line(
+                Some(run.name.into()),
+                above_floor(&run.t, &run.error),
+                colour,
+            )
+        })
+        .collect();
     let dcal = &r.runs[3];
-    let every = (dcal.t.len() / 3000).max(1);
-    let dashed = RED.mix(0.6);
-    c.draw_series(DashedLineSeries::new(
-        dcal.t
-            .iter()
-            .zip(&r.dcal.check.error_bound)
-            .step_by(every)
-            .map(|(t, b)| (*t, b.max(floor))),
-        6,
-        4,
-        dashed.stroke_width(2),
-    ))
-    .map_err(|e| fail(&e))?
-    .label("dcal bound on ‖e‖ from V(t)")
-    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], dashed));
-    let grey = BLACK.mix(0.5);
-    c.draw_series(DashedLineSeries::new(
-        [(0.0, x_bound), (r.duration, x_bound)],
-        3,
-        3,
-        grey.stroke_width(1),
-    ))
-    .map_err(|e| fail(&e))?
-    .label("dcal asymptotic bound on ‖x‖")
-    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(|e| fail(&e))?;
-    root.present().map_err(|e| fail(&e))
+    series.push(
+        Series::line(
+            Some("dcal bound on ‖e‖ from V(t)".into()),
+            above_floor(&dcal.t, &r.dcal.check.error_bound),
+            RED,
+        )
+        .alpha(0.6)
+        .stroke(Stroke::Dashed {
+            dash: 6,
+            gap: 4,
+            width: 2,
+        }),
+    );
+    series.push(
+        Series::line(
+            Some("dcal asymptotic bound on ‖x‖".into()),
+            vec![(0.0, x_bound), (r.duration, x_bound)],
+            BLACK,
+        )
+        .alpha(0.5)
+        .stroke(Stroke::Dashed {
+            dash: 3,
+            gap: 3,
+            width: 1,
+        }),
+    );
+    crate::plot::write_svg(
+        path,
+        900,
+        &[Panel {
+            title: "gendyn compare: ‖q_d − q‖ (rad)".into(),
+            height: 500,
+            x: (0.0, r.duration),
+            x_label: "t (s)",
+            y: Axis::Log(floor, top),
+            y_label: None,
+            series,
+            legend: Some(Legend::LowerRight),
+        }],
+    )
 }
 
 /// `gendyn compare`.

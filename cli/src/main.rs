@@ -7,6 +7,7 @@ mod demo;
 mod eval;
 mod generate;
 mod inspect;
+mod plot;
 mod topp;
 mod track;
 

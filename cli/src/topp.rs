@@ -426,132 +426,100 @@ fn write_csv(path: &Path, run: &mut ToppRun, rate: f64) -> Result<(), String> {
 /// The phase plane (ṡ over s: the maximum velocity curve, the profile, the switching
 /// points) above the torques normalised by their bounds, over s.
 pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String> {
-    use plotters::prelude::*;
-    let fail = |e: &dyn std::fmt::Display| format!("{}: cannot plot: {e}", path.display());
+    use crate::plot::{palette, Axis, Legend, Panel, Series, Stroke, BLACK, BLUE, RED};
     let sol = &run.solution;
-    let root = SVGBackend::new(path, (900, 750)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| fail(&e))?;
-    let (top, bottom) = root.split_vertically(420);
     let mvc = sol.maximum_velocity_curve();
     let peak = sol.sd.iter().fold(1e-9f64, |a, b| a.max(*b));
     // The MVC shoots up where the path barely moves; show it up to twice the profile's peak.
     let ymax = 2.0 * peak;
-    let (s0, s1) = (sol.s[0], *sol.s.last().unwrap());
-    let every = (sol.s.len() / 2000).max(1);
-    let mut c = ChartBuilder::on(&top)
-        .caption(
-            format!(
-                "{title}: phase plane, T = {:.4} s ({:?}, {} stages)",
-                sol.duration,
-                sol.method(),
-                sol.stages()
-            ),
-            ("sans-serif", 18),
+    let (s0, s1) = (sol.s[0], sol.s.last().copied().unwrap_or(1.0));
+    let phase_plane = vec![
+        Series::line(
+            Some("maximum velocity curve".into()),
+            sol.s
+                .iter()
+                .zip(&mvc)
+                .map(|(s, v)| (*s, v.min(ymax)))
+                .collect(),
+            RED,
+        ),
+        Series::line(
+            Some("time-optimal ṡ(s)".into()),
+            sol.s.iter().zip(&sol.sd).map(|(s, v)| (*s, *v)).collect(),
+            BLUE,
         )
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(60)
-        .build_cartesian_2d(s0..s1, 0f64..ymax)
-        .map_err(|e| fail(&e))?;
-    c.configure_mesh()
-        .x_desc("s")
-        .y_desc("ṡ (1/s)")
-        .draw()
-        .map_err(|e| fail(&e))?;
-    c.draw_series(LineSeries::new(
-        sol.s
-            .iter()
-            .zip(&mvc)
-            .step_by(every)
-            .map(|(s, v)| (*s, v.min(ymax))),
-        &RED,
-    ))
-    .map_err(|e| fail(&e))?
-    .label("maximum velocity curve")
-    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
-    c.draw_series(LineSeries::new(
-        sol.s
-            .iter()
-            .zip(&sol.sd)
-            .step_by(every)
-            .map(|(s, v)| (*s, *v)),
-        BLUE.stroke_width(2),
-    ))
-    .map_err(|e| fail(&e))?
-    .label("time-optimal ṡ(s)")
-    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
-    c.draw_series(
-        sol.switching
-            .iter()
-            .map(|p| Circle::new((p.s, p.sd.min(ymax)), 4, BLACK.filled())),
-    )
-    .map_err(|e| fail(&e))?
-    .label("switching points")
-    .legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.filled()));
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| fail(&e))?;
+        .stroke(Stroke::Solid(2)),
+        Series::dots(
+            Some("switching points".into()),
+            sol.switching
+                .iter()
+                .map(|p| (p.s, p.sd.min(ymax)))
+                .collect(),
+            BLACK,
+            4,
+        ),
+    ];
     let n = sol.actuators();
     let tau = sol.torques();
     let l = sol.limits();
-    let mut c = ChartBuilder::on(&bottom)
-        .caption(
-            "actuator torques / bounds (dots: at a bound)",
-            ("sans-serif", 18),
-        )
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(60)
-        .build_cartesian_2d(s0..s1, -1.1f64..1.1)
-        .map_err(|e| fail(&e))?;
-    c.configure_mesh()
-        .x_desc("s")
-        .draw()
-        .map_err(|e| fail(&e))?;
+    // Each actuator's torque over its bound, and dots where it is at the bound (Theorem 4
+    // counts them).
+    let ratio = |i: usize, j: usize| {
+        let t = tau[i * n + j];
+        t / if t >= 0.0 {
+            l.torque.upper[j]
+        } else {
+            -l.torque.lower[j]
+        }
+    };
+    let mut torques = Vec::with_capacity(2 * n);
     for j in 0..n {
-        let color = Palette99::pick(j).to_rgba();
-        c.draw_series(LineSeries::new(
-            (0..sol.s.len()).step_by(every).map(|i| {
-                let t = tau[i * n + j];
-                let bound = if t >= 0.0 {
-                    l.torque.upper[j]
-                } else {
-                    -l.torque.lower[j]
-                };
-                (sol.s[i], t / bound)
-            }),
-            &color,
-        ))
-        .map_err(|e| fail(&e))?
-        .label(
-            run.joints
-                .get(j)
-                .filter(|_| n == sol.nv())
-                .cloned()
-                .unwrap_or_else(|| format!("actuator {j}")),
-        )
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-        // The saturated bounds (Theorem 4 counts them).
-        c.draw_series((0..sol.s.len()).step_by(every).filter_map(|i| {
-            let t = tau[i * n + j];
-            let bound = if t >= 0.0 {
-                l.torque.upper[j]
-            } else {
-                -l.torque.lower[j]
-            };
-            let r = t / bound;
-            (r.abs() >= 1.0 - 1e-9).then(|| Circle::new((sol.s[i], r), 2, color.filled()))
-        }))
-        .map_err(|e| fail(&e))?;
+        let name = run
+            .joints
+            .get(j)
+            .filter(|_| n == sol.nv())
+            .cloned()
+            .unwrap_or_else(|| format!("actuator {j}"));
+        let ratios: Vec<(f64, f64)> = (0..sol.s.len()).map(|i| (sol.s[i], ratio(i, j))).collect();
+        let saturated = ratios
+            .iter()
+            .copied()
+            .filter(|(_, r)| r.abs() >= 1.0 - 1e-9)
+            .collect();
+        torques.push(Series::line(Some(name), ratios, palette(j)));
+        torques.push(Series::dots(None, saturated, palette(j), 2));
     }
-    c.configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| fail(&e))?;
-    root.present().map_err(|e| fail(&e))
+    crate::plot::write_svg(
+        path,
+        900,
+        &[
+            Panel {
+                title: format!(
+                    "{title}: phase plane, T = {:.4} s ({:?}, {} stages)",
+                    sol.duration,
+                    sol.method(),
+                    sol.stages()
+                ),
+                height: 420,
+                x: (s0, s1),
+                x_label: "s",
+                y: Axis::Linear(0.0, ymax),
+                y_label: Some("ṡ (1/s)"),
+                series: phase_plane,
+                legend: Some(Legend::MiddleRight),
+            },
+            Panel {
+                title: "actuator torques / bounds (dots: at a bound)".into(),
+                height: 330,
+                x: (s0, s1),
+                x_label: "s",
+                y: Axis::Linear(-1.1, 1.1),
+                y_label: None,
+                series: torques,
+                legend: Some(Legend::MiddleRight),
+            },
+        ],
+    )
 }
 
 /// One-paragraph summary lines of a run (shared with the demo).

@@ -364,64 +364,54 @@ fn write_csv(path: &PathBuf, r: &TrackReport) -> Result<(), String> {
 }
 
 /// Plot the residual (log scale) and the torques over time as SVG.
-pub fn write_plot(path: &PathBuf, r: &TrackReport, title: &str) -> Result<(), String> {
-    use plotters::prelude::*;
-    let fail = |e: &dyn std::fmt::Display| format!("{}: cannot plot: {e}", path.display());
-    let root = SVGBackend::new(path, (900, 700)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| fail(&e))?;
-    let (top, bottom) = root.split_vertically(330);
-    let t_end = r.trajectory.t.last().copied().unwrap_or(1.0).max(1e-9);
-    // At most ~2000 points per line.
-    let every = (r.trajectory.t.len() / 2000).max(1);
+pub fn write_plot(path: &std::path::Path, r: &TrackReport, title: &str) -> Result<(), String> {
+    use crate::plot::{palette, Axis, Panel, Series, BLUE};
+    let tr = &r.trajectory;
+    let t_end = tr.t.last().copied().unwrap_or(1.0).max(1e-9);
     let floor = 1e-16f64;
     let rmax = r.residual.iter().fold(floor * 10.0, |a, b| a.max(*b)) * 10.0;
-    let mut c = ChartBuilder::on(&top)
-        .caption(format!("{title}: residual ‖Φ‖ (m)"), ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0f64..t_end, (floor..rmax).log_scale())
-        .map_err(|e| fail(&e))?;
-    c.configure_mesh()
-        .x_desc("t (s)")
-        .draw()
-        .map_err(|e| fail(&e))?;
-    c.draw_series(LineSeries::new(
-        r.trajectory
-            .t
-            .iter()
+    let residual =
+        tr.t.iter()
             .zip(&r.residual)
-            .step_by(every)
-            .map(|(t, v)| (*t, v.max(floor))),
-        &BLUE,
-    ))
-    .map_err(|e| fail(&e))?;
+            .map(|(t, v)| (*t, v.max(floor)))
+            .collect();
     let tmax = r.peak_torque.iter().fold(1e-9f64, |a, b| a.max(*b)) * 1.1;
-    let mut c = ChartBuilder::on(&bottom)
-        .caption("commanded torques (N·m)", ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0f64..t_end, -tmax..tmax)
-        .map_err(|e| fail(&e))?;
-    c.configure_mesh()
-        .x_desc("t (s)")
-        .draw()
-        .map_err(|e| fail(&e))?;
-    for j in 0..r.joints.len() {
-        let color = Palette99::pick(j);
-        c.draw_series(LineSeries::new(
-            r.trajectory
-                .t
-                .iter()
-                .zip(&r.trajectory.tau)
-                .step_by(every)
-                .map(|(t, tau)| (*t, tau[j])),
-            &color,
-        ))
-        .map_err(|e| fail(&e))?;
-    }
-    root.present().map_err(|e| fail(&e))
+    let torques = (0..r.joints.len())
+        .map(|j| {
+            let points =
+                tr.t.iter()
+                    .zip(&tr.tau)
+                    .map(|(t, tau)| (*t, tau[j]))
+                    .collect();
+            Series::line(None, points, palette(j))
+        })
+        .collect();
+    crate::plot::write_svg(
+        path,
+        900,
+        &[
+            Panel {
+                title: format!("{title}: residual ‖Φ‖ (m)"),
+                height: 330,
+                x: (0.0, t_end),
+                x_label: "t (s)",
+                y: Axis::Log(floor, rmax),
+                y_label: None,
+                series: vec![Series::line(None, residual, BLUE)],
+                legend: None,
+            },
+            Panel {
+                title: "commanded torques (N·m)".into(),
+                height: 370,
+                x: (0.0, t_end),
+                x_label: "t (s)",
+                y: Axis::Linear(-tmax, tmax),
+                y_label: None,
+                series: torques,
+                legend: None,
+            },
+        ],
+    )
 }
 
 pub fn run(args: &TrackArgs) -> Result<(), String> {

@@ -692,3 +692,24 @@ fn compare_rejects_bad_options() {
         assert!(err.contains("--"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn compare_runs_on_other_shipped_robots() {
+    // The same comparison on robots of 2, 5 and 6 coordinates: the bounds hold, the
+    // tracking law on joint rows is computed torque, and an unknown robot is an error.
+    for robot in ["planar2", "testbot", "ur5"] {
+        let j = compare_json(&["--robot", robot, "--duration", "2.5"]);
+        let d = &j["dcal"];
+        assert_eq!(d["v_bound_held"], true, "{robot}: {d}");
+        assert_eq!(d["error_bound_held"], true, "{robot}: {d}");
+        let ct = j["computed_torque"]["ultimate_error"].as_f64().unwrap();
+        let tr = j["tracking"]["ultimate_error"].as_f64().unwrap();
+        assert!(
+            (tr - ct).abs() < 1e-6 * ct,
+            "{robot}: tracking {tr} vs computed torque {ct}"
+        );
+    }
+    let (code, _, err) = gendyn(&["compare", "--robot", "atlas"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("no shipped robot `atlas`"), "{err}");
+}
