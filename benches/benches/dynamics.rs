@@ -489,7 +489,7 @@ fn bench_topp(c: &mut Criterion) {
                     let (geo, abc) = table.split_at_mut(21);
                     let (q, rest) = geo.split_at_mut(7);
                     let (dq, ddq) = rest.split_at_mut(7);
-                    path.eval(i as f64 / 1000.0, q, dq, ddq);
+                    path.eval(i as f64 / 1000.0, q, dq, ddq).unwrap();
                     let (a, rest) = abc.split_at_mut(7);
                     let (bb, cc) = rest.split_at_mut(7);
                     generated.path_coefficients(q, dq, ddq, a, bb, cc).unwrap();

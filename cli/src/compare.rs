@@ -143,30 +143,32 @@ pub struct CompareReport {
     pub wall_time: (f64, f64),
 }
 
+type State<const N: usize> = (SVector<f64, N>, SVector<f64, N>, SVector<f64, N>);
+
 fn sample<const N: usize>(
     reference: &dyn JointReference,
     t: f64,
-) -> (SVector<f64, N>, SVector<f64, N>, SVector<f64, N>) {
+) -> Result<State<N>, DynamicsError> {
     let (mut q, mut qd, mut qdd) = (
         SVector::<f64, N>::zeros(),
         SVector::<f64, N>::zeros(),
         SVector::<f64, N>::zeros(),
     );
-    reference.sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice());
-    (q, qd, qdd)
+    reference.sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice())?;
+    Ok((q, qd, qdd))
 }
 
 fn summarise<const N: usize>(
     name: &'static str,
     run: &Trajectory,
     reference: &dyn JointReference,
-) -> ControllerRun {
-    let error: Vec<f64> = (0..run.t.len())
+) -> Result<ControllerRun, DynamicsError> {
+    let error = (0..run.t.len())
         .map(|k| {
-            (sample::<N>(reference, run.t[k]).0 - SVector::<f64, N>::from_column_slice(&run.q[k]))
-                .norm()
+            let (q_d, _, _) = sample::<N>(reference, run.t[k])?;
+            Ok((q_d - SVector::<f64, N>::from_column_slice(&run.q[k])).norm())
         })
-        .collect();
+        .collect::<Result<Vec<f64>, DynamicsError>>()?;
     let t_end = run.t.last().copied().unwrap_or(0.0);
     let mut integral = 0.0;
     for k in 1..run.t.len() {
@@ -176,7 +178,7 @@ fn summarise<const N: usize>(
     let ultimate_error = (0..run.t.len())
         .filter(|&k| run.t[k] >= 0.5 * t_end)
         .fold(0.0f64, |a, k| a.max(error[k]));
-    ControllerRun {
+    Ok(ControllerRun {
         name,
         rms_error: (integral / t_end.max(1e-12)).sqrt(),
         max_error: error.iter().fold(0.0f64, |a, b| a.max(*b)),
@@ -185,7 +187,7 @@ fn summarise<const N: usize>(
         steps: run.t.len().saturating_sub(1),
         t: run.t.clone(),
         error,
-    }
+    })
 }
 
 /// The joint-reference rows `q("jointᵢ") − reference("qd", i)` for the tracking law.
@@ -329,7 +331,7 @@ fn compare_on<const N: usize>(
     let pd_law =
         PdGravityLaw::new(nom.as_ref(), gains.kp + gains.kv * lambda, gains.kv).map_err(e)?;
     let ct_law = ComputedTorqueLaw::<N>::new(nom.as_ref(), args.omega).map_err(e)?;
-    let (mut q0, _, _) = sample::<N>(reference, 0.0);
+    let (mut q0, _, _) = sample::<N>(reference, 0.0).map_err(e)?;
     q0.add_scalar_mut(args.offset);
     let options = AdaptiveOptions {
         duration,
@@ -366,13 +368,13 @@ fn compare_on<const N: usize>(
     let bounds_time = start.elapsed().as_secs_f64();
     let start = std::time::Instant::now();
     let pd = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, _) = sample::<N>(reference, t);
+        let (q_d, qd_d, _) = sample::<N>(reference, t)?;
         *tau = pd_law.control(nom.as_mut(), q, qd, &q_d, &qd_d)?;
         Ok(())
     })
     .map_err(e)?;
     let ct = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, qdd_d) = sample::<N>(reference, t);
+        let (q_d, qd_d, qdd_d) = sample::<N>(reference, t)?;
         *tau = ct_law.control(nom.as_mut(), q, qd, &q_d, &qd_d, &qdd_d)?;
         Ok(())
     })
@@ -387,7 +389,7 @@ fn compare_on<const N: usize>(
     };
     let mut tracker = Tracker::new(nom.as_ref(), &rows, options).map_err(e)?;
     let tracking = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, qdd_d) = sample::<N>(reference, t);
+        let (q_d, qd_d, qdd_d) = sample::<N>(reference, t)?;
         let s = ConstraintState {
             q: q.as_slice(),
             qd: qd.as_slice(),
@@ -402,7 +404,7 @@ fn compare_on<const N: usize>(
     })
     .map_err(e)?;
     let dcal = simulate(&mut |t, q, qd, tau| {
-        let (q_d, qd_d, qdd_d) = sample::<N>(reference, t);
+        let (q_d, qd_d, qdd_d) = sample::<N>(reference, t)?;
         *tau = dcal_law
             .control(nom.as_mut(), q, qd, &q_d, &qd_d, &qdd_d)?
             .tau;
@@ -418,10 +420,10 @@ fn compare_on<const N: usize>(
     Ok(CompareReport {
         robot: robot.name,
         runs: vec![
-            summarise::<N>("pd", &pd, reference),
-            summarise::<N>("computed_torque", &ct, reference),
-            summarise::<N>("tracking", &tracking, reference),
-            summarise::<N>("dcal", &dcal, reference),
+            summarise::<N>("pd", &pd, reference).map_err(e)?,
+            summarise::<N>("computed_torque", &ct, reference).map_err(e)?,
+            summarise::<N>("tracking", &tracking, reference).map_err(e)?,
+            summarise::<N>("dcal", &dcal, reference).map_err(e)?,
         ],
         dcal: DcalReport {
             check,

@@ -395,7 +395,10 @@ pub fn saturation_report(sol: &ToppSolution) -> (i64, Option<usize>, Option<usiz
 }
 
 fn write_csv(path: &Path, run: &mut ToppRun, rate: f64) -> Result<(), String> {
-    let traj = run.solution.resample(&run.problem.path, rate);
+    let traj = run
+        .solution
+        .resample(&run.problem.path, rate)
+        .map_err(|e| format!("--csv: {e}"))?;
     let n = traj.n;
     let mut s = String::from("t,s,sd,sdd");
     for prefix in ["q", "qd", "qdd", "tau"] {

@@ -281,12 +281,14 @@ fn loop_state(rng: &mut TestRng, s: &Setup, plant: &mut RandomPlant, e_size: f64
     let g = &s.gains;
     let t = rng.range(0.0, s.reference.duration());
     let (mut q_d, mut qd_d, mut qdd_d) = (V7::zeros(), V7::zeros(), V7::zeros());
-    s.reference.sample(
-        t,
-        q_d.as_mut_slice(),
-        qd_d.as_mut_slice(),
-        qdd_d.as_mut_slice(),
-    );
+    s.reference
+        .sample(
+            t,
+            q_d.as_mut_slice(),
+            qd_d.as_mut_slice(),
+            qdd_d.as_mut_slice(),
+        )
+        .unwrap();
     let dir = |rng: &mut TestRng| V7::from_column_slice(&rng.vector(7, 1.0)).normalize();
     let e = dir(rng) * rng.range(0.0, e_size);
     let r = dir(rng) * rng.range(0.0, 2.0);
@@ -422,7 +424,8 @@ fn step_2_rho_covers_the_mismatch() {
         let t = (k as f64 * 0.01).min(s.reference.duration());
         let (mut q, mut v, mut a) = (V7::zeros(), V7::zeros(), V7::zeros());
         s.reference
-            .sample(t, q.as_mut_slice(), v.as_mut_slice(), a.as_mut_slice());
+            .sample(t, q.as_mut_slice(), v.as_mut_slice(), a.as_mut_slice())
+            .unwrap();
         direct = direct.max((rnea(&mut hd, &q, &v, &a) - rnea(&mut nd, &q, &v, &a)).norm());
     }
     assert!(
@@ -751,7 +754,8 @@ fn the_stored_compensation_is_the_on_line_one() {
         let t = (k as f64 * dt).min(s.reference.duration());
         let (mut qd_, mut v, mut a) = (V7::zeros(), V7::zeros(), V7::zeros());
         s.reference
-            .sample(t, qd_.as_mut_slice(), v.as_mut_slice(), a.as_mut_slice());
+            .sample(t, qd_.as_mut_slice(), v.as_mut_slice(), a.as_mut_slice())
+            .unwrap();
         let q = qd_ + V7::from_column_slice(&rng.vector(7, 0.1));
         let qdot = V7::from_column_slice(&rng.vector(7, 0.5));
         let stored = law.control_with_compensation(&table[k], &q, &qdot, &qd_, &v);
@@ -829,7 +833,8 @@ fn a_run_is_checked_against_the_bounds_with_the_plants_inertia() {
     for &t in &times {
         let (mut q, mut qd, mut qdd) = (V7::zeros(), V7::zeros(), V7::zeros());
         s.reference
-            .sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice());
+            .sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice())
+            .unwrap();
         let offset = 0.01 * (1.0 + t);
         run.t.push(t);
         run.q.push(q.iter().map(|x| x - offset).collect());
@@ -852,12 +857,14 @@ fn a_run_is_checked_against_the_bounds_with_the_plants_inertia() {
     // The same run on the reference exactly: V = 0 under every bound, inside from t = 0.
     for k in 0..run.t.len() {
         let (mut q, mut qd, mut qdd) = (V7::zeros(), V7::zeros(), V7::zeros());
-        s.reference.sample(
-            run.t[k],
-            q.as_mut_slice(),
-            qd.as_mut_slice(),
-            qdd.as_mut_slice(),
-        );
+        s.reference
+            .sample(
+                run.t[k],
+                q.as_mut_slice(),
+                qd.as_mut_slice(),
+                qdd.as_mut_slice(),
+            )
+            .unwrap();
         run.q[k] = q.as_slice().to_vec();
         run.qd[k] = qd.as_slice().to_vec();
     }

@@ -12,7 +12,7 @@ use gendyn_tests::TestRng;
 fn at(r: &dyn JointReference, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = r.nv();
     let (mut q, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    r.sample(t, &mut q, &mut v, &mut a);
+    r.sample(t, &mut q, &mut v, &mut a).unwrap();
     (q, v, a)
 }
 
@@ -64,7 +64,7 @@ fn rest_to_rest_is_the_minimum_jerk_quintic() {
     // One segment over T from 0 to d: peak speed 15d/(8T), peak acceleration 10d/(√3 T²).
     let (d, t) = (0.8, 2.0);
     let r = QuinticSegments::through(&[0.0, t], &[vec![0.0], vec![d]]).unwrap();
-    let (v, a) = reference_bounds(&r, 1e-4);
+    let (v, a) = reference_bounds(&r, 1e-4).unwrap();
     assert!((v - 15.0 * d / (8.0 * t)).abs() < 1e-9, "{v}");
     assert!((a - 10.0 * d / (3f64.sqrt() * t * t)).abs() < 1e-6, "{a}");
     // Through waypoints: interior velocities are central differences, the ends at rest.

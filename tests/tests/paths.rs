@@ -33,7 +33,7 @@ struct Case {
 fn eval(p: &dyn Path, s: f64) -> [Vec<f64>; 3] {
     let n = p.dof();
     let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    p.eval(s, &mut q, &mut dq, &mut ddq);
+    p.eval(s, &mut q, &mut dq, &mut ddq).unwrap();
     [q, dq, ddq]
 }
 
@@ -147,4 +147,41 @@ fn bad_paths_are_errors_naming_the_reason() {
     };
     assert!(e(CubicSpline::new(&[0.0, 1.0], &w[..2], clamped)).contains("clamped"));
     assert!(StraightPath::new(&[0.0], &[1.0, 2.0]).is_err());
+}
+
+#[test]
+fn a_constrained_path_without_a_solution_between_samples_is_an_error_naming_s() {
+    // Planar 3-link arm (links 1.0, 0.8, 0.6 m) with its tip pinned at (1.9, 0), the first
+    // joint driven once around. At q₁ = 0 the loop closes (elbow 0.9 m from the pivot); at
+    // q₁ = π the elbow is 2.9 m away, beyond the 1.4 m the last two links reach. Sampled
+    // only at the ends, construction succeeds; evaluation in between must fail, not give
+    // NaN, and TOPP must say where.
+    use gendyn_planning::path::ConstrainedPath;
+    use gendyn_planning::topp::{solve, ToppError, ToppLimits, ToppOptions};
+    let base = StraightPath::new(&[0.0], &[2.0 * std::f64::consts::PI]).unwrap();
+    let path = ConstrainedPath::new(
+        base,
+        Box::new(gendyn_robots::Planar3FourBar),
+        vec![1.9, 0.0],
+        &[0],
+        &[0.0, 0.8, -1.8],
+        2,
+    )
+    .unwrap();
+    let (mut q, mut dq, mut ddq) = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 3]);
+    path.eval(0.0, &mut q, &mut dq, &mut ddq).unwrap();
+    assert!(q.iter().chain(&dq).chain(&ddq).all(|x| x.is_finite()));
+    let err = path.eval(0.5, &mut q, &mut dq, &mut ddq).unwrap_err();
+    assert!(
+        matches!(err, PathError::Evaluation { s, .. } if s == 0.5),
+        "{err}"
+    );
+    assert!(err.to_string().contains("s = 0.500000"), "{err}");
+    let mut robot = gendyn_robots::Planar3;
+    let limits = ToppLimits::from_robot(&robot).unwrap();
+    let err = solve(&mut robot, &path, &limits, &ToppOptions::default()).unwrap_err();
+    assert!(
+        matches!(&err, ToppError::Path(PathError::Evaluation { s, .. }) if *s > 0.0 && *s < 1.0),
+        "{err}"
+    );
 }

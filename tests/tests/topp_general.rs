@@ -11,7 +11,7 @@ use gendyn_core::Dynamics;
 use gendyn_planning::path::{CubicSpline, Path, SplineEnd, StraightPath};
 use gendyn_planning::topp::{
     solve, solve_general, Actuation, Arc, Bounds, Discretisation, GeneralSystem, InternalForces,
-    Method, ToppLimits, ToppOptions, ToppSolution,
+    LimitsError, Method, ToppError, ToppLimits, ToppOptions, ToppSolution,
 };
 use gendyn_tests::TestRng;
 
@@ -226,7 +226,7 @@ fn theorem_4_on_an_over_actuated_arm() {
     let (mut q, mut dq, mut ddq) = (vec![0.0; 7], vec![0.0; 7], vec![0.0; 7]);
     for i in (0..sol.s.len()).step_by(7) {
         let sat = sol.saturation(i, 1e-9).unwrap();
-        path.eval(sol.s[i], &mut q, &mut dq, &mut ddq);
+        path.eval(sol.s[i], &mut q, &mut dq, &mut ddq).unwrap();
         let (sd, u) = (sol.sd[i], sol.sdd[i.min(sol.stages() - 1)]);
         let qd: Vec<f64> = dq.iter().map(|d| d * sd).collect();
         let qdd: Vec<f64> = (0..7).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();
@@ -314,8 +314,20 @@ fn general_limits_are_checked() {
     )
     .unwrap_err();
     assert!(
+        matches!(
+            &err,
+            ToppError::Limits(LimitsError::Count {
+                quantity: "actuator torque",
+                lower: 7,
+                upper: 7,
+                expected: 8
+            })
+        ),
+        "{err}"
+    );
+    assert!(
         err.to_string()
-            .contains("7 actuator bounds for 8 actuators"),
+            .contains("actuator torque bounds: 7 lower and 7 upper values for 8"),
         "{err}"
     );
     // No actuation at all: infeasible, with where.
@@ -355,7 +367,7 @@ fn a_path_on_the_constraint_manifold_has_exact_derivatives() {
     let e = 1e-5;
     for k in 1..20 {
         let s = k as f64 / 20.0;
-        path.eval(s, &mut q, &mut dq, &mut ddq);
+        path.eval(s, &mut q, &mut dq, &mut ddq).unwrap();
         let state = gendyn_core::ConstraintState {
             q: &q,
             qd: &dq,
@@ -373,8 +385,8 @@ fn a_path_on_the_constraint_manifold_has_exact_derivatives() {
             assert!(v.abs() < 1e-10, "row {r}: A γ′ = {v}");
         }
         // γ′ and γ″ against central differences of γ and γ′ (independent of the formulas).
-        path.eval(s + e, &mut qp, &mut dqp, &mut ddqp);
-        path.eval(s - e, &mut qm, &mut dqm, &mut ddqm);
+        path.eval(s + e, &mut qp, &mut dqp, &mut ddqp).unwrap();
+        path.eval(s - e, &mut qm, &mut dqm, &mut ddqm).unwrap();
         for j in 0..6 {
             let fd1 = (qp[j] - qm[j]) / (2.0 * e);
             let fd2 = (dqp[j] - dqm[j]) / (2.0 * e);
@@ -440,7 +452,7 @@ fn replay_constrained(
                 sat.lambda[k]
             );
         }
-        path.eval(sol.s[i], &mut q, &mut dq, &mut ddq);
+        path.eval(sol.s[i], &mut q, &mut dq, &mut ddq).unwrap();
         let (sd, u) = (sol.sd[i], sol.sdd[i]);
         let qd: Vec<f64> = dq.iter().map(|d| d * sd).collect();
         let qdd: Vec<f64> = (0..n).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();
@@ -631,7 +643,7 @@ fn an_under_actuated_joint_driven_through_its_constraint_force() {
     for i in (0..sol.stages()).step_by(7) {
         let sat = sol.saturation(i, 1e-9).unwrap();
         assert_eq!(sat.tau.len(), 4);
-        path.eval(sol.s[i], &mut q, &mut dq, &mut ddq);
+        path.eval(sol.s[i], &mut q, &mut dq, &mut ddq).unwrap();
         let (sd, u) = (sol.sd[i], sol.sdd[i]);
         let qd: Vec<f64> = dq.iter().map(|d| d * sd).collect();
         let qdd: Vec<f64> = (0..5).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();

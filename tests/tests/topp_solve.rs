@@ -215,7 +215,7 @@ fn grid_excess(
     let mut worst = f64::NEG_INFINITY;
     use gendyn_planning::path::Path;
     for i in 0..points {
-        path.eval(sol.s[i], &mut q, &mut dq, &mut ddq);
+        path.eval(sol.s[i], &mut q, &mut dq, &mut ddq).unwrap();
         let sd = sol.sd[i];
         let mut stages = vec![i.min(sol.stages() - 1)];
         if sol.discretisation() == Discretisation::Interpolation && i > 0 {
@@ -260,7 +260,7 @@ fn replayed_through_inverse_dynamics_the_bounds_hold() {
             );
             worst_grid = worst_grid.max(g);
             // The 10 kHz output: the same path, s(t) quadratic per stage.
-            let traj = sol.resample(&path, 1e4);
+            let traj = sol.resample(&path, 1e4).unwrap();
             assert!((traj.t.last().unwrap() - sol.duration).abs() < 1e-12);
             assert!((traj.s.last().unwrap() - 1.0).abs() < 1e-9, "ends at s = 1");
             let mut tau = vec![0.0; 7];
@@ -559,7 +559,13 @@ impl gendyn_planning::path::Path for LineThenBend {
     fn domain(&self) -> (f64, f64) {
         (0.0, 1.0)
     }
-    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
+    fn eval(
+        &self,
+        s: f64,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+    ) -> Result<(), gendyn_planning::path::PathError> {
         let r = (s - 0.5).max(0.0);
         let bend = if s >= 0.5 { 1.0 } else { 0.0 };
         for j in 0..self.q0.len() {
@@ -567,6 +573,7 @@ impl gendyn_planning::path::Path for LineThenBend {
             dq[j] = self.d[j] + 2.0 * self.e[j] * r;
             ddq[j] = 2.0 * self.e[j] * bend;
         }
+        Ok(())
     }
 }
 

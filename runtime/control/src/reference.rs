@@ -126,7 +126,13 @@ impl JointReference for QuinticSegments {
     fn duration(&self) -> f64 {
         self.times[self.times.len() - 1]
     }
-    fn sample(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+    fn sample(
+        &self,
+        t: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
         let last = self.times.len() - 2;
         let k = match self.times.binary_search_by(|x| x.total_cmp(&t)) {
             Ok(k) => k.min(last),
@@ -144,5 +150,6 @@ impl JointReference for QuinticSegments {
             qd[i] = v / h;
             qdd[i] = a / (h * h);
         }
+        Ok(())
     }
 }

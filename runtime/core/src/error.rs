@@ -44,6 +44,15 @@ pub enum ModelError {
 /// Why a numeric dynamics call failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DynamicsError {
+    /// A joint reference has no value at `t` (e.g. a time-optimal motion along a
+    /// constrained path whose projection fails there).
+    #[error("reference at t = {t:.6} s: {reason}")]
+    Reference {
+        /// The time.
+        t: f64,
+        /// Why.
+        reason: String,
+    },
     /// An argument has the wrong length.
     #[error("argument `{name}` has length {got}, expected {expected}")]
     Dimension {

@@ -15,6 +15,15 @@ pub enum PathError {
     /// Waypoints must all have the same, non-zero length and be finite.
     #[error("path waypoints: {0}")]
     Waypoints(String),
+    /// The path has no value at `s` (a [`ConstrainedPath`] whose projection onto the
+    /// constraints fails there).
+    #[error("path at s = {s:.6}: {reason}")]
+    Evaluation {
+        /// The parameter.
+        s: f64,
+        /// Why.
+        reason: String,
+    },
 }
 
 /// A path in joint space, parameterised by `s` on [`Path::domain`].
@@ -24,8 +33,10 @@ pub trait Path {
     /// The parameter interval `[s₀, s₁]`.
     fn domain(&self) -> (f64, f64);
     /// `γ(s)`, `γ′(s)`, `γ″(s)` (each of length [`Path::dof`]). Outside the domain the end
-    /// pieces are extended.
-    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]);
+    /// pieces are extended. Errs ([`PathError::Evaluation`]) where the path has no value;
+    /// the outputs are then unspecified.
+    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64])
+        -> Result<(), PathError>;
 }
 
 /// A boxed path is a path (so examples can hand out `Box<dyn Path>`).
@@ -36,7 +47,13 @@ impl<P: Path + ?Sized> Path for Box<P> {
     fn domain(&self) -> (f64, f64) {
         (**self).domain()
     }
-    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
+    fn eval(
+        &self,
+        s: f64,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+    ) -> Result<(), PathError> {
         (**self).eval(s, q, dq, ddq)
     }
 }
@@ -219,7 +236,13 @@ impl Path for CubicSpline {
             *self.knots.last().expect("at least two knots"),
         )
     }
-    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
+    fn eval(
+        &self,
+        s: f64,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+    ) -> Result<(), PathError> {
         let k = self.knots.len();
         // The segment containing s (end segments extended outside the domain).
         let i = match self.knots.partition_point(|x| *x <= s) {
@@ -246,6 +269,7 @@ impl Path for CubicSpline {
             dq[j] = 0.5 * (m1 * b * b_h - m0 * a * a_h) - c0 + c1;
             ddq[j] = m0 * a_h + m1 * b_h;
         }
+        Ok(())
     }
 }
 
@@ -285,12 +309,19 @@ impl Path for StraightPath {
     fn domain(&self) -> (f64, f64) {
         (0.0, 1.0)
     }
-    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
+    fn eval(
+        &self,
+        s: f64,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+    ) -> Result<(), PathError> {
         for j in 0..self.dof() {
             dq[j] = self.to[j] - self.from[j];
             q[j] = self.from[j] + s * dq[j];
             ddq[j] = 0.0;
         }
+        Ok(())
     }
 }
 
@@ -305,8 +336,8 @@ impl Path for StraightPath {
 /// construction the dependent coordinates are followed along the path from `guess` (one
 /// Newton solve per sample, warm-started), and every evaluation starts Newton from the
 /// nearest sample, so the branch is the one continued from the guess. If Newton fails at an
-/// evaluated `s` (cannot happen at the samples), the outputs are NaN, which TOPP reports as
-/// an error naming `s`.
+/// evaluated `s` (cannot happen at the samples), [`Path::eval`] errs
+/// ([`PathError::Evaluation`] naming `s` and why), and TOPP reports it.
 pub struct ConstrainedPath<P: Path> {
     base: P,
     n: usize,
@@ -388,8 +419,10 @@ impl<P: Path> ConstrainedPath<P> {
         let mut q = guess.to_vec();
         for k in 0..count {
             let s = s0 + (s1 - s0) * k as f64 / (count - 1) as f64;
-            path.set_independent(s, &mut q);
-            if let Err(why) = path.project(&mut q) {
+            if let Err(why) = path
+                .set_independent(s, &mut q)
+                .and_then(|()| path.project(&mut q))
+            {
                 return bad(format!("at s = {s:.6}: {why}"));
             }
             path.samples.push(s);
@@ -399,13 +432,16 @@ impl<P: Path> ConstrainedPath<P> {
         Ok(path)
     }
 
-    fn set_independent(&self, s: f64, q: &mut [f64]) {
+    fn set_independent(&self, s: f64, q: &mut [f64]) -> Result<(), String> {
         let d = self.independent.len();
         let (mut qi, mut dqi, mut ddqi) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
-        self.base.eval(s, &mut qi, &mut dqi, &mut ddqi);
+        self.base
+            .eval(s, &mut qi, &mut dqi, &mut ddqi)
+            .map_err(|e| e.to_string())?;
         for (k, &j) in self.independent.iter().enumerate() {
             q[j] = qi[k];
         }
+        Ok(())
     }
 
     /// Evaluate the rows at `(q, q̇)`: fills the inner buffers (`A`, `b`, `Φ`).
@@ -461,8 +497,8 @@ impl<P: Path> ConstrainedPath<P> {
         Err("Newton on Φ(q) = 0 did not converge (no solution near the branch)".into())
     }
 
-    /// The full coordinates, derivatives as for [`Path::eval`], or why not.
-    pub fn try_eval(
+    /// The full coordinates and derivatives at `s` ([`Path::eval`]), or why not.
+    fn resolve(
         &self,
         s: f64,
         q: &mut [f64],
@@ -472,7 +508,9 @@ impl<P: Path> ConstrainedPath<P> {
         let (n, d) = (self.n, self.independent.len());
         let h = n - d;
         let (mut qi, mut dqi, mut ddqi) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
-        self.base.eval(s, &mut qi, &mut dqi, &mut ddqi);
+        self.base
+            .eval(s, &mut qi, &mut dqi, &mut ddqi)
+            .map_err(|e| e.to_string())?;
         // Start from the nearest sample's dependent coordinates.
         let k = match self.samples.binary_search_by(|x| x.total_cmp(&s)) {
             Ok(k) => k,
@@ -532,11 +570,14 @@ impl<P: Path> Path for ConstrainedPath<P> {
     fn domain(&self) -> (f64, f64) {
         self.base.domain()
     }
-    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) {
-        if self.try_eval(s, q, dq, ddq).is_err() {
-            for v in q.iter_mut().chain(dq.iter_mut()).chain(ddq.iter_mut()) {
-                *v = f64::NAN;
-            }
-        }
+    fn eval(
+        &self,
+        s: f64,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+    ) -> Result<(), PathError> {
+        self.resolve(s, q, dq, ddq)
+            .map_err(|reason| PathError::Evaluation { s, reason })
     }
 }

@@ -399,7 +399,7 @@ pub fn robust_bound(
     let steps = (reference.duration() / dt).ceil() as usize;
     for s in 0..=steps {
         let t = (s as f64 * dt).min(reference.duration());
-        reference.sample(t, &mut q, &mut qd, &mut qdd);
+        reference.sample(t, &mut q, &mut qd, &mut qdd)?;
         for (m, col) in payload_models.iter_mut().zip(&mut payload_cols) {
             m.inverse_dynamics(&q, &qd, &qdd, col)?;
         }
@@ -624,7 +624,7 @@ impl DcalBounds {
             return Err(bad("options", "need samples ≥ 1 and a finite margin ≥ 1"));
         }
         let robust = robust_bound(nominal, uncertainty, reference, options.dt)?;
-        let (velocity, acceleration) = reference_bounds(reference, options.dt);
+        let (velocity, acceleration) = reference_bounds(reference, options.dt)?;
         let n = nominal.nv();
         let mut rng = SplitMix64::new(options.seed);
         let mut qs: Vec<Vec<f64>> = (0..32)
@@ -635,10 +635,10 @@ impl DcalBounds {
                     &mut q,
                     &mut v,
                     &mut a,
-                );
-                q
+                )?;
+                Ok(q)
             })
-            .collect();
+            .collect::<Result<_, DynamicsError>>()?;
         for _ in 0..options.samples {
             let q = nominal
                 .joints()

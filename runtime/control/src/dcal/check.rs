@@ -83,7 +83,7 @@ impl<const N: usize> DcalAnalysis<N> {
                 q_d.as_mut_slice(),
                 qd_d.as_mut_slice(),
                 qdd_d.as_mut_slice(),
-            );
+            )?;
             let e = q_d - SVector::<f64, N>::from_column_slice(&run.q[k]);
             let r = qd_d - SVector::<f64, N>::from_column_slice(&run.qd[k]) + e * lambda;
             plant.mass_matrix(&run.q[k], m.as_mut_slice())?;

@@ -213,7 +213,7 @@ pub fn compensation_table<const N: usize>(
     (0..=steps)
         .map(|k| {
             let t = (k as f64 * dt).min(reference.duration());
-            reference.sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice());
+            reference.sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice())?;
             let mut tau = SVector::<f64, N>::zeros();
             nominal.inverse_dynamics(
                 q.as_slice(),

@@ -40,7 +40,7 @@ pub use general::{
 pub use reference::ToppReference;
 pub use solution::{ActiveBound, JointTrajectory, SwitchingKind, SwitchingPoint, ToppSolution};
 
-use crate::path::Path;
+use crate::path::{Path, PathError};
 use gendyn_core::dynamics::Dynamics;
 use gendyn_core::error::DynamicsError;
 use stage::{Row, Stage};
@@ -74,24 +74,25 @@ impl PathDynamics {
     }
 
     /// Evaluate at `s` through any [`Dynamics`] ([`Dynamics::path_coefficients`]: the
-    /// generated kernel where the robot has one); `q` receives `γ(s)`.
+    /// generated kernel where the robot has one); `q` receives `γ(s)`. Errs where the
+    /// path has no value ([`ToppError::Path`]) or the dynamics reject it.
     pub fn evaluate(
         &mut self,
         robot: &mut dyn Dynamics,
         path: &dyn Path,
         s: f64,
         q: &mut [f64],
-    ) -> Result<(), DynamicsError> {
+    ) -> Result<(), ToppError> {
         check_path(robot, path)?;
-        path.eval(s, q, &mut self.dq, &mut self.ddq);
-        robot.path_coefficients(
+        path.eval(s, q, &mut self.dq, &mut self.ddq)?;
+        Ok(robot.path_coefficients(
             q,
             &self.dq,
             &self.ddq,
             &mut self.a,
             &mut self.b,
             &mut self.c,
-        )
+        )?)
     }
 }
 
@@ -304,10 +305,12 @@ impl ToppLimits {
             let l = robot.joint_limits(i);
             for (what, v) in [("effort", l.effort), ("velocity", l.velocity)] {
                 if !(v > 0.0 && v.is_finite()) {
-                    return Err(ToppError::Limits(format!(
-                        "joint \"{}\" has no {what} limit in the robot description ({v}); give one explicitly",
-                        robot.joint_name(i)
-                    )));
+                    return Err(LimitsError::NotInRobotDescription {
+                        joint: robot.joint_name(i).to_string(),
+                        quantity: what,
+                        value: v,
+                    }
+                    .into());
                 }
             }
             effort.push(l.effort);
@@ -370,25 +373,36 @@ impl ToppLimits {
 
 /// `n` lower and `n` upper values, `lower ≤ upper`, no NaN; around 0 if asked (velocities and
 /// accelerations: the path starts and ends at rest).
-fn check_bounds(what: &str, b: &Bounds, n: usize, around_zero: bool) -> Result<(), ToppError> {
+fn check_bounds(
+    quantity: &'static str,
+    b: &Bounds,
+    n: usize,
+    around_zero: bool,
+) -> Result<(), ToppError> {
     if b.lower.len() != n || b.upper.len() != n {
-        return Err(ToppError::Limits(format!(
-            "{what} bounds: {} lower and {} upper values for {n}",
-            b.lower.len(),
-            b.upper.len()
-        )));
+        return Err(LimitsError::Count {
+            quantity,
+            lower: b.lower.len(),
+            upper: b.upper.len(),
+            expected: n,
+        }
+        .into());
     }
     for j in 0..n {
-        let (l, u) = (b.lower[j], b.upper[j]);
-        if l.is_nan() || u.is_nan() || l > u || (around_zero && (l > 0.0 || u < 0.0)) {
-            return Err(ToppError::Limits(format!(
-                "{what} bounds of joint {j}: [{l}, {u}] is not {}",
-                if around_zero {
-                    "an interval around 0"
-                } else {
-                    "an interval"
-                }
-            )));
+        let (lower, upper) = (b.lower[j], b.upper[j]);
+        if lower.is_nan()
+            || upper.is_nan()
+            || lower > upper
+            || (around_zero && (lower > 0.0 || upper < 0.0))
+        {
+            return Err(LimitsError::NotAnInterval {
+                quantity,
+                index: j,
+                lower,
+                upper,
+                around_zero,
+            }
+            .into());
         }
     }
     Ok(())
@@ -449,9 +463,12 @@ pub enum ToppError {
     /// The dynamics rejected an input (wrong length, NaN on the path).
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),
+    /// The path has no value at some `s` (a constrained path whose projection fails).
+    #[error(transparent)]
+    Path(#[from] PathError),
     /// Bad limits.
     #[error("limits: {0}")]
-    Limits(String),
+    Limits(#[from] LimitsError),
     /// Bad options.
     #[error("options: {0}")]
     Options(String),
@@ -463,6 +480,52 @@ pub enum ToppError {
         /// Why, naming the joint and bound where known.
         reason: String,
     },
+}
+
+/// What is wrong with a set of [`ToppLimits`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LimitsError {
+    /// [`ToppLimits::from_robot`]: a joint whose robot description gives no positive finite
+    /// limit.
+    #[error("joint \"{joint}\" has no {quantity} limit in the robot description ({value}); give one explicitly")]
+    NotInRobotDescription {
+        /// The joint.
+        joint: String,
+        /// `effort` or `velocity`.
+        quantity: &'static str,
+        /// The value found.
+        value: f64,
+    },
+    /// Not one lower and one upper value per joint, actuator or constraint row.
+    #[error("{quantity} bounds: {lower} lower and {upper} upper values for {expected}")]
+    Count {
+        /// `torque`, `internal-force`, `velocity` or `acceleration`.
+        quantity: &'static str,
+        /// Lower values given.
+        lower: usize,
+        /// Upper values given.
+        upper: usize,
+        /// Values needed.
+        expected: usize,
+    },
+    /// An entry that is not an interval: NaN, `lower > upper`, or (velocities,
+    /// accelerations: the path starts and ends at rest) not containing 0.
+    #[error("{quantity} bounds of joint {index}: [{lower}, {upper}] is not {}", if *around_zero { "an interval around 0" } else { "an interval" })]
+    NotAnInterval {
+        /// `torque`, `internal-force`, `velocity` or `acceleration`.
+        quantity: &'static str,
+        /// The joint, actuator or constraint row.
+        index: usize,
+        /// Its lower bound.
+        lower: f64,
+        /// Its upper bound.
+        upper: f64,
+        /// Whether the interval must contain 0.
+        around_zero: bool,
+    },
+    /// Internal-force bounds for [`solve`], which has no constraint forces.
+    #[error("internal-force bounds need a system with constraint forces: use solve_general")]
+    InternalForcesWithoutSystem,
 }
 
 /// The path dynamics tabulated on the grid: point `i` at `s[i]`, joint `j` at `[i·n + j]`.
@@ -515,7 +578,7 @@ impl PathTable {
                 &mut t.q[r.clone()],
                 &mut t.dq[r.clone()],
                 &mut t.ddq[r.clone()],
-            );
+            )?;
             robot
                 .path_coefficients(
                     &t.q[r.clone()],
@@ -581,9 +644,7 @@ pub fn solve(
     let n = robot.nv();
     check_options(path, options)?;
     if limits.internal.is_some() {
-        return Err(ToppError::Limits(
-            "internal-force bounds need a system with constraint forces: use solve_general".into(),
-        ));
+        return Err(LimitsError::InternalForcesWithoutSystem.into());
     }
     let limits = ToppLimits::new(
         n,
@@ -615,19 +676,9 @@ pub fn solve_general(
     let n = robot.nv();
     check_options(path, options)?;
     let (p, m) = (system.actuators(n), system.forces());
-    if limits.torque.lower.len() != p {
-        return Err(ToppError::Limits(format!(
-            "{} actuator bounds for {p} actuators",
-            limits.torque.lower.len()
-        )));
-    }
+    check_bounds("actuator torque", &limits.torque, p, false)?;
     if let Some(b) = &limits.internal {
-        if b.lower.len() != m {
-            return Err(ToppError::Limits(format!(
-                "{} internal-force bounds for {m} constraint rows",
-                b.lower.len()
-            )));
-        }
+        check_bounds("internal-force", b, m, false)?;
     }
     let limits = ToppLimits::general(
         n,

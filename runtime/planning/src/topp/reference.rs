@@ -34,15 +34,27 @@ impl JointReference for ToppReference<'_> {
     fn duration(&self) -> f64 {
         self.solution.duration
     }
-    fn sample(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+    fn sample(
+        &self,
+        t: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
         let (s, sd, sdd) = self
             .solution
             .path_state(t.clamp(0.0, self.solution.duration));
-        self.path.eval(s, q, qd, qdd);
+        self.path
+            .eval(s, q, qd, qdd)
+            .map_err(|e| DynamicsError::Reference {
+                t,
+                reason: e.to_string(),
+            })?;
         for i in 0..q.len() {
             let (d1, d2) = (qd[i], qdd[i]);
             qd[i] = d1 * sd;
             qdd[i] = d2 * sd * sd + d1 * sdd;
         }
+        Ok(())
     }
 }

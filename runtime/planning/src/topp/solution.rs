@@ -4,7 +4,7 @@
 use super::{
     point_stage, Discretisation, Method, PathTable, Profile, ToppError, ToppLimits, ToppOptions,
 };
-use crate::path::Path;
+use crate::path::{Path, PathError};
 use crate::topp::stage::Stage;
 
 /// A bound that holds with equality (to 1e-6 of its size) at a grid point.
@@ -341,8 +341,8 @@ impl ToppSolution {
 
     /// The joint trajectory at `rate` samples per second from `t = 0`, with a last sample
     /// at the end: `q = γ(s(t))`, `q̇ = γ′ ṡ`, `q̈ = γ″ ṡ² + γ′ s̈` on the path solved for
-    /// (`path` must be that path).
-    pub fn resample(&self, path: &dyn Path, rate: f64) -> JointTrajectory {
+    /// (`path` must be that path). Errs where the path has no value.
+    pub fn resample(&self, path: &dyn Path, rate: f64) -> Result<JointTrajectory, PathError> {
         let n = self.table.n;
         let steps = if rate > 0.0 && rate.is_finite() {
             (self.duration * rate).floor() as usize
@@ -369,7 +369,7 @@ impl ToppSolution {
                 i += 1;
             }
             let (s, sd, sdd) = self.state_in_stage(i, t);
-            path.eval(s, &mut q, &mut dq, &mut ddq);
+            path.eval(s, &mut q, &mut dq, &mut ddq)?;
             out.t.push(t);
             out.s.push(s);
             out.sd.push(sd);
@@ -379,6 +379,6 @@ impl ToppSolution {
             out.qdd
                 .extend((0..n).map(|j| ddq[j] * sd * sd + dq[j] * sdd));
         }
-        out
+        Ok(out)
     }
 }
