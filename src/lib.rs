@@ -58,9 +58,13 @@ pub use gendyn_planning as planning;
 /// }
 /// use gendyn::nalgebra::{SVector, Vector2};
 /// let (q, qd) = (Vector2::new(0.3, 0.9), Vector2::new(0.5, -0.2));
-/// let x0 = SVector::<f64, 1>::new(1.2);
-/// let (h, hd, hdd) = (SVector::<f64, 1>::new(0.4), SVector::<f64, 1>::new(0.1), SVector::<f64, 1>::zeros());
-/// let (a, b, phi, phi_dot, _psi) = ArmReach::terms(&q, &qd, 0.0, &x0, &h, &hd, &hdd);
+/// let height = gendyn::ReferenceSignals {
+///     value: SVector::<f64, 1>::new(0.4),
+///     rate: SVector::<f64, 1>::new(0.1),
+///     acceleration: SVector::<f64, 1>::zeros(),
+/// };
+/// let terms = ArmReach::terms(&q, &qd, 0.0, &ArmReachParams { x0: 1.2 }, &height);
+/// let (a, phi) = (terms.a, terms.phi);
 /// // A = ∂Φ/∂q: rows x and z of the tip's Jacobian (LOCAL_WORLD_ALIGNED).
 /// let (p, world) = Arm::link_kinematics("tip", &q).unwrap();
 /// let mut j = [0.0; 12];
@@ -72,7 +76,6 @@ pub use gendyn_planning as planning;
 /// assert!((phi[0] - (p.trans.0[0] - 1.2)).abs() < 1e-12);
 /// assert_eq!(ArmReach::PARAMETERS, ["x0"]);
 /// assert_eq!(ArmReach::REFERENCES, ["height[0]"]);
-/// # let _ = (b, phi_dot);
 /// # Ok::<(), gendyn::DynamicsError>(())
 /// ```
 pub use gendyn_macros::robot;

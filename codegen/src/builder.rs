@@ -153,6 +153,11 @@ pub struct Robot {
     constraints: Vec<(String, ConstraintSource)>,
 }
 
+/// The companion types of each generated constraint type `T`: `TParams`, `TTerms`,
+/// `TDerivatives`, `TTermsWithDynamics`.
+pub const CONSTRAINT_TYPE_SUFFIXES: [&str; 4] =
+    ["Params", "Terms", "Derivatives", "TermsWithDynamics"];
+
 /// Where a constraint's expression comes from.
 #[derive(Clone, Debug)]
 enum ConstraintSource {
@@ -363,6 +368,26 @@ impl Robot {
             if sets.iter().any(|s: &ConstraintSet| s.name == *name) {
                 return Err(fail(format!("constraint `{name}` is defined twice")));
             }
+            // Each set's type comes with `…Params`, `…Terms`, `…Derivatives` and
+            // `…TermsWithDynamics`: a set named like one of those of another set would
+            // collide with it.
+            for other in &sets {
+                for suffix in CONSTRAINT_TYPE_SUFFIXES {
+                    for (a, b) in [
+                        (name.as_str(), other.name.as_str()),
+                        (other.name.as_str(), name.as_str()),
+                    ] {
+                        if self.constraint_type_name(a)
+                            == format!("{}{suffix}", self.constraint_type_name(b))
+                        {
+                            return Err(fail(format!(
+                                "constraint names `{a}` and `{b}` give colliding types `{}` (rename one)",
+                                self.constraint_type_name(a)
+                            )));
+                        }
+                    }
+                }
+            }
             sets.push(match source {
                 ConstraintSource::Text(text) => {
                     ConstraintSet::from_text(&self.model, name, text).map_err(fail)?
@@ -381,7 +406,8 @@ impl Robot {
         Ok(sets)
     }
 
-    /// The generated type name of a constraint set: robot type + CamelCase set name.
+    /// The generated type name of a constraint set: robot type + CamelCase set name (with
+    /// its companion types: that name + each of [`CONSTRAINT_TYPE_SUFFIXES`]).
     pub fn constraint_type_name(&self, set: &str) -> String {
         format!("{}{}", self.type_name, type_name_from(set))
     }
@@ -674,6 +700,7 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
         #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
         pub struct #ty;
 
+
         impl #ty {
             /// Number of coordinates.
             pub const NV: usize = #n;
@@ -774,6 +801,166 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
     }
 }
 
+/// The named face of a generated constraint type: `{Ty}Params` (one field per parameter),
+/// `{Ty}Terms` (`A, b, Φ, Φ̇, Ψ`), `{Ty}Derivatives`, `{Ty}TermsWithDynamics`, and the typed
+/// `terms` / `derivatives` / `terms_with_dynamics` that take and return them (thin wrappers
+/// of the positional kernels).
+fn named_constraint_items(
+    robot: &Robot,
+    set: &ConstraintSet,
+    rt: &TokenStream,
+    with_derivatives: bool,
+    with_dynamics: bool,
+) -> TokenStream {
+    let type_name = robot.constraint_type_name(&set.name);
+    let ty = format_ident!("{type_name}");
+    let params_ty = format_ident!("{type_name}Params");
+    let terms_ty = format_ident!("{type_name}Terms");
+    let derivatives_ty = format_ident!("{type_name}Derivatives");
+    let fused_ty = format_ident!("{type_name}TermsWithDynamics");
+    let (n, m, h) = (set.nv, set.rows(), set.holonomic);
+    let lit = emit::lit_usize;
+    let (nl, ml, hl, kl, mnl) = (lit(n), lit(m), lit(h), lit(m - h), lit(m * n));
+    let (pl, rl) = (lit(set.parameters.len()), lit(set.references.len()));
+    let fields: Vec<proc_macro2::Ident> = set
+        .parameters
+        .iter()
+        .map(|p| format_ident!("{p}"))
+        .collect();
+    let field_docs: Vec<String> = set
+        .parameters
+        .iter()
+        .map(|p| format!(" `param(\"{p}\")`."))
+        .collect();
+    let indices: Vec<proc_macro2::Literal> = (0..fields.len()).map(lit).collect();
+    let na = quote!(#rt::nalgebra);
+    let params_doc = format!(" The parameters of [`{type_name}`], by name.");
+    let to_vector_doc = format!(" The values in [`{type_name}::PARAMETERS`] order.");
+    let from_vector_doc = format!(" From values in [`{type_name}::PARAMETERS`] order.");
+    let terms_doc = format!(" The rows of [`{type_name}`] at one state: `A q̈ = b` ({m}×{n}), `Φ`, `Φ̇` ({h} holonomic rows), `Ψ` ({} nonholonomic).", m - h);
+    let state_args = quote! {
+        q: &#na::SVector<f64, #nl>,
+        qd: &#na::SVector<f64, #nl>,
+        t: f64,
+        params: &#params_ty,
+        reference: &#rt::ReferenceSignals<#rl>,
+    };
+    let call_args = quote!(
+        q,
+        qd,
+        t,
+        &params.to_vector(),
+        &reference.value,
+        &reference.rate,
+        &reference.acceleration
+    );
+    let derivatives = if with_derivatives {
+        let doc = format!(" `∂A/∂q` (({m}·{n})×{n}, column `k` = `∂A/∂qₖ` column-major), `∂b/∂q`, `∂b/∂q̇` of [`{type_name}`] at one state.");
+        quote! {
+            #[doc = #doc]
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct #derivatives_ty {
+                /// `∂A/∂q`.
+                pub da_dq: #na::SMatrix<f64, #mnl, #nl>,
+                /// `∂b/∂q`.
+                pub db_dq: #na::SMatrix<f64, #ml, #nl>,
+                /// `∂b/∂q̇`.
+                pub db_dqd: #na::SMatrix<f64, #ml, #nl>,
+            }
+            impl #ty {
+                /// `∂A/∂q`, `∂b/∂q`, `∂b/∂q̇` at one state (the positional kernel is
+                /// [`Self::derivatives_kernel`]).
+                #[inline]
+                #[must_use]
+                pub fn derivatives(#state_args) -> #derivatives_ty {
+                    let (da_dq, db_dq, db_dqd) = Self::derivatives_kernel(#call_args);
+                    #derivatives_ty { da_dq, db_dq, db_dqd }
+                }
+            }
+        }
+    } else {
+        quote!()
+    };
+    let fused = if with_dynamics {
+        let doc = format!(" [`{type_name}Terms`] with the robot's `M` and `h = C q̇ + g`, from one kernel sharing their kinematics.");
+        quote! {
+            #[doc = #doc]
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct #fused_ty {
+                /// `M(q)`.
+                pub mass_matrix: #na::SMatrix<f64, #nl, #nl>,
+                /// `h(q, q̇) = C q̇ + g`.
+                pub nonlinear_effects: #na::SVector<f64, #nl>,
+                /// The rows.
+                pub terms: #terms_ty,
+            }
+            impl #ty {
+                /// The rows with `M` and `h` at one state (the positional kernel is
+                /// [`Self::terms_with_dynamics_kernel`]).
+                #[inline]
+                #[must_use]
+                pub fn terms_with_dynamics(#state_args) -> #fused_ty {
+                    let (mass_matrix, nonlinear_effects, a, b, phi, phi_dot, psi) =
+                        Self::terms_with_dynamics_kernel(#call_args);
+                    #fused_ty { mass_matrix, nonlinear_effects, terms: #terms_ty { a, b, phi, phi_dot, psi } }
+                }
+            }
+        }
+    } else {
+        quote!()
+    };
+    quote! {
+        #[doc = #params_doc]
+        #[allow(non_snake_case)]
+        #[derive(Clone, Copy, Debug, Default, PartialEq)]
+        pub struct #params_ty {
+            #(#[doc = #field_docs] pub #fields: f64,)*
+        }
+
+        impl #params_ty {
+            #[doc = #to_vector_doc]
+            #[inline]
+            pub fn to_vector(&self) -> #na::SVector<f64, #pl> {
+                #na::SVector::<f64, #pl>::from([#(self.#fields),*])
+            }
+            #[doc = #from_vector_doc]
+            #[inline]
+            pub fn from_vector(v: &#na::SVector<f64, #pl>) -> Self {
+                let _ = v;
+                #params_ty { #(#fields: v[#indices]),* }
+            }
+        }
+
+        #[doc = #terms_doc]
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct #terms_ty {
+            /// `A` (rows × coordinates).
+            pub a: #na::SMatrix<f64, #ml, #nl>,
+            /// `b`.
+            pub b: #na::SVector<f64, #ml>,
+            /// `Φ`, the holonomic residuals.
+            pub phi: #na::SVector<f64, #hl>,
+            /// `Φ̇`.
+            pub phi_dot: #na::SVector<f64, #hl>,
+            /// `Ψ`, the nonholonomic residuals.
+            pub psi: #na::SVector<f64, #kl>,
+        }
+
+        impl #ty {
+            /// The rows at one state (the positional kernel is [`Self::terms_kernel`]).
+            #[inline]
+            #[must_use]
+            pub fn terms(#state_args) -> #terms_ty {
+                let (a, b, phi, phi_dot, psi) = Self::terms_kernel(#call_args);
+                #terms_ty { a, b, phi, phi_dot, psi }
+            }
+        }
+
+        #derivatives
+        #fused
+    }
+}
+
 /// The generated type of one constraint set: constants, the typed `terms` (and
 /// `derivatives`) functions, and the runtime's `Constraint` implementation.
 fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> TokenStream {
@@ -850,7 +1037,7 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
     let derivatives_impl = if with_derivatives {
         quote! {
             #rt::constraint::check_state(self, s)?;
-            Self::derivatives_into(
+            Self::derivatives_kernel_into(
                 #(#args,)*
                 #rt::dynamics::checked_output::<#mnn>("dA_dq", out.da_dq)?,
                 #rt::dynamics::checked_output::<#mn>("db_dq", out.db_dq)?,
@@ -881,7 +1068,7 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
                 h: &mut [f64],
             ) -> Result<bool, #rt::DynamicsError> {
                 #rt::constraint::check_state(self, s)?;
-                Self::terms_with_dynamics_into(
+                Self::terms_with_dynamics_kernel_into(
                     #(#args,)*
                     #rt::dynamics::checked_output::<#nn>("M", m)?,
                     #rt::dynamics::checked_output::<#nl>("h", h)?,
@@ -894,10 +1081,13 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
     } else {
         quote!()
     };
+    let named = named_constraint_items(robot, set, rt, with_derivatives, with_dynamics);
     quote! {
         #[doc = #doc]
         #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
         pub struct #ty;
+
+        #named
 
         impl #ty {
             /// Name of the set.
@@ -951,7 +1141,7 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
                 out: &mut #rt::ConstraintTerms<'_>,
             ) -> Result<(), #rt::DynamicsError> {
                 #rt::constraint::check_state(self, s)?;
-                Self::terms_into(#(#args,)* #(#term_outputs,)*);
+                Self::terms_kernel_into(#(#args,)* #(#term_outputs,)*);
                 #check_terms_results
                 Ok(())
             }

@@ -586,3 +586,83 @@ fn fused_kernels_equal_the_separate_ones() {
         .evaluate_with_dynamics(&state, &mut out.terms(), &mut m, &mut h)
         .unwrap());
 }
+
+#[test]
+fn the_named_typed_api_is_the_trait_evaluation() {
+    // PandaCircle: parameters by name, terms, derivatives and the fused kernel as structs,
+    // each equal to what the slice-based `Constraint` impl writes; PandaOrientationHold:
+    // reference signals.
+    use gendyn_core::nalgebra::SVector;
+    use gendyn_core::ReferenceSignals;
+    use gendyn_core::{Dynamics, ModelDynamics};
+    use gendyn_robots::generated::panda::{PandaCircleParams, PandaOrientationHold};
+    use gendyn_robots::PandaCircle;
+    let mut rng = TestRng::new(4242);
+    let q = SVector::<f64, 7>::from_column_slice(&rng.vector(7, 1.0));
+    let qd = SVector::<f64, 7>::from_column_slice(&rng.vector(7, 1.0));
+    let params = PandaCircleParams {
+        radius: 0.1,
+        omega: 1.3,
+        cx: 0.4,
+        cy: -0.1,
+        cz: 0.5,
+    };
+    assert_eq!(
+        PandaCircle::PARAMETERS,
+        ["radius", "omega", "cx", "cy", "cz"]
+    );
+    let v = params.to_vector();
+    assert_eq!(v.as_slice(), &[0.1, 1.3, 0.4, -0.1, 0.5]);
+    assert_eq!(PandaCircleParams::from_vector(&v), params);
+    let t = 0.7;
+    let none = ReferenceSignals::<0>::default();
+    let terms = PandaCircle::terms(&q, &qd, t, &params, &none);
+    let state = ConstraintState {
+        q: q.as_slice(),
+        qd: qd.as_slice(),
+        t,
+        params: v.as_slice(),
+        reference: &[],
+        reference_d: &[],
+        reference_dd: &[],
+    };
+    let mut circle = PandaCircle;
+    let mut out = ConstraintBuffers::new(&circle);
+    circle.evaluate(&state, &mut out.terms()).unwrap();
+    assert_eq!(terms.a.as_slice(), &out.a[..]);
+    assert_eq!(terms.b.as_slice(), &out.b[..]);
+    assert_eq!(terms.phi.as_slice(), &out.phi[..]);
+    assert_eq!(terms.phi_dot.as_slice(), &out.phi_dot[..]);
+    assert_eq!(terms.psi.len(), 0);
+    // Φ's z row is the formula: p_z − cz.
+    let mut generic = ModelDynamics::new(gendyn_robots::PANDA.model().unwrap());
+    let p = generic
+        .link_placement(q.as_slice(), "panda_hand_tcp")
+        .unwrap();
+    assert!((terms.phi[2] - (p.trans.0[2] - 0.5)).abs() < 1e-12);
+    let d = PandaCircle::derivatives(&q, &qd, t, &params, &none);
+    let mut dd = DerivativeBuffers::new(&circle);
+    circle.derivatives(&state, &mut dd.terms()).unwrap();
+    assert_eq!(d.da_dq.as_slice(), &dd.da_dq[..]);
+    assert_eq!(d.db_dq.as_slice(), &dd.db_dq[..]);
+    assert_eq!(d.db_dqd.as_slice(), &dd.db_dqd[..]);
+    let fused = PandaCircle::terms_with_dynamics(&q, &qd, t, &params, &none);
+    assert_eq!(fused.terms, terms);
+    let mut m = vec![0.0; 49];
+    Dynamics::mass_matrix(&mut gendyn_robots::Panda, q.as_slice(), &mut m).unwrap();
+    assert!(fused
+        .mass_matrix
+        .iter()
+        .zip(&m)
+        .all(|(a, b)| (a - b).abs() < 1e-12 * (1.0 + b.abs())));
+    // Reference signals: the position rows are p − reference.
+    let reference = ReferenceSignals {
+        value: SVector::<f64, 3>::new(0.3, 0.1, 0.6),
+        rate: SVector::<f64, 3>::new(0.0, 0.2, 0.0),
+        acceleration: SVector::<f64, 3>::zeros(),
+    };
+    let hold = PandaOrientationHold::terms(&q, &qd, t, &Default::default(), &reference);
+    for i in 0..3 {
+        assert!((hold.phi[3 + i] - (p.trans.0[i] - reference.value[i])).abs() < 1e-12);
+    }
+}

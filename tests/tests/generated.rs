@@ -283,6 +283,17 @@ fn unknown_link_suggests_the_closest() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("not a valid Rust type name"), "{e}");
+    // `reach_terms` would be the type `PandaReachTerms`, which the set `reach` already
+    // brings (its terms struct).
+    let rows = r#"position("panda_hand").x - 0.5"#;
+    let e = Robot::from_urdf(&path)
+        .unwrap()
+        .constraint("reach", rows)
+        .constraint("reach_terms", rows)
+        .generate()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("colliding types `PandaReachTerms`"), "{e}");
 }
 
 #[test]

@@ -156,8 +156,8 @@ impl ConstraintSet {
         let m = rows.len();
         let args = state_args(n, &layout);
         let terms = Kernel {
-            name: "terms".into(),
-            doc: format!("Constraint set `{name}`: `(A, b, Φ, Φ̇, Ψ)` with `A q̈ = b` ({m} rows, {holonomic} holonomic first; `A` is {m}×{n})."),
+            name: "terms_kernel".into(),
+            doc: format!("Positional form of [`Self::terms`]. Constraint set `{name}`: `(A, b, Φ, Φ̇, Ψ)` with `A q̈ = b` ({m} rows, {holonomic} holonomic first; `A` is {m}×{n})."),
             args: args.clone(),
             parts: vec![
                 ("A".into(), PartShape::Matrix(m, n)),
@@ -171,8 +171,8 @@ impl ConstraintSet {
         };
         let (graph, lowered) = lower(model, &stmts, &layout, Outputs::Derivatives);
         let derivatives = Kernel {
-            name: "derivatives".into(),
-            doc: format!("Constraint set `{name}`: `(∂A/∂q, ∂b/∂q, ∂b/∂q̇)`; `∂A/∂q` is ({m}·{n})×{n}, column `k` = `∂A/∂qₖ` column-major."),
+            name: "derivatives_kernel".into(),
+            doc: format!("Positional form of [`Self::derivatives`]. Constraint set `{name}`: `(∂A/∂q, ∂b/∂q, ∂b/∂q̇)`; `∂A/∂q` is ({m}·{n})×{n}, column `k` = `∂A/∂qₖ` column-major."),
             args: args.clone(),
             parts: vec![
                 ("dA_dq".into(), PartShape::Matrix(m * n, n)),
@@ -184,8 +184,8 @@ impl ConstraintSet {
         };
         let (graph, lowered) = lower(model, &stmts, &layout, Outputs::TermsWithDynamics);
         let terms_with_dynamics = Kernel {
-            name: "terms_with_dynamics".into(),
-            doc: format!("Constraint set `{name}` with the robot's dynamics, sharing their kinematics: `(M, h, A, b, Φ, Φ̇, Ψ)` (`M` {n}×{n}, `h = C q̇ + g`, the rest as in `terms`)."),
+            name: "terms_with_dynamics_kernel".into(),
+            doc: format!("Positional form of [`Self::terms_with_dynamics`]. Constraint set `{name}` with the robot's dynamics, sharing their kinematics: `(M, h, A, b, Φ, Φ̇, Ψ)` (`M` {n}×{n}, `h = C q̇ + g`, the rest as in `terms`)."),
             args,
             parts: vec![
                 ("M".into(), PartShape::Matrix(n, n)),

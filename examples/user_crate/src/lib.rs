@@ -16,23 +16,28 @@
 //! ```
 //!
 //! The constraint set `circle` (see `build.rs`) is the type `ArmCircle`: `A q̈ = b` with
-//! the parameters and the reference signal (value and two time derivatives) as arguments.
+//! the parameters (`ArmCircleParams`, by name) and the reference signal (value and two time
+//! derivatives, `ReferenceSignals`) as arguments, the rows as `ArmCircleTerms`.
 //!
 //! ```
-//! use gendyn::nalgebra::{SVector, Vector1, Vector3};
-//! use gendyn_example_user_crate::{Arm, ArmCircle};
+//! use gendyn::nalgebra::{SVector, Vector1};
+//! use gendyn::ReferenceSignals;
+//! use gendyn_example_user_crate::{Arm, ArmCircle, ArmCircleParams};
 //!
 //! assert_eq!(ArmCircle::PARAMETERS, ["cx", "r", "cz"]);
-//! let params = Vector3::new(1.0, 0.5, 0.2);
-//! let (angle, rate, accel) = (Vector1::new(0.3), Vector1::new(2.0), Vector1::new(0.0));
+//! let params = ArmCircleParams { cx: 1.0, r: 0.5, cz: 0.2 };
+//! let angle = ReferenceSignals {
+//!     value: Vector1::new(0.3),
+//!     rate: Vector1::new(2.0),
+//!     acceleration: Vector1::new(0.0),
+//! };
 //! let q = SVector::<f64, 2>::new(0.3, -0.5);
 //! let qd = SVector::<f64, 2>::new(0.1, 0.2);
-//! let (a, b, phi, phi_dot, _) = ArmCircle::terms(&q, &qd, 0.0, &params, &angle, &rate, &accel);
+//! let terms = ArmCircle::terms(&q, &qd, 0.0, &params, &angle);
 //! // A is the tip's x and z Jacobian rows; a q̈ solving A q̈ = b keeps Φ̈ = 0.
-//! let qdd = a.lu().solve(&b).unwrap();
+//! let qdd = terms.a.lu().solve(&terms.b).unwrap();
 //! let tau = Arm::inverse_dynamics(&q, &qd, &qdd); // the torque that realises it
 //! assert!(tau.iter().all(|x| x.is_finite()));
-//! # let _ = (phi, phi_dot);
 //! ```
 
 #[allow(clippy::all, unused)]
@@ -40,7 +45,7 @@ mod arm {
     include!(concat!(env!("OUT_DIR"), "/arm.rs"));
 }
 
-pub use arm::{Arm, ArmCircle};
+pub use arm::{Arm, ArmCircle, ArmCircleParams, ArmCircleTerms};
 
 /// Gravity torque at `q` through the runtime's `Dynamics` trait (the same call works on the
 /// generic `ModelDynamics`).

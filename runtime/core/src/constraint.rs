@@ -31,6 +31,31 @@ pub struct ConstraintState<'a> {
     pub reference_dd: &'a [f64],
 }
 
+/// The values of a constraint set's `R` reference-signal components at one time, with two
+/// time derivatives: the argument of a generated constraint type's typed `terms`
+/// (`ReferenceSignals::default()` for a set without references).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceSignals<const R: usize> {
+    /// The values, in the order of the type's `REFERENCES`.
+    pub value: nalgebra::SVector<f64, R>,
+    /// Their first time derivatives.
+    pub rate: nalgebra::SVector<f64, R>,
+    /// Their second time derivatives.
+    pub acceleration: nalgebra::SVector<f64, R>,
+}
+
+impl<const R: usize> Default for ReferenceSignals<R> {
+    /// All zero (what a set without references takes).
+    fn default() -> Self {
+        let zero = nalgebra::SVector::<f64, R>::zeros();
+        ReferenceSignals {
+            value: zero,
+            rate: zero,
+            acceleration: zero,
+        }
+    }
+}
+
 /// Where a constraint evaluation writes: the acceleration-level rows and the residuals.
 #[derive(Debug)]
 pub struct ConstraintTerms<'a> {

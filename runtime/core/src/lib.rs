@@ -22,7 +22,9 @@ pub mod spatial;
 pub mod trajectory;
 
 pub use algo::JacobianFrame;
-pub use constraint::{Constraint, ConstraintBuffers, ConstraintState, ConstraintTerms};
+pub use constraint::{
+    Constraint, ConstraintBuffers, ConstraintState, ConstraintTerms, ReferenceSignals,
+};
 pub use dynamics::{Dynamics, ModelDynamics};
 pub use error::{DynamicsError, ModelError};
 pub use model::{Joint, JointKind, JointLimits, Model};
