@@ -590,7 +590,7 @@ fn chunked_body(
 
 /// One kernel as associated functions. `doc_suffix` is appended to its doc comment.
 ///
-/// Small kernels (≤ [`INLINE_LIMIT`] operations) are one `#[inline]` function. A large
+/// Small kernels (≤ `INLINE_LIMIT` operations) are one `#[inline]` function. A large
 /// kernel has one body, `{name}_body`, generic over `scalar::MulAdd` and
 /// `#[inline(always)]`, and thin entry points: the public function, which on x86-64 builds
 /// without FMA in their target features dispatches once on `scalar::x86_level()` to an

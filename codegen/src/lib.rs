@@ -16,6 +16,7 @@ pub mod diff;
 pub mod emit;
 pub mod graph;
 pub mod kernels;
+pub mod suggest;
 
 pub use builder::{CodegenError, Generated, OptionalKernel, Robot};
 pub use constraint::{ConstraintSet, Interpreted};

@@ -6,7 +6,7 @@
 //! constraint expression (unknown link or joint, unknown function, wrong arity, parse
 //! error, a velocity term that is not affine), with "did you mean" where that helps.
 
-use gendyn_codegen::builder::suggestion_among;
+use gendyn_codegen::suggest::suggestion_among;
 use gendyn_codegen::{CodegenError, OptionalKernel, Robot};
 use proc_macro2::{Span, TokenStream};
 use quote::{format_ident, quote, ToTokens};

@@ -21,9 +21,9 @@
 //! Errors carry the span of the offending tokens (the macro turns them into
 //! `compile_error!` there; the Builder reports line and column).
 
-use crate::builder::suggestion_among;
 use crate::diff;
 use crate::graph::{Binary, Sym, Unary};
+use crate::suggest::suggestion_among;
 use gendyn_core::algo::{self, JacobianFrame, Work};
 use gendyn_core::spatial::{Mat3, Transform, Vec3};
 use gendyn_core::{Model, Scalar};

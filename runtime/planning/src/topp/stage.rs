@@ -246,3 +246,57 @@ impl StageView<'_> {
         None
     }
 }
+
+/// The lines of every stage, flat, with per-stage offsets.
+#[derive(Default)]
+pub(crate) struct StageStore {
+    lower: Vec<Line>,
+    upper: Vec<Line>,
+    /// `(lower end, upper end, x_lo, x_hi)` per stage.
+    ends: Vec<(usize, usize, f64, f64)>,
+}
+
+impl StageStore {
+    pub(crate) fn with_capacity(stages: usize, lines: usize) -> Self {
+        StageStore {
+            lower: Vec::with_capacity(stages * lines),
+            upper: Vec::with_capacity(stages * lines),
+            ends: Vec::with_capacity(stages),
+        }
+    }
+
+    /// Append a stage.
+    pub(crate) fn push(&mut self, st: &Stage) {
+        self.lower.extend_from_slice(&st.lower);
+        self.upper.extend_from_slice(&st.upper);
+        self.ends
+            .push((self.lower.len(), self.upper.len(), st.x_lo, st.x_hi));
+    }
+
+    /// The `k`-th pushed stage.
+    pub(crate) fn view(&self, k: usize) -> StageView<'_> {
+        let (l0, u0) = if k == 0 {
+            (0, 0)
+        } else {
+            (self.ends[k - 1].0, self.ends[k - 1].1)
+        };
+        let (l1, u1, x_lo, x_hi) = self.ends[k];
+        StageView {
+            lower: &self.lower[l0..l1],
+            upper: &self.upper[u0..u1],
+            x_lo,
+            x_hi,
+            violated: None,
+        }
+    }
+}
+
+/// The lines `K_lo ≤ x + 2Δu ≤ K_hi` as a lower and an upper line in `u`.
+pub(crate) fn transition(two_delta: f64, k: (f64, f64)) -> (Line, Line) {
+    let inv = 1.0 / two_delta;
+    let line = |x: f64| Line {
+        alpha: x * inv,
+        beta: -inv,
+    };
+    (line(k.0), line(k.1))
+}

@@ -6,8 +6,7 @@
 //! Stage `i < N` is `[sᵢ, sᵢ₊₁]` with the chosen discretisation; "stage" `N` is the last
 //! point alone. `next = Some((lo, hi))` adds the move `lo ≤ x + 2Δu ≤ hi` to stage `i`.
 
-use super::reach::{transition, StageStore};
-use super::stage::{Stage, StageView};
+use super::stage::{transition, Stage, StageStore, StageView};
 use super::{describe_row, diagnose_point, point_stage, Discretisation, PathTable, ToppLimits};
 
 /// What the algorithms ask of a stage.
