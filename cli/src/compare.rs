@@ -274,6 +274,73 @@ fn time_optimal_reference(
     Ok((spline, solution))
 }
 
+/// `λ` and `k_n` of the comparison's DCAL gains.
+const DCAL_LAMBDA: f64 = 1.0;
+const DCAL_KN: f64 = 10.0;
+
+/// The DCAL bounds for the uncertainty along the reference, the critically damped gains at
+/// `--omega` for the largest inertia, and their analysis (an error names the failed gain
+/// condition and suggests a higher `--omega`).
+fn dcal_design<const N: usize>(
+    nominal: &Model,
+    uncertainty: &gendyn_control::dcal::Uncertainty,
+    reference: &dyn JointReference,
+    args: &CompareArgs,
+) -> Result<(DcalBounds, DcalGains<N>, DcalAnalysis<N>), String> {
+    let bounds = DcalBounds::estimate(nominal, uncertainty, reference, &BoundOptions::default())
+        .map_err(|e| e.to_string())?;
+    let gains = DcalGains::<N>::critically_damped(
+        args.omega,
+        bounds.dynamics.m_max,
+        DCAL_LAMBDA,
+        DCAL_KN,
+        bounds.robust.rho,
+        args.epsilon,
+    )
+    .map_err(|e| e.to_string())?;
+    let analysis = DcalAnalysis::new(&gains, &bounds).map_err(|e| match e {
+        DcalError::GainCondition { .. } => format!(
+            "{e}: the analysis predicts no bound for this reference at ω = {} rad/s (raise --omega)",
+            args.omega
+        ),
+        e => e.to_string(),
+    })?;
+    Ok((bounds, gains, analysis))
+}
+
+/// The plant integrator: adaptive Dormand–Prince on the plant model, the controller on
+/// fixed-size vectors, from `q0` at rest.
+fn simulate_plant<const N: usize>(
+    plant_model: &Model,
+    exact: bool,
+    q0: &SVector<f64, N>,
+    options: &AdaptiveOptions,
+    control: &mut JointController<'_, N>,
+) -> Result<Trajectory, DynamicsError> {
+    let mut dynamics = ModelDynamics::new(plant_model.clone());
+    // The exact plant is the controllers' model: no friction (the URDF's `<dynamics>`
+    // would add some); the mismatched one has the example plant's.
+    let mut plant = if exact {
+        Plant::new(&mut dynamics)
+    } else {
+        Plant::from_model(&mut dynamics)
+    };
+    plant.clamp_torque = false;
+    plant.coulomb_velocity = 0.01;
+    let mut f = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
+        let mut out = SVector::<f64, N>::zeros();
+        control(
+            t,
+            &SVector::from_column_slice(q),
+            &SVector::from_column_slice(qd),
+            &mut out,
+        )?;
+        tau.copy_from_slice(out.as_slice());
+        Ok(())
+    };
+    simulate_adaptive(&mut plant, &mut f, q0.as_slice(), &[0.0; N], options)
+}
+
 fn compare_on<const N: usize>(
     robot: &gendyn_robots::ShippedRobot,
     example: &RobustExample,
@@ -307,25 +374,8 @@ fn compare_on<const N: usize>(
     };
     // DCAL bounds and gains.
     let start = std::time::Instant::now();
-    let bounds = DcalBounds::estimate(nominal, &uncertainty, reference, &BoundOptions::default())
-        .map_err(|e| e.to_string())?;
-    let (lambda, kn) = (1.0, 10.0);
-    let gains = DcalGains::<N>::critically_damped(
-        args.omega,
-        bounds.dynamics.m_max,
-        lambda,
-        kn,
-        bounds.robust.rho,
-        args.epsilon,
-    )
-    .map_err(|e| e.to_string())?;
-    let analysis = DcalAnalysis::new(&gains, &bounds).map_err(|e| match e {
-        DcalError::GainCondition { .. } => format!(
-            "{e}: the analysis predicts no bound for this reference at ω = {} rad/s (raise --omega)",
-            args.omega
-        ),
-        e => e.to_string(),
-    })?;
+    let (bounds, gains, analysis) = dcal_design::<N>(nominal, &uncertainty, reference, args)?;
+    let lambda = gains.lambda;
     let mut nom = (robot.generated)();
     let dcal_law = DcalLaw::new(nom.as_ref(), gains).map_err(|e| e.to_string())?;
     let pd_law =
@@ -340,30 +390,8 @@ fn compare_on<const N: usize>(
         max_step: 1e-3,
         mode: ControlMode::Continuous,
     };
-    let exact = args.exact;
     let simulate = |control: &mut JointController<'_, N>| {
-        let mut dynamics = ModelDynamics::new(plant_model.clone());
-        // The exact plant is the controllers' model: no friction (the URDF's `<dynamics>`
-        // would add some); the mismatched one has the example plant's.
-        let mut plant = if exact {
-            Plant::new(&mut dynamics)
-        } else {
-            Plant::from_model(&mut dynamics)
-        };
-        plant.clamp_torque = false;
-        plant.coulomb_velocity = 0.01;
-        let mut f = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-            let mut out = SVector::<f64, N>::zeros();
-            control(
-                t,
-                &SVector::from_column_slice(q),
-                &SVector::from_column_slice(qd),
-                &mut out,
-            )?;
-            tau.copy_from_slice(out.as_slice());
-            Ok(())
-        };
-        simulate_adaptive(&mut plant, &mut f, q0.as_slice(), &[0.0; N], &options)
+        simulate_plant::<N>(&plant_model, args.exact, &q0, &options, control)
     };
     let bounds_time = start.elapsed().as_secs_f64();
     let start = std::time::Instant::now();
@@ -391,13 +419,10 @@ fn compare_on<const N: usize>(
     let tracking = simulate(&mut |t, q, qd, tau| {
         let (q_d, qd_d, qdd_d) = sample::<N>(reference, t)?;
         let s = ConstraintState {
-            q: q.as_slice(),
-            qd: qd.as_slice(),
-            t,
-            params: &[],
             reference: q_d.as_slice(),
             reference_d: qd_d.as_slice(),
             reference_dd: qdd_d.as_slice(),
+            ..ConstraintState::without_references(q.as_slice(), qd.as_slice(), t, &[])
         };
         tau.copy_from_slice(tracker.control(nom.as_mut(), &mut rows, &s)?);
         Ok(())

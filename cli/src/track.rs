@@ -101,9 +101,7 @@ pub struct TrackReport {
     pub energy: Option<(f64, f64, f64)>,
 }
 
-/// Run the simulation described by `args`.
-pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
-    let e = |e: gendyn_core::DynamicsError| e.to_string();
+fn check_args(args: &TrackArgs) -> Result<(), String> {
     if !(args.duration > 0.0 && args.duration <= 600.0) {
         return Err(format!(
             "--duration must be in (0, 600] s, got {}",
@@ -113,75 +111,57 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     if !(args.rate >= 10.0 && args.rate <= 1e6) {
         return Err(format!("--rate must be in [10, 1e6] Hz, got {}", args.rate));
     }
-    // Robot (controller model and plant) and constraint.
-    let (robot_name, model) = crate::select_robot(args.robot.as_deref(), args.urdf.as_deref())?;
-    let n = model.nv();
-    let joints: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
-    let joint_refs: Vec<&str> = joints.iter().map(String::as_str).collect();
-    let new_dynamics = || crate::robot_dynamics(robot_name, &model);
-    let (mut controller_model, mut plant_model) = (new_dynamics(), new_dynamics());
-    let (set_name, text) = match (&args.constraint, &args.expr) {
-        (_, Some(expr)) => ("expr".to_string(), expr.clone()),
-        (name, None) => crate::constraint::shipped_set(
-            robot_name.map(|r| r.name).unwrap_or_default(),
-            name.as_deref(),
-            &model,
-            "--constraint",
-        )?,
-    };
-    let set = ConstraintSet::from_text(&model, &set_name, &text)?;
-    if !set.references.is_empty() {
-        return Err(format!(
-            "constraint `{set_name}` uses reference signals ({}); `gendyn track` has no signal source — use the library",
-            set.references.join(", ")
-        ));
-    }
-    let generated = robot_name
-        .and_then(|r| gendyn_robots::generated_constraint(r.name, &set_name))
-        .filter(|_| args.expr.is_none());
-    // A generated set of the same shipped robot may supply M and h from its fused kernel.
-    let fused = generated.is_some();
-    let mut constraint: Box<dyn Constraint> = match generated {
-        Some(c) => c,
-        None => Box::new(Interpreted::new(&set)),
-    };
-    let mut q0 = match &args.q0 {
-        Some(text) => parse_vector("q0", Some(text), n, &joint_refs)?,
-        None => gendyn_robots::defaults::start_pose(robot_name.map(|r| r.name), &model),
-    };
-    let defaults = match robot_name {
-        Some(r) if args.expr.is_none() => {
-            gendyn_robots::defaults::constraint_parameters(r.name, &set_name, &q0, &model)
-                .map_err(e)?
-        }
-        _ => None,
-    };
-    let params = parse_params(&set.parameters, &args.param, defaults)?;
-    let mut qd0 = parse_vector("qd0", args.qd0.as_deref(), n, &joint_refs)?;
     if !(args.friction >= 0.0 && args.friction.is_finite()) {
         return Err(format!(
             "--friction must be a non-negative number, got {}",
             args.friction
         ));
     }
-    consistent_state(
-        constraint.as_mut(),
-        &ConstraintState {
-            q: &[],
-            qd: &[],
-            t: 0.0,
-            params: &params,
-            reference: &[],
-            reference_d: &[],
-            reference_dd: &[],
-        },
-        &mut q0,
-        &mut qd0,
-        1e-12,
-        50,
-    )
-    .map_err(|err| format!("cannot start on the constraints: {err}"))?;
-    // Controller.
+    Ok(())
+}
+
+/// The tracked set: a shipped one (generated kernels when the robot is shipped and the set
+/// is its own, so `M`, `h` may come from the fused kernel) or `--expr` (interpreted).
+/// Returns the set, its evaluator, and whether the evaluator is generated.
+fn select_constraint(
+    args: &TrackArgs,
+    robot: Option<&gendyn_robots::ShippedRobot>,
+    model: &gendyn_core::Model,
+) -> Result<(ConstraintSet, Box<dyn Constraint>, bool), String> {
+    let (set_name, text) = match (&args.constraint, &args.expr) {
+        (_, Some(expr)) => ("expr".to_string(), expr.clone()),
+        (name, None) => crate::constraint::shipped_set(
+            robot.map(|r| r.name).unwrap_or_default(),
+            name.as_deref(),
+            model,
+            "--constraint",
+        )?,
+    };
+    let set = ConstraintSet::from_text(model, &set_name, &text)?;
+    if !set.references.is_empty() {
+        return Err(format!(
+            "constraint `{set_name}` uses reference signals ({}); `gendyn track` has no signal source — use the library",
+            set.references.join(", ")
+        ));
+    }
+    let generated = robot
+        .and_then(|r| gendyn_robots::generated_constraint(r.name, &set_name))
+        .filter(|_| args.expr.is_none());
+    let fused = generated.is_some();
+    let constraint: Box<dyn Constraint> = match generated {
+        Some(c) => c,
+        None => Box::new(Interpreted::new(&set)),
+    };
+    Ok((set, constraint, fused))
+}
+
+/// Baumgarte gains and posture from the arguments (`rest` defaults to the start `q0`).
+fn tracker_options(
+    args: &TrackArgs,
+    q0: &[f64],
+    joints: &[&str],
+    fused: bool,
+) -> Result<TrackerOptions, String> {
     let baumgarte = match &args.baumgarte {
         Some(g) if g.len() == 2 && g.iter().all(|x| x.is_finite() && *x >= 0.0) => Baumgarte {
             alpha: g[0],
@@ -196,25 +176,149 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
         None
     } else {
         let rest = match &args.rest {
-            Some(text) => parse_vector("rest", Some(text), n, &joint_refs)?,
-            None => q0.clone(),
+            Some(text) => parse_vector("rest", Some(text), q0.len(), joints)?,
+            None => q0.to_vec(),
         };
         Some(Posture::pd(rest))
     };
-    let mut tracker = Tracker::new(
-        controller_model.as_ref(),
-        constraint.as_ref(),
-        TrackerOptions {
-            baumgarte,
-            compensate_null_space: posture.is_some(),
-            posture,
-            fused_kernels: fused,
-            ..TrackerOptions::default()
-        },
+    Ok(TrackerOptions {
+        baumgarte,
+        compensate_null_space: posture.is_some(),
+        posture,
+        fused_kernels: fused,
+        ..TrackerOptions::default()
+    })
+}
+
+/// Continuous: RK4 at `--rate`, every step logged. Sampled: the controller at `--rate`
+/// under a zero-order hold, the integrator 10× faster, every sample logged.
+fn sim_options(args: &TrackArgs) -> SimOptions {
+    if args.sampled {
+        SimOptions {
+            dt: 1.0 / (10.0 * args.rate),
+            duration: args.duration,
+            mode: ControlMode::Sampled {
+                period: 1.0 / args.rate,
+            },
+            log_every: 10,
+        }
+    } else {
+        SimOptions {
+            dt: 1.0 / args.rate,
+            duration: args.duration,
+            mode: ControlMode::Continuous,
+            log_every: 1,
+        }
+    }
+}
+
+/// `‖Φ‖₂` at every logged sample (`‖Ψ‖₂` for a purely nonholonomic set).
+fn residuals(
+    constraint: &mut dyn Constraint,
+    trajectory: &Trajectory,
+    params: &[f64],
+) -> Result<Vec<f64>, String> {
+    let mut out = ConstraintBuffers::new(constraint);
+    (0..trajectory.t.len())
+        .map(|k| {
+            let s = ConstraintState::without_references(
+                &trajectory.q[k],
+                &trajectory.qd[k],
+                trajectory.t[k],
+                params,
+            );
+            constraint
+                .evaluate(&s, &mut out.terms())
+                .map_err(|e| e.to_string())?;
+            let v = if out.phi.is_empty() {
+                &out.psi
+            } else {
+                &out.phi
+            };
+            Ok(v.iter().map(|x| x * x).sum::<f64>().sqrt())
+        })
+        .collect()
+}
+
+/// `max |τᵢ|` per joint and `max |τᵢ| / effortᵢ` over the run (joints with a limit).
+fn peak_torques(trajectory: &Trajectory, effort: &[f64]) -> (Vec<f64>, f64) {
+    let mut peak = vec![0.0f64; effort.len()];
+    let mut ratio = 0.0f64;
+    for tau in &trajectory.tau {
+        for (i, (p, e)) in peak.iter_mut().zip(effort).enumerate() {
+            *p = p.max(tau[i].abs());
+            if *e > 0.0 && e.is_finite() {
+                ratio = ratio.max(tau[i].abs() / e);
+            }
+        }
+    }
+    (peak, ratio)
+}
+
+/// `(E(0), E(T), ∫ q̇ᵀ F_ni dt)` with `E = T + V` and `F_ni = −c q̇`, the work by the
+/// trapezoid rule on the logged steps.
+fn energy_balance(
+    model: &gendyn_core::Model,
+    trajectory: &Trajectory,
+    friction: f64,
+) -> Result<(f64, f64, f64), String> {
+    let e = |e: gendyn_core::DynamicsError| e.to_string();
+    let mut generic = ModelDynamics::new(model.clone());
+    let mut energy_at = |k: usize| -> Result<f64, String> {
+        let (q, qd) = (&trajectory.q[k], &trajectory.qd[k]);
+        Ok(generic.kinetic_energy(q, qd).map_err(e)? + generic.potential_energy(q).map_err(e)?)
+    };
+    let last = trajectory.t.len() - 1;
+    let (e0, e1) = (energy_at(0)?, energy_at(last)?);
+    let power =
+        |k: usize| -> f64 { -friction * trajectory.qd[k].iter().map(|v| v * v).sum::<f64>() };
+    let work: f64 = (0..last)
+        .map(|k| 0.5 * (trajectory.t[k + 1] - trajectory.t[k]) * (power(k) + power(k + 1)))
+        .sum();
+    Ok((e0, e1, work))
+}
+
+/// Run the simulation described by `args`.
+pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
+    let e = |e: gendyn_core::DynamicsError| e.to_string();
+    check_args(args)?;
+    // Robot (controller model and plant) and constraint.
+    let (robot_name, model) = crate::select_robot(args.robot.as_deref(), args.urdf.as_deref())?;
+    let n = model.nv();
+    let joints: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
+    let joint_refs: Vec<&str> = joints.iter().map(String::as_str).collect();
+    let new_dynamics = || crate::robot_dynamics(robot_name, &model);
+    let (mut controller_model, mut plant_model) = (new_dynamics(), new_dynamics());
+    let (set, mut constraint, fused) = select_constraint(args, robot_name, &model)?;
+    // The start: given or the robot's default, with the set's default parameters there,
+    // projected onto the constraints.
+    let mut q0 = match &args.q0 {
+        Some(text) => parse_vector("q0", Some(text), n, &joint_refs)?,
+        None => gendyn_robots::defaults::start_pose(robot_name.map(|r| r.name), &model),
+    };
+    let defaults = match robot_name {
+        Some(r) if args.expr.is_none() => {
+            gendyn_robots::defaults::constraint_parameters(r.name, &set.name, &q0, &model)
+                .map_err(e)?
+        }
+        _ => None,
+    };
+    let params = parse_params(&set.parameters, &args.param, defaults)?;
+    let mut qd0 = parse_vector("qd0", args.qd0.as_deref(), n, &joint_refs)?;
+    consistent_state(
+        constraint.as_mut(),
+        &ConstraintState::without_references(&[], &[], 0.0, &params),
+        &mut q0,
+        &mut qd0,
+        1e-12,
+        50,
     )
-    .map_err(e)?;
-    let mut step_ns: Vec<f64> = Vec::new();
-    // --passive: the constraint force of §5.3 (the law with P = M, τ₀ = F_ni = −c q̇).
+    .map_err(|err| format!("cannot start on the constraints: {err}"))?;
+    // Controller: the tracker, or with --passive the constraint force of docs/theory.md §4
+    // (the law with P = M, τ₀ = F_ni = −c q̇).
+    let options = tracker_options(args, &q0, &joint_refs, fused)?;
+    let mut tracker =
+        Tracker::new(controller_model.as_ref(), constraint.as_ref(), options).map_err(e)?;
     let mut law = gendyn_control::tracking::TrackingLaw::new(
         n,
         constraint.rows(),
@@ -223,18 +327,10 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     .map_err(e)?;
     let (mut mm, mut hh, mut f) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; n]);
     let mut terms = ConstraintBuffers::new(constraint.as_ref());
-    let friction = args.friction;
-    let passive = args.passive;
+    let (friction, passive) = (args.friction, args.passive);
+    let mut step_ns: Vec<f64> = Vec::new();
     let mut control = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-        let s = ConstraintState {
-            q,
-            qd,
-            t,
-            params: &params,
-            reference: &[],
-            reference_d: &[],
-            reference_dd: &[],
-        };
+        let s = ConstraintState::without_references(q, qd, t, &params);
         let start = Instant::now();
         if passive {
             constraint.evaluate(&s, &mut terms.terms())?;
@@ -253,82 +349,22 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
         step_ns.push(start.elapsed().as_nanos() as f64);
         Ok(())
     };
-    let (dt, mode) = if args.sampled {
-        (
-            1.0 / (10.0 * args.rate),
-            ControlMode::Sampled {
-                period: 1.0 / args.rate,
-            },
-        )
-    } else {
-        (1.0 / args.rate, ControlMode::Continuous)
-    };
-    let log_every = if args.sampled { 10 } else { 1 };
-    let options = SimOptions {
-        dt,
-        duration: args.duration,
-        mode,
-        log_every,
-    };
+    let sim = sim_options(args);
     let mut plant = Plant::new(plant_model.as_mut());
     // Constraint forces are not actuator torques: no clamp in a passive run.
     plant.clamp_torque = !args.passive;
-    let trajectory = simulate(&mut plant, &mut control, &q0, &qd0, &options).map_err(e)?;
-    let steps = (args.duration / dt).round() as usize;
-    // Residuals along the log.
-    let mut out = ConstraintBuffers::new(constraint.as_ref());
-    let mut residual = Vec::with_capacity(trajectory.t.len());
-    for k in 0..trajectory.t.len() {
-        let s = ConstraintState {
-            q: &trajectory.q[k],
-            qd: &trajectory.qd[k],
-            t: trajectory.t[k],
-            params: &params,
-            reference: &[],
-            reference_d: &[],
-            reference_dd: &[],
-        };
-        constraint.evaluate(&s, &mut out.terms()).map_err(e)?;
-        let v = if out.phi.is_empty() {
-            &out.psi
-        } else {
-            &out.phi
-        };
-        residual.push(v.iter().map(|x| x * x).sum::<f64>().sqrt());
-    }
+    let trajectory = simulate(&mut plant, &mut control, &q0, &qd0, &sim).map_err(e)?;
+    let steps = (args.duration / sim.dt).round() as usize;
+    let residual = residuals(constraint.as_mut(), &trajectory, &params)?;
     let effort: Vec<f64> = (0..n)
         .map(|i| controller_model.joint_limits(i).effort)
         .collect();
-    let mut peak_torque = vec![0.0f64; n];
-    let mut ratio = 0.0f64;
-    for tau in &trajectory.tau {
-        for i in 0..n {
-            peak_torque[i] = peak_torque[i].max(tau[i].abs());
-            if effort[i] > 0.0 && effort[i].is_finite() {
-                ratio = ratio.max(tau[i].abs() / effort[i]);
-            }
-        }
-    }
+    let (peak_torque, mut ratio) = peak_torques(&trajectory, &effort);
     step_ns.sort_by(|a, b| a.total_cmp(b));
     let control_step_ns_median = step_ns.get(step_ns.len() / 2).copied().unwrap_or(0.0);
     let energy = if args.passive {
-        // E = T + V; the friction's work by the trapezoid rule on the logged steps.
-        let mut generic = ModelDynamics::new(model.clone());
-        let mut energy_at = |k: usize| -> Result<f64, String> {
-            let (q, qd) = (&trajectory.q[k], &trajectory.qd[k]);
-            Ok(generic.kinetic_energy(q, qd).map_err(e)?
-                + generic.potential_energy(q).map_err(e)?)
-        };
-        let last = trajectory.t.len() - 1;
-        let (e0, e1) = (energy_at(0)?, energy_at(last)?);
-        let power = |k: usize| -> f64 {
-            -args.friction * trajectory.qd[k].iter().map(|v| v * v).sum::<f64>()
-        };
-        let work: f64 = (0..last)
-            .map(|k| 0.5 * (trajectory.t[k + 1] - trajectory.t[k]) * (power(k) + power(k + 1)))
-            .sum();
         ratio = 0.0;
-        Some((e0, e1, work))
+        Some(energy_balance(&model, &trajectory, args.friction)?)
     } else {
         None
     };

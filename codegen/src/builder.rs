@@ -501,32 +501,9 @@ impl Robot {
 fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenStream {
     let model = &robot.model;
     let n = emit::lit_usize(model.nv());
-    let nn = emit::lit_usize(model.nv() * model.nv());
     let ty = format_ident!("{}", robot.type_name);
     let names: Vec<&str> = model.joint_names();
-    let lim = |x: f64| -> TokenStream {
-        if x == f64::INFINITY {
-            quote!(f64::INFINITY)
-        } else if x == f64::NEG_INFINITY {
-            quote!(f64::NEG_INFINITY)
-        } else {
-            let l = proc_macro2::Literal::f64_suffixed(x.abs());
-            if x < 0.0 {
-                quote!(-#l)
-            } else {
-                quote!(#l)
-            }
-        }
-    };
-    let limits = model.joints().iter().map(|j| {
-        let (lo, hi, v, e) = (
-            lim(j.limits.lower),
-            lim(j.limits.upper),
-            lim(j.limits.velocity),
-            lim(j.limits.effort),
-        );
-        quote!(#rt::JointLimits { lower: #lo, upper: #hi, velocity: #v, effort: #e })
-    });
+    let limits = joint_limit_tokens(model, rt);
     let doc_suffix = format!(
         "Generated for robot `{}` ({} coordinates):",
         model.name,
@@ -541,9 +518,86 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
     let fingerprint = proc_macro2::Literal::u64_unsuffixed(model.dynamics_fingerprint());
     let links: Vec<&String> = robot.links.iter().collect();
     let n_links = emit::lit_usize(links.len());
+    let (forward, _) = forward_dynamics_tokens(robot, rt);
+    let link_fns = link_lookup_tokens(robot, rt);
+    let dynamics = dynamics_impl_tokens(robot, rt);
+    let doc = format!(
+        " Generated dynamics of robot `{}` ({} coordinates: {}), from `{}`.\n\n \
+         Associated functions take and return fixed-size nalgebra types; the \
+         [`Dynamics`]({rt_s}::Dynamics) implementation takes slices (layout as in the runtime's `algo` module).",
+        model.name,
+        model.nv(),
+        names.join(", "),
+        robot.file,
+        rt_s = robot.runtime_crate
+    );
+    quote! {
+        #[doc = #doc]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+        pub struct #ty;
+
+        impl #ty {
+            /// Number of coordinates.
+            pub const NV: usize = #n;
+            /// Joint names, coordinate order.
+            pub const JOINT_NAMES: [&'static str; #n] = [#(#names),*];
+            /// Joint limits, coordinate order.
+            pub const JOINT_LIMITS: [#rt::JointLimits; #n] = [#(#limits),*];
+            /// Links with generated kinematics kernels.
+            pub const LINKS: [&'static str; #n_links] = [#(#links),*];
+            /// Arithmetic operations per generated kernel.
+            pub const OPERATION_COUNTS: [(&'static str, usize); #n_kernels] = [#(#counts),*];
+            /// `Model::dynamics_fingerprint` of the model this was generated from.
+            pub const MODEL_FINGERPRINT: u64 = #fingerprint;
+
+            #(#fns)*
+
+            #forward
+
+            #link_fns
+        }
+
+        #dynamics
+    }
+}
+
+/// The `JointLimits` literals of every joint, coordinate order.
+fn joint_limit_tokens(model: &Model, rt: &TokenStream) -> Vec<TokenStream> {
+    let lim = |x: f64| -> TokenStream {
+        if x == f64::INFINITY {
+            quote!(f64::INFINITY)
+        } else if x == f64::NEG_INFINITY {
+            quote!(f64::NEG_INFINITY)
+        } else {
+            let l = proc_macro2::Literal::f64_suffixed(x.abs());
+            if x < 0.0 {
+                quote!(-#l)
+            } else {
+                quote!(#l)
+            }
+        }
+    };
+    model
+        .joints()
+        .iter()
+        .map(|j| {
+            let (lo, hi, v, e) = (
+                lim(j.limits.lower),
+                lim(j.limits.upper),
+                lim(j.limits.velocity),
+                lim(j.limits.effort),
+            );
+            quote!(#rt::JointLimits { lower: #lo, upper: #hi, velocity: #v, effort: #e })
+        })
+        .collect()
+}
+
+/// The typed `forward_dynamics` (when generated) and the body of the trait's
+/// `forward_dynamics` (the kernel with the singular-pivot check, or `KernelNotGenerated`).
+fn forward_dynamics_tokens(robot: &Robot, rt: &TokenStream) -> (TokenStream, TokenStream) {
+    let n = emit::lit_usize(robot.model.nv());
     let has = |k: OptionalKernel| robot.optional.contains(&k);
     let type_str = robot.type_name.clone();
-
     let forward = if has(OptionalKernel::ForwardDynamics) {
         quote! {
             /// Forward dynamics `q̈ = M(q)⁻¹ (τ − h(q, q̇))` (ABA). Not finite where `M` is
@@ -590,6 +644,70 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             Err(#rt::DynamicsError::KernelNotGenerated { robot: #type_str, kernel: "forward_dynamics" })
         }
     };
+    (forward, fd_impl)
+}
+
+/// `link_kinematics` and `link_jdot_qd`: the generated link kernels by name.
+fn link_lookup_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
+    let n = emit::lit_usize(robot.model.nv());
+    let has = |k: OptionalKernel| robot.optional.contains(&k);
+    let links: Vec<&String> = robot.links.iter().collect();
+    let jdot_links: Vec<&&String> = if has(OptionalKernel::JacobianDerivatives) {
+        links.iter().collect()
+    } else {
+        Vec::new()
+    };
+    let jdot_arms = jdot_links.iter().map(|l| {
+        let f = format_ident!("{}_jdot_qd", link_fn_name(l));
+        quote!(#l => Some(Self::#f(q, qd)),)
+    });
+    let link_arms = links.iter().map(|l| {
+        let f = format_ident!("{}", link_fn_name(l));
+        quote!(#l => Some(Self::#f(q)),)
+    });
+    quote! {
+            /// Placement and `WORLD` Jacobian of a link with generated kinematics, by name
+            /// (`None` for other links). Convert with `algo::jacobian_from_world`.
+            #[must_use]
+            pub fn link_kinematics(
+                link: &str,
+                q: &#rt::nalgebra::SVector<f64, #n>,
+            ) -> Option<(#rt::spatial::Transform<f64>, #rt::nalgebra::SMatrix<f64, 6, #n>)> {
+                let _ = q;
+                match link {
+                    #(#link_arms)*
+                    _ => None,
+                }
+            }
+
+            /// `J̇ q̇` (`LOCAL_WORLD_ALIGNED`, `q̈ = 0`) of a link with generated Jacobian
+            /// derivatives, by name (`None` for other links).
+            #[must_use]
+            pub fn link_jdot_qd(
+                link: &str,
+                q: &#rt::nalgebra::SVector<f64, #n>,
+                qd: &#rt::nalgebra::SVector<f64, #n>,
+            ) -> Option<#rt::nalgebra::SVector<f64, 6>> {
+                let _ = (q, qd);
+                match link {
+                    #(#jdot_arms)*
+                    _ => None,
+                }
+            }
+    }
+}
+
+/// The slice-based `Dynamics` implementation over the `_into` kernels: inputs checked once,
+/// outputs written in place; optional kernels that were not generated answer
+/// `KernelNotGenerated`.
+fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
+    let model = &robot.model;
+    let n = emit::lit_usize(model.nv());
+    let nn = emit::lit_usize(model.nv() * model.nv());
+    let ty = format_ident!("{}", robot.type_name);
+    let has = |k: OptionalKernel| robot.optional.contains(&k);
+    let type_str = robot.type_name.clone();
+    let (_, fd_impl) = forward_dynamics_tokens(robot, rt);
     let c_impl = if has(OptionalKernel::Coriolis) {
         quote! {
             let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
@@ -634,83 +752,7 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
     } else {
         quote!()
     };
-    let jdot_links: Vec<&&String> = if has(OptionalKernel::JacobianDerivatives) {
-        links.iter().collect()
-    } else {
-        Vec::new()
-    };
-    let jdot_arms = jdot_links.iter().map(|l| {
-        let f = format_ident!("{}_jdot_qd", link_fn_name(l));
-        quote!(#l => Some(Self::#f(q, qd)),)
-    });
-    let link_arms = links.iter().map(|l| {
-        let f = format_ident!("{}", link_fn_name(l));
-        quote!(#l => Some(Self::#f(q)),)
-    });
-    let doc = format!(
-        " Generated dynamics of robot `{}` ({} coordinates: {}), from `{}`.\n\n \
-         Associated functions take and return fixed-size nalgebra types; the \
-         [`Dynamics`]({rt_s}::Dynamics) implementation takes slices (layout as in the runtime's `algo` module).",
-        model.name,
-        model.nv(),
-        names.join(", "),
-        robot.file,
-        rt_s = robot.runtime_crate
-    );
     quote! {
-        #[doc = #doc]
-        #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-        pub struct #ty;
-
-
-        impl #ty {
-            /// Number of coordinates.
-            pub const NV: usize = #n;
-            /// Joint names, coordinate order.
-            pub const JOINT_NAMES: [&'static str; #n] = [#(#names),*];
-            /// Joint limits, coordinate order.
-            pub const JOINT_LIMITS: [#rt::JointLimits; #n] = [#(#limits),*];
-            /// Links with generated kinematics kernels.
-            pub const LINKS: [&'static str; #n_links] = [#(#links),*];
-            /// Arithmetic operations per generated kernel.
-            pub const OPERATION_COUNTS: [(&'static str, usize); #n_kernels] = [#(#counts),*];
-            /// `Model::dynamics_fingerprint` of the model this was generated from.
-            pub const MODEL_FINGERPRINT: u64 = #fingerprint;
-
-            #(#fns)*
-
-            #forward
-
-            /// Placement and `WORLD` Jacobian of a link with generated kinematics, by name
-            /// (`None` for other links). Convert with `algo::jacobian_from_world`.
-            #[must_use]
-            pub fn link_kinematics(
-                link: &str,
-                q: &#rt::nalgebra::SVector<f64, #n>,
-            ) -> Option<(#rt::spatial::Transform<f64>, #rt::nalgebra::SMatrix<f64, 6, #n>)> {
-                let _ = q;
-                match link {
-                    #(#link_arms)*
-                    _ => None,
-                }
-            }
-
-            /// `J̇ q̇` (`LOCAL_WORLD_ALIGNED`, `q̈ = 0`) of a link with generated Jacobian
-            /// derivatives, by name (`None` for other links).
-            #[must_use]
-            pub fn link_jdot_qd(
-                link: &str,
-                q: &#rt::nalgebra::SVector<f64, #n>,
-                qd: &#rt::nalgebra::SVector<f64, #n>,
-            ) -> Option<#rt::nalgebra::SVector<f64, 6>> {
-                let _ = (q, qd);
-                match link {
-                    #(#jdot_arms)*
-                    _ => None,
-                }
-            }
-        }
-
         impl #rt::Dynamics for #ty {
             fn nv(&self) -> usize {
                 #n
@@ -778,11 +820,9 @@ fn named_constraint_items(
     let ty = format_ident!("{type_name}");
     let params_ty = format_ident!("{type_name}Params");
     let terms_ty = format_ident!("{type_name}Terms");
-    let derivatives_ty = format_ident!("{type_name}Derivatives");
-    let fused_ty = format_ident!("{type_name}TermsWithDynamics");
     let (n, m, h) = (set.nv, set.rows(), set.holonomic);
     let lit = emit::lit_usize;
-    let (nl, ml, hl, kl, mnl) = (lit(n), lit(m), lit(h), lit(m - h), lit(m * n));
+    let (nl, ml, hl, kl) = (lit(n), lit(m), lit(h), lit(m - h));
     let (pl, rl) = (lit(set.parameters.len()), lit(set.references.len()));
     let fields: Vec<proc_macro2::Ident> = set
         .parameters
@@ -816,61 +856,10 @@ fn named_constraint_items(
         &reference.rate,
         &reference.acceleration
     );
-    let derivatives = if with_derivatives {
-        let doc = format!(" `∂A/∂q` (({m}·{n})×{n}, column `k` = `∂A/∂qₖ` column-major), `∂b/∂q`, `∂b/∂q̇` of [`{type_name}`] at one state.");
-        quote! {
-            #[doc = #doc]
-            #[derive(Clone, Copy, Debug, PartialEq)]
-            pub struct #derivatives_ty {
-                /// `∂A/∂q`.
-                pub da_dq: #na::SMatrix<f64, #mnl, #nl>,
-                /// `∂b/∂q`.
-                pub db_dq: #na::SMatrix<f64, #ml, #nl>,
-                /// `∂b/∂q̇`.
-                pub db_dqd: #na::SMatrix<f64, #ml, #nl>,
-            }
-            impl #ty {
-                /// `∂A/∂q`, `∂b/∂q`, `∂b/∂q̇` at one state (the positional kernel is
-                /// [`Self::derivatives_kernel`]).
-                #[inline]
-                #[must_use]
-                pub fn derivatives(#state_args) -> #derivatives_ty {
-                    let (da_dq, db_dq, db_dqd) = Self::derivatives_kernel(#call_args);
-                    #derivatives_ty { da_dq, db_dq, db_dqd }
-                }
-            }
-        }
-    } else {
-        quote!()
-    };
-    let fused = if with_dynamics {
-        let doc = format!(" [`{type_name}Terms`] with the robot's `M` and `h = C q̇ + g`, from one kernel sharing their kinematics.");
-        quote! {
-            #[doc = #doc]
-            #[derive(Clone, Copy, Debug, PartialEq)]
-            pub struct #fused_ty {
-                /// `M(q)`.
-                pub mass_matrix: #na::SMatrix<f64, #nl, #nl>,
-                /// `h(q, q̇) = C q̇ + g`.
-                pub nonlinear_effects: #na::SVector<f64, #nl>,
-                /// The rows.
-                pub terms: #terms_ty,
-            }
-            impl #ty {
-                /// The rows with `M` and `h` at one state (the positional kernel is
-                /// [`Self::terms_with_dynamics_kernel`]).
-                #[inline]
-                #[must_use]
-                pub fn terms_with_dynamics(#state_args) -> #fused_ty {
-                    let (mass_matrix, nonlinear_effects, a, b, phi, phi_dot, psi) =
-                        Self::terms_with_dynamics_kernel(#call_args);
-                    #fused_ty { mass_matrix, nonlinear_effects, terms: #terms_ty { a, b, phi, phi_dot, psi } }
-                }
-            }
-        }
-    } else {
-        quote!()
-    };
+    let derivatives = with_derivatives
+        .then(|| named_derivative_items(&type_name, m, n, rt, &state_args, &call_args));
+    let fused =
+        with_dynamics.then(|| named_fused_items(&type_name, n, rt, &state_args, &call_args));
     quote! {
         #[doc = #params_doc]
         #[allow(non_snake_case)]
@@ -923,22 +912,91 @@ fn named_constraint_items(
     }
 }
 
+/// `{Ty}Derivatives` and the typed `derivatives`.
+fn named_derivative_items(
+    type_name: &str,
+    m: usize,
+    n: usize,
+    rt: &TokenStream,
+    state_args: &TokenStream,
+    call_args: &TokenStream,
+) -> TokenStream {
+    let ty = format_ident!("{type_name}");
+    let derivatives_ty = format_ident!("{type_name}Derivatives");
+    let lit = emit::lit_usize;
+    let (nl, ml, mnl) = (lit(n), lit(m), lit(m * n));
+    let na = quote!(#rt::nalgebra);
+    let doc = format!(" `∂A/∂q` (({m}·{n})×{n}, column `k` = `∂A/∂qₖ` column-major), `∂b/∂q`, `∂b/∂q̇` of [`{type_name}`] at one state.");
+    quote! {
+        #[doc = #doc]
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct #derivatives_ty {
+            /// `∂A/∂q`.
+            pub da_dq: #na::SMatrix<f64, #mnl, #nl>,
+            /// `∂b/∂q`.
+            pub db_dq: #na::SMatrix<f64, #ml, #nl>,
+            /// `∂b/∂q̇`.
+            pub db_dqd: #na::SMatrix<f64, #ml, #nl>,
+        }
+        impl #ty {
+            /// `∂A/∂q`, `∂b/∂q`, `∂b/∂q̇` at one state (the positional kernel is
+            /// [`Self::derivatives_kernel`]).
+            #[inline]
+            #[must_use]
+            pub fn derivatives(#state_args) -> #derivatives_ty {
+                let (da_dq, db_dq, db_dqd) = Self::derivatives_kernel(#call_args);
+                #derivatives_ty { da_dq, db_dq, db_dqd }
+            }
+        }
+    }
+}
+
+/// `{Ty}TermsWithDynamics` and the typed `terms_with_dynamics`.
+fn named_fused_items(
+    type_name: &str,
+    n: usize,
+    rt: &TokenStream,
+    state_args: &TokenStream,
+    call_args: &TokenStream,
+) -> TokenStream {
+    let ty = format_ident!("{type_name}");
+    let terms_ty = format_ident!("{type_name}Terms");
+    let fused_ty = format_ident!("{type_name}TermsWithDynamics");
+    let nl = emit::lit_usize(n);
+    let na = quote!(#rt::nalgebra);
+    let doc = format!(" [`{type_name}Terms`] with the robot's `M` and `h = C q̇ + g`, from one kernel sharing their kinematics.");
+    quote! {
+        #[doc = #doc]
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct #fused_ty {
+            /// `M(q)`.
+            pub mass_matrix: #na::SMatrix<f64, #nl, #nl>,
+            /// `h(q, q̇) = C q̇ + g`.
+            pub nonlinear_effects: #na::SVector<f64, #nl>,
+            /// The rows.
+            pub terms: #terms_ty,
+        }
+        impl #ty {
+            /// The rows with `M` and `h` at one state (the positional kernel is
+            /// [`Self::terms_with_dynamics_kernel`]).
+            #[inline]
+            #[must_use]
+            pub fn terms_with_dynamics(#state_args) -> #fused_ty {
+                let (mass_matrix, nonlinear_effects, a, b, phi, phi_dot, psi) =
+                    Self::terms_with_dynamics_kernel(#call_args);
+                #fused_ty { mass_matrix, nonlinear_effects, terms: #terms_ty { a, b, phi, phi_dot, psi } }
+            }
+        }
+    }
+}
+
 /// The generated type of one constraint set: constants, the typed `terms` (and
 /// `derivatives`) functions, and the runtime's `Constraint` implementation.
-fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> TokenStream {
-    let ty = format_ident!("{}", robot.constraint_type_name(&set.name));
+/// The doc comment of a generated constraint type: rows, parameters, references.
+fn constraint_doc(robot: &Robot, set: &ConstraintSet) -> String {
     let robot_ty = &robot.type_name;
-    let (n, m, h) = (set.nv, set.rows(), set.holonomic);
-    let (p, r) = (set.parameters.len(), set.references.len());
-    let name = &set.name;
-    let lit = emit::lit_usize;
-    let (nl, ml, hl, pl, rl) = (lit(n), lit(m), lit(h), lit(p), lit(r));
-    let params = &set.parameters;
-    let refs = &set.references;
-    let sources: Vec<&str> = set.rows.iter().map(|r| r.source.as_str()).collect();
-    let with_derivatives = robot
-        .optional
-        .contains(&OptionalKernel::ConstraintDerivatives);
+    let (name, m, h) = (&set.name, set.rows(), set.holonomic);
+    let (params, refs) = (&set.parameters, &set.references);
     let mut rows_doc = String::new();
     for (i, row) in set.rows.iter().enumerate() {
         rows_doc.push_str(&format!(
@@ -951,27 +1009,29 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
             row.source
         ));
     }
-    let doc = format!(
+    format!(
         " Constraint set `{name}` on [`{robot_ty}`]: {m} rows `A(q, q̇, t) q̈ = b`, {h} holonomic first.\n\n \
          Parameters: {}. Reference components: {}.\n\n Rows (in `A`'s order):\n{rows_doc}",
         if params.is_empty() { "none".to_string() } else { params.iter().map(|p| format!("`{p}`")).collect::<Vec<_>>().join(", ") },
         if refs.is_empty() { "none".to_string() } else { refs.iter().map(|p| format!("`{p}`")).collect::<Vec<_>>().join(", ") },
-    );
-    let suffix = format!("Generated for `{robot_ty}` ({n} coordinates):");
-    let terms = emit::kernel_fn(&set.terms, &suffix, rt);
-    let derivatives = if with_derivatives {
-        emit::kernel_fn(&set.derivatives, &suffix, rt)
-    } else {
-        quote!()
-    };
-    let with_dynamics = robot
-        .optional
-        .contains(&OptionalKernel::ConstraintWithDynamics);
-    let fused_fn = if with_dynamics {
-        emit::kernel_fn(&set.terms_with_dynamics, &suffix, rt)
-    } else {
-        quote!()
-    };
+    )
+}
+
+/// The slice-based `Constraint` implementation of a generated type over its `_into`
+/// kernels: the state checked once, outputs written in place and checked finite.
+fn constraint_impl_tokens(
+    robot: &Robot,
+    set: &ConstraintSet,
+    rt: &TokenStream,
+    with_derivatives: bool,
+    with_dynamics: bool,
+) -> TokenStream {
+    let ty = format_ident!("{}", robot.constraint_type_name(&set.name));
+    let (n, m, h) = (set.nv, set.rows(), set.holonomic);
+    let (p, r) = (set.parameters.len(), set.references.len());
+    let name = &set.name;
+    let lit = emit::lit_usize;
+    let (nl, ml, hl, pl, rl) = (lit(n), lit(m), lit(h), lit(p), lit(r));
     let vec = |x: TokenStream, len: &proc_macro2::Literal| quote!(&#rt::nalgebra::SVector::<f64, #len>::from_column_slice(#x));
     let args = [
         vec(quote!(s.q), &nl),
@@ -1043,35 +1103,7 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
     } else {
         quote!()
     };
-    let named = named_constraint_items(robot, set, rt, with_derivatives, with_dynamics);
     quote! {
-        #[doc = #doc]
-        #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-        pub struct #ty;
-
-        #named
-
-        impl #ty {
-            /// Name of the set.
-            pub const NAME: &'static str = #name;
-            /// Coordinates of the robot.
-            pub const NV: usize = #nl;
-            /// Number of rows `m`.
-            pub const ROWS: usize = #ml;
-            /// Number of holonomic rows `h` (first in `A`).
-            pub const HOLONOMIC_ROWS: usize = #hl;
-            /// Parameter names, argument order.
-            pub const PARAMETERS: [&'static str; #pl] = [#(#params),*];
-            /// Reference-signal components, argument order.
-            pub const REFERENCES: [&'static str; #rl] = [#(#refs),*];
-            /// The expression of each row, in `A`'s order.
-            pub const ROW_SOURCES: [&'static str; #ml] = [#(#sources),*];
-
-            #terms
-            #derivatives
-            #fused_fn
-        }
-
         impl #rt::Constraint for #ty {
             fn name(&self) -> &str {
                 #name
@@ -1116,5 +1148,69 @@ fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> To
             }
             #fused_impl
         }
+    }
+}
+
+fn constraint_tokens(robot: &Robot, set: &ConstraintSet, rt: &TokenStream) -> TokenStream {
+    let ty = format_ident!("{}", robot.constraint_type_name(&set.name));
+    let robot_ty = &robot.type_name;
+    let (n, m, h) = (set.nv, set.rows(), set.holonomic);
+    let (p, r) = (set.parameters.len(), set.references.len());
+    let name = &set.name;
+    let lit = emit::lit_usize;
+    let (nl, ml, hl, pl, rl) = (lit(n), lit(m), lit(h), lit(p), lit(r));
+    let params = &set.parameters;
+    let refs = &set.references;
+    let sources: Vec<&str> = set.rows.iter().map(|r| r.source.as_str()).collect();
+    let with_derivatives = robot
+        .optional
+        .contains(&OptionalKernel::ConstraintDerivatives);
+    let doc = constraint_doc(robot, set);
+    let suffix = format!("Generated for `{robot_ty}` ({n} coordinates):");
+    let terms = emit::kernel_fn(&set.terms, &suffix, rt);
+    let derivatives = if with_derivatives {
+        emit::kernel_fn(&set.derivatives, &suffix, rt)
+    } else {
+        quote!()
+    };
+    let with_dynamics = robot
+        .optional
+        .contains(&OptionalKernel::ConstraintWithDynamics);
+    let fused_fn = if with_dynamics {
+        emit::kernel_fn(&set.terms_with_dynamics, &suffix, rt)
+    } else {
+        quote!()
+    };
+    let constraint_impl = constraint_impl_tokens(robot, set, rt, with_derivatives, with_dynamics);
+    let named = named_constraint_items(robot, set, rt, with_derivatives, with_dynamics);
+    quote! {
+        #[doc = #doc]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+        pub struct #ty;
+
+        #named
+
+        impl #ty {
+            /// Name of the set.
+            pub const NAME: &'static str = #name;
+            /// Coordinates of the robot.
+            pub const NV: usize = #nl;
+            /// Number of rows `m`.
+            pub const ROWS: usize = #ml;
+            /// Number of holonomic rows `h` (first in `A`).
+            pub const HOLONOMIC_ROWS: usize = #hl;
+            /// Parameter names, argument order.
+            pub const PARAMETERS: [&'static str; #pl] = [#(#params),*];
+            /// Reference-signal components, argument order.
+            pub const REFERENCES: [&'static str; #rl] = [#(#refs),*];
+            /// The expression of each row, in `A`'s order.
+            pub const ROW_SOURCES: [&'static str; #ml] = [#(#sources),*];
+
+            #terms
+            #derivatives
+            #fused_fn
+        }
+
+        #constraint_impl
     }
 }

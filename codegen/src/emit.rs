@@ -5,7 +5,7 @@
 //! argument becomes one `sin_cos()` call; outputs fill fixed-size nalgebra types. The
 //! emitted code depends only on the runtime crate (and nalgebra through it).
 
-use crate::graph::{Binary, Node, NodeId, Unary};
+use crate::graph::{Binary, Graph, Node, NodeId, Unary};
 use crate::kernels::{Kernel, PartShape};
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -128,22 +128,8 @@ fn add_or_sub(g: &crate::graph::Graph, op: Binary, a: NodeId, b: NodeId) -> Toke
     }
 }
 
-/// The statements of a kernel: a `let` per live node (inputs first, then one
-/// vectorisable `sin_cos_array` over the joint angles, then the rest in graph order), and
-/// the output operands. `ma` is the path of the `a·b + c` function.
-fn statements(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (Vec<Statement>, Vec<NodeId>) {
-    let g = &k.graph;
-    let live = g.live(&k.outputs);
-    // input node -> (argument, index)
-    let mut input_at: HashMap<NodeId, (usize, usize)> = HashMap::new();
-    let mut next = 0usize;
-    for (a, arg) in k.args.iter().enumerate() {
-        for i in 0..arg.len {
-            input_at.insert(g.inputs()[next].1, (a, i));
-            next += 1;
-        }
-    }
-    // sin/cos of the same argument, both live: emit one sin_cos.
+/// Live `sin(a)` and `cos(a)` nodes by their argument `a` (both live: one `sin_cos`).
+fn sin_cos_of(g: &Graph, live: &[bool]) -> (HashMap<NodeId, NodeId>, HashMap<NodeId, NodeId>) {
     let mut sin_of: HashMap<NodeId, NodeId> = HashMap::new();
     let mut cos_of: HashMap<NodeId, NodeId> = HashMap::new();
     for (id, n) in g.nodes().iter().enumerate() {
@@ -160,45 +146,76 @@ fn statements(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (Vec<Statement>
             _ => {}
         }
     }
-    let variable = |id: NodeId| !matches!(g.node(id), Node::Const(_));
-    // Uses of each node by live nodes and outputs: a product used once, by a sum, is fused
-    // into it (`mul_add`), as C compilers contract `a*b + c` by default.
-    let mut uses = vec![0u32; g.nodes().len()];
-    for (id, n) in g.nodes().iter().enumerate() {
-        if !live[id] {
-            continue;
-        }
-        match *n {
-            Node::Unary(_, a) => uses[a as usize] += 1,
-            Node::Binary(_, a, b) => {
-                uses[a as usize] += 1;
-                uses[b as usize] += 1;
+    (sin_of, cos_of)
+}
+
+/// Which products are fused into the sum that uses them (`mul_add`): a product used once,
+/// by a sum, as C compilers contract `a*b + c` by default.
+struct Fusion {
+    uses: Vec<u32>,
+    fused: Vec<bool>,
+}
+
+impl Fusion {
+    fn new(k: &Kernel, live: &[bool]) -> Fusion {
+        let g = &k.graph;
+        let mut f = Fusion {
+            uses: vec![0u32; g.nodes().len()],
+            fused: vec![false; g.nodes().len()],
+        };
+        for (id, n) in g.nodes().iter().enumerate() {
+            if !live[id] {
+                continue;
             }
-            _ => {}
+            match *n {
+                Node::Unary(_, a) => f.uses[a as usize] += 1,
+                Node::Binary(_, a, b) => {
+                    f.uses[a as usize] += 1;
+                    f.uses[b as usize] += 1;
+                }
+                _ => {}
+            }
         }
+        for o in &k.outputs {
+            f.uses[o.node() as usize] += 1;
+        }
+        for (id, n) in g.nodes().iter().enumerate() {
+            if !live[id] {
+                continue;
+            }
+            if let Node::Binary(Binary::Add | Binary::Sub, a, b) = *n {
+                if f.fusable(g, a).is_some() {
+                    f.fused[a as usize] = true;
+                } else if f.fusable(g, b).is_some() {
+                    f.fused[b as usize] = true;
+                }
+            }
+        }
+        f
     }
-    for o in &k.outputs {
-        uses[o.node() as usize] += 1;
-    }
-    let fusable = |id: NodeId| -> Option<(NodeId, NodeId)> {
+
+    /// The factors of `id` if it is a product used once.
+    fn fusable(&self, g: &Graph, id: NodeId) -> Option<(NodeId, NodeId)> {
         match g.node(id) {
-            Node::Binary(Binary::Mul, x, y) if uses[id as usize] == 1 => Some((x, y)),
+            Node::Binary(Binary::Mul, x, y) if self.uses[id as usize] == 1 => Some((x, y)),
             _ => None,
         }
-    };
-    let mut fused = vec![false; g.nodes().len()];
-    for (id, n) in g.nodes().iter().enumerate() {
-        if !live[id] {
-            continue;
-        }
-        if let Node::Binary(Binary::Add | Binary::Sub, a, b) = *n {
-            if fusable(a).is_some() {
-                fused[a as usize] = true;
-            } else if fusable(b).is_some() {
-                fused[b as usize] = true;
-            }
-        }
     }
+
+    fn is_fused(&self, id: NodeId) -> bool {
+        self.fused[id as usize]
+    }
+}
+
+/// The statements of a kernel: a `let` per live node (inputs first, then one
+/// vectorisable `sin_cos_array` over the joint angles, then the rest in graph order), and
+/// the output operands. `ma` is the path of the `a·b + c` function.
+fn statements(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (Vec<Statement>, Vec<NodeId>) {
+    let g = &k.graph;
+    let live = g.live(&k.outputs);
+    let (sin_of, cos_of) = sin_cos_of(g, &live);
+    let fusion = Fusion::new(k, &live);
+    let variable = |id: NodeId| !matches!(g.node(id), Node::Const(_));
     let mut out: Vec<Statement> = Vec::new();
     let push = |out: &mut Vec<Statement>, tokens, defines, reads: &[NodeId]| {
         out.push(Statement {
@@ -208,8 +225,16 @@ fn statements(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (Vec<Statement>
             argument: None,
         });
     };
-    let mut paired: Vec<bool> = vec![false; g.nodes().len()];
     let mut emitted = vec![false; g.nodes().len()];
+    // Inputs: node -> (argument, index).
+    let mut next = 0usize;
+    let mut input_at: HashMap<NodeId, (usize, usize)> = HashMap::new();
+    for (a, arg) in k.args.iter().enumerate() {
+        for i in 0..arg.len {
+            input_at.insert(g.inputs()[next].1, (a, i));
+            next += 1;
+        }
+    }
     for (id, n) in g.nodes().iter().enumerate() {
         if live[id] {
             if let Node::Input(_) = n {
@@ -224,6 +249,7 @@ fn statements(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (Vec<Statement>
             }
         }
     }
+    // One `sin_cos_array` over every input angle.
     let mut angles: Vec<NodeId> = sin_of.keys().chain(cos_of.keys()).copied().collect();
     angles.sort_unstable();
     angles.dedup();
@@ -255,6 +281,8 @@ fn statements(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (Vec<Statement>
             &angles,
         );
     }
+    // The rest in graph order.
+    let mut paired: Vec<bool> = vec![false; g.nodes().len()];
     for (id, n) in g.nodes().iter().enumerate() {
         let id = id as NodeId;
         if !live[id as usize] || emitted[id as usize] {
@@ -280,73 +308,97 @@ fn statements(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (Vec<Statement>
                     &[a],
                 );
             }
+            Node::Binary(Binary::Mul, _, _) if fusion.is_fused(id) => continue,
+            Node::Binary(op @ (Binary::Add | Binary::Sub), a, b)
+                if fusion.is_fused(a) || fusion.is_fused(b) =>
+            {
+                let (e, reads) = fused_sum(g, &fusion, ma, op, a, b);
+                push(&mut out, quote!(let #x = #e;), vec![id], &reads);
+            }
             Node::Unary(op, a) => {
-                let r = receiver(g, a);
-                let e = match op {
-                    Unary::Neg => negated(g, a),
-                    Unary::Sin => quote!(#r.sin()),
-                    Unary::Cos => quote!(#r.cos()),
-                    Unary::Sqrt => quote!(#r.sqrt()),
-                    Unary::Exp => quote!(#r.exp()),
-                    Unary::Ln => quote!(#r.ln()),
-                    Unary::Abs => quote!(#r.abs()),
-                    Unary::Tan => quote!(#r.tan()),
-                };
+                let e = unary_expression(g, op, a);
                 push(&mut out, quote!(let #x = #e;), vec![id], &[a]);
             }
-            Node::Binary(Binary::Mul, _, _) if fused[id as usize] => continue,
-            Node::Binary(op @ (Binary::Add | Binary::Sub), a, b)
-                if fused[a as usize] || fused[b as usize] =>
-            {
-                let (product, other) = if fused[a as usize] { (a, b) } else { (b, a) };
-                let (p, r) = fusable(product).expect("fused product");
-                let e = if fused[a as usize] {
-                    // p·r ± b
-                    let (op_, or_) = (operand(g, p), operand(g, r));
-                    let ob = if op == Binary::Add {
-                        operand(g, b)
-                    } else {
-                        negated(g, b)
-                    };
-                    quote!(#ma(#op_, #or_, #ob))
-                } else {
-                    // a ± p·r
-                    let op_ = if op == Binary::Add {
-                        operand(g, p)
-                    } else {
-                        negated(g, p)
-                    };
-                    let (or_, oa) = (operand(g, r), operand(g, a));
-                    quote!(#ma(#op_, #or_, #oa))
-                };
-                push(&mut out, quote!(let #x = #e;), vec![id], &[p, r, other]);
-            }
             Node::Binary(op, a, b) => {
-                let e = match op {
-                    Binary::Add | Binary::Sub => add_or_sub(g, op, a, b),
-                    Binary::Mul => {
-                        let (oa, ob) = (operand(g, a), operand(g, b));
-                        quote!(#oa * #ob)
-                    }
-                    Binary::Div => {
-                        let (oa, ob) = (operand(g, a), operand(g, b));
-                        quote!(#oa / #ob)
-                    }
-                    Binary::Pow => {
-                        let (r, ob) = (receiver(g, a), operand(g, b));
-                        quote!(#r.powf(#ob))
-                    }
-                    Binary::Atan2 => {
-                        let (r, ob) = (receiver(g, a), operand(g, b));
-                        quote!(#r.atan2(#ob))
-                    }
-                };
+                let e = binary_expression(g, op, a, b);
                 push(&mut out, quote!(let #x = #e;), vec![id], &[a, b]);
             }
         }
     }
     let outs = k.outputs.iter().map(|o| o.node()).collect();
     (out, outs)
+}
+
+/// `a ± b` with the product among them fused: `ma(p, r, ±b)` for `a = p·r`, or
+/// `ma(±p, r, a)` for `b = p·r`. Returns the expression and the nodes it reads.
+fn fused_sum(
+    g: &Graph,
+    fusion: &Fusion,
+    ma: &TokenStream,
+    op: Binary,
+    a: NodeId,
+    b: NodeId,
+) -> (TokenStream, [NodeId; 3]) {
+    let (product, other) = if fusion.is_fused(a) { (a, b) } else { (b, a) };
+    let (p, r) = fusion.fusable(g, product).expect("fused product");
+    let e = if fusion.is_fused(a) {
+        // p·r ± b
+        let (op_, or_) = (operand(g, p), operand(g, r));
+        let ob = if op == Binary::Add {
+            operand(g, b)
+        } else {
+            negated(g, b)
+        };
+        quote!(#ma(#op_, #or_, #ob))
+    } else {
+        // a ± p·r
+        let op_ = if op == Binary::Add {
+            operand(g, p)
+        } else {
+            negated(g, p)
+        };
+        let (or_, oa) = (operand(g, r), operand(g, a));
+        quote!(#ma(#op_, #or_, #oa))
+    };
+    (e, [p, r, other])
+}
+
+/// A unary node's expression.
+fn unary_expression(g: &Graph, op: Unary, a: NodeId) -> TokenStream {
+    let r = receiver(g, a);
+    match op {
+        Unary::Neg => negated(g, a),
+        Unary::Sin => quote!(#r.sin()),
+        Unary::Cos => quote!(#r.cos()),
+        Unary::Sqrt => quote!(#r.sqrt()),
+        Unary::Exp => quote!(#r.exp()),
+        Unary::Ln => quote!(#r.ln()),
+        Unary::Abs => quote!(#r.abs()),
+        Unary::Tan => quote!(#r.tan()),
+    }
+}
+
+/// A binary node's expression (unfused).
+fn binary_expression(g: &Graph, op: Binary, a: NodeId, b: NodeId) -> TokenStream {
+    match op {
+        Binary::Add | Binary::Sub => add_or_sub(g, op, a, b),
+        Binary::Mul => {
+            let (oa, ob) = (operand(g, a), operand(g, b));
+            quote!(#oa * #ob)
+        }
+        Binary::Div => {
+            let (oa, ob) = (operand(g, a), operand(g, b));
+            quote!(#oa / #ob)
+        }
+        Binary::Pow => {
+            let (r, ob) = (receiver(g, a), operand(g, b));
+            quote!(#r.powf(#ob))
+        }
+        Binary::Atan2 => {
+            let (r, ob) = (receiver(g, a), operand(g, b));
+            quote!(#r.atan2(#ob))
+        }
+    }
 }
 
 /// The Rust type of a returned part.

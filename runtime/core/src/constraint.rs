@@ -31,6 +31,21 @@ pub struct ConstraintState<'a> {
     pub reference_dd: &'a [f64],
 }
 
+impl<'a> ConstraintState<'a> {
+    /// The state of a set without reference signals.
+    pub fn without_references(q: &'a [f64], qd: &'a [f64], t: f64, params: &'a [f64]) -> Self {
+        ConstraintState {
+            q,
+            qd,
+            t,
+            params,
+            reference: &[],
+            reference_d: &[],
+            reference_dd: &[],
+        }
+    }
+}
+
 /// The values of a constraint set's `R` reference-signal components at one time, with two
 /// time derivatives: the argument of a generated constraint type's typed `terms`
 /// (`ReferenceSignals::default()` for a set without references).

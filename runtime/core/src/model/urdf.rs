@@ -120,284 +120,365 @@ fn origin_transform(pose: &urdf_rs::Pose) -> Transform<f64> {
     Transform::from_xyz_rpy(pose.xyz.0, pose.rpy.0).snapped(SNAP_TOLERANCE)
 }
 
+/// What the loader needs while it checks and flattens one URDF: the parsed file, its path
+/// for errors, and the warnings collected so far.
+struct Loader<'a> {
+    robot: &'a urdf_rs::Robot,
+    file: &'a Path,
+    warnings: Vec<String>,
+}
+
+/// Link name → index in the file.
+type LinkIndex<'a> = HashMap<&'a str, usize>;
+
+/// The link graph: name → index, each link's parent joint and child joints.
+struct LinkGraph<'a> {
+    link_index: LinkIndex<'a>,
+    parent_joint: Vec<Option<usize>>,
+    children: Vec<Vec<usize>>,
+}
+
+/// The tree flattened depth-first: bodies, movable joints, link frames, and the `<mimic>`
+/// relations still to resolve (joint index, relation, joint name).
+struct Flattened<'a> {
+    bodies: Vec<Body>,
+    joints: Vec<Joint>,
+    frames: Vec<Frame>,
+    pending_mimic: Vec<(usize, &'a urdf_rs::Mimic, &'a str)>,
+}
+
 fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
-    let invalid = |element: String, reason: String| ModelError::Invalid {
-        file: file.to_path_buf(),
-        element,
-        reason,
+    let mut loader = Loader {
+        robot,
+        file,
+        warnings: Vec::new(),
     };
-
-    // Links: unique names, valid inertials.
-    let mut link_index: HashMap<&str, usize> = HashMap::new();
-    let mut link_inertia = Vec::with_capacity(robot.links.len());
-    let mut warnings = Vec::new();
-    for (k, link) in robot.links.iter().enumerate() {
-        let el = format!("link \"{}\"", link.name);
-        if link_index.insert(link.name.as_str(), k).is_some() {
-            return Err(invalid(el, "duplicate link name".into()));
-        }
-        let inl = &link.inertial;
-        if !finite(&inl.origin.xyz.0) || !finite(&inl.origin.rpy.0) {
-            return Err(invalid(
-                el,
-                "<inertial><origin> has a non-finite entry".into(),
-            ));
-        }
-        let i = &inl.inertia;
-        let tensor = [
-            [i.ixx, i.ixy, i.ixz],
-            [i.ixy, i.iyy, i.iyz],
-            [i.ixz, i.iyz, i.izz],
-        ];
-        if !finite(&tensor.concat()) {
-            return Err(invalid(el, "<inertia> has a non-finite entry".into()));
-        }
-        // Rotate the tensor from the inertial frame into the link frame.
-        let r = Transform::from_xyz_rpy(inl.origin.xyz.0, inl.origin.rpy.0).rot;
-        let tensor_link = Mat3(tensor).congruence_sym(&r);
-        let inertia = checked_inertia(inl.mass.value, inl.origin.xyz.0, tensor_link.0)
-            .map_err(|reason| invalid(format!("link \"{}\" <inertial>", link.name), reason))?;
-        if let Some(w) = triangle_warning(&Mat3(tensor)) {
-            warnings.push(format!("link \"{}\": {w}", link.name));
-        }
-        link_inertia.push(inertia);
-    }
-
-    // Joints: unique names, known links, at most one parent per link, supported types.
-    let mut joint_names: HashMap<&str, usize> = HashMap::new();
-    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
-    let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
-    for (k, j) in robot.joints.iter().enumerate() {
-        let el = format!("joint \"{}\"", j.name);
-        if joint_names.insert(j.name.as_str(), k).is_some() {
-            return Err(invalid(el, "duplicate joint name".into()));
-        }
-        let Some(&p) = link_index.get(j.parent.link.as_str()) else {
-            return Err(invalid(
-                el,
-                format!("unknown parent link \"{}\"", j.parent.link),
-            ));
-        };
-        let Some(&c) = link_index.get(j.child.link.as_str()) else {
-            return Err(invalid(
-                el,
-                format!("unknown child link \"{}\"", j.child.link),
-            ));
-        };
-        if let Some(other) = parent_joint[c] {
-            return Err(invalid(
-                el,
-                format!(
-                    "link \"{}\" is already the child of joint \"{}\" (a link has one parent; closed loops are constraints)",
-                    j.child.link, robot.joints[other].name
-                ),
-            ));
-        }
-        parent_joint[c] = Some(k);
-        children[p].push(k);
-        match j.joint_type {
-            urdf_rs::JointType::Revolute
-            | urdf_rs::JointType::Continuous
-            | urdf_rs::JointType::Prismatic
-            | urdf_rs::JointType::Fixed => {}
-            ref other => {
-                let name = match other {
-                    urdf_rs::JointType::Floating => "floating",
-                    urdf_rs::JointType::Planar => "planar",
-                    urdf_rs::JointType::Spherical => "spherical",
-                    _ => "this",
-                };
-                return Err(invalid(
-                    el,
-                    format!(
-                        "joint type `{name}` is not supported yet (supported: revolute, continuous, prismatic, fixed)"
-                    ),
-                ));
-            }
-        }
-        if !finite(&j.origin.xyz.0) || !finite(&j.origin.rpy.0) {
-            return Err(invalid(el, "<origin> has a non-finite entry".into()));
-        }
-    }
-
-    // The root: the one link without a parent joint.
-    let roots: Vec<usize> = (0..robot.links.len())
-        .filter(|&k| parent_joint[k].is_none())
-        .collect();
-    let root = match roots.as_slice() {
-        [r] => *r,
-        [] if robot.links.is_empty() => return Err(invalid("robot".into(), "has no links".into())),
-        [] => {
-            return Err(invalid(
-                "robot".into(),
-                "has no root link: the joints form a cycle".into(),
-            ))
-        }
-        many => {
-            let names: Vec<String> = many
-                .iter()
-                .map(|&k| format!("\"{}\"", robot.links[k].name))
-                .collect();
-            return Err(invalid(
-                "robot".into(),
-                format!(
-                    "has {} root links ({}); the links must form one tree",
-                    many.len(),
-                    names.join(", ")
-                ),
-            ));
-        }
-    };
-
-    // Depth-first from the root, children in document order.
-    let mut bodies = vec![Body {
-        name: robot.links[root].name.clone(),
-        inertia: Inertia::zero(),
-    }];
-    let mut joints: Vec<Joint> = Vec::new();
-    let mut frames: Vec<Frame> = Vec::new();
-    let mut pending_mimic: Vec<(usize, &urdf_rs::Mimic, &str)> = Vec::new();
-    let mut visited = vec![false; robot.links.len()];
-    // (link, body, placement of the link frame in the body frame)
-    let mut stack: Vec<(usize, usize, Transform<f64>)> = vec![(root, 0, Transform::identity())];
-    while let Some((link, body, placement)) = stack.pop() {
-        visited[link] = true;
-        frames.push(Frame {
-            name: robot.links[link].name.clone(),
-            body,
-            placement,
-            inertia: link_inertia[link],
-        });
-        let mut next = Vec::new();
-        for &jk in &children[link] {
-            let j = &robot.joints[jk];
-            let el = format!("joint \"{}\"", j.name);
-            let child = link_index[j.child.link.as_str()];
-            let origin = placement.compose(&origin_transform(&j.origin));
-            let kind = match j.joint_type {
-                urdf_rs::JointType::Fixed => {
-                    next.push((child, body, origin));
-                    continue;
-                }
-                urdf_rs::JointType::Revolute => JointKind::Revolute,
-                urdf_rs::JointType::Continuous => JointKind::Continuous,
-                _ => JointKind::Prismatic,
-            };
-            let a = j.axis.xyz.0;
-            if !finite(&a) {
-                return Err(invalid(el, "<axis> has a non-finite entry".into()));
-            }
-            let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-            if norm < 1e-12 {
-                return Err(invalid(el, "<axis> is the zero vector".into()));
-            }
-            let mut axis = a.map(|x| x / norm);
-            for x in &mut axis {
-                for c in [0.0, 1.0, -1.0] {
-                    if (*x - c).abs() <= SNAP_TOLERANCE {
-                        *x = c;
-                    }
-                }
-            }
-            let l = &j.limit;
-            if [l.effort, l.velocity, l.lower, l.upper]
-                .iter()
-                .any(|x| x.is_nan())
-            {
-                return Err(invalid(el, "<limit> has a NaN entry".into()));
-            }
-            let (lower, upper) = match kind {
-                JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
-                _ => (l.lower, l.upper),
-            };
-            if lower > upper {
-                warnings.push(format!(
-                    "joint \"{}\": lower limit {lower} > upper limit {upper}",
-                    j.name
-                ));
-            }
-            let (damping, friction) = j
-                .dynamics
-                .as_ref()
-                .map_or((0.0, 0.0), |d| (d.damping, d.friction));
-            if !finite(&[damping, friction]) {
-                return Err(invalid(el, "<dynamics> has a non-finite entry".into()));
-            }
-            if damping < 0.0 || friction < 0.0 {
-                warnings.push(format!(
-                    "joint \"{}\": negative damping or friction",
-                    j.name
-                ));
-            }
-            let index = joints.len();
-            if let Some(m) = &j.mimic {
-                pending_mimic.push((index, m, j.name.as_str()));
-            }
-            joints.push(Joint {
-                name: j.name.clone(),
-                kind,
-                parent: body,
-                placement: origin,
-                axis,
-                child_link: j.child.link.clone(),
-                limits: JointLimits {
-                    lower,
-                    upper,
-                    velocity: l.velocity,
-                    effort: l.effort,
-                },
-                damping,
-                friction,
-            });
-            bodies.push(Body {
-                name: j.child.link.clone(),
-                inertia: Inertia::zero(),
-            });
-            next.push((child, index + 1, Transform::identity()));
-        }
-        // Push in reverse so the first child in document order is visited first.
-        stack.extend(next.into_iter().rev());
-    }
-    if let Some(k) = visited.iter().position(|v| !v) {
-        return Err(invalid(
-            format!("link \"{}\"", robot.links[k].name),
-            "is not reachable from the root link (the joints form a cycle)".into(),
-        ));
-    }
-
-    let mut mimics = Vec::new();
-    for (index, m, name) in pending_mimic {
-        let el = format!("joint \"{name}\" <mimic>");
-        let Some(leader) = joints.iter().position(|j| j.name == m.joint) else {
-            // The mimic joint keeps its own coordinate either way; only the relation is lost.
-            warnings.push(format!(
-                "{el}: mimics unknown or fixed joint \"{}\"; relation ignored",
-                m.joint
-            ));
-            continue;
-        };
-        let multiplier = m.multiplier.unwrap_or(1.0);
-        let offset = m.offset.unwrap_or(0.0);
-        if !finite(&[multiplier, offset]) {
-            return Err(invalid(el, "non-finite multiplier or offset".into()));
-        }
-        mimics.push(Mimic {
-            joint: index,
-            leader,
-            multiplier,
-            offset,
-        });
-    }
-
+    let (link_index, link_inertia) = loader.links()?;
+    let graph = loader.joints(link_index)?;
+    let root = loader.root(&graph)?;
+    let tree = loader.flatten(&graph, &link_inertia, root)?;
+    let mimics = loader.mimics(&tree.joints, &tree.pending_mimic)?;
     let mut model = Model {
         name: robot.name.clone(),
-        bodies,
-        joints,
-        frames,
+        bodies: tree.bodies,
+        joints: tree.joints,
+        frames: tree.frames,
         mimics,
         gravity: DEFAULT_GRAVITY,
-        warnings,
+        warnings: loader.warnings,
     };
     model.rebuild_body_inertias();
     Ok(model)
+}
+
+impl<'a> Loader<'a> {
+    fn invalid(&self, element: String, reason: String) -> ModelError {
+        ModelError::Invalid {
+            file: self.file.to_path_buf(),
+            element,
+            reason,
+        }
+    }
+
+    /// Links: unique names, valid inertials (rotated into the link frame).
+    fn links(&mut self) -> Result<(LinkIndex<'a>, Vec<Inertia<f64>>), ModelError> {
+        let robot = self.robot;
+        let mut link_index: HashMap<&str, usize> = HashMap::new();
+        let mut link_inertia = Vec::with_capacity(robot.links.len());
+        for (k, link) in robot.links.iter().enumerate() {
+            let el = format!("link \"{}\"", link.name);
+            if link_index.insert(link.name.as_str(), k).is_some() {
+                return Err(self.invalid(el, "duplicate link name".into()));
+            }
+            let inl = &link.inertial;
+            if !finite(&inl.origin.xyz.0) || !finite(&inl.origin.rpy.0) {
+                return Err(self.invalid(el, "<inertial><origin> has a non-finite entry".into()));
+            }
+            let i = &inl.inertia;
+            let tensor = [
+                [i.ixx, i.ixy, i.ixz],
+                [i.ixy, i.iyy, i.iyz],
+                [i.ixz, i.iyz, i.izz],
+            ];
+            if !finite(&tensor.concat()) {
+                return Err(self.invalid(el, "<inertia> has a non-finite entry".into()));
+            }
+            // Rotate the tensor from the inertial frame into the link frame.
+            let r = Transform::from_xyz_rpy(inl.origin.xyz.0, inl.origin.rpy.0).rot;
+            let tensor_link = Mat3(tensor).congruence_sym(&r);
+            let inertia = checked_inertia(inl.mass.value, inl.origin.xyz.0, tensor_link.0)
+                .map_err(|reason| {
+                    self.invalid(format!("link \"{}\" <inertial>", link.name), reason)
+                })?;
+            if let Some(w) = triangle_warning(&Mat3(tensor)) {
+                self.warnings.push(format!("link \"{}\": {w}", link.name));
+            }
+            link_inertia.push(inertia);
+        }
+        Ok((link_index, link_inertia))
+    }
+
+    /// Joints: unique names, known links, at most one parent per link, supported types,
+    /// finite origins.
+    fn joints(&self, link_index: LinkIndex<'a>) -> Result<LinkGraph<'a>, ModelError> {
+        let robot = self.robot;
+        let mut joint_names: HashMap<&str, usize> = HashMap::new();
+        let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+        for (k, j) in robot.joints.iter().enumerate() {
+            let el = format!("joint \"{}\"", j.name);
+            if joint_names.insert(j.name.as_str(), k).is_some() {
+                return Err(self.invalid(el, "duplicate joint name".into()));
+            }
+            let Some(&p) = link_index.get(j.parent.link.as_str()) else {
+                return Err(self.invalid(el, format!("unknown parent link \"{}\"", j.parent.link)));
+            };
+            let Some(&c) = link_index.get(j.child.link.as_str()) else {
+                return Err(self.invalid(el, format!("unknown child link \"{}\"", j.child.link)));
+            };
+            if let Some(other) = parent_joint[c] {
+                return Err(self.invalid(
+                    el,
+                    format!(
+                        "link \"{}\" is already the child of joint \"{}\" (a link has one parent; closed loops are constraints)",
+                        j.child.link, robot.joints[other].name
+                    ),
+                ));
+            }
+            parent_joint[c] = Some(k);
+            children[p].push(k);
+            match j.joint_type {
+                urdf_rs::JointType::Revolute
+                | urdf_rs::JointType::Continuous
+                | urdf_rs::JointType::Prismatic
+                | urdf_rs::JointType::Fixed => {}
+                ref other => {
+                    let name = match other {
+                        urdf_rs::JointType::Floating => "floating",
+                        urdf_rs::JointType::Planar => "planar",
+                        urdf_rs::JointType::Spherical => "spherical",
+                        _ => "this",
+                    };
+                    return Err(self.invalid(
+                        el,
+                        format!(
+                            "joint type `{name}` is not supported yet (supported: revolute, continuous, prismatic, fixed)"
+                        ),
+                    ));
+                }
+            }
+            if !finite(&j.origin.xyz.0) || !finite(&j.origin.rpy.0) {
+                return Err(self.invalid(el, "<origin> has a non-finite entry".into()));
+            }
+        }
+        Ok(LinkGraph {
+            link_index,
+            parent_joint,
+            children,
+        })
+    }
+
+    /// The root: the one link without a parent joint.
+    fn root(&self, graph: &LinkGraph<'_>) -> Result<usize, ModelError> {
+        let robot = self.robot;
+        let roots: Vec<usize> = (0..robot.links.len())
+            .filter(|&k| graph.parent_joint[k].is_none())
+            .collect();
+        match roots.as_slice() {
+            [r] => Ok(*r),
+            [] if robot.links.is_empty() => {
+                Err(self.invalid("robot".into(), "has no links".into()))
+            }
+            [] => Err(self.invalid(
+                "robot".into(),
+                "has no root link: the joints form a cycle".into(),
+            )),
+            many => {
+                let names: Vec<String> = many
+                    .iter()
+                    .map(|&k| format!("\"{}\"", robot.links[k].name))
+                    .collect();
+                Err(self.invalid(
+                    "robot".into(),
+                    format!(
+                        "has {} root links ({}); the links must form one tree",
+                        many.len(),
+                        names.join(", ")
+                    ),
+                ))
+            }
+        }
+    }
+
+    /// Depth-first from the root, children in document order: fixed joints merge their
+    /// child link into the parent body as a frame, movable joints start a body.
+    fn flatten(
+        &mut self,
+        graph: &LinkGraph<'_>,
+        link_inertia: &[Inertia<f64>],
+        root: usize,
+    ) -> Result<Flattened<'a>, ModelError> {
+        let robot = self.robot;
+        let mut tree = Flattened {
+            bodies: vec![Body {
+                name: robot.links[root].name.clone(),
+                inertia: Inertia::zero(),
+            }],
+            joints: Vec::new(),
+            frames: Vec::new(),
+            pending_mimic: Vec::new(),
+        };
+        let mut visited = vec![false; robot.links.len()];
+        // (link, body, placement of the link frame in the body frame)
+        let mut stack: Vec<(usize, usize, Transform<f64>)> = vec![(root, 0, Transform::identity())];
+        while let Some((link, body, placement)) = stack.pop() {
+            visited[link] = true;
+            tree.frames.push(Frame {
+                name: robot.links[link].name.clone(),
+                body,
+                placement,
+                inertia: link_inertia[link],
+            });
+            let mut next = Vec::new();
+            for &jk in &graph.children[link] {
+                let j = &robot.joints[jk];
+                let child = graph.link_index[j.child.link.as_str()];
+                let origin = placement.compose(&origin_transform(&j.origin));
+                let kind = match j.joint_type {
+                    urdf_rs::JointType::Fixed => {
+                        next.push((child, body, origin));
+                        continue;
+                    }
+                    urdf_rs::JointType::Revolute => JointKind::Revolute,
+                    urdf_rs::JointType::Continuous => JointKind::Continuous,
+                    _ => JointKind::Prismatic,
+                };
+                let index = tree.joints.len();
+                if let Some(m) = &j.mimic {
+                    tree.pending_mimic.push((index, m, j.name.as_str()));
+                }
+                tree.joints.push(self.movable_joint(j, kind, body, origin)?);
+                tree.bodies.push(Body {
+                    name: j.child.link.clone(),
+                    inertia: Inertia::zero(),
+                });
+                next.push((child, index + 1, Transform::identity()));
+            }
+            // Push in reverse so the first child in document order is visited first.
+            stack.extend(next.into_iter().rev());
+        }
+        if let Some(k) = visited.iter().position(|v| !v) {
+            return Err(self.invalid(
+                format!("link \"{}\"", robot.links[k].name),
+                "is not reachable from the root link (the joints form a cycle)".into(),
+            ));
+        }
+        Ok(tree)
+    }
+
+    /// One movable joint: the unit axis (entries within rounding of 0, ±1 snapped), limits
+    /// (a continuous joint has none), damping and friction.
+    fn movable_joint(
+        &mut self,
+        j: &urdf_rs::Joint,
+        kind: JointKind,
+        parent: usize,
+        placement: Transform<f64>,
+    ) -> Result<Joint, ModelError> {
+        let el = format!("joint \"{}\"", j.name);
+        let a = j.axis.xyz.0;
+        if !finite(&a) {
+            return Err(self.invalid(el, "<axis> has a non-finite entry".into()));
+        }
+        let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        if norm < 1e-12 {
+            return Err(self.invalid(el, "<axis> is the zero vector".into()));
+        }
+        let mut axis = a.map(|x| x / norm);
+        for x in &mut axis {
+            for c in [0.0, 1.0, -1.0] {
+                if (*x - c).abs() <= SNAP_TOLERANCE {
+                    *x = c;
+                }
+            }
+        }
+        let l = &j.limit;
+        if [l.effort, l.velocity, l.lower, l.upper]
+            .iter()
+            .any(|x| x.is_nan())
+        {
+            return Err(self.invalid(el, "<limit> has a NaN entry".into()));
+        }
+        let (lower, upper) = match kind {
+            JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+            _ => (l.lower, l.upper),
+        };
+        if lower > upper {
+            self.warnings.push(format!(
+                "joint \"{}\": lower limit {lower} > upper limit {upper}",
+                j.name
+            ));
+        }
+        let (damping, friction) = j
+            .dynamics
+            .as_ref()
+            .map_or((0.0, 0.0), |d| (d.damping, d.friction));
+        if !finite(&[damping, friction]) {
+            return Err(self.invalid(el, "<dynamics> has a non-finite entry".into()));
+        }
+        if damping < 0.0 || friction < 0.0 {
+            self.warnings.push(format!(
+                "joint \"{}\": negative damping or friction",
+                j.name
+            ));
+        }
+        Ok(Joint {
+            name: j.name.clone(),
+            kind,
+            parent,
+            placement,
+            axis,
+            child_link: j.child.link.clone(),
+            limits: JointLimits {
+                lower,
+                upper,
+                velocity: l.velocity,
+                effort: l.effort,
+            },
+            damping,
+            friction,
+        })
+    }
+
+    /// `<mimic>` relations onto movable joints (one onto an unknown or fixed joint is
+    /// dropped with a warning: the joint keeps its own coordinate either way).
+    fn mimics(
+        &mut self,
+        joints: &[Joint],
+        pending: &[(usize, &urdf_rs::Mimic, &str)],
+    ) -> Result<Vec<Mimic>, ModelError> {
+        let mut mimics = Vec::new();
+        for &(index, m, name) in pending {
+            let el = format!("joint \"{name}\" <mimic>");
+            let Some(leader) = joints.iter().position(|j| j.name == m.joint) else {
+                self.warnings.push(format!(
+                    "{el}: mimics unknown or fixed joint \"{}\"; relation ignored",
+                    m.joint
+                ));
+                continue;
+            };
+            let multiplier = m.multiplier.unwrap_or(1.0);
+            let offset = m.offset.unwrap_or(0.0);
+            if !finite(&[multiplier, offset]) {
+                return Err(self.invalid(el, "non-finite multiplier or offset".into()));
+            }
+            mimics.push(Mimic {
+                joint: index,
+                leader,
+                multiplier,
+                offset,
+            });
+        }
+        Ok(mimics)
+    }
 }
