@@ -163,29 +163,30 @@ fn summarise<const N: usize>(
     run: &Trajectory,
     reference: &dyn JointReference,
 ) -> Result<ControllerRun, DynamicsError> {
-    let error = (0..run.t.len())
+    let error = (0..run.len())
         .map(|k| {
-            let (q_d, _, _) = sample::<N>(reference, run.t[k])?;
-            Ok((q_d - SVector::<f64, N>::from_column_slice(&run.q[k])).norm())
+            let (q_d, _, _) = sample::<N>(reference, run.times()[k])?;
+            Ok((q_d - SVector::<f64, N>::from_column_slice(run.motion.q(k))).norm())
         })
         .collect::<Result<Vec<f64>, DynamicsError>>()?;
-    let t_end = run.t.last().copied().unwrap_or(0.0);
+    let t_end = run.times().last().copied().unwrap_or(0.0);
     let mut integral = 0.0;
-    for k in 1..run.t.len() {
-        integral +=
-            0.5 * (run.t[k] - run.t[k - 1]) * (error[k] * error[k] + error[k - 1] * error[k - 1]);
+    for k in 1..run.len() {
+        integral += 0.5
+            * (run.times()[k] - run.times()[k - 1])
+            * (error[k] * error[k] + error[k - 1] * error[k - 1]);
     }
-    let ultimate_error = (0..run.t.len())
-        .filter(|&k| run.t[k] >= 0.5 * t_end)
+    let ultimate_error = (0..run.len())
+        .filter(|&k| run.times()[k] >= 0.5 * t_end)
         .fold(0.0f64, |a, k| a.max(error[k]));
     Ok(ControllerRun {
         name,
         rms_error: (integral / t_end.max(1e-12)).sqrt(),
         max_error: error.iter().fold(0.0f64, |a, b| a.max(*b)),
         ultimate_error,
-        peak_torque: run.tau.iter().flatten().fold(0.0f64, |a, b| a.max(b.abs())),
-        steps: run.t.len().saturating_sub(1),
-        t: run.t.clone(),
+        peak_torque: run.torques().iter().fold(0.0f64, |a, b| a.max(b.abs())),
+        steps: run.len().saturating_sub(1),
+        t: run.times().to_vec(),
         error,
     })
 }
@@ -440,7 +441,7 @@ fn compare_on<const N: usize>(
     // V along the DCAL run, with the plant's M.
     let mut plant_dynamics = ModelDynamics::new(plant_model.clone());
     let check = analysis
-        .check_run(&mut plant_dynamics, reference, &dcal)
+        .check_run(&mut plant_dynamics, reference, &dcal.motion)
         .map_err(e)?;
     Ok(CompareReport {
         robot: robot.name,

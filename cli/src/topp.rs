@@ -399,7 +399,7 @@ fn write_csv(path: &Path, run: &mut ToppRun, rate: f64) -> Result<(), String> {
         .solution
         .resample(&run.problem.path, rate)
         .map_err(|e| format!("--csv: {e}"))?;
-    let n = traj.n;
+    let n = traj.motion.nv();
     let mut s = String::from("t,s,sd,sdd");
     for prefix in ["q", "qd", "qdd", "tau"] {
         for j in &run.joints {
@@ -408,15 +408,18 @@ fn write_csv(path: &Path, run: &mut ToppRun, rate: f64) -> Result<(), String> {
     }
     s.push('\n');
     let mut tau = vec![0.0; n];
-    for k in 0..traj.len() {
-        let (q, qd, qdd) = traj.state(k);
+    for k in 0..traj.motion.len() {
+        let (q, qd, qdd) = traj.motion.state(k);
         // τ by inverse dynamics of the resampled state (what a controller would feed forward).
         run.robot
             .inverse_dynamics(q, qd, qdd, &mut tau)
             .map_err(|e| e.to_string())?;
         s.push_str(&format!(
             "{},{},{},{}",
-            traj.t[k], traj.s[k], traj.sd[k], traj.sdd[k]
+            traj.motion.times()[k],
+            traj.s[k],
+            traj.sd[k],
+            traj.sdd[k]
         ));
         for x in q.iter().chain(qd).chain(qdd).chain(&tau) {
             s.push_str(&format!(",{x}"));

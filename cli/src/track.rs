@@ -219,12 +219,12 @@ fn residuals(
     params: &[f64],
 ) -> Result<Vec<f64>, String> {
     let mut out = ConstraintBuffers::new(constraint);
-    (0..trajectory.t.len())
+    (0..trajectory.len())
         .map(|k| {
             let s = ConstraintState::without_references(
-                &trajectory.q[k],
-                &trajectory.qd[k],
-                trajectory.t[k],
+                trajectory.motion.q(k),
+                trajectory.motion.qd(k),
+                trajectory.times()[k],
                 params,
             );
             constraint
@@ -244,7 +244,8 @@ fn residuals(
 fn peak_torques(trajectory: &Trajectory, effort: &[f64]) -> (Vec<f64>, f64) {
     let mut peak = vec![0.0f64; effort.len()];
     let mut ratio = 0.0f64;
-    for tau in &trajectory.tau {
+    for k in 0..trajectory.len() {
+        let tau = trajectory.tau(k);
         for (i, (p, e)) in peak.iter_mut().zip(effort).enumerate() {
             *p = p.max(tau[i].abs());
             if *e > 0.0 && e.is_finite() {
@@ -265,15 +266,18 @@ fn energy_balance(
     let e = |e: gendyn_core::DynamicsError| e.to_string();
     let mut generic = ModelDynamics::new(model.clone());
     let mut energy_at = |k: usize| -> Result<f64, String> {
-        let (q, qd) = (&trajectory.q[k], &trajectory.qd[k]);
+        let (q, qd) = (trajectory.motion.q(k), trajectory.motion.qd(k));
         Ok(generic.kinetic_energy(q, qd).map_err(e)? + generic.potential_energy(q).map_err(e)?)
     };
-    let last = trajectory.t.len() - 1;
+    let last = trajectory.len() - 1;
     let (e0, e1) = (energy_at(0)?, energy_at(last)?);
-    let power =
-        |k: usize| -> f64 { -friction * trajectory.qd[k].iter().map(|v| v * v).sum::<f64>() };
+    let power = |k: usize| -> f64 {
+        -friction * trajectory.motion.qd(k).iter().map(|v| v * v).sum::<f64>()
+    };
     let work: f64 = (0..last)
-        .map(|k| 0.5 * (trajectory.t[k + 1] - trajectory.t[k]) * (power(k) + power(k + 1)))
+        .map(|k| {
+            0.5 * (trajectory.times()[k + 1] - trajectory.times()[k]) * (power(k) + power(k + 1))
+        })
         .sum();
     Ok((e0, e1, work))
 }
@@ -389,9 +393,9 @@ fn write_csv(path: &PathBuf, r: &TrackReport) -> Result<(), String> {
         s.push_str(&format!(",tau_{j}"));
     }
     s.push_str(",residual\n");
-    for k in 0..r.trajectory.t.len() {
-        s.push_str(&format!("{}", r.trajectory.t[k]));
-        for x in r.trajectory.q[k].iter().chain(&r.trajectory.tau[k]) {
+    for k in 0..r.trajectory.len() {
+        s.push_str(&format!("{}", r.trajectory.times()[k]));
+        for x in r.trajectory.motion.q(k).iter().chain(r.trajectory.tau(k)) {
             s.push_str(&format!(",{x}"));
         }
         s.push_str(&format!(",{}\n", r.residual[k]));
@@ -403,22 +407,21 @@ fn write_csv(path: &PathBuf, r: &TrackReport) -> Result<(), String> {
 pub fn write_plot(path: &std::path::Path, r: &TrackReport, title: &str) -> Result<(), String> {
     use crate::plot::{palette, Axis, Panel, Series, BLUE};
     let tr = &r.trajectory;
-    let t_end = tr.t.last().copied().unwrap_or(1.0).max(1e-9);
+    let t_end = tr.times().last().copied().unwrap_or(1.0).max(1e-9);
     let floor = 1e-16f64;
     let rmax = r.residual.iter().fold(floor * 10.0, |a, b| a.max(*b)) * 10.0;
-    let residual =
-        tr.t.iter()
-            .zip(&r.residual)
-            .map(|(t, v)| (*t, v.max(floor)))
-            .collect();
+    let residual = tr
+        .times()
+        .iter()
+        .zip(&r.residual)
+        .map(|(t, v)| (*t, v.max(floor)))
+        .collect();
     let tmax = r.peak_torque.iter().fold(1e-9f64, |a, b| a.max(*b)) * 1.1;
     let torques = (0..r.joints.len())
         .map(|j| {
-            let points =
-                tr.t.iter()
-                    .zip(&tr.tau)
-                    .map(|(t, tau)| (*t, tau[j]))
-                    .collect();
+            let points = (0..tr.len())
+                .map(|k| (tr.times()[k], tr.tau(k)[j]))
+                .collect();
             Series::line(None, points, palette(j))
         })
         .collect();

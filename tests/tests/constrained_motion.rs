@@ -125,12 +125,14 @@ fn four_bar_with_joint_friction_loses_the_work_of_friction() {
         log_every: 1,
     };
     let tr = simulate(&mut plant, &mut constraint_force, &q, &qd, &options).unwrap();
-    let mut energy = |k: usize| generic.kinetic_energy(&tr.q[k], &tr.qd[k]).unwrap();
+    let mut energy = |k: usize| {
+        generic
+            .kinetic_energy(tr.motion.q(k), tr.motion.qd(k))
+            .unwrap()
+    };
     // Work of friction, ∫ q̇ᵀ F_ni dt = −c ∫ |q̇|² dt, by Simpson's rule on the 1 ms log.
-    let power: Vec<f64> = tr
-        .qd
-        .iter()
-        .map(|v| -c * v.iter().map(|x| x * x).sum::<f64>())
+    let power: Vec<f64> = (0..tr.len())
+        .map(|k| -c * tr.motion.qd(k).iter().map(|x| x * x).sum::<f64>())
         .collect();
     let steps = power.len() - 1;
     assert_eq!(steps % 2, 0);
@@ -152,7 +154,7 @@ fn four_bar_with_joint_friction_loses_the_work_of_friction() {
     // And the loop stayed closed.
     let mut out = ConstraintBuffers::new(&con);
     con.evaluate(
-        &state(&tr.q[steps], &tr.qd[steps], 3.0, &params),
+        &state(tr.motion.q(steps), tr.motion.qd(steps), 3.0, &params),
         &mut out.terms(),
     )
     .unwrap();

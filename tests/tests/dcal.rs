@@ -12,7 +12,7 @@ use gendyn_control::dcal::{
 use gendyn_control::reference::{JointReference, QuinticSegments};
 use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions};
 use gendyn_core::nalgebra::{SMatrix, SVector};
-use gendyn_core::{Dynamics, Model, ModelDynamics};
+use gendyn_core::{Dynamics, JointTrajectory, Model, ModelDynamics};
 use gendyn_robots::robust_example::{RobustExample, PANDA_FLANGE};
 use gendyn_tests::TestRng;
 use std::sync::OnceLock;
@@ -153,17 +153,15 @@ fn with_an_exact_model_the_error_converges() {
     };
     let run = simulate(&mut plant, &mut control, &q0, &[0.0; 7], &options).unwrap();
     let err = |k: usize| {
-        let (q_des, _, _) = reference(run.t[k]);
+        let (q_des, _, _) = reference(run.times()[k]);
         (0..7)
-            .map(|i| (q_des[i] - run.q[k][i]).powi(2))
+            .map(|i| (q_des[i] - run.motion.q(k)[i]).powi(2))
             .sum::<f64>()
             .sqrt()
     };
-    let (first, last) = (err(0), err(run.t.len() - 1));
+    let (first, last) = (err(0), err(run.len() - 1));
     assert!(first > 0.1, "{first}");
-    let tail = (run.t.len() * 4 / 5..run.t.len())
-        .map(err)
-        .fold(0.0, f64::max);
+    let tail = (run.len() * 4 / 5..run.len()).map(err).fold(0.0, f64::max);
     assert!(
         tail < 1e-6 && last < 1e-6,
         "error over the last second {tail:e}, at the end {last:e}"
@@ -829,24 +827,27 @@ fn a_run_is_checked_against_the_bounds_with_the_plants_inertia() {
     // A logged "run": the reference with an error 0.01·(1 + t) rad on every joint, so the
     // error grows while the bound decays — the bounds must fail, and V must be the formula.
     let times: Vec<f64> = (0..=50).map(|k| 0.2 * k as f64).collect();
-    let mut run = gendyn_control::simulate::Trajectory::default();
+    let (mut run, mut exact) = (JointTrajectory::new(7), JointTrajectory::new(7));
     for &t in &times {
         let (mut q, mut qd, mut qdd) = (V7::zeros(), V7::zeros(), V7::zeros());
         s.reference
             .sample(t, q.as_mut_slice(), qd.as_mut_slice(), qdd.as_mut_slice())
             .unwrap();
         let offset = 0.01 * (1.0 + t);
-        run.t.push(t);
-        run.q.push(q.iter().map(|x| x - offset).collect());
-        run.qd.push(qd.iter().map(|x| x - 0.01).collect());
+        let (q_off, qd_off) = (q.add_scalar(-offset), qd.add_scalar(-0.01));
+        run.push(t, q_off.as_slice(), qd_off.as_slice(), qdd.as_slice())
+            .unwrap();
+        exact
+            .push(t, q.as_slice(), qd.as_slice(), qdd.as_slice())
+            .unwrap();
     }
     let check = analysis.check_run(&mut plant, &s.reference, &run).unwrap();
     // V at t = 2 s written out: e = 0.03, ė = 0.01 on every joint, r = ė + λe.
     let k = 10;
-    let e = V7::repeat(0.01 * (1.0 + run.t[k]));
+    let e = V7::repeat(0.01 * (1.0 + run.times()[k]));
     let r = V7::repeat(0.01) + e * s.gains.lambda;
     let mut m = SMatrix::<f64, 7, 7>::zeros();
-    plant.mass_matrix(&run.q[k], m.as_mut_slice()).unwrap();
+    plant.mass_matrix(run.q(k), m.as_mut_slice()).unwrap();
     let v = 0.5 * (r.transpose() * m * r)[0] + 0.5 * (e.transpose() * s.gains.kp * e)[0];
     assert!((check.v[k] - v).abs() < 1e-12 * v, "{} vs {v}", check.v[k]);
     assert!((check.error[k] - e.norm()).abs() < 1e-12);
@@ -855,19 +856,7 @@ fn a_run_is_checked_against_the_bounds_with_the_plants_inertia() {
     assert!(check.error[50] > analysis.ultimate_error_bound());
     assert_eq!(check.entered_at, None);
     // The same run on the reference exactly: V = 0 under every bound, inside from t = 0.
-    for k in 0..run.t.len() {
-        let (mut q, mut qd, mut qdd) = (V7::zeros(), V7::zeros(), V7::zeros());
-        s.reference
-            .sample(
-                run.t[k],
-                q.as_mut_slice(),
-                qd.as_mut_slice(),
-                qdd.as_mut_slice(),
-            )
-            .unwrap();
-        run.q[k] = q.as_slice().to_vec();
-        run.qd[k] = qd.as_slice().to_vec();
-    }
+    let run = exact;
     let check = analysis.check_run(&mut plant, &s.reference, &run).unwrap();
     assert!(check.v_bound_held && check.error_bound_held, "{check:?}");
     assert_eq!(check.entered_at, Some(0.0));
@@ -875,7 +864,7 @@ fn a_run_is_checked_against_the_bounds_with_the_plants_inertia() {
     // Wrong sizes and empty runs are errors, not panics.
     let mut ur5 = gendyn_robots::Ur5;
     assert!(analysis.check_run(&mut ur5, &s.reference, &run).is_err());
-    let empty = gendyn_control::simulate::Trajectory::default();
+    let empty = JointTrajectory::new(7);
     assert!(analysis
         .check_run(&mut plant, &s.reference, &empty)
         .is_err());

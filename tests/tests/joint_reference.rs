@@ -139,3 +139,24 @@ fn a_topp_solution_is_the_bang_bang_motion() {
         ToppReference::new(&sol, &StraightPath::new(&[0.0, 0.0], &[1.0, 1.0]).unwrap()).is_err()
     );
 }
+
+#[test]
+fn a_reference_sampled_at_a_rate_is_its_values_at_the_sample_times() {
+    let times = [0.0, 0.7, 1.55];
+    let waypoints = vec![vec![0.0, 1.0], vec![0.5, -0.2], vec![1.0, 0.3]];
+    let r = QuinticSegments::through(&times, &waypoints).unwrap();
+    let samples = gendyn_core::JointTrajectory::from_reference(&r, 10.0).unwrap();
+    // 0, 0.1, …, 1.5 and the end 1.55.
+    assert_eq!(samples.len(), 17);
+    assert_eq!(samples.nv(), 2);
+    assert_eq!(*samples.times().last().unwrap(), 1.55);
+    for k in 0..samples.len() {
+        let (q, v, a) = at(&r, samples.times()[k]);
+        assert_eq!(samples.state(k), (&q[..], &v[..], &a[..]));
+    }
+    assert_eq!(samples.positions().len(), 34);
+    assert!(gendyn_core::JointTrajectory::from_reference(&r, 0.0).is_err());
+    assert!(gendyn_core::JointTrajectory::from_reference(&r, f64::NAN).is_err());
+    let mut t = gendyn_core::JointTrajectory::new(2);
+    assert!(t.push(0.0, &[1.0], &[0.0, 0.0], &[0.0, 0.0]).is_err());
+}

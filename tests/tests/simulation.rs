@@ -55,10 +55,10 @@ fn start_on_circle(params: &[f64]) -> (Vec<f64>, Vec<f64>) {
 fn phi_along(tr: &Trajectory, params: &[f64]) -> Vec<Vec<f64>> {
     let mut con = gendyn_robots::PandaCircle;
     let mut out = ConstraintBuffers::new(&con);
-    (0..tr.t.len())
+    (0..tr.len())
         .map(|k| {
             con.evaluate(
-                &state(&tr.q[k], &tr.qd[k], tr.t[k], params),
+                &state(tr.motion.q(k), tr.motion.qd(k), tr.times()[k], params),
                 &mut out.terms(),
             )
             .unwrap();
@@ -139,8 +139,8 @@ fn run_with(
     let phi_z = along.iter().map(|p| p[2]).collect();
     let limits: Vec<f64> = (0..7).map(robot_effort).collect();
     let torque_ratio = trajectory
-        .tau
-        .iter()
+        .torques()
+        .chunks(7)
         .flat_map(|tau| tau.iter().zip(&limits).map(|(t, l)| t.abs() / l))
         .fold(0.0f64, f64::max);
     Run {
@@ -166,7 +166,7 @@ fn continuous_law_holds_the_circle_to_1e_8_for_10_s() {
     assert!(worst <= 1e-8, "max ‖Φ‖ = {worst:e}");
     assert!(r.torque_ratio <= 1.0, "torque ratio {}", r.torque_ratio);
     // The hand went round: two revolutions in 10 s.
-    assert_eq!(r.trajectory.t.len(), 1001);
+    assert_eq!(r.trajectory.len(), 1001);
 }
 
 #[test]
@@ -196,7 +196,7 @@ fn an_initial_error_decays_as_the_gains_predict() {
         let r = run(mode, dt, (beta, beta), 0.01, 1.0);
         let worst = r
             .trajectory
-            .t
+            .times()
             .iter()
             .zip(&r.phi_z)
             .fold(0.0f64, |w, (t, p)| w.max((p - closed(*t)).abs()));
@@ -236,14 +236,20 @@ fn without_a_secondary_objective_the_null_space_runs_away() {
         log_every: 10,
     };
     let tr = simulate(&mut plant, &mut controller, &q, &qd, &options).unwrap();
-    let qd_max = tr.qd.iter().flatten().fold(0.0f64, |a, b| a.max(b.abs()));
-    let travel =
-        tr.q.iter()
-            .flat_map(|x| x.iter().zip(&q).map(|(a, b)| (a - b).abs()))
-            .fold(0.0f64, f64::max);
-    let ratio = tr
-        .tau
+    let qd_max = tr
+        .motion
+        .velocities()
         .iter()
+        .fold(0.0f64, |a, b| a.max(b.abs()));
+    let travel = tr
+        .motion
+        .positions()
+        .chunks(7)
+        .flat_map(|x| x.iter().zip(&q).map(|(a, b)| (a - b).abs()))
+        .fold(0.0f64, f64::max);
+    let ratio = tr
+        .torques()
+        .chunks(7)
         .flat_map(|t| t.iter().enumerate().map(|(i, x)| x.abs() / robot_effort(i)))
         .fold(0.0f64, f64::max);
     println!("no secondary objective: max |q̇| {qd_max:.1} rad/s, max joint travel {travel:.1} rad, torque/effort {ratio:.2}");
@@ -257,7 +263,7 @@ fn without_a_secondary_objective_the_null_space_runs_away() {
 fn a_secondary_objective_changes_the_joints_not_the_tracked_rows() {
     // Two posture targets: the joint motions differ by a visible amount while both runs hold
     // the circle to the same level.
-    let runs: Vec<(Vec<Vec<f64>>, f64)> = [Q0.to_vec(), vec![0.6, -0.5, -0.5, -2.0, 0.4, 1.9, 0.2]]
+    let runs: Vec<(Vec<f64>, f64)> = [Q0.to_vec(), vec![0.6, -0.5, -0.5, -2.0, 0.4, 1.9, 0.2]]
         .into_iter()
         .map(|rest| {
             let params = circle_params(0.0);
@@ -292,14 +298,14 @@ fn a_secondary_objective_changes_the_joints_not_the_tracked_rows() {
             };
             let tr = simulate(&mut plant, &mut controller, &q, &qd, &options).unwrap();
             let worst = max_phi(&tr, &params);
-            (tr.q, worst)
+            (tr.motion.positions().to_vec(), worst)
         })
         .collect();
     let apart = runs[0]
         .0
         .iter()
         .zip(&runs[1].0)
-        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+        .map(|(x, y)| (x - y).abs())
         .fold(0.0f64, f64::max);
     println!(
         "posture targets: joints differ by up to {apart:.2} rad; max ‖Φ‖ {:.1e} and {:.1e} m",
@@ -332,18 +338,21 @@ fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
     };
     let tr = simulate_adaptive(&mut plant, &mut gravity, &Q0, &qd0, &options).unwrap();
     let mut generic = ModelDynamics::new(gendyn_robots::PANDA.model().unwrap());
-    let e0 = generic.kinetic_energy(&tr.q[0], &tr.qd[0]).unwrap();
-    let drift =
-        tr.q.iter()
-            .zip(&tr.qd)
-            .map(|(q, qd)| (generic.kinetic_energy(q, qd).unwrap() - e0).abs() / e0)
-            .fold(0.0f64, f64::max);
+    let e0 = generic
+        .kinetic_energy(tr.motion.q(0), tr.motion.qd(0))
+        .unwrap();
+    let drift = (0..tr.len())
+        .map(|k| {
+            let (q, qd) = (tr.motion.q(k), tr.motion.qd(k));
+            (generic.kinetic_energy(q, qd).unwrap() - e0).abs() / e0
+        })
+        .fold(0.0f64, f64::max);
     println!(
         "adaptive DP45, free motion 2 s: {} steps, relative energy drift {drift:.1e}",
-        tr.t.len() - 1
+        tr.len() - 1
     );
     assert!(drift < 1e-8, "{drift:e}");
-    assert!((tr.t.last().unwrap() - 2.0).abs() < 1e-12);
+    assert!((tr.times().last().unwrap() - 2.0).abs() < 1e-12);
     // The tracking law under the adaptive integrator.
     let params = circle_params(0.0);
     let (q, qd) = start_on_circle(&params);
@@ -376,7 +385,7 @@ fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
     let worst = max_phi(&tr, &params);
     println!(
         "adaptive DP45, circle 10 s: {} steps, max ‖Φ‖ {worst:.1e} m",
-        tr.t.len() - 1
+        tr.len() - 1
     );
     assert!(worst < 1e-8, "{worst:e}");
     // Sampled at 1 kHz: steps end on the sample times, the controller runs once per sample.
@@ -519,16 +528,22 @@ fn computed_torque_on_the_exact_model_decays_as_the_critically_damped_closed_for
         &options,
     )
     .unwrap();
-    for k in 0..run.t.len() {
-        let t = run.t[k];
+    for k in 0..run.len() {
+        let t = run.times()[k];
         let (q_d, _, _) = planar2_reference(t);
         for i in 0..2 {
             let expected = (e0[i] + (qd_d0[i] + omega * e0[i]) * t) * (-omega * t).exp();
-            let e = q_d[i] - run.q[k][i];
+            let e = q_d[i] - run.motion.q(k)[i];
             assert!(
                 (e - expected).abs() < 1e-8,
                 "t = {t}, joint {i}: {e} vs {expected}"
             );
+            // The logged q̈ is the plant's: q̈_d − ë with ë = (ω²(e₀ + ct) − 2ωc) e^{−ωt}.
+            let c = qd_d0[i] + omega * e0[i];
+            let e_dd = (omega * omega * (e0[i] + c * t) - 2.0 * omega * c) * (-omega * t).exp();
+            let (_, _, qdd_d) = planar2_reference(t);
+            let qdd = run.motion.qdd(k)[i];
+            assert!((qdd - (qdd_d[i] - e_dd)).abs() < 1e-6, "t = {t}: q̈ {qdd}");
         }
     }
     assert!(ComputedTorqueLaw::<2>::new(&nominal, -1.0).is_err());
@@ -586,7 +601,7 @@ fn pd_with_gravity_compensation_holds_a_pose_and_rejects_bad_gains() {
         log_every: 1000,
     };
     let run = simulate(&mut plant, &mut control, &[0.0, 0.0], &[0.0; 2], &options).unwrap();
-    let last = run.q.last().unwrap();
+    let last = run.motion.q(run.len() - 1);
     assert!(
         (last[0] - q[0]).abs() < 1e-6 && (last[1] - q[1]).abs() < 1e-6,
         "{last:?}"

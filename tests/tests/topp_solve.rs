@@ -261,11 +261,11 @@ fn replayed_through_inverse_dynamics_the_bounds_hold() {
             worst_grid = worst_grid.max(g);
             // The 10 kHz output: the same path, s(t) quadratic per stage.
             let traj = sol.resample(&path, 1e4).unwrap();
-            assert!((traj.t.last().unwrap() - sol.duration).abs() < 1e-12);
+            assert!((traj.motion.times().last().unwrap() - sol.duration).abs() < 1e-12);
             assert!((traj.s.last().unwrap() - 1.0).abs() < 1e-9, "ends at s = 1");
             let mut tau = vec![0.0; 7];
-            for k in 0..traj.len() {
-                let (q, qd, qdd) = traj.state(k);
+            for k in 0..traj.motion.len() {
+                let (q, qd, qdd) = traj.motion.state(k);
                 robot.inverse_dynamics(q, qd, qdd, &mut tau).unwrap();
                 for j in 0..7 {
                     let x = (tau[j].abs() / lim.torque.upper[j] - 1.0)
@@ -276,7 +276,7 @@ fn replayed_through_inverse_dynamics_the_bounds_hold() {
                         "problem {} {} {m:?}: t = {}: excess {x:e} at joint {j}",
                         e.index,
                         e.variant,
-                        traj.t[k]
+                        traj.motion.times()[k]
                     );
                 }
             }

@@ -9,6 +9,7 @@
 
 use gendyn_core::dynamics::{check_input, Dynamics, ModelDynamics};
 use gendyn_core::error::DynamicsError;
+use gendyn_core::trajectory::JointTrajectory;
 
 /// The simulated robot: its forward dynamics plus the effects a real joint adds.
 pub struct Plant<'a> {
@@ -127,20 +128,59 @@ pub struct SimOptions {
     pub log_every: usize,
 }
 
-/// The logged run: samples at the logged steps.
+/// The logged run: the motion at the logged steps (`q`, `q̇`, and the plant's `q̈` there)
+/// and the commanded torques.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trajectory {
-    /// Times.
-    pub t: Vec<f64>,
-    /// Coordinates.
-    pub q: Vec<Vec<f64>>,
-    /// Velocities.
-    pub qd: Vec<Vec<f64>>,
+    /// The logged motion.
+    pub motion: JointTrajectory,
     /// Commanded torques (before the plant's clamp), as the controller returned them at the
-    /// start of the step.
-    pub tau: Vec<Vec<f64>>,
+    /// start of the step, sample-major like the motion.
+    torques: Vec<f64>,
     /// Controller evaluations.
     pub control_calls: usize,
+}
+
+impl Trajectory {
+    fn new(nv: usize) -> Self {
+        Trajectory {
+            motion: JointTrajectory::new(nv),
+            ..Default::default()
+        }
+    }
+    /// Number of logged samples.
+    pub fn len(&self) -> usize {
+        self.motion.len()
+    }
+    /// Whether nothing was logged.
+    pub fn is_empty(&self) -> bool {
+        self.motion.is_empty()
+    }
+    /// The logged times.
+    pub fn times(&self) -> &[f64] {
+        self.motion.times()
+    }
+    /// The commanded torque at sample `k`.
+    pub fn tau(&self, k: usize) -> &[f64] {
+        let n = self.motion.nv();
+        &self.torques[k * n..(k + 1) * n]
+    }
+    /// Every commanded torque, sample-major.
+    pub fn torques(&self) -> &[f64] {
+        &self.torques
+    }
+    fn push(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &[f64],
+    ) -> Result<(), DynamicsError> {
+        self.motion.push(t, q, qd, qdd)?;
+        self.torques.extend_from_slice(tau);
+        Ok(())
+    }
 }
 
 /// A controller: `(t, q, q̇) → τ`.
@@ -189,7 +229,8 @@ pub fn simulate(
     let (mut q, mut qd) = (q0.to_vec(), qd0.to_vec());
     let mut tau = vec![0.0; n];
     let mut held = vec![0.0; n];
-    let mut log = Trajectory::default();
+    let mut log = Trajectory::new(n);
+    let mut qdd = vec![0.0; n];
     // Stage derivatives (q̇, q̈) of the four RK4 stages.
     let mut kq = vec![vec![0.0; n]; 4];
     let mut kv = vec![vec![0.0; n]; 4];
@@ -210,7 +251,8 @@ pub fn simulate(
             } else {
                 tau.copy_from_slice(&held);
             }
-            push(&mut log, t, &q, &qd, &tau);
+            plant.acceleration(&q, &qd, &tau, &mut qdd)?;
+            log.push(t, &q, &qd, &qdd, &tau)?;
             break;
         }
         let mut calls = 0;
@@ -237,7 +279,7 @@ pub fn simulate(
                 &mut calls,
             )?;
             if st == 0 && step % log_every == 0 {
-                push(&mut log, t, &q, &qd, &tau);
+                log.push(t, &q, &qd, &kv[0], &tau)?;
             }
         }
         log.control_calls += calls;
@@ -305,13 +347,6 @@ fn stage(
     }
     dq.copy_from_slice(qd);
     plant.acceleration(q, qd, tau, dqd)
-}
-
-fn push(log: &mut Trajectory, t: f64, q: &[f64], qd: &[f64], tau: &[f64]) {
-    log.t.push(t);
-    log.q.push(q.to_vec());
-    log.qd.push(qd.to_vec());
-    log.tau.push(tau.to_vec());
 }
 
 /// Settings of the adaptive integrator.
@@ -417,7 +452,7 @@ pub fn simulate_adaptive(
     let mut k = vec![vec![0.0; 2 * n]; 7];
     let (mut ys, mut ynew) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
     let (mut tau, mut held) = (vec![0.0; n], vec![0.0; n]);
-    let mut log = Trajectory::default();
+    let mut log = Trajectory::new(n);
     let mut t = 0.0f64;
     let mut next_sample = f64::INFINITY;
     let mut h = options.max_step.min(options.duration);
@@ -448,7 +483,7 @@ pub fn simulate_adaptive(
         &mut tau,
         &mut log,
     )?;
-    push(&mut log, t, &y[..n], &y[n..], &tau);
+    log.push(t, &y[..n], &y[n..], &k[0][n..], &tau)?;
     while t < options.duration - 1e-12 * options.duration {
         let mut end = (t + h).min(options.duration);
         if period.is_some() {
@@ -489,7 +524,7 @@ pub fn simulate_adaptive(
         if !err.is_finite() {
             return Err(DynamicsError::NonFiniteResult {
                 name: "simulated state (index = accepted steps)",
-                index: log.t.len(),
+                index: log.len(),
             });
         }
         let factor = if err == 0.0 {
@@ -519,7 +554,7 @@ pub fn simulate_adaptive(
                 &mut tau,
                 &mut log,
             )?;
-            push(&mut log, t, &y[..n], &y[n..], &tau);
+            log.push(t, &y[..n], &y[n..], &k[0][n..], &tau)?;
         }
         h = (step * factor).min(options.max_step);
     }

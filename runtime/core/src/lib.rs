@@ -30,4 +30,4 @@ pub use error::{DynamicsError, ModelError};
 pub use model::{Joint, JointKind, JointLimits, Model};
 pub use nalgebra;
 pub use scalar::Scalar;
-pub use trajectory::JointReference;
+pub use trajectory::{JointReference, JointTrajectory};

@@ -1,6 +1,8 @@
 //! Joint-space motions in time: the [`JointReference`] trait (`t ↦ q_d, q̇_d, q̈_d`), which
-//! tracking controllers follow and planners produce, and [`reference_bounds`], the
-//! `sup ‖q̇_d‖, sup ‖q̈_d‖` that robust-control analyses need.
+//! tracking controllers follow and planners produce, [`reference_bounds`], the
+//! `sup ‖q̇_d‖, sup ‖q̈_d‖` that robust-control analyses need, and [`JointTrajectory`], the
+//! one sampled layout (simulation logs, resampled time-optimal motions, sampled
+//! references).
 //!
 //! Outside `[0, duration]` a reference holds its end values (`q` at the nearer end, the
 //! velocity and acceleration of that end).
@@ -42,4 +44,131 @@ pub fn reference_bounds(
         a = a.max(qdd.iter().map(|x| x * x).sum::<f64>().sqrt());
     }
     Ok((v, a))
+}
+
+/// A joint motion sampled in time — the one layout of simulation logs, resampled
+/// time-optimal motions and sampled references: the times and, per sample, `q`, `q̇`, `q̈`
+/// (`nv` values each), stored sample-major (sample `k` at `[k·nv, (k+1)·nv)`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct JointTrajectory {
+    nv: usize,
+    t: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+}
+
+impl JointTrajectory {
+    /// No samples yet, `nv` coordinates.
+    pub fn new(nv: usize) -> Self {
+        JointTrajectory {
+            nv,
+            ..Default::default()
+        }
+    }
+    /// No samples yet, room for `samples`.
+    pub fn with_capacity(nv: usize, samples: usize) -> Self {
+        JointTrajectory {
+            nv,
+            t: Vec::with_capacity(samples),
+            q: Vec::with_capacity(samples * nv),
+            qd: Vec::with_capacity(samples * nv),
+            qdd: Vec::with_capacity(samples * nv),
+        }
+    }
+    /// Append a sample. Errs if a slice is not `nv` long.
+    pub fn push(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> Result<(), DynamicsError> {
+        for (name, x) in [("q", q), ("qd", qd), ("qdd", qdd)] {
+            if x.len() != self.nv {
+                return Err(DynamicsError::Dimension {
+                    name,
+                    got: x.len(),
+                    expected: self.nv,
+                });
+            }
+        }
+        self.t.push(t);
+        self.q.extend_from_slice(q);
+        self.qd.extend_from_slice(qd);
+        self.qdd.extend_from_slice(qdd);
+        Ok(())
+    }
+    /// `reference` sampled every `1/rate` seconds from 0, plus its end if that is not a
+    /// sample. Errs on a rate that is not finite and > 0, more than 1e8 samples, or a
+    /// sample the reference cannot give.
+    pub fn from_reference(
+        reference: &dyn JointReference,
+        rate: f64,
+    ) -> Result<Self, DynamicsError> {
+        let duration = reference.duration();
+        if !(rate.is_finite() && rate > 0.0 && duration * rate <= 1e8) {
+            return Err(DynamicsError::InvalidArgument {
+                name: "rate",
+                reason: format!("must be finite and > 0 with at most 1e8 samples, got {rate}"),
+            });
+        }
+        let n = reference.nv();
+        let steps = (duration * rate).floor() as usize;
+        let mut out = JointTrajectory::with_capacity(n, steps + 2);
+        let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut times: Vec<f64> = (0..=steps).map(|k| k as f64 / rate).collect();
+        if times.last().is_none_or(|&t| t < duration) {
+            times.push(duration);
+        }
+        for t in times {
+            reference.sample(t, &mut q, &mut qd, &mut qdd)?;
+            out.push(t, &q, &qd, &qdd)?;
+        }
+        Ok(out)
+    }
+    /// Number of coordinates.
+    pub fn nv(&self) -> usize {
+        self.nv
+    }
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+    /// The sample times.
+    pub fn times(&self) -> &[f64] {
+        &self.t
+    }
+    /// `q` of sample `k`.
+    pub fn q(&self, k: usize) -> &[f64] {
+        &self.q[k * self.nv..(k + 1) * self.nv]
+    }
+    /// `q̇` of sample `k`.
+    pub fn qd(&self, k: usize) -> &[f64] {
+        &self.qd[k * self.nv..(k + 1) * self.nv]
+    }
+    /// `q̈` of sample `k`.
+    pub fn qdd(&self, k: usize) -> &[f64] {
+        &self.qdd[k * self.nv..(k + 1) * self.nv]
+    }
+    /// `(q, q̇, q̈)` of sample `k`.
+    pub fn state(&self, k: usize) -> (&[f64], &[f64], &[f64]) {
+        (self.q(k), self.qd(k), self.qdd(k))
+    }
+    /// Every `q`, sample-major (`len() · nv` values).
+    pub fn positions(&self) -> &[f64] {
+        &self.q
+    }
+    /// Every `q̇`, sample-major.
+    pub fn velocities(&self) -> &[f64] {
+        &self.qd
+    }
+    /// Every `q̈`, sample-major.
+    pub fn accelerations(&self) -> &[f64] {
+        &self.qdd
+    }
 }

@@ -4,9 +4,9 @@
 
 use super::DcalAnalysis;
 use crate::reference::JointReference;
-use crate::simulate::Trajectory;
 use gendyn_core::dynamics::Dynamics;
 use gendyn_core::error::DynamicsError;
+use gendyn_core::trajectory::JointTrajectory;
 use nalgebra::{SMatrix, SVector};
 
 /// Relative slack of the comparisons (rounding in `V` and in the bound's exponential).
@@ -34,18 +34,19 @@ pub struct BoundCheck {
 }
 
 impl<const N: usize> DcalAnalysis<N> {
-    /// Check a logged run of the law on `plant` (whose `M` enters `V`) following
-    /// `reference`. `V(0)` is the run's own first value. Errs on a run of another size or
-    /// without samples, or when the plant's `M` cannot be evaluated.
+    /// Check the logged motion of a run of the law on `plant` (whose `M` enters `V`)
+    /// following `reference`. `V(0)` is the run's own first value. Errs on a run of another
+    /// size or without samples, or when the plant's `M` cannot be evaluated.
     pub fn check_run(
         &self,
         plant: &mut dyn Dynamics,
         reference: &dyn JointReference,
-        run: &Trajectory,
+        run: &JointTrajectory,
     ) -> Result<BoundCheck, DynamicsError> {
         for (name, got) in [
             ("plant coordinates", plant.nv()),
             ("reference coordinates", reference.nv()),
+            ("run coordinates", run.nv()),
         ] {
             if got != N {
                 return Err(DynamicsError::Dimension {
@@ -55,7 +56,7 @@ impl<const N: usize> DcalAnalysis<N> {
                 });
             }
         }
-        if run.t.is_empty() {
+        if run.is_empty() {
             return Err(DynamicsError::InvalidArgument {
                 name: "run",
                 reason: "has no logged samples".into(),
@@ -68,43 +69,36 @@ impl<const N: usize> DcalAnalysis<N> {
             SVector::<f64, N>::zeros(),
         );
         let mut m = SMatrix::<f64, N, N>::zeros();
-        let samples = run.t.len();
+        let (samples, times) = (run.len(), run.times());
         let (mut v, mut error) = (Vec::with_capacity(samples), Vec::with_capacity(samples));
-        for k in 0..samples {
-            if run.q[k].len() != N || run.qd[k].len() != N {
-                return Err(DynamicsError::Dimension {
-                    name: "logged state",
-                    got: run.q[k].len().min(run.qd[k].len()),
-                    expected: N,
-                });
-            }
+        for (k, &t) in times.iter().enumerate() {
             reference.sample(
-                run.t[k],
+                t,
                 q_d.as_mut_slice(),
                 qd_d.as_mut_slice(),
                 qdd_d.as_mut_slice(),
             )?;
-            let e = q_d - SVector::<f64, N>::from_column_slice(&run.q[k]);
-            let r = qd_d - SVector::<f64, N>::from_column_slice(&run.qd[k]) + e * lambda;
-            plant.mass_matrix(&run.q[k], m.as_mut_slice())?;
+            let e = q_d - SVector::<f64, N>::from_column_slice(run.q(k));
+            let r = qd_d - SVector::<f64, N>::from_column_slice(run.qd(k)) + e * lambda;
+            plant.mass_matrix(run.q(k), m.as_mut_slice())?;
             v.push(self.lyapunov(&m, &e, &r));
             error.push(e.norm());
         }
-        let (v0, t_end) = (v[0], run.t[samples - 1]);
+        let (v0, t_end) = (v[0], times[samples - 1]);
         let within = |x: f64, bound: f64| x <= bound * (1.0 + SLACK) + 1e-15;
         let mut v_bound_held = true;
         let mut v_ratio = 0.0f64;
-        for (&v_k, &t) in v.iter().zip(&run.t) {
+        for (&v_k, &t) in v.iter().zip(times) {
             let bound = self.v_bound(t, v0);
             v_bound_held &= within(v_k, bound);
             if t >= 0.5 * t_end && bound > 0.0 {
                 v_ratio = v_ratio.max(v_k / bound);
             }
         }
-        let error_bound: Vec<f64> = run.t.iter().map(|&t| self.error_bound(t, v0)).collect();
+        let error_bound: Vec<f64> = times.iter().map(|&t| self.error_bound(t, v0)).collect();
         let error_bound_held = error.iter().zip(&error_bound).all(|(e, b)| within(*e, *b));
         Ok(BoundCheck {
-            entered_at: entered_for_good(&run.t, &error, self.ultimate_error_bound()),
+            entered_at: entered_for_good(times, &error, self.ultimate_error_bound()),
             v,
             error,
             error_bound,

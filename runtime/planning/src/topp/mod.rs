@@ -38,7 +38,7 @@ pub use general::{
     kutzbach_grubler, saturation_bound, Actuation, Arc, GeneralSystem, InternalForces, Saturation,
 };
 pub use reference::ToppReference;
-pub use solution::{ActiveBound, JointTrajectory, SwitchingKind, SwitchingPoint, ToppSolution};
+pub use solution::{ActiveBound, SwitchingKind, SwitchingPoint, TimedPath, ToppSolution};
 
 use crate::path::{Path, PathError};
 use gendyn_core::dynamics::Dynamics;

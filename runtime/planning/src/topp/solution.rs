@@ -6,6 +6,7 @@ use super::{
 };
 use crate::path::{Path, PathError};
 use crate::topp::stage::Stage;
+use gendyn_core::trajectory::JointTrajectory;
 
 /// A bound that holds with equality (to 1e-6 of its size) at a grid point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -85,42 +86,19 @@ pub struct ToppSolution {
     limits: ToppLimits,
 }
 
-/// A joint trajectory sampled at a fixed rate: sample `k` at `t[k]`, joint `j` at
-/// `[k·n + j]`; the last sample is at the end of the motion.
+/// A time-optimal motion sampled at a fixed rate: the path state `s, ṡ, s̈` per sample and
+/// the joint motion ([`JointTrajectory`], the layout of every sampled motion); the last
+/// sample is at the end of the motion.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct JointTrajectory {
-    /// Coordinates per sample.
-    pub n: usize,
-    /// Times.
-    pub t: Vec<f64>,
-    /// `s`, `ṡ`, `s̈`.
+pub struct TimedPath {
+    /// `s` per sample.
     pub s: Vec<f64>,
-    /// `ṡ`.
+    /// `ṡ` per sample.
     pub sd: Vec<f64>,
-    /// `s̈`.
+    /// `s̈` per sample.
     pub sdd: Vec<f64>,
-    /// `q = γ(s)`.
-    pub q: Vec<f64>,
-    /// `q̇ = γ′ ṡ`.
-    pub qd: Vec<f64>,
-    /// `q̈ = γ″ ṡ² + γ′ s̈`.
-    pub qdd: Vec<f64>,
-}
-
-impl JointTrajectory {
-    /// Number of samples.
-    pub fn len(&self) -> usize {
-        self.t.len()
-    }
-    /// Whether there are no samples.
-    pub fn is_empty(&self) -> bool {
-        self.t.is_empty()
-    }
-    /// `(q, q̇, q̈)` of sample `k`.
-    pub fn state(&self, k: usize) -> (&[f64], &[f64], &[f64]) {
-        let r = k * self.n..(k + 1) * self.n;
-        (&self.q[r.clone()], &self.qd[r.clone()], &self.qdd[r])
-    }
+    /// `q = γ(s)`, `q̇ = γ′ ṡ`, `q̈ = γ″ ṡ² + γ′ s̈` at the sample times.
+    pub motion: JointTrajectory,
 }
 
 impl ToppSolution {
@@ -341,28 +319,33 @@ impl ToppSolution {
 
     /// The joint trajectory at `rate` samples per second from `t = 0`, with a last sample
     /// at the end: `q = γ(s(t))`, `q̇ = γ′ ṡ`, `q̈ = γ″ ṡ² + γ′ s̈` on the path solved for
-    /// (`path` must be that path). Errs where the path has no value.
-    pub fn resample(&self, path: &dyn Path, rate: f64) -> Result<JointTrajectory, PathError> {
+    /// (`path` must be that path). Errs where the path has no value or has another size.
+    pub fn resample(&self, path: &dyn Path, rate: f64) -> Result<TimedPath, PathError> {
         let n = self.table.n;
+        if path.dof() != n {
+            return Err(PathError::Waypoints(format!(
+                "resample: the path has {} coordinates, the solution {n}",
+                path.dof()
+            )));
+        }
         let steps = if rate > 0.0 && rate.is_finite() {
             (self.duration * rate).floor() as usize
         } else {
             0
         };
-        let mut out = JointTrajectory {
-            n,
-            ..Default::default()
-        };
         let count = steps + 2;
-        for v in [&mut out.t, &mut out.s, &mut out.sd, &mut out.sdd] {
-            v.reserve(count);
-        }
+        let mut out = TimedPath {
+            s: Vec::with_capacity(count),
+            sd: Vec::with_capacity(count),
+            sdd: Vec::with_capacity(count),
+            motion: JointTrajectory::with_capacity(n, count),
+        };
         let mut times: Vec<f64> = (0..=steps).map(|k| k as f64 / rate).collect();
         if times.last().is_none_or(|&t| t < self.duration) {
             times.push(self.duration);
         }
-        let (mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n]);
-        let mut q = vec![0.0; n];
+        let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n]);
         let mut i = 0;
         for &t in &times {
             while i + 1 < self.stages() && self.t[i + 1] <= t {
@@ -370,14 +353,19 @@ impl ToppSolution {
             }
             let (s, sd, sdd) = self.state_in_stage(i, t);
             path.eval(s, &mut q, &mut dq, &mut ddq)?;
-            out.t.push(t);
+            for j in 0..n {
+                qd[j] = dq[j] * sd;
+                qdd[j] = ddq[j] * sd * sd + dq[j] * sdd;
+            }
             out.s.push(s);
             out.sd.push(sd);
             out.sdd.push(sdd);
-            out.q.extend_from_slice(&q);
-            out.qd.extend(dq.iter().map(|d| d * sd));
-            out.qdd
-                .extend((0..n).map(|j| ddq[j] * sd * sd + dq[j] * sdd));
+            out.motion
+                .push(t, &q, &qd, &qdd)
+                .map_err(|e| PathError::Evaluation {
+                    s,
+                    reason: e.to_string(),
+                })?;
         }
         Ok(out)
     }
