@@ -454,7 +454,7 @@ fn infeasible_problems_say_where_and_why() {
     };
     assert!(matches!(
         solve(&mut robot, &path, &lim, &bad),
-        Err(ToppError::Options(_))
+        Err(ToppError::Options { name: "stages", .. })
     ));
     let bad = ToppOptions {
         sd_end: f64::NAN,
@@ -462,7 +462,7 @@ fn infeasible_problems_say_where_and_why() {
     };
     assert!(matches!(
         solve(&mut robot, &path, &lim, &bad),
-        Err(ToppError::Options(_))
+        Err(ToppError::Options { name: "sd_end", .. })
     ));
     assert!(ToppLimits::new(
         n,

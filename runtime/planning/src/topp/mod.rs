@@ -469,9 +469,14 @@ pub enum ToppError {
     /// Bad limits.
     #[error("limits: {0}")]
     Limits(#[from] LimitsError),
-    /// Bad options.
-    #[error("options: {0}")]
-    Options(String),
+    /// An option (or the path's domain) out of range.
+    #[error("options: {name}: {reason}")]
+    Options {
+        /// `stages`, `sd_start`, `sd_end` or `path domain`.
+        name: &'static str,
+        /// What it must be, and what it was.
+        reason: String,
+    },
     /// No motion along the path satisfies the bounds; `s` is where it fails.
     #[error("infeasible at s = {s:.6}: {reason}")]
     Infeasible {
@@ -701,20 +706,25 @@ pub fn solve_general(
 /// Check the options and the path's domain.
 fn check_options(path: &dyn Path, options: &ToppOptions) -> Result<(), ToppError> {
     if options.stages == 0 {
-        return Err(ToppError::Options("stages must be at least 1".into()));
+        return Err(ToppError::Options {
+            name: "stages",
+            reason: "must be at least 1, got 0".into(),
+        });
     }
     for (what, v) in [("sd_start", options.sd_start), ("sd_end", options.sd_end)] {
         if !(v >= 0.0 && v.is_finite()) {
-            return Err(ToppError::Options(format!(
-                "{what} = {v}: must be finite and ≥ 0"
-            )));
+            return Err(ToppError::Options {
+                name: what,
+                reason: format!("must be finite and ≥ 0, got {v}"),
+            });
         }
     }
     let (s0, s1) = path.domain();
     if !(s0.is_finite() && s1.is_finite() && s1 > s0) {
-        return Err(ToppError::Options(format!(
-            "path domain [{s0}, {s1}] is empty or not finite"
-        )));
+        return Err(ToppError::Options {
+            name: "path domain",
+            reason: format!("[{s0}, {s1}] is empty or not finite"),
+        });
     }
     Ok(())
 }
