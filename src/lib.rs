@@ -1,10 +1,12 @@
 //! # gendyn
 //!
-//! Compile a robot: from a URDF (and, in later releases, constraint expressions) gendyn
-//! produces the rigid-body dynamics of that robot and a runtime that uses them for exact
+//! Compile a robot: from a URDF and constraint expressions gendyn produces the rigid-body
+//! dynamics of that robot and `A(q, q̇, t) q̈ = b`, and a runtime that uses them for exact
 //! tracking control, time-optimal motion along a path and robust control.
 //!
-//! This facade re-exports [`gendyn_core`]; depend on `gendyn` alone.
+//! This facade re-exports [`gendyn_core`] (model, algorithms, `Dynamics`, `Constraint`) at
+//! its root, the controllers as [`control`] and the planners as [`planning`]; depend on
+//! `gendyn` alone.
 //!
 //! ```
 //! use gendyn::{Dynamics, Model, ModelDynamics};
