@@ -1032,15 +1032,30 @@ fn constraint_impl_tokens(
     let name = &set.name;
     let lit = emit::lit_usize;
     let (nl, ml, hl, pl, rl) = (lit(n), lit(m), lit(h), lit(p), lit(r));
-    let vec = |x: TokenStream, len: &proc_macro2::Literal| quote!(&#rt::nalgebra::SVector::<f64, #len>::from_column_slice(#x));
+    // The state checked once (the checks and messages of `constraint::check_state`) and
+    // viewed as the kernels' typed arguments, no copy.
+    let view = |name: &str, field: TokenStream, len: &proc_macro2::Literal| {
+        let var = format_ident!("{name}");
+        quote!(let #var = #rt::dynamics::checked_vector::<#len>(#name, #field)?;)
+    };
+    let checked_state = [
+        view("q", quote!(s.q), &nl),
+        view("qd", quote!(s.qd), &nl),
+        quote!(#rt::dynamics::check_input("t", ::core::slice::from_ref(&s.t), 1)?;),
+        view("params", quote!(s.params), &pl),
+        view("reference", quote!(s.reference), &rl),
+        view("reference_d", quote!(s.reference_d), &rl),
+        view("reference_dd", quote!(s.reference_dd), &rl),
+    ];
+    let checked_state = quote!(#(#checked_state)*);
     let args = [
-        vec(quote!(s.q), &nl),
-        vec(quote!(s.qd), &nl),
+        quote!(q),
+        quote!(qd),
         quote!(s.t),
-        vec(quote!(s.params), &pl),
-        vec(quote!(s.reference), &rl),
-        vec(quote!(s.reference_d), &rl),
-        vec(quote!(s.reference_dd), &rl),
+        quote!(params),
+        quote!(reference),
+        quote!(reference_d),
+        quote!(reference_dd),
     ];
     let (mnl, mhl) = (lit(m * n), lit(m - h));
     let (mn, mnn) = (lit(m * n), lit(m * n * n));
@@ -1058,7 +1073,7 @@ fn constraint_impl_tokens(
     };
     let derivatives_impl = if with_derivatives {
         quote! {
-            #rt::constraint::check_state(self, s)?;
+            #checked_state
             Self::derivatives_kernel_into(
                 #(#args,)*
                 #rt::dynamics::checked_output::<#mnn>("dA_dq", out.da_dq)?,
@@ -1089,7 +1104,7 @@ fn constraint_impl_tokens(
                 m: &mut [f64],
                 h: &mut [f64],
             ) -> Result<bool, #rt::DynamicsError> {
-                #rt::constraint::check_state(self, s)?;
+                #checked_state
                 Self::terms_with_dynamics_kernel_into(
                     #(#args,)*
                     #rt::dynamics::checked_output::<#nn>("M", m)?,
@@ -1134,7 +1149,7 @@ fn constraint_impl_tokens(
                 s: &#rt::ConstraintState<'_>,
                 out: &mut #rt::ConstraintTerms<'_>,
             ) -> Result<(), #rt::DynamicsError> {
-                #rt::constraint::check_state(self, s)?;
+                #checked_state
                 Self::terms_kernel_into(#(#args,)* #(#term_outputs,)*);
                 #check_terms_results
                 Ok(())

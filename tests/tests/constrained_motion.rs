@@ -10,18 +10,6 @@ use gendyn_control::tracking::{
 use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState, Dynamics, ModelDynamics};
 use gendyn_tests::TestRng;
 
-fn state<'a>(q: &'a [f64], qd: &'a [f64], t: f64, params: &'a [f64]) -> ConstraintState<'a> {
-    ConstraintState {
-        q,
-        qd,
-        t,
-        params,
-        reference: &[],
-        reference_d: &[],
-        reference_dd: &[],
-    }
-}
-
 #[test]
 fn stacked_and_closed_forms_agree() {
     let mut rng = TestRng::new(21);
@@ -44,8 +32,11 @@ fn stacked_and_closed_forms_agree() {
             let (tau, f) = (rng.vector(n, 5.0), rng.vector(n, 2.0));
             let params: Vec<f64> = (0..p).map(|_| rng.range(0.2, 0.8)).collect();
             let mut out = ConstraintBuffers::new(con.as_ref());
-            con.evaluate(&state(&q, &qd, 0.5, &params), &mut out.terms())
-                .unwrap();
+            con.evaluate(
+                &ConstraintState::without_references(&q, &qd, 0.5, &params),
+                &mut out.terms(),
+            )
+            .unwrap();
             let (mut mm, mut h) = (vec![0.0; n * n], vec![0.0; n]);
             robot.mass_matrix(&q, &mut mm).unwrap();
             robot.nonlinear_effects(&q, &qd, &mut h).unwrap();
@@ -93,7 +84,7 @@ fn four_bar_with_joint_friction_loses_the_work_of_friction() {
     let (mut q, mut qd) = (q0.to_vec(), vec![2.0, 0.0, 0.0]);
     consistent_state(
         &mut con,
-        &state(&[], &[], 0.0, &params),
+        &ConstraintState::without_references(&[], &[], 0.0, &params),
         &mut q,
         &mut qd,
         1e-13,
@@ -108,7 +99,10 @@ fn four_bar_with_joint_friction_loses_the_work_of_friction() {
     // The "controller" is the constraint: it returns the constraint torque Q_c (= Aᵀλ +
     // N F_ni) and the plant, unconstrained, integrates M q̈ = Q_c − h.
     let mut constraint_force = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-        con.evaluate(&state(q, qd, t, &params), &mut out.terms())?;
+        con.evaluate(
+            &ConstraintState::without_references(q, qd, t, &params),
+            &mut out.terms(),
+        )?;
         model.mass_matrix_and_nonlinear_effects(q, qd, &mut mm, &mut h)?;
         for i in 0..3 {
             f[i] = -c * qd[i];
@@ -154,7 +148,7 @@ fn four_bar_with_joint_friction_loses_the_work_of_friction() {
     // And the loop stayed closed.
     let mut out = ConstraintBuffers::new(&con);
     con.evaluate(
-        &state(tr.motion.q(steps), tr.motion.qd(steps), 3.0, &params),
+        &ConstraintState::without_references(tr.motion.q(steps), tr.motion.qd(steps), 3.0, &params),
         &mut out.terms(),
     )
     .unwrap();

@@ -23,25 +23,13 @@ fn circle_params(lift: f64) -> [f64; 5] {
     [RADIUS, OMEGA, p[0] - RADIUS, p[1], p[2] + lift]
 }
 
-fn state<'a>(q: &'a [f64], qd: &'a [f64], t: f64, params: &'a [f64]) -> ConstraintState<'a> {
-    ConstraintState {
-        q,
-        qd,
-        t,
-        params,
-        reference: &[],
-        reference_d: &[],
-        reference_dd: &[],
-    }
-}
-
 /// Coordinates and velocities on the circle `params` at t = 0, from `Q0` at rest
 /// (minimum-norm projection).
 fn start_on_circle(params: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
     consistent_state(
         &mut gendyn_robots::PandaCircle,
-        &state(&[], &[], 0.0, params),
+        &ConstraintState::without_references(&[], &[], 0.0, params),
         &mut q,
         &mut qd,
         1e-13,
@@ -58,7 +46,12 @@ fn phi_along(tr: &Trajectory, params: &[f64]) -> Vec<Vec<f64>> {
     (0..tr.len())
         .map(|k| {
             con.evaluate(
-                &state(tr.motion.q(k), tr.motion.qd(k), tr.times()[k], params),
+                &ConstraintState::without_references(
+                    tr.motion.q(k),
+                    tr.motion.qd(k),
+                    tr.times()[k],
+                    params,
+                ),
                 &mut out.terms(),
             )
             .unwrap();
@@ -118,7 +111,7 @@ fn run_with(
     )
     .unwrap();
     let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-        let s = state(q, qd, t, &params);
+        let s = ConstraintState::without_references(q, qd, t, &params);
         tau.copy_from_slice(tracker.control(&mut model, &mut circle, &s)?);
         Ok(())
     };
@@ -223,7 +216,11 @@ fn without_a_secondary_objective_the_null_space_runs_away() {
     )
     .unwrap();
     let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-        tau.copy_from_slice(tracker.control(&mut model, &mut circle, &state(q, qd, t, &params))?);
+        tau.copy_from_slice(tracker.control(
+            &mut model,
+            &mut circle,
+            &ConstraintState::without_references(q, qd, t, &params),
+        )?);
         Ok(())
     };
     let mut robot = gendyn_robots::Panda;
@@ -284,7 +281,7 @@ fn a_secondary_objective_changes_the_joints_not_the_tracked_rows() {
                 tau.copy_from_slice(tracker.control(
                     &mut model,
                     &mut circle,
-                    &state(q, qd, t, &params),
+                    &ConstraintState::without_references(q, qd, t, &params),
                 )?);
                 Ok(())
             };
@@ -369,7 +366,11 @@ fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
     )
     .unwrap();
     let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-        tau.copy_from_slice(tracker.control(&mut model, &mut circle, &state(q, qd, t, &params))?);
+        tau.copy_from_slice(tracker.control(
+            &mut model,
+            &mut circle,
+            &ConstraintState::without_references(q, qd, t, &params),
+        )?);
         Ok(())
     };
     let mut robot = gendyn_robots::Panda;
@@ -414,7 +415,11 @@ fn sampled_adaptive_run() {
     )
     .unwrap();
     let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-        tau.copy_from_slice(tracker.control(&mut model, &mut circle, &state(q, qd, t, &params))?);
+        tau.copy_from_slice(tracker.control(
+            &mut model,
+            &mut circle,
+            &ConstraintState::without_references(q, qd, t, &params),
+        )?);
         Ok(())
     };
     let mut robot = gendyn_robots::Panda;
@@ -439,7 +444,7 @@ fn weighted_projection_keeps_heavy_joints_still() {
     // Start 2 cm off the circle; a large weight on joint 1 keeps it (almost) where it was.
     let params = circle_params(0.02);
     let mut circle = gendyn_robots::PandaCircle;
-    let s = state(&[], &[], 0.0, &params);
+    let s = ConstraintState::without_references(&[], &[], 0.0, &params);
     let mut moved = Vec::new();
     for w in [None, Some(vec![1e4, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])] {
         let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
@@ -447,7 +452,10 @@ fn weighted_projection_keeps_heavy_joints_still() {
             .unwrap();
         let mut out = ConstraintBuffers::new(&circle);
         circle
-            .evaluate(&state(&q, &qd, 0.0, &params), &mut out.terms())
+            .evaluate(
+                &ConstraintState::without_references(&q, &qd, 0.0, &params),
+                &mut out.terms(),
+            )
             .unwrap();
         assert!(out.phi.iter().all(|x| x.abs() < 1e-12));
         assert!(out.phi_dot.iter().all(|x| x.abs() < 1e-12));

@@ -10,6 +10,7 @@
 //! Fixed size (`N` coordinates) over any [`Dynamics`] (generic model or generated robot),
 //! allocation-free per step; results are checked finite.
 
+use gendyn_core::constraint::check_result;
 use gendyn_core::dynamics::Dynamics;
 use gendyn_core::error::DynamicsError;
 use nalgebra::{DMatrix, SMatrix, SVector};
@@ -26,16 +27,6 @@ fn check_size<const N: usize>(
         });
     }
     Ok(())
-}
-
-fn check_torque<const N: usize>(
-    tau: &SVector<f64, N>,
-    name: &'static str,
-) -> Result<(), DynamicsError> {
-    match tau.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(DynamicsError::NonFiniteResult { name, index }),
-        None => Ok(()),
-    }
 }
 
 /// PD on the joint error plus the nominal gravity torque: `τ = K_p e + K_v ė + g₀(q)`.
@@ -101,7 +92,7 @@ impl<const N: usize> PdGravityLaw<N> {
         let mut tau = SVector::<f64, N>::zeros();
         nominal.gravity_torque(q.as_slice(), tau.as_mut_slice())?;
         tau += self.kp * (q_des - q) + self.kv * (qd_des - qd);
-        check_torque(&tau, "PD torque")?;
+        check_result("PD torque", tau.as_slice())?;
         Ok(tau)
     }
 }
@@ -150,7 +141,7 @@ impl<const N: usize> ComputedTorqueLaw<N> {
         )?;
         let w = self.omega;
         let tau = m * (qdd_des + (qd_des - qd) * (2.0 * w) + (q_des - q) * (w * w)) + h;
-        check_torque(&tau, "computed torque")?;
+        check_result("computed torque", tau.as_slice())?;
         Ok(tau)
     }
 }

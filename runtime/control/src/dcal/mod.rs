@@ -99,6 +99,7 @@ pub use analysis::{
 };
 
 use crate::reference::JointReference;
+use gendyn_core::constraint::check_result;
 use gendyn_core::dynamics::Dynamics;
 use gendyn_core::error::DynamicsError;
 use nalgebra::{SMatrix, SVector};
@@ -322,12 +323,7 @@ impl<const N: usize> DcalLaw<N> {
             comp.as_mut_slice(),
         )?;
         let step = self.control_with_compensation(&comp, q, qd, q_des, qd_des);
-        if let Some(i) = step.tau.iter().position(|x| !x.is_finite()) {
-            return Err(DynamicsError::NonFiniteResult {
-                name: "DCAL torque",
-                index: i,
-            });
-        }
+        check_result("DCAL torque", step.tau.as_slice())?;
         Ok(step)
     }
 }
