@@ -161,18 +161,42 @@ pub fn run(duration: f64) -> Result<(), String> {
     }
     let robot = gendyn_robots::PANDA;
     let model = robot.model().map_err(|e| e.to_string())?;
-    let n = model.nv();
-    let effort: Vec<f64> = model.joints().iter().map(|j| j.limits.effort).collect();
-    let vmax: Vec<f64> = model.joints().iter().map(|j| j.limits.velocity).collect();
-    let names: Vec<String> = model.joints().iter().map(|j| j.name.clone()).collect();
-    let mut d = ModelDynamics::new(model);
     println!("gendyn demo — {}", robot.about);
     println!(
         "motion: q(t) = ready pose + 0.3·sin(2π f_i t), f_i = 0.4…1.0 Hz, {duration} s sampled at 1 kHz (generic path)\n"
     );
+    let steps = (duration * RATE).round() as usize + 1;
+    let mut d = ModelDynamics::new(model.clone());
+    let worst_roundtrip = generic_dynamics_along_the_motion(&model, &mut d, steps)?;
+    let worst_gen = generated_against_generic(&mut d, steps)?;
+    if worst_roundtrip > 1e-8 || worst_gen > 1e-9 {
+        return Err(format!(
+            "consistency check failed: ABA∘RNEA deviates by {worst_roundtrip:.3e}"
+        ));
+    }
+    track_circle()?;
+    topp_spline()?;
+    robust_comparison()?;
+    next_steps();
+    Ok(())
+}
 
-    let rate = 1000.0;
-    let steps = (duration * rate).round() as usize + 1;
+/// The demo motion's sample rate (Hz).
+const RATE: f64 = 1000.0;
+
+/// The generic path along the motion: peak torques and velocities against the limits,
+/// cond(M), kinetic energy, the hand's height range, the ABA∘RNEA round trip (returned:
+/// its worst deviation) and the per-call cost.
+fn generic_dynamics_along_the_motion(
+    model: &gendyn_core::Model,
+    d: &mut ModelDynamics,
+    steps: usize,
+) -> Result<f64, String> {
+    let n = model.nv();
+    let effort: Vec<f64> = model.joints().iter().map(|j| j.limits.effort).collect();
+    let vmax: Vec<f64> = model.joints().iter().map(|j| j.limits.velocity).collect();
+    let names: Vec<String> = model.joints().iter().map(|j| j.name.clone()).collect();
+    let rate = RATE;
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut tau, mut back, mut h) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut m = vec![0.0; n * n];
@@ -250,7 +274,17 @@ pub fn run(duration: f64) -> Result<(), String> {
         median_ns(&mut t_nle),
         median_ns(&mut t_aba)
     );
-    // The same kernels generated for the Panda at build time (gendyn-robots), same states.
+    Ok(worst_roundtrip)
+}
+
+/// The same kernels generated for the Panda at build time, same states: per-call cost and
+/// the worst deviation of the generated RNEA from the generic one (returned).
+fn generated_against_generic(d: &mut ModelDynamics, steps: usize) -> Result<f64, String> {
+    let rate = RATE;
+    let n = d.nv();
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut tau, mut back, mut h) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut m = vec![0.0; n * n];
     let mut generated = gendyn_robots::Panda;
     let (mut g_crba, mut g_rnea, mut g_aba) = (vec![], vec![], vec![]);
     let mut worst_gen = 0.0f64;
@@ -286,14 +320,11 @@ pub fn run(duration: f64) -> Result<(), String> {
         median_ns(&mut g_aba)
     );
     println!("  (timed with Instant around single calls: includes ~20–40 ns of clock overhead; criterion: `cargo bench -p gendyn-benches`)");
-    if worst_roundtrip > 1e-8 || worst_gen > 1e-9 {
-        return Err(format!(
-            "consistency check failed: ABA∘RNEA deviates by {worst_roundtrip:.3e}"
-        ));
-    }
-    track_circle()?;
-    topp_spline()?;
-    robust_comparison()?;
+    Ok(worst_gen)
+}
+
+/// What to try next.
+fn next_steps() {
     println!(
         "\nnext: `gendyn inspect panda`, `gendyn eval panda --q 0,0,0,-1.5,0,1.5,0.7 --json`,"
     );
@@ -306,5 +337,4 @@ pub fn run(duration: f64) -> Result<(), String> {
         "      `gendyn compare --payload 2 --plot err.svg` (robust tracking under model error),"
     );
     println!("      `gendyn generate panda --links panda_hand -o panda.rs` to read the generated kernels");
-    Ok(())
 }

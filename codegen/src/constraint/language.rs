@@ -445,6 +445,61 @@ impl Evaluator<'_> {
         Ok(p.act_point(offset).0.to_vec())
     }
 
+    /// `ω` of a link in `WORLD`: the angular rows of its Jacobian times `q̇`.
+    fn angular_velocity(&self, frame: usize) -> Vec<Sym> {
+        let n = self.model.nv();
+        let mut j = vec![Sym::zero(); 6 * n];
+        algo::frame_jacobian(
+            self.model,
+            &self.work,
+            frame,
+            [0.0; 3],
+            JacobianFrame::World,
+            &mut j,
+        )
+        .expect("frame index checked");
+        (3..6)
+            .map(|r| (0..n).fold(Sym::zero(), |acc, c| acc + j[r + 6 * c] * self.inputs.qd[c]))
+            .collect()
+    }
+
+    /// `param("name")`: the named parameter's input (created on first use in the first pass).
+    fn parameter(&mut self, arg: &Expr) -> syn::Result<Sym> {
+        let p = string_literal(arg, "a parameter")?;
+        if syn::parse_str::<syn::Ident>(&p).is_err() {
+            return Err(err(
+                arg,
+                format!("parameter name `{p}` must be a Rust identifier"),
+            ));
+        }
+        if let Some((_, v)) = self.inputs.params.iter().find(|(n, _)| *n == p) {
+            return Ok(*v);
+        }
+        assert!(
+            self.inputs.grow,
+            "parameter `{p}` not found in the second pass"
+        );
+        let v = crate::graph::Graph::input(format!("params.{p}"));
+        self.inputs.params.push((p, v));
+        Ok(v)
+    }
+
+    /// `reference("signal", i)`: that component's input (created on first use in the first
+    /// pass).
+    fn reference_component(&mut self, signal: &Expr, index: &Expr) -> syn::Result<Sym> {
+        let key = (
+            string_literal(signal, "a reference signal")?,
+            index_literal(index)?,
+        );
+        if let Some((_, v)) = self.inputs.references.iter().find(|(k, _)| *k == key) {
+            return Ok(*v);
+        }
+        assert!(self.inputs.grow, "reference not found in the second pass");
+        let v = crate::graph::Graph::input(format!("reference.{}[{}]", key.0, key.1));
+        self.inputs.references.push((key, v));
+        Ok(v)
+    }
+
     fn call(
         &mut self,
         name: &str,
@@ -562,23 +617,7 @@ impl Evaluator<'_> {
             "angular_velocity" => {
                 arity(1..=1, "1 argument (a link)")?;
                 let frame = self.link(args[0])?;
-                let n = self.model.nv();
-                let mut j = vec![Sym::zero(); 6 * n];
-                algo::frame_jacobian(
-                    self.model,
-                    &self.work,
-                    frame,
-                    [0.0; 3],
-                    JacobianFrame::World,
-                    &mut j,
-                )
-                .expect("frame index checked");
-                let w = (3..6)
-                    .map(|r| {
-                        (0..n).fold(Sym::zero(), |acc, c| acc + j[r + 6 * c] * self.inputs.qd[c])
-                    })
-                    .collect();
-                Ok(Value::Vector(w))
+                Ok(Value::Vector(self.angular_velocity(frame)))
             }
             "rotation" => {
                 arity(1..=1, "1 argument (a link)")?;
@@ -596,36 +635,11 @@ impl Evaluator<'_> {
             }
             "param" => {
                 arity(1..=1, "1 argument (the parameter's name)")?;
-                let p = string_literal(args[0], "a parameter")?;
-                if syn::parse_str::<syn::Ident>(&p).is_err() {
-                    return Err(err(
-                        args[0],
-                        format!("parameter name `{p}` must be a Rust identifier"),
-                    ));
-                }
-                if let Some((_, v)) = self.inputs.params.iter().find(|(n, _)| *n == p) {
-                    return Ok(s(*v));
-                }
-                assert!(
-                    self.inputs.grow,
-                    "parameter `{p}` not found in the second pass"
-                );
-                let v = crate::graph::Graph::input(format!("params.{p}"));
-                self.inputs.params.push((p, v));
-                Ok(s(v))
+                Ok(s(self.parameter(args[0])?))
             }
             "reference" => {
                 arity(2..=2, "2 arguments (a signal name and a component index)")?;
-                let signal = string_literal(args[0], "a reference signal")?;
-                let i = index_literal(args[1])?;
-                let key = (signal, i);
-                if let Some((_, v)) = self.inputs.references.iter().find(|(k, _)| *k == key) {
-                    return Ok(s(*v));
-                }
-                assert!(self.inputs.grow, "reference not found in the second pass");
-                let v = crate::graph::Graph::input(format!("reference.{}[{}]", key.0, key.1));
-                self.inputs.references.push((key, v));
-                Ok(s(v))
+                Ok(s(self.reference_component(args[0], args[1])?))
             }
             _ => Err(err(
                 at,

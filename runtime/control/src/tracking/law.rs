@@ -208,6 +208,49 @@ impl<N: Dim, M: Dim> TrackingLaw<N, M> {
         tau: &mut [f64],
         check_values: bool,
     ) -> Result<(), DynamicsError> {
+        self.check_run_inputs(
+            mass_matrix,
+            h,
+            tau_known,
+            a,
+            b,
+            z,
+            secondary,
+            tau,
+            check_values,
+        )?;
+        self.factor_mass(mass_matrix, h, tau_known)?;
+        // y = b − A a.
+        let (n, m) = (self.n.value(), self.m.value());
+        self.y.copy_from_slice(b);
+        for k in 0..n {
+            linalg::axpy(-self.unconstrained[k], &a[m * k..m * (k + 1)], &mut self.y);
+        }
+        if matches!(self.options.weighting, Weighting::Mass) {
+            self.mass_weighted_parts(a, z);
+        } else {
+            self.general_weighted_parts(a, z);
+        }
+        self.apply_secondary(mass_matrix, a, secondary);
+        self.finish(tau_known, a, b, tau)
+    }
+
+    /// Lengths always; values too when `check_values` (inputs from elsewhere than checked
+    /// `Dynamics` and `Constraint` evaluations).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn check_run_inputs(
+        &self,
+        mass_matrix: &[f64],
+        h: &[f64],
+        tau_known: Option<&[f64]>,
+        a: &[f64],
+        b: &[f64],
+        z: Option<&[f64]>,
+        secondary: Secondary<'_>,
+        tau: &[f64],
+        check_values: bool,
+    ) -> Result<(), DynamicsError> {
         let (n, m) = (self.n.value(), self.m.value());
         if check_values {
             check_input("M", mass_matrix, n * n)?;
@@ -232,7 +275,18 @@ impl<N: Dim, M: Dim> TrackingLaw<N, M> {
             Secondary::Acceleration(w) => check_input("secondary acceleration", w, n)?,
         }
         gendyn_core::dynamics::check_output("tau", tau, n)?;
-        // Q = τ_known − h, a = M⁻¹ Q.
+        Ok(())
+    }
+
+    /// `Q = τ_known − h`, the factor `M = U D Uᵀ` and the unconstrained `a = M⁻¹ Q`.
+    #[inline(always)]
+    fn factor_mass(
+        &mut self,
+        mass_matrix: &[f64],
+        h: &[f64],
+        tau_known: Option<&[f64]>,
+    ) -> Result<(), DynamicsError> {
+        let n = self.n.value();
         for i in 0..n {
             self.q[i] = tau_known.map_or(0.0, |t| t[i]) - h[i];
         }
@@ -246,102 +300,114 @@ impl<N: Dim, M: Dim> TrackingLaw<N, M> {
             n,
             &mut self.unconstrained,
         );
+        Ok(())
+    }
+
+    /// `P = M`: the particular part `Aᵀ G⁻¹ (b − A a)` (`y` holds `b − A a`) and the
+    /// null-space part `N (L z)`, with `G = A M⁻¹ Aᵀ` from the factor of `M` alone.
+    #[inline(always)]
+    fn mass_weighted_parts(&mut self, a: &[f64], z: Option<&[f64]>) {
+        let (n, m) = (self.n.value(), self.m.value());
         let (damping, tol) = (self.options.damping, self.options.rank_tolerance);
-        let mass_weighting = matches!(self.options.weighting, Weighting::Mass);
-        // y = b − A a.
-        self.y.copy_from_slice(b);
-        for k in 0..n {
-            linalg::axpy(-self.unconstrained[k], &a[m * k..m * (k + 1)], &mut self.y);
+        // Y = U⁻¹ Aᵀ (in `minv_at`), G = Yᵀ D⁻¹ Y = A M⁻¹ Aᵀ.
+        for i in 0..m {
+            let col = &mut self.minv_at[n * i..n * (i + 1)];
+            row_into(a, m, i, col);
+            linalg::solve_unit_lower(&self.mass_factor, n, col);
         }
-        if mass_weighting {
-            // Y = U⁻¹ Aᵀ (in `minv_at`), G = Yᵀ D⁻¹ Y = A M⁻¹ Aᵀ.
-            for i in 0..m {
-                let col = &mut self.minv_at[n * i..n * (i + 1)];
-                row_into(a, m, i, col);
-                linalg::solve_unit_lower(&self.mass_factor, n, col);
-            }
-            for i in 0..m {
-                for j in 0..=i {
-                    let (ci, cj) = (
-                        &self.minv_at[n * i..n * (i + 1)],
-                        &self.minv_at[n * j..n * (j + 1)],
-                    );
-                    let g: f64 = ci
-                        .iter()
-                        .zip(cj)
-                        .zip(&self.mass_inv_diag)
-                        .map(|((x, y), r)| x * y * r)
-                        .sum();
-                    self.gram[i + m * j] = g;
-                    self.gram[j + m * i] = g;
-                }
-            }
-            self.solver.factor(&self.gram, damping, tol);
-            if damping > 0.0 {
-                self.solver_mass.factor(&self.gram, 0.0, tol);
-            }
-            // Particular: Aᵀ G⁻¹ (b − A a).
-            self.solver.solve(&mut self.y, tol);
-            for k in 0..n {
-                self.particular[k] = linalg::dot(&a[m * k..m * (k + 1)], &self.y);
-            }
-            // Null-space part: N (L z), L = U D^{1/2}.
-            match z {
-                Some(z) => {
-                    for k in 0..n {
-                        self.v[k] = z[k] / self.mass_inv_diag[k].sqrt();
-                    }
-                    linalg::unit_lower_times(&self.mass_factor, n, &self.v, &mut self.u);
-                    self.project(a, ProjectInto::NullSpace, false);
-                }
-                None => self.null_space.iter_mut().for_each(|x| *x = 0.0),
-            }
-        } else {
-            // M⁻¹ Aᵀ (n×m), Bᵀ = Lᵀ M⁻¹ Aᵀ, G = B Bᵀ, and A M⁻¹ Aᵀ for the projector.
-            for i in 0..m {
-                let col = &mut self.minv_at[n * i..n * (i + 1)];
-                row_into(a, m, i, col);
-                linalg::ldlt_solve(&self.mass_factor, &self.mass_inv_diag, n, col);
-                linalg::lower_transpose_times(
-                    &self.weight_factor,
-                    n,
+        for i in 0..m {
+            for j in 0..=i {
+                let (ci, cj) = (
                     &self.minv_at[n * i..n * (i + 1)],
-                    &mut self.bt[n * i..n * (i + 1)],
+                    &self.minv_at[n * j..n * (j + 1)],
                 );
-            }
-            for i in 0..m {
-                for j in 0..=i {
-                    let g = linalg::dot(&self.bt[n * i..n * (i + 1)], &self.bt[n * j..n * (j + 1)]);
-                    self.gram[i + m * j] = g;
-                    self.gram[j + m * i] = g;
-                    let gm: f64 = (0..n).map(|k| a[i + m * k] * self.minv_at[k + n * j]).sum();
-                    self.gram_mass[i + m * j] = gm;
-                    self.gram_mass[j + m * i] = gm;
-                }
-            }
-            self.solver.factor(&self.gram, damping, tol);
-            self.solver_mass.factor(&self.gram_mass, 0.0, tol);
-            // Particular: L Bᵀ G⁺ (b − A a).
-            self.solver.solve(&mut self.y, tol);
-            self.bt_times_y();
-            linalg::lower_times(&self.weight_factor, n, &self.u, &mut self.particular);
-            // Null-space part: L (z − Bᵀ G⁺ B z).
-            match z {
-                Some(z) => {
-                    for i in 0..m {
-                        self.y[i] = linalg::dot(&self.bt[n * i..n * (i + 1)], z);
-                    }
-                    self.solver.solve(&mut self.y, tol);
-                    self.bt_times_y();
-                    for (u, zk) in self.u.iter_mut().zip(z) {
-                        *u = zk - *u;
-                    }
-                    linalg::lower_times(&self.weight_factor, n, &self.u, &mut self.null_space);
-                }
-                None => self.null_space.iter_mut().for_each(|x| *x = 0.0),
+                let g: f64 = ci
+                    .iter()
+                    .zip(cj)
+                    .zip(&self.mass_inv_diag)
+                    .map(|((x, y), r)| x * y * r)
+                    .sum();
+                self.gram[i + m * j] = g;
+                self.gram[j + m * i] = g;
             }
         }
-        // Torque-space secondary: N τ₀.
+        self.solver.factor(&self.gram, damping, tol);
+        if damping > 0.0 {
+            self.solver_mass.factor(&self.gram, 0.0, tol);
+        }
+        // Particular: Aᵀ G⁻¹ (b − A a).
+        self.solver.solve(&mut self.y, tol);
+        for k in 0..n {
+            self.particular[k] = linalg::dot(&a[m * k..m * (k + 1)], &self.y);
+        }
+        // Null-space part: N (L z), L = U D^{1/2}.
+        match z {
+            Some(z) => {
+                for k in 0..n {
+                    self.v[k] = z[k] / self.mass_inv_diag[k].sqrt();
+                }
+                linalg::unit_lower_times(&self.mass_factor, n, &self.v, &mut self.u);
+                self.project(a, ProjectInto::NullSpace, false);
+            }
+            None => self.null_space.iter_mut().for_each(|x| *x = 0.0),
+        }
+    }
+
+    /// General `P = L Lᵀ`: the particular part `L Bᵀ G⁺ (b − A a)` and the null-space part
+    /// `L (z − Bᵀ G⁺ B z)`, `B = A M⁻¹ L`, `G = B Bᵀ`.
+    #[inline(always)]
+    fn general_weighted_parts(&mut self, a: &[f64], z: Option<&[f64]>) {
+        let (n, m) = (self.n.value(), self.m.value());
+        let (damping, tol) = (self.options.damping, self.options.rank_tolerance);
+        // M⁻¹ Aᵀ (n×m), Bᵀ = Lᵀ M⁻¹ Aᵀ, G = B Bᵀ, and A M⁻¹ Aᵀ for the projector.
+        for i in 0..m {
+            let col = &mut self.minv_at[n * i..n * (i + 1)];
+            row_into(a, m, i, col);
+            linalg::ldlt_solve(&self.mass_factor, &self.mass_inv_diag, n, col);
+            linalg::lower_transpose_times(
+                &self.weight_factor,
+                n,
+                &self.minv_at[n * i..n * (i + 1)],
+                &mut self.bt[n * i..n * (i + 1)],
+            );
+        }
+        for i in 0..m {
+            for j in 0..=i {
+                let g = linalg::dot(&self.bt[n * i..n * (i + 1)], &self.bt[n * j..n * (j + 1)]);
+                self.gram[i + m * j] = g;
+                self.gram[j + m * i] = g;
+                let gm: f64 = (0..n).map(|k| a[i + m * k] * self.minv_at[k + n * j]).sum();
+                self.gram_mass[i + m * j] = gm;
+                self.gram_mass[j + m * i] = gm;
+            }
+        }
+        self.solver.factor(&self.gram, damping, tol);
+        self.solver_mass.factor(&self.gram_mass, 0.0, tol);
+        // Particular: L Bᵀ G⁺ (b − A a).
+        self.solver.solve(&mut self.y, tol);
+        self.bt_times_y();
+        linalg::lower_times(&self.weight_factor, n, &self.u, &mut self.particular);
+        // Null-space part: L (z − Bᵀ G⁺ B z).
+        match z {
+            Some(z) => {
+                for i in 0..m {
+                    self.y[i] = linalg::dot(&self.bt[n * i..n * (i + 1)], z);
+                }
+                self.solver.solve(&mut self.y, tol);
+                self.bt_times_y();
+                for (u, zk) in self.u.iter_mut().zip(z) {
+                    *u = zk - *u;
+                }
+                linalg::lower_times(&self.weight_factor, n, &self.u, &mut self.null_space);
+            }
+            None => self.null_space.iter_mut().for_each(|x| *x = 0.0),
+        }
+    }
+
+    /// The torque-space secondary part `N τ₀` (`τ₀ = M w` for an acceleration, no solve).
+    #[inline(always)]
+    fn apply_secondary(&mut self, mass_matrix: &[f64], a: &[f64], secondary: Secondary<'_>) {
+        let n = self.n.value();
         match secondary {
             Secondary::Torque(t0) => {
                 self.u.copy_from_slice(t0);
@@ -358,6 +424,19 @@ impl<N: Dim, M: Dim> TrackingLaw<N, M> {
             }
             Secondary::None => self.secondary.iter_mut().for_each(|x| *x = 0.0),
         }
+    }
+
+    /// `τ = τ_known + Q_c`, `q̈ = a + M⁻¹ Q_c` and the residual `A q̈ − b`; errs if `τ` is not
+    /// finite.
+    #[inline(always)]
+    fn finish(
+        &mut self,
+        tau_known: Option<&[f64]>,
+        a: &[f64],
+        b: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (n, m) = (self.n.value(), self.m.value());
         for k in 0..n {
             self.qc[k] = self.particular[k] + self.null_space[k] + self.secondary[k];
             tau[k] = tau_known.map_or(0.0, |t| t[k]) + self.qc[k];
