@@ -79,6 +79,10 @@ pub struct CompareArgs {
     /// The plant is the nominal model exactly (no payload, mass change or friction).
     #[arg(long)]
     pub exact: bool,
+    /// Clip the commanded torques at the URDF effort limits in the plant (the DCAL analysis
+    /// assumes no saturation and is then not claimed to hold).
+    #[arg(long)]
+    pub saturate: bool,
     /// Write an SVG of the error norms over time with the predicted DCAL bound.
     #[arg(long)]
     pub plot: Option<PathBuf>,
@@ -105,8 +109,11 @@ pub struct ControllerRun {
     pub max_error: f64,
     /// Largest `‖e‖` over the last half of the run.
     pub ultimate_error: f64,
-    /// Largest `|τᵢ|` (N·m).
+    /// Largest commanded `|τᵢ|` (N·m).
     pub peak_torque: f64,
+    /// Time (s) during which some commanded `|τᵢ|` exceeded its URDF effort limit (with
+    /// `--saturate`: the time the plant clipped it).
+    pub saturated_time: f64,
     /// Accepted integrator steps.
     pub steps: usize,
 }
@@ -127,6 +134,9 @@ pub struct DcalReport {
     pub ultimate_state_bound: f64,
     /// The asymptotic bound on `‖e‖`.
     pub ultimate_error_bound: f64,
+    /// Whether the analysis' assumptions hold for the run (false with `--saturate`: the
+    /// bounds are still evaluated, not claimed).
+    pub analysis_applies: bool,
 }
 
 /// Everything `gendyn compare` computed.
@@ -158,10 +168,20 @@ fn sample<const N: usize>(
     Ok((q, qd, qdd))
 }
 
+/// Time during which some commanded `|τᵢ|` is above `effort[i]`, each logged torque held
+/// over the step that follows it.
+fn time_beyond_limits(run: &Trajectory, effort: &[f64]) -> f64 {
+    let t = run.times();
+    (0..t.len().saturating_sub(1))
+        .filter(|&k| run.tau(k).iter().zip(effort).any(|(x, e)| x.abs() > *e))
+        .fold(0.0, |acc, k| acc + (t[k + 1] - t[k]))
+}
+
 fn summarise<const N: usize>(
     name: &'static str,
     run: &Trajectory,
     reference: &dyn JointReference,
+    effort: &[f64],
 ) -> Result<ControllerRun, DynamicsError> {
     let error = (0..run.len())
         .map(|k| {
@@ -185,6 +205,7 @@ fn summarise<const N: usize>(
         max_error: error.iter().fold(0.0f64, |a, b| a.max(*b)),
         ultimate_error,
         peak_torque: run.torques().iter().fold(0.0f64, |a, b| a.max(b.abs())),
+        saturated_time: time_beyond_limits(run, effort),
         steps: run.len().saturating_sub(1),
         t: run.times().to_vec(),
         error,
@@ -314,6 +335,7 @@ fn dcal_design<const N: usize>(
 fn simulate_plant<const N: usize>(
     plant_model: &Model,
     exact: bool,
+    saturate: bool,
     q0: &SVector<f64, N>,
     options: &AdaptiveOptions,
     control: &mut JointController<'_, N>,
@@ -326,7 +348,7 @@ fn simulate_plant<const N: usize>(
     } else {
         Plant::from_model(&mut dynamics)
     };
-    plant.clamp_torque = false;
+    plant.clamp_torque = saturate;
     plant.coulomb_velocity = 0.01;
     let mut f = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
         let mut out = SVector::<f64, N>::zeros();
@@ -392,7 +414,14 @@ fn compare_on<const N: usize>(
         mode: ControlMode::Continuous,
     };
     let simulate = |control: &mut JointController<'_, N>| {
-        simulate_plant::<N>(&plant_model, args.exact, &q0, &options, control)
+        simulate_plant::<N>(
+            &plant_model,
+            args.exact,
+            args.saturate,
+            &q0,
+            &options,
+            control,
+        )
     };
     let bounds_time = start.elapsed().as_secs_f64();
     let start = std::time::Instant::now();
@@ -443,13 +472,14 @@ fn compare_on<const N: usize>(
     let check = analysis
         .check_run(&mut plant_dynamics, reference, &dcal.motion)
         .map_err(e)?;
+    let effort: Vec<f64> = nominal.joints().iter().map(|j| j.limits.effort).collect();
     Ok(CompareReport {
         robot: robot.name,
         runs: vec![
-            summarise::<N>("pd", &pd, reference).map_err(e)?,
-            summarise::<N>("computed_torque", &ct, reference).map_err(e)?,
-            summarise::<N>("tracking", &tracking, reference).map_err(e)?,
-            summarise::<N>("dcal", &dcal, reference).map_err(e)?,
+            summarise::<N>("pd", &pd, reference, &effort).map_err(e)?,
+            summarise::<N>("computed_torque", &ct, reference, &effort).map_err(e)?,
+            summarise::<N>("tracking", &tracking, reference, &effort).map_err(e)?,
+            summarise::<N>("dcal", &dcal, reference, &effort).map_err(e)?,
         ],
         dcal: DcalReport {
             check,
@@ -459,6 +489,7 @@ fn compare_on<const N: usize>(
             zeta: analysis.zeta,
             ultimate_state_bound: analysis.ultimate_state_bound(),
             ultimate_error_bound: analysis.ultimate_error_bound(),
+            analysis_applies: !args.saturate,
         },
         duration,
         wall_time: (bounds_time, simulation_time),
@@ -559,7 +590,7 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
                 json!({
                     "rms_error": c.rms_error, "max_error": c.max_error,
                     "ultimate_error": c.ultimate_error, "peak_torque": c.peak_torque,
-                    "steps": c.steps,
+                    "saturated_seconds": c.saturated_time, "steps": c.steps,
                 }),
             );
         }
@@ -574,6 +605,7 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
             "rho": d.bounds.robust.rho, "epsilon": d.epsilon,
             "lambda1": d.lambda[0], "lambda2": d.lambda[1], "lambda3": d.lambda[2],
             "zeta": [d.zeta.z1, d.zeta.z2, d.zeta.z3, d.zeta.z4],
+            "analysis_applies": d.analysis_applies,
         });
         if let (Some(obj), Some(extra)) = (
             out.get_mut("dcal").and_then(|v| v.as_object_mut()),
@@ -611,6 +643,17 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
         println!(
             "{:<16} {:>11.3e} {:>11.3e} {:>14.3e} {:>12.2} {:>8}",
             c.name, c.rms_error, c.max_error, c.ultimate_error, c.peak_torque, c.steps
+        );
+    }
+    if args.saturate {
+        let times: Vec<String> = r
+            .runs
+            .iter()
+            .map(|c| format!("{} {:.3} s", c.name, c.saturated_time))
+            .collect();
+        println!(
+            "--saturate: torques clipped at the URDF effort limits in the plant, for {}; the DCAL analysis assumes no saturation, so its bounds below are evaluated, not claimed",
+            times.join(", ")
         );
     }
     println!(

@@ -713,3 +713,27 @@ fn compare_runs_on_other_shipped_robots() {
     assert_ne!(code, 0);
     assert!(err.contains("no shipped robot `atlas`"), "{err}");
 }
+
+#[test]
+fn compare_with_saturation_clips_reports_the_time_and_claims_no_bound() {
+    // The default gains command more than the wrist's 12 N·m: clipped in the plant, the
+    // time is reported, and the analysis is marked as not applying.
+    let clipped = compare_json(&["--saturate", "--duration", "2.5"]);
+    assert_eq!(clipped["dcal"]["analysis_applies"], false);
+    let free = compare_json(&["--duration", "2.5"]);
+    assert_eq!(free["dcal"]["analysis_applies"], true);
+    for key in ["pd", "computed_torque", "tracking", "dcal"] {
+        let s = clipped[key]["saturated_seconds"].as_f64().unwrap();
+        assert!((0.0..=2.5).contains(&s), "{key}: {s}");
+    }
+    assert!(clipped["dcal"]["saturated_seconds"].as_f64().unwrap() > 0.0);
+    // Without clipping the commanded torque is what the plant gets; with it the runs differ.
+    assert!(free["dcal"]["saturated_seconds"].as_f64().unwrap() > 0.0);
+    assert_ne!(
+        clipped["dcal"]["rms_error"].as_f64(),
+        free["dcal"]["rms_error"].as_f64()
+    );
+    let (code, out, _) = gendyn(&["compare", "--saturate", "--duration", "2.5"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("not claimed"), "{out}");
+}
