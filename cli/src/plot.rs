@@ -33,10 +33,17 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Colour and opacity.
     pub colour: RGBAColor,
-    /// A line, or dots of this radius when `None`.
-    pub stroke: Option<Stroke>,
-    /// Dot radius (pixels) when `stroke` is `None`.
-    pub radius: u32,
+    /// A line or dots.
+    pub mark: Mark,
+}
+
+/// How a series' points are drawn.
+#[derive(Clone, Copy, Debug)]
+pub enum Mark {
+    /// Joined by a line.
+    Line(Stroke),
+    /// Filled dots of this radius (pixels).
+    Dots(u32),
 }
 
 impl Series {
@@ -46,8 +53,7 @@ impl Series {
             label,
             points,
             colour: colour.to_rgba(),
-            stroke: Some(Stroke::Solid(1)),
-            radius: 0,
+            mark: Mark::Line(Stroke::Solid(1)),
         }
     }
     /// Filled dots of radius `radius`.
@@ -61,13 +67,12 @@ impl Series {
             label,
             points,
             colour: colour.to_rgba(),
-            stroke: None,
-            radius,
+            mark: Mark::Dots(radius),
         }
     }
     /// The same series drawn with `stroke`.
     pub fn stroke(mut self, stroke: Stroke) -> Self {
-        self.stroke = Some(stroke);
+        self.mark = Mark::Line(stroke);
         self
     }
     /// The same series with opacity `alpha`.
@@ -175,25 +180,24 @@ where
         let every = stride(s.points.len());
         let points = s.points.iter().step_by(every).copied();
         let colour = s.colour;
-        let drawn = match s.stroke {
-            Some(Stroke::Solid(width)) => {
+        let drawn = match s.mark {
+            Mark::Line(Stroke::Solid(width)) => {
                 chart.draw_series(LineSeries::new(points, colour.stroke_width(width)))?
             }
-            Some(Stroke::Dashed { dash, gap, width }) => chart.draw_series(
+            Mark::Line(Stroke::Dashed { dash, gap, width }) => chart.draw_series(
                 DashedLineSeries::new(points, dash, gap, colour.stroke_width(width)),
             )?,
-            None => {
-                let r = s.radius;
+            Mark::Dots(r) => {
                 chart.draw_series(points.map(|p| Circle::new(p, r, colour.filled())))?
             }
         };
-        match (&s.label, s.stroke) {
-            (Some(label), None) => {
+        match (&s.label, s.mark) {
+            (Some(label), Mark::Dots(_)) => {
                 drawn
                     .label(label)
                     .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
             }
-            (Some(label), Some(_)) => {
+            (Some(label), Mark::Line(_)) => {
                 drawn
                     .label(label)
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));

@@ -1034,28 +1034,15 @@ fn constraint_impl_tokens(
     let (nl, ml, hl, pl, rl) = (lit(n), lit(m), lit(h), lit(p), lit(r));
     // The state checked once (the checks and messages of `constraint::check_state`) and
     // viewed as the kernels' typed arguments, no copy.
-    let view = |name: &str, field: TokenStream, len: &proc_macro2::Literal| {
-        let var = format_ident!("{name}");
-        quote!(let #var = #rt::dynamics::checked_vector::<#len>(#name, #field)?;)
-    };
-    let checked_state = [
-        view("q", quote!(s.q), &nl),
-        view("qd", quote!(s.qd), &nl),
-        quote!(#rt::dynamics::check_input("t", ::core::slice::from_ref(&s.t), 1)?;),
-        view("params", quote!(s.params), &pl),
-        view("reference", quote!(s.reference), &rl),
-        view("reference_d", quote!(s.reference_d), &rl),
-        view("reference_dd", quote!(s.reference_dd), &rl),
-    ];
-    let checked_state = quote!(#(#checked_state)*);
+    let checked_state = quote!(let v = #rt::constraint::checked_state_views::<#nl, #pl, #rl>(s)?;);
     let args = [
-        quote!(q),
-        quote!(qd),
-        quote!(s.t),
-        quote!(params),
-        quote!(reference),
-        quote!(reference_d),
-        quote!(reference_dd),
+        quote!(v.q),
+        quote!(v.qd),
+        quote!(v.t),
+        quote!(v.params),
+        quote!(v.reference),
+        quote!(v.reference_d),
+        quote!(v.reference_dd),
     ];
     let (mnl, mhl) = (lit(m * n), lit(m - h));
     let (mn, mnn) = (lit(m * n), lit(m * n * n));

@@ -165,6 +165,47 @@ pub fn check_state(c: &dyn Constraint, s: &ConstraintState<'_>) -> Result<(), Dy
     check_input("reference_dd", s.reference_dd, r)
 }
 
+/// A [`ConstraintState`] viewed as the fixed-size arguments of a generated constraint
+/// type's kernels (`N` coordinates, `P` parameters, `R` reference components; no copy).
+#[derive(Clone, Copy, Debug)]
+pub struct StateViews<'a, const N: usize, const P: usize, const R: usize> {
+    /// `q`.
+    pub q: &'a nalgebra::SVector<f64, N>,
+    /// `q̇`.
+    pub qd: &'a nalgebra::SVector<f64, N>,
+    /// `t`.
+    pub t: f64,
+    /// The parameters.
+    pub params: &'a nalgebra::SVector<f64, P>,
+    /// The reference values.
+    pub reference: &'a nalgebra::SVector<f64, R>,
+    /// Their first time derivatives.
+    pub reference_d: &'a nalgebra::SVector<f64, R>,
+    /// Their second time derivatives.
+    pub reference_dd: &'a nalgebra::SVector<f64, R>,
+}
+
+/// The checks of [`check_state`] (same order, same errors) for fixed sizes, returning the
+/// state viewed in place: what generated [`Constraint`] implementations call.
+#[inline]
+pub fn checked_state_views<'a, const N: usize, const P: usize, const R: usize>(
+    s: &ConstraintState<'a>,
+) -> Result<StateViews<'a, N, P, R>, DynamicsError> {
+    use crate::dynamics::checked_vector;
+    let q = checked_vector::<N>("q", s.q)?;
+    let qd = checked_vector::<N>("qd", s.qd)?;
+    check_input("t", std::slice::from_ref(&s.t), 1)?;
+    Ok(StateViews {
+        q,
+        qd,
+        t: s.t,
+        params: checked_vector::<P>("params", s.params)?,
+        reference: checked_vector::<R>("reference", s.reference)?,
+        reference_d: checked_vector::<R>("reference_d", s.reference_d)?,
+        reference_dd: checked_vector::<R>("reference_dd", s.reference_dd)?,
+    })
+}
+
 /// Check the lengths of [`ConstraintTerms`].
 pub fn check_terms(c: &dyn Constraint, o: &ConstraintTerms<'_>) -> Result<(), DynamicsError> {
     let (n, m, h) = (c.nv(), c.rows(), c.holonomic_rows());

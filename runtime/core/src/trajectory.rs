@@ -46,6 +46,23 @@ pub fn reference_bounds(
     Ok((v, a))
 }
 
+/// The sample times of a motion of length `duration` at `rate` per second: `k / rate` for
+/// `k = 0 … ⌊duration · rate⌋`, and `duration` itself if it is not one of them. A rate that
+/// is not finite and > 0 gives `[0, duration]`.
+pub fn sample_times(duration: f64, rate: f64) -> Vec<f64> {
+    let steps = if rate > 0.0 && rate.is_finite() {
+        (duration * rate).floor() as usize
+    } else {
+        0
+    };
+    let mut times = vec![0.0];
+    times.extend((1..=steps).map(|k| k as f64 / rate));
+    if times.last().is_none_or(|&t| t < duration) {
+        times.push(duration);
+    }
+    times
+}
+
 /// A joint motion sampled in time — the one layout of simulation logs, resampled
 /// time-optimal motions and sampled references: the times and, per sample, `q`, `q̇`, `q̈`
 /// (`nv` values each), stored sample-major (sample `k` at `[k·nv, (k+1)·nv)`).
@@ -114,13 +131,9 @@ impl JointTrajectory {
             });
         }
         let n = reference.nv();
-        let steps = (duration * rate).floor() as usize;
-        let mut out = JointTrajectory::with_capacity(n, steps + 2);
+        let times = sample_times(duration, rate);
+        let mut out = JointTrajectory::with_capacity(n, times.len());
         let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        let mut times: Vec<f64> = (0..=steps).map(|k| k as f64 / rate).collect();
-        if times.last().is_none_or(|&t| t < duration) {
-            times.push(duration);
-        }
         for t in times {
             reference.sample(t, &mut q, &mut qd, &mut qdd)?;
             out.push(t, &q, &qd, &qdd)?;

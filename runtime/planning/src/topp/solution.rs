@@ -6,7 +6,7 @@ use super::{
 };
 use crate::path::{Path, PathError};
 use crate::topp::stage::Stage;
-use gendyn_core::trajectory::JointTrajectory;
+use gendyn_core::trajectory::{sample_times, JointTrajectory};
 
 /// A bound that holds with equality (to 1e-6 of its size) at a grid point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -328,22 +328,14 @@ impl ToppSolution {
                 path.dof()
             )));
         }
-        let steps = if rate > 0.0 && rate.is_finite() {
-            (self.duration * rate).floor() as usize
-        } else {
-            0
-        };
-        let count = steps + 2;
+        let times = sample_times(self.duration, rate);
+        let count = times.len();
         let mut out = TimedPath {
             s: Vec::with_capacity(count),
             sd: Vec::with_capacity(count),
             sdd: Vec::with_capacity(count),
             motion: JointTrajectory::with_capacity(n, count),
         };
-        let mut times: Vec<f64> = (0..=steps).map(|k| k as f64 / rate).collect();
-        if times.last().is_none_or(|&t| t < self.duration) {
-            times.push(self.duration);
-        }
         let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let (mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n]);
         let mut i = 0;
