@@ -34,6 +34,28 @@
 //! robot.coriolis_matrix(&q, &qd, &mut c)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+//!
+//! A floating-base robot: Solo-12 with a free-flyer root (`nq = 19`, `nv = 18`; the README's
+//! example).
+//!
+//! ```
+//! use gendyn::{configuration, Dynamics, Model, ModelDynamics, Root};
+//!
+//! let model = Model::from_urdf_file_with_root("robots/urdf/solo12.urdf", Root::FreeFlyer)?;
+//! let (nq, nv) = (model.nq(), model.nv());
+//! assert_eq!((nq, nv), (19, 18));
+//! let mut q = configuration::neutral(&model); // base at the origin, identity quaternion
+//! q[2] = 0.3; // base height
+//! let mut solo = ModelDynamics::new(model);
+//! let mut m = vec![0.0; nv * nv];
+//! solo.mass_matrix(&q, &mut m)?; // 18×18, the base's 6×6 block first
+//! assert!((m[0] - 2.5).abs() < 1e-4); // the robot's mass (2.5 kg) on the base's x row
+//! let com = solo.center_of_mass(&q, None)?;
+//! let mut a_g = vec![0.0; 6 * nv]; // centroidal momentum matrix (Pinocchio's ccrba)
+//! solo.centroidal_momentum_matrix(&q, &mut a_g)?;
+//! assert!((com[2] - (0.3 - 0.0345)).abs() < 1e-3);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub use gendyn_core::*;
 

@@ -181,3 +181,152 @@ pub fn shipped_constraint_set(
         .unwrap_or_else(|e| panic!("{}/{}: {e}", c.robot, c.name));
     (model, set)
 }
+
+/// One state of a floating-base reference (`tests/reference/floating/*.json`): vectors in
+/// Pinocchio's joint order, `q` in gendyn's per-joint layout, matrices row-major.
+#[derive(Deserialize, Debug)]
+pub struct FloatingState {
+    /// Configuration (gendyn's layout per joint).
+    pub q: Vec<f64>,
+    /// Velocity.
+    pub qd: Vec<f64>,
+    /// Acceleration.
+    pub qdd: Vec<f64>,
+    /// Torques used as ABA input.
+    pub tau_in: Vec<f64>,
+    /// Mass matrix.
+    #[serde(rename = "M")]
+    pub m: Vec<Vec<f64>>,
+    /// `h(q, v)`.
+    pub h: Vec<f64>,
+    /// `g(q)`.
+    pub g: Vec<f64>,
+    /// `RNEA(q, v, a)`.
+    pub tau: Vec<f64>,
+    /// `ABA(q, v, tau_in)`.
+    pub aba: Vec<f64>,
+    /// Pinocchio's Coriolis matrix.
+    #[serde(rename = "C")]
+    pub c: Vec<Vec<f64>>,
+    /// `∂τ/∂q` (tangent space).
+    pub dtau_dq: Vec<Vec<f64>>,
+    /// `∂τ/∂v`.
+    pub dtau_dqd: Vec<Vec<f64>>,
+    /// `∂ABA/∂q` (tangent space).
+    pub daba_dq: Vec<Vec<f64>>,
+    /// `∂ABA/∂v`.
+    pub daba_dqd: Vec<Vec<f64>>,
+    /// Kinetic energy.
+    pub kinetic: f64,
+    /// Potential energy.
+    pub potential: f64,
+    /// Centre of mass (world).
+    pub com: [f64; 3],
+    /// Its Jacobian, 3 × nv.
+    pub com_jacobian: Vec<Vec<f64>>,
+    /// Centroidal momentum matrix `A_G`, 6 × nv (`[linear; angular]`, at the COM).
+    pub centroidal_matrix: Vec<Vec<f64>>,
+    /// Centroidal momentum `h_G = A_G v`.
+    pub centroidal_momentum: Vec<f64>,
+    /// The tangent step of the Lie-group checks.
+    pub step: Vec<f64>,
+    /// `integrate(q, step)` (gendyn's layout).
+    pub integrated: Vec<f64>,
+    /// `∂integrate/∂q` at `(q, step)`.
+    pub integrate_dq: Vec<Vec<f64>>,
+    /// `∂integrate/∂v` at `(q, step)`.
+    pub integrate_dv: Vec<Vec<f64>>,
+    /// Link placements by link name.
+    pub placements: HashMap<String, Placement>,
+    /// Jacobians by link name, then reference frame name (6 × nv).
+    pub jacobians: HashMap<String, HashMap<String, Vec<Vec<f64>>>>,
+}
+
+/// A joint of a floating-base reference.
+#[derive(Deserialize, Debug)]
+pub struct FloatingJoint {
+    /// Joint name.
+    pub name: String,
+    /// `free-flyer`, `spherical`, `planar`, `revolute`, `continuous` or `prismatic`.
+    pub kind: String,
+    /// gendyn's configuration entries.
+    pub nq: usize,
+    /// Velocity entries.
+    pub nv: usize,
+}
+
+/// A floating-base reference file.
+#[derive(Deserialize, Debug)]
+pub struct FloatingReference {
+    /// Name.
+    pub robot: String,
+    /// URDF path from the repository root.
+    pub urdf: String,
+    /// `fixed` or `free-flyer`.
+    pub root: String,
+    /// Joints made spherical (`Model::set_spherical`).
+    pub spherical: Vec<String>,
+    /// Totals.
+    pub nq: usize,
+    /// Totals.
+    pub nv: usize,
+    /// Joints in the file's order.
+    pub joints: Vec<FloatingJoint>,
+    /// Gravity.
+    pub gravity: [f64; 3],
+    /// Links with placements and Jacobians.
+    pub links: Vec<String>,
+    /// SRDF poses (gendyn's layout, the file's joint order).
+    pub poses: HashMap<String, Vec<f64>>,
+    /// States.
+    pub states: Vec<FloatingState>,
+}
+
+impl FloatingReference {
+    /// Read `tests/reference/floating/<name>.json`.
+    pub fn load(name: &str) -> FloatingReference {
+        let path = format!(
+            "{}/reference/floating/{name}.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+    }
+
+    /// The model the file was made from: its URDF with the given root, joints made
+    /// spherical.
+    pub fn model(&self) -> Model {
+        let root = match self.root.as_str() {
+            "free-flyer" => gendyn_core::Root::FreeFlyer,
+            _ => gendyn_core::Root::Fixed,
+        };
+        let path = format!("{}/../{}", env!("CARGO_MANIFEST_DIR"), self.urdf);
+        let mut model = Model::from_urdf_file_with_root(&path, root).expect("reference URDF loads");
+        for j in &self.spherical {
+            model.set_spherical(j).expect("joint can be spherical");
+        }
+        model
+    }
+
+    /// `(q, v)` permutations: entry `k` of the file's `q` (resp. velocity vectors) is entry
+    /// `perm[k]` of gendyn's.
+    pub fn permutations(&self, model: &Model) -> (Vec<usize>, Vec<usize>) {
+        let (mut pq, mut pv) = (Vec::new(), Vec::new());
+        for j in &self.joints {
+            let i = model
+                .joint_index(&j.name)
+                .unwrap_or_else(|| panic!("{}: joint {} missing", self.robot, j.name));
+            let ours = &model.joints()[i];
+            assert_eq!(
+                (ours.nq(), ours.nv()),
+                (j.nq, j.nv),
+                "{}: joint {}",
+                self.robot,
+                j.name
+            );
+            pq.extend(ours.q_range());
+            pv.extend(ours.v_range());
+        }
+        (pq, pv)
+    }
+}

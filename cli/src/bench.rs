@@ -15,6 +15,9 @@ pub struct BenchArgs {
     /// Any URDF (generic path only).
     #[arg(long)]
     urdf: Option<String>,
+    /// With `--urdf`: attach the root link by a free-flyer joint `root_joint`.
+    #[arg(long, requires = "urdf")]
+    floating_base: bool,
     /// Timing rounds per kernel (the median over rounds is reported).
     #[arg(long, default_value_t = 300)]
     rounds: usize,
@@ -100,7 +103,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     let (name, model, mut generated): (String, _, Option<Box<dyn Dynamics + Send>>) =
         match (&args.robot, &args.urdf) {
             (_, Some(urdf)) => {
-                let m = crate::load_model(urdf)?;
+                let m = crate::load_model(urdf, args.floating_base)?;
                 (m.name.clone(), m, None)
             }
             (robot, None) => {
@@ -124,9 +127,18 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     }
     let n = model.nv();
     let mut rng = gendyn_core::random::SplitMix64::new(7);
+    // One-coordinate robots keep their historical states (entries in ±2); others sample
+    // the configuration space (unit quaternions).
+    let q = if model.is_one_coordinate_per_joint() {
+        (0..STATES).map(|_| rng.vector(n, 2.0)).collect()
+    } else {
+        (0..STATES)
+            .map(|_| gendyn_core::configuration::random_configuration(&model, &mut rng))
+            .collect()
+    };
     let mut gen_vec = |a: f64| -> Vec<Vec<f64>> { (0..STATES).map(|_| rng.vector(n, a)).collect() };
     let states = States {
-        q: gen_vec(2.0),
+        q,
         qd: gen_vec(1.0),
         qdd: gen_vec(2.0),
     };
@@ -145,7 +157,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             .iter()
             .map(|(k, g, c)| (k.to_string(), json!({"generated_ns": g, "generic_ns": c})))
             .collect();
-        let out = json!({"robot": name, "nv": n, "states": STATES, "rounds": args.rounds, "kernels": kernels});
+        let out = json!({"robot": name, "nq": generic.model().nq(), "nv": n, "states": STATES, "rounds": args.rounds, "kernels": kernels});
         println!(
             "{}",
             serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?

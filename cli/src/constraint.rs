@@ -112,7 +112,7 @@ pub(crate) fn shipped_set(
 }
 
 pub fn run(args: &ConstraintArgs) -> Result<(), String> {
-    let model = crate::load_model(&args.urdf)?;
+    let model = crate::load_model(&args.urdf, false)?;
     let (name, text) = match (&args.expr, &args.set) {
         (Some(e), None) => ("expr".to_string(), e.clone()),
         (None, Some(s)) => shipped_set(&args.urdf, Some(s), &model, "--set")?,

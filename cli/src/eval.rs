@@ -8,17 +8,24 @@ use serde_json::json;
 pub struct EvalArgs {
     /// A URDF file, or the name of a shipped robot.
     urdf: String,
-    /// Joint coordinates, comma-separated, in coordinate order (see `gendyn inspect`);
-    /// continuous joints as one angle.
+    /// Attach the root link by a free-flyer joint `root_joint`: `--q` then starts with
+    /// `x, y, z, qx, qy, qz, qw` (unit quaternion) and `--qd`, `--qdd` with `vx, vy, vz, wx,
+    /// wy, wz` in the base frame.
+    #[arg(long)]
+    floating_base: bool,
+    /// Configuration, comma-separated, nq entries in coordinate order (see `gendyn inspect`):
+    /// continuous joints as one angle, quaternions as `qx, qy, qz, qw`, planar joints as
+    /// `x, y, theta`.
     #[arg(long, allow_hyphen_values = true)]
     q: String,
-    /// Joint velocities (default zero).
+    /// Velocities, nv entries (default zero).
     #[arg(long, allow_hyphen_values = true)]
     qd: Option<String>,
-    /// Joint accelerations (default zero).
+    /// Accelerations, nv entries (default zero).
     #[arg(long, allow_hyphen_values = true)]
     qdd: Option<String>,
-    /// Print JSON: {"joint_names", "M", "h", "g", "tau"} (matrices row-major).
+    /// Print JSON: {"joint_names", "nq", "nv", "configuration_names", "velocity_names",
+    /// "M", "h", "g", "tau"} (nv-sized; matrices row-major).
     #[arg(long)]
     json: bool,
 }
@@ -53,6 +60,10 @@ pub(crate) fn parse_vector(
     Ok(values)
 }
 
+fn as_str(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
 fn rows(m: &gendyn_core::nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows())
         .map(|i| m.row(i).iter().copied().collect())
@@ -60,13 +71,14 @@ fn rows(m: &gendyn_core::nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
 }
 
 pub fn run(args: &EvalArgs) -> Result<(), String> {
-    let model = crate::load_model(&args.urdf)?;
+    let model = crate::load_model(&args.urdf, args.floating_base)?;
     let n = model.nv();
     let names: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
-    let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let q = parse_vector("q", Some(&args.q), n, &name_refs)?;
-    let qd = parse_vector("qd", args.qd.as_deref(), n, &name_refs)?;
-    let qdd = parse_vector("qdd", args.qdd.as_deref(), n, &name_refs)?;
+    let q_names = model.configuration_names();
+    let v_names = model.velocity_names();
+    let q = parse_vector("q", Some(&args.q), model.nq(), &as_str(&q_names))?;
+    let qd = parse_vector("qd", args.qd.as_deref(), n, &as_str(&v_names))?;
+    let qdd = parse_vector("qdd", args.qdd.as_deref(), n, &as_str(&v_names))?;
     let mut d = ModelDynamics::new(model);
     let e = |e: gendyn_core::DynamicsError| e.to_string();
     let m = d.mass_matrix_owned(&q).map_err(e)?;
@@ -75,8 +87,9 @@ pub fn run(args: &EvalArgs) -> Result<(), String> {
     d.gravity_torque(&q, &mut g).map_err(e)?;
     let tau = d.inverse_dynamics_owned(&q, &qd, &qdd).map_err(e)?;
     if args.json {
-        let out =
-            json!({"joint_names": names, "M": rows(&m), "h": h, "g": g, "tau": tau.as_slice()});
+        let out = json!({"joint_names": names, "nq": d.model().nq(), "nv": n,
+            "configuration_names": q_names, "velocity_names": v_names,
+            "M": rows(&m), "h": h, "g": g, "tau": tau.as_slice()});
         println!(
             "{}",
             serde_json::to_string(&out).map_err(|e| e.to_string())?
@@ -84,9 +97,10 @@ pub fn run(args: &EvalArgs) -> Result<(), String> {
         return Ok(());
     }
     println!(
-        "robot \"{}\", {n} coordinates: {}",
+        "robot \"{}\", nq = {}, nv = {n}: {}",
         d.model().name,
-        names.join(", ")
+        d.model().nq(),
+        v_names.join(", ")
     );
     println!("M(q) ={m:.6}");
     let vec_line = |label: &str, v: &[f64]| {

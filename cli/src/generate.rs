@@ -8,6 +8,9 @@ use std::path::PathBuf;
 pub struct GenerateArgs {
     /// A URDF file, or the name of a shipped robot.
     urdf: String,
+    /// Attach the root link by a free-flyer joint `root_joint` (a legged robot, a humanoid).
+    #[arg(long)]
+    floating_base: bool,
     /// Links to generate placement and Jacobian kernels for, comma-separated.
     #[arg(long, value_delimiter = ',')]
     links: Vec<String>,
@@ -34,7 +37,7 @@ pub struct GenerateArgs {
 }
 
 pub fn run(args: &GenerateArgs) -> Result<(), String> {
-    let model = crate::load_model(&args.urdf)?;
+    let model = crate::load_model(&args.urdf, args.floating_base)?;
     let file = std::path::Path::new(&args.urdf)
         .file_name()
         .map_or_else(|| args.urdf.clone(), |f| f.to_string_lossy().into_owned());

@@ -1,6 +1,6 @@
 //! `gendyn inspect`.
 
-use gendyn_core::model::{JointKind, Model};
+use gendyn_core::model::{JointKind, Model, Root};
 use serde_json::json;
 
 fn fmt_limit(x: f64) -> String {
@@ -11,8 +11,8 @@ fn fmt_limit(x: f64) -> String {
     }
 }
 
-pub fn run(urdf: &str, as_json: bool) -> Result<(), String> {
-    let model = crate::load_model(urdf)?;
+pub fn run(urdf: &str, floating_base: bool, as_json: bool) -> Result<(), String> {
+    let model = crate::load_model(urdf, floating_base)?;
     if as_json {
         println!(
             "{}",
@@ -30,7 +30,8 @@ fn to_json(model: &Model) -> serde_json::Value {
         .iter()
         .map(|j| {
             json!({
-                "name": j.name, "type": j.kind.urdf_name(), "parent_body": model.bodies()[j.parent].name,
+                "name": j.name, "type": j.kind.urdf_name(), "nq": j.nq(), "nv": j.nv(),
+                "idx_q": j.idx_q, "idx_v": j.idx_v, "parent_body": model.bodies()[j.parent].name,
                 "child_link": j.child_link, "axis": j.axis,
                 "lower": j.limits.lower.is_finite().then_some(j.limits.lower),
                 "upper": j.limits.upper.is_finite().then_some(j.limits.upper),
@@ -57,10 +58,23 @@ fn to_json(model: &Model) -> serde_json::Value {
         })
         .collect();
     json!({
-        "robot": model.name, "nv": model.nv(), "root_link": model.root_link(), "total_mass": model.total_mass(),
-        "gravity": model.gravity(), "joint_names": model.joint_names(), "joints": joints, "bodies": bodies,
+        "robot": model.name, "nq": model.nq(), "nv": model.nv(),
+        "root": match model.root() { Root::Fixed => "fixed", Root::FreeFlyer => "free-flyer" },
+        "root_link": model.root_link(), "total_mass": model.total_mass(),
+        "gravity": model.gravity(), "joint_names": model.joint_names(),
+        "configuration_names": model.configuration_names(), "velocity_names": model.velocity_names(),
+        "joints": joints, "bodies": bodies,
         "mimics": mimics, "warnings": model.warnings(),
     })
+}
+
+/// `k` or `k..k+n-1`: the entries a joint owns.
+fn span(k: usize, n: usize) -> String {
+    if n == 1 {
+        k.to_string()
+    } else {
+        format!("{k}..{}", k + n - 1)
+    }
 }
 
 fn render(model: &Model) -> String {
@@ -68,20 +82,31 @@ fn render(model: &Model) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "robot \"{}\": {} coordinates, {} bodies, {} links, total mass {:.4} kg, root link \"{}\", gravity {:?}",
+        "robot \"{}\": {}, {} bodies, {} links, total mass {:.4} kg, root link \"{}\"{}, gravity {:?}",
         model.name,
-        model.nv(),
+        if model.is_one_coordinate_per_joint() {
+            format!("{} coordinates", model.nv())
+        } else {
+            format!("nq = {} configuration entries, nv = {} velocities", model.nq(), model.nv())
+        },
         model.bodies().len(),
         model.frames().len(),
         model.total_mass(),
         model.root_link(),
+        if model.root() == Root::FreeFlyer {
+            " (free-flyer root_joint)"
+        } else {
+            ""
+        },
         model.gravity()
     );
     let _ = writeln!(s, "\njoints (coordinate order):");
     let _ = writeln!(
         s,
-        "  {:>2}  {:<24} {:<10} {:<20} {:<20} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7}",
+        "  {:>2}  {:>5} {:>5}  {:<24} {:<10} {:<20} {:<20} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7}",
         "#",
+        "q",
+        "v",
         "name",
         "type",
         "parent body",
@@ -96,8 +121,10 @@ fn render(model: &Model) -> String {
     for (i, j) in model.joints().iter().enumerate() {
         let _ = writeln!(
             s,
-            "  {:>2}  {:<24} {:<10} {:<20} {:<20} {:>8} {:>8} {:>8} {:>8} {:>7.3} {:>7.3}",
+            "  {:>2}  {:>5} {:>5}  {:<24} {:<10} {:<20} {:<20} {:>8} {:>8} {:>8} {:>8} {:>7.3} {:>7.3}",
             i,
+            span(j.idx_q, j.nq()),
+            span(j.idx_v, j.nv()),
             j.name,
             j.kind.urdf_name(),
             model.bodies()[j.parent].name,
@@ -110,7 +137,10 @@ fn render(model: &Model) -> String {
             j.friction
         );
         let axis = j.axis;
-        if j.kind == JointKind::Continuous || axis.iter().filter(|a| **a != 0.0).count() > 1 {
+        let one_coordinate = j.nv() == 1;
+        if one_coordinate
+            && (j.kind == JointKind::Continuous || axis.iter().filter(|a| **a != 0.0).count() > 1)
+        {
             let _ = writeln!(
                 s,
                 "      axis [{:.4}, {:.4}, {:.4}]",

@@ -12,7 +12,7 @@ mod topp;
 mod track;
 
 use clap::{Parser, Subcommand};
-use gendyn_core::Model;
+use gendyn_core::{Model, Root};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -33,6 +33,10 @@ enum Command {
     Inspect {
         /// A URDF file, or the name of a shipped robot (planar2, planar3, panda, ur5, iiwa14, testbot).
         urdf: String,
+        /// Attach the root link to the world by a free-flyer joint `root_joint` (a legged
+        /// robot, a humanoid) instead of welding it.
+        #[arg(long)]
+        floating_base: bool,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
@@ -63,14 +67,21 @@ enum Command {
     },
 }
 
-/// Load a URDF file, or a shipped robot by name when no such file exists.
-pub(crate) fn load_model(urdf: &str) -> Result<Model, String> {
+/// Load a URDF file, or a shipped robot by name when no such file exists; with a free-flyer
+/// root when `floating_base`.
+pub(crate) fn load_model(urdf: &str, floating_base: bool) -> Result<Model, String> {
+    let root = if floating_base {
+        Root::FreeFlyer
+    } else {
+        Root::Fixed
+    };
     if !Path::new(urdf).exists() {
         if let Some(robot) = gendyn_robots::by_name(urdf) {
-            return robot.model().map_err(|e| e.to_string());
+            return Model::from_urdf_str_with_root(robot.urdf, robot.file, root)
+                .map_err(|e| e.to_string());
         }
     }
-    Model::from_urdf_file(urdf).map_err(|e| e.to_string())
+    Model::from_urdf_file_with_root(urdf, root).map_err(|e| e.to_string())
 }
 
 /// `--robot NAME` (a shipped robot, default panda) or `--urdf FILE` (the generic model).
@@ -109,7 +120,11 @@ pub(crate) fn robot_dynamics(
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Inspect { urdf, json } => inspect::run(&urdf, json),
+        Command::Inspect {
+            urdf,
+            floating_base,
+            json,
+        } => inspect::run(&urdf, floating_base, json),
         Command::Eval(args) => eval::run(&args),
         Command::Generate(args) => generate::run(&args),
         Command::Bench(args) => bench::run(&args),

@@ -737,3 +737,46 @@ fn compare_with_saturation_clips_reports_the_time_and_claims_no_bound() {
     assert_eq!(code, 0);
     assert!(out.contains("not claimed"), "{out}");
 }
+
+#[test]
+fn floating_base_inspect_eval_and_generate() {
+    let solo = urdf_path("solo12.urdf");
+    let v = gendyn_json(&["inspect", &solo, "--floating-base", "--json"]);
+    assert_eq!((v["nq"].as_u64(), v["nv"].as_u64()), (Some(19), Some(18)));
+    assert_eq!(v["root"], "free-flyer");
+    let root = &v["joints"][0];
+    assert_eq!(root["name"], "root_joint");
+    assert_eq!((root["nq"].as_u64(), root["nv"].as_u64()), (Some(7), Some(6)));
+    assert_eq!(v["joints"][1]["idx_q"].as_u64(), Some(7));
+    assert_eq!(v["joints"][1]["idx_v"].as_u64(), Some(6));
+    // Without the flag the same file is a fixed-base tree of 12 joints.
+    let v = gendyn_json(&["inspect", &solo, "--json"]);
+    assert_eq!((v["nq"].as_u64(), v["nv"].as_u64()), (Some(12), Some(12)));
+
+    let q = "0,0,0.3,0,0,0,1,0,0.8,-1.6,0,0.8,-1.6,0,-0.8,1.6,0,-0.8,1.6";
+    let v = gendyn_json(&["eval", &solo, "--floating-base", "--q", q, "--json"]);
+    assert_eq!(v["M"].as_array().unwrap().len(), 18);
+    assert_eq!(v["h"].as_array().unwrap().len(), 18);
+    assert_eq!(v["velocity_names"][3], "root_joint.wx");
+    // The base's linear block of M is the total mass (2.5 kg) times the identity.
+    assert!((v["M"][0][0].as_f64().unwrap() - 2.5).abs() < 1e-4);
+    let (code, _, err) = gendyn(&["eval", &solo, "--floating-base", "--q", "0,0,0.3"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("--q has 3 values, but the robot has 19") && err.contains("root_joint.qw"),
+        "{err}"
+    );
+    let bad = q.replacen(",1,", ",1.5,", 1);
+    let (code, _, err) = gendyn(&["eval", &solo, "--floating-base", "--q", &bad]);
+    assert_eq!(code, 1);
+    assert!(err.contains("root_joint") && err.contains("norm 1.5"), "{err}");
+    let (code, _, err) = gendyn(&["eval", &solo, "--floating-base", "--q", q, "--qd", "1,2"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--qd has 2 values, but the robot has 18"), "{err}");
+
+    let out = std::env::temp_dir().join("gendyn-cli-test-solo.rs");
+    let out = out.to_string_lossy().into_owned();
+    let (code, _, err) = gendyn(&["generate", &solo, "--floating-base", "-o", &out]);
+    assert_eq!(code, 1);
+    assert!(err.contains("root_joint (floating)") && err.contains("ModelDynamics"), "{err}");
+}

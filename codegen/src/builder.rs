@@ -42,6 +42,14 @@ pub enum CodegenError {
         /// "; did you mean …?" or the list of links.
         hint: String,
     },
+    /// The model has something the generator does not handle.
+    #[error("{file}: {reason}")]
+    Unsupported {
+        /// The URDF.
+        file: String,
+        /// What, and what to do instead.
+        reason: String,
+    },
     /// The robot type name is not a Rust identifier.
     #[error("`{0}` is not a valid Rust type name")]
     BadName(String),
@@ -436,6 +444,22 @@ impl Robot {
             .parse()
             .map_err(|_| CodegenError::BadName(self.runtime_crate.clone()))?;
         let rt = quote!(::#rt);
+        if !self.model.is_one_coordinate_per_joint() {
+            let multi: Vec<String> = self
+                .model
+                .joints()
+                .iter()
+                .filter(|j| j.nv() > 1)
+                .map(|j| format!("{} ({})", j.name, j.kind.urdf_name()))
+                .collect();
+            return Err(CodegenError::Unsupported {
+                file: self.file.clone(),
+                reason: format!(
+                    "kernels for joints with several coordinates are not generated yet: {}; use the generic ModelDynamics for this robot",
+                    multi.join(", ")
+                ),
+            });
+        }
         let kernels = self.kernels()?;
         let sets = self.constraint_sets()?;
         let mut tokens = module_tokens(self, &kernels, &rt);

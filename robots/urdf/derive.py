@@ -63,6 +63,16 @@ def main():
           header="Universal Robots UR5. From example-robot-data 6.0.0 ur_description/urdf/ur5_robot.urdf "
                  "(upstream ros-industrial/universal_robot ur_description, BSD-3-Clause). Derived by "
                  "robots/urdf/derive.py: visuals/collisions/gazebo/transmissions removed.")
+    strip(os.path.join(erd, "solo_description/robots/solo12.urdf"), os.path.join(HERE, "solo12.urdf"),
+          header="Solo-12 quadruped (ODRI). From example-robot-data 6.0.0 solo_description/robots/solo12.urdf "
+                 "(upstream open-dynamic-robot-initiative/robot_properties_solo, BSD-3-Clause). Derived by "
+                 "robots/urdf/derive.py: visuals/collisions removed. A floating-base robot: load it with "
+                 "a free-flyer root.")
+    strip(os.path.join(erd, "talos_data/robots/talos_full_v2.urdf"), os.path.join(HERE, "talos.urdf"),
+          header="PAL Robotics Talos humanoid. From example-robot-data 6.0.0 talos_data/robots/talos_full_v2.urdf "
+                 "(upstream pal-robotics/talos_robot, Apache-2.0). Derived by robots/urdf/derive.py: "
+                 "visuals/collisions/gazebo/transmissions removed. A floating-base robot: load it with "
+                 "a free-flyer root.")
     if os.path.exists(args.iiwa):
         strip(args.iiwa, os.path.join(HERE, "iiwa14.urdf"),
               header="KUKA LBR iiwa 14. From Drake manipulation/models/iiwa_description/urdf/"

@@ -58,3 +58,14 @@ def close(a, b, tol):
 def deviation(a, b):
     a, b = np.asarray(a, float), np.asarray(b, float)
     return float(np.max(np.abs(a - b), initial=0.0) / max(1.0, np.max(np.abs(b), initial=0.0)))
+
+
+def round_floats(o):
+    """Floats to 15 significant digits (what the JSON files store)."""
+    if isinstance(o, float):
+        return float(f"{o:.15g}")
+    if isinstance(o, dict):
+        return {k: round_floats(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [round_floats(v) for v in o]
+    return o

@@ -3,7 +3,9 @@
 
 For each shipped robot (robots/urdf/*.urdf), and for the shipped constraint sets
 (constraints.py -> constraints.json), the cubic-spline paths (paths.py, scipy ->
-paths.json) and the time-optimal path parameterisations (topp.py, toppra -> topp.json):
+paths.json), the time-optimal path parameterisations (topp.py, toppra -> topp.json) and the
+floating-base robots and random multi-coordinate trees (floating.py, numeric Pinocchio ->
+floating/*.json):
   1. Pinocchio (pin, PyPI) loads the URDF; its numeric algorithms are the independent truth.
   2. This script builds the dynamics itself as CasADi SX expressions from Pinocchio's joint
      placements, axes and inertias (the PyPI pin wheel has no CasADi bindings): forward
@@ -26,7 +28,7 @@ import pinocchio as pin
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
-from common import moving_joints, check_supported, to_pin_q, sample_state, deviation  # noqa: E402
+from common import moving_joints, check_supported, to_pin_q, sample_state, deviation, round_floats  # noqa: E402
 
 ROBOTS = ["planar2", "panda", "ur5", "iiwa14", "testbot", "planar3"]
 N_STATES = 50
@@ -264,30 +266,21 @@ def generate(robot, seed):
     }
 
 
-class Compact(json.JSONEncoder):
-    def iterencode(self, o, _one_shot=False):
-        return super().iterencode(round_floats(o), _one_shot)
-
-
-def round_floats(o):
-    if isinstance(o, float):
-        return float(f"{o:.15g}")
-    if isinstance(o, dict):
-        return {k: round_floats(v) for k, v in o.items()}
-    if isinstance(o, list):
-        return [round_floats(v) for v in o]
-    return o
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("robots", nargs="*", default=ROBOTS)
     ap.add_argument("--seed", type=int, default=20261213)
     ap.add_argument("--no-constraints", action="store_true", help="skip tests/reference/constraints.json")
     ap.add_argument("--only-topp", action="store_true", help="write only tests/reference/topp.json")
+    ap.add_argument("--only-floating", action="store_true", help="write only tests/reference/floating/")
     args = ap.parse_args()
     if args.only_topp:
         return write_topp(args.seed)
+    if args.only_floating:
+        import floating
+        for w in floating.generate(args.seed + 400):
+            print("floating: %s: nq %d (Pinocchio) nv %d, %d states -> %s" % w)
+        return
     for k, robot in enumerate(args.robots):
         ref = generate(robot, args.seed + k)
         out = os.path.join(HERE, robot + ".json")
@@ -312,6 +305,9 @@ def main():
         fh.write("\n")
     print(f"paths: {len(ref['cases'])} spline cases -> {os.path.relpath(out, ROOT)}")
     write_topp(args.seed)
+    import floating
+    for w in floating.generate(args.seed + 400):
+        print("floating: %s: nq %d (Pinocchio) nv %d, %d states -> %s" % w)
 
 
 def write_topp(seed):

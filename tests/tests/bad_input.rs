@@ -1,6 +1,6 @@
 //! Bad input gets a clear error naming the file, the element and the reason; no panic.
 
-use gendyn_core::{Dynamics, DynamicsError, Model, ModelDynamics, ModelError};
+use gendyn_core::{Dynamics, DynamicsError, JointKind, Model, ModelDynamics, ModelError, Root};
 
 /// A valid two-joint chain with hooks to break it: `{base_inertial}`, `{j1}`, `{j2_type}`,
 /// `{axis2}`, `{l2_inertial}`, `{extra}`.
@@ -225,13 +225,92 @@ fn nan_in_origins_axes_and_inertials() {
 fn unknown_and_unsupported_joint_types() {
     let e = err(&[("{j2_type}", "screw")]);
     assert!(e.contains("not a valid URDF") && e.contains("screw"), "{e}");
-    for ty in ["floating", "planar"] {
-        let e = err(&[("{j2_type}", ty)]);
-        assert!(
-            e.contains(r#"joint "j2""#) && e.contains(&format!("`{ty}` is not supported yet")),
-            "{e}"
-        );
+    // Floating and planar joints load (nq, nv as Pinocchio's, planar θ as one angle).
+    let m = load(&[("{j2_type}", "floating")]).unwrap();
+    assert_eq!(
+        (m.nq(), m.nv(), m.joints()[1].kind),
+        (8, 7, JointKind::FreeFlyer)
+    );
+    let m = load(&[("{j2_type}", "planar"), ("{axis2}", "0 0 1")]).unwrap();
+    assert_eq!(
+        (m.nq(), m.nv(), m.joints()[1].kind),
+        (4, 4, JointKind::Planar)
+    );
+    // A planar axis other than z would be misread (Pinocchio ignores it): rejected.
+    let e = err(&[("{j2_type}", "planar"), ("{axis2}", "0 1 0")]);
+    assert!(
+        e.contains(r#"joint "j2""#) && e.contains("x–y plane") && e.contains("0 0 1"),
+        "{e}"
+    );
+    // urdf-rs reads `spherical`, which the URDF specification lacks: rejected with the way out.
+    let e = err(&[("{j2_type}", "spherical")]);
+    assert!(
+        e.contains(r#"joint "j2""#) && e.contains("Model::set_spherical"),
+        "{e}"
+    );
+}
+
+#[test]
+fn free_flyer_root_and_ball_joints_by_api() {
+    let m = Model::from_urdf_str_with_root(&urdf(&[]), "bad.urdf", Root::FreeFlyer).unwrap();
+    assert_eq!((m.nq(), m.nv(), m.njoints()), (9, 8, 3));
+    assert_eq!(m.joints()[0].name, "root_joint");
+    assert_eq!((m.root(), m.root_link()), (Root::FreeFlyer, "base"));
+    assert_eq!(m.joints()[1].idx_q, 7);
+    assert_eq!(m.joints()[1].idx_v, 6);
+    // A URDF joint already called root_joint would clash.
+    let clash = urdf(&[]).replace(r#"name="j1""#, r#"name="root_joint""#);
+    let e = Model::from_urdf_str_with_root(&clash, "bad.urdf", Root::FreeFlyer)
+        .expect_err("name clash")
+        .to_string();
+    assert!(e.contains("root_joint") && e.contains("rename"), "{e}");
+    // Ball joints: revolute or continuous only, named in the error otherwise.
+    let mut m = load(&[]).unwrap();
+    m.set_spherical("j2").unwrap();
+    assert_eq!((m.nq(), m.nv()), (5, 4));
+    assert_eq!(m.joints()[1].kind, JointKind::Spherical);
+    let e = m.set_spherical("nope").unwrap_err().to_string();
+    assert!(e.contains("nope") && e.contains("j1"), "{e}");
+    let e = m.set_spherical("j2").unwrap_err().to_string();
+    assert!(
+        e.contains(r#"joint "j2""#) && e.contains("spherical"),
+        "{e}"
+    );
+    let mut p = load(&[("{j2_type}", "prismatic")]).unwrap();
+    let e = p.set_spherical("j2").unwrap_err().to_string();
+    assert!(e.contains("prismatic"), "{e}");
+}
+
+#[test]
+fn non_unit_quaternions_are_rejected_naming_the_joint_and_near_unit_ones_normalised() {
+    let model = Model::from_urdf_str_with_root(&urdf(&[]), "bad.urdf", Root::FreeFlyer).unwrap();
+    let mut d = ModelDynamics::new(model.clone());
+    let mut q = gendyn_core::configuration::neutral(&model);
+    q[7] = 0.3;
+    let mut m = vec![0.0; 64];
+    let mut m_ref = vec![0.0; 64];
+    d.mass_matrix(&q, &mut m_ref).unwrap();
+    q[6] = 1.1;
+    match d.mass_matrix(&q, &mut m) {
+        Err(DynamicsError::NonUnitQuaternion { joint, norm }) => {
+            assert_eq!(joint, "root_joint");
+            assert!((norm - 1.1).abs() < 1e-15);
+        }
+        other => panic!("expected NonUnitQuaternion, got {other:?}"),
     }
+    // Within 1e-6 of unit: normalised, so the result is the unit quaternion's.
+    q[6] = 1.0 + 5e-7;
+    d.mass_matrix(&q, &mut m).unwrap();
+    assert_eq!(m, m_ref);
+    // Lengths are nq for q, nv for the rest.
+    let e = d.mass_matrix(&q[..8], &mut m).unwrap_err().to_string();
+    assert!(e.contains("`q`") && e.contains('9'), "{e}");
+    let mut h = vec![0.0; 8];
+    let e = d
+        .nonlinear_effects(&q, &q[..9], &mut h)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`qd`") && e.contains('8'), "{e}");
 }
 
 #[test]

@@ -6,6 +6,7 @@
 //! controllers check `nv() == N` once at construction. Implementations do not allocate.
 
 use crate::algo::{self, JacobianFrame, Work};
+use crate::configuration::checked_configuration;
 use crate::error::DynamicsError;
 use crate::model::{JointLimits, Model};
 use crate::spatial::Transform;
@@ -14,11 +15,16 @@ use nalgebra::{DMatrix, DVector};
 /// Numeric rigid-body dynamics of one robot: `M(q) q̈ + h(q, q̇) = τ`, `h = C q̇ + g`
 /// (no damping or friction: those are plant terms, see [`crate::model::Joint::damping`]).
 pub trait Dynamics {
-    /// Number of coordinates.
+    /// Number of velocities (degrees of freedom): the length of `q̇`, `q̈`, `τ`.
     fn nv(&self) -> usize;
-    /// Name of joint `i` (coordinate order).
+    /// Number of configuration entries: the length of `q` (`nv` unless the robot has a
+    /// free-flyer or spherical joints).
+    fn nq(&self) -> usize {
+        self.nv()
+    }
+    /// Name of the joint that owns velocity entry `i`.
     fn joint_name(&self, i: usize) -> &str;
-    /// Limits of joint `i`.
+    /// Limits of the joint that owns velocity entry `i`.
     fn joint_limits(&self, i: usize) -> JointLimits;
     /// `M(q)`, nv×nv column-major.
     fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError>;
@@ -103,6 +109,9 @@ pub trait Dynamics {
 pub struct ModelDynamics {
     model: Model,
     work: Work<f64>,
+    /// The checked configuration with its quaternions normalised (models with quaternion
+    /// joints only).
+    q_unit: Vec<f64>,
 }
 
 /// Check an input slice: length `n` and every entry finite. Used by every implementation
@@ -188,25 +197,33 @@ pub fn check_output(name: &'static str, x: &[f64], n: usize) -> Result<(), Dynam
     algo::check_len(name, x, n)
 }
 
+/// Check velocity-sized inputs (length `nv`, finite).
+fn check_velocities(model: &Model, args: &[(&'static str, &[f64])]) -> Result<(), DynamicsError> {
+    for &(name, x) in args {
+        check_input(name, x, model.nv())?;
+    }
+    Ok(())
+}
+
 impl ModelDynamics {
     /// Wrap a model, allocating its work buffers once.
     pub fn new(model: Model) -> Self {
         let work = Work::new(&model);
-        ModelDynamics { model, work }
+        let q_unit = vec![0.0; model.nq()];
+        ModelDynamics {
+            model,
+            work,
+            q_unit,
+        }
     }
     /// The model.
     pub fn model(&self) -> &Model {
         &self.model
     }
-    /// Change the model (e.g. add a payload); the buffers are resized if needed.
+    /// Change the model's parameters (e.g. add a payload). Its structure (joints and their
+    /// kinds) must stay as it is: the buffers are sized for it.
     pub fn model_mut(&mut self) -> &mut Model {
         &mut self.model
-    }
-    fn checked(&self, args: &[(&'static str, &[f64])]) -> Result<(), DynamicsError> {
-        for &(name, x) in args {
-            check_input(name, x, self.model.nv())?;
-        }
-        Ok(())
     }
     /// Placement of a link (root frame) at `q`.
     pub fn link_placement(
@@ -214,8 +231,8 @@ impl ModelDynamics {
         q: &[f64],
         link: &str,
     ) -> Result<Transform<f64>, DynamicsError> {
-        self.checked(&[("q", q)])?;
         let f = self.frame(link)?;
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         algo::forward_kinematics(&self.model, &mut self.work, q)?;
         algo::frame_placement(&self.model, &self.work, f)
     }
@@ -229,19 +246,53 @@ impl ModelDynamics {
         reference: JacobianFrame,
         jac: &mut [f64],
     ) -> Result<(), DynamicsError> {
-        self.checked(&[("q", q)])?;
         let f = self.frame(link)?;
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         algo::forward_kinematics(&self.model, &mut self.work, q)?;
         algo::frame_jacobian(&self.model, &self.work, f, offset, reference, jac)
     }
+    /// The centre of mass (root frame) at `q`, and its 3×nv Jacobian (column-major) when
+    /// `jac` is given. Body 0, fixed to the world, is left out (as in Pinocchio).
+    pub fn center_of_mass(
+        &mut self,
+        q: &[f64],
+        jac: Option<&mut [f64]>,
+    ) -> Result<[f64; 3], DynamicsError> {
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        let c = match jac {
+            Some(j) => algo::center_of_mass_jacobian(&self.model, &mut self.work, q, j)?,
+            None => algo::center_of_mass(&self.model, &mut self.work, q)?,
+        };
+        Ok(c.0)
+    }
+    /// The centroidal momentum matrix `A_G` (6×nv column-major, `[linear; angular]` at the
+    /// centre of mass, root-frame axes; Pinocchio's `ccrba`) at `q`; returns the centre of
+    /// mass.
+    pub fn centroidal_momentum_matrix(
+        &mut self,
+        q: &[f64],
+        ag: &mut [f64],
+    ) -> Result<[f64; 3], DynamicsError> {
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        Ok(algo::centroidal_momentum_matrix(&self.model, &mut self.work, q, ag)?.0)
+    }
+    /// The centroidal momentum `h_G = A_G v` (`[linear; angular]` at the centre of mass,
+    /// root-frame axes) at `(q, v)`.
+    pub fn centroidal_momentum(&mut self, q: &[f64], v: &[f64]) -> Result<[f64; 6], DynamicsError> {
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        check_velocities(&self.model, &[("v", v)])?;
+        let (h, _) = algo::centroidal_momentum(&self.model, &mut self.work, q, v)?;
+        Ok(h.to_array())
+    }
     /// Kinetic energy at `(q, q̇)`.
     pub fn kinetic_energy(&mut self, q: &[f64], qd: &[f64]) -> Result<f64, DynamicsError> {
-        self.checked(&[("q", q), ("qd", qd)])?;
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        check_velocities(&self.model, &[("qd", qd)])?;
         algo::kinetic_energy(&self.model, &mut self.work, q, qd)
     }
     /// Potential energy at `q`.
     pub fn potential_energy(&mut self, q: &[f64]) -> Result<f64, DynamicsError> {
-        self.checked(&[("q", q)])?;
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         algo::potential_energy(&self.model, &mut self.work, q)
     }
     /// `M(q)` as a new matrix (allocates; for tools, not control loops).
@@ -273,17 +324,20 @@ impl Dynamics for ModelDynamics {
     fn nv(&self) -> usize {
         self.model.nv()
     }
+    fn nq(&self) -> usize {
+        self.model.nq()
+    }
     fn model_fingerprint(&self) -> Option<u64> {
         Some(self.model.dynamics_fingerprint())
     }
     fn joint_name(&self, i: usize) -> &str {
-        &self.model.joints()[i].name
+        &self.model.joints()[self.model.velocity_joint(i)].name
     }
     fn joint_limits(&self, i: usize) -> JointLimits {
-        self.model.joints()[i].limits
+        self.model.joints()[self.model.velocity_joint(i)].limits
     }
     fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError> {
-        self.checked(&[("q", q)])?;
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         algo::crba(&self.model, &mut self.work, q, m)
     }
     fn nonlinear_effects(
@@ -292,11 +346,12 @@ impl Dynamics for ModelDynamics {
         qd: &[f64],
         h: &mut [f64],
     ) -> Result<(), DynamicsError> {
-        self.checked(&[("q", q), ("qd", qd)])?;
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        check_velocities(&self.model, &[("qd", qd)])?;
         algo::nonlinear_effects(&self.model, &mut self.work, q, qd, h)
     }
     fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), DynamicsError> {
-        self.checked(&[("q", q)])?;
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         algo::gravity_torque(&self.model, &mut self.work, q, g)
     }
     fn inverse_dynamics(
@@ -306,7 +361,8 @@ impl Dynamics for ModelDynamics {
         qdd: &[f64],
         tau: &mut [f64],
     ) -> Result<(), DynamicsError> {
-        self.checked(&[("q", q), ("qd", qd), ("qdd", qdd)])?;
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        check_velocities(&self.model, &[("qd", qd), ("qdd", qdd)])?;
         algo::rnea(&self.model, &mut self.work, q, qd, qdd, tau)
     }
     fn forward_dynamics(
@@ -316,12 +372,15 @@ impl Dynamics for ModelDynamics {
         tau: &[f64],
         qdd: &mut [f64],
     ) -> Result<(), DynamicsError> {
-        self.checked(&[("q", q), ("qd", qd), ("tau", tau)])?;
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        check_velocities(&self.model, &[("qd", qd), ("tau", tau)])?;
         algo::aba(&self.model, &mut self.work, q, qd, tau, qdd)?;
         if let Some(i) = singular_pivot(self.work.aba_pivots()) {
             qdd.iter_mut().for_each(|x| *x = 0.0);
             return Err(DynamicsError::SingularInertia {
-                joint: self.model.joints()[i].name.clone(),
+                joint: self.model.joints()[self.model.velocity_joint(i)]
+                    .name
+                    .clone(),
             });
         }
         Ok(())
@@ -332,7 +391,8 @@ impl Dynamics for ModelDynamics {
         qd: &[f64],
         c: &mut [f64],
     ) -> Result<(), DynamicsError> {
-        self.checked(&[("q", q), ("qd", qd)])?;
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        check_velocities(&self.model, &[("qd", qd)])?;
         algo::coriolis_matrix(&self.model, &mut self.work, q, qd, c)
     }
 }

@@ -140,6 +140,15 @@ pub enum DynamicsError {
         /// The robot's fingerprint, or `none` when it has none.
         robot_model: String,
     },
+    /// A configuration's quaternion is not of unit norm (beyond
+    /// [`crate::configuration::QUATERNION_NORM_TOLERANCE`]).
+    #[error("the quaternion of joint `{joint}` has norm {norm}, not 1 (normalise the configuration, e.g. with gendyn_core::configuration::normalize)")]
+    NonUnitQuaternion {
+        /// The joint (free-flyer or spherical).
+        joint: String,
+        /// Its norm.
+        norm: f64,
+    },
     /// A named link or frame does not exist.
     #[error("unknown link `{0}`")]
     UnknownLink(String),

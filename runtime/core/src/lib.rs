@@ -11,6 +11,7 @@
 //! `quote`: parsing and code generation live in `gendyn-codegen`.
 
 pub mod algo;
+pub mod configuration;
 pub mod constraint;
 pub mod dynamics;
 pub mod error;
@@ -27,7 +28,7 @@ pub use constraint::{
 };
 pub use dynamics::{Dynamics, ModelDynamics};
 pub use error::{DynamicsError, ModelError};
-pub use model::{Joint, JointKind, JointLimits, Model};
+pub use model::{Joint, JointKind, JointLimits, Model, Root};
 pub use nalgebra;
 pub use scalar::Scalar;
 pub use trajectory::{JointReference, JointTrajectory};

@@ -18,7 +18,7 @@ use super::{check_len, check_work, update_placements, Work};
 use crate::error::DynamicsError;
 use crate::model::Model;
 use crate::scalar::Scalar;
-use crate::spatial::{Inertia, Mat6};
+use crate::spatial::{Inertia, Mat6, Motion};
 
 /// `C(q, q̇)`, nv×nv column-major, Christoffel form.
 pub fn coriolis_matrix<S: Scalar>(
@@ -29,8 +29,9 @@ pub fn coriolis_matrix<S: Scalar>(
     c: &mut [S],
 ) -> Result<(), DynamicsError> {
     let n = model.nv();
+    let nb = model.njoints();
     check_work(model, work)?;
-    check_len("q", q, n)?;
+    check_len("q", q, model.nq())?;
     check_len("qd", qd, n)?;
     check_len("C", c, n * n)?;
     update_placements(model, work, q);
@@ -39,14 +40,17 @@ pub fn coriolis_matrix<S: Scalar>(
     for (i, joint) in model.joints().iter().enumerate() {
         let b = i + 1;
         let x = work.root_m_body[b];
-        let s_w = x.act_motion(&work.subspace[i]);
-        let v = if joint.parent == 0 {
-            s_w.scale(qd[i])
+        let mut v = if joint.parent == 0 {
+            Motion::zero()
         } else {
-            work.vel[joint.parent] + s_w.scale(qd[i])
+            work.vel[joint.parent]
         };
+        for k in joint.v_range() {
+            let s_w = x.act_motion(&work.subspace[k]);
+            v = v + s_w.scale(qd[k]);
+            work.world_subspace[k] = s_w;
+        }
         work.vel[b] = v;
-        work.motion_tmp[b] = s_w;
         let inertia = x
             .act_inertia(&Inertia::from_f64(&model.bodies()[b].inertia))
             .to_mat6();
@@ -60,7 +64,7 @@ pub fn coriolis_matrix<S: Scalar>(
         work.coriolis_factor[b] = factor;
     }
     // Subtree sums, leaves to root.
-    for b in (2..=n).rev() {
+    for b in (2..=nb).rev() {
         let p = model.parent_body(b);
         if p != 0 {
             work.art_inertia[p] = work.art_inertia[p].add(&work.art_inertia[b]);
@@ -71,22 +75,27 @@ pub fn coriolis_matrix<S: Scalar>(
         *x = S::zero();
     }
     for j in 0..n {
-        let bj = j + 1;
-        let s_j = work.motion_tmp[bj];
+        let bj = model.velocity_joint(j) + 1;
+        let s_j = work.world_subspace[j];
         let w_j = work.vel[bj].cross_motion(&s_j);
-        // Rows k on the path to the root (k ancestor of j, or k = j): use bj's sums.
+        // Rows k on the path to the root (k's body an ancestor of j's, or the same): use
+        // bj's sums.
         let f = work.art_inertia[bj].mul_motion(&w_j) + work.coriolis_factor[bj].mul_motion(&s_j);
         let mut bk = bj;
         while bk != 0 {
-            c[(bk - 1) + n * j] = work.motion_tmp[bk].dot(&f);
+            for k in model.joints()[bk - 1].v_range() {
+                c[k + n * j] = work.world_subspace[k].dot(&f);
+            }
             bk = model.parent_body(bk);
         }
         // Rows k strictly below j: use bk's sums.
-        for bk in bj + 1..=n {
+        for bk in bj + 1..=nb {
             if model.is_in_subtree(bk, bj) {
                 let f = work.art_inertia[bk].mul_motion(&w_j)
                     + work.coriolis_factor[bk].mul_motion(&s_j);
-                c[(bk - 1) + n * j] = work.motion_tmp[bk].dot(&f);
+                for k in model.joints()[bk - 1].v_range() {
+                    c[k + n * j] = work.world_subspace[k].dot(&f);
+                }
             }
         }
     }

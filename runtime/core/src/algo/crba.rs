@@ -16,31 +16,38 @@ pub fn crba<S: Scalar>(
 ) -> Result<(), DynamicsError> {
     let n = model.nv();
     check_work(model, work)?;
-    check_len("q", q, n)?;
+    check_len("q", q, model.nq())?;
     check_len("M", m, n * n)?;
     update_local_placements(model, work, q);
     for x in m.iter_mut() {
         *x = S::zero();
     }
-    for b in 1..=n {
+    for b in 1..=model.njoints() {
         work.composite[b] = Inertia::from_f64(&model.bodies()[b].inertia);
     }
     // Backward pass: children have larger indices, so each composite is complete when used.
-    for i in (0..n).rev() {
+    // Column c of joint i's block: F = I^C_i S_c, carried up the ancestors.
+    for (i, joint) in model.joints().iter().enumerate().rev() {
         let b = i + 1;
-        let mut f = work.composite[b].mul_motion(&work.subspace[i]);
-        let mii = work.subspace[i].dot(&f);
-        m[i + n * i] = mii;
-        let mut k = b;
-        while model.parent_body(k) != 0 {
-            f = work.parent_m_body[k].act_force(&f);
-            k = model.parent_body(k);
-            let j = k - 1;
-            let mij = work.subspace[j].dot(&f);
-            m[i + n * j] = mij;
-            m[j + n * i] = mij;
+        for c in joint.v_range() {
+            let mut f = work.composite[b].mul_motion(&work.subspace[c]);
+            for r in joint.idx_v..=c {
+                let mrc = work.subspace[r].dot(&f);
+                m[r + n * c] = mrc;
+                m[c + n * r] = mrc;
+            }
+            let mut k = b;
+            while model.parent_body(k) != 0 {
+                f = work.parent_m_body[k].act_force(&f);
+                k = model.parent_body(k);
+                for r in model.joints()[k - 1].v_range() {
+                    let mrc = work.subspace[r].dot(&f);
+                    m[r + n * c] = mrc;
+                    m[c + n * r] = mrc;
+                }
+            }
         }
-        let p = model.parent_body(b);
+        let p = joint.parent;
         if p != 0 {
             let moved = work.parent_m_body[b].act_inertia(&work.composite[b]);
             work.composite[p] = work.composite[p].add(&moved);

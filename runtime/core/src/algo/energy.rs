@@ -1,6 +1,8 @@
 //! Kinetic and potential energy.
 
-use super::{check_len, check_work, update_local_placements, update_placements, Work};
+use super::{
+    check_len, check_work, joint_motion, update_local_placements, update_placements, Work,
+};
 use crate::error::DynamicsError;
 use crate::model::Model;
 use crate::scalar::Scalar;
@@ -14,13 +16,13 @@ pub fn kinetic_energy<S: Scalar>(
     qd: &[S],
 ) -> Result<S, DynamicsError> {
     check_work(model, work)?;
-    check_len("q", q, model.nv())?;
+    check_len("q", q, model.nq())?;
     check_len("qd", qd, model.nv())?;
     update_local_placements(model, work, q);
     let mut e = S::zero();
     for (i, joint) in model.joints().iter().enumerate() {
         let b = i + 1;
-        let vj = work.subspace[i].scale(qd[i]);
+        let vj = joint_motion(joint, &work.subspace, qd);
         let v = if joint.parent == 0 {
             vj
         } else {
@@ -40,11 +42,11 @@ pub fn potential_energy<S: Scalar>(
     q: &[S],
 ) -> Result<S, DynamicsError> {
     check_work(model, work)?;
-    check_len("q", q, model.nv())?;
+    check_len("q", q, model.nq())?;
     update_placements(model, work, q);
     let g = Vec3::<S>::from_f64(model.gravity());
     let mut e = S::zero();
-    for b in 1..=model.nv() {
+    for b in 1..=model.njoints() {
         let i = work.root_m_body[b].act_inertia(&Inertia::from_f64(&model.bodies()[b].inertia));
         e -= g.dot(i.first_moment);
     }

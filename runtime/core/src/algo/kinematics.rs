@@ -36,7 +36,7 @@ pub fn forward_kinematics<S: Scalar>(
     q: &[S],
 ) -> Result<(), DynamicsError> {
     check_work(model, work)?;
-    check_len("q", q, model.nv())?;
+    check_len("q", q, model.nq())?;
     update_placements(model, work, q);
     Ok(())
 }
@@ -77,13 +77,14 @@ pub fn frame_jacobian<S: Scalar>(
     }
     let mut b = body;
     while b != 0 {
-        let j = b - 1;
-        let col = world_to_frame(
-            &work.root_m_body[b].act_motion(&work.subspace[j]),
-            &placement,
-            reference,
-        );
-        jac[6 * j..6 * j + 6].copy_from_slice(&col.to_array());
+        for j in model.joints()[b - 1].v_range() {
+            let col = world_to_frame(
+                &work.root_m_body[b].act_motion(&work.subspace[j]),
+                &placement,
+                reference,
+            );
+            jac[6 * j..6 * j + 6].copy_from_slice(&col.to_array());
+        }
         b = model.parent_body(b);
     }
     Ok(())

@@ -6,15 +6,18 @@
 //! wrapped with input checks by [`crate::ModelDynamics`]) and on the symbolic scalar of
 //! `gendyn-codegen` (which turns them into straight-line Rust).
 //!
-//! Slice layouts: joint vectors have length `nv`, in coordinate order; matrices are
-//! column-major (`m[i + nv·j]` is row `i`, column `j`); a 6×nv Jacobian is column-major
-//! with rows `[v; ω]` (`jac[r + 6·j]`).
+//! Slice layouts: configurations `q` have length `nq`, velocity-sized vectors (`q̇`, `q̈`,
+//! `τ`) length `nv`, each joint's entries at its `idx_q` / `idx_v` ([`crate::model`]);
+//! matrices are column-major (`m[i + nv·j]` is row `i`, column `j`); a 6×nv Jacobian is
+//! column-major with rows `[v; ω]` (`jac[r + 6·j]`). Algorithms take a quaternion as given
+//! (the rotation formula assumes it unit); the checked entry points normalise.
 //!
 //! Each function checks slice lengths and returns [`DynamicsError::Dimension`] on a
 //! mismatch; it performs no other validation (the numeric wrapper checks finiteness and
 //! singularity).
 
 mod aba;
+mod centroidal;
 mod coriolis;
 mod crba;
 mod energy;
@@ -22,6 +25,9 @@ mod kinematics;
 mod rnea;
 
 pub use aba::aba;
+pub use centroidal::{
+    center_of_mass, center_of_mass_jacobian, centroidal_momentum, centroidal_momentum_matrix,
+};
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;
 pub use energy::{kinetic_energy, potential_energy};
@@ -32,12 +38,13 @@ pub use kinematics::{
 pub use rnea::{gravity_torque, nonlinear_effects, rnea, rnea_with_gravity};
 
 use crate::error::DynamicsError;
-use crate::model::Model;
+use crate::model::{Joint, JointKind, Model};
 use crate::scalar::Scalar;
 use crate::spatial::{Force, Inertia, Mat6, Motion, Transform, Vec3};
 
 /// Per-call scratch for the algorithms, sized once for a model (Pinocchio's `Data`).
-/// Index `b` is body `b` (0 = root); joint `i` moves body `i + 1`.
+/// Index `b` is body `b` (0 = root); joint `i` moves body `i + 1`. Fields marked "per
+/// velocity" are indexed like `q̇`.
 #[derive(Clone, Debug)]
 pub struct Work<S> {
     /// Placement of each body in its parent body (`li_m_i`), from the last kinematics pass.
@@ -51,12 +58,21 @@ pub struct Work<S> {
     pub(crate) art_inertia: Vec<Mat6<S>>,
     pub(crate) art_bias: Vec<Force<S>>,
     pub(crate) coriolis_factor: Vec<Mat6<S>>,
-    pub(crate) u_col: Vec<Force<S>>,
-    pub(crate) d_inv: Vec<S>,
-    pub(crate) pivot: Vec<S>,
-    pub(crate) u_scalar: Vec<S>,
     pub(crate) motion_tmp: Vec<Motion<S>>,
-    /// Motion subspace of each joint in its body frame (constant), index = joint.
+    /// ABA's `U = I^A S` columns, per velocity.
+    pub(crate) u_col: Vec<Force<S>>,
+    /// ABA's `u = τ − Sᵀ p^A`, per velocity.
+    pub(crate) u_scalar: Vec<S>,
+    /// ABA's pivots: `D = Sᵀ U` for one-coordinate joints, the `LDLᵀ` diagonal of `D` for
+    /// the others; per velocity.
+    pub(crate) pivot: Vec<S>,
+    /// `1/D` of one-coordinate joints, per velocity.
+    pub(crate) d_inv: Vec<S>,
+    /// `D⁻¹` (top-left `nv × nv` block) of joints with several coordinates, per body.
+    pub(crate) d_inv_block: Vec<Mat6<S>>,
+    /// Motion-subspace columns in the root frame, per velocity (Coriolis, centroidal).
+    pub(crate) world_subspace: Vec<Motion<S>>,
+    /// Motion subspace of each joint in its body frame (constant), per velocity.
     pub(crate) subspace: Vec<Motion<S>>,
 }
 
@@ -64,25 +80,14 @@ impl<S: Scalar> Work<S> {
     /// Allocate scratch for `model`. (For the symbolic scalar, create it inside the graph's
     /// scope.)
     pub fn new(model: &Model) -> Self {
-        let nb = model.nv() + 1;
+        let nb = model.njoints() + 1;
+        let nv = model.nv();
         let subspace = model
             .joints()
             .iter()
-            .map(|j| {
-                let a = Vec3::<S>::from_f64(j.axis);
-                if j.is_rotational() {
-                    Motion {
-                        lin: Vec3::zero(),
-                        ang: a,
-                    }
-                } else {
-                    Motion {
-                        lin: a,
-                        ang: Vec3::zero(),
-                    }
-                }
-            })
+            .flat_map(|j| subspace_columns(j).into_iter().take(j.nv()))
             .collect();
+        let multi = model.joints().iter().any(|j| j.nv() > 1);
         Work {
             parent_m_body: vec![Transform::identity(); nb],
             root_m_body: vec![Transform::identity(); nb],
@@ -93,23 +98,108 @@ impl<S: Scalar> Work<S> {
             art_inertia: vec![Mat6::zero(); nb],
             art_bias: vec![Force::zero(); nb],
             coriolis_factor: vec![Mat6::zero(); nb],
-            u_col: vec![Force::zero(); nb],
-            d_inv: vec![S::zero(); nb],
-            pivot: vec![S::zero(); nb],
-            u_scalar: vec![S::zero(); nb],
             motion_tmp: vec![Motion::zero(); nb],
+            u_col: vec![Force::zero(); nv],
+            u_scalar: vec![S::zero(); nv],
+            pivot: vec![S::zero(); nv],
+            d_inv: vec![S::zero(); nv],
+            d_inv_block: vec![Mat6::zero(); if multi { nb } else { 0 }],
+            world_subspace: vec![Motion::zero(); nv],
             subspace,
         }
     }
 
-    /// Number of coordinates this scratch was sized for.
+    /// Number of velocities this scratch was sized for.
     pub fn nv(&self) -> usize {
         self.subspace.len()
     }
 
-    /// The articulated inertias `D_i = Sᵢᵀ I^A_i Sᵢ` from the last [`aba`] call, per joint.
+    /// The articulated-body pivots from the last [`aba`] call, per velocity: `Dᵢ = Sᵢᵀ I^A_i
+    /// Sᵢ` for one-coordinate joints, the `LDLᵀ` diagonal of the joint's `D` for the others.
+    /// A vanishing pivot means `M` is singular.
     pub fn aba_pivots(&self) -> &[S] {
-        &self.pivot[1..]
+        &self.pivot
+    }
+}
+
+/// A joint's motion-subspace columns in its body frame (the first `nv` are used): the axis
+/// of a one-coordinate joint, the unit motions of its free directions otherwise.
+fn subspace_columns<S: Scalar>(j: &Joint) -> [Motion<S>; 6] {
+    let unit = |k: usize| {
+        let mut x = [S::zero(); 6];
+        x[k] = S::one();
+        Motion {
+            lin: Vec3([x[0], x[1], x[2]]),
+            ang: Vec3([x[3], x[4], x[5]]),
+        }
+    };
+    let a = Vec3::<S>::from_f64(j.axis);
+    let axis = match j.kind {
+        JointKind::Prismatic => Motion {
+            lin: a,
+            ang: Vec3::zero(),
+        },
+        _ => Motion {
+            lin: Vec3::zero(),
+            ang: a,
+        },
+    };
+    match j.kind {
+        JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => [axis; 6],
+        JointKind::Planar => [unit(0), unit(1), unit(5), axis, axis, axis],
+        JointKind::Spherical => [unit(3), unit(4), unit(5), axis, axis, axis],
+        JointKind::FreeFlyer => [unit(0), unit(1), unit(2), unit(3), unit(4), unit(5)],
+    }
+}
+
+/// The joint motion `S · x` of `joint` for a velocity-sized `x` (its entries at `idx_v`):
+/// for the multi-coordinate kinds the entries are placed directly, with no products.
+#[inline(always)]
+pub(crate) fn joint_motion<S: Scalar>(joint: &Joint, subspace: &[Motion<S>], x: &[S]) -> Motion<S> {
+    let k = joint.idx_v;
+    let z = S::zero();
+    match joint.kind {
+        JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => {
+            subspace[k].scale(x[k])
+        }
+        JointKind::Planar => Motion {
+            lin: Vec3([x[k], x[k + 1], z]),
+            ang: Vec3([z, z, x[k + 2]]),
+        },
+        JointKind::Spherical => Motion {
+            lin: Vec3::zero(),
+            ang: Vec3([x[k], x[k + 1], x[k + 2]]),
+        },
+        JointKind::FreeFlyer => Motion {
+            lin: Vec3([x[k], x[k + 1], x[k + 2]]),
+            ang: Vec3([x[k + 3], x[k + 4], x[k + 5]]),
+        },
+    }
+}
+
+/// `Sᵀ f` of `joint`, written to its entries of the velocity-sized `out`.
+#[inline(always)]
+pub(crate) fn project_force<S: Scalar>(
+    joint: &Joint,
+    subspace: &[Motion<S>],
+    f: &Force<S>,
+    out: &mut [S],
+) {
+    let k = joint.idx_v;
+    match joint.kind {
+        JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => {
+            out[k] = subspace[k].dot(f);
+        }
+        JointKind::Planar => {
+            out[k] = f.lin.0[0];
+            out[k + 1] = f.lin.0[1];
+            out[k + 2] = f.ang.0[2];
+        }
+        JointKind::Spherical => out[k..k + 3].copy_from_slice(&f.ang.0),
+        JointKind::FreeFlyer => {
+            out[k..k + 3].copy_from_slice(&f.lin.0);
+            out[k + 3..k + 6].copy_from_slice(&f.ang.0);
+        }
     }
 }
 
@@ -130,7 +220,8 @@ pub fn check_len<T>(name: &'static str, s: &[T], expected: usize) -> Result<(), 
 /// Check the work was sized for this model.
 #[inline]
 pub(crate) fn check_work<S>(model: &Model, work: &Work<S>) -> Result<(), DynamicsError> {
-    check_len("work", &work.subspace, model.nv())
+    check_len("work", &work.subspace, model.nv())?;
+    check_len("work bodies", &work.vel, model.njoints() + 1)
 }
 
 /// Joint placements for coordinates `q`: fills `work.parent_m_body` (what the dynamics
@@ -138,7 +229,7 @@ pub(crate) fn check_work<S>(model: &Model, work: &Work<S>) -> Result<(), Dynamic
 #[inline]
 pub(crate) fn update_local_placements<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S]) {
     for (i, joint) in model.joints().iter().enumerate() {
-        work.parent_m_body[i + 1] = crate::model::joint_placement(joint, q[i]);
+        work.parent_m_body[i + 1] = crate::model::joint_placement(joint, &q[joint.q_range()]);
     }
 }
 

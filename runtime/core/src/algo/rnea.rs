@@ -1,7 +1,7 @@
 //! Recursive Newton–Euler: inverse dynamics `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`, and its
 //! special cases `h = C q̇ + g` and `g`. No damping or friction (docs/theory.md §1).
 
-use super::{check_len, check_work, update_local_placements, Work};
+use super::{check_len, check_work, joint_motion, project_force, update_local_placements, Work};
 use crate::error::DynamicsError;
 use crate::model::Model;
 use crate::scalar::Scalar;
@@ -66,7 +66,7 @@ fn rnea_general<S: Scalar>(
 ) -> Result<(), DynamicsError> {
     let n = model.nv();
     check_work(model, work)?;
-    check_len("q", q, n)?;
+    check_len("q", q, model.nq())?;
     if let Some(v) = qd {
         check_len("qd", v, n)?;
     }
@@ -86,11 +86,11 @@ fn rnea_general<S: Scalar>(
         let b = i + 1;
         let p = joint.parent;
         let x = work.parent_m_body[b];
-        let s = work.subspace[i];
+        let s = &work.subspace;
         let mut a = x.inv_act_motion(&work.acc[p]);
         let inertia = Inertia::from_f64(&model.bodies()[b].inertia);
         let f = if let Some(qd) = qd {
-            let vj = s.scale(qd[i]);
+            let vj = joint_motion(joint, s, qd);
             let v = if p == 0 {
                 vj
             } else {
@@ -100,24 +100,24 @@ fn rnea_general<S: Scalar>(
                 a = a + v.cross_motion(&vj);
             }
             if let Some(qdd) = qdd {
-                a = a + s.scale(qdd[i]);
+                a = a + joint_motion(joint, s, qdd);
             }
             work.vel[b] = v;
             inertia.mul_motion(&a) + v.cross_force(&inertia.mul_motion(&v))
         } else {
             if let Some(qdd) = qdd {
-                a = a + s.scale(qdd[i]);
+                a = a + joint_motion(joint, s, qdd);
             }
             inertia.mul_motion(&a)
         };
         work.acc[b] = a;
         work.force[b] = f;
     }
-    for i in (0..n).rev() {
+    for (i, joint) in model.joints().iter().enumerate().rev() {
         let b = i + 1;
         let f = work.force[b];
-        tau[i] = work.subspace[i].dot(&f);
-        let p = model.joints()[i].parent;
+        project_force(joint, &work.subspace, &f, tau);
+        let p = joint.parent;
         if p != 0 {
             let fp = work.parent_m_body[b].act_force(&f);
             work.force[p] += fp;

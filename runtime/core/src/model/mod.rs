@@ -4,12 +4,21 @@
 //! (Pinocchio's Model/Data split; per-call scratch lives in [`crate::algo::Work`]). Only
 //! [`urdf`] knows XML.
 //!
-//! Structure: body 0 is the root link (fixed to the world) with every link attached to it
-//! through fixed joints merged in. Each moving joint `i` (one coordinate `q[i]`) moves body
-//! `i + 1`, into which the fixed-joint descendants of its child link are merged. Joints are
+//! Structure: body 0 is fixed to the world — the root link with every link attached to it
+//! through fixed joints merged in, or, for a model loaded with a free-flyer root
+//! ([`Root::FreeFlyer`]), the massless `universe`. Each moving joint `i` moves body `i + 1`,
+//! into which the fixed-joint descendants of its child link are merged. Joints are
 //! numbered depth-first from the root, children in document order, so a joint's parent
 //! body always has a smaller index. Every link stays addressable as a [`Frame`]: a body and
 //! a constant placement in it.
+//!
+//! Coordinates (docs/theory.md §1, Pinocchio's conventions): joint `i` owns `nq` entries of
+//! the configuration from [`Joint::idx_q`] and `nv` entries of every velocity-sized vector
+//! from [`Joint::idx_v`], both in joint order. Revolute, continuous and prismatic joints have
+//! `nq = nv = 1`; a free-flyer has `q = [x, y, z, qx, qy, qz, qw]` (position, unit quaternion)
+//! and `v = [v; ω]` in the child frame (`nq = 7, nv = 6`); a spherical joint the quaternion
+//! part (`nq = 4, nv = 3`); a planar joint `q = [x, y, θ]` and `v = [vx, vy, ω]` in the child
+//! frame, motion in the joint frame's x–y plane (`nq = nv = 3`).
 
 pub mod urdf;
 
@@ -25,18 +34,73 @@ pub enum JointKind {
     Continuous,
     /// Translation along the axis.
     Prismatic,
+    /// Motion in the joint frame's x–y plane: `q = [x, y, θ]`, `v = [vx, vy, ω]` in the
+    /// child frame (Pinocchio stores `(cos θ, sin θ)` for the angle).
+    Planar,
+    /// A ball joint: `q` a unit quaternion `[qx, qy, qz, qw]`, `v = ω` in the child frame.
+    Spherical,
+    /// Six degrees of freedom: `q = [x, y, z, qx, qy, qz, qw]` (child origin in the parent,
+    /// unit quaternion), `v = [v; ω]` in the child frame.
+    FreeFlyer,
 }
 
 impl JointKind {
-    /// The URDF type name.
+    /// The URDF type name (`spherical`, which URDF lacks, names the ball joint of
+    /// [`Model::set_spherical`]; a free-flyer is URDF's `floating`).
     pub fn urdf_name(self) -> &'static str {
         match self {
             JointKind::Revolute => "revolute",
             JointKind::Continuous => "continuous",
             JointKind::Prismatic => "prismatic",
+            JointKind::Planar => "planar",
+            JointKind::Spherical => "spherical",
+            JointKind::FreeFlyer => "floating",
+        }
+    }
+    /// Number of configuration entries.
+    pub fn nq(self) -> usize {
+        match self {
+            JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => 1,
+            JointKind::Planar => 3,
+            JointKind::Spherical => 4,
+            JointKind::FreeFlyer => 7,
+        }
+    }
+    /// Number of velocity entries (degrees of freedom).
+    pub fn nv(self) -> usize {
+        match self {
+            JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => 1,
+            JointKind::Planar | JointKind::Spherical => 3,
+            JointKind::FreeFlyer => 6,
+        }
+    }
+    /// Where the joint's unit quaternion `[qx, qy, qz, qw]` starts in its configuration,
+    /// if it has one.
+    pub fn quaternion_offset(self) -> Option<usize> {
+        match self {
+            JointKind::Spherical => Some(0),
+            JointKind::FreeFlyer => Some(3),
+            _ => None,
         }
     }
 }
+
+/// How a model's root link is attached to the world.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Root {
+    /// Welded to the world (an arm on its base).
+    #[default]
+    Fixed,
+    /// Through a free-flyer joint named `root_joint` (a legged robot, a humanoid, a
+    /// free-floating body), as Pinocchio's `JointModelFreeFlyer` root.
+    FreeFlyer,
+}
+
+/// The name of the free-flyer joint that [`Root::FreeFlyer`] adds.
+pub const ROOT_JOINT_NAME: &str = "root_joint";
+
+/// The name of the world body of a model with a free-flyer root.
+pub const UNIVERSE_NAME: &str = "universe";
 
 /// Position, velocity and effort limits of a joint, as given in the URDF.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,23 +115,30 @@ pub struct JointLimits {
     pub effort: f64,
 }
 
-/// A moving joint: one coordinate.
+/// A moving joint: `nq` configuration and `nv` velocity entries (see the
+/// [module docs](self)).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
     /// The URDF joint name.
     pub name: String,
-    /// Revolute, continuous or prismatic.
+    /// Revolute, continuous, prismatic, planar, spherical or free-flyer.
     pub kind: JointKind,
+    /// Index of its first configuration entry.
+    pub idx_q: usize,
+    /// Index of its first velocity entry.
+    pub idx_v: usize,
     /// The body it is attached to (0 = root body).
     pub parent: usize,
     /// Placement of the joint frame in the parent body frame at `q = 0` (fixed joints on
     /// the way from the parent body are folded in).
     pub placement: Transform<f64>,
-    /// Unit axis in the joint frame.
+    /// Unit axis in the joint frame (one-coordinate joints; `[0, 0, 1]`, the plane normal,
+    /// for planar joints; unused by spherical joints and free-flyers).
     pub axis: [f64; 3],
     /// The URDF child link (the link whose frame is this joint's body frame).
     pub child_link: String,
-    /// Limits.
+    /// Limits (for joints of several coordinates, the same for each: unbounded positions,
+    /// and the URDF's velocity and effort).
     pub limits: JointLimits,
     /// Viscous damping coefficient from `<dynamics damping>` (N·m·s/rad or N·s/m).
     pub damping: f64,
@@ -78,7 +149,23 @@ pub struct Joint {
 impl Joint {
     /// True for revolute and continuous joints.
     pub fn is_rotational(&self) -> bool {
-        !matches!(self.kind, JointKind::Prismatic)
+        matches!(self.kind, JointKind::Revolute | JointKind::Continuous)
+    }
+    /// Number of configuration entries.
+    pub fn nq(&self) -> usize {
+        self.kind.nq()
+    }
+    /// Number of velocity entries.
+    pub fn nv(&self) -> usize {
+        self.kind.nv()
+    }
+    /// Its configuration entries, `idx_q .. idx_q + nq`.
+    pub fn q_range(&self) -> std::ops::Range<usize> {
+        self.idx_q..self.idx_q + self.nq()
+    }
+    /// Its velocity entries, `idx_v .. idx_v + nv`.
+    pub fn v_range(&self) -> std::ops::Range<usize> {
+        self.idx_v..self.idx_v + self.nv()
     }
 }
 
@@ -104,14 +191,14 @@ pub struct Frame {
     pub inertia: Inertia<f64>,
 }
 
-/// A `<mimic>` relation `q[joint] = multiplier · q[leader] + offset`. The mimic joint keeps
-/// its own coordinate (as Pinocchio does by default); the relation is recorded for the
-/// constraint machinery.
+/// A `<mimic>` relation `q[joint] = multiplier · q[leader] + offset` between two
+/// one-coordinate joints. The mimic joint keeps its own coordinate (as Pinocchio does by
+/// default); the relation is recorded for the constraint machinery.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mimic {
-    /// Coordinate index of the mimicking joint.
+    /// Index (into [`Model::joints`]) of the mimicking joint.
     pub joint: usize,
-    /// Coordinate index of the joint it follows.
+    /// Index of the joint it follows.
     pub leader: usize,
     /// Multiplier `k`.
     pub multiplier: f64,
@@ -130,21 +217,83 @@ pub struct Model {
     pub(crate) mimics: Vec<Mimic>,
     pub(crate) gravity: [f64; 3],
     pub(crate) warnings: Vec<String>,
+    pub(crate) root: Root,
+    /// Totals, set by [`Model::index_coordinates`].
+    pub(crate) nq: usize,
+    pub(crate) nv: usize,
+    /// The joint owning each velocity entry.
+    pub(crate) velocity_joint: Vec<usize>,
 }
 
 /// Default gravity: `[0, 0, −9.81]` m/s² in the root frame.
 pub const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 
 impl Model {
-    /// Number of coordinates (= number of velocities): one per moving joint.
+    /// Number of velocity entries (degrees of freedom): the length of `q̇`, `q̈`, `τ` and the
+    /// side of `M`.
+    #[inline]
     pub fn nv(&self) -> usize {
+        self.nv
+    }
+    /// Number of configuration entries: the length of `q` (`nq = nv` unless the model has
+    /// free-flyer or spherical joints).
+    #[inline]
+    pub fn nq(&self) -> usize {
+        self.nq
+    }
+    /// Number of moving joints.
+    pub fn njoints(&self) -> usize {
         self.joints.len()
     }
-    /// The moving joints, in coordinate order.
+    /// Whether every joint has one coordinate (`nq = nv = njoints`: a fixed-base tree of
+    /// revolute, continuous and prismatic joints).
+    pub fn is_one_coordinate_per_joint(&self) -> bool {
+        self.nq == self.joints.len() && self.nv == self.joints.len()
+    }
+    /// The joint (index into [`Model::joints`]) owning velocity entry `v`.
+    pub fn velocity_joint(&self, v: usize) -> usize {
+        self.velocity_joint[v]
+    }
+    /// The name of each configuration entry: the joint name for one-coordinate joints,
+    /// `joint.x`, `joint.y`, `joint.z`, `joint.qx` … `joint.qw` for a free-flyer,
+    /// `joint.qx` … `joint.qw` for a spherical joint, `joint.x`, `joint.y`, `joint.theta`
+    /// for a planar joint.
+    pub fn configuration_names(&self) -> Vec<String> {
+        self.entry_names(|k| match k {
+            JointKind::FreeFlyer => &["x", "y", "z", "qx", "qy", "qz", "qw"],
+            JointKind::Spherical => &["qx", "qy", "qz", "qw"],
+            JointKind::Planar => &["x", "y", "theta"],
+            _ => &[],
+        })
+    }
+    /// The name of each velocity entry: the joint name for one-coordinate joints,
+    /// `joint.vx`, `joint.vy`, `joint.vz`, `joint.wx`, `joint.wy`, `joint.wz` for a
+    /// free-flyer (child frame), `joint.wx` … for a spherical joint, `joint.vx`, `joint.vy`,
+    /// `joint.w` for a planar joint.
+    pub fn velocity_names(&self) -> Vec<String> {
+        self.entry_names(|k| match k {
+            JointKind::FreeFlyer => &["vx", "vy", "vz", "wx", "wy", "wz"],
+            JointKind::Spherical => &["wx", "wy", "wz"],
+            JointKind::Planar => &["vx", "vy", "w"],
+            _ => &[],
+        })
+    }
+    fn entry_names(&self, suffixes: impl Fn(JointKind) -> &'static [&'static str]) -> Vec<String> {
+        let mut names = Vec::new();
+        for j in &self.joints {
+            match suffixes(j.kind) {
+                [] => names.push(j.name.clone()),
+                many => names.extend(many.iter().map(|s| format!("{}.{s}", j.name))),
+            }
+        }
+        names
+    }
+    /// The moving joints, in joint order (`idx_q`, `idx_v` increase along it).
     pub fn joints(&self) -> &[Joint] {
         &self.joints
     }
-    /// The bodies; `bodies()[0]` is the root, `bodies()[i + 1]` is moved by joint `i`.
+    /// The bodies; `bodies()[0]` is fixed to the world (the root link, or the `universe`
+    /// of a free-flyer model), `bodies()[i + 1]` is moved by joint `i`.
     pub fn bodies(&self) -> &[Body] {
         &self.bodies
     }
@@ -168,11 +317,17 @@ impl Model {
     pub fn joint_names(&self) -> Vec<&str> {
         self.joints.iter().map(|j| j.name.as_str()).collect()
     }
-    /// The name of the root link.
+    /// The name of the root link (the URDF's; with a free-flyer root it is body 1's link,
+    /// body 0 being the `universe`).
     pub fn root_link(&self) -> &str {
-        &self.bodies[0].name
+        &self.frames[0].name
     }
-    /// Coordinate index of a joint by name.
+    /// How the root link is attached to the world.
+    pub fn root(&self) -> Root {
+        self.root
+    }
+    /// Index (into [`Model::joints`]) of a joint by name; for one-coordinate fixed-base
+    /// models also its coordinate index.
     pub fn joint_index(&self, name: &str) -> Option<usize> {
         self.joints.iter().position(|j| j.name == name)
     }
@@ -269,6 +424,60 @@ impl Model {
         Ok(())
     }
 
+    /// Turn a revolute or continuous joint into a spherical (ball) joint at the same
+    /// placement — for human models and passive ball joints, which URDF cannot express.
+    /// Its coordinates become a unit quaternion (`nq = 4, nv = 3`); later joints' offsets
+    /// move. A joint with a `<mimic>` relation cannot become spherical.
+    pub fn set_spherical(&mut self, joint: &str) -> Result<(), ModelError> {
+        let element = format!("joint \"{joint}\"");
+        let Some(i) = self.joint_index(joint) else {
+            return Err(ModelError::Edit {
+                element,
+                reason: format!(
+                    "no such joint; joints are: {}",
+                    self.joint_names().join(", ")
+                ),
+            });
+        };
+        if !self.joints[i].is_rotational() {
+            return Err(ModelError::Edit {
+                element,
+                reason: format!(
+                    "only a revolute or continuous joint can become spherical; this one is {}",
+                    self.joints[i].kind.urdf_name()
+                ),
+            });
+        }
+        if self.mimics.iter().any(|m| m.joint == i || m.leader == i) {
+            return Err(ModelError::Edit {
+                element,
+                reason: "takes part in a <mimic> relation, which needs one coordinate".into(),
+            });
+        }
+        let j = &mut self.joints[i];
+        j.kind = JointKind::Spherical;
+        j.axis = [0.0, 0.0, 0.0];
+        j.limits.lower = f64::NEG_INFINITY;
+        j.limits.upper = f64::INFINITY;
+        self.index_coordinates();
+        Ok(())
+    }
+
+    /// Set each joint's `idx_q`, `idx_v` (joint order) and the totals.
+    pub(crate) fn index_coordinates(&mut self) {
+        let (mut iq, mut iv) = (0, 0);
+        self.velocity_joint.clear();
+        for (k, j) in self.joints.iter_mut().enumerate() {
+            j.idx_q = iq;
+            j.idx_v = iv;
+            iq += j.nq();
+            iv += j.nv();
+            self.velocity_joint.extend(std::iter::repeat_n(k, j.nv()));
+        }
+        self.nq = iq;
+        self.nv = iv;
+    }
+
     /// Set a joint's viscous damping and Coulomb friction.
     pub fn set_joint_friction(
         &mut self,
@@ -324,6 +533,9 @@ impl Model {
             }
         };
         eat(self.nv() as u64);
+        if !self.is_one_coordinate_per_joint() {
+            eat(self.nq() as u64);
+        }
         self.gravity.iter().for_each(|g| eat(g.to_bits()));
         for j in &self.joints {
             eat(j.kind as u64);
@@ -360,52 +572,95 @@ impl Model {
     }
 }
 
-/// The placement of joint `joint`'s body in its parent body at coordinate `q`:
-/// `placement ∘ motion(q)`, composed with the joint's structure in mind (it comes from the
-/// `f64` model, so branching on it is fine for the symbolic scalar too): for a rotation
-/// about a coordinate axis only two columns of the constant placement rotate (12 products
-/// instead of a 3×3 product), a prismatic joint only moves the origin. Used by every
-/// algorithm.
+/// The placement of joint `joint`'s body in its parent body at the joint's configuration
+/// `q` (its `nq` entries): `placement ∘ motion(q)`, composed with the joint's structure in
+/// mind (it comes from the `f64` model, so branching on it is fine for the symbolic scalar
+/// too): for a rotation about a coordinate axis only two columns of the constant placement
+/// rotate (12 products instead of a 3×3 product), a prismatic joint only moves the origin;
+/// a quaternion becomes a rotation by the polynomial formula (no trigonometry; exact for a
+/// unit quaternion). Used by every algorithm.
 #[inline]
-pub(crate) fn joint_placement<S: crate::Scalar>(joint: &Joint, q: S) -> Transform<S> {
+pub(crate) fn joint_placement<S: crate::Scalar>(joint: &Joint, q: &[S]) -> Transform<S> {
     let p = Transform::<S>::from_f64(&joint.placement);
     match joint.kind {
         JointKind::Revolute | JointKind::Continuous => {
-            let (s, c) = q.sin_cos();
-            let a = joint.axis;
-            let coordinate_axis = (0..3).find(|&k| {
-                (a[k] == 1.0 || a[k] == -1.0) && a[(k + 1) % 3] == 0.0 && a[(k + 2) % 3] == 0.0
-            });
-            match coordinate_axis {
-                Some(k) => {
-                    // R0 · R_k(±θ): column k is unchanged; columns i, j rotate in their plane.
-                    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-                    let s = if a[k] > 0.0 { s } else { -s };
-                    let (ci, cj) = (p.rot.col(i), p.rot.col(j));
-                    let new_i = ci.scale(c) + cj.scale(s);
-                    let new_j = cj.scale(c) - ci.scale(s);
-                    let mut rot = p.rot;
-                    for r in 0..3 {
-                        rot.0[r][i] = new_i.0[r];
-                        rot.0[r][j] = new_j.0[r];
-                    }
-                    Transform {
-                        rot,
-                        trans: p.trans,
-                    }
-                }
-                None => Transform {
-                    rot: p.rot.mul_mat(&Mat3::axis_angle(a, s, c)),
-                    trans: p.trans,
-                },
+            let (s, c) = q[0].sin_cos();
+            Transform {
+                rot: rotate_about_axis(&p.rot, joint.axis, s, c),
+                trans: p.trans,
             }
         }
         JointKind::Prismatic => {
             let axis = p.rot.mul_vec(Vec3::<S>::from_f64(joint.axis));
             Transform {
                 rot: p.rot,
-                trans: axis.scale(q) + p.trans,
+                trans: axis.scale(q[0]) + p.trans,
+            }
+        }
+        JointKind::Planar => {
+            let (s, c) = q[2].sin_cos();
+            let shift = p.rot.col(0).scale(q[0]) + p.rot.col(1).scale(q[1]);
+            Transform {
+                rot: rotate_about_axis(&p.rot, [0.0, 0.0, 1.0], s, c),
+                trans: shift + p.trans,
+            }
+        }
+        JointKind::Spherical => Transform {
+            rot: p
+                .rot
+                .mul_mat(&quaternion_rotation([q[0], q[1], q[2], q[3]])),
+            trans: p.trans,
+        },
+        JointKind::FreeFlyer => {
+            let r = quaternion_rotation([q[3], q[4], q[5], q[6]]);
+            let t = Vec3([q[0], q[1], q[2]]);
+            Transform {
+                rot: p.rot.mul_mat(&r),
+                trans: p.rot.mul_vec(t) + p.trans,
             }
         }
     }
+}
+
+/// `R0 · R(axis, θ)` from `sin θ`, `cos θ`: for a coordinate axis only two columns of `R0`
+/// rotate in their plane (12 products), otherwise a 3×3 product.
+#[inline]
+fn rotate_about_axis<S: crate::Scalar>(r0: &Mat3<S>, a: [f64; 3], s: S, c: S) -> Mat3<S> {
+    let coordinate_axis = (0..3)
+        .find(|&k| (a[k] == 1.0 || a[k] == -1.0) && a[(k + 1) % 3] == 0.0 && a[(k + 2) % 3] == 0.0);
+    match coordinate_axis {
+        Some(k) => {
+            // R0 · R_k(±θ): column k is unchanged; columns i, j rotate in their plane.
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            let s = if a[k] > 0.0 { s } else { -s };
+            let (ci, cj) = (r0.col(i), r0.col(j));
+            let new_i = ci.scale(c) + cj.scale(s);
+            let new_j = cj.scale(c) - ci.scale(s);
+            let mut rot = *r0;
+            for r in 0..3 {
+                rot.0[r][i] = new_i.0[r];
+                rot.0[r][j] = new_j.0[r];
+            }
+            rot
+        }
+        None => r0.mul_mat(&Mat3::axis_angle(a, s, c)),
+    }
+}
+
+/// The rotation of the unit quaternion `[x, y, z, w]` (Hamilton, as Eigen and Pinocchio):
+/// polynomial, exact for a unit quaternion (normalise first: the checked entry points do).
+#[inline]
+pub fn quaternion_rotation<S: crate::Scalar>(quat: [S; 4]) -> Mat3<S> {
+    let [x, y, z, w] = quat;
+    let two = S::from_f64(2.0);
+    let one = S::one();
+    let (tx, ty, tz) = (x * two, y * two, z * two);
+    let (twx, twy, twz) = (tx * w, ty * w, tz * w);
+    let (txx, txy, txz) = (tx * x, ty * x, tz * x);
+    let (tyy, tyz, tzz) = (ty * y, tz * y, tz * z);
+    Mat3([
+        [one - (tyy + tzz), txy - twz, txz + twy],
+        [txy + twz, one - (txx + tzz), tyz - twx],
+        [txz - twy, tyz + twx, one - (txx + tyy)],
+    ])
 }

@@ -5,10 +5,15 @@
 //! and a zero axis on a moving joint is an error (a fixed joint's axis is ignored); fixed
 //! joints are merged into their parent body; negative masses and indefinite inertia
 //! tensors are rejected, zero or semi-definite ones accepted; a tensor violating the
-//! triangle inequality is a warning. Floating, planar and spherical joints are not supported
-//! yet and say so.
+//! triangle inequality is a warning. A `floating` joint is a free-flyer; a `planar` joint moves
+//! in its frame's x–y plane (Pinocchio ignores the URDF axis, so any axis but `0 0 1` is
+//! rejected rather than silently misread); URDF's `spherical` type is not in the URDF
+//! specification and is rejected (make a joint spherical with [`Model::set_spherical`]).
 
-use super::{Body, Frame, Joint, JointKind, JointLimits, Mimic, Model, DEFAULT_GRAVITY};
+use super::{
+    Body, Frame, Joint, JointKind, JointLimits, Mimic, Model, Root, DEFAULT_GRAVITY,
+    ROOT_JOINT_NAME, UNIVERSE_NAME,
+};
 use crate::error::ModelError;
 use crate::spatial::{Inertia, Mat3, Transform, Vec3};
 use std::collections::HashMap;
@@ -19,18 +24,38 @@ use std::path::Path;
 pub const SNAP_TOLERANCE: f64 = 1e-15;
 
 impl Model {
-    /// Load a URDF file.
+    /// Load a URDF file, its root link welded to the world.
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, ModelError> {
+        Model::from_urdf_file_with_root(path, Root::Fixed)
+    }
+
+    /// Load a URDF file with its root link attached to the world as `root` says (e.g.
+    /// [`Root::FreeFlyer`] for a legged robot).
+    pub fn from_urdf_file_with_root(
+        path: impl AsRef<Path>,
+        root: Root,
+    ) -> Result<Model, ModelError> {
         let path = path.as_ref();
         let xml = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
             file: path.to_path_buf(),
             source,
         })?;
-        Model::from_urdf_str(&xml, path)
+        Model::from_urdf_str_with_root(&xml, path, root)
     }
 
-    /// Load a URDF from a string; `file` names it in error messages.
+    /// Load a URDF from a string, root welded to the world; `file` names it in error
+    /// messages.
     pub fn from_urdf_str(xml: &str, file: impl AsRef<Path>) -> Result<Model, ModelError> {
+        Model::from_urdf_str_with_root(xml, file, Root::Fixed)
+    }
+
+    /// Load a URDF from a string with the given root attachment; `file` names it in error
+    /// messages.
+    pub fn from_urdf_str_with_root(
+        xml: &str,
+        file: impl AsRef<Path>,
+        root: Root,
+    ) -> Result<Model, ModelError> {
         let file = file.as_ref().to_path_buf();
         let parse_error = |reason: String| ModelError::Parse {
             file: file.clone(),
@@ -39,7 +64,7 @@ impl Model {
         let dynamics_only = strip_geometry(xml).map_err(parse_error)?;
         let robot =
             urdf_rs::read_from_string(&dynamics_only).map_err(|e| parse_error(e.to_string()))?;
-        build(&robot, &file)
+        build(&robot, &file, root)
     }
 }
 
@@ -147,7 +172,7 @@ struct Flattened<'a> {
     pending_mimic: Vec<(usize, &'a urdf_rs::Mimic, &'a str)>,
 }
 
-fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
+fn build(robot: &urdf_rs::Robot, file: &Path, root_kind: Root) -> Result<Model, ModelError> {
     let mut loader = Loader {
         robot,
         file,
@@ -156,7 +181,7 @@ fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
     let (link_index, link_inertia) = loader.links()?;
     let graph = loader.joints(link_index)?;
     let root = loader.root(&graph)?;
-    let tree = loader.flatten(&graph, &link_inertia, root)?;
+    let tree = loader.flatten(&graph, &link_inertia, root, root_kind)?;
     let mimics = loader.mimics(&tree.joints, &tree.pending_mimic)?;
     let mut model = Model {
         name: robot.name.clone(),
@@ -166,7 +191,12 @@ fn build(robot: &urdf_rs::Robot, file: &Path) -> Result<Model, ModelError> {
         mimics,
         gravity: DEFAULT_GRAVITY,
         warnings: loader.warnings,
+        root: root_kind,
+        nq: 0,
+        nv: 0,
+        velocity_joint: Vec::new(),
     };
+    model.index_coordinates();
     model.rebuild_body_inertias();
     Ok(model)
 }
@@ -247,25 +277,11 @@ impl<'a> Loader<'a> {
             }
             parent_joint[c] = Some(k);
             children[p].push(k);
-            match j.joint_type {
-                urdf_rs::JointType::Revolute
-                | urdf_rs::JointType::Continuous
-                | urdf_rs::JointType::Prismatic
-                | urdf_rs::JointType::Fixed => {}
-                ref other => {
-                    let name = match other {
-                        urdf_rs::JointType::Floating => "floating",
-                        urdf_rs::JointType::Planar => "planar",
-                        urdf_rs::JointType::Spherical => "spherical",
-                        _ => "this",
-                    };
-                    return Err(self.invalid(
-                        el,
-                        format!(
-                            "joint type `{name}` is not supported yet (supported: revolute, continuous, prismatic, fixed)"
-                        ),
-                    ));
-                }
+            if let urdf_rs::JointType::Spherical = j.joint_type {
+                return Err(self.invalid(
+                    el,
+                    "joint type `spherical` is not part of the URDF specification (supported: revolute, continuous, prismatic, fixed, floating, planar); load the joint as revolute and call Model::set_spherical".into(),
+                ));
             }
             if !finite(&j.origin.xyz.0) || !finite(&j.origin.rpy.0) {
                 return Err(self.invalid(el, "<origin> has a non-finite entry".into()));
@@ -317,6 +333,7 @@ impl<'a> Loader<'a> {
         graph: &LinkGraph<'_>,
         link_inertia: &[Inertia<f64>],
         root: usize,
+        root_kind: Root,
     ) -> Result<Flattened<'a>, ModelError> {
         let robot = self.robot;
         let mut tree = Flattened {
@@ -328,43 +345,80 @@ impl<'a> Loader<'a> {
             frames: Vec::new(),
             pending_mimic: Vec::new(),
         };
-        let mut visited = vec![false; robot.links.len()];
-        // (link, body, placement of the link frame in the body frame)
-        let mut stack: Vec<(usize, usize, Transform<f64>)> = vec![(root, 0, Transform::identity())];
-        while let Some((link, body, placement)) = stack.pop() {
-            visited[link] = true;
-            tree.frames.push(Frame {
-                name: robot.links[link].name.clone(),
-                body,
-                placement,
-                inertia: link_inertia[link],
+        let mut root_body = 0;
+        if root_kind == Root::FreeFlyer {
+            if robot.joints.iter().any(|j| j.name == ROOT_JOINT_NAME) {
+                return Err(self.invalid(
+                    format!("joint \"{ROOT_JOINT_NAME}\""),
+                    "the free-flyer root would take this joint's name; rename it".into(),
+                ));
+            }
+            tree.bodies[0].name = UNIVERSE_NAME.into();
+            tree.joints.push(Joint {
+                name: ROOT_JOINT_NAME.into(),
+                kind: JointKind::FreeFlyer,
+                idx_q: 0,
+                idx_v: 0,
+                parent: 0,
+                placement: Transform::identity(),
+                axis: [0.0; 3],
+                child_link: robot.links[root].name.clone(),
+                limits: unbounded_limits(),
+                damping: 0.0,
+                friction: 0.0,
             });
-            let mut next = Vec::new();
-            for &jk in &graph.children[link] {
+            tree.bodies.push(Body {
+                name: robot.links[root].name.clone(),
+                inertia: Inertia::zero(),
+            });
+            root_body = 1;
+        }
+        let mut visited = vec![false; robot.links.len()];
+        // (link, body, placement): the link's frame sits at `placement` in `body` — or, with
+        // `Some(joint)`, the link is reached through that movable joint from `body`, whose
+        // frame sits at `placement`; the joint is numbered when its link is visited, so
+        // joints are in depth-first order.
+        let mut stack: Vec<(usize, usize, Transform<f64>, Option<usize>)> =
+            vec![(root, root_body, Transform::identity(), None)];
+        while let Some((link, mut body, mut placement, via)) = stack.pop() {
+            visited[link] = true;
+            if let Some(jk) = via {
                 let j = &robot.joints[jk];
-                let child = graph.link_index[j.child.link.as_str()];
-                let origin = placement.compose(&origin_transform(&j.origin));
                 let kind = match j.joint_type {
-                    urdf_rs::JointType::Fixed => {
-                        next.push((child, body, origin));
-                        continue;
-                    }
                     urdf_rs::JointType::Revolute => JointKind::Revolute,
                     urdf_rs::JointType::Continuous => JointKind::Continuous,
+                    urdf_rs::JointType::Floating => JointKind::FreeFlyer,
+                    urdf_rs::JointType::Planar => JointKind::Planar,
                     _ => JointKind::Prismatic,
                 };
                 let index = tree.joints.len();
                 if let Some(m) = &j.mimic {
                     tree.pending_mimic.push((index, m, j.name.as_str()));
                 }
-                tree.joints.push(self.movable_joint(j, kind, body, origin)?);
+                tree.joints
+                    .push(self.movable_joint(j, kind, body, placement)?);
                 tree.bodies.push(Body {
                     name: j.child.link.clone(),
                     inertia: Inertia::zero(),
                 });
-                next.push((child, index + 1, Transform::identity()));
+                body = index + 1;
+                placement = Transform::identity();
             }
+            tree.frames.push(Frame {
+                name: robot.links[link].name.clone(),
+                body,
+                placement,
+                inertia: link_inertia[link],
+            });
+            let next = graph.children[link].iter().map(|&jk| {
+                let j = &robot.joints[jk];
+                let child = graph.link_index[j.child.link.as_str()];
+                let origin = placement.compose(&origin_transform(&j.origin));
+                let via = (!matches!(j.joint_type, urdf_rs::JointType::Fixed)).then_some(jk);
+                (child, body, origin, via)
+            });
             // Push in reverse so the first child in document order is visited first.
+            let next: Vec<_> = next.collect();
             stack.extend(next.into_iter().rev());
         }
         if let Some(k) = visited.iter().position(|v| !v) {
@@ -386,6 +440,24 @@ impl<'a> Loader<'a> {
         placement: Transform<f64>,
     ) -> Result<Joint, ModelError> {
         let el = format!("joint \"{}\"", j.name);
+        if kind == JointKind::FreeFlyer {
+            if j.mimic.is_some() {
+                return Err(self.invalid(el, "a floating joint cannot <mimic>".into()));
+            }
+            return Ok(Joint {
+                name: j.name.clone(),
+                kind,
+                idx_q: 0,
+                idx_v: 0,
+                parent,
+                placement,
+                axis: [0.0; 3],
+                child_link: j.child.link.clone(),
+                limits: unbounded_limits(),
+                damping: 0.0,
+                friction: 0.0,
+            });
+        }
         let a = j.axis.xyz.0;
         if !finite(&a) {
             return Err(self.invalid(el, "<axis> has a non-finite entry".into()));
@@ -402,6 +474,19 @@ impl<'a> Loader<'a> {
                 }
             }
         }
+        if kind == JointKind::Planar {
+            if axis != [0.0, 0.0, 1.0] {
+                return Err(self.invalid(
+                    el,
+                    format!(
+                        "planar joint with <axis> {axis:?}: gendyn's planar joint moves in the joint frame's x–y plane (normal [0, 0, 1]; Pinocchio reads every planar joint so, ignoring the axis); give <axis xyz=\"0 0 1\"/> and rotate the joint's <origin> to put the plane where it belongs"
+                    ),
+                ));
+            }
+            if j.mimic.is_some() {
+                return Err(self.invalid(el, "a planar joint cannot <mimic>".into()));
+            }
+        }
         let l = &j.limit;
         if [l.effort, l.velocity, l.lower, l.upper]
             .iter()
@@ -410,7 +495,7 @@ impl<'a> Loader<'a> {
             return Err(self.invalid(el, "<limit> has a NaN entry".into()));
         }
         let (lower, upper) = match kind {
-            JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+            JointKind::Continuous | JointKind::Planar => (f64::NEG_INFINITY, f64::INFINITY),
             _ => (l.lower, l.upper),
         };
         if lower > upper {
@@ -435,6 +520,8 @@ impl<'a> Loader<'a> {
         Ok(Joint {
             name: j.name.clone(),
             kind,
+            idx_q: 0,
+            idx_v: 0,
             parent,
             placement,
             axis,
@@ -450,7 +537,7 @@ impl<'a> Loader<'a> {
         })
     }
 
-    /// `<mimic>` relations onto movable joints (one onto an unknown or fixed joint is
+    /// `<mimic>` relations between one-coordinate movable joints (one onto an unknown or fixed joint is
     /// dropped with a warning: the joint keeps its own coordinate either way).
     fn mimics(
         &mut self,
@@ -460,9 +547,9 @@ impl<'a> Loader<'a> {
         let mut mimics = Vec::new();
         for &(index, m, name) in pending {
             let el = format!("joint \"{name}\" <mimic>");
-            let Some(leader) = joints.iter().position(|j| j.name == m.joint) else {
+            let Some(leader) = joints.iter().position(|j| j.name == m.joint && j.nv() == 1) else {
                 self.warnings.push(format!(
-                    "{el}: mimics unknown or fixed joint \"{}\"; relation ignored",
+                    "{el}: mimics unknown, fixed or multi-coordinate joint \"{}\"; relation ignored",
                     m.joint
                 ));
                 continue;
@@ -480,5 +567,16 @@ impl<'a> Loader<'a> {
             });
         }
         Ok(mimics)
+    }
+}
+
+/// Limits of a joint with several coordinates whose file gives none: unbounded positions,
+/// no velocity or effort limit (0, as for one-coordinate joints without `<limit>`).
+fn unbounded_limits() -> JointLimits {
+    JointLimits {
+        lower: f64::NEG_INFINITY,
+        upper: f64::INFINITY,
+        velocity: 0.0,
+        effort: 0.0,
     }
 }
