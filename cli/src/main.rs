@@ -77,6 +77,8 @@ pub(crate) fn load_model(urdf: &str, floating_base: bool) -> Result<Model, Strin
     };
     if !Path::new(urdf).exists() {
         if let Some(robot) = gendyn_robots::by_name(urdf) {
+            // A shipped floating-base robot keeps its free-flyer root.
+            let root = if floating_base { root } else { robot.root };
             return Model::from_urdf_str_with_root(robot.urdf, robot.file, root)
                 .map_err(|e| e.to_string());
         }
@@ -103,6 +105,17 @@ pub(crate) fn select_robot(
             all.join(", ")
         )
     })?;
+    if !shipped.is_fixed_base() {
+        let arms: Vec<&str> = gendyn_robots::ALL
+            .iter()
+            .filter(|r| r.is_fixed_base())
+            .map(|r| r.name)
+            .collect();
+        return Err(format!(
+            "--robot: `{name}` has a floating base; this command needs a fixed-base robot ({})",
+            arms.join(", ")
+        ));
+    }
     Ok((Some(shipped), shipped.model().map_err(|e| e.to_string())?))
 }
 

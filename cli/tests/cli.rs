@@ -746,7 +746,10 @@ fn floating_base_inspect_eval_and_generate() {
     assert_eq!(v["root"], "free-flyer");
     let root = &v["joints"][0];
     assert_eq!(root["name"], "root_joint");
-    assert_eq!((root["nq"].as_u64(), root["nv"].as_u64()), (Some(7), Some(6)));
+    assert_eq!(
+        (root["nq"].as_u64(), root["nv"].as_u64()),
+        (Some(7), Some(6))
+    );
     assert_eq!(v["joints"][1]["idx_q"].as_u64(), Some(7));
     assert_eq!(v["joints"][1]["idx_v"].as_u64(), Some(6));
     // Without the flag the same file is a fixed-base tree of 12 joints.
@@ -769,14 +772,49 @@ fn floating_base_inspect_eval_and_generate() {
     let bad = q.replacen(",1,", ",1.5,", 1);
     let (code, _, err) = gendyn(&["eval", &solo, "--floating-base", "--q", &bad]);
     assert_eq!(code, 1);
-    assert!(err.contains("root_joint") && err.contains("norm 1.5"), "{err}");
+    assert!(
+        err.contains("root_joint") && err.contains("norm 1.5"),
+        "{err}"
+    );
     let (code, _, err) = gendyn(&["eval", &solo, "--floating-base", "--q", q, "--qd", "1,2"]);
     assert_eq!(code, 1);
-    assert!(err.contains("--qd has 2 values, but the robot has 18"), "{err}");
+    assert!(
+        err.contains("--qd has 2 values, but the robot has 18"),
+        "{err}"
+    );
 
     let out = std::env::temp_dir().join("gendyn-cli-test-solo.rs");
     let out = out.to_string_lossy().into_owned();
-    let (code, _, err) = gendyn(&["generate", &solo, "--floating-base", "-o", &out]);
+    let (code, stdout, err) = gendyn(&["generate", &solo, "--floating-base", "-o", &out]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("mass_matrix"), "{stdout}");
+    let source = std::fs::read_to_string(&out).unwrap();
+    assert!(source.contains("nq = 19, nv = 18") && source.contains("QUATERNIONS"));
+    // Constraint sets and the path kernel are refused for multi-coordinate robots, naming why.
+    let (code, _, err) = gendyn(&[
+        "generate",
+        &solo,
+        "--floating-base",
+        "--kernels",
+        "path",
+        "-o",
+        &out,
+    ]);
     assert_eq!(code, 1);
-    assert!(err.contains("root_joint (floating)") && err.contains("ModelDynamics"), "{err}");
+    assert!(
+        err.contains("path kernel") && err.contains("root_joint (floating)"),
+        "{err}"
+    );
+    let (code, _, err) = gendyn(&[
+        "generate",
+        &solo,
+        "--floating-base",
+        "--constraint",
+        "c = q[7]",
+        "-o",
+        &out,
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("multi-coordinate"), "{err}");
+    let _ = std::fs::remove_file(&out);
 }

@@ -21,7 +21,7 @@ use crate::constraint::ConstraintSet;
 use crate::emit;
 use crate::kernels::{self, Kernel};
 use crate::suggest::suggestion;
-use gendyn_core::{Model, ModelError};
+use gendyn_core::{Model, ModelError, Root};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 use std::path::{Path, PathBuf};
@@ -110,11 +110,13 @@ pub enum OptionalKernel {
     /// Every constraint set fused with the robot's `M` and `h` (one kernel per tracking
     /// step, shared kinematics).
     ConstraintWithDynamics,
+    /// The centre of mass and its Jacobian.
+    CenterOfMass,
 }
 
 impl OptionalKernel {
     /// Every optional kernel, in emission order.
-    pub const ALL: [OptionalKernel; 10] = [
+    pub const ALL: [OptionalKernel; 11] = [
         OptionalKernel::ForwardDynamics,
         OptionalKernel::Coriolis,
         OptionalKernel::PathCoefficients,
@@ -125,6 +127,7 @@ impl OptionalKernel {
         OptionalKernel::MassMatrixAndNonlinearEffects,
         OptionalKernel::ConstraintDerivatives,
         OptionalKernel::ConstraintWithDynamics,
+        OptionalKernel::CenterOfMass,
     ];
     /// The short name used by `gendyn generate --kernels`.
     pub fn short_name(self) -> &'static str {
@@ -139,6 +142,7 @@ impl OptionalKernel {
             OptionalKernel::MassMatrixAndNonlinearEffects => "mass-matrix-and-h",
             OptionalKernel::ConstraintDerivatives => "constraint-derivatives",
             OptionalKernel::ConstraintWithDynamics => "constraint-with-dynamics",
+            OptionalKernel::CenterOfMass => "com",
         }
     }
     /// By short name.
@@ -221,8 +225,14 @@ impl Robot {
     /// Load a URDF. The file name (not the path) appears in the generated header, so output
     /// does not depend on where the tree is checked out.
     pub fn from_urdf(path: impl AsRef<Path>) -> Result<Robot, CodegenError> {
+        Robot::from_urdf_with_root(path, Root::Fixed)
+    }
+
+    /// Load a URDF with its root link attached as `root` says (e.g. [`Root::FreeFlyer`] for
+    /// a legged robot or a humanoid).
+    pub fn from_urdf_with_root(path: impl AsRef<Path>, root: Root) -> Result<Robot, CodegenError> {
         let path = path.as_ref();
-        let model = Model::from_urdf_file(path)?;
+        let model = Model::from_urdf_file_with_root(path, root)?;
         let file = path.file_name().map_or_else(
             || path.display().to_string(),
             |f| f.to_string_lossy().into_owned(),
@@ -273,7 +283,11 @@ impl Robot {
 
     /// Enable every optional kernel.
     pub fn all_kernels(self) -> Self {
-        OptionalKernel::ALL.into_iter().fold(self, Robot::kernel)
+        let multi = !self.model.is_one_coordinate_per_joint();
+        OptionalKernel::ALL
+            .into_iter()
+            .filter(|&k| !(multi && k == OptionalKernel::PathCoefficients))
+            .fold(self, Robot::kernel)
     }
 
     /// Add a constraint set: `name` (snake_case; the generated type is the robot's type name
@@ -411,6 +425,7 @@ impl Robot {
                 OptionalKernel::MassMatrixAndNonlinearEffects => {
                     ks.push(kernels::mass_matrix_and_nonlinear_effects(m))
                 }
+                OptionalKernel::CenterOfMass => ks.push(kernels::center_of_mass(m)),
             }
         }
         for link in &self.links {
@@ -445,20 +460,29 @@ impl Robot {
             .map_err(|_| CodegenError::BadName(self.runtime_crate.clone()))?;
         let rt = quote!(::#rt);
         if !self.model.is_one_coordinate_per_joint() {
-            let multi: Vec<String> = self
-                .model
-                .joints()
-                .iter()
-                .filter(|j| j.nv() > 1)
-                .map(|j| format!("{} ({})", j.name, j.kind.urdf_name()))
-                .collect();
-            return Err(CodegenError::Unsupported {
-                file: self.file.clone(),
-                reason: format!(
-                    "kernels for joints with several coordinates are not generated yet: {}; use the generic ModelDynamics for this robot",
-                    multi.join(", ")
-                ),
-            });
+            let unsupported = if !self.constraints.is_empty() {
+                Some("constraint sets are")
+            } else if self.optional.contains(&OptionalKernel::PathCoefficients) {
+                Some("the path kernel (a path runs in a vector space of coordinates) is")
+            } else {
+                None
+            };
+            if let Some(what) = unsupported {
+                let multi: Vec<String> = self
+                    .model
+                    .joints()
+                    .iter()
+                    .filter(|j| j.nv() > 1)
+                    .map(|j| format!("{} ({})", j.name, j.kind.urdf_name()))
+                    .collect();
+                return Err(CodegenError::Unsupported {
+                    file: self.file.clone(),
+                    reason: format!(
+                        "{what} not generated yet for robots with multi-coordinate joints: {}",
+                        multi.join(", ")
+                    ),
+                });
+            }
         }
         let kernels = self.kernels()?;
         let sets = self.constraint_sets()?;
@@ -490,12 +514,12 @@ impl Robot {
     pub fn generate(&self) -> Result<Generated, CodegenError> {
         let (tokens, operation_counts) = self.tokens()?;
         let header = format!(
-            "@generated by gendyn-codegen {} from {}. Do not edit: regenerate.\nRobot `{}` → type `{}`, {} coordinates.",
+            "@generated by gendyn-codegen {} from {}. Do not edit: regenerate.\nRobot `{}` → type `{}`, {}.",
             env!("CARGO_PKG_VERSION"),
             self.file,
             self.model.name,
             self.type_name,
-            self.model.nv()
+            coordinate_summary(&self.model)
         );
         let source = emit::format_file(&header, tokens).map_err(CodegenError::Emit)?;
         Ok(Generated {
@@ -525,13 +549,48 @@ impl Robot {
 fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenStream {
     let model = &robot.model;
     let n = emit::lit_usize(model.nv());
+    let nq = emit::lit_usize(model.nq());
+    let nj = emit::lit_usize(model.njoints());
+    let velocity_joints: Vec<proc_macro2::Literal> = (0..model.nv())
+        .map(|v| emit::lit_usize(model.velocity_joint(v)))
+        .collect();
+    let quaternions: Vec<TokenStream> = model
+        .joints()
+        .iter()
+        .filter_map(|j| {
+            j.kind.quaternion_offset().map(|o| {
+                let (k, name) = (emit::lit_usize(j.idx_q + o), &j.name);
+                quote!((#k, #name))
+            })
+        })
+        .collect();
+    let n_quaternions = emit::lit_usize(quaternions.len());
+    let spans_const = (!model.is_one_coordinate_per_joint()).then(|| {
+        let spans = model.joints().iter().map(|j| {
+            let kind = format_ident!("{}", format!("{:?}", j.kind));
+            let (iq, iv) = (emit::lit_usize(j.idx_q), emit::lit_usize(j.idx_v));
+            quote!(#rt::configuration::JointSpan { kind: #rt::JointKind::#kind, idx_q: #iq, idx_v: #iv })
+        });
+        quote! {
+            /// Each joint's kind and offsets: the configuration space `q` lives on
+            /// (`configuration::integrate` steps on it).
+            pub const JOINT_SPANS: [#rt::configuration::JointSpan; #nj] = [#(#spans),*];
+        }
+    });
+    let quaternion_const = (!quaternions.is_empty()).then(|| {
+        quote! {
+            /// Where each unit quaternion starts in `q`, and its joint (the `Dynamics`
+            /// implementation normalises them, rejecting norms off by more than 1e-6).
+            pub const QUATERNIONS: [(usize, &'static str); #n_quaternions] = [#(#quaternions),*];
+        }
+    });
     let ty = format_ident!("{}", robot.type_name);
     let names: Vec<&str> = model.joint_names();
     let limits = joint_limit_tokens(model, rt);
     let doc_suffix = format!(
-        "Generated for robot `{}` ({} coordinates):",
+        "Generated for robot `{}` ({}):",
         model.name,
-        model.nv()
+        coordinate_summary(model)
     );
     let fns = kernels.iter().map(|k| emit::kernel_fn(k, &doc_suffix, rt));
     let counts = kernels.iter().map(|k| {
@@ -546,11 +605,11 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
     let link_fns = link_lookup_tokens(robot, rt);
     let dynamics = dynamics_impl_tokens(robot, rt);
     let doc = format!(
-        " Generated dynamics of robot `{}` ({} coordinates: {}), from `{}`.\n\n \
+        " Generated dynamics of robot `{}` ({}: {}), from `{}`.\n\n \
          Associated functions take and return fixed-size nalgebra types; the \
          [`Dynamics`]({rt_s}::Dynamics) implementation takes slices (layout as in the runtime's `algo` module).",
         model.name,
-        model.nv(),
+        coordinate_summary(model),
         names.join(", "),
         robot.file,
         rt_s = robot.runtime_crate
@@ -561,12 +620,18 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
         pub struct #ty;
 
         impl #ty {
-            /// Number of coordinates.
+            /// Number of velocity entries (degrees of freedom).
             pub const NV: usize = #n;
-            /// Joint names, coordinate order.
-            pub const JOINT_NAMES: [&'static str; #n] = [#(#names),*];
-            /// Joint limits, coordinate order.
-            pub const JOINT_LIMITS: [#rt::JointLimits; #n] = [#(#limits),*];
+            /// Number of configuration entries (the length of `q`).
+            pub const NQ: usize = #nq;
+            /// Joint names, joint order.
+            pub const JOINT_NAMES: [&'static str; #nj] = [#(#names),*];
+            /// Joint limits, joint order.
+            pub const JOINT_LIMITS: [#rt::JointLimits; #nj] = [#(#limits),*];
+            /// The joint (index into `JOINT_NAMES`) owning each velocity entry.
+            pub const VELOCITY_JOINTS: [usize; #n] = [#(#velocity_joints),*];
+            #quaternion_const
+            #spans_const
             /// Links with generated kinematics kernels.
             pub const LINKS: [&'static str; #n_links] = [#(#links),*];
             /// Arithmetic operations per generated kernel.
@@ -583,6 +648,34 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
 
         #dynamics
     }
+}
+
+/// The check of a configuration argument `q` named `name` in a generated `Dynamics` impl:
+/// length and finiteness (`checked_vector`), plus unit quaternions normalised
+/// (`checked_configuration_vector`, a copy) for robots with free-flyer or spherical joints.
+fn configuration_check(model: &Model, name: &str, rt: &TokenStream) -> TokenStream {
+    let nq = emit::lit_usize(model.nq());
+    if has_quaternions(model) {
+        quote!(let q = &#rt::configuration::checked_configuration_vector::<#nq>(q, &Self::QUATERNIONS)?;)
+    } else {
+        quote!(let q = #rt::dynamics::checked_vector::<#nq>(#name, q)?;)
+    }
+}
+
+/// "7 coordinates", or "nq = 19, nv = 18" for robots with multi-coordinate joints.
+fn coordinate_summary(model: &Model) -> String {
+    if model.is_one_coordinate_per_joint() {
+        format!("{} coordinates", model.nv())
+    } else {
+        format!("nq = {}, nv = {}", model.nq(), model.nv())
+    }
+}
+
+fn has_quaternions(model: &Model) -> bool {
+    model
+        .joints()
+        .iter()
+        .any(|j| j.kind.quaternion_offset().is_some())
 }
 
 /// The `JointLimits` literals of every joint, coordinate order.
@@ -620,6 +713,8 @@ fn joint_limit_tokens(model: &Model, rt: &TokenStream) -> Vec<TokenStream> {
 /// `forward_dynamics` (the kernel with the singular-pivot check, or `KernelNotGenerated`).
 fn forward_dynamics_tokens(robot: &Robot, rt: &TokenStream) -> (TokenStream, TokenStream) {
     let n = emit::lit_usize(robot.model.nv());
+    let nq = emit::lit_usize(robot.model.nq());
+    let qcheck = configuration_check(&robot.model, "q", rt);
     let has = |k: OptionalKernel| robot.optional.contains(&k);
     let type_str = robot.type_name.clone();
     let forward = if has(OptionalKernel::ForwardDynamics) {
@@ -628,7 +723,7 @@ fn forward_dynamics_tokens(robot: &Robot, rt: &TokenStream) -> (TokenStream, Tok
             /// singular; the [`Dynamics`](#rt::Dynamics) implementation checks that.
             #[must_use]
             pub fn forward_dynamics(
-                q: &#rt::nalgebra::SVector<f64, #n>,
+                q: &#rt::nalgebra::SVector<f64, #nq>,
                 qd: &#rt::nalgebra::SVector<f64, #n>,
                 tau: &#rt::nalgebra::SVector<f64, #n>,
             ) -> #rt::nalgebra::SVector<f64, #n> {
@@ -650,7 +745,7 @@ fn forward_dynamics_tokens(robot: &Robot, rt: &TokenStream) -> (TokenStream, Tok
     };
     let fd_impl = if has(OptionalKernel::ForwardDynamics) {
         quote! {
-            let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+            #qcheck
             let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
             let tau = #rt::dynamics::checked_vector::<#n>("tau", tau)?;
             let qdd = #rt::dynamics::checked_output::<#n>("qdd", qdd)?;
@@ -658,7 +753,7 @@ fn forward_dynamics_tokens(robot: &Robot, rt: &TokenStream) -> (TokenStream, Tok
             Self::forward_dynamics_with_pivots_into(q, qd, tau, qdd, &mut pivots);
             if let Some(i) = #rt::dynamics::singular_pivot(&pivots) {
                 qdd.fill(0.0);
-                return Err(#rt::DynamicsError::SingularInertia { joint: Self::JOINT_NAMES[i].to_string() });
+                return Err(#rt::DynamicsError::SingularInertia { joint: Self::JOINT_NAMES[Self::VELOCITY_JOINTS[i]].to_string() });
             }
             Ok(())
         }
@@ -674,6 +769,7 @@ fn forward_dynamics_tokens(robot: &Robot, rt: &TokenStream) -> (TokenStream, Tok
 /// `link_kinematics` and `link_jdot_qd`: the generated link kernels by name.
 fn link_lookup_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
     let n = emit::lit_usize(robot.model.nv());
+    let nq = emit::lit_usize(robot.model.nq());
     let has = |k: OptionalKernel| robot.optional.contains(&k);
     let links: Vec<&String> = robot.links.iter().collect();
     let jdot_links: Vec<&&String> = if has(OptionalKernel::JacobianDerivatives) {
@@ -695,7 +791,7 @@ fn link_lookup_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
             #[must_use]
             pub fn link_kinematics(
                 link: &str,
-                q: &#rt::nalgebra::SVector<f64, #n>,
+                q: &#rt::nalgebra::SVector<f64, #nq>,
             ) -> Option<(#rt::spatial::Transform<f64>, #rt::nalgebra::SMatrix<f64, 6, #n>)> {
                 let _ = q;
                 match link {
@@ -709,7 +805,7 @@ fn link_lookup_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
             #[must_use]
             pub fn link_jdot_qd(
                 link: &str,
-                q: &#rt::nalgebra::SVector<f64, #n>,
+                q: &#rt::nalgebra::SVector<f64, #nq>,
                 qd: &#rt::nalgebra::SVector<f64, #n>,
             ) -> Option<#rt::nalgebra::SVector<f64, 6>> {
                 let _ = (q, qd);
@@ -727,6 +823,8 @@ fn link_lookup_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
 fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
     let model = &robot.model;
     let n = emit::lit_usize(model.nv());
+    let nq = emit::lit_usize(model.nq());
+    let qcheck = configuration_check(model, "q", rt);
     let nn = emit::lit_usize(model.nv() * model.nv());
     let ty = format_ident!("{}", robot.type_name);
     let has = |k: OptionalKernel| robot.optional.contains(&k);
@@ -734,7 +832,7 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
     let (_, fd_impl) = forward_dynamics_tokens(robot, rt);
     let c_impl = if has(OptionalKernel::Coriolis) {
         quote! {
-            let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+            #qcheck
             let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
             let c = #rt::dynamics::checked_output::<#nn>("C", c)?;
             Self::coriolis_matrix_into(q, qd, c);
@@ -749,7 +847,7 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
     let fused_impl = if has(OptionalKernel::MassMatrixAndNonlinearEffects) {
         quote! {
             fn mass_matrix_and_nonlinear_effects(&mut self, q: &[f64], qd: &[f64], m: &mut [f64], h: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-                let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+                #qcheck
                 let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
                 let m = #rt::dynamics::checked_output::<#nn>("M", m)?;
                 let h = #rt::dynamics::checked_output::<#n>("h", h)?;
@@ -759,6 +857,28 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
         }
     } else {
         quote!()
+    };
+    let layout_impl = (!model.is_one_coordinate_per_joint()).then(|| {
+        quote! {
+            fn configuration_space(&self) -> Option<#rt::configuration::Layout<'_>> {
+                Some(#rt::configuration::Layout { spans: &Self::JOINT_SPANS, nq: #nq, nv: #n })
+            }
+        }
+    });
+    let com_impl = if has(OptionalKernel::CenterOfMass) {
+        quote! {
+            #qcheck
+            let (com, jac_com) = Self::center_of_mass(q);
+            if let Some(jac) = jac {
+                #rt::dynamics::checked_output::<{ 3 * #n }>("com jacobian", jac)?.copy_from_slice(jac_com.as_slice());
+            }
+            Ok([com[0], com[1], com[2]])
+        }
+    } else {
+        quote! {
+            let _ = (q, jac);
+            Err(#rt::DynamicsError::KernelNotGenerated { robot: #type_str, kernel: "center_of_mass" })
+        }
     };
     let path_impl = if has(OptionalKernel::PathCoefficients) {
         quote! {
@@ -781,36 +901,43 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
             fn nv(&self) -> usize {
                 #n
             }
+            fn nq(&self) -> usize {
+                #nq
+            }
             fn joint_name(&self, i: usize) -> &str {
-                Self::JOINT_NAMES[i]
+                Self::JOINT_NAMES[Self::VELOCITY_JOINTS[i]]
             }
             fn joint_limits(&self, i: usize) -> #rt::JointLimits {
-                Self::JOINT_LIMITS[i]
+                Self::JOINT_LIMITS[Self::VELOCITY_JOINTS[i]]
             }
+            fn center_of_mass(&mut self, q: &[f64], jac: Option<&mut [f64]>) -> Result<[f64; 3], #rt::DynamicsError> {
+                #com_impl
+            }
+            #layout_impl
             fn model_fingerprint(&self) -> Option<u64> {
                 Some(Self::MODEL_FINGERPRINT)
             }
             fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-                let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+                #qcheck
                 let m = #rt::dynamics::checked_output::<#nn>("M", m)?;
                 Self::mass_matrix_into(q, m);
                 Ok(())
             }
             fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], h: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-                let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+                #qcheck
                 let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
                 let h = #rt::dynamics::checked_output::<#n>("h", h)?;
                 Self::nonlinear_effects_into(q, qd, h);
                 Ok(())
             }
             fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-                let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+                #qcheck
                 let g = #rt::dynamics::checked_output::<#n>("g", g)?;
                 Self::gravity_torque_into(q, g);
                 Ok(())
             }
             fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-                let q = #rt::dynamics::checked_vector::<#n>("q", q)?;
+                #qcheck
                 let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
                 let qdd = #rt::dynamics::checked_vector::<#n>("qdd", qdd)?;
                 let tau = #rt::dynamics::checked_output::<#n>("tau", tau)?;

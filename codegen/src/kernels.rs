@@ -8,7 +8,7 @@
 use crate::diff;
 use crate::graph::{Graph, Sym};
 use gendyn_core::algo::{self, Work};
-use gendyn_core::{Model, Scalar};
+use gendyn_core::{configuration, Model, Scalar};
 
 /// The shape of one returned value of a kernel.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -129,13 +129,43 @@ fn build(
 
 const SYMBOLIC: &str = "symbolic run of a generic algorithm failed";
 
+/// `∂outputs/∂q` in the tangent space (docs/theory.md §1), column-major with `nv` columns:
+/// one forward sweep per velocity entry seeded with the tangent map
+/// (`configuration::tangent_map`); for one-coordinate robots exactly `diff::jacobian`.
+fn tangent_jacobian(model: &Model, outputs: &[Sym], q: &[Sym]) -> Vec<Sym> {
+    if model.is_one_coordinate_per_joint() {
+        return diff::jacobian(outputs, q);
+    }
+    let mut jac = Vec::with_capacity(outputs.len() * model.nv());
+    for col in configuration::tangent_map(model, q) {
+        let seed: Vec<(Sym, Sym)> = col.iter().map(|&(i, t)| (q[i], t)).collect();
+        jac.extend(diff::forward(outputs, &seed));
+    }
+    jac
+}
+
+/// The forward-sweep seed that moves `q` along the tangent vector `v`:
+/// `qᵢ ↦ Σₖ ∂qᵢ/∂δₖ vₖ` (for one-coordinate robots `qᵢ ↦ vᵢ`).
+fn tangent_seed(model: &Model, q: &[Sym], v: &[Sym]) -> Vec<(Sym, Sym)> {
+    if model.is_one_coordinate_per_joint() {
+        return q.iter().copied().zip(v.iter().copied()).collect();
+    }
+    let mut dq = vec![Sym::zero(); q.len()];
+    for (k, col) in configuration::tangent_map(model, q).into_iter().enumerate() {
+        for (i, t) in col {
+            dq[i] += t * v[k];
+        }
+    }
+    q.iter().copied().zip(dq).collect()
+}
+
 /// `M(q)` (CRBA).
 pub fn mass_matrix(model: &Model) -> Kernel {
     let n = model.nv();
     build(
         "mass_matrix",
         "Joint-space inertia matrix `M(q)` (CRBA), symmetric.".into(),
-        &[("q", n)],
+        &[("q", model.nq())],
         vec![("M".into(), PartShape::Matrix(n, n))],
         |x| {
             let mut w = Work::new(model);
@@ -152,7 +182,7 @@ pub fn nonlinear_effects(model: &Model) -> Kernel {
     build(
         "nonlinear_effects",
         "Nonlinear effects `h(q, q̇) = C(q, q̇) q̇ + g(q)` (RNEA with `q̈ = 0`).".into(),
-        &[("q", n), ("qd", n)],
+        &[("q", model.nq()), ("qd", n)],
         vec![("h".into(), PartShape::Vector(n))],
         |x| {
             let mut w = Work::new(model);
@@ -170,7 +200,7 @@ pub fn mass_matrix_and_nonlinear_effects(model: &Model) -> Kernel {
     build(
         "mass_matrix_and_nonlinear_effects",
         "`(M(q), h(q, q̇))` in one pass: the joint-space inertia matrix and the nonlinear effects, sharing their kinematics.".into(),
-        &[("q", n), ("qd", n)],
+        &[("q", model.nq()), ("qd", n)],
         vec![("M".into(), PartShape::Matrix(n, n)), ("h".into(), PartShape::Vector(n))],
         |x| {
             let mut w = Work::new(model);
@@ -190,7 +220,7 @@ pub fn gravity_torque(model: &Model) -> Kernel {
     build(
         "gravity_torque",
         "Generalized gravity `g(q)`.".into(),
-        &[("q", n)],
+        &[("q", model.nq())],
         vec![("g".into(), PartShape::Vector(n))],
         |x| {
             let mut w = Work::new(model);
@@ -207,7 +237,7 @@ pub fn inverse_dynamics(model: &Model) -> Kernel {
     build(
         "inverse_dynamics",
         "Inverse dynamics `τ = M(q) q̈ + h(q, q̇)` (RNEA).".into(),
-        &[("q", n), ("qd", n), ("qdd", n)],
+        &[("q", model.nq()), ("qd", n), ("qdd", n)],
         vec![("tau".into(), PartShape::Vector(n))],
         |x| {
             let mut w = Work::new(model);
@@ -224,7 +254,7 @@ pub fn forward_dynamics(model: &Model) -> Kernel {
     let n = model.nv();
     build("forward_dynamics_with_pivots",
         "Forward dynamics `q̈ = M(q)⁻¹ (τ − h(q, q̇))` (ABA), and the articulated pivots `Dᵢ` (a zero pivot means `M` is singular).".into(),
-        &[("q", n), ("qd", n), ("tau", n)],
+        &[("q", model.nq()), ("qd", n), ("tau", n)],
         vec![("qdd".into(), PartShape::Vector(n)), ("pivots".into(), PartShape::Vector(n))], |x| {
             let mut w = Work::new(model);
             let mut a = vec![Sym::zero(); n];
@@ -240,7 +270,7 @@ pub fn coriolis_matrix(model: &Model) -> Kernel {
     build(
         "coriolis_matrix",
         "Christoffel-form Coriolis matrix `C(q, q̇)` (`C q̇ = h − g`, `Ṁ − 2C` skew).".into(),
-        &[("q", n), ("qd", n)],
+        &[("q", model.nq()), ("qd", n)],
         vec![("C".into(), PartShape::Matrix(n, n))],
         |x| {
             let mut w = Work::new(model);
@@ -278,7 +308,7 @@ pub fn link_kinematics(model: &Model, frame: usize, fn_name: &str) -> Kernel {
     let link = &model.frames()[frame].name;
     build(fn_name,
         format!("Placement of link `{link}` in the root frame and its 6×{n} Jacobian in `WORLD` (rows `[v; ω]`)."),
-        &[("q", n)],
+        &[("q", model.nq())],
         vec![("placement".into(), PartShape::Transform), ("jacobian_world".into(), PartShape::Matrix(6, n))], |x| {
             let mut w = Work::new(model);
             algo::forward_kinematics(model, &mut w, &x[0]).expect(SYMBOLIC);
@@ -298,12 +328,12 @@ pub fn inverse_dynamics_derivatives(model: &Model) -> Kernel {
     let n = model.nv();
     build("inverse_dynamics_derivatives",
         "Derivatives of inverse dynamics at `(q, q̇, q̈)`: `(∂τ/∂q, ∂τ/∂q̇)`, each nv×nv (`∂τ/∂q̈ = M`).".into(),
-        &[("q", n), ("qd", n), ("qdd", n)],
+        &[("q", model.nq()), ("qd", n), ("qdd", n)],
         vec![("dtau_dq".into(), PartShape::Matrix(n, n)), ("dtau_dqd".into(), PartShape::Matrix(n, n))], |x| {
             let mut w = Work::new(model);
             let mut t = vec![Sym::zero(); n];
             algo::rnea(model, &mut w, &x[0], &x[1], &x[2], &mut t).expect(SYMBOLIC);
-            let mut out = diff::jacobian(&t, &x[0]);
+            let mut out = tangent_jacobian(model, &t, &x[0]);
             out.extend(diff::jacobian(&t, &x[1]));
             out
         })
@@ -318,7 +348,7 @@ pub fn forward_dynamics_derivatives(model: &Model) -> Kernel {
     let n = model.nv();
     build("forward_dynamics_derivatives",
         "Derivatives of forward dynamics at `(q, q̇, τ)`: `(∂q̈/∂q, ∂q̈/∂q̇, ∂q̈/∂τ = M⁻¹)`, each nv×nv.".into(),
-        &[("q", n), ("qd", n), ("tau", n)],
+        &[("q", model.nq()), ("qd", n), ("tau", n)],
         vec![
             ("dqdd_dq".into(), PartShape::Matrix(n, n)),
             ("dqdd_dqd".into(), PartShape::Matrix(n, n)),
@@ -332,7 +362,7 @@ pub fn forward_dynamics_derivatives(model: &Model) -> Kernel {
             let qdd: Vec<Sym> = (0..n).map(|i| Graph::input(format!("qdd_free[{i}]"))).collect();
             let mut t = vec![Sym::zero(); n];
             algo::rnea(model, &mut w, &x[0], &x[1], &qdd, &mut t).expect(SYMBOLIC);
-            let mut partials = diff::jacobian(&t, &x[0]);
+            let mut partials = tangent_jacobian(model, &t, &x[0]);
             partials.extend(diff::jacobian(&t, &x[1]));
             let map: Vec<(Sym, Sym)> = qdd.iter().copied().zip(a.iter().copied()).collect();
             let partials = diff::substitute(&partials, &map);
@@ -359,12 +389,11 @@ pub fn mass_matrix_derivative(model: &Model) -> Kernel {
     let n = model.nv();
     build("mass_matrix_derivative",
         "Directional derivative of the mass matrix `Σₖ ∂M/∂qₖ vₖ` (`Ṁ` for `v = q̇`; `∂M/∂qₖ` for `v = eₖ`), nv×nv.".into(),
-        &[("q", n), ("v", n)], vec![("dM".into(), PartShape::Matrix(n, n))], |x| {
+        &[("q", model.nq()), ("v", n)], vec![("dM".into(), PartShape::Matrix(n, n))], |x| {
             let mut w = Work::new(model);
             let mut m = vec![Sym::zero(); n * n];
             algo::crba(model, &mut w, &x[0], &mut m).expect(SYMBOLIC);
-            let seed: Vec<(Sym, Sym)> = x[0].iter().copied().zip(x[1].iter().copied()).collect();
-            diff::forward(&m, &seed)
+            diff::forward(&m, &tangent_seed(model, &x[0], &x[1]))
         })
 }
 
@@ -375,13 +404,35 @@ pub fn link_jacobian_dot_times_qd(model: &Model, frame: usize, fn_name: &str) ->
     let link = &model.frames()[frame].name;
     build(fn_name,
         format!("`J̇(q, q̇) q̇` of link `{link}` in `LOCAL_WORLD_ALIGNED` (rows `[v; ω]`): the classical acceleration of its origin and its angular acceleration when `q̈ = 0`."),
-        &[("q", n), ("qd", n)], vec![("jdot_qd".into(), PartShape::Vector(6))], |x| {
+        &[("q", model.nq()), ("qd", n)], vec![("jdot_qd".into(), PartShape::Vector(6))], |x| {
             let mut w = Work::new(model);
             algo::forward_kinematics(model, &mut w, &x[0]).expect(SYMBOLIC);
             let mut j = vec![Sym::zero(); 6 * n];
             algo::frame_jacobian(model, &w, frame, [0.0; 3], algo::JacobianFrame::LocalWorldAligned, &mut j).expect(SYMBOLIC);
             let jv: Vec<Sym> = (0..6).map(|r| (0..n).fold(Sym::zero(), |s, c| s + j[r + 6 * c] * x[1][c])).collect();
-            let seed: Vec<(Sym, Sym)> = x[0].iter().copied().zip(x[1].iter().copied()).collect();
-            diff::forward(&jv, &seed)
+            diff::forward(&jv, &tangent_seed(model, &x[0], &x[1]))
         })
+}
+
+/// The centre of mass and its 3×nv Jacobian (root frame; body 0, fixed to the world, left
+/// out as in Pinocchio).
+pub fn center_of_mass(model: &Model) -> Kernel {
+    let n = model.nv();
+    build(
+        "center_of_mass",
+        format!("Centre of mass in the root frame and its 3×{n} Jacobian (root-frame axes)."),
+        &[("q", model.nq())],
+        vec![
+            ("com".into(), PartShape::Vector(3)),
+            ("com_jacobian".into(), PartShape::Matrix(3, n)),
+        ],
+        |x| {
+            let mut w = Work::new(model);
+            let mut j = vec![Sym::zero(); 3 * n];
+            let c = algo::center_of_mass_jacobian(model, &mut w, &x[0], &mut j).expect(SYMBOLIC);
+            let mut out = c.0.to_vec();
+            out.extend(j);
+            out
+        },
+    )
 }

@@ -22,4 +22,5 @@ pub use builder::{CodegenError, Generated, OptionalKernel, Robot};
 pub use constraint::{ConstraintSet, Interpreted};
 /// The core this generator instantiates symbolically.
 pub use gendyn_core as core;
+pub use gendyn_core::Root;
 pub use graph::{Graph, Sym};

@@ -1,6 +1,6 @@
 //! Generates the kernels of every shipped robot into `$OUT_DIR` (see `src/lib.rs`).
 
-use gendyn_codegen::{OptionalKernel, Robot};
+use gendyn_codegen::{OptionalKernel, Robot, Root};
 use std::path::PathBuf;
 
 /// The shipped constraint sets (the same file is the crate's `constraint_sets` module).
@@ -85,4 +85,43 @@ fn main() {
         eprintln!("error: generating dual_panda.urdf: {e}");
         std::process::exit(1);
     }
+    // Floating-base robots: Solo-12 with every kernel that applies (no path kernel: a path
+    // runs in a vector space); Talos (50 DoF) with the core kernels, ABA and the centre of
+    // mass, to keep its build time in check.
+    for (file, name, links, kernels) in FLOATING {
+        let result =
+            Robot::from_urdf_with_root(urdf_dir.join(file), Root::FreeFlyer).and_then(|r| {
+                let r = r.name(name).links(links.iter().copied());
+                let r = if kernels.is_empty() {
+                    r.all_kernels()
+                } else {
+                    kernels.iter().fold(r, |r, k| r.kernel(*k))
+                };
+                r.write(out.join(format!("{}.rs", name.to_lowercase())))
+            });
+        if let Err(e) = result {
+            eprintln!("error: generating {file}: {e}");
+            std::process::exit(1);
+        }
+    }
 }
+
+/// (URDF file, type name, links, optional kernels; empty = all that apply) of the
+/// floating-base robots, generated with a free-flyer root.
+const FLOATING: &[(&str, &str, &[&str], &[OptionalKernel])] = &[
+    (
+        "solo12.urdf",
+        "Solo12",
+        &["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"],
+        &[],
+    ),
+    (
+        "talos.urdf",
+        "Talos",
+        &["left_sole_link", "right_sole_link"],
+        &[
+            OptionalKernel::ForwardDynamics,
+            OptionalKernel::CenterOfMass,
+        ],
+    ),
+];

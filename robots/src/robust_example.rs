@@ -54,8 +54,17 @@ pub struct RobustExample {
 }
 
 impl RobustExample {
-    /// The setup on a shipped robot. Errs only if its URDF does not load.
+    /// The setup on a shipped fixed-base robot. Errs if its URDF does not load, or if the
+    /// robot has a floating base (the comparison tracks joint references of an arm).
     pub fn new(robot: &'static ShippedRobot) -> Result<Self, ModelError> {
+        if !robot.is_fixed_base() {
+            return Err(ModelError::Edit {
+                element: format!("robot \"{}\"", robot.name),
+                reason:
+                    "has a floating base; the robust-tracking comparison needs a fixed-base arm"
+                        .into(),
+            });
+        }
         let nominal = robot.model()?;
         Ok(RobustExample {
             robot: robot.name,

@@ -793,7 +793,7 @@ fn the_panda_reference_visits_the_ready_pose_plus_the_offsets() {
 
 #[test]
 fn every_shipped_robot_has_a_comparison_setup_inside_its_limits_and_box() {
-    for robot in gendyn_robots::ALL {
+    for robot in gendyn_robots::ALL.iter().filter(|r| r.is_fixed_base()) {
         let example = RobustExample::new(robot).unwrap();
         let n = example.nominal.nv();
         assert_eq!(example.nv(), n, "{}", robot.name);

@@ -156,3 +156,101 @@ fn solo12_with_free_flyer_root_matches_pinocchio() {
 fn talos_with_free_flyer_root_matches_pinocchio() {
     check_case(CASES[3]);
 }
+
+/// The generated Solo-12 (every kernel that applies) and Talos (core, ABA, centre of mass)
+/// against the same references, through the `Dynamics` trait and the typed derivative and
+/// link kernels; derivatives (tangent space) to 1e-9.
+fn check_generated(name: &str) {
+    use gendyn_core::nalgebra::{DVector, SVector};
+    let reference = FloatingReference::load(name);
+    let shipped = gendyn_robots::by_name(name).expect("shipped");
+    let model = shipped.model().unwrap();
+    let (pq, pv) = reference.permutations(&model);
+    let n = model.nv();
+    let mut robot = (shipped.generated)();
+    assert_eq!((robot.nq(), robot.nv()), (model.nq(), n));
+    let (mut m, mut v, mut jc) = (vec![0.0; n * n], vec![0.0; n], vec![0.0; 3 * n]);
+    let mut kin = vec![0.0; 12 + 6 * n];
+    let mut worst: Vec<(&str, f64)> = Vec::new();
+    for (k, s) in reference.states.iter().enumerate() {
+        let q = to_ours(&pq, &s.q);
+        let qd = to_ours(&pv, &s.qd);
+        let qdd = to_ours(&pv, &s.qdd);
+        let tau_in = to_ours(&pv, &s.tau_in);
+        let mut check = |what: &'static str, tol: f64, ours: &[f64], theirs: &[f64]| {
+            let d = deviation(ours, theirs);
+            match worst.iter_mut().find(|(w, _)| *w == what) {
+                Some((_, x)) => *x = x.max(d),
+                None => worst.push((what, d)),
+            }
+            assert!(
+                d <= tol,
+                "generated {name} state {k}: {what} deviates by {d:.3e}"
+            );
+        };
+        robot.mass_matrix(&q, &mut m).unwrap();
+        check("M", TOL, &m, &square(&pv, &s.m));
+        robot.nonlinear_effects(&q, &qd, &mut v).unwrap();
+        check("h", TOL, &v, &to_ours(&pv, &s.h));
+        robot.gravity_torque(&q, &mut v).unwrap();
+        check("g", TOL, &v, &to_ours(&pv, &s.g));
+        robot.inverse_dynamics(&q, &qd, &qdd, &mut v).unwrap();
+        check("rnea", TOL, &v, &to_ours(&pv, &s.tau));
+        robot.forward_dynamics(&q, &qd, &tau_in, &mut v).unwrap();
+        check("aba", TOL, &v, &to_ours(&pv, &s.aba));
+        let com = robot.center_of_mass(&q, Some(&mut jc)).unwrap();
+        check("com", TOL, &com, &s.com);
+        check(
+            "com jacobian",
+            TOL,
+            &jc,
+            &rows_to_ours(&pv, &s.com_jacobian),
+        );
+        for link in shipped.generated_links {
+            assert!((shipped.link_kinematics)(link, &q, &mut kin), "{link}");
+            check(
+                "placement",
+                TOL,
+                &kin[..12],
+                &s.placements[*link].to_array(),
+            );
+            let j_ref = jacobian_to_ours(&pv, &s.jacobians[*link]["WORLD"]);
+            check("WORLD jacobian", TOL, &kin[12..], &j_ref);
+        }
+        if name == "solo12" {
+            use gendyn_robots::Solo12;
+            robot.coriolis_matrix(&q, &qd, &mut m).unwrap();
+            check("C", TOL, &m, &square(&pv, &s.c));
+            let qs = SVector::<f64, 19>::from_column_slice(&q);
+            let (qds, qdds, taus) = (
+                SVector::<f64, 18>::from_column_slice(&qd),
+                SVector::<f64, 18>::from_column_slice(&qdd),
+                SVector::<f64, 18>::from_column_slice(&tau_in),
+            );
+            let (dq, dv) = Solo12::inverse_dynamics_derivatives(&qs, &qds, &qdds);
+            check("dtau/dq", 1e-9, dq.as_slice(), &square(&pv, &s.dtau_dq));
+            check("dtau/dv", 1e-9, dv.as_slice(), &square(&pv, &s.dtau_dqd));
+            let (aq, av, _) = Solo12::forward_dynamics_derivatives(&qs, &qds, &taus);
+            check("daba/dq", 1e-9, aq.as_slice(), &square(&pv, &s.daba_dq));
+            check("daba/dv", 1e-9, av.as_slice(), &square(&pv, &s.daba_dqd));
+            // Ṁ along v: the directional derivative in the tangent space equals C + Cᵀ.
+            let dm = Solo12::mass_matrix_derivative(&qs, &qds);
+            let c = DVector::from_column_slice(&square(&pv, &s.c));
+            let c = gendyn_core::nalgebra::DMatrix::from_column_slice(n, n, c.as_slice());
+            let expect = &c + c.transpose();
+            check("dM/dq · v", 1e-9, dm.as_slice(), expect.as_slice());
+        }
+    }
+    let summary: Vec<String> = worst.iter().map(|(w, d)| format!("{w} {d:.1e}")).collect();
+    println!("generated {name}: worst: {}", summary.join(", "));
+}
+
+#[test]
+fn generated_solo12_matches_pinocchio() {
+    check_generated("solo12");
+}
+
+#[test]
+fn generated_talos_matches_pinocchio() {
+    check_generated("talos");
+}

@@ -22,7 +22,8 @@ fn assert_close(what: &str, ours: &[f64], theirs: &[f64]) {
 
 #[test]
 fn generated_kernels_match_the_reference_json() {
-    for robot in gendyn_robots::ALL {
+    // Floating-base robots: tests/tests/floating_base.rs.
+    for robot in gendyn_robots::ALL.iter().filter(|r| r.is_fixed_base()) {
         let model = robot.model().unwrap();
         let reference = load_reference(robot.name);
         let perm = joint_permutation(&model, &reference);
@@ -84,7 +85,12 @@ fn generated_kernels_match_the_generic_path() {
         let mut generic = ModelDynamics::new(model.clone());
         let mut worst = 0.0f64;
         for _ in 0..50 {
-            let (q, qd, qdd) = (rng.vector(n, 3.0), rng.vector(n, 2.0), rng.vector(n, 4.0));
+            let q = if model.is_one_coordinate_per_joint() {
+                rng.vector(n, 3.0)
+            } else {
+                gendyn_core::configuration::random_configuration(&model, &mut rng)
+            };
+            let (qd, qdd) = (rng.vector(n, 2.0), rng.vector(n, 4.0));
             let (mut a, mut b) = (vec![0.0; n * n], vec![0.0; n * n]);
             let mut check = |what: &str, x: &[f64], y: &[f64]| {
                 worst = worst.max(deviation(x, y));

@@ -8,9 +8,13 @@ use gendyn_core::nalgebra::{DMatrix, DVector};
 use gendyn_core::{Dynamics, JacobianFrame, Model, ModelDynamics};
 use gendyn_tests::TestRng;
 
+/// The fixed-base robots (whose coordinates are a vector space: the finite differences
+/// below step `q` by adding; the floating-base identities are in tests/tests/floating_base.rs
+/// and tests/tests/simulation.rs).
 fn robots() -> Vec<(&'static str, Model)> {
     gendyn_robots::ALL
         .iter()
+        .filter(|r| r.is_fixed_base())
         .map(|r| (r.name, r.model().unwrap()))
         .collect()
 }

@@ -38,8 +38,15 @@ fn generic_dynamics_calls_do_not_allocate() {
     for robot in gendyn_robots::ALL {
         let model = robot.model().unwrap();
         let n = model.nv();
+        let q: Vec<f64> = if model.is_one_coordinate_per_joint() {
+            (0..n).map(|i| 0.3 * i as f64 - 0.5).collect()
+        } else {
+            gendyn_core::configuration::random_configuration(
+                &model,
+                &mut gendyn_core::random::SplitMix64::new(3),
+            )
+        };
         let mut d = ModelDynamics::new(model);
-        let q: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.5).collect();
         let qd: Vec<f64> = (0..n).map(|i| 0.2 - 0.1 * i as f64).collect();
         let (mut m, mut c) = (vec![0.0; n * n], vec![0.0; n * n]);
         let (mut v, mut w) = (vec![0.0; n], vec![0.0; n]);

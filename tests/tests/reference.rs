@@ -114,7 +114,8 @@ fn testbot_matches_reference() {
 
 #[test]
 fn every_shipped_robot_has_reference_data() {
-    for robot in gendyn_robots::ALL {
+    // Floating-base robots have theirs in tests/reference/floating/ (tests/tests/floating_base.rs).
+    for robot in gendyn_robots::ALL.iter().filter(|r| r.is_fixed_base()) {
         let reference = load_reference(robot.name);
         assert!(
             reference.states.len() >= 50,

@@ -113,6 +113,15 @@ impl ConstraintSet {
     /// Derive a constraint set from expression tokens (the macro's path; errors carry
     /// spans).
     pub fn new(model: &Model, name: &str, tokens: TokenStream) -> syn::Result<ConstraintSet> {
+        if !model.is_one_coordinate_per_joint() {
+            return Err(syn::Error::new(
+                proc_macro2::Span::call_site(),
+                format!(
+                    "robot `{}` has multi-coordinate joints (free-flyer, spherical or planar); constraint sets on them are not supported yet",
+                    model.name
+                ),
+            ));
+        }
         let stmts = language::parse(tokens)?;
         let n = model.nv();
         // Pass 1: discover parameters and reference signals (their order fixes the

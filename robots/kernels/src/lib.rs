@@ -10,7 +10,7 @@
 //! not recompile the generated code. Users reach it through `gendyn-robots`, which
 //! re-exports it beside the examples built on these robots.
 
-use gendyn_core::{Constraint, Dynamics, Model, ModelError};
+use gendyn_core::{Constraint, Dynamics, Model, ModelError, Root};
 
 /// Generated kernels, one module per robot (`include!`d from `$OUT_DIR`).
 #[allow(clippy::all, clippy::pedantic, unused, missing_docs)]
@@ -43,6 +43,14 @@ pub mod generated {
     pub mod testbot {
         include!(concat!(env!("OUT_DIR"), "/testbot.rs"));
     }
+    /// Solo-12 quadruped with a free-flyer root.
+    pub mod solo12 {
+        include!(concat!(env!("OUT_DIR"), "/solo12.rs"));
+    }
+    /// Talos humanoid with a free-flyer root (core kernels, ABA and the centre of mass).
+    pub mod talos {
+        include!(concat!(env!("OUT_DIR"), "/talos.rs"));
+    }
 }
 
 pub use generated::iiwa14::Iiwa14;
@@ -71,6 +79,8 @@ pub fn generated_constraint(robot: &str, set: &str) -> Option<Box<dyn Constraint
     })
 }
 pub use generated::dual_panda::{DualPanda, DualPandaGrasp};
+pub use generated::solo12::Solo12;
+pub use generated::talos::Talos;
 pub use generated::testbot::Testbot;
 pub use generated::ur5::Ur5;
 
@@ -87,6 +97,9 @@ pub struct ShippedRobot {
     pub file: &'static str,
     /// The URDF text.
     pub urdf: &'static str,
+    /// How its root link is attached to the world (legged robots and humanoids have a
+    /// free-flyer root).
+    pub root: Root,
     /// One line on what it is and where the numbers come from.
     pub about: &'static str,
     /// The generated kernels as a [`Dynamics`] implementation.
@@ -99,9 +112,14 @@ pub struct ShippedRobot {
 }
 
 impl ShippedRobot {
-    /// Load the model.
+    /// Load the model (with its root attachment).
     pub fn model(&self) -> Result<Model, ModelError> {
-        Model::from_urdf_str(self.urdf, self.file)
+        Model::from_urdf_str_with_root(self.urdf, self.file, self.root)
+    }
+    /// Whether its root is welded to the world (an arm): what the tracking, robust-control
+    /// and time-optimal examples need.
+    pub fn is_fixed_base(&self) -> bool {
+        self.root == Root::Fixed
     }
 }
 
@@ -110,11 +128,17 @@ pub const PLANAR2: ShippedRobot = ShippedRobot {
     name: "planar2",
     file: "planar2.urdf",
     urdf: include_str!("../../urdf/planar2.urdf"),
+    root: Root::Fixed,
     about: "planar 2-link arm, uniform rods 1 m / 1 kg and 0.8 m / 0.5 kg (written for gendyn)",
     generated: || Box::new(Planar2),
     generated_links: &Planar2::LINKS,
     link_kinematics: |link, q, out| {
-        link_kinematics_slices::<{ Planar2::NV }>(link, q, out, Planar2::link_kinematics)
+        link_kinematics_slices::<{ Planar2::NQ }, { Planar2::NV }>(
+            link,
+            q,
+            out,
+            Planar2::link_kinematics,
+        )
     },
 };
 
@@ -123,11 +147,12 @@ pub const PLANAR3: ShippedRobot = ShippedRobot {
     name: "planar3",
     file: "planar3.urdf",
     urdf: include_str!("../../urdf/planar3.urdf"),
+    root: Root::Fixed,
     about: "planar 3-link arm in the horizontal plane, uniform rods 1 m / 2 kg, 0.8 m / 1.5 kg, 0.6 m / 1 kg (written for gendyn)",
     generated: || Box::new(Planar3),
     generated_links: &Planar3::LINKS,
     link_kinematics: |link, q, out| {
-        link_kinematics_slices::<{ Planar3::NV }>(link, q, out, Planar3::link_kinematics)
+        link_kinematics_slices::<{ Planar3::NQ }, { Planar3::NV }>(link, q, out, Planar3::link_kinematics)
     },
 };
 
@@ -136,11 +161,12 @@ pub const PANDA: ShippedRobot = ShippedRobot {
     name: "panda",
     file: "panda.urdf",
     urdf: include_str!("../../urdf/panda.urdf"),
+    root: Root::Fixed,
     about: "Franka Emika Panda, 7-DoF, fingers fixed (example-robot-data panda.urdf, Apache-2.0)",
     generated: || Box::new(Panda),
     generated_links: &Panda::LINKS,
     link_kinematics: |link, q, out| {
-        link_kinematics_slices::<{ Panda::NV }>(link, q, out, Panda::link_kinematics)
+        link_kinematics_slices::<{ Panda::NQ }, { Panda::NV }>(link, q, out, Panda::link_kinematics)
     },
 };
 
@@ -149,11 +175,12 @@ pub const UR5: ShippedRobot = ShippedRobot {
     name: "ur5",
     file: "ur5.urdf",
     urdf: include_str!("../../urdf/ur5.urdf"),
+    root: Root::Fixed,
     about: "Universal Robots UR5, 6-DoF (example-robot-data ur5_robot.urdf, BSD-3-Clause)",
     generated: || Box::new(Ur5),
     generated_links: &Ur5::LINKS,
     link_kinematics: |link, q, out| {
-        link_kinematics_slices::<{ Ur5::NV }>(link, q, out, Ur5::link_kinematics)
+        link_kinematics_slices::<{ Ur5::NQ }, { Ur5::NV }>(link, q, out, Ur5::link_kinematics)
     },
 };
 
@@ -162,11 +189,17 @@ pub const IIWA14: ShippedRobot = ShippedRobot {
     name: "iiwa14",
     file: "iiwa14.urdf",
     urdf: include_str!("../../urdf/iiwa14.urdf"),
+    root: Root::Fixed,
     about: "KUKA LBR iiwa 14, 7-DoF (Drake iiwa14_no_collision.urdf, BSD-3-Clause)",
     generated: || Box::new(Iiwa14),
     generated_links: &Iiwa14::LINKS,
     link_kinematics: |link, q, out| {
-        link_kinematics_slices::<{ Iiwa14::NV }>(link, q, out, Iiwa14::link_kinematics)
+        link_kinematics_slices::<{ Iiwa14::NQ }, { Iiwa14::NV }>(
+            link,
+            q,
+            out,
+            Iiwa14::link_kinematics,
+        )
     },
 };
 
@@ -176,37 +209,68 @@ pub const TESTBOT: ShippedRobot = ShippedRobot {
     name: "testbot",
     file: "testbot.urdf",
     urdf: include_str!("../../urdf/testbot.urdf"),
+    root: Root::Fixed,
     about: "URDF edge cases: prismatic/continuous/mimic joints, fixed joints mid-chain, a branch, rotated inertials, non-unit axes (written for gendyn)",
     generated: || Box::new(Testbot),
     generated_links: &Testbot::LINKS,
-    link_kinematics: |link, q, out| link_kinematics_slices::<{Testbot::NV}>(link, q, out, Testbot::link_kinematics),
+    link_kinematics: |link, q, out| link_kinematics_slices::<{ Testbot::NQ }, { Testbot::NV }>(link, q, out, Testbot::link_kinematics),
 };
 
-/// Every shipped robot.
-pub const ALL: &[ShippedRobot] = &[PLANAR2, PLANAR3, PANDA, UR5, IIWA14, TESTBOT];
+/// Solo-12 (ODRI), a 12-joint quadruped on a free-flyer base: nq = 19, nv = 18.
+pub const SOLO12: ShippedRobot = ShippedRobot {
+    name: "solo12",
+    file: "solo12.urdf",
+    urdf: include_str!("../../urdf/solo12.urdf"),
+    root: Root::FreeFlyer,
+    about: "ODRI Solo-12 quadruped, free-flyer base, nq = 19, nv = 18 (example-robot-data solo12.urdf, BSD-3-Clause)",
+    generated: || Box::new(Solo12),
+    generated_links: &Solo12::LINKS,
+    link_kinematics: |link, q, out| {
+        link_kinematics_slices::<{ Solo12::NQ }, { Solo12::NV }>(link, q, out, Solo12::link_kinematics)
+    },
+};
+
+/// Talos (PAL Robotics), a 44-joint humanoid on a free-flyer base: nq = 51, nv = 50.
+pub const TALOS: ShippedRobot = ShippedRobot {
+    name: "talos",
+    file: "talos.urdf",
+    urdf: include_str!("../../urdf/talos.urdf"),
+    root: Root::FreeFlyer,
+    about: "PAL Robotics Talos humanoid, free-flyer base, nq = 51, nv = 50 (example-robot-data talos_full_v2.urdf, Apache-2.0)",
+    generated: || Box::new(Talos),
+    generated_links: &Talos::LINKS,
+    link_kinematics: |link, q, out| {
+        link_kinematics_slices::<{ Talos::NQ }, { Talos::NV }>(link, q, out, Talos::link_kinematics)
+    },
+};
+
+/// Every shipped robot: the fixed-base arms and test robots, then the floating-base ones
+/// ([`ShippedRobot::is_fixed_base`] tells them apart).
+pub const ALL: &[ShippedRobot] = &[PLANAR2, PLANAR3, PANDA, UR5, IIWA14, TESTBOT, SOLO12, TALOS];
 
 /// A shipped robot by its short name.
 pub fn by_name(name: &str) -> Option<&'static ShippedRobot> {
     ALL.iter().find(|r| r.name == name)
 }
 
-/// The typed `link_kinematics` function every generated robot has.
-type TypedLinkKinematics<const N: usize> = fn(
+/// The typed `link_kinematics` function every generated robot has (`q` of length `NQ`, a
+/// 6×`NV` Jacobian).
+type TypedLinkKinematics<const NQ: usize, const NV: usize> = fn(
     &str,
-    &gendyn_core::nalgebra::SVector<f64, N>,
+    &gendyn_core::nalgebra::SVector<f64, NQ>,
 ) -> Option<(
     gendyn_core::spatial::Transform<f64>,
-    gendyn_core::nalgebra::SMatrix<f64, 6, N>,
+    gendyn_core::nalgebra::SMatrix<f64, 6, NV>,
 )>;
 
 /// Adapter from a generated typed `link_kinematics` to slices.
-fn link_kinematics_slices<const N: usize>(
+fn link_kinematics_slices<const NQ: usize, const NV: usize>(
     link: &str,
     q: &[f64],
     out: &mut [f64],
-    f: TypedLinkKinematics<N>,
+    f: TypedLinkKinematics<NQ, NV>,
 ) -> bool {
-    if q.len() != N || out.len() != 12 + 6 * N {
+    if q.len() != NQ || out.len() != 12 + 6 * NV {
         return false;
     }
     let Some((p, j)) = f(link, &gendyn_core::nalgebra::SVector::from_column_slice(q)) else {

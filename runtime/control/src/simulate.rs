@@ -6,9 +6,18 @@
 //!
 //! The plant may differ from the controller's model: build it from an edited
 //! [`Model`](gendyn_core::Model) (payloads, scaled masses) through [`ModelDynamics`].
+//!
+//! Robots whose configuration is not a vector space (free-flyer, spherical, planar joints;
+//! [`Dynamics::configuration_space`]) are stepped on their Lie group: RK4 runs on the tangent
+//! coordinates `θ` of `q = q₀ ⊕ θ` (Munthe-Kaas' RKMK), with `θ̇ = J_r(θ)⁻¹ v` (the exact
+//! inverse of the right Jacobian of `exp`), and the step ends with `q ← q₀ ⊕ θ` — so
+//! quaternions stay unit and no coordinate is added to an angle it does not belong to.
+//! The adaptive integrator runs on vector spaces only.
 
+use gendyn_core::configuration::{self, JointSpan, Layout};
 use gendyn_core::dynamics::{check_input, Dynamics, ModelDynamics};
 use gendyn_core::error::DynamicsError;
+use gendyn_core::nalgebra::{DMatrix, DVector};
 use gendyn_core::trajectory::JointTrajectory;
 
 /// The simulated robot: its forward dynamics plus the effects a real joint adds.
@@ -28,6 +37,8 @@ pub struct Plant<'a> {
     /// with `v_s = 0.01`); the regularised force has the same bound `fᵢ`.
     pub coulomb_velocity: f64,
     tau: Vec<f64>,
+    /// The joints' spans and `nq` when the configuration is not a vector space.
+    manifold: Option<(Vec<JointSpan>, usize)>,
 }
 
 impl<'a> Plant<'a> {
@@ -36,7 +47,11 @@ impl<'a> Plant<'a> {
     pub fn new(dynamics: &'a mut dyn Dynamics) -> Plant<'a> {
         let n = dynamics.nv();
         let effort = (0..n).map(|i| dynamics.joint_limits(i).effort).collect();
+        let manifold = dynamics
+            .configuration_space()
+            .map(|l| (l.spans.to_vec(), l.nq));
         Plant {
+            manifold,
             dynamics,
             effort,
             clamp_torque: true,
@@ -47,13 +62,15 @@ impl<'a> Plant<'a> {
         }
     }
 
-    /// A plant from a generic model, with the URDF's `<dynamics damping friction>`.
+    /// A plant from a generic model, with the URDF's `<dynamics damping friction>` (per
+    /// velocity entry: a joint's values on each of its entries).
     pub fn from_model(model: &'a mut ModelDynamics) -> Plant<'a> {
-        let (damping, friction): (Vec<f64>, Vec<f64>) = model
-            .model()
-            .joints()
-            .iter()
-            .map(|j| (j.damping, j.friction))
+        let m = model.model();
+        let (damping, friction): (Vec<f64>, Vec<f64>) = (0..m.nv())
+            .map(|v| {
+                let j = &m.joints()[m.velocity_joint(v)];
+                (j.damping, j.friction)
+            })
             .unzip();
         let mut p = Plant::new(model);
         p.damping = damping;
@@ -61,9 +78,59 @@ impl<'a> Plant<'a> {
         p
     }
 
-    /// Number of coordinates.
+    /// Number of velocity entries.
     pub fn nv(&self) -> usize {
         self.dynamics.nv()
+    }
+
+    /// Number of configuration entries.
+    pub fn nq(&self) -> usize {
+        self.manifold.as_ref().map_or(self.nv(), |m| m.1)
+    }
+
+    /// The configuration space, when it is not a vector space.
+    fn layout(&self) -> Option<Layout<'_>> {
+        self.manifold.as_ref().map(|(spans, nq)| Layout {
+            spans,
+            nq: *nq,
+            nv: self.dynamics.nv(),
+        })
+    }
+
+    /// `q ⊕ θ` into `out` (adding, on a vector space).
+    fn step_configuration(&self, q: &[f64], theta: &[f64], out: &mut [f64]) {
+        match self.layout() {
+            Some(l) => configuration::integrate(&l, q, theta, out)
+                .expect("lengths checked at the start of the run"),
+            None => {
+                for ((o, a), b) in out.iter_mut().zip(q).zip(theta) {
+                    *o = a + b;
+                }
+            }
+        }
+    }
+
+    /// `θ̇ = J_r(θ)⁻¹ v` in place (nothing on a vector space): the rate of the tangent
+    /// coordinates of `q = q₀ ⊕ θ` moving with body velocity `v`.
+    fn tangent_rate(&self, q: &[f64], theta: &[f64], v: &mut [f64]) -> Result<(), DynamicsError> {
+        let Some(l) = self.layout() else {
+            return Ok(());
+        };
+        if theta.iter().all(|&x| x == 0.0) {
+            return Ok(());
+        }
+        let n = v.len();
+        let (mut dq, mut dv) = (vec![0.0; n * n], vec![0.0; n * n]);
+        configuration::integrate_jacobians(&l, q, theta, &mut dq, &mut dv)?;
+        let x = DMatrix::from_column_slice(n, n, &dv)
+            .lu()
+            .solve(&DVector::from_column_slice(v))
+            .ok_or(DynamicsError::NonFiniteResult {
+                name: "tangent rate (singular exp Jacobian: a rotation step near 2π)",
+                index: 0,
+            })?;
+        v.copy_from_slice(x.as_slice());
+        Ok(())
     }
 
     /// The torque that reaches the joints for a command `tau` at velocity `qd`.
@@ -142,9 +209,9 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
-    fn new(nv: usize) -> Self {
+    fn new(nq: usize, nv: usize) -> Self {
         Trajectory {
-            motion: JointTrajectory::new(nv),
+            motion: JointTrajectory::on_configuration_space(nq, nv),
             ..Default::default()
         }
     }
@@ -197,7 +264,7 @@ pub fn simulate(
     options: &SimOptions,
 ) -> Result<Trajectory, DynamicsError> {
     let n = plant.nv();
-    check_input("q0", q0, n)?;
+    check_input("q0", q0, plant.nq())?;
     check_input("qd0", qd0, n)?;
     let bad = |name: &'static str, what: &str, v: f64| DynamicsError::InvalidArgument {
         name,
@@ -229,12 +296,13 @@ pub fn simulate(
     let (mut q, mut qd) = (q0.to_vec(), qd0.to_vec());
     let mut tau = vec![0.0; n];
     let mut held = vec![0.0; n];
-    let mut log = Trajectory::new(n);
+    let mut log = Trajectory::new(plant.nq(), n);
     let mut qdd = vec![0.0; n];
-    // Stage derivatives (q̇, q̈) of the four RK4 stages.
+    // Stage derivatives (θ̇, q̈) of the four RK4 stages, θ the tangent coordinates of
+    // q = q_step ⊕ θ (θ̇ = q̇ on a vector space).
     let mut kq = vec![vec![0.0; n]; 4];
     let mut kv = vec![vec![0.0; n]; 4];
-    let (mut qs, mut vs) = (vec![0.0; n], vec![0.0; n]);
+    let (mut qs, mut vs, mut theta) = (vec![0.0; plant.nq()], vec![0.0; n], vec![0.0; n]);
     let dt = options.dt;
     let log_every = options.log_every.max(1);
     for step in 0..=steps {
@@ -261,11 +329,13 @@ pub fn simulate(
             if st == 0 {
                 qs.copy_from_slice(&q);
                 vs.copy_from_slice(&qd);
+                theta.fill(0.0);
             } else {
                 for i in 0..n {
-                    qs[i] = q[i] + c * dt * kq[st - 1][i];
+                    theta[i] = c * dt * kq[st - 1][i];
                     vs[i] = qd[i] + c * dt * kv[st - 1][i];
                 }
+                plant.step_configuration(&q, &theta, &mut qs);
             }
             stage(
                 plant,
@@ -278,15 +348,18 @@ pub fn simulate(
                 &mut tau,
                 &mut calls,
             )?;
+            plant.tangent_rate(&q, &theta, &mut kq[st])?;
             if st == 0 && step % log_every == 0 {
                 log.push(t, &q, &qd, &kv[0], &tau)?;
             }
         }
         log.control_calls += calls;
         for i in 0..n {
-            q[i] += dt / 6.0 * (kq[0][i] + 2.0 * kq[1][i] + 2.0 * kq[2][i] + kq[3][i]);
+            theta[i] = dt / 6.0 * (kq[0][i] + 2.0 * kq[1][i] + 2.0 * kq[2][i] + kq[3][i]);
             qd[i] += dt / 6.0 * (kv[0][i] + 2.0 * kv[1][i] + 2.0 * kv[2][i] + kv[3][i]);
         }
+        qs.copy_from_slice(&q);
+        plant.step_configuration(&qs, &theta, &mut q);
         if q.iter().chain(&qd).any(|x| !x.is_finite()) {
             return Err(DynamicsError::NonFiniteResult {
                 name: "simulated state (index = step)",
@@ -426,6 +499,12 @@ pub fn simulate_adaptive(
     qd0: &[f64],
     options: &AdaptiveOptions,
 ) -> Result<Trajectory, DynamicsError> {
+    if plant.manifold.is_some() {
+        return Err(DynamicsError::InvalidArgument {
+            name: "plant",
+            reason: "has free-flyer, spherical or planar joints; the adaptive integrator runs on vector spaces — use simulate (RK4 on the configuration manifold)".into(),
+        });
+    }
     let n = plant.nv();
     check_input("q0", q0, n)?;
     check_input("qd0", qd0, n)?;
@@ -452,7 +531,7 @@ pub fn simulate_adaptive(
     let mut k = vec![vec![0.0; 2 * n]; 7];
     let (mut ys, mut ynew) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
     let (mut tau, mut held) = (vec![0.0; n], vec![0.0; n]);
-    let mut log = Trajectory::new(n);
+    let mut log = Trajectory::new(n, n);
     let mut t = 0.0f64;
     let mut next_sample = f64::INFINITY;
     let mut h = options.max_step.min(options.duration);

@@ -17,6 +17,7 @@ use crate::algo::check_len;
 use crate::error::DynamicsError;
 use crate::model::{JointKind, Model};
 use crate::random::SplitMix64;
+use crate::scalar::Scalar;
 use crate::spatial::{Mat3, Vec3};
 
 /// Below this angle (rad) expressions that are only `0/0` at zero (`sin θ/θ`, `(1 − cos θ)/θ`
@@ -30,14 +31,72 @@ const TINY_ANGLE: f64 = 1e-4;
 /// accuracy on terms of order `θ⁴`, i.e. rounding).
 const SERIES_ANGLE: f64 = 0.1;
 
+/// Where a joint's entries are: all the Lie-group operations need of a joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct JointSpan {
+    /// Its kind.
+    pub kind: JointKind,
+    /// Its first configuration entry.
+    pub idx_q: usize,
+    /// Its first velocity entry.
+    pub idx_v: usize,
+}
+
+/// A configuration space: the joints' spans and the totals. [`Model`] is one; so is the
+/// [`Layout`] a generated robot carries as a constant.
+pub trait ConfigurationSpace {
+    /// Every joint's span, in joint order.
+    fn joint_spans(&self) -> &[JointSpan];
+    /// Number of configuration entries.
+    fn nq(&self) -> usize;
+    /// Number of velocity entries.
+    fn nv(&self) -> usize;
+}
+
+/// A configuration space by its spans (what generated robots and
+/// [`Dynamics::configuration_space`](crate::Dynamics::configuration_space) hand out).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layout<'a> {
+    /// Every joint's span.
+    pub spans: &'a [JointSpan],
+    /// Number of configuration entries.
+    pub nq: usize,
+    /// Number of velocity entries.
+    pub nv: usize,
+}
+
+impl ConfigurationSpace for Layout<'_> {
+    fn joint_spans(&self) -> &[JointSpan] {
+        self.spans
+    }
+    fn nq(&self) -> usize {
+        self.nq
+    }
+    fn nv(&self) -> usize {
+        self.nv
+    }
+}
+
+impl ConfigurationSpace for Model {
+    fn joint_spans(&self) -> &[JointSpan] {
+        &self.spans
+    }
+    fn nq(&self) -> usize {
+        Model::nq(self)
+    }
+    fn nv(&self) -> usize {
+        Model::nv(self)
+    }
+}
+
 /// How far a quaternion's norm may be from 1 before a checked entry point rejects it.
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
 
 /// The neutral configuration: zero for one-coordinate and planar joints, the identity
 /// quaternion `[0, 0, 0, 1]` (and zero position) for spherical joints and free-flyers.
-pub fn neutral(model: &Model) -> Vec<f64> {
-    let mut q = vec![0.0; model.nq()];
-    for j in model.joints() {
+pub fn neutral(space: &impl ConfigurationSpace) -> Vec<f64> {
+    let mut q = vec![0.0; space.nq()];
+    for j in space.joint_spans() {
         if let Some(o) = j.kind.quaternion_offset() {
             q[j.idx_q + o + 3] = 1.0;
         }
@@ -46,9 +105,9 @@ pub fn neutral(model: &Model) -> Vec<f64> {
 }
 
 /// Normalise every quaternion of `q` in place (a zero quaternion becomes the identity).
-pub fn normalize(model: &Model, q: &mut [f64]) -> Result<(), DynamicsError> {
-    check_len("q", q, model.nq())?;
-    for j in model.joints() {
+pub fn normalize(space: &impl ConfigurationSpace, q: &mut [f64]) -> Result<(), DynamicsError> {
+    check_len("q", q, space.nq())?;
+    for j in space.joint_spans() {
         if let Some(o) = j.kind.quaternion_offset() {
             let x = &mut q[j.idx_q + o..j.idx_q + o + 4];
             let n = x.iter().map(|a| a * a).sum::<f64>().sqrt();
@@ -93,6 +152,82 @@ pub fn checked_configuration<'a>(
     Ok(unit)
 }
 
+/// The fixed-size form of [`checked_configuration`] for generated robots: length `NQ`,
+/// finite, and each quaternion (`(start in q, joint name)` in `quaternions`) unit to
+/// [`QUATERNION_NORM_TOLERANCE`]; returns the configuration with its quaternions
+/// normalised, by value (no allocation).
+#[inline]
+pub fn checked_configuration_vector<const NQ: usize>(
+    q: &[f64],
+    quaternions: &[(usize, &'static str)],
+) -> Result<nalgebra::SVector<f64, NQ>, DynamicsError> {
+    let mut unit = *crate::dynamics::checked_vector::<NQ>("q", q)?;
+    for &(k, joint) in quaternions {
+        let n = (unit[k] * unit[k]
+            + unit[k + 1] * unit[k + 1]
+            + unit[k + 2] * unit[k + 2]
+            + unit[k + 3] * unit[k + 3])
+            .sqrt();
+        if (n - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+            return Err(DynamicsError::NonUnitQuaternion {
+                joint: joint.to_string(),
+                norm: n,
+            });
+        }
+        for a in 0..4 {
+            unit[k + a] /= n;
+        }
+    }
+    Ok(unit)
+}
+
+/// The tangent map at `q`: for each velocity entry `k`, the configuration entries `i` that
+/// `q ⊕ δ` moves to first order with `δ = δₖ eₖ`, and `∂qᵢ/∂δₖ` at `δ = 0` (a unit
+/// quaternion moves by `½ q ⊗ (eₖ, 0)`, a free-flyer's position by the rotation's column `k`,
+/// a planar position by the rotated unit vector). So `∂f(q ⊕ δ)/∂δ = Σᵢ ∂f/∂qᵢ · ∂qᵢ/∂δ`:
+/// how derivatives in the tangent space are taken from derivatives in `q` (the generator
+/// seeds its forward sweeps with these). Generic over the scalar; one coordinate joints
+/// give `[(idx_q, 1)]`. `q` must be `nq` long.
+pub fn tangent_map<S: Scalar>(space: &impl ConfigurationSpace, q: &[S]) -> Vec<Vec<(usize, S)>> {
+    let half = S::from_f64(0.5);
+    let mut cols = Vec::with_capacity(space.nv());
+    // ½ q ⊗ (e_k, 0) for the quaternion starting at o: rows (x, y, z, w).
+    let quaternion_cols = |o: usize, cols: &mut Vec<Vec<(usize, S)>>| {
+        let (x, y, z, w) = (
+            q[o] * half,
+            q[o + 1] * half,
+            q[o + 2] * half,
+            q[o + 3] * half,
+        );
+        cols.push(vec![(o, w), (o + 1, z), (o + 2, -y), (o + 3, -x)]);
+        cols.push(vec![(o, -z), (o + 1, w), (o + 2, x), (o + 3, -y)]);
+        cols.push(vec![(o, y), (o + 1, -x), (o + 2, w), (o + 3, -z)]);
+    };
+    for j in space.joint_spans() {
+        let k = j.idx_q;
+        match j.kind {
+            JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => {
+                cols.push(vec![(k, S::one())]);
+            }
+            JointKind::Planar => {
+                let (s, c) = q[k + 2].sin_cos();
+                cols.push(vec![(k, c), (k + 1, s)]);
+                cols.push(vec![(k, -s), (k + 1, c)]);
+                cols.push(vec![(k + 2, S::one())]);
+            }
+            JointKind::Spherical => quaternion_cols(k, &mut cols),
+            JointKind::FreeFlyer => {
+                let r = crate::model::quaternion_rotation([q[k + 3], q[k + 4], q[k + 5], q[k + 6]]);
+                for c in 0..3 {
+                    cols.push((0..3).map(|row| (k + row, r.0[row][c])).collect());
+                }
+                quaternion_cols(k + 3, &mut cols);
+            }
+        }
+    }
+    cols
+}
+
 /// A random configuration from `rng`: one-coordinate joints uniform within their limits
 /// (an unbounded or empty range is `±π` rad or `±1` m), planar positions in `[−1, 1]²` and
 /// angles in `[−π, π)`, free-flyer positions in `[−1, 1]³`, quaternions uniform on the
@@ -129,15 +264,15 @@ pub fn random_configuration(model: &Model, rng: &mut SplitMix64) -> Vec<f64> {
 /// `q ⊕ v`: each joint's configuration moved by its velocity entries for unit time
 /// (`M·exp(v)`); quaternions are normalised after the step.
 pub fn integrate(
-    model: &Model,
+    space: &impl ConfigurationSpace,
     q: &[f64],
     v: &[f64],
     out: &mut [f64],
 ) -> Result<(), DynamicsError> {
-    check_len("q", q, model.nq())?;
-    check_len("v", v, model.nv())?;
-    check_len("out", out, model.nq())?;
-    for j in model.joints() {
+    check_len("q", q, space.nq())?;
+    check_len("v", v, space.nv())?;
+    check_len("out", out, space.nq())?;
+    for j in space.joint_spans() {
         let (iq, iv) = (j.idx_q, j.idx_v);
         match j.kind {
             JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => {
@@ -177,15 +312,15 @@ pub fn integrate(
 /// (`log(M0⁻¹ M1)`; the shorter rotation, angle in `[0, π]`; planar angles are not
 /// wrapped, as one-coordinate angles are not).
 pub fn difference(
-    model: &Model,
+    space: &impl ConfigurationSpace,
     q0: &[f64],
     q1: &[f64],
     v: &mut [f64],
 ) -> Result<(), DynamicsError> {
-    check_len("q0", q0, model.nq())?;
-    check_len("q1", q1, model.nq())?;
-    check_len("v", v, model.nv())?;
-    for j in model.joints() {
+    check_len("q0", q0, space.nq())?;
+    check_len("q1", q1, space.nq())?;
+    check_len("v", v, space.nv())?;
+    for j in space.joint_spans() {
         let (iq, iv) = (j.idx_q, j.idx_v);
         match j.kind {
             JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic => {
@@ -229,20 +364,20 @@ pub fn difference(
 /// Jacobian of `exp`), each `nv × nv` column-major and block diagonal. They do not depend on
 /// `q` (only its length is checked).
 pub fn integrate_jacobians(
-    model: &Model,
+    space: &impl ConfigurationSpace,
     q: &[f64],
     v: &[f64],
     d_dq: &mut [f64],
     d_dv: &mut [f64],
 ) -> Result<(), DynamicsError> {
-    let n = model.nv();
-    check_len("q", q, model.nq())?;
+    let n = space.nv();
+    check_len("q", q, space.nq())?;
     check_len("v", v, n)?;
     check_len("d_dq", d_dq, n * n)?;
     check_len("d_dv", d_dv, n * n)?;
     d_dq.fill(0.0);
     d_dv.fill(0.0);
-    for j in model.joints() {
+    for j in space.joint_spans() {
         let k = j.idx_v;
         let put = |m: &mut [f64], r: usize, c: usize, x: f64| m[(k + r) + n * (k + c)] = x;
         match j.kind {

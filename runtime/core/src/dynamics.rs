@@ -72,6 +72,26 @@ pub trait Dynamics {
         self.mass_matrix(q, m)?;
         self.nonlinear_effects(q, qd, h)
     }
+    /// The configuration space when it is not a vector space (robots with free-flyer,
+    /// spherical or planar joints): what simulators step `q` on (`configuration::integrate`).
+    /// `None` (the default) means `q` and `q̇` are alike and `q` steps by adding.
+    fn configuration_space(&self) -> Option<crate::configuration::Layout<'_>> {
+        None
+    }
+    /// The centre of mass (root frame) at `q`, and its 3×nv Jacobian (column-major) when
+    /// `jac` is given. Body 0, fixed to the world, is left out (as in Pinocchio). Generated
+    /// robots have it with the `com` kernel; the default errs.
+    fn center_of_mass(
+        &mut self,
+        q: &[f64],
+        jac: Option<&mut [f64]>,
+    ) -> Result<[f64; 3], DynamicsError> {
+        let _ = (q, jac);
+        Err(DynamicsError::KernelNotGenerated {
+            robot: "this Dynamics implementation",
+            kernel: "center_of_mass",
+        })
+    }
     /// The [`Model::dynamics_fingerprint`] of the model these dynamics compute, if known
     /// (the generic model computes it on each call — a hash over its parameters; generated
     /// robots return a constant).
@@ -251,20 +271,6 @@ impl ModelDynamics {
         algo::forward_kinematics(&self.model, &mut self.work, q)?;
         algo::frame_jacobian(&self.model, &self.work, f, offset, reference, jac)
     }
-    /// The centre of mass (root frame) at `q`, and its 3×nv Jacobian (column-major) when
-    /// `jac` is given. Body 0, fixed to the world, is left out (as in Pinocchio).
-    pub fn center_of_mass(
-        &mut self,
-        q: &[f64],
-        jac: Option<&mut [f64]>,
-    ) -> Result<[f64; 3], DynamicsError> {
-        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
-        let c = match jac {
-            Some(j) => algo::center_of_mass_jacobian(&self.model, &mut self.work, q, j)?,
-            None => algo::center_of_mass(&self.model, &mut self.work, q)?,
-        };
-        Ok(c.0)
-    }
     /// The centroidal momentum matrix `A_G` (6×nv column-major, `[linear; angular]` at the
     /// centre of mass, root-frame axes; Pinocchio's `ccrba`) at `q`; returns the centre of
     /// mass.
@@ -329,6 +335,21 @@ impl Dynamics for ModelDynamics {
     }
     fn model_fingerprint(&self) -> Option<u64> {
         Some(self.model.dynamics_fingerprint())
+    }
+    fn configuration_space(&self) -> Option<crate::configuration::Layout<'_>> {
+        (!self.model.is_one_coordinate_per_joint()).then(|| self.model.layout())
+    }
+    fn center_of_mass(
+        &mut self,
+        q: &[f64],
+        jac: Option<&mut [f64]>,
+    ) -> Result<[f64; 3], DynamicsError> {
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        let c = match jac {
+            Some(j) => algo::center_of_mass_jacobian(&self.model, &mut self.work, q, j)?,
+            None => algo::center_of_mass(&self.model, &mut self.work, q)?,
+        };
+        Ok(c.0)
     }
     fn joint_name(&self, i: usize) -> &str {
         &self.model.joints()[self.model.velocity_joint(i)].name

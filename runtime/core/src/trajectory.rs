@@ -64,10 +64,12 @@ pub fn sample_times(duration: f64, rate: f64) -> Vec<f64> {
 }
 
 /// A joint motion sampled in time — the one layout of simulation logs, resampled
-/// time-optimal motions and sampled references: the times and, per sample, `q`, `q̇`, `q̈`
-/// (`nv` values each), stored sample-major (sample `k` at `[k·nv, (k+1)·nv)`).
+/// time-optimal motions and sampled references: the times and, per sample, `q` (`nq`
+/// values) and `q̇`, `q̈` (`nv` values each), stored sample-major (sample `k`'s `q̇` at
+/// `[k·nv, (k+1)·nv)`). `nq = nv` unless the robot has free-flyer or spherical joints.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct JointTrajectory {
+    nq: usize,
     nv: usize,
     t: Vec<f64>,
     q: Vec<f64>,
@@ -76,16 +78,22 @@ pub struct JointTrajectory {
 }
 
 impl JointTrajectory {
-    /// No samples yet, `nv` coordinates.
+    /// No samples yet, `nv` coordinates (`nq = nv`).
     pub fn new(nv: usize) -> Self {
+        JointTrajectory::on_configuration_space(nv, nv)
+    }
+    /// No samples yet, configurations of `nq` entries and velocities of `nv`.
+    pub fn on_configuration_space(nq: usize, nv: usize) -> Self {
         JointTrajectory {
+            nq,
             nv,
             ..Default::default()
         }
     }
-    /// No samples yet, room for `samples`.
+    /// No samples yet, room for `samples` (`nq = nv`).
     pub fn with_capacity(nv: usize, samples: usize) -> Self {
         JointTrajectory {
+            nq: nv,
             nv,
             t: Vec::with_capacity(samples),
             q: Vec::with_capacity(samples * nv),
@@ -93,7 +101,7 @@ impl JointTrajectory {
             qdd: Vec::with_capacity(samples * nv),
         }
     }
-    /// Append a sample. Errs if a slice is not `nv` long.
+    /// Append a sample. Errs if `q` is not `nq` long or `q̇`, `q̈` not `nv` long.
     pub fn push(
         &mut self,
         t: f64,
@@ -101,12 +109,16 @@ impl JointTrajectory {
         qd: &[f64],
         qdd: &[f64],
     ) -> Result<(), DynamicsError> {
-        for (name, x) in [("q", q), ("qd", qd), ("qdd", qdd)] {
-            if x.len() != self.nv {
+        for (name, x, n) in [
+            ("q", q, self.nq),
+            ("qd", qd, self.nv),
+            ("qdd", qdd, self.nv),
+        ] {
+            if x.len() != n {
                 return Err(DynamicsError::Dimension {
                     name,
                     got: x.len(),
-                    expected: self.nv,
+                    expected: n,
                 });
             }
         }
@@ -144,6 +156,10 @@ impl JointTrajectory {
     pub fn nv(&self) -> usize {
         self.nv
     }
+    /// Number of configuration entries per sample.
+    pub fn nq(&self) -> usize {
+        self.nq
+    }
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -158,7 +174,7 @@ impl JointTrajectory {
     }
     /// `q` of sample `k`.
     pub fn q(&self, k: usize) -> &[f64] {
-        &self.q[k * self.nv..(k + 1) * self.nv]
+        &self.q[k * self.nq..(k + 1) * self.nq]
     }
     /// `q̇` of sample `k`.
     pub fn qd(&self, k: usize) -> &[f64] {
@@ -172,7 +188,7 @@ impl JointTrajectory {
     pub fn state(&self, k: usize) -> (&[f64], &[f64], &[f64]) {
         (self.q(k), self.qd(k), self.qdd(k))
     }
-    /// Every `q`, sample-major (`len() · nv` values).
+    /// Every `q`, sample-major (`len() · nq` values).
     pub fn positions(&self) -> &[f64] {
         &self.q
     }

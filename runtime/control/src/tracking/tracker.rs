@@ -171,6 +171,15 @@ impl<N: Dim, M: Dim> Tracker<N, M> {
         options: TrackerOptions,
     ) -> Result<Self, DynamicsError> {
         let n = robot.nv();
+        if robot.nq() != n {
+            return Err(DynamicsError::InvalidArgument {
+                name: "robot",
+                reason: format!(
+                    "has a configuration of {} entries for {n} velocities (a floating base or ball joints); exact tracking runs on robots whose coordinates are a vector space",
+                    robot.nq()
+                ),
+            });
+        }
         if constraint.nv() != n {
             return Err(DynamicsError::Dimension {
                 name: "constraint coordinates",

@@ -223,6 +223,8 @@ pub struct Model {
     pub(crate) nv: usize,
     /// The joint owning each velocity entry.
     pub(crate) velocity_joint: Vec<usize>,
+    /// Each joint's kind and offsets (`configuration::ConfigurationSpace`).
+    pub(crate) spans: Vec<crate::configuration::JointSpan>,
 }
 
 /// Default gravity: `[0, 0, −9.81]` m/s² in the root frame.
@@ -240,6 +242,14 @@ impl Model {
     #[inline]
     pub fn nq(&self) -> usize {
         self.nq
+    }
+    /// The configuration space as joint spans (what `configuration` operates on).
+    pub fn layout(&self) -> crate::configuration::Layout<'_> {
+        crate::configuration::Layout {
+            spans: &self.spans,
+            nq: self.nq,
+            nv: self.nv,
+        }
     }
     /// Number of moving joints.
     pub fn njoints(&self) -> usize {
@@ -467,9 +477,15 @@ impl Model {
     pub(crate) fn index_coordinates(&mut self) {
         let (mut iq, mut iv) = (0, 0);
         self.velocity_joint.clear();
+        self.spans.clear();
         for (k, j) in self.joints.iter_mut().enumerate() {
             j.idx_q = iq;
             j.idx_v = iv;
+            self.spans.push(crate::configuration::JointSpan {
+                kind: j.kind,
+                idx_q: iq,
+                idx_v: iv,
+            });
             iq += j.nq();
             iv += j.nv();
             self.velocity_joint.extend(std::iter::repeat_n(k, j.nv()));

@@ -195,6 +195,7 @@ fn build(robot: &urdf_rs::Robot, file: &Path, root_kind: Root) -> Result<Model, 
         nq: 0,
         nv: 0,
         velocity_joint: Vec::new(),
+        spans: Vec::new(),
     };
     model.index_coordinates();
     model.rebuild_body_inertias();

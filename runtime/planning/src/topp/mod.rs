@@ -647,6 +647,7 @@ pub fn solve(
     options: &ToppOptions,
 ) -> Result<ToppSolution, ToppError> {
     let n = robot.nv();
+    check_vector_space(robot)?;
     check_options(path, options)?;
     if limits.internal.is_some() {
         return Err(LimitsError::InternalForcesWithoutSystem.into());
@@ -679,6 +680,7 @@ pub fn solve_general(
     options: &ToppOptions,
 ) -> Result<ToppSolution, ToppError> {
     let n = robot.nv();
+    check_vector_space(robot)?;
     check_options(path, options)?;
     let (p, m) = (system.actuators(n), system.forces());
     check_bounds("actuator torque", &limits.torque, p, false)?;
@@ -704,6 +706,22 @@ pub fn solve_general(
 }
 
 /// Check the options and the path's domain.
+/// A path runs in a vector space of coordinates: robots with free-flyer, spherical or
+/// planar joints are refused.
+fn check_vector_space(robot: &dyn Dynamics) -> Result<(), ToppError> {
+    if robot.nq() == robot.nv() && robot.configuration_space().is_none() {
+        return Ok(());
+    }
+    Err(ToppError::Options {
+        name: "robot",
+        reason: format!(
+            "has free-flyer, spherical or planar joints (nq = {}, nv = {}); time-optimal path following runs on robots whose coordinates are a vector space",
+            robot.nq(),
+            robot.nv()
+        ),
+    })
+}
+
 fn check_options(path: &dyn Path, options: &ToppOptions) -> Result<(), ToppError> {
     if options.stages == 0 {
         return Err(ToppError::Options {
