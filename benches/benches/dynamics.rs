@@ -3,7 +3,7 @@
 //! target/criterion); the table and the peer comparison are in benches/README.md.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use gendyn_core::nalgebra::SVector;
-use gendyn_core::{Dynamics, ModelDynamics};
+use gendyn_core::{configuration, Dynamics, ModelDynamics};
 use std::hint::black_box;
 
 const STATES: usize = 64;
@@ -24,16 +24,43 @@ fn states(n: usize, scale: f64, seed: u64) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Typed calls of a generated robot type: `$ty::mass_matrix(&SVector)` etc.
+/// `STATES` configurations of `d`: entries in ±2 on a vector space; else the neutral
+/// configuration moved along random tangent vectors (unit quaternions), so a floating base
+/// is benchmarked at valid configurations.
+fn configurations(d: &dyn Dynamics) -> Vec<Vec<f64>> {
+    let steps = states(d.nv(), 2.0, 1);
+    match d.configuration_space() {
+        None => steps,
+        Some(space) => {
+            let q0 = configuration::neutral(&space);
+            steps
+                .iter()
+                .map(|v| {
+                    let mut q = vec![0.0; space.nq];
+                    configuration::integrate(&space, &q0, v, &mut q).expect("lengths");
+                    q
+                })
+                .collect()
+        }
+    }
+}
+
+/// Typed calls of a generated robot type: `$ty::mass_matrix(&SVector)` etc. (`$nq`
+/// configuration entries, `$n` velocities).
 macro_rules! bench_generated {
-    ($c:expr, $name:literal, $ty:ty, $n:literal) => {{
-        let (q, qd, qdd) = (states($n, 2.0, 1), states($n, 1.0, 2), states($n, 2.0, 3));
+    ($c:expr, $name:literal, $ty:ty, $nq:literal, $n:literal) => {{
+        let (q, qd, qdd) = (
+            configurations(&<$ty>::default()),
+            states($n, 1.0, 2),
+            states($n, 2.0, 3),
+        );
         let sv = |x: &Vec<Vec<f64>>| {
             x.iter()
                 .map(|v| SVector::<f64, $n>::from_column_slice(v))
                 .collect::<Vec<_>>()
         };
-        let (q, qd, qdd) = (sv(&q), sv(&qd), sv(&qdd));
+        let q: Vec<SVector<f64, $nq>> = q.iter().map(|v| SVector::from_column_slice(v)).collect();
+        let (qd, qdd) = (sv(&qd), sv(&qdd));
         let mut g = $c.benchmark_group(concat!($name, "/generated"));
         let mut k = 0usize;
         let mut next = || {
@@ -83,7 +110,7 @@ fn bench_generated_trait(c: &mut Criterion, name: &str, robot: &gendyn_robots::S
 /// M, h, g, RNEA and ABA of any `Dynamics` through `&mut dyn Dynamics`.
 fn bench_dynamics(c: &mut Criterion, group: &str, d: &mut dyn Dynamics) {
     let n = d.nv();
-    let (q, qd, qdd) = (states(n, 2.0, 1), states(n, 1.0, 2), states(n, 2.0, 3));
+    let (q, qd, qdd) = (configurations(d), states(n, 1.0, 2), states(n, 2.0, 3));
     let (mut m, mut v) = (vec![0.0; n * n], vec![0.0; n]);
     let mut g = c.benchmark_group(group);
     let mut k = 0usize;
@@ -671,21 +698,60 @@ fn bench_large_kernels(c: &mut Criterion) {
     g.finish();
 }
 
+/// The floating-base robots: Solo-12 (nq = 19, nv = 18) and Talos (nq = 51, nv = 50),
+/// generated (typed) and generic, and Solo-12's generated tangent-space derivatives — the
+/// numbers set beside Pinocchio's in benches/README.md.
+fn bench_floating(c: &mut Criterion) {
+    use gendyn_robots::Solo12;
+    bench_generated!(c, "solo12", Solo12, 19, 18);
+    bench_generic(c, "solo12", &gendyn_robots::SOLO12);
+    bench_generated!(c, "talos", gendyn_robots::Talos, 51, 50);
+    bench_generic(c, "talos", &gendyn_robots::TALOS);
+    let q: Vec<SVector<f64, 19>> = configurations(&Solo12)
+        .iter()
+        .map(|v| SVector::from_column_slice(v))
+        .collect();
+    let sv = |x: Vec<Vec<f64>>| -> Vec<SVector<f64, 18>> {
+        x.iter().map(|v| SVector::from_column_slice(v)).collect()
+    };
+    let (qd, qdd) = (sv(states(18, 1.0, 2)), sv(states(18, 2.0, 3)));
+    let mut g = c.benchmark_group("solo12/generated");
+    let mut k = 0usize;
+    let mut next = || {
+        k = (k + 1) % STATES;
+        k
+    };
+    g.bench_function("rnea derivatives", |b| {
+        b.iter(|| {
+            let i = next();
+            Solo12::inverse_dynamics_derivatives(black_box(&q[i]), &qd[i], &qdd[i])
+        })
+    });
+    g.bench_function("aba derivatives", |b| {
+        b.iter(|| {
+            let i = next();
+            Solo12::forward_dynamics_derivatives(black_box(&q[i]), &qd[i], &qdd[i])
+        })
+    });
+    g.finish();
+}
+
 fn bench(c: &mut Criterion) {
     bench_dcal(c);
     bench_topp_dual_arm(c);
     bench_topp(c);
     bench_tracking(c);
     bench_constraints(c);
-    bench_generated!(c, "panda", gendyn_robots::Panda, 7);
+    bench_floating(c);
+    bench_generated!(c, "panda", gendyn_robots::Panda, 7, 7);
     bench_generated_trait(c, "panda", &gendyn_robots::PANDA);
     bench_fused(c);
     bench_large_kernels(c);
     bench_generic(c, "panda", &gendyn_robots::PANDA);
     bench_dynibo(c, "panda", &gendyn_robots::PANDA);
-    bench_generated!(c, "ur5", gendyn_robots::Ur5, 6);
+    bench_generated!(c, "ur5", gendyn_robots::Ur5, 6, 6);
     bench_generic(c, "ur5", &gendyn_robots::UR5);
-    bench_generated!(c, "iiwa14", gendyn_robots::Iiwa14, 7);
+    bench_generated!(c, "iiwa14", gendyn_robots::Iiwa14, 7, 7);
     bench_generic(c, "iiwa14", &gendyn_robots::IIWA14);
 }
 

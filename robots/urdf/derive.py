@@ -73,11 +73,30 @@ def main():
                  "(upstream pal-robotics/talos_robot, Apache-2.0). Derived by robots/urdf/derive.py: "
                  "visuals/collisions/gazebo/transmissions removed. A floating-base robot: load it with "
                  "a free-flyer root.")
+    srdf_states(os.path.join(erd, "solo_description/srdf/solo.srdf"), os.path.join(HERE, "solo12.srdf"),
+                "Solo-12 reference poses. From example-robot-data 6.0.0 solo_description/srdf/solo.srdf "
+                "(BSD-3-Clause). Derived by robots/urdf/derive.py: group_state elements only.")
+    srdf_states(os.path.join(erd, "talos_data/srdf/talos.srdf"), os.path.join(HERE, "talos.srdf"),
+                "Talos reference poses. From example-robot-data 6.0.0 talos_data/srdf/talos.srdf "
+                "(Apache-2.0). Derived by robots/urdf/derive.py: group_state elements only.")
     if os.path.exists(args.iiwa):
         strip(args.iiwa, os.path.join(HERE, "iiwa14.urdf"),
               header="KUKA LBR iiwa 14. From Drake manipulation/models/iiwa_description/urdf/"
                      "iiwa14_no_collision.urdf (BSD-3-Clause, iiwa_stack TUM / Drake). Derived by "
                      "robots/urdf/derive.py: visual elements removed.")
+
+
+def srdf_states(src, dst, header):
+    """Keep an SRDF's <group_state> elements (the named reference poses) and drop the rest
+    (collision pairs, groups) that gendyn does not read."""
+    root = ET.parse(src).getroot()
+    out = ET.Element("robot", name=root.get("name"))
+    out.append(ET.Comment(" " + header + " "))
+    for gs in root.findall("group_state"):
+        out.append(gs)
+    tree = ET.ElementTree(out)
+    ET.indent(tree, "  ")
+    tree.write(dst, xml_declaration=True, encoding="utf-8")
 
 
 def dual_panda(src, dst):

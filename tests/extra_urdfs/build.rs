@@ -1,8 +1,10 @@
 //! Generates kernels (M, h, g, RNEA, ABA) for every `*.urdf` under `$GENDYN_EXTRA_URDFS`
 //! (searched recursively) and a registry of them. Without the variable, the registry is
 //! empty. A file the model rejects is listed with its reason instead of failing the build.
+//! With `GENDYN_EXTRA_ROOT=free-flyer` every file gets a free-flyer root (a legged robot, a
+//! humanoid); `fixed` (the default) welds the root link to the world.
 
-use gendyn_codegen::{OptionalKernel, Robot};
+use gendyn_codegen::{OptionalKernel, Robot, Root};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -23,6 +25,15 @@ fn urdfs(dir: &Path, out: &mut Vec<PathBuf>) {
 
 fn main() {
     println!("cargo:rerun-if-env-changed=GENDYN_EXTRA_URDFS");
+    println!("cargo:rerun-if-env-changed=GENDYN_EXTRA_ROOT");
+    let (root, root_name) = match std::env::var("GENDYN_EXTRA_ROOT").as_deref() {
+        Ok("free-flyer") => (Root::FreeFlyer, "FreeFlyer"),
+        Ok("fixed") | Err(_) => (Root::Fixed, "Fixed"),
+        Ok(other) => {
+            eprintln!("error: GENDYN_EXTRA_ROOT must be `fixed` or `free-flyer`, got `{other}`");
+            std::process::exit(1);
+        }
+    };
     println!("cargo:rerun-if-changed=build.rs");
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
     let mut files = Vec::new();
@@ -31,13 +42,14 @@ fn main() {
         println!("cargo:rerun-if-changed={}", dir.display());
         urdfs(&dir, &mut files);
     }
-    let mut registry =
-        String::from("/// Every URDF found, in path order.\npub const EXTRA: &[ExtraUrdf] = &[\n");
+    let mut registry = format!(
+        "/// How the files' root links are attached (`GENDYN_EXTRA_ROOT`).\npub const ROOT: gendyn_core::Root = gendyn_core::Root::{root_name};\n/// Every URDF found, in path order.\npub const EXTRA: &[ExtraUrdf] = &[\n"
+    );
     let mut modules = String::new();
     for (k, path) in files.iter().enumerate() {
         let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
         let shown = path.display().to_string();
-        let robot = Robot::from_urdf(path).map(|r| {
+        let robot = Robot::from_urdf_with_root(path, root).map(|r| {
             r.name(&format!("Extra{k}"))
                 .kernel(OptionalKernel::ForwardDynamics)
         });

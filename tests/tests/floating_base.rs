@@ -254,3 +254,52 @@ fn generated_solo12_matches_pinocchio() {
 fn generated_talos_matches_pinocchio() {
     check_generated("talos");
 }
+
+/// The shipped SRDF poses, read by gendyn, against the reference file's (read by the
+/// generator from example-robot-data's own SRDF with Python).
+#[test]
+fn named_configurations_are_the_srdf_poses() {
+    for (name, pose) in [("solo12", "standing"), ("talos", "half_sitting")] {
+        let reference = FloatingReference::load(name);
+        let shipped = gendyn_robots::by_name(name).unwrap();
+        assert!(shipped.named_configurations().iter().any(|p| p == pose));
+        let model = shipped.model().unwrap();
+        let (pq, _) = reference.permutations(&model);
+        let ours = shipped.named_configuration(pose).unwrap();
+        let theirs = to_ours(&pq, &reference.poses[pose]);
+        assert!(deviation(&ours, &theirs) < 1e-15, "{name} {pose}");
+        let e = shipped
+            .named_configuration("sitting")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sitting") && e.contains(pose), "{e}");
+    }
+    // Errors name the state and the joint.
+    let model = gendyn_robots::SOLO12.model().unwrap();
+    let srdf = |body: &str| {
+        format!(r#"<robot name="solo"><group_state name="p">{body}</group_state></robot>"#)
+    };
+    let e = model
+        .srdf_configuration(&srdf(r#"<joint name="nope" value="1"/>"#), "x.srdf", "p")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("x.srdf") && e.contains(r#"joint "nope""#), "{e}");
+    let e = model
+        .srdf_configuration(
+            &srdf(r#"<joint name="root_joint" value="0 0 0 0 0 0 2"/>"#),
+            "x.srdf",
+            "p",
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("root_joint") && e.contains("norm 2"), "{e}");
+    let e = model
+        .srdf_configuration(
+            &srdf(r#"<joint name="FL_HAA" value="1 2"/>"#),
+            "x.srdf",
+            "p",
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("FL_HAA") && e.contains("2 values"), "{e}");
+}

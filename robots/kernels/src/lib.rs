@@ -100,6 +100,8 @@ pub struct ShippedRobot {
     /// How its root link is attached to the world (legged robots and humanoids have a
     /// free-flyer root).
     pub root: Root,
+    /// Its SRDF reference poses (`<group_state>` elements only), if it has any.
+    pub srdf: Option<&'static str>,
     /// One line on what it is and where the numbers come from.
     pub about: &'static str,
     /// The generated kernels as a [`Dynamics`] implementation.
@@ -116,6 +118,27 @@ impl ShippedRobot {
     pub fn model(&self) -> Result<Model, ModelError> {
         Model::from_urdf_str_with_root(self.urdf, self.file, self.root)
     }
+    /// Its named reference configurations (the SRDF's `group_state` names: `standing` for
+    /// Solo-12, `half_sitting` for Talos).
+    pub fn named_configurations(&self) -> Vec<String> {
+        self.srdf
+            .and_then(|s| Model::srdf_state_names(s, self.srdf_file()).ok())
+            .unwrap_or_default()
+    }
+    /// The named reference configuration `name` (`nq` entries), from its SRDF.
+    pub fn named_configuration(&self, name: &str) -> Result<Vec<f64>, ModelError> {
+        let Some(srdf) = self.srdf else {
+            return Err(ModelError::Edit {
+                element: format!("robot \"{}\"", self.name),
+                reason: format!("has no named configurations (no SRDF), so none called \"{name}\""),
+            });
+        };
+        self.model()?
+            .srdf_configuration(srdf, self.srdf_file(), name)
+    }
+    fn srdf_file(&self) -> String {
+        self.file.replace(".urdf", ".srdf")
+    }
     /// Whether its root is welded to the world (an arm): what the tracking, robust-control
     /// and time-optimal examples need.
     pub fn is_fixed_base(&self) -> bool {
@@ -129,6 +152,7 @@ pub const PLANAR2: ShippedRobot = ShippedRobot {
     file: "planar2.urdf",
     urdf: include_str!("../../urdf/planar2.urdf"),
     root: Root::Fixed,
+    srdf: None,
     about: "planar 2-link arm, uniform rods 1 m / 1 kg and 0.8 m / 0.5 kg (written for gendyn)",
     generated: || Box::new(Planar2),
     generated_links: &Planar2::LINKS,
@@ -148,6 +172,7 @@ pub const PLANAR3: ShippedRobot = ShippedRobot {
     file: "planar3.urdf",
     urdf: include_str!("../../urdf/planar3.urdf"),
     root: Root::Fixed,
+    srdf: None,
     about: "planar 3-link arm in the horizontal plane, uniform rods 1 m / 2 kg, 0.8 m / 1.5 kg, 0.6 m / 1 kg (written for gendyn)",
     generated: || Box::new(Planar3),
     generated_links: &Planar3::LINKS,
@@ -162,6 +187,7 @@ pub const PANDA: ShippedRobot = ShippedRobot {
     file: "panda.urdf",
     urdf: include_str!("../../urdf/panda.urdf"),
     root: Root::Fixed,
+    srdf: None,
     about: "Franka Emika Panda, 7-DoF, fingers fixed (example-robot-data panda.urdf, Apache-2.0)",
     generated: || Box::new(Panda),
     generated_links: &Panda::LINKS,
@@ -176,6 +202,7 @@ pub const UR5: ShippedRobot = ShippedRobot {
     file: "ur5.urdf",
     urdf: include_str!("../../urdf/ur5.urdf"),
     root: Root::Fixed,
+    srdf: None,
     about: "Universal Robots UR5, 6-DoF (example-robot-data ur5_robot.urdf, BSD-3-Clause)",
     generated: || Box::new(Ur5),
     generated_links: &Ur5::LINKS,
@@ -190,6 +217,7 @@ pub const IIWA14: ShippedRobot = ShippedRobot {
     file: "iiwa14.urdf",
     urdf: include_str!("../../urdf/iiwa14.urdf"),
     root: Root::Fixed,
+    srdf: None,
     about: "KUKA LBR iiwa 14, 7-DoF (Drake iiwa14_no_collision.urdf, BSD-3-Clause)",
     generated: || Box::new(Iiwa14),
     generated_links: &Iiwa14::LINKS,
@@ -210,6 +238,7 @@ pub const TESTBOT: ShippedRobot = ShippedRobot {
     file: "testbot.urdf",
     urdf: include_str!("../../urdf/testbot.urdf"),
     root: Root::Fixed,
+    srdf: None,
     about: "URDF edge cases: prismatic/continuous/mimic joints, fixed joints mid-chain, a branch, rotated inertials, non-unit axes (written for gendyn)",
     generated: || Box::new(Testbot),
     generated_links: &Testbot::LINKS,
@@ -222,6 +251,7 @@ pub const SOLO12: ShippedRobot = ShippedRobot {
     file: "solo12.urdf",
     urdf: include_str!("../../urdf/solo12.urdf"),
     root: Root::FreeFlyer,
+    srdf: Some(include_str!("../../urdf/solo12.srdf")),
     about: "ODRI Solo-12 quadruped, free-flyer base, nq = 19, nv = 18 (example-robot-data solo12.urdf, BSD-3-Clause)",
     generated: || Box::new(Solo12),
     generated_links: &Solo12::LINKS,
@@ -236,6 +266,7 @@ pub const TALOS: ShippedRobot = ShippedRobot {
     file: "talos.urdf",
     urdf: include_str!("../../urdf/talos.urdf"),
     root: Root::FreeFlyer,
+    srdf: Some(include_str!("../../urdf/talos.srdf")),
     about: "PAL Robotics Talos humanoid, free-flyer base, nq = 51, nv = 50 (example-robot-data talos_full_v2.urdf, Apache-2.0)",
     generated: || Box::new(Talos),
     generated_links: &Talos::LINKS,

@@ -6,7 +6,9 @@
 //!
 //! compiles the emitted kernels of every `*.urdf` under that folder and compares each
 //! robot's M, h, g, RNEA and ABA with the generic path at random states, printing one line
-//! per file: `<file stem>: worst error …` (or why it was skipped).
+//! per file: `<file stem>: worst error …` (or why it was skipped). With
+//! `GENDYN_EXTRA_ROOT=free-flyer` each file gets a free-flyer root first (legged robots,
+//! humanoids: `q` then starts with the base position and quaternion).
 
 /// Makes the generated robot of one URDF.
 pub type Constructor = fn() -> Box<dyn gendyn_core::Dynamics>;

@@ -26,14 +26,21 @@ fn generated_matches_generic_on_extra_urdfs() {
                 continue;
             }
         };
-        let model = Model::from_urdf_file(path).expect("loaded at build time");
+        let model = Model::from_urdf_file_with_root(path, gendyn_extra_urdfs::ROOT)
+            .expect("loaded at build time");
         let n = model.nv();
+        let model_is_vector_space = model.is_one_coordinate_per_joint();
         let mut generic = ModelDynamics::new(model);
         let mut gen = ctor();
         let mut rng = gendyn_core::random::SplitMix64::new(42);
         let mut worst = 0.0f64;
         for _ in 0..20 {
-            let (q, qd, qdd) = (rng.vector(n, 2.0), rng.vector(n, 1.0), rng.vector(n, 2.0));
+            let q = if model_is_vector_space {
+                rng.vector(n, 2.0)
+            } else {
+                gendyn_core::configuration::random_configuration(generic.model(), &mut rng)
+            };
+            let (qd, qdd) = (rng.vector(n, 1.0), rng.vector(n, 2.0));
             let (mut a, mut b) = (vec![0.0; n * n], vec![0.0; n * n]);
             gen.mass_matrix(&q, &mut a).unwrap();
             generic.mass_matrix(&q, &mut b).unwrap();

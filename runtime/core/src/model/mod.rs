@@ -2,7 +2,7 @@
 //!
 //! A [`Model`] holds structure and `f64` parameters and is never changed by an algorithm
 //! (Pinocchio's Model/Data split; per-call scratch lives in [`crate::algo::Work`]). Only
-//! [`urdf`] knows XML.
+//! [`urdf`] (the description) and [`srdf`] (reference poses) know XML.
 //!
 //! Structure: body 0 is fixed to the world — the root link with every link attached to it
 //! through fixed joints merged in, or, for a model loaded with a free-flyer root
@@ -20,6 +20,7 @@
 //! part (`nq = 4, nv = 3`); a planar joint `q = [x, y, θ]` and `v = [vx, vy, ω]` in the child
 //! frame, motion in the joint frame's x–y plane (`nq = nv = 3`).
 
+pub mod srdf;
 pub mod urdf;
 
 use crate::error::ModelError;

@@ -1,4 +1,4 @@
-//! URDF → [`Model`]. The only module that knows the XML format.
+//! URDF → [`Model`]. The only module that knows the URDF format (SRDF poses: `srdf.rs`).
 //!
 //! Conventions (docs/theory.md §1): `rpy` is `R = Rz(yaw)·Ry(pitch)·Rx(roll)`; inertial origins
 //! may be rotated (the tensor is rotated into the link frame); joint axes are normalised
