@@ -5,7 +5,7 @@
 //! momentum. All are independent of any stored reference: physics says what must hold.
 
 use gendyn_control::simulate::{
-    simulate, simulate_adaptive, AdaptiveOptions, ControlMode, Plant, SimOptions,
+    simulate, simulate_adaptive, AdaptiveOptions, ControlMode, Plant, SimOptions, Trajectory,
 };
 use gendyn_core::configuration::random_configuration;
 use gendyn_core::{Model, ModelDynamics, Root};
@@ -18,6 +18,38 @@ fn zero_gravity(mut model: Model) -> ModelDynamics {
 
 fn talos() -> ModelDynamics {
     zero_gravity(gendyn_robots::TALOS.model().unwrap())
+}
+
+/// A continuous-time RK4 run of `robot` (damping and friction off) from `(q0, qd0)` under
+/// the constant torque `torque`, logged every `log_every` steps.
+fn run(
+    robot: &mut ModelDynamics,
+    q0: &[f64],
+    qd0: &[f64],
+    torque: &[f64],
+    (dt, duration, log_every): (f64, f64, usize),
+) -> Trajectory {
+    let mut plant = Plant::from_model(robot);
+    plant.clamp_torque = false;
+    plant.damping.iter_mut().for_each(|d| *d = 0.0);
+    plant.friction.iter_mut().for_each(|f| *f = 0.0);
+    let options = SimOptions {
+        dt,
+        duration,
+        mode: ControlMode::Continuous,
+        log_every,
+    };
+    simulate(
+        &mut plant,
+        &mut |_, _, _, tau: &mut [f64]| {
+            tau.copy_from_slice(torque);
+            Ok(())
+        },
+        q0,
+        qd0,
+        &options,
+    )
+    .unwrap()
 }
 
 fn relative_drift(x: &[f64], x0: &[f64]) -> f64 {
@@ -50,28 +82,7 @@ fn free_floating_talos_conserves_momentum_under_joint_torques() {
         })
         .collect();
     let h0 = robot.centroidal_momentum(&q0, &qd0).unwrap();
-    let mut plant = Plant::from_model(&mut robot);
-    plant.clamp_torque = false;
-    plant.damping.iter_mut().for_each(|d| *d = 0.0);
-    plant.friction.iter_mut().for_each(|f| *f = 0.0);
-    let options = SimOptions {
-        dt: 1e-3,
-        duration: 1.0,
-        mode: ControlMode::Continuous,
-        log_every: 50,
-    };
-    let log = simulate(
-        &mut plant,
-        &mut |_, _, _, tau: &mut [f64]| {
-            tau.copy_from_slice(&torque);
-            Ok(())
-        },
-        &q0,
-        &qd0,
-        &options,
-    )
-    .unwrap();
-    drop(plant);
+    let log = run(&mut robot, &q0, &qd0, &torque, (1e-3, 1.0, 50));
     let mut worst = 0.0f64;
     for k in 0..log.len() {
         let (q, qd, _) = log.motion.state(k);
@@ -98,27 +109,7 @@ fn free_floating_talos_conserves_energy_without_torque() {
     let q0 = random_configuration(&model, &mut rng);
     let qd0 = rng.vector(n, 0.5);
     let e0 = robot.kinetic_energy(&q0, &qd0).unwrap();
-    let mut plant = Plant::from_model(&mut robot);
-    plant.damping.iter_mut().for_each(|d| *d = 0.0);
-    plant.friction.iter_mut().for_each(|f| *f = 0.0);
-    let options = SimOptions {
-        dt: 1e-3,
-        duration: 1.0,
-        mode: ControlMode::Continuous,
-        log_every: 50,
-    };
-    let log = simulate(
-        &mut plant,
-        &mut |_, _, _, tau: &mut [f64]| {
-            tau.fill(0.0);
-            Ok(())
-        },
-        &q0,
-        &qd0,
-        &options,
-    )
-    .unwrap();
-    drop(plant);
+    let log = run(&mut robot, &q0, &qd0, &vec![0.0; n], (1e-3, 1.0, 50));
     let mut worst = 0.0f64;
     for k in 0..log.len() {
         let (q, qd, _) = log.motion.state(k);
@@ -148,25 +139,7 @@ fn a_tumbling_free_body_keeps_its_quaternion_unit_and_its_invariants() {
     let qd0 = [0.1, 0.0, -0.2, 0.05, 4.0, 0.1];
     let e0 = body.kinetic_energy(&q0, &qd0).unwrap();
     let h0 = body.centroidal_momentum(&q0, &qd0).unwrap();
-    let mut plant = Plant::from_model(&mut body);
-    let options = SimOptions {
-        dt: 1e-3,
-        duration: 5.0,
-        mode: ControlMode::Continuous,
-        log_every: 10,
-    };
-    let log = simulate(
-        &mut plant,
-        &mut |_, _, _, tau: &mut [f64]| {
-            tau.fill(0.0);
-            Ok(())
-        },
-        &q0,
-        &qd0,
-        &options,
-    )
-    .unwrap();
-    drop(plant);
+    let log = run(&mut body, &q0, &qd0, &[0.0; 6], (1e-3, 5.0, 10));
     let (mut norm_err, mut e_err, mut h_err) = (0.0f64, 0.0f64, 0.0f64);
     let mut flipped = false;
     for k in 0..log.len() {

@@ -355,19 +355,12 @@ impl<'a> Loader<'a> {
                 ));
             }
             tree.bodies[0].name = UNIVERSE_NAME.into();
-            tree.joints.push(Joint {
-                name: ROOT_JOINT_NAME.into(),
-                kind: JointKind::FreeFlyer,
-                idx_q: 0,
-                idx_v: 0,
-                parent: 0,
-                placement: Transform::identity(),
-                axis: [0.0; 3],
-                child_link: robot.links[root].name.clone(),
-                limits: unbounded_limits(),
-                damping: 0.0,
-                friction: 0.0,
-            });
+            tree.joints.push(free_flyer(
+                ROOT_JOINT_NAME,
+                0,
+                Transform::identity(),
+                &robot.links[root].name,
+            ));
             tree.bodies.push(Body {
                 name: robot.links[root].name.clone(),
                 inertia: Inertia::zero(),
@@ -445,19 +438,7 @@ impl<'a> Loader<'a> {
             if j.mimic.is_some() {
                 return Err(self.invalid(el, "a floating joint cannot <mimic>".into()));
             }
-            return Ok(Joint {
-                name: j.name.clone(),
-                kind,
-                idx_q: 0,
-                idx_v: 0,
-                parent,
-                placement,
-                axis: [0.0; 3],
-                child_link: j.child.link.clone(),
-                limits: unbounded_limits(),
-                damping: 0.0,
-                friction: 0.0,
-            });
+            return Ok(free_flyer(&j.name, parent, placement, &j.child.link));
         }
         let a = j.axis.xyz.0;
         if !finite(&a) {
@@ -568,6 +549,24 @@ impl<'a> Loader<'a> {
             });
         }
         Ok(mimics)
+    }
+}
+
+/// A free-flyer joint (URDF `floating`, or the root joint a free-flyer root adds): no axis,
+/// no limits, no damping or friction.
+fn free_flyer(name: &str, parent: usize, placement: Transform<f64>, child_link: &str) -> Joint {
+    Joint {
+        name: name.into(),
+        kind: JointKind::FreeFlyer,
+        idx_q: 0,
+        idx_v: 0,
+        parent,
+        placement,
+        axis: [0.0; 3],
+        child_link: child_link.into(),
+        limits: unbounded_limits(),
+        damping: 0.0,
+        friction: 0.0,
     }
 }
 
