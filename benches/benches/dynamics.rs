@@ -98,6 +98,20 @@ macro_rules! bench_generated {
 fn bench_generic(c: &mut Criterion, name: &str, robot: &gendyn_robots::ShippedRobot) {
     let mut d = ModelDynamics::new(robot.model().expect("shipped robot loads"));
     bench_dynamics(c, &format!("{name}/generic"), &mut d);
+    // The analytical RNEA derivatives (ModelDynamics only: not a trait method).
+    let n = d.nv();
+    let (q, qd, qdd) = (configurations(&d), states(n, 1.0, 2), states(n, 2.0, 3));
+    let (mut dq, mut dv) = (vec![0.0; n * n], vec![0.0; n * n]);
+    let mut k = 0usize;
+    let mut g = c.benchmark_group(format!("{name}/generic"));
+    g.bench_function("rnea derivatives", |b| {
+        b.iter(|| {
+            k = (k + 1) % STATES;
+            d.inverse_dynamics_derivatives(black_box(&q[k]), &qd[k], &qdd[k], &mut dq, &mut dv)
+                .unwrap()
+        })
+    });
+    g.finish();
 }
 
 /// A generated robot through the slice-based `Dynamics` trait (checks, copies and a

@@ -224,35 +224,6 @@ mod tests {
     }
 }
 
-/// Rebuild `outputs` with some nodes replaced (`map`: node → replacement), e.g. inputs
-/// replaced by expressions. Every other live node is rebuilt from its (mapped) operands, so
-/// the simplifications apply again.
-pub fn substitute(outputs: &[Sym], map: &[(Sym, Sym)]) -> Vec<Sym> {
-    let n = Graph::current_len();
-    let live = Graph::current_live(outputs);
-    let mut new: Vec<Option<Sym>> = vec![None; n];
-    for (from, to) in map {
-        new[from.node() as usize] = Some(*to);
-    }
-    for id in 0..n {
-        if !live[id] || new[id].is_some() {
-            continue;
-        }
-        let get = |x: NodeId, new: &[Option<Sym>]| {
-            new[x as usize].unwrap_or_else(|| Graph::current_handle(x))
-        };
-        new[id] = Some(match Graph::current_node(id as NodeId) {
-            Node::Const(_) | Node::Input(_) => Graph::current_handle(id as NodeId),
-            Node::Unary(op, a) => get(a, &new).apply(op),
-            Node::Binary(op, a, b) => get(a, &new).apply2(op, get(b, &new)),
-        });
-    }
-    outputs
-        .iter()
-        .map(|o| new[o.node() as usize].unwrap_or(*o))
-        .collect()
-}
-
 #[cfg(test)]
 mod jacobian_tests {
     use super::*;

@@ -129,21 +129,6 @@ fn build(
 
 const SYMBOLIC: &str = "symbolic run of a generic algorithm failed";
 
-/// `∂outputs/∂q` in the tangent space (docs/theory.md §1), column-major with `nv` columns:
-/// one forward sweep per velocity entry seeded with the tangent map
-/// (`configuration::tangent_map`); for one-coordinate robots exactly `diff::jacobian`.
-fn tangent_jacobian(model: &Model, outputs: &[Sym], q: &[Sym]) -> Vec<Sym> {
-    if model.is_one_coordinate_per_joint() {
-        return diff::jacobian(outputs, q);
-    }
-    let mut jac = Vec::with_capacity(outputs.len() * model.nv());
-    for col in configuration::tangent_map(model, q) {
-        let seed: Vec<(Sym, Sym)> = col.iter().map(|&(i, t)| (q[i], t)).collect();
-        jac.extend(diff::forward(outputs, &seed));
-    }
-    jac
-}
-
 /// The forward-sweep seed that moves `q` along the tangent vector `v`:
 /// `qᵢ ↦ Σₖ ∂qᵢ/∂δₖ vₖ` (for one-coordinate robots `qᵢ ↦ vᵢ`).
 fn tangent_seed(model: &Model, q: &[Sym], v: &[Sym]) -> Vec<(Sym, Sym)> {
@@ -323,7 +308,9 @@ pub fn link_kinematics(model: &Model, frame: usize, fn_name: &str) -> Kernel {
 }
 
 /// `∂τ/∂q` and `∂τ/∂q̇` of RNEA at `(q, q̇, q̈)` (Pinocchio's `computeRNEADerivatives`;
-/// `∂τ/∂q̈ = M`). Forward mode: one sweep per coordinate.
+/// `∂τ/∂q̈ = M`), by the analytical recursions of [`algo::rnea_derivatives`] traced over
+/// the symbols (about half the operations of forward sweeps over the symbolic RNEA on a
+/// quadruped, a third on a humanoid).
 pub fn inverse_dynamics_derivatives(model: &Model) -> Kernel {
     let n = model.nv();
     build("inverse_dynamics_derivatives",
@@ -331,11 +318,10 @@ pub fn inverse_dynamics_derivatives(model: &Model) -> Kernel {
         &[("q", model.nq()), ("qd", n), ("qdd", n)],
         vec![("dtau_dq".into(), PartShape::Matrix(n, n)), ("dtau_dqd".into(), PartShape::Matrix(n, n))], |x| {
             let mut w = Work::new(model);
-            let mut t = vec![Sym::zero(); n];
-            algo::rnea(model, &mut w, &x[0], &x[1], &x[2], &mut t).expect(SYMBOLIC);
-            let mut out = tangent_jacobian(model, &t, &x[0]);
-            out.extend(diff::jacobian(&t, &x[1]));
-            out
+            let (mut dq, mut dv) = (vec![Sym::zero(); n * n], vec![Sym::zero(); n * n]);
+            algo::rnea_derivatives(model, &mut w, &x[0], &x[1], &x[2], &mut dq, &mut dv).expect(SYMBOLIC);
+            dq.extend(dv);
+            dq
         })
 }
 
@@ -358,14 +344,9 @@ pub fn forward_dynamics_derivatives(model: &Model) -> Kernel {
             let mut a = vec![Sym::zero(); n];
             algo::aba(model, &mut w, &x[0], &x[1], &x[2], &mut a).expect(SYMBOLIC);
             let minv = diff::jacobian(&a, &x[2]);
-            // RNEA partials with q̈ as free symbols, then q̈ := ABA.
-            let qdd: Vec<Sym> = (0..n).map(|i| Graph::input(format!("qdd_free[{i}]"))).collect();
-            let mut t = vec![Sym::zero(); n];
-            algo::rnea(model, &mut w, &x[0], &x[1], &qdd, &mut t).expect(SYMBOLIC);
-            let mut partials = tangent_jacobian(model, &t, &x[0]);
-            partials.extend(diff::jacobian(&t, &x[1]));
-            let map: Vec<(Sym, Sym)> = qdd.iter().copied().zip(a.iter().copied()).collect();
-            let partials = diff::substitute(&partials, &map);
+            let mut partials = vec![Sym::zero(); 2 * n * n];
+            let (dq, dv) = partials.split_at_mut(n * n);
+            algo::rnea_derivatives(model, &mut w, &x[0], &x[1], &a, dq, dv).expect(SYMBOLIC);
             let mut out = Vec::with_capacity(3 * n * n);
             for block in 0..2 {
                 let d = &partials[block * n * n..(block + 1) * n * n];

@@ -45,6 +45,8 @@ macro_rules! derivative_checks {
             let reference = load_reference(robot.name);
             let perm = joint_permutation(&model, &reference);
             let v = |x: &[f64]| V::from_column_slice(x);
+            let mut analytical = ModelDynamics::new(model.clone());
+            let (mut gq, mut gv) = (vec![0.0; $n * $n], vec![0.0; $n * $n]);
             for (k, s) in reference.states.iter().enumerate() {
                 let (q, qd, qdd, tau) = (
                     to_ours(&perm, &s.q),
@@ -63,6 +65,22 @@ macro_rules! derivative_checks {
                 assert_close(
                     &at("dtau/dqd"),
                     dv.as_slice(),
+                    &matrix_to_ours(&perm, &s.dtau_dqd),
+                    TOL,
+                );
+                // The generic (numeric) analytical derivatives.
+                analytical
+                    .inverse_dynamics_derivatives(&q, &qd, &qdd, &mut gq, &mut gv)
+                    .unwrap();
+                assert_close(
+                    &at("generic dtau/dq"),
+                    &gq,
+                    &matrix_to_ours(&perm, &s.dtau_dq),
+                    TOL,
+                );
+                assert_close(
+                    &at("generic dtau/dqd"),
+                    &gv,
                     &matrix_to_ours(&perm, &s.dtau_dqd),
                     TOL,
                 );

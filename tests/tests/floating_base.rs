@@ -68,6 +68,15 @@ fn check_case(name: &str) {
         check("aba", "", &v, &to_ours(&pv, &s.aba));
         dynamics.coriolis_matrix(&q, &qd, &mut m).unwrap();
         check("C", "", &m, &square(&pv, &s.c));
+        // The analytical RNEA derivatives (held to 1e-9, derivatives' norm).
+        let (mut dq, mut dv) = (vec![0.0; n * n], vec![0.0; n * n]);
+        dynamics
+            .inverse_dynamics_derivatives(&q, &qd, &qdd, &mut dq, &mut dv)
+            .unwrap();
+        for (what, ours, theirs) in [("dtau/dq", &dq, &s.dtau_dq), ("dtau/dv", &dv, &s.dtau_dqd)] {
+            let d = deviation(ours, &square(&pv, theirs));
+            assert!(d <= 1e-9, "{name} state {k}: {what} deviates by {d:.3e}");
+        }
         let ke = dynamics.kinetic_energy(&q, &qd).unwrap();
         check("kinetic energy", "", &[ke], &[s.kinetic]);
         let pe = dynamics.potential_energy(&q).unwrap();

@@ -60,6 +60,8 @@ fn generic_dynamics_calls_do_not_allocate() {
             d.inverse_dynamics(&q, &qd, &qd, &mut v).unwrap();
             d.forward_dynamics(&q, &qd, &v, &mut w).unwrap();
             d.coriolis_matrix(&q, &qd, &mut c).unwrap();
+            d.inverse_dynamics_derivatives(&q, &qd, &qd, &mut m, &mut c)
+                .unwrap();
             d.link_placement(&q, &link).unwrap();
             d.link_jacobian(&q, &link, [0.1, 0.0, 0.0], JacobianFrame::Local, &mut jac)
                 .unwrap();

@@ -290,6 +290,20 @@ impl ModelDynamics {
         let (h, _) = algo::centroidal_momentum(&self.model, &mut self.work, q, v)?;
         Ok(h.to_array())
     }
+    /// `∂τ/∂q` and `∂τ/∂q̇` of inverse dynamics at `(q, q̇, q̈)`, each nv×nv column-major,
+    /// `∂τ/∂q` in the tangent space (Pinocchio's `computeRNEADerivatives`; `∂τ/∂q̈ = M`).
+    pub fn inverse_dynamics_derivatives(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        dtau_dq: &mut [f64],
+        dtau_dqd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        check_velocities(&self.model, &[("qd", qd), ("qdd", qdd)])?;
+        algo::rnea_derivatives(&self.model, &mut self.work, q, qd, qdd, dtau_dq, dtau_dqd)
+    }
     /// Kinetic energy at `(q, q̇)`.
     pub fn kinetic_energy(&mut self, q: &[f64], qd: &[f64]) -> Result<f64, DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;

@@ -642,6 +642,37 @@ impl<S: Scalar> Inertia<S> {
             rot_inertia: self.rot_inertia.add(&o.rot_inertia),
         }
     }
+    /// The rate of change `İ = v×* I − I v×` of this inertia (given in a fixed frame) for a
+    /// body moving with twist `v` (same frame). It has the inertia form with zero mass:
+    /// `ḣ = m v_lin + ω × h`, `İ_o = [ω]ₓ I_o − I_o [ω]ₓ + 2 (h·v_lin) 1 − v_lin hᵀ − h v_linᵀ`
+    /// (the second moment of mass points moving at `v_lin + ω × r`).
+    #[inline]
+    pub fn rate(&self, v: &Motion<S>) -> Inertia<S> {
+        let (w, u, h) = (v.ang, v.lin, self.first_moment);
+        // K = [ω]ₓ I_o, so [ω]ₓ I_o − I_o [ω]ₓ = K + Kᵀ (I_o symmetric).
+        let k = Mat3(core::array::from_fn(|i| {
+            let c = self.rot_inertia.col(i);
+            w.cross(c).0
+        }))
+        .transpose();
+        let hu = h.dot(u);
+        let mut rot = Mat3::zero();
+        for i in 0..3 {
+            for j in i..3 {
+                let mut x = k.0[i][j] + k.0[j][i] - (u.0[i] * h.0[j] + h.0[i] * u.0[j]);
+                if i == j {
+                    x += hu + hu;
+                }
+                rot.0[i][j] = x;
+                rot.0[j][i] = x;
+            }
+        }
+        Inertia {
+            mass: S::zero(),
+            first_moment: u.scale(self.mass) + w.cross(h),
+            rot_inertia: rot,
+        }
+    }
     /// As a 6×6 matrix `[[m I, −[h]ₓ], [[h]ₓ, I_o]]`.
     pub fn to_mat6(&self) -> Mat6<S> {
         let hx = Mat3::skew(self.first_moment);
@@ -768,5 +799,36 @@ impl<S: Scalar> Mul<S> for Motion<S> {
     #[inline]
     fn mul(self, s: S) -> Self {
         self.scale(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inertia_rate_is_the_commutator_with_the_twist() {
+        let i = Inertia::from_mass_com(
+            2.5,
+            Vec3([0.1, -0.3, 0.7]),
+            &Mat3([[0.4, 0.05, -0.02], [0.05, 0.3, 0.01], [-0.02, 0.01, 0.2]]),
+        );
+        let v = Motion {
+            lin: Vec3([0.3, -1.2, 0.8]),
+            ang: Vec3([-0.7, 0.4, 1.1]),
+        };
+        let m = i.to_mat6();
+        let expect = Mat6::force_cross(&v)
+            .mul_mat(&m)
+            .sub(&m.mul_mat(&Mat6::motion_cross(&v)));
+        let got = i.rate(&v).to_mat6();
+        for r in 0..6 {
+            for c in 0..6 {
+                assert!(
+                    (got.0[r][c] - expect.0[r][c]).abs() < 1e-13,
+                    "{r},{c}: {got:?} vs {expect:?}"
+                );
+            }
+        }
     }
 }

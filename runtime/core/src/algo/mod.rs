@@ -23,6 +23,7 @@ mod crba;
 mod energy;
 mod kinematics;
 mod rnea;
+mod rnea_derivatives;
 
 pub use aba::aba;
 pub use centroidal::{
@@ -36,6 +37,7 @@ pub use kinematics::{
     JacobianFrame,
 };
 pub use rnea::{gravity_torque, nonlinear_effects, rnea, rnea_with_gravity};
+pub use rnea_derivatives::rnea_derivatives;
 
 use crate::error::DynamicsError;
 use crate::model::{Joint, JointKind, Model};
@@ -74,6 +76,51 @@ pub struct Work<S> {
     pub(crate) world_subspace: Vec<Motion<S>>,
     /// Motion subspace of each joint in its body frame (constant), per velocity.
     pub(crate) subspace: Vec<Motion<S>>,
+    /// One past the last body of each body's subtree (bodies are numbered depth-first, so a
+    /// subtree is the contiguous range `b..subtree_end[b]`).
+    pub(crate) subtree_end: Vec<usize>,
+    /// Scratch of [`rnea_derivatives`].
+    pub(crate) derivatives: DerivativeWork<S>,
+}
+
+/// Scratch of [`rnea_derivatives`]: per body the subtree sums, per velocity the column
+/// vectors of the recursion (named as in that module's documentation).
+#[derive(Clone, Debug)]
+pub(crate) struct DerivativeWork<S> {
+    /// `İ`, the rate of each body's inertia, then its subtree sum; per body.
+    pub(crate) inertia_rate: Vec<Inertia<S>>,
+    /// `h = I v`, each body's momentum, then its subtree sum; per body.
+    pub(crate) momentum: Vec<Force<S>>,
+    /// `v_λ × S`, per velocity.
+    pub(crate) dv_dq: Vec<Motion<S>>,
+    /// `a_λ × S + v_λ × (v_λ × S)`, per velocity.
+    pub(crate) da_dq: Vec<Motion<S>>,
+    /// `v × S + v_λ × S`, per velocity.
+    pub(crate) da_dv: Vec<Motion<S>>,
+    /// `I^C S`, per velocity.
+    pub(crate) inertia_s: Vec<Force<S>>,
+    /// `B^Cᵀ S`, per velocity.
+    pub(crate) bias_t_s: Vec<Force<S>>,
+    /// `∂F/∂q` of the subtree force along each velocity's direction.
+    pub(crate) df_dq: Vec<Force<S>>,
+    /// `∂F/∂q̇` of the subtree force along each velocity's direction.
+    pub(crate) df_dv: Vec<Force<S>>,
+}
+
+impl<S: Scalar> DerivativeWork<S> {
+    fn new(nb: usize, nv: usize) -> Self {
+        DerivativeWork {
+            inertia_rate: vec![Inertia::zero(); nb],
+            momentum: vec![Force::zero(); nb],
+            dv_dq: vec![Motion::zero(); nv],
+            da_dq: vec![Motion::zero(); nv],
+            da_dv: vec![Motion::zero(); nv],
+            inertia_s: vec![Force::zero(); nv],
+            bias_t_s: vec![Force::zero(); nv],
+            df_dq: vec![Force::zero(); nv],
+            df_dv: vec![Force::zero(); nv],
+        }
+    }
 }
 
 impl<S: Scalar> Work<S> {
@@ -106,6 +153,8 @@ impl<S: Scalar> Work<S> {
             d_inv_block: vec![Mat6::zero(); if multi { nb } else { 0 }],
             world_subspace: vec![Motion::zero(); nv],
             subspace,
+            subtree_end: subtree_ends(model),
+            derivatives: DerivativeWork::new(nb, nv),
         }
     }
 
@@ -120,6 +169,19 @@ impl<S: Scalar> Work<S> {
     pub fn aba_pivots(&self) -> &[S] {
         &self.pivot
     }
+}
+
+/// One past the last body of each body's subtree (depth-first numbering: a body's
+/// descendants follow it).
+fn subtree_ends(model: &Model) -> Vec<usize> {
+    let nb = model.njoints() + 1;
+    let mut end: Vec<usize> = (1..=nb).collect();
+    end[0] = nb;
+    for b in (1..nb).rev() {
+        let p = model.parent_body(b);
+        end[p] = end[p].max(end[b]);
+    }
+    end
 }
 
 /// A joint's motion-subspace columns in its body frame (the first `nv` are used): the axis
