@@ -97,7 +97,7 @@ pub use gendyn_planning as planning;
 /// for k in 0..2 {
 ///     assert!((a[(0, k)] - j[6 * k]).abs() < 1e-12 && (a[(1, k)] - j[6 * k + 2]).abs() < 1e-12);
 /// }
-/// assert!((phi[0] - (p.trans.0[0] - 1.2)).abs() < 1e-12);
+/// assert!((phi[0] - (p.translation().x - 1.2)).abs() < 1e-12);
 /// assert_eq!(ArmReach::PARAMETERS, ["x0"]);
 /// assert_eq!(ArmReach::REFERENCES, ["height[0]"]);
 /// # Ok::<(), gendyn::DynamicsError>(())

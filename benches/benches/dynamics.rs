@@ -248,15 +248,8 @@ fn bench_constraints(c: &mut Criterion) {
             g.bench_function(BenchmarkId::new("A, b, Φ, Φ̇, Ψ", label), |b| {
                 b.iter(|| {
                     k = (k + 1) % STATES;
-                    let s = ConstraintState {
-                        q: black_box(&q[k]),
-                        qd: &qd[k],
-                        t: 0.3,
-                        params: &p,
-                        reference: &r,
-                        reference_d: &r,
-                        reference_dd: &r,
-                    };
+                    let s = ConstraintState::new(black_box(&q[k]), &qd[k], 0.3, &p)
+                        .with_reference(&r, &r, &r);
                     con.evaluate(&s, &mut out.terms()).unwrap()
                 })
             });
@@ -295,15 +288,7 @@ fn bench_tracking(c: &mut Criterion) {
         // The law alone on precomputed M, h, A, b (and with posture damping through τ₀).
         use gendyn_control::tracking::TrackingLaw;
         let (mut robot, mut con) = (gendyn_robots::Panda, gendyn_robots::PandaCircle);
-        let s = ConstraintState {
-            q: &q[0],
-            qd: &qd[0],
-            t: 0.3,
-            params: &params,
-            reference: &[],
-            reference_d: &[],
-            reference_dd: &[],
-        };
+        let s = ConstraintState::new(&q[0], &qd[0], 0.3, &params);
         let mut terms = gendyn_core::ConstraintBuffers::new(&con);
         con.evaluate(&s, &mut terms.terms()).unwrap();
         let (mut m, mut h) = (vec![0.0; 49], vec![0.0; 7]);
@@ -402,15 +387,7 @@ fn bench_tracking(c: &mut Criterion) {
         g.bench_function("generated, fixed sizes", |b| {
             b.iter(|| {
                 k = (k + 1) % STATES;
-                let s = ConstraintState {
-                    q: black_box(&q[k]),
-                    qd: &qd[k],
-                    t: 0.3,
-                    params: &params,
-                    reference: &[],
-                    reference_d: &[],
-                    reference_dd: &[],
-                };
+                let s = ConstraintState::new(black_box(&q[k]), &qd[k], 0.3, &params);
                 tracker.control(&mut robot, &mut con, &s).unwrap()[0]
             })
         });
@@ -435,15 +412,7 @@ fn bench_tracking(c: &mut Criterion) {
         g.bench_function("generated, fixed sizes, fused M, h, A, b", |b| {
             b.iter(|| {
                 k = (k + 1) % STATES;
-                let s = ConstraintState {
-                    q: black_box(&q[k]),
-                    qd: &qd[k],
-                    t: 0.3,
-                    params: &params,
-                    reference: &[],
-                    reference_d: &[],
-                    reference_dd: &[],
-                };
+                let s = ConstraintState::new(black_box(&q[k]), &qd[k], 0.3, &params);
                 tracker.control(&mut robot, &mut con, &s).unwrap()[0]
             })
         });
@@ -466,15 +435,7 @@ fn bench_tracking(c: &mut Criterion) {
         g.bench_function(label, |b| {
             b.iter(|| {
                 k = (k + 1) % STATES;
-                let s = ConstraintState {
-                    q: black_box(&q[k]),
-                    qd: &qd[k],
-                    t: 0.3,
-                    params: &params,
-                    reference: &[],
-                    reference_d: &[],
-                    reference_dd: &[],
-                };
+                let s = ConstraintState::new(black_box(&q[k]), &qd[k], 0.3, &params);
                 tracker.control(robot.as_mut(), con.as_mut(), &s).unwrap()[0]
             })
         });

@@ -448,12 +448,11 @@ fn compare_on<const N: usize>(
     let mut tracker = Tracker::new(nom.as_ref(), &rows, options).map_err(e)?;
     let tracking = simulate(&mut |t, q, qd, tau| {
         let (q_d, qd_d, qdd_d) = sample::<N>(reference, t)?;
-        let s = ConstraintState {
-            reference: q_d.as_slice(),
-            reference_d: qd_d.as_slice(),
-            reference_dd: qdd_d.as_slice(),
-            ..ConstraintState::without_references(q.as_slice(), qd.as_slice(), t, &[])
-        };
+        let s = ConstraintState::new(q.as_slice(), qd.as_slice(), t, &[]).with_reference(
+            q_d.as_slice(),
+            qd_d.as_slice(),
+            qdd_d.as_slice(),
+        );
         tau.copy_from_slice(tracker.control(nom.as_mut(), &mut rows, &s)?);
         Ok(())
     })

@@ -134,15 +134,11 @@ pub fn run(args: &ConstraintArgs) -> Result<(), String> {
     }
     let mut con = Interpreted::new(&set);
     let mut out = ConstraintBuffers::new(&con);
-    let state = ConstraintState {
-        q: &q,
-        qd: &qd,
-        t: args.t,
-        params: &params,
-        reference: &reference,
-        reference_d: &reference_d,
-        reference_dd: &reference_dd,
-    };
+    let state = ConstraintState::new(&q, &qd, args.t, &params).with_reference(
+        &reference,
+        &reference_d,
+        &reference_dd,
+    );
     con.evaluate(&state, &mut out.terms())
         .map_err(|e| e.to_string())?;
     let m = con.rows();

@@ -221,7 +221,7 @@ fn residuals(
     let mut out = ConstraintBuffers::new(constraint);
     (0..trajectory.len())
         .map(|k| {
-            let s = ConstraintState::without_references(
+            let s = ConstraintState::new(
                 trajectory.motion.q(k),
                 trajectory.motion.qd(k),
                 trajectory.times()[k],
@@ -311,7 +311,7 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     let mut qd0 = parse_vector("qd0", args.qd0.as_deref(), n, &joint_refs)?;
     consistent_state(
         constraint.as_mut(),
-        &ConstraintState::without_references(&[], &[], 0.0, &params),
+        &ConstraintState::new(&[], &[], 0.0, &params),
         &mut q0,
         &mut qd0,
         1e-12,
@@ -334,7 +334,7 @@ pub fn run_tracking(args: &TrackArgs) -> Result<TrackReport, String> {
     let (friction, passive) = (args.friction, args.passive);
     let mut step_ns: Vec<f64> = Vec::new();
     let mut control = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-        let s = ConstraintState::without_references(q, qd, t, &params);
+        let s = ConstraintState::new(q, qd, t, &params);
         let start = Instant::now();
         if passive {
             constraint.evaluate(&s, &mut terms.terms())?;

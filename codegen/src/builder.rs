@@ -779,39 +779,65 @@ fn link_lookup_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
     };
     let jdot_arms = jdot_links.iter().map(|l| {
         let f = format_ident!("{}_jdot_qd", link_fn_name(l));
-        quote!(#l => Some(Self::#f(q, qd)),)
+        quote!(#l => Ok(Self::#f(q, qd)),)
     });
     let link_arms = links.iter().map(|l| {
         let f = format_ident!("{}", link_fn_name(l));
-        quote!(#l => Some(Self::#f(q)),)
+        quote!(#l => Ok(Self::#f(q)),)
     });
+    let listed = |ls: &[&String]| {
+        if ls.is_empty() {
+            "none".to_string()
+        } else {
+            ls.iter()
+                .map(|l| format!("`{l}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    };
+    let kin_known = listed(&links);
+    let jdot_known = listed(&jdot_links.iter().map(|l| **l).collect::<Vec<_>>());
     quote! {
             /// Placement and `WORLD` Jacobian of a link with generated kinematics, by name
-            /// (`None` for other links). Convert with `algo::jacobian_from_world`.
-            #[must_use]
+            /// (each also has its own method, `link_<name>`, checked at compile time).
+            /// Convert with `algo::jacobian_from_world`.
+            ///
+            /// # Errors
+            /// `DynamicsError::LinkNotGenerated` for a link without
+            /// generated kinematics; it lists the ones that have them.
             pub fn link_kinematics(
                 link: &str,
                 q: &#rt::nalgebra::SVector<f64, #nq>,
-            ) -> Option<(#rt::spatial::Transform<f64>, #rt::nalgebra::SMatrix<f64, 6, #n>)> {
+            ) -> Result<(#rt::spatial::Transform<f64>, #rt::nalgebra::SMatrix<f64, 6, #n>), #rt::DynamicsError> {
                 let _ = q;
                 match link {
                     #(#link_arms)*
-                    _ => None,
+                    _ => Err(#rt::DynamicsError::LinkNotGenerated {
+                        link: link.to_string(),
+                        kernel: "kinematics",
+                        available: #kin_known,
+                    }),
                 }
             }
 
             /// `J̇ q̇` (`LOCAL_WORLD_ALIGNED`, `q̈ = 0`) of a link with generated Jacobian
-            /// derivatives, by name (`None` for other links).
-            #[must_use]
+            /// derivatives, by name (each also has its own method, `link_<name>_jdot_qd`).
+            ///
+            /// # Errors
+            /// `DynamicsError::LinkNotGenerated` for a link without them.
             pub fn link_jdot_qd(
                 link: &str,
                 q: &#rt::nalgebra::SVector<f64, #nq>,
                 qd: &#rt::nalgebra::SVector<f64, #n>,
-            ) -> Option<#rt::nalgebra::SVector<f64, 6>> {
+            ) -> Result<#rt::nalgebra::SVector<f64, 6>, #rt::DynamicsError> {
                 let _ = (q, qd);
                 match link {
                     #(#jdot_arms)*
-                    _ => None,
+                    _ => Err(#rt::DynamicsError::LinkNotGenerated {
+                        link: link.to_string(),
+                        kernel: "J̇q̇",
+                        available: #jdot_known,
+                    }),
                 }
             }
     }

@@ -125,18 +125,15 @@ fn dual_arm() -> Result<ToppExample, String> {
             .link_placement(&q0, "right_panda_hand_tcp")
             .map_err(|x| e(&x))?,
     );
-    let axis = |t: &gendyn_core::spatial::Transform<f64>, k: usize| {
-        [t.rot.0[0][k], t.rot.0[1][k], t.rot.0[2][k]]
-    };
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let d = [0, 1, 2].map(|k| r.trans.0[k] - l.trans.0[k]);
+    let (rl, rr) = (l.rotation(), r.rotation());
+    let d = r.translation() - l.translation();
     let params = vec![
-        dot(axis(&l, 0), d),
-        dot(axis(&l, 1), d),
-        dot(axis(&l, 2), d),
-        dot(axis(&r, 0), axis(&l, 1)),
-        dot(axis(&r, 0), axis(&l, 2)),
-        dot(axis(&r, 1), axis(&l, 2)),
+        rl.column(0).dot(&d),
+        rl.column(1).dot(&d),
+        rl.column(2).dot(&d),
+        rr.column(0).dot(&rl.column(1)),
+        rr.column(0).dot(&rl.column(2)),
+        rr.column(1).dot(&rl.column(2)),
     ];
     // The left arm's seven joints and the right arm's first prescribed (d = 8); the right
     // arm's joints 2–7 hold the grasp.

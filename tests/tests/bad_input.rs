@@ -418,3 +418,22 @@ fn out_of_range_arguments_name_the_argument_and_its_range() {
     .unwrap_err();
     invalid(e, "period", "whole number");
 }
+
+#[test]
+fn generated_link_lookup_by_name_names_the_links_it_has() {
+    use gendyn_core::nalgebra::SVector;
+    use gendyn_robots::Planar2;
+    let q = SVector::<f64, 2>::new(0.3, -0.2);
+    let (p, _) = Planar2::link_kinematics("tip", &q).unwrap();
+    assert_eq!(p.translation(), Planar2::link_tip(&q).0.translation());
+    let e = Planar2::link_kinematics("elbow", &q).unwrap_err();
+    assert!(
+        matches!(&e, DynamicsError::LinkNotGenerated { link, kernel: "kinematics", .. } if link == "elbow"),
+        "{e:?}"
+    );
+    let message = e.to_string();
+    assert!(
+        message.contains("`elbow`") && message.contains("`tip`"),
+        "{message}"
+    );
+}

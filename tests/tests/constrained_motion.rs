@@ -33,7 +33,7 @@ fn stacked_and_closed_forms_agree() {
             let params: Vec<f64> = (0..p).map(|_| rng.range(0.2, 0.8)).collect();
             let mut out = ConstraintBuffers::new(con.as_ref());
             con.evaluate(
-                &ConstraintState::without_references(&q, &qd, 0.5, &params),
+                &ConstraintState::new(&q, &qd, 0.5, &params),
                 &mut out.terms(),
             )
             .unwrap();
@@ -84,7 +84,7 @@ fn four_bar_with_joint_friction_loses_the_work_of_friction() {
     let (mut q, mut qd) = (q0.to_vec(), vec![2.0, 0.0, 0.0]);
     consistent_state(
         &mut con,
-        &ConstraintState::without_references(&[], &[], 0.0, &params),
+        &ConstraintState::new(&[], &[], 0.0, &params),
         &mut q,
         &mut qd,
         1e-13,
@@ -99,10 +99,7 @@ fn four_bar_with_joint_friction_loses_the_work_of_friction() {
     // The "controller" is the constraint: it returns the constraint torque Q_c (= Aᵀλ +
     // N F_ni) and the plant, unconstrained, integrates M q̈ = Q_c − h.
     let mut constraint_force = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-        con.evaluate(
-            &ConstraintState::without_references(q, qd, t, &params),
-            &mut out.terms(),
-        )?;
+        con.evaluate(&ConstraintState::new(q, qd, t, &params), &mut out.terms())?;
         model.mass_matrix_and_nonlinear_effects(q, qd, &mut mm, &mut h)?;
         for i in 0..3 {
             f[i] = -c * qd[i];
@@ -148,7 +145,7 @@ fn four_bar_with_joint_friction_loses_the_work_of_friction() {
     // And the loop stayed closed.
     let mut out = ConstraintBuffers::new(&con);
     con.evaluate(
-        &ConstraintState::without_references(tr.motion.q(steps), tr.motion.qd(steps), 3.0, &params),
+        &ConstraintState::new(tr.motion.q(steps), tr.motion.qd(steps), 3.0, &params),
         &mut out.terms(),
     )
     .unwrap();

@@ -106,15 +106,11 @@ fn generated_and_interpreted_match_casadi() {
             assert_eq!(refs, set.references, "{}", set.name);
             for s in &set.states {
                 let (q, qd) = (to_ours(&perm, &s.q), to_ours(&perm, &s.qd));
-                let state = ConstraintState {
-                    q: &q,
-                    qd: &qd,
-                    t: s.t,
-                    params: &s.params,
-                    reference: &s.reference,
-                    reference_d: &s.reference_d,
-                    reference_dd: &s.reference_dd,
-                };
+                let state = ConstraintState::new(&q, &qd, s.t, &s.params).with_reference(
+                    &s.reference,
+                    &s.reference_d,
+                    &s.reference_dd,
+                );
                 let mut out = ConstraintBuffers::new(con.as_ref());
                 con.evaluate(&state, &mut out.terms()).unwrap();
                 for (ours, theirs, what) in [

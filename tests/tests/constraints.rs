@@ -75,15 +75,7 @@ impl Scenario {
             .collect();
         let rd: Vec<f64> = self.rd.iter().map(|d| d * t.cos()).collect();
         let rdd: Vec<f64> = self.rd.iter().map(|d| -d * t.sin()).collect();
-        let state = ConstraintState {
-            q: &q,
-            qd: &qd,
-            t,
-            params: &self.params,
-            reference: &r,
-            reference_d: &rd,
-            reference_dd: &rdd,
-        };
+        let state = ConstraintState::new(&q, &qd, t, &self.params).with_reference(&r, &rd, &rdd);
         let mut out = ConstraintBuffers::new(c);
         c.evaluate(&state, &mut out.terms()).unwrap();
         (out, qdd)
@@ -226,15 +218,7 @@ fn derivative_kernels_match_differences_of_a_and_b() {
             .collect();
         let r = rng.vector(con.reference_count(), 0.5);
         let eval = |con: &mut Interpreted, q: &[f64], qd: &[f64]| {
-            let state = ConstraintState {
-                q,
-                qd,
-                t: 0.7,
-                params: &params,
-                reference: &r,
-                reference_d: &r,
-                reference_dd: &r,
-            };
+            let state = ConstraintState::new(q, qd, 0.7, &params).with_reference(&r, &r, &r);
             let mut out = ConstraintBuffers::new(con);
             con.evaluate(&state, &mut out.terms()).unwrap();
             let mut d = DerivativeBuffers::new(con);
@@ -283,15 +267,7 @@ fn generated_derivatives_agree_with_the_interpreter() {
         let mut rng = TestRng::new(3);
         let (q, qd) = (rng.vector(n, 1.0), rng.vector(n, 1.0));
         let (pv, rv) = (rng.vector(p, 1.0), rng.vector(r, 1.0));
-        let state = ConstraintState {
-            q: &q,
-            qd: &qd,
-            t: 0.3,
-            params: &pv,
-            reference: &rv,
-            reference_d: &rv,
-            reference_dd: &rv,
-        };
+        let state = ConstraintState::new(&q, &qd, 0.3, &pv).with_reference(&rv, &rv, &rv);
         let mut a = DerivativeBuffers::new(&interpreted);
         let mut b = DerivativeBuffers::new(&interpreted);
         interpreted.derivatives(&state, &mut a.terms()).unwrap();
@@ -393,15 +369,7 @@ fn interpreted_results_are_checked_for_nan() {
     let model = gendyn_robots::by_name("planar2").unwrap().model().unwrap();
     let set = ConstraintSet::from_text(&model, "root", "sqrt(q(0)) - 0.5").unwrap();
     let mut con = Interpreted::new(&set);
-    let state = ConstraintState {
-        q: &[-1.0, 0.0],
-        qd: &[0.0, 0.0],
-        t: 0.0,
-        params: &[],
-        reference: &[],
-        reference_d: &[],
-        reference_dd: &[],
-    };
+    let state = ConstraintState::new(&[-1.0, 0.0], &[0.0, 0.0], 0.0, &[]);
     let mut out = ConstraintBuffers::new(&con);
     let e = con.evaluate(&state, &mut out.terms()).unwrap_err();
     assert!(e.to_string().contains("not finite"), "{e}");
@@ -424,15 +392,7 @@ fn rows_on_planar3(
     let model = gendyn_robots::by_name("planar3").unwrap().model().unwrap();
     let set = ConstraintSet::from_text(&model, "values", text).unwrap_or_else(|e| panic!("{e}"));
     let mut con = Interpreted::new(&set);
-    let state = ConstraintState {
-        q: &q,
-        qd: &qd,
-        t,
-        params,
-        reference: r,
-        reference_d: r,
-        reference_dd: r,
-    };
+    let state = ConstraintState::new(&q, &qd, t, params).with_reference(r, r, r);
     let mut out = ConstraintBuffers::new(&con);
     con.evaluate(&state, &mut out.terms()).unwrap();
     out
@@ -547,15 +507,7 @@ fn fused_kernels_equal_the_separate_ones() {
             .collect();
         let rd: Vec<f64> = s.rd.iter().map(|d| d * 0.8f64.cos()).collect();
         let rdd: Vec<f64> = s.rd.iter().map(|d| -d * 0.8f64.sin()).collect();
-        let state = ConstraintState {
-            q: &q,
-            qd: &qd,
-            t: 0.8,
-            params: &s.params,
-            reference: &r,
-            reference_d: &rd,
-            reference_dd: &rdd,
-        };
+        let state = ConstraintState::new(&q, &qd, 0.8, &s.params).with_reference(&r, &rd, &rdd);
         let mut fused = ConstraintBuffers::new(con.as_ref());
         let (mut m, mut h) = (vec![0.0; n * n], vec![0.0; n]);
         assert!(con
@@ -571,15 +523,7 @@ fn fused_kernels_equal_the_separate_ones() {
     }
     // Implementations without the fused kernel say so.
     let mut ur5 = gendyn_robots::generated_constraint("ur5", "planar_contact").unwrap();
-    let state = ConstraintState {
-        q: &[0.1; 6],
-        qd: &[0.0; 6],
-        t: 0.0,
-        params: &[0.3],
-        reference: &[],
-        reference_d: &[],
-        reference_dd: &[],
-    };
+    let state = ConstraintState::new(&[0.1; 6], &[0.0; 6], 0.0, &[0.3]);
     let mut out = ConstraintBuffers::new(ur5.as_ref());
     let (mut m, mut h) = (vec![0.0; 36], vec![0.0; 6]);
     assert!(!ur5
@@ -617,15 +561,7 @@ fn the_named_typed_api_is_the_trait_evaluation() {
     let t = 0.7;
     let none = ReferenceSignals::<0>::default();
     let terms = PandaCircle::terms(&q, &qd, t, &params, &none);
-    let state = ConstraintState {
-        q: q.as_slice(),
-        qd: qd.as_slice(),
-        t,
-        params: v.as_slice(),
-        reference: &[],
-        reference_d: &[],
-        reference_dd: &[],
-    };
+    let state = ConstraintState::new(q.as_slice(), qd.as_slice(), t, v.as_slice());
     let mut circle = PandaCircle;
     let mut out = ConstraintBuffers::new(&circle);
     circle.evaluate(&state, &mut out.terms()).unwrap();
@@ -639,7 +575,7 @@ fn the_named_typed_api_is_the_trait_evaluation() {
     let p = generic
         .link_placement(q.as_slice(), "panda_hand_tcp")
         .unwrap();
-    assert!((terms.phi[2] - (p.trans.0[2] - 0.5)).abs() < 1e-12);
+    assert!((terms.phi[2] - (p.translation().z - 0.5)).abs() < 1e-12);
     let d = PandaCircle::derivatives(&q, &qd, t, &params, &none);
     let mut dd = DerivativeBuffers::new(&circle);
     circle.derivatives(&state, &mut dd.terms()).unwrap();
@@ -663,6 +599,6 @@ fn the_named_typed_api_is_the_trait_evaluation() {
     };
     let hold = PandaOrientationHold::terms(&q, &qd, t, &Default::default(), &reference);
     for i in 0..3 {
-        assert!((hold.phi[3 + i] - (p.trans.0[i] - reference.value[i])).abs() < 1e-12);
+        assert!((hold.phi[3 + i] - (p.translation()[i] - reference.value[i])).abs() < 1e-12);
     }
 }

@@ -133,15 +133,7 @@ fn constraint_evaluation_does_not_allocate() {
             let q: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.5).collect();
             let p = vec![0.4; con.parameter_count()];
             let r = vec![0.1; con.reference_count()];
-            let state = ConstraintState {
-                q: &q,
-                qd: &q,
-                t: 0.2,
-                params: &p,
-                reference: &r,
-                reference_d: &r,
-                reference_dd: &r,
-            };
+            let state = ConstraintState::new(&q, &q, 0.2, &p).with_reference(&r, &r, &r);
             let mut out = ConstraintBuffers::new(con.as_ref());
             let mut d = DerivativeBuffers::new(con.as_ref());
             let before = allocations();
@@ -181,15 +173,7 @@ fn tracking_control_step_does_not_allocate() {
     let before = allocations();
     let mut acc = 0.0;
     for k in 0..1000 {
-        let state = ConstraintState {
-            q: &q,
-            qd: &qd,
-            t: 1e-3 * k as f64,
-            params: &params,
-            reference: &[],
-            reference_d: &[],
-            reference_dd: &[],
-        };
+        let state = ConstraintState::new(&q, &qd, 1e-3 * k as f64, &params);
         acc += tracker.control(&mut robot, &mut circle, &state).unwrap()[0];
     }
     let during = allocations() - before;

@@ -29,7 +29,7 @@ fn start_on_circle(params: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
     consistent_state(
         &mut gendyn_robots::PandaCircle,
-        &ConstraintState::without_references(&[], &[], 0.0, params),
+        &ConstraintState::new(&[], &[], 0.0, params),
         &mut q,
         &mut qd,
         1e-13,
@@ -46,12 +46,7 @@ fn phi_along(tr: &Trajectory, params: &[f64]) -> Vec<Vec<f64>> {
     (0..tr.len())
         .map(|k| {
             con.evaluate(
-                &ConstraintState::without_references(
-                    tr.motion.q(k),
-                    tr.motion.qd(k),
-                    tr.times()[k],
-                    params,
-                ),
+                &ConstraintState::new(tr.motion.q(k), tr.motion.qd(k), tr.times()[k], params),
                 &mut out.terms(),
             )
             .unwrap();
@@ -111,7 +106,7 @@ fn run_with(
     )
     .unwrap();
     let mut controller = |t: f64, q: &[f64], qd: &[f64], tau: &mut [f64]| {
-        let s = ConstraintState::without_references(q, qd, t, &params);
+        let s = ConstraintState::new(q, qd, t, &params);
         tau.copy_from_slice(tracker.control(&mut model, &mut circle, &s)?);
         Ok(())
     };
@@ -219,7 +214,7 @@ fn without_a_secondary_objective_the_null_space_runs_away() {
         tau.copy_from_slice(tracker.control(
             &mut model,
             &mut circle,
-            &ConstraintState::without_references(q, qd, t, &params),
+            &ConstraintState::new(q, qd, t, &params),
         )?);
         Ok(())
     };
@@ -281,7 +276,7 @@ fn a_secondary_objective_changes_the_joints_not_the_tracked_rows() {
                 tau.copy_from_slice(tracker.control(
                     &mut model,
                     &mut circle,
-                    &ConstraintState::without_references(q, qd, t, &params),
+                    &ConstraintState::new(q, qd, t, &params),
                 )?);
                 Ok(())
             };
@@ -369,7 +364,7 @@ fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
         tau.copy_from_slice(tracker.control(
             &mut model,
             &mut circle,
-            &ConstraintState::without_references(q, qd, t, &params),
+            &ConstraintState::new(q, qd, t, &params),
         )?);
         Ok(())
     };
@@ -418,7 +413,7 @@ fn sampled_adaptive_run() {
         tau.copy_from_slice(tracker.control(
             &mut model,
             &mut circle,
-            &ConstraintState::without_references(q, qd, t, &params),
+            &ConstraintState::new(q, qd, t, &params),
         )?);
         Ok(())
     };
@@ -444,7 +439,7 @@ fn weighted_projection_keeps_heavy_joints_still() {
     // Start 2 cm off the circle; a large weight on joint 1 keeps it (almost) where it was.
     let params = circle_params(0.02);
     let mut circle = gendyn_robots::PandaCircle;
-    let s = ConstraintState::without_references(&[], &[], 0.0, &params);
+    let s = ConstraintState::new(&[], &[], 0.0, &params);
     let mut moved = Vec::new();
     for w in [None, Some(vec![1e4, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])] {
         let (mut q, mut qd) = (Q0.to_vec(), vec![0.0; 7]);
@@ -453,7 +448,7 @@ fn weighted_projection_keeps_heavy_joints_still() {
         let mut out = ConstraintBuffers::new(&circle);
         circle
             .evaluate(
-                &ConstraintState::without_references(&q, &qd, 0.0, &params),
+                &ConstraintState::new(&q, &qd, 0.0, &params),
                 &mut out.terms(),
             )
             .unwrap();

@@ -368,15 +368,8 @@ fn a_path_on_the_constraint_manifold_has_exact_derivatives() {
     for k in 1..20 {
         let s = k as f64 / 20.0;
         path.eval(s, &mut q, &mut dq, &mut ddq).unwrap();
-        let state = gendyn_core::ConstraintState {
-            q: &q,
-            qd: &dq,
-            t: 0.0,
-            params: &[height],
-            reference: &[],
-            reference_d: &[],
-            reference_dd: &[],
-        };
+        let params = [height];
+        let state = gendyn_core::ConstraintState::new(&q, &dq, 0.0, &params);
         con.evaluate(&state, &mut buf.terms()).unwrap();
         assert!(buf.phi.iter().all(|p| p.abs() < 1e-12), "Φ = {:?}", buf.phi);
         // A γ′ = 0: the path's velocity is tangent to the manifold.
@@ -457,15 +450,7 @@ fn replay_constrained(
         let qd: Vec<f64> = dq.iter().map(|d| d * sd).collect();
         let qdd: Vec<f64> = (0..n).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();
         robot.inverse_dynamics(&q, &qd, &qdd, &mut rnea).unwrap();
-        let state = gendyn_core::ConstraintState {
-            q: &q,
-            qd: &qd,
-            t: 0.0,
-            params,
-            reference: &[],
-            reference_d: &[],
-            reference_dd: &[],
-        };
+        let state = gendyn_core::ConstraintState::new(&q, &qd, 0.0, params);
         con.evaluate(&state, &mut buf.terms()).unwrap();
         for j in 0..n {
             let force = sat.tau[j]
@@ -566,15 +551,7 @@ fn the_generated_two_arm_robot_and_grasp_match_the_generic_path() {
             rng.vector(14, 1.0),
             rng.vector(14, 1.0),
         );
-        let st = gendyn_core::ConstraintState {
-            q: &q,
-            qd: &qd,
-            t: 0.0,
-            params: &params,
-            reference: &[],
-            reference_d: &[],
-            reference_dd: &[],
-        };
+        let st = gendyn_core::ConstraintState::new(&q, &qd, 0.0, &params);
         interpreted.evaluate(&st, &mut bi.terms()).unwrap();
         generated.evaluate(&st, &mut bg.terms()).unwrap();
         assert!(
@@ -648,15 +625,7 @@ fn an_under_actuated_joint_driven_through_its_constraint_force() {
         let qd: Vec<f64> = dq.iter().map(|d| d * sd).collect();
         let qdd: Vec<f64> = (0..5).map(|j| ddq[j] * sd * sd + dq[j] * u).collect();
         robot.inverse_dynamics(&q, &qd, &qdd, &mut rnea).unwrap();
-        let state = gendyn_core::ConstraintState {
-            q: &q,
-            qd: &qd,
-            t: 0.0,
-            params: &[],
-            reference: &[],
-            reference_d: &[],
-            reference_dd: &[],
-        };
+        let state = gendyn_core::ConstraintState::new(&q, &qd, 0.0, &[]);
         con.evaluate(&state, &mut buf.terms()).unwrap();
         for j in 0..5 {
             let force = sat.tau.get(j).copied().unwrap_or(0.0) + buf.a[j] * sat.lambda[0];

@@ -26,15 +26,7 @@ fn panda_circle(rng: &mut TestRng) -> Problem {
     let n = 7;
     let (q, qd) = (rng.vector(n, 2.0), rng.vector(n, 1.0));
     let params = [0.1, 1.5, 0.4, 0.0, 0.5];
-    let state = ConstraintState {
-        q: &q,
-        qd: &qd,
-        t: rng.range(0.0, 5.0),
-        params: &params,
-        reference: &[],
-        reference_d: &[],
-        reference_dd: &[],
-    };
+    let state = ConstraintState::new(&q, &qd, rng.range(0.0, 5.0), &params);
     let mut out = ConstraintBuffers::new(&c);
     c.evaluate(&state, &mut out.terms()).unwrap();
     let (mut mass, mut h) = (vec![0.0; n * n], vec![0.0; n]);
@@ -182,15 +174,7 @@ fn full_rank_rows_reduce_to_computed_torque() {
     for _ in 0..10 {
         let (q, qd) = (rng.vector(7, 2.0), rng.vector(7, 1.0));
         let (r, rd, rdd) = (rng.vector(7, 1.0), rng.vector(7, 1.0), rng.vector(7, 3.0));
-        let state = ConstraintState {
-            q: &q,
-            qd: &qd,
-            t: 0.0,
-            params: &[],
-            reference: &r,
-            reference_d: &rd,
-            reference_dd: &rdd,
-        };
+        let state = ConstraintState::new(&q, &qd, 0.0, &[]).with_reference(&r, &rd, &rdd);
         let tau = tracker
             .control(&mut robot, &mut con, &state)
             .unwrap()
@@ -394,15 +378,7 @@ fn fused_kernels_refuse_a_robot_that_is_not_the_constraints_model() {
     use gendyn_core::{DynamicsError, ModelDynamics};
     let (q, qd) = ([0.1, -0.7, 0.2, -2.2, 0.1, 1.6, 0.7], [0.1; 7]);
     let params = [0.1, 1.0, 0.4, 0.0, 0.5];
-    let state = ConstraintState {
-        q: &q,
-        qd: &qd,
-        t: 0.3,
-        params: &params,
-        reference: &[],
-        reference_d: &[],
-        reference_dd: &[],
-    };
+    let state = ConstraintState::new(&q, &qd, 0.3, &params);
     let mut circle = gendyn_robots::PandaCircle;
     let nominal = gendyn_robots::PANDA.model().unwrap();
     let mut heavier = nominal.clone();

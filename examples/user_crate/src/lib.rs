@@ -12,7 +12,7 @@
 //! assert!(qdd.norm() < 1e-12);                // ABA(RNEA(q̈ = 0)) = 0
 //! assert!((m - m.transpose()).norm() == 0.0);
 //! let (tip, _jacobian_world) = Arm::link_tip(&q);
-//! assert!((tip.trans.0[0] - (0.3f64.cos() + 0.8 * (-0.2f64).cos())).abs() < 1e-12);
+//! assert!((tip.translation().x - (0.3f64.cos() + 0.8 * (-0.2f64).cos())).abs() < 1e-12);
 //! ```
 //!
 //! The constraint set `circle` (see `build.rs`) is the type `ArmCircle`: `A q̈ = b` with

@@ -289,10 +289,13 @@ pub fn by_name(name: &str) -> Option<&'static ShippedRobot> {
 type TypedLinkKinematics<const NQ: usize, const NV: usize> = fn(
     &str,
     &gendyn_core::nalgebra::SVector<f64, NQ>,
-) -> Option<(
-    gendyn_core::spatial::Transform<f64>,
-    gendyn_core::nalgebra::SMatrix<f64, 6, NV>,
-)>;
+) -> Result<
+    (
+        gendyn_core::spatial::Transform<f64>,
+        gendyn_core::nalgebra::SMatrix<f64, 6, NV>,
+    ),
+    gendyn_core::DynamicsError,
+>;
 
 /// Adapter from a generated typed `link_kinematics` to slices.
 fn link_kinematics_slices<const NQ: usize, const NV: usize>(
@@ -304,7 +307,7 @@ fn link_kinematics_slices<const NQ: usize, const NV: usize>(
     if q.len() != NQ || out.len() != 12 + 6 * NV {
         return false;
     }
-    let Some((p, j)) = f(link, &gendyn_core::nalgebra::SVector::from_column_slice(q)) else {
+    let Ok((p, j)) = f(link, &gendyn_core::nalgebra::SVector::from_column_slice(q)) else {
         return false;
     };
     out[..12].copy_from_slice(&p.to_array());

@@ -32,8 +32,9 @@ pub struct ConstraintState<'a> {
 }
 
 impl<'a> ConstraintState<'a> {
-    /// The state of a set without reference signals.
-    pub fn without_references(q: &'a [f64], qd: &'a [f64], t: f64, params: &'a [f64]) -> Self {
+    /// The state `(q, q̇, t)` with the set's parameter values and no reference signals (add
+    /// them with [`ConstraintState::with_reference`]).
+    pub fn new(q: &'a [f64], qd: &'a [f64], t: f64, params: &'a [f64]) -> Self {
         ConstraintState {
             q,
             qd,
@@ -42,6 +43,21 @@ impl<'a> ConstraintState<'a> {
             reference: &[],
             reference_d: &[],
             reference_dd: &[],
+        }
+    }
+    /// The same state with the reference signals' values and their first two time
+    /// derivatives (in the order of [`Constraint::reference_name`]).
+    pub fn with_reference(
+        self,
+        reference: &'a [f64],
+        reference_d: &'a [f64],
+        reference_dd: &'a [f64],
+    ) -> Self {
+        ConstraintState {
+            reference,
+            reference_d,
+            reference_dd,
+            ..self
         }
     }
 }

@@ -152,4 +152,14 @@ pub enum DynamicsError {
     /// A named link or frame does not exist.
     #[error("unknown link `{0}`")]
     UnknownLink(String),
+    /// A generated robot was asked by name for a link kernel it was not generated with.
+    #[error("link `{link}` has no generated {kernel} (generated for: {available})")]
+    LinkNotGenerated {
+        /// The link asked for.
+        link: String,
+        /// The kernel family, e.g. `kinematics`.
+        kernel: &'static str,
+        /// The links that have it.
+        available: &'static str,
+    },
 }

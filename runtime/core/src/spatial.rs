@@ -299,7 +299,7 @@ impl<S: Scalar> Transform<S> {
     }
     /// A pure translation.
     #[inline]
-    pub fn translation(t: Vec3<S>) -> Self {
+    pub fn from_translation(t: Vec3<S>) -> Self {
         Transform {
             rot: Mat3::identity(),
             trans: t,
@@ -403,6 +403,17 @@ impl<S: Scalar> Transform<S> {
 }
 
 impl Transform<f64> {
+    /// The translation (position of the frame's origin) as an nalgebra vector.
+    pub fn translation(&self) -> nalgebra::Vector3<f64> {
+        nalgebra::Vector3::from(self.trans.0)
+    }
+    /// The rotation (columns: the frame's axes) as an nalgebra matrix.
+    pub fn rotation(&self) -> nalgebra::Matrix3<f64> {
+        let r = &self.rot.0;
+        nalgebra::Matrix3::new(
+            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+        )
+    }
     /// The URDF origin `xyz`, `rpy`: `R = Rz(yaw)·Ry(pitch)·Rx(roll)`.
     pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
         let (sr, cr) = rpy[0].sin_cos();
@@ -805,6 +816,23 @@ impl<S: Scalar> Mul<S> for Motion<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn transform_accessors_are_nalgebra_types() {
+        let x = Transform::from_xyz_rpy([0.1, -0.2, 0.3], [0.4, -0.5, 0.6]);
+        assert_eq!(x.translation(), nalgebra::Vector3::new(0.1, -0.2, 0.3));
+        let r = x.rotation();
+        for i in 0..3 {
+            for j in 0..3 {
+                assert_eq!(r[(i, j)], x.rot.0[i][j]);
+            }
+        }
+        // A point maps the same way through both.
+        let p = Vec3([0.7, 0.8, -0.9]);
+        let via = r * nalgebra::Vector3::from(p.0) + x.translation();
+        let direct = x.act_point(p);
+        assert!((via - nalgebra::Vector3::from(direct.0)).norm() < 1e-15);
+    }
 
     #[test]
     fn inertia_rate_is_the_commutator_with_the_twist() {

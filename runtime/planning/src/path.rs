@@ -452,15 +452,7 @@ impl<P: Path> ConstrainedPath<P> {
             params,
             buffers,
         } = &mut *inner;
-        let state = gendyn_core::constraint::ConstraintState {
-            q,
-            qd,
-            t: 0.0,
-            params,
-            reference: &[],
-            reference_d: &[],
-            reference_dd: &[],
-        };
+        let state = gendyn_core::constraint::ConstraintState::new(q, qd, 0.0, params);
         constraint
             .evaluate(&state, &mut buffers.terms())
             .map_err(|e| e.to_string())

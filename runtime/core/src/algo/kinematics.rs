@@ -70,7 +70,7 @@ pub fn frame_jacobian<S: Scalar>(
     let n = model.nv();
     check_len("jacobian", jac, 6 * n)?;
     let placement = frame_placement(model, work, frame)?
-        .compose(&Transform::translation(Vec3::from_f64(offset)));
+        .compose(&Transform::from_translation(Vec3::from_f64(offset)));
     let body = model.frames()[frame].body;
     for x in jac.iter_mut() {
         *x = S::zero();
@@ -128,7 +128,7 @@ pub fn jacobian_from_world(
         });
     }
     check_len("jacobian", jac, world.len())?;
-    let point = placement.compose(&Transform::translation(Vec3(offset)));
+    let point = placement.compose(&Transform::from_translation(Vec3(offset)));
     for (c, out) in world.chunks_exact(6).zip(jac.chunks_exact_mut(6)) {
         let m = Motion {
             lin: Vec3([c[0], c[1], c[2]]),

@@ -123,15 +123,8 @@ impl<'a> GeneralSystem<'a> {
         let mut buf = ConstraintBuffers::new(c);
         for i in 0..points {
             let r = i * n..(i + 1) * n;
-            let state = ConstraintState {
-                q: &table.q[r.clone()],
-                qd: &table.dq[r],
-                t: 0.0,
-                params: internal.params,
-                reference: &[],
-                reference_d: &[],
-                reference_dd: &[],
-            };
+            let state =
+                ConstraintState::new(&table.q[r.clone()], &table.dq[r], 0.0, internal.params);
             c.evaluate(&state, &mut buf.terms())?;
             // Āᵀ, n × m column-major: column k is row k of A (m × n column-major).
             let out = &mut table.forces[i * n * m..(i + 1) * n * m];
