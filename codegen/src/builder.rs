@@ -86,7 +86,8 @@ pub enum CodegenError {
     Emit(String),
 }
 
-/// Optional kernels (M, h, g and RNEA are always generated).
+/// Optional kernels (M, h, g and RNEA are always generated; forward dynamics is on by
+/// default, [`Robot::without_kernel`] removes it).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum OptionalKernel {
     /// Forward dynamics (ABA).
@@ -251,7 +252,8 @@ impl Robot {
             urdf_path: None,
             type_name,
             links: Vec::new(),
-            optional: Vec::new(),
+            // Every simulation needs forward dynamics: on unless removed.
+            optional: vec![OptionalKernel::ForwardDynamics],
             runtime_crate: "gendyn_core".into(),
             constraints: Vec::new(),
         }
@@ -278,6 +280,13 @@ impl Robot {
         if !self.optional.contains(&k) {
             self.optional.push(k);
         }
+        self
+    }
+
+    /// Leave out an optional kernel (e.g. the default forward dynamics, for a robot that is
+    /// only ever controlled, never simulated).
+    pub fn without_kernel(mut self, k: OptionalKernel) -> Self {
+        self.optional.retain(|&x| x != k);
         self
     }
 

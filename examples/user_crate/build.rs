@@ -1,5 +1,5 @@
 //! Generate the two-link arm's kernels and one constraint set into OUT_DIR.
-use gendyn_codegen::{OptionalKernel, Robot};
+use gendyn_codegen::Robot;
 
 fn main() {
     let out = std::path::PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
@@ -7,7 +7,6 @@ fn main() {
         robot
             .name("Arm")
             .links(["tip"])
-            .kernel(OptionalKernel::ForwardDynamics)
             // The tip on the circle of radius `r` about (cx, cz), angle following a reference:
             // two holonomic rows, parameters and reference signal are call arguments.
             .constraint(

@@ -21,7 +21,7 @@ use syn::{braced, bracketed, Expr, Ident, LitStr, Token};
 ///     name: Planar2,                       // the generated type
 ///     urdf: "urdf/planar2.urdf",           // relative to CARGO_MANIFEST_DIR
 ///     links: ["tip"],                      // optional: placement + Jacobian kernels
-///     kernels: ["aba", "coriolis"],        // optional: as `gendyn generate --kernels`
+///     kernels: ["coriolis"],               // optional: as `gendyn generate --kernels` (ABA is on by default)
 ///     constraints: {                       // optional: one generated type per set
 ///         reach = {
 ///             let p = position("tip");

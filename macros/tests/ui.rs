@@ -1,4 +1,5 @@
-//! The `robot!` macro: a robot with constraints compiles; each kind of bad input is a
+//! The `robot!` macro: a robot with constraints compiles, forward dynamics comes by default,
+//! a typed call of a kernel that was not generated does not compile; each kind of bad input is a
 //! `compile_error!` at the offending span with the expected message (`tests/ui/*.stderr`,
 //! written by `TRYBUILD=overwrite` and reviewed).
 //!
@@ -12,8 +13,9 @@ fn robot_macro_errors_point_at_the_offending_tokens() {
         return;
     }
     let t = trybuild::TestCases::new();
-    t.pass("tests/ui/pass_constraints.rs");
+    t.pass("tests/ui/pass_*.rs");
     t.compile_fail("tests/ui/constraint_*.rs");
     t.compile_fail("tests/ui/unknown_*.rs");
     t.compile_fail("tests/ui/missing_urdf.rs");
+    t.compile_fail("tests/ui/kernel_not_generated.rs");
 }
