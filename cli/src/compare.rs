@@ -498,7 +498,9 @@ fn compare_on<const N: usize>(
 /// Plot `‖e‖` of every controller (log scale) with the DCAL bounds.
 pub fn write_plot(path: &std::path::Path, r: &CompareReport) -> Result<(), String> {
     use crate::plot::{Axis, Legend, Panel, Series, Stroke, BLACK, BLUE, GREEN, MAGENTA, RED};
-    // From a third of the smallest error seen (at least 1e-12) to 3× the largest bound.
+    // From a third of the smallest error seen (at least 1e-12) to 30× the largest error or
+    // bound (headroom for the legend); the asymptotic bound is drawn only when it falls
+    // within a decade of that, else its value goes in the title.
     let floor = r
         .runs
         .iter()
@@ -508,29 +510,58 @@ pub fn write_plot(path: &std::path::Path, r: &CompareReport) -> Result<(), Strin
         .max(1e-12)
         / 3.0;
     let x_bound = r.dcal.ultimate_state_bound;
-    let top = r
+    let data_top = r
         .runs
         .iter()
         .flat_map(|c| c.error.iter())
         .chain(r.dcal.check.error_bound.iter())
-        .fold(floor, |a, b| a.max(*b))
-        .max(x_bound)
-        * 3.0;
+        .fold(floor, |a, b| a.max(*b));
+    let draw_x_bound = x_bound.is_finite() && x_bound <= 10.0 * data_top;
+    let top = if draw_x_bound {
+        data_top.max(x_bound)
+    } else {
+        data_top
+    } * 30.0;
     let above_floor = |t: &[f64], v: &[f64]| -> Vec<(f64, f64)> {
         t.iter().zip(v).map(|(t, v)| (*t, v.max(floor))).collect()
     };
-    let mut series: Vec<Series> = r
-        .runs
-        .iter()
-        .zip([BLUE, GREEN, MAGENTA, RED])
-        .map(|(run, colour)| {
-            Series::line(
-                Some(run.name.into()),
-                above_floor(&run.t, &run.error),
-                colour,
-            )
+    // The earlier run whose errors coincide with run k's on the plot (within 0.1 %,
+    // invisible on a log axis), if any.
+    let same_as = |k: usize| {
+        r.runs[..k].iter().find(|o| {
+            o.error.len() == r.runs[k].error.len()
+                && o.error
+                    .iter()
+                    .zip(&r.runs[k].error)
+                    .all(|(a, b)| (a - b).abs() <= 1e-3 * a.abs().max(b.abs()))
         })
-        .collect();
+    };
+    // Runs with coinciding errors (here computed torque and the Moore–Penrose tracking law:
+    // the same torques up to rounding) would hide one another: the later is drawn dashed, on
+    // top, and its legend says so.
+    let (mut series, mut repeats): (Vec<Series>, Vec<Series>) = (Vec::new(), Vec::new());
+    for (k, (run, colour)) in r.runs.iter().zip([BLUE, GREEN, MAGENTA, RED]).enumerate() {
+        let points = above_floor(&run.t, &run.error);
+        match same_as(k) {
+            Some(earlier) => repeats.push(
+                Series::line(
+                    Some(format!(
+                        "{} (coincides with {}: dashed)",
+                        run.name, earlier.name
+                    )),
+                    points,
+                    colour,
+                )
+                .stroke(Stroke::Dashed {
+                    dash: 8,
+                    gap: 6,
+                    width: 2,
+                }),
+            ),
+            None => series.push(Series::line(Some(run.name.into()), points, colour)),
+        }
+    }
+    series.append(&mut repeats);
     let dcal = &r.runs[3];
     series.push(
         Series::line(
@@ -545,31 +576,38 @@ pub fn write_plot(path: &std::path::Path, r: &CompareReport) -> Result<(), Strin
             width: 2,
         }),
     );
-    series.push(
-        Series::line(
-            Some("dcal asymptotic bound on ‖x‖".into()),
-            vec![(0.0, x_bound), (r.duration, x_bound)],
-            BLACK,
-        )
-        .alpha(0.5)
-        .stroke(Stroke::Dashed {
-            dash: 3,
-            gap: 3,
-            width: 1,
-        }),
-    );
+    let mut title = "gendyn compare: ‖q_d − q‖ (rad)".to_string();
+    if draw_x_bound {
+        series.push(
+            Series::line(
+                Some("dcal asymptotic bound on ‖x‖".into()),
+                vec![(0.0, x_bound), (r.duration, x_bound)],
+                BLACK,
+            )
+            .alpha(0.5)
+            .stroke(Stroke::Dashed {
+                dash: 3,
+                gap: 3,
+                width: 1,
+            }),
+        );
+    } else {
+        title.push_str(&format!(
+            "; dcal asymptotic bound on ‖x‖: {x_bound:.3} (off the plot)"
+        ));
+    }
     crate::plot::write_svg(
         path,
         900,
         &[Panel {
-            title: "gendyn compare: ‖q_d − q‖ (rad)".into(),
+            title,
             height: 500,
             x: (0.0, r.duration),
             x_label: "t (s)",
             y: Axis::Log(floor, top),
             y_label: None,
             series,
-            legend: Some(Legend::LowerRight),
+            legend: Some(Legend::UpperRight),
         }],
     )
 }

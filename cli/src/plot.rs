@@ -94,10 +94,10 @@ pub enum Axis {
 /// Where a panel's legend goes.
 #[derive(Clone, Copy, Debug)]
 pub enum Legend {
-    /// Right edge, vertically centred.
-    MiddleRight,
     /// Lower right corner.
     LowerRight,
+    /// Upper right corner.
+    UpperRight,
 }
 
 /// One chart of a figure.
@@ -172,8 +172,15 @@ where
     if let Some(label) = panel.y_label {
         mesh.y_desc(label);
     }
+    // Linear ticks: no `-0.0` (a tick at zero computed as a tiny negative number).
+    let plain = |v: &f64| {
+        let v = if v.abs() < 1e-12 { 0.0 } else { *v };
+        format!("{v:.1}")
+    };
     if log {
         mesh.y_label_formatter(&exponent);
+    } else {
+        mesh.y_label_formatter(&plain);
     }
     mesh.draw()?;
     for s in &panel.series {
@@ -211,8 +218,8 @@ where
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .position(match position {
-                Legend::MiddleRight => SeriesLabelPosition::MiddleRight,
                 Legend::LowerRight => SeriesLabelPosition::LowerRight,
+                Legend::UpperRight => SeriesLabelPosition::UpperRight,
             })
             .draw()?;
     }

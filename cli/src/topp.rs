@@ -439,16 +439,27 @@ pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String>
     // The MVC shoots up where the path barely moves; show it up to twice the profile's peak.
     let ymax = 2.0 * peak;
     let (s0, s1) = (sol.s[0], sol.s.last().copied().unwrap_or(1.0));
-    let phase_plane = vec![
-        Series::line(
-            Some("maximum velocity curve".into()),
-            sol.s
-                .iter()
-                .zip(&mvc)
-                .map(|(s, v)| (*s, v.min(ymax)))
-                .collect(),
-            RED,
-        ),
+    // The MVC where it lies in the plotted range, as separate pieces (clamping it would draw
+    // it along the top border, where it cannot be seen).
+    let mut phase_plane: Vec<Series> = Vec::new();
+    let mut piece: Vec<(f64, f64)> = Vec::new();
+    for (s, v) in sol
+        .s
+        .iter()
+        .zip(&mvc)
+        .map(|(s, v)| (*s, *v))
+        .chain([(f64::NAN, f64::NAN)])
+    {
+        if v <= ymax {
+            piece.push((s, v));
+        } else if !piece.is_empty() {
+            let label = phase_plane
+                .is_empty()
+                .then(|| format!("maximum velocity curve (where below {ymax:.2})"));
+            phase_plane.push(Series::line(label, std::mem::take(&mut piece), RED));
+        }
+    }
+    phase_plane.extend([
         Series::line(
             Some("time-optimal ṡ(s)".into()),
             sol.s.iter().zip(&sol.sd).map(|(s, v)| (*s, *v)).collect(),
@@ -464,7 +475,7 @@ pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String>
             BLACK,
             4,
         ),
-    ];
+    ]);
     let n = sol.actuators();
     let tau = sol.torques();
     let l = sol.limits();
@@ -512,17 +523,18 @@ pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String>
                 y: Axis::Linear(0.0, ymax),
                 y_label: Some("ṡ (1/s)"),
                 series: phase_plane,
-                legend: Some(Legend::MiddleRight),
+                legend: Some(Legend::UpperRight),
             },
             Panel {
                 title: "actuator torques / bounds (dots: at a bound)".into(),
                 height: 330,
                 x: (s0, s1),
                 x_label: "s",
-                y: Axis::Linear(-1.1, 1.1),
+                // Headroom above ±1 for the legend, so it covers no curve.
+                y: Axis::Linear(-1.1, 2.2),
                 y_label: None,
                 series: torques,
-                legend: Some(Legend::MiddleRight),
+                legend: Some(Legend::UpperRight),
             },
         ],
     )

@@ -405,7 +405,7 @@ fn write_csv(path: &PathBuf, r: &TrackReport) -> Result<(), String> {
 
 /// Plot the residual (log scale) and the torques over time as SVG.
 pub fn write_plot(path: &std::path::Path, r: &TrackReport, title: &str) -> Result<(), String> {
-    use crate::plot::{palette, Axis, Panel, Series, BLUE};
+    use crate::plot::{palette, Axis, Legend, Panel, Series, BLUE};
     let tr = &r.trajectory;
     let t_end = tr.times().last().copied().unwrap_or(1.0).max(1e-9);
     let floor = 1e-16f64;
@@ -422,7 +422,7 @@ pub fn write_plot(path: &std::path::Path, r: &TrackReport, title: &str) -> Resul
             let points = (0..tr.len())
                 .map(|k| (tr.times()[k], tr.tau(k)[j]))
                 .collect();
-            Series::line(None, points, palette(j))
+            Series::line(Some(r.joints[j].clone()), points, palette(j))
         })
         .collect();
     crate::plot::write_svg(
@@ -447,7 +447,7 @@ pub fn write_plot(path: &std::path::Path, r: &TrackReport, title: &str) -> Resul
                 y: Axis::Linear(-tmax, tmax),
                 y_label: None,
                 series: torques,
-                legend: None,
+                legend: Some(Legend::LowerRight),
             },
         ],
     )

@@ -818,3 +818,62 @@ fn floating_base_inspect_eval_and_generate() {
     assert!(err.contains("multi-coordinate"), "{err}");
     let _ = std::fs::remove_file(&out);
 }
+
+/// The text elements of an SVG the CLI wrote.
+fn svg_texts(path: &std::path::Path) -> Vec<String> {
+    let svg = std::fs::read_to_string(path).unwrap();
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            let body = &t[t.find('>')? + 1..];
+            Some(body[..body.find("</text>")?].trim().to_string())
+        })
+        .collect()
+}
+
+#[test]
+fn every_plot_reads_well_short_tick_labels_legends_and_no_hidden_curves() {
+    let dir = std::env::temp_dir();
+    let id = std::process::id();
+    let path = |name: &str| dir.join(format!("gendyn-plot-{name}-{id}.svg"));
+    let (track, compare, topp) = (path("track"), path("compare"), path("topp"));
+    for (args, file) in [
+        (vec!["track", "--plot"], &track),
+        (vec!["compare", "--duration", "3", "--plot"], &compare),
+        (vec!["topp", "--plot"], &topp),
+    ] {
+        let mut args = args.clone();
+        args.push(file.to_str().unwrap());
+        let (code, _, err) = gendyn(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+    }
+    for file in [&track, &compare, &topp] {
+        let texts = svg_texts(file);
+        assert!(!texts.is_empty(), "{}", file.display());
+        for t in &texts {
+            // A number printed with its rounding noise (`1.0000000000000002e-10`) or a
+            // negative zero tick.
+            let long_number = t
+                .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+                .any(|w| w.chars().filter(|c| c.is_ascii_digit()).count() > 6);
+            assert!(!long_number, "{}: label {t:?}", file.display());
+            assert_ne!(t, "-0.0", "{}", file.display());
+        }
+    }
+    // The torque panels name the joints; coinciding runs say so; a bound far above the
+    // errors is given in the title, not drawn.
+    assert!(svg_texts(&track).iter().any(|t| t == "panda_joint1"));
+    assert!(svg_texts(&topp).iter().any(|t| t == "panda_joint7"));
+    let texts = svg_texts(&compare);
+    assert!(
+        texts.iter().any(|t| t.contains("coincides with")),
+        "{texts:?}"
+    );
+    assert!(
+        texts.iter().any(|t| t.contains("(off the plot)")),
+        "{texts:?}"
+    );
+    for f in [track, compare, topp] {
+        let _ = std::fs::remove_file(f);
+    }
+}
