@@ -172,10 +172,16 @@ where
     if let Some(label) = panel.y_label {
         mesh.y_desc(label);
     }
-    // Linear ticks: no `-0.0` (a tick at zero computed as a tiny negative number).
+    // Linear ticks: as many decimals as a tenth of the span needs, and no `-0.0` (a tick at
+    // zero computed as a tiny negative number).
+    let span = match panel.y {
+        Axis::Linear(lo, hi) => (hi - lo).abs().max(f64::MIN_POSITIVE),
+        Axis::Log(..) => 1.0,
+    };
+    let decimals = (-(span / 10.0).log10()).ceil().max(0.0) as usize;
     let plain = |v: &f64| {
-        let v = if v.abs() < 1e-12 { 0.0 } else { *v };
-        format!("{v:.1}")
+        let v = if v.abs() < 1e-9 * span { 0.0 } else { *v };
+        format!("{v:.decimals$}")
     };
     if log {
         mesh.y_label_formatter(&exponent);

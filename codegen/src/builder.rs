@@ -781,8 +781,8 @@ fn link_lookup_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
     let nq = emit::lit_usize(robot.model.nq());
     let has = |k: OptionalKernel| robot.optional.contains(&k);
     let links: Vec<&String> = robot.links.iter().collect();
-    let jdot_links: Vec<&&String> = if has(OptionalKernel::JacobianDerivatives) {
-        links.iter().collect()
+    let jdot_links: Vec<&String> = if has(OptionalKernel::JacobianDerivatives) {
+        links.clone()
     } else {
         Vec::new()
     };
@@ -805,7 +805,7 @@ fn link_lookup_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
         }
     };
     let kin_known = listed(&links);
-    let jdot_known = listed(&jdot_links.iter().map(|l| **l).collect::<Vec<_>>());
+    let jdot_known = listed(&jdot_links);
     quote! {
             /// Placement and `WORLD` Jacobian of a link with generated kinematics, by name
             /// (each also has its own method, `link_<name>`, checked at compile time).

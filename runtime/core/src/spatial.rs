@@ -660,24 +660,13 @@ impl<S: Scalar> Inertia<S> {
     #[inline]
     pub fn rate(&self, v: &Motion<S>) -> Inertia<S> {
         let (w, u, h) = (v.ang, v.lin, self.first_moment);
-        // K = [ω]ₓ I_o, so [ω]ₓ I_o − I_o [ω]ₓ = K + Kᵀ (I_o symmetric).
-        let k = Mat3(core::array::from_fn(|i| {
-            let c = self.rot_inertia.col(i);
-            w.cross(c).0
-        }))
-        .transpose();
-        let hu = h.dot(u);
-        let mut rot = Mat3::zero();
-        for i in 0..3 {
-            for j in i..3 {
-                let mut x = k.0[i][j] + k.0[j][i] - (u.0[i] * h.0[j] + h.0[i] * u.0[j]);
-                if i == j {
-                    x += hu + hu;
-                }
-                rot.0[i][j] = x;
-                rot.0[j][i] = x;
-            }
-        }
+        // [ω]ₓ I_o − I_o [ω]ₓ = K + Kᵀ with K = [ω]ₓ I_o (I_o symmetric), column by column
+        // as ω × (column of I_o) (no products with the zeros of [ω]ₓ).
+        let k = Mat3(core::array::from_fn(|j| w.cross(self.rot_inertia.col(j)).0)).transpose();
+        let rot = k
+            .add(&k.transpose())
+            .sub(&Mat3::outer(u, h).add(&Mat3::outer(h, u)))
+            .add_diag(h.dot(u) + h.dot(u));
         Inertia {
             mass: S::zero(),
             first_moment: u.scale(self.mass) + w.cross(h),

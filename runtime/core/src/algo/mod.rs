@@ -76,9 +76,6 @@ pub struct Work<S> {
     pub(crate) world_subspace: Vec<Motion<S>>,
     /// Motion subspace of each joint in its body frame (constant), per velocity.
     pub(crate) subspace: Vec<Motion<S>>,
-    /// One past the last body of each body's subtree (bodies are numbered depth-first, so a
-    /// subtree is the contiguous range `b..subtree_end[b]`).
-    pub(crate) subtree_end: Vec<usize>,
     /// Scratch of [`rnea_derivatives`].
     pub(crate) derivatives: DerivativeWork<S>,
 }
@@ -87,6 +84,12 @@ pub struct Work<S> {
 /// vectors of the recursion (named as in that module's documentation).
 #[derive(Clone, Debug)]
 pub(crate) struct DerivativeWork<S> {
+    /// One past the last velocity entry of each body's subtree (bodies are numbered
+    /// depth-first, so a subtree's velocities are contiguous: its joint's `idx_v` up to this).
+    pub(crate) subtree_v_end: Vec<usize>,
+    /// Each body's placement in the frame the derivatives are computed in (the root frame, or
+    /// a free-flyer base's own frame), kept apart from `root_m_body`.
+    pub(crate) placement: Vec<Transform<S>>,
     /// `İ`, the rate of each body's inertia, then its subtree sum; per body.
     pub(crate) inertia_rate: Vec<Inertia<S>>,
     /// `h = I v`, each body's momentum, then its subtree sum; per body.
@@ -108,8 +111,11 @@ pub(crate) struct DerivativeWork<S> {
 }
 
 impl<S: Scalar> DerivativeWork<S> {
-    fn new(nb: usize, nv: usize) -> Self {
+    fn new(model: &Model) -> Self {
+        let (nb, nv) = (model.njoints() + 1, model.nv());
         DerivativeWork {
+            subtree_v_end: subtree_velocity_ends(model),
+            placement: vec![Transform::identity(); nb],
             inertia_rate: vec![Inertia::zero(); nb],
             momentum: vec![Force::zero(); nb],
             dv_dq: vec![Motion::zero(); nv],
@@ -153,8 +159,7 @@ impl<S: Scalar> Work<S> {
             d_inv_block: vec![Mat6::zero(); if multi { nb } else { 0 }],
             world_subspace: vec![Motion::zero(); nv],
             subspace,
-            subtree_end: subtree_ends(model),
-            derivatives: DerivativeWork::new(nb, nv),
+            derivatives: DerivativeWork::new(model),
         }
     }
 
@@ -171,13 +176,13 @@ impl<S: Scalar> Work<S> {
     }
 }
 
-/// One past the last body of each body's subtree (depth-first numbering: a body's
-/// descendants follow it).
-fn subtree_ends(model: &Model) -> Vec<usize> {
-    let nb = model.njoints() + 1;
-    let mut end: Vec<usize> = (1..=nb).collect();
-    end[0] = nb;
-    for b in (1..nb).rev() {
+/// One past the last velocity entry of each body's subtree (depth-first numbering: a body's
+/// descendants follow it, so the largest end among them is the subtree's).
+fn subtree_velocity_ends(model: &Model) -> Vec<usize> {
+    let mut end: Vec<usize> = std::iter::once(model.nv())
+        .chain(model.joints().iter().map(|j| j.v_range().end))
+        .collect();
+    for b in (1..=model.njoints()).rev() {
         let p = model.parent_body(b);
         end[p] = end[p].max(end[b]);
     }

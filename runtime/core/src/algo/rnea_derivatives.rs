@@ -73,21 +73,21 @@ pub fn rnea_derivatives<S: Scalar>(
     for (i, joint) in model.joints().iter().enumerate() {
         let b = i + 1;
         let p = joint.parent;
+        let d = &mut work.derivatives;
         let x = if base_frame && i == 0 {
             Transform::identity()
         } else if p == 0 {
             work.parent_m_body[b]
         } else {
-            work.root_m_body[p].compose(&work.parent_m_body[b])
+            d.placement[p].compose(&work.parent_m_body[b])
         };
-        work.root_m_body[b] = x;
+        d.placement[b] = x;
         let (vp, ap) = if p == 0 {
             (Motion::zero(), base_acc)
         } else {
             (work.vel[p], work.acc[p])
         };
         // v = v_λ + v_J and a = a_λ + S q̈ + v × v_J, where v × v_J = v_λ × v_J = Σ q̇ (v_λ × S).
-        let d = &mut work.derivatives;
         let (mut vj, mut a) = (Motion::zero(), ap);
         for k in joint.v_range() {
             let s = x.act_motion(&work.subspace[k]);
@@ -123,7 +123,7 @@ pub fn rnea_derivatives<S: Scalar>(
     for (i, joint) in model.joints().iter().enumerate().rev() {
         let b = i + 1;
         let own = joint.v_range();
-        let below = own.end..subtree_velocity_end(model, work, b);
+        let below = own.end..work.derivatives.subtree_v_end[b];
         let (ic, f) = (work.composite[b], work.force[b]);
         let d = &mut work.derivatives;
         let (rate, h) = (d.inertia_rate[b], d.momentum[b]);
@@ -174,10 +174,4 @@ fn hangs_from_one_free_flyer(model: &Model) -> bool {
         .first()
         .is_some_and(|j| j.kind == JointKind::FreeFlyer && j.parent == 0)
         && joints.iter().filter(|j| j.parent == 0).count() == 1
-}
-
-/// One past the last velocity entry of the subtree of body `b`.
-fn subtree_velocity_end<S>(model: &Model, work: &Work<S>, b: usize) -> usize {
-    let last = work.subtree_end[b] - 1;
-    model.joints()[last - 1].v_range().end
 }
