@@ -312,3 +312,23 @@ fn named_configurations_are_the_srdf_poses() {
         .to_string();
     assert!(e.contains("FL_HAA") && e.contains("2 values"), "{e}");
 }
+
+#[test]
+fn derivatives_leave_the_root_frame_placements_of_kinematics_alone() {
+    // rnea_derivatives works in the base frame of a free-flyer; a frame placement read after
+    // forward_kinematics must still be in the root frame when the derivatives ran in between.
+    use gendyn_core::algo::{self, Work};
+    let model = gendyn_robots::SOLO12.model().unwrap();
+    let q =
+        configuration::random_configuration(&model, &mut gendyn_core::random::SplitMix64::new(5));
+    let n = model.nv();
+    let mut work = Work::new(&model);
+    algo::forward_kinematics(&model, &mut work, &q).unwrap();
+    let frame = model.frame_index("FL_FOOT").unwrap();
+    let before = algo::frame_placement(&model, &work, frame).unwrap();
+    let (mut dq, mut dv) = (vec![0.0; n * n], vec![0.0; n * n]);
+    let v = vec![0.3; n];
+    algo::rnea_derivatives(&model, &mut work, &q, &v, &v, &mut dq, &mut dv).unwrap();
+    let after = algo::frame_placement(&model, &work, frame).unwrap();
+    assert_eq!(before.to_array(), after.to_array());
+}
