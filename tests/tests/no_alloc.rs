@@ -2,36 +2,11 @@
 //! allocator in this test binary counts allocations made by the current thread only (the
 //! harness runs tests on parallel threads).
 
+use gendyn_core::allocation_count::{allocations_on_this_thread, CountingAllocator};
 use gendyn_core::{Dynamics, JacobianFrame, ModelDynamics};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn generic_dynamics_calls_do_not_allocate() {
@@ -52,7 +27,7 @@ fn generic_dynamics_calls_do_not_allocate() {
         let (mut v, mut w) = (vec![0.0; n], vec![0.0; n]);
         let mut jac = vec![0.0; 6 * n];
         let link = d.model().frames().last().unwrap().name.clone();
-        let before = allocations();
+        let before = allocations_on_this_thread();
         for _ in 0..100 {
             d.mass_matrix(&q, &mut m).unwrap();
             d.nonlinear_effects(&q, &qd, &mut v).unwrap();
@@ -68,16 +43,16 @@ fn generic_dynamics_calls_do_not_allocate() {
             d.kinetic_energy(&q, &qd).unwrap();
             d.potential_energy(&q).unwrap();
         }
-        let during = allocations() - before;
+        let during = allocations_on_this_thread() - before;
         assert_eq!(
             during, 0,
             "{}: {during} allocations in 100 rounds of calls",
             robot.name
         );
         // The counter works: an allocation is seen.
-        let before = allocations();
+        let before = allocations_on_this_thread();
         std::hint::black_box(vec![0u8; 16]);
-        assert_eq!(allocations() - before, 1);
+        assert_eq!(allocations_on_this_thread() - before, 1);
     }
 }
 
@@ -90,7 +65,7 @@ fn generated_kernel_calls_do_not_allocate() {
     let qd = SVector::<f64, 7>::from_element(0.3);
     let (mut m, mut c) = ([0.0; 49], [0.0; 49]);
     let (mut v, mut w) = ([0.0; 7], [0.0; 7]);
-    let before = allocations();
+    let before = allocations_on_this_thread();
     let mut acc = 0.0;
     for _ in 0..1000 {
         acc += Panda::mass_matrix(&q)[(0, 0)];
@@ -112,7 +87,7 @@ fn generated_kernel_calls_do_not_allocate() {
             .coriolis_matrix(q.as_slice(), qd.as_slice(), &mut c)
             .unwrap();
     }
-    let during = allocations() - before;
+    let during = allocations_on_this_thread() - before;
     std::hint::black_box(acc);
     assert_eq!(
         during, 0,
@@ -136,12 +111,12 @@ fn constraint_evaluation_does_not_allocate() {
             let state = ConstraintState::new(&q, &q, 0.2, &p).with_reference(&r, &r, &r);
             let mut out = ConstraintBuffers::new(con.as_ref());
             let mut d = DerivativeBuffers::new(con.as_ref());
-            let before = allocations();
+            let before = allocations_on_this_thread();
             for _ in 0..100 {
                 con.evaluate(&state, &mut out.terms()).unwrap();
                 con.derivatives(&state, &mut d.terms()).unwrap();
             }
-            let during = allocations() - before;
+            let during = allocations_on_this_thread() - before;
             assert_eq!(during, 0, "{}: {during} allocations", c.name);
         }
     }
@@ -170,13 +145,13 @@ fn tracking_control_step_does_not_allocate() {
     let q = [0.1, -0.4, 0.2, -1.9, 0.3, 1.4, 0.6];
     let qd = [0.3; 7];
     let params = [0.1, 1.5, 0.4, 0.0, 0.5];
-    let before = allocations();
+    let before = allocations_on_this_thread();
     let mut acc = 0.0;
     for k in 0..1000 {
         let state = ConstraintState::new(&q, &qd, 1e-3 * k as f64, &params);
         acc += tracker.control(&mut robot, &mut circle, &state).unwrap()[0];
     }
-    let during = allocations() - before;
+    let during = allocations_on_this_thread() - before;
     std::hint::black_box(acc);
     assert_eq!(during, 0, "{during} allocations in 1000 control steps");
 }
@@ -193,7 +168,7 @@ fn dcal_control_step_does_not_allocate() {
     .unwrap();
     let q = SVector::<f64, 7>::from([0.1, -0.4, 0.2, -1.9, 0.3, 1.4, 0.6]);
     let qd = SVector::<f64, 7>::repeat(0.3);
-    let before = allocations();
+    let before = allocations_on_this_thread();
     let mut acc = 0.0;
     for k in 0..1000 {
         let q_des = q.add_scalar(1e-4 * k as f64);
@@ -202,7 +177,7 @@ fn dcal_control_step_does_not_allocate() {
             .unwrap()
             .tau[0];
     }
-    let during = allocations() - before;
+    let during = allocations_on_this_thread() - before;
     std::hint::black_box(acc);
     assert_eq!(during, 0, "{during} allocations in 1000 DCAL steps");
 }

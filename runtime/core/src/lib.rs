@@ -11,6 +11,7 @@
 //! `quote`: parsing and code generation live in `gendyn-codegen`.
 
 pub mod algo;
+pub mod allocation_count;
 pub mod configuration;
 pub mod constraint;
 pub mod dynamics;
