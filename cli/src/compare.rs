@@ -497,7 +497,7 @@ fn compare_on<const N: usize>(
 
 /// Plot `‖e‖` of every controller (log scale) with the DCAL bounds.
 pub fn write_plot(path: &std::path::Path, r: &CompareReport) -> Result<(), String> {
-    use crate::plot::{Axis, Legend, Panel, Series, Stroke, BLACK, BLUE, GREEN, MAGENTA, RED};
+    use crate::plot::{Axis, Panel, Series, Stroke, BLACK, BLUE, GREEN, MAGENTA, RED};
     // From a third of the smallest error seen (at least 1e-12) to 30× the largest error or
     // bound (headroom for the legend); the asymptotic bound is drawn only when it falls
     // within a decade of that, else its value goes in the title.
@@ -607,7 +607,7 @@ pub fn write_plot(path: &std::path::Path, r: &CompareReport) -> Result<(), Strin
             y: Axis::Log(floor, top),
             y_label: None,
             series,
-            legend: Some(Legend::UpperRight),
+            legend: true,
         }],
     )
 }

@@ -91,15 +91,6 @@ pub enum Axis {
     Log(f64, f64),
 }
 
-/// Where a panel's legend goes.
-#[derive(Clone, Copy, Debug)]
-pub enum Legend {
-    /// Lower right corner.
-    LowerRight,
-    /// Upper right corner.
-    UpperRight,
-}
-
 /// One chart of a figure.
 #[derive(Clone, Debug)]
 pub struct Panel {
@@ -117,8 +108,8 @@ pub struct Panel {
     pub y_label: Option<&'static str>,
     /// Series, drawn in order.
     pub series: Vec<Series>,
-    /// Where the legend goes (`None`: no legend).
-    pub legend: Option<Legend>,
+    /// Draw the legend, in the upper right corner (give the y axis headroom for it).
+    pub legend: bool,
 }
 
 /// The `i`-th colour of the standard palette (joints, actuators).
@@ -210,23 +201,23 @@ where
                     .label(label)
                     .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
             }
-            (Some(label), Mark::Line(_)) => {
-                drawn
-                    .label(label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+            (Some(label), Mark::Line(stroke)) => {
+                let width = match stroke {
+                    Stroke::Solid(w) | Stroke::Dashed { width: w, .. } => w,
+                };
+                drawn.label(label).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(width))
+                });
             }
             (None, _) => {}
         }
     }
-    if let Some(position) = panel.legend {
+    if panel.legend {
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
-            .position(match position {
-                Legend::LowerRight => SeriesLabelPosition::LowerRight,
-                Legend::UpperRight => SeriesLabelPosition::UpperRight,
-            })
+            .position(SeriesLabelPosition::UpperRight)
             .draw()?;
     }
     Ok(())

@@ -432,7 +432,8 @@ fn write_csv(path: &Path, run: &mut ToppRun, rate: f64) -> Result<(), String> {
 /// The phase plane (ṡ over s: the maximum velocity curve, the profile, the switching
 /// points) above the torques normalised by their bounds, over s.
 pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String> {
-    use crate::plot::{palette, Axis, Legend, Panel, Series, Stroke, BLACK, BLUE, RED};
+    use crate::plot::{palette, Axis, Panel, RGBColor, Series, Stroke, BLACK, BLUE};
+    const MVC_RED: RGBColor = RGBColor(250, 160, 160);
     let sol = &run.solution;
     let mvc = sol.maximum_velocity_curve();
     let peak = sol.sd.iter().fold(1e-9f64, |a, b| a.max(*b));
@@ -456,7 +457,11 @@ pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String>
             let label = phase_plane
                 .is_empty()
                 .then(|| format!("maximum velocity curve (where below {ymax:.2})"));
-            phase_plane.push(Series::line(label, std::mem::take(&mut piece), RED));
+            // Wide and pale, under the profile: where the profile rides on the MVC (a
+            // velocity bound active) both stay visible.
+            phase_plane.push(
+                Series::line(label, std::mem::take(&mut piece), MVC_RED).stroke(Stroke::Solid(5)),
+            );
         }
     }
     phase_plane.extend([
@@ -467,7 +472,7 @@ pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String>
         )
         .stroke(Stroke::Solid(2)),
         Series::dots(
-            Some("switching points".into()),
+            (!sol.switching.is_empty()).then(|| "switching points".into()),
             sol.switching
                 .iter()
                 .map(|p| (p.s, p.sd.min(ymax)))
@@ -523,7 +528,7 @@ pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String>
                 y: Axis::Linear(0.0, ymax),
                 y_label: Some("ṡ (1/s)"),
                 series: phase_plane,
-                legend: Some(Legend::UpperRight),
+                legend: true,
             },
             Panel {
                 title: "actuator torques / bounds (dots: at a bound)".into(),
@@ -534,7 +539,7 @@ pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String>
                 y: Axis::Linear(-1.1, 2.2),
                 y_label: None,
                 series: torques,
-                legend: Some(Legend::UpperRight),
+                legend: true,
             },
         ],
     )

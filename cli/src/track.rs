@@ -405,7 +405,7 @@ fn write_csv(path: &PathBuf, r: &TrackReport) -> Result<(), String> {
 
 /// Plot the residual (log scale) and the torques over time as SVG.
 pub fn write_plot(path: &std::path::Path, r: &TrackReport, title: &str) -> Result<(), String> {
-    use crate::plot::{palette, Axis, Legend, Panel, Series, BLUE};
+    use crate::plot::{palette, Axis, Panel, Series, BLUE};
     let tr = &r.trajectory;
     let t_end = tr.times().last().copied().unwrap_or(1.0).max(1e-9);
     let floor = 1e-16f64;
@@ -416,7 +416,15 @@ pub fn write_plot(path: &std::path::Path, r: &TrackReport, title: &str) -> Resul
         .zip(&r.residual)
         .map(|(t, v)| (*t, v.max(floor)))
         .collect();
-    let tmax = r.peak_torque.iter().fold(1e-9f64, |a, b| a.max(*b)) * 1.1;
+    // The torques' range, with headroom above for the legend (it covers no curve).
+    let (lo, hi) = (0..tr.len())
+        .flat_map(|k| tr.tau(k).iter().copied())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        });
+    let (lo, hi) = if lo <= hi { (lo, hi) } else { (-1.0, 1.0) };
+    let span = (hi - lo).max(1e-3 * hi.abs().max(lo.abs())).max(1e-9);
+    let torque_axis = Axis::Linear(lo - 0.05 * span, hi + 1.1 * span);
     let torques = (0..r.joints.len())
         .map(|j| {
             let points = (0..tr.len())
@@ -437,17 +445,17 @@ pub fn write_plot(path: &std::path::Path, r: &TrackReport, title: &str) -> Resul
                 y: Axis::Log(floor, rmax),
                 y_label: None,
                 series: vec![Series::line(None, residual, BLUE)],
-                legend: None,
+                legend: false,
             },
             Panel {
                 title: "commanded torques (N·m)".into(),
                 height: 370,
                 x: (0.0, t_end),
                 x_label: "t (s)",
-                y: Axis::Linear(-tmax, tmax),
+                y: torque_axis,
                 y_label: None,
                 series: torques,
-                legend: Some(Legend::LowerRight),
+                legend: true,
             },
         ],
     )

@@ -864,6 +864,8 @@ fn every_plot_reads_well_short_tick_labels_legends_and_no_hidden_curves() {
     // errors is given in the title, not drawn.
     assert!(svg_texts(&track).iter().any(|t| t == "panda_joint1"));
     assert!(svg_texts(&topp).iter().any(|t| t == "panda_joint7"));
+    // Reachability reports no switching points: the legend promises none.
+    assert!(!svg_texts(&topp).iter().any(|t| t == "switching points"));
     let texts = svg_texts(&compare);
     assert!(
         texts.iter().any(|t| t.contains("coincides with")),
