@@ -118,6 +118,16 @@ macro_rules! derivative_checks {
                         &s.jdot_qd[link],
                         TOL,
                     );
+                    // The generic path's classical acceleration (its own recursion).
+                    let g = analytical
+                        .link_classical_acceleration(&q, &qd, link, [0.0; 3])
+                        .unwrap();
+                    assert_close(
+                        &at(&format!("generic Jdot qd of {link}")),
+                        &g,
+                        &s.jdot_qd[link],
+                        TOL,
+                    );
                 }
             }
 

@@ -332,3 +332,69 @@ fn derivatives_leave_the_root_frame_placements_of_kinematics_alone() {
     let after = algo::frame_placement(&model, &work, frame).unwrap();
     assert_eq!(before.to_array(), after.to_array());
 }
+
+#[test]
+fn classical_acceleration_is_the_rate_of_the_point_velocity_on_free_flyers() {
+    // J̇ q̇ of a point is d/dt (J(q) q̇) along q(t) = q ⊕ t q̇ with q̇ constant: central
+    // differences on the manifold, for points off the link origins, on Solo-12 and a random
+    // tree with a free-flyer root and spherical joints.
+    for (model, links) in [
+        (
+            gendyn_robots::SOLO12.model().unwrap(),
+            vec!["FL_FOOT", "HR_FOOT", "base_link"],
+        ),
+        (FloatingReference::load("floating_tree_b").model(), vec![]),
+    ] {
+        let links: Vec<String> = if links.is_empty() {
+            model
+                .frames()
+                .iter()
+                .skip(1)
+                .map(|f| f.name.clone())
+                .collect()
+        } else {
+            links.into_iter().map(String::from).collect()
+        };
+        let (nq, n) = (model.nq(), model.nv());
+        let mut rng = gendyn_core::random::SplitMix64::new(9);
+        let q = configuration::random_configuration(&model, &mut rng);
+        let v: Vec<f64> = (0..n)
+            .map(|i| 0.7 * ((i as f64) * 1.3).sin() - 0.2)
+            .collect();
+        let mut dynamics = ModelDynamics::new(model.clone());
+        let offset = [0.03, -0.02, 0.05];
+        let eps = 1e-6;
+        for link in &links {
+            let ours = dynamics
+                .link_classical_acceleration(&q, &v, link, offset)
+                .unwrap();
+            let mut jv = |sign: f64| {
+                let step: Vec<f64> = v.iter().map(|x| sign * eps * x).collect();
+                let mut qs = vec![0.0; nq];
+                configuration::integrate(&model, &q, &step, &mut qs).unwrap();
+                let mut jac = vec![0.0; 6 * n];
+                dynamics
+                    .link_jacobian(
+                        &qs,
+                        link,
+                        offset,
+                        JacobianFrame::LocalWorldAligned,
+                        &mut jac,
+                    )
+                    .unwrap();
+                (0..6)
+                    .map(|r| (0..n).map(|c| jac[r + 6 * c] * v[c]).sum::<f64>())
+                    .collect::<Vec<f64>>()
+            };
+            let (plus, minus) = (jv(1.0), jv(-1.0));
+            for r in 0..6 {
+                let fd = (plus[r] - minus[r]) / (2.0 * eps);
+                assert!(
+                    (ours[r] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "{link} row {r}: {} vs finite differences {fd}",
+                    ours[r]
+                );
+            }
+        }
+    }
+}

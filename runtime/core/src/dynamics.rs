@@ -271,6 +271,22 @@ impl ModelDynamics {
         algo::forward_kinematics(&self.model, &mut self.work, q)?;
         algo::frame_jacobian(&self.model, &self.work, f, offset, reference, jac)
     }
+    /// `J̇ q̇` of the point `offset` (link coordinates) of `link` at `(q, q̇)`, in
+    /// `LOCAL_WORLD_ALIGNED` (`[a; α]`): the point's classical acceleration and the link's
+    /// angular acceleration when `q̈ = 0` (the `b = −J̇ q̇` of a contact row).
+    pub fn link_classical_acceleration(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        link: &str,
+        offset: [f64; 3],
+    ) -> Result<[f64; 6], DynamicsError> {
+        let f = self.frame(link)?;
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        check_velocities(&self.model, &[("qd", qd)])?;
+        algo::motion_kinematics(&self.model, &mut self.work, q, qd)?;
+        Ok(algo::frame_classical_acceleration(&self.model, &self.work, f, offset)?.to_array())
+    }
     /// The centroidal momentum matrix `A_G` (6×nv column-major, `[linear; angular]` at the
     /// centre of mass, root-frame axes; Pinocchio's `ccrba`) at `q`; returns the centre of
     /// mass.

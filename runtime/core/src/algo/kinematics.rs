@@ -138,3 +138,64 @@ pub fn jacobian_from_world(
     }
     Ok(())
 }
+
+/// Body placements, velocities and their accelerations at `q̈ = 0` without gravity, in
+/// `work` (body frames): the motion terms [`frame_classical_acceleration`] reads. The same
+/// forward sweep as RNEA's.
+pub fn motion_kinematics<S: Scalar>(
+    model: &Model,
+    work: &mut Work<S>,
+    q: &[S],
+    qd: &[S],
+) -> Result<(), DynamicsError> {
+    check_work(model, work)?;
+    check_len("q", q, model.nq())?;
+    check_len("qd", qd, model.nv())?;
+    update_placements(model, work, q);
+    work.vel[0] = Motion::zero();
+    work.acc[0] = Motion::zero();
+    for (i, joint) in model.joints().iter().enumerate() {
+        let (b, p) = (i + 1, joint.parent);
+        let (v, a) = super::rnea::propagate_motion(
+            joint,
+            &work.parent_m_body[b],
+            &work.subspace,
+            &work.vel[p],
+            &work.acc[p],
+            Some(qd),
+            None,
+        );
+        work.vel[b] = v;
+        work.acc[b] = a;
+    }
+    Ok(())
+}
+
+/// `J̇ q̇` of the point `offset` (link coordinates) of link frame `frame`, in
+/// `LOCAL_WORLD_ALIGNED` (rows `[a; α]`): the point's classical acceleration and the link's
+/// angular acceleration when `q̈ = 0`, so that `ẍ = J q̈ + J̇ q̇`. From the last
+/// [`motion_kinematics`]: with the body's velocity `(v, ω)` and acceleration `(a, α)` at its
+/// origin and the point at `r` (body frame), `ẍ = R (a + α × r + ω × (v + ω × r))`.
+pub fn frame_classical_acceleration<S: Scalar>(
+    model: &Model,
+    work: &Work<S>,
+    frame: usize,
+    offset: [f64; 3],
+) -> Result<Motion<S>, DynamicsError> {
+    check_work(model, work)?;
+    let f = model
+        .frames()
+        .get(frame)
+        .ok_or_else(|| DynamicsError::UnknownLink(format!("#{frame}")))?;
+    let point = Transform::from_f64(&f.placement)
+        .compose(&Transform::from_translation(Vec3::from_f64(offset)));
+    let r = point.trans;
+    let (v, a) = (work.vel[f.body], work.acc[f.body]);
+    let v_point = v.lin + v.ang.cross(r);
+    let classical = a.lin + a.ang.cross(r) + v.ang.cross(v_point);
+    let rot = &work.root_m_body[f.body].rot;
+    Ok(Motion {
+        lin: rot.mul_vec(classical),
+        ang: rot.mul_vec(a.ang),
+    })
+}

@@ -33,8 +33,8 @@ pub use coriolis::coriolis_matrix;
 pub use crba::crba;
 pub use energy::{kinetic_energy, potential_energy};
 pub use kinematics::{
-    forward_kinematics, frame_jacobian, frame_placement, jacobian_from_world, world_to_frame,
-    JacobianFrame,
+    forward_kinematics, frame_classical_acceleration, frame_jacobian, frame_placement,
+    jacobian_from_world, motion_kinematics, world_to_frame, JacobianFrame,
 };
 pub use rnea::{gravity_torque, nonlinear_effects, rnea, rnea_with_gravity};
 pub use rnea_derivatives::rnea_derivatives;

@@ -3,9 +3,9 @@
 
 use super::{check_len, check_work, joint_motion, project_force, update_local_placements, Work};
 use crate::error::DynamicsError;
-use crate::model::Model;
+use crate::model::{Joint, Model};
 use crate::scalar::Scalar;
-use crate::spatial::{Inertia, Motion, Vec3};
+use crate::spatial::{Inertia, Motion, Transform, Vec3};
 
 /// `τ = RNEA(q, q̇, q̈)` with the model's gravity.
 pub fn rnea<S: Scalar>(
@@ -54,6 +54,40 @@ pub fn gravity_torque<S: Scalar>(
     rnea_general(model, work, q, None, None, model.gravity(), g)
 }
 
+/// One body's velocity and acceleration from its parent's (RNEA's forward sweep, in body
+/// frames): `v = X v_λ + S q̇`, `a = X a_λ + v × S q̇ + S q̈` (`S` is constant in the joint's
+/// body frame for every joint kind). `None` for `qd`/`qdd` means zero and skips its terms; a
+/// child of the root body (at rest) skips the parent's velocity.
+#[inline(always)]
+pub(crate) fn propagate_motion<S: Scalar>(
+    joint: &Joint,
+    x: &Transform<S>,
+    subspace: &[Motion<S>],
+    parent_vel: &Motion<S>,
+    parent_acc: &Motion<S>,
+    qd: Option<&[S]>,
+    qdd: Option<&[S]>,
+) -> (Motion<S>, Motion<S>) {
+    let mut a = x.inv_act_motion(parent_acc);
+    let v = match qd {
+        Some(qd) => {
+            let vj = joint_motion(joint, subspace, qd);
+            if joint.parent == 0 {
+                vj
+            } else {
+                let v = x.inv_act_motion(parent_vel) + vj;
+                a = a + v.cross_motion(&vj);
+                v
+            }
+        }
+        None => Motion::zero(),
+    };
+    if let Some(qdd) = qdd {
+        a = a + joint_motion(joint, subspace, qdd);
+    }
+    (v, a)
+}
+
 /// The one RNEA: `None` for `qd`/`qdd` means zero (and skips its terms).
 fn rnea_general<S: Scalar>(
     model: &Model,
@@ -86,30 +120,22 @@ fn rnea_general<S: Scalar>(
         let b = i + 1;
         let p = joint.parent;
         let x = work.parent_m_body[b];
-        let s = &work.subspace;
-        let mut a = x.inv_act_motion(&work.acc[p]);
+        let (v, a) = propagate_motion(
+            joint,
+            &x,
+            &work.subspace,
+            &work.vel[p],
+            &work.acc[p],
+            qd,
+            qdd,
+        );
         let inertia = Inertia::from_f64(&model.bodies()[b].inertia);
-        let f = if let Some(qd) = qd {
-            let vj = joint_motion(joint, s, qd);
-            let v = if p == 0 {
-                vj
-            } else {
-                x.inv_act_motion(&work.vel[p]) + vj
-            };
-            if p != 0 {
-                a = a + v.cross_motion(&vj);
-            }
-            if let Some(qdd) = qdd {
-                a = a + joint_motion(joint, s, qdd);
-            }
-            work.vel[b] = v;
+        let f = if qd.is_some() {
             inertia.mul_motion(&a) + v.cross_force(&inertia.mul_motion(&v))
         } else {
-            if let Some(qdd) = qdd {
-                a = a + joint_motion(joint, s, qdd);
-            }
             inertia.mul_motion(&a)
         };
+        work.vel[b] = v;
         work.acc[b] = a;
         work.force[b] = f;
     }
