@@ -15,7 +15,7 @@ use crate::error::DynamicsError;
 /// The state at which a constraint set is evaluated.
 #[derive(Clone, Copy, Debug)]
 pub struct ConstraintState<'a> {
-    /// Joint coordinates, length nv.
+    /// Joint coordinates, length nq (= nv without multi-coordinate joints).
     pub q: &'a [f64],
     /// Joint velocities, length nv.
     pub qd: &'a [f64],
@@ -117,8 +117,13 @@ pub struct ConstraintDerivatives<'a> {
 pub trait Constraint {
     /// Name of the set (as given to the Builder or the macro).
     fn name(&self) -> &str;
-    /// Number of coordinates of the robot.
+    /// Number of velocity coordinates of the robot (the columns of `A`).
     fn nv(&self) -> usize;
+    /// Number of configuration entries of the robot (the length of `state.q`): `nv` unless
+    /// the robot has a free-flyer or other multi-coordinate joints.
+    fn nq(&self) -> usize {
+        self.nv()
+    }
     /// Number of rows `m`.
     fn rows(&self) -> usize;
     /// Number of holonomic rows `h` (they come first).
@@ -170,9 +175,8 @@ pub trait Constraint {
 /// Check the lengths and finiteness of a state and the lengths of the outputs; used by
 /// every implementation of [`Constraint`].
 pub fn check_state(c: &dyn Constraint, s: &ConstraintState<'_>) -> Result<(), DynamicsError> {
-    let n = c.nv();
-    check_input("q", s.q, n)?;
-    check_input("qd", s.qd, n)?;
+    check_input("q", s.q, c.nq())?;
+    check_input("qd", s.qd, c.nv())?;
     check_input("t", std::slice::from_ref(&s.t), 1)?;
     check_input("params", s.params, c.parameter_count())?;
     let r = c.reference_count();

@@ -14,6 +14,7 @@ pub mod algo;
 pub mod allocation_count;
 pub mod configuration;
 pub mod constraint;
+pub mod contact;
 pub mod dynamics;
 pub mod error;
 pub mod kernel;
@@ -27,6 +28,7 @@ pub use algo::JacobianFrame;
 pub use constraint::{
     Constraint, ConstraintBuffers, ConstraintState, ConstraintTerms, ReferenceSignals,
 };
+pub use contact::{Contact, ContactKind, ContactSet, FrictionCone};
 pub use dynamics::{Dynamics, ModelDynamics};
 pub use error::{DynamicsError, ModelError};
 pub use model::{Joint, JointKind, JointLimits, Model, Root};

@@ -1,0 +1,349 @@
+//! Contacts: the friction cones against their definitions (the rectangle's 16 faces against
+//! the cone spanned by its corner pyramids, by LP), and the contact rows against the
+//! kinematics they stand for (`A = ∂Φ/∂q` on the manifold, `b = −J̇q̇`), on Solo-12's point
+//! feet and Talos' flat soles; bad contacts are errors naming the input.
+
+#![allow(clippy::needless_range_loop)]
+
+use gendyn_core::configuration;
+use gendyn_core::nalgebra::{Matrix3, Rotation3, Vector3};
+use gendyn_core::{
+    Constraint, ConstraintBuffers, ConstraintState, Contact, ContactSet, FrictionCone,
+};
+use gendyn_tests::TestRng;
+use microlp::{ComparisonOp, OptimizationDirection, Problem};
+
+/// Whether `w` is a non-negative combination of `generators` (LP feasibility).
+fn in_span(generators: &[[f64; 6]], w: &[f64; 6]) -> bool {
+    let mut p = Problem::new(OptimizationDirection::Minimize);
+    let vars: Vec<_> = generators
+        .iter()
+        .map(|_| p.add_var(1.0, (0.0, f64::INFINITY)))
+        .collect();
+    for r in 0..6 {
+        let row: Vec<_> = vars
+            .iter()
+            .zip(generators)
+            .map(|(v, g)| (*v, g[r]))
+            .collect();
+        p.add_constraint(&row[..], ComparisonOp::Eq, w[r]);
+    }
+    match p.solve() {
+        Ok(microlp::SolveOutcome::Solution(_)) => true,
+        Err(microlp::Error::Infeasible) => false,
+        other => panic!("microlp: {other:?}"),
+    }
+}
+
+/// The wrenches (root-frame axes, at the sole's centre) of the edges `(±μ/√2, ±μ/√2, 1)` of
+/// the square pyramids inscribed in the cones at the rectangle's corners: the cone they span is the contact wrench cone.
+fn corner_generators(rot: &Matrix3<f64>, x: f64, y: f64, mu: f64) -> Vec<[f64; 6]> {
+    let m = mu / 2f64.sqrt();
+    let mut out = Vec::new();
+    for (px, py) in [(x, y), (x, -y), (-x, y), (-x, -y)] {
+        for f in [[m, m, 1.0], [m, -m, 1.0], [-m, m, 1.0], [-m, -m, 1.0]] {
+            let p = Vector3::new(px, py, 0.0);
+            let f = Vector3::from(f);
+            let (fw, tw) = (rot * f, rot * p.cross(&f));
+            out.push([fw.x, fw.y, fw.z, tw.x, tw.y, tw.z]);
+        }
+    }
+    out
+}
+
+fn faces(cone: &FrictionCone, w: &[f64]) -> Vec<f64> {
+    cone.g
+        .chunks(cone.dim)
+        .map(|row| row.iter().zip(w).map(|(a, b)| a * b).sum())
+        .collect()
+}
+
+#[test]
+fn the_rectangle_cone_is_the_span_of_its_corner_pyramids() {
+    let mut rng = TestRng::new(17);
+    for case in 0..3 {
+        let rot = if case == 0 {
+            Matrix3::identity()
+        } else {
+            *Rotation3::from_scaled_axis(Vector3::from_vec(rng.vector(3, 1.0))).matrix()
+        };
+        let (x, y, mu) = (0.1 + 0.05 * case as f64, 0.05, 0.4 + 0.2 * case as f64);
+        let cone = FrictionCone::rectangle(&rot, x, y, mu);
+        assert_eq!((cone.dim, cone.rows()), (6, 16));
+        let generators = corner_generators(&rot, x, y, mu);
+        // Every generator satisfies every face (the span is inside), and every face is
+        // tight at some generators (no face is slack).
+        for face in 0..16 {
+            let values: Vec<f64> = generators.iter().map(|g| faces(&cone, g)[face]).collect();
+            assert!(
+                values.iter().all(|v| *v <= 1e-12),
+                "case {case} face {face}: {values:?}"
+            );
+            assert!(
+                values.iter().any(|v| v.abs() < 1e-12),
+                "case {case} face {face} is slack at every generator"
+            );
+        }
+        // Wrenches inside the faces are in the span; just outside one face they are not.
+        let m = mu / 2f64.sqrt();
+        let (mut inside, mut outside) = (0, 0);
+        for _ in 0..400 {
+            let local = [
+                rng.range(-m, m),
+                rng.range(-m, m),
+                1.0,
+                rng.range(-y, y),
+                rng.range(-x, x),
+                rng.range(-m * (x + y), m * (x + y)),
+            ];
+            let f = rot * Vector3::new(local[0], local[1], local[2]);
+            let t = rot * Vector3::new(local[3], local[4], local[5]);
+            let w = [f.x, f.y, f.z, t.x, t.y, t.z];
+            let worst = faces(&cone, &w)
+                .into_iter()
+                .fold(f64::NEG_INFINITY, f64::max);
+            if worst <= -1e-9 {
+                assert!(
+                    in_span(&generators, &w),
+                    "case {case}: {w:?} inside the faces"
+                );
+                inside += 1;
+            } else if worst >= 1e-6 {
+                assert!(
+                    !in_span(&generators, &w),
+                    "case {case}: {w:?} outside a face"
+                );
+                outside += 1;
+            }
+        }
+        assert!(
+            inside > 20 && outside > 20,
+            "case {case}: {inside} inside, {outside} outside"
+        );
+        assert!(cone.margin(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).abs() < 1e-15);
+    }
+}
+
+#[test]
+fn the_pyramid_is_inscribed_in_the_friction_cone() {
+    let mut rng = TestRng::new(3);
+    for faces_count in [3, 4, 8] {
+        let normal = [0.3, -0.2, 1.0];
+        let n = Vector3::from(normal).normalize();
+        let mu = 0.6;
+        let cone = FrictionCone::pyramid(normal, mu, faces_count);
+        assert_eq!(cone.rows(), faces_count);
+        for _ in 0..200 {
+            // A random tangent direction.
+            let r = Vector3::from_vec(rng.vector(3, 1.0));
+            let t = (r - n * n.dot(&r)).normalize();
+            let scale = rng.range(0.1, 10.0);
+            // Beyond the cone: outside the pyramid.
+            let f = (n + t * (mu * 1.001)) * scale;
+            assert!(cone.margin(f.as_slice()) < 0.0);
+            // Inside the circle the pyramid's faces touch: inside the pyramid.
+            let inner = mu * (std::f64::consts::PI / faces_count as f64).cos();
+            let f = (n + t * (inner * 0.999)) * scale;
+            assert!(cone.margin(f.as_slice()) > 0.0);
+        }
+        // Pulling on the ground is outside.
+        assert!(cone.margin((-n).as_slice()) < 0.0);
+    }
+}
+
+/// Central differences of Φ along `δ` on the manifold against `A δ`, and of `A q̇` along
+/// `q̇` against `−b` (with `q̈ = 0`).
+fn check_rows(set: &mut ContactSet, q: &[f64], qd: &[f64], tol: f64) {
+    let (nq, n, m) = (set.nq(), set.nv(), set.rows());
+    let model_space = set_space(set);
+    let mut buffers = ConstraintBuffers::new(set);
+    let mut eval = |set: &mut ContactSet, q: &[f64], qd: &[f64]| {
+        set.evaluate(&ConstraintState::new(q, qd, 0.0, &[]), &mut buffers.terms())
+            .unwrap();
+        (
+            buffers.a.clone(),
+            buffers.b.clone(),
+            buffers.phi.clone(),
+            buffers.phi_dot.clone(),
+        )
+    };
+    let (a, b, _, phi_dot) = eval(set, q, qd);
+    let eps = 1e-6;
+    let step = |sign: f64, v: &[f64]| {
+        let dq: Vec<f64> = v.iter().map(|x| sign * eps * x).collect();
+        let mut out = vec![0.0; nq];
+        configuration::integrate(&model_space, q, &dq, &mut out).unwrap();
+        out
+    };
+    let (plus, minus) = (
+        eval(set, &step(1.0, qd), qd),
+        eval(set, &step(-1.0, qd), qd),
+    );
+    for i in 0..m {
+        let a_qd: f64 = (0..n).map(|j| a[i + m * j] * qd[j]).sum();
+        assert!((phi_dot[i] - a_qd).abs() < 1e-12, "row {i}: Φ̇ ≠ A q̇");
+        let dphi = (plus.2[i] - minus.2[i]) / (2.0 * eps);
+        assert!(
+            (dphi - a_qd).abs() < tol * (1.0 + a_qd.abs()),
+            "row {i}: dΦ/dt {dphi} vs A q̇ {a_qd}"
+        );
+        let rate = |t: &(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)| {
+            (0..n).map(|j| t.0[i + m * j] * qd[j]).sum::<f64>()
+        };
+        let d_aqd = (rate(&plus) - rate(&minus)) / (2.0 * eps);
+        assert!(
+            (d_aqd + b[i]).abs() < tol * (1.0 + b[i].abs()),
+            "row {i}: d(A q̇)/dt {d_aqd} vs −b {}",
+            -b[i]
+        );
+    }
+}
+
+fn set_space(set: &ContactSet) -> gendyn_core::Model {
+    // The set keeps its own copy of the model; the tests use the shipped one.
+    let name = if set.nv() == 18 { "solo12" } else { "talos" };
+    gendyn_robots::by_name(name).unwrap().model().unwrap()
+}
+
+#[test]
+fn point_feet_rows_are_the_feet_kinematics_on_solo12() {
+    let solo = gendyn_robots::by_name("solo12").unwrap();
+    let model = solo.model().unwrap();
+    let q0 = solo.named_configuration("standing").unwrap();
+    let feet = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
+    let contacts = feet
+        .iter()
+        .map(|f| Contact::point(f, [0.0; 3], 0.6))
+        .collect();
+    let mut set = ContactSet::new("stance", &model, contacts, &q0).unwrap();
+    assert_eq!(
+        (set.rows(), set.holonomic_rows(), set.nq(), set.nv()),
+        (12, 12, 19, 18)
+    );
+    let mut buffers = ConstraintBuffers::new(&set);
+    let v0 = vec![0.0; 18];
+    set.evaluate(
+        &ConstraintState::new(&q0, &v0, 0.0, &[]),
+        &mut buffers.terms(),
+    )
+    .unwrap();
+    assert!(
+        buffers.phi.iter().all(|x| x.abs() < 1e-15),
+        "anchored where the feet are"
+    );
+    // Standing: the feet are on the ground plane below the base.
+    for i in 0..4 {
+        let (p, _) = set.anchor(i);
+        assert!(p.z < q0[2] - 0.1, "{} at {p:?}", feet[i]);
+    }
+    let mut rng = TestRng::new(8);
+    for _ in 0..3 {
+        let q = configuration::random_configuration(&model, &mut rng);
+        let qd = rng.vector(18, 1.0);
+        check_rows(&mut set, &q, &qd, 1e-6);
+    }
+}
+
+#[test]
+fn flat_sole_rows_are_the_sole_kinematics_on_talos() {
+    let talos = gendyn_robots::by_name("talos").unwrap();
+    let model = talos.model().unwrap();
+    let q0 = talos.named_configuration("half_sitting").unwrap();
+    let soles = ["left_sole_link", "right_sole_link"];
+    let contacts = soles
+        .iter()
+        .map(|s| Contact::flat(s, [0.0; 3], 0.1, 0.065, 0.5))
+        .collect();
+    let mut set = ContactSet::new("double_support", &model, contacts, &q0).unwrap();
+    assert_eq!((set.rows(), set.cone_rows()), (12, 32));
+    // At the anchor the rotation rows are exact derivatives (e = 0 there).
+    let mut rng = TestRng::new(4);
+    let qd = rng.vector(model.nv(), 1.0);
+    check_rows(&mut set, &q0, &qd, 1e-6);
+    // Away from it Φ̇ = ω is the first-order rate of e: the position rows stay exact.
+    let q = configuration::random_configuration(&model, &mut rng);
+    let mut buffers = ConstraintBuffers::new(&set);
+    set.evaluate(
+        &ConstraintState::new(&q, &qd, 0.0, &[]),
+        &mut buffers.terms(),
+    )
+    .unwrap();
+    assert!(buffers.phi.iter().all(|x| x.is_finite()));
+    // A vertical push on both soles is inside both cones; a pull is not.
+    let mut lambda = vec![0.0; 12];
+    for i in 0..2 {
+        let r = set.row_range(i);
+        let (_, rot) = set.anchor(i);
+        let up = rot.column(2);
+        lambda[r.start..r.start + 3].copy_from_slice(&[300.0 * up.x, 300.0 * up.y, 300.0 * up.z]);
+    }
+    let margin = set.friction_margin(&lambda).unwrap();
+    assert!(margin > 0.0, "{margin}");
+    let pull: Vec<f64> = lambda.iter().map(|x| -x).collect();
+    assert!(set.friction_margin(&pull).unwrap() < 0.0);
+    // The stacked cone matrix is the per-contact cones.
+    let mut g = vec![0.0; set.cone_rows() * 12];
+    set.cone_matrix(&mut g).unwrap();
+    let worst = g
+        .chunks(12)
+        .map(|row| {
+            let dot: f64 = row.iter().zip(&lambda).map(|(a, b)| a * b).sum();
+            -dot / row.iter().map(|a| a * a).sum::<f64>().sqrt()
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!((worst - margin).abs() < 1e-9);
+}
+
+#[test]
+fn bad_contacts_are_errors_naming_the_input() {
+    let solo = gendyn_robots::by_name("solo12").unwrap();
+    let model = solo.model().unwrap();
+    let q0 = solo.named_configuration("standing").unwrap();
+    let err = |c: Contact| {
+        ContactSet::new("bad", &model, vec![c], &q0)
+            .unwrap_err()
+            .to_string()
+    };
+    let e = err(Contact::point("FL_FOOTT", [0.0; 3], 0.6));
+    assert!(e.contains("FL_FOOTT") && e.contains("FL_FOOT"), "{e}");
+    let e = err(Contact::point("FL_FOOT", [0.0; 3], 0.0));
+    assert!(e.contains("FL_FOOT") && e.contains("μ"), "{e}");
+    let e = err(Contact::point("FL_FOOT", [0.0; 3], f64::NAN));
+    assert!(e.contains("μ"), "{e}");
+    let e = err(Contact::flat("FL_FOOT", [0.0; 3], 0.0, 0.1, 0.6));
+    assert!(e.contains("half_length"), "{e}");
+    let mut c = Contact::point("FL_FOOT", [0.0; 3], 0.6);
+    c.kind = gendyn_core::ContactKind::Point {
+        normal: [0.0; 3],
+        faces: 4,
+    };
+    assert!(err(c).contains("normal"));
+    let e = ContactSet::new("none", &model, vec![], &q0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("at least one"), "{e}");
+    // A configuration of the wrong length or with NaN is an error, not NaN rows.
+    let mut set = ContactSet::new(
+        "ok",
+        &model,
+        vec![Contact::point("FL_FOOT", [0.0; 3], 0.6)],
+        &q0,
+    )
+    .unwrap();
+    let mut buffers = ConstraintBuffers::new(&set);
+    let v = vec![0.0; 18];
+    let mut q = q0.clone();
+    q[7] = f64::NAN;
+    assert!(set
+        .evaluate(
+            &ConstraintState::new(&q, &v, 0.0, &[]),
+            &mut buffers.terms()
+        )
+        .is_err());
+    assert!(set
+        .evaluate(
+            &ConstraintState::new(&q0[..18], &v, 0.0, &[]),
+            &mut buffers.terms()
+        )
+        .is_err());
+}
