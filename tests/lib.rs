@@ -330,3 +330,72 @@ impl FloatingReference {
         (pq, pv)
     }
 }
+
+/// Solo-12 (free-flyer root) standing on its four point feet at `q` moving at `v`: the
+/// dynamics, the actuation matrix, the contact rows (anchored at `q`) and a task on the
+/// base's six velocity coordinates (`A_t = [I₆ 0]`), everything column-major. Shared by the
+/// contact tests.
+pub struct SoloStance {
+    /// `nv` (18) and the actuators (12).
+    pub n: usize,
+    /// Actuators.
+    pub p: usize,
+    /// `M(q)`.
+    pub m: Vec<f64>,
+    /// `h(q, v)`.
+    pub h: Vec<f64>,
+    /// `B`, n×p.
+    pub b: Vec<f64>,
+    /// The four feet (12 rows).
+    pub stance: gendyn_core::ContactSet,
+    /// Their `A_c` (12×n) and `b_c` at `(q, v)`.
+    pub a_c: Vec<f64>,
+    /// `b_c`.
+    pub b_c: Vec<f64>,
+    /// `A_t` (6×n).
+    pub a_t: Vec<f64>,
+}
+
+/// Solo-12's feet.
+pub const SOLO12_FEET: [&str; 4] = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
+
+impl SoloStance {
+    /// The stance at `(q, v)` with friction `μ` on flat ground.
+    pub fn new(q: &[f64], v: &[f64], friction: f64) -> SoloStance {
+        use gendyn_core::{
+            Constraint, ConstraintBuffers, ConstraintState, Contact, ContactSet, Dynamics,
+        };
+        let model = gendyn_robots::by_name("solo12").unwrap().model().unwrap();
+        let n = model.nv();
+        let b = model.actuation_matrix(&[]).unwrap();
+        let p = b.len() / n;
+        let contacts = SOLO12_FEET
+            .iter()
+            .map(|f| Contact::point(f, [0.0; 3], friction))
+            .collect();
+        let mut stance = ContactSet::new("stance", &model, contacts, q).unwrap();
+        let mut terms = ConstraintBuffers::new(&stance);
+        stance
+            .evaluate(&ConstraintState::new(q, v, 0.0, &[]), &mut terms.terms())
+            .unwrap();
+        let mut dynamics = gendyn_core::ModelDynamics::new(model);
+        let (mut m, mut h) = (vec![0.0; n * n], vec![0.0; n]);
+        dynamics.mass_matrix(q, &mut m).unwrap();
+        dynamics.nonlinear_effects(q, v, &mut h).unwrap();
+        let mut a_t = vec![0.0; 6 * n];
+        for i in 0..6 {
+            a_t[i + 6 * i] = 1.0;
+        }
+        SoloStance {
+            n,
+            p,
+            m,
+            h,
+            b,
+            stance,
+            a_c: terms.a,
+            b_c: terms.b,
+            a_t,
+        }
+    }
+}

@@ -181,3 +181,43 @@ fn dcal_control_step_does_not_allocate() {
     std::hint::black_box(acc);
     assert_eq!(during, 0, "{during} allocations in 1000 DCAL steps");
 }
+
+#[test]
+fn a_contact_control_step_does_not_allocate() {
+    // Solo-12 on four point feet: contact rows, M and h, the underactuated law and (after
+    // its first solve sized the simplex) the friction-margin LP.
+    use gendyn_control::tracking::{FrictionMargin, UnderactuatedLaw, UnderactuatedOptions};
+    use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState};
+    let solo = gendyn_robots::by_name("solo12").unwrap();
+    let q = solo.named_configuration("standing").unwrap();
+    let fixture = gendyn_tests::SoloStance::new(&q, &[0.0; 18], 0.6);
+    let (n, p, b, a_t) = (fixture.n, fixture.p, fixture.b, fixture.a_t);
+    let mut stance = fixture.stance;
+    let mut terms = ConstraintBuffers::new(&stance);
+    let mut dynamics = ModelDynamics::new(solo.model().unwrap());
+    let (mut m, mut h) = (vec![0.0; n * n], vec![0.0; n]);
+    let b_t = [0.1, 0.0, -0.2, 0.0, 0.1, 0.0];
+    let mut law = UnderactuatedLaw::new(n, p, 12, 6, UnderactuatedOptions::default()).unwrap();
+    let mut cone = vec![0.0; stance.cone_rows() * 12];
+    stance.cone_matrix(&mut cone).unwrap();
+    let mut margin = FrictionMargin::new(p, 12, &cone, 1e4).unwrap();
+    let v = vec![0.05; n];
+    let mut tau = vec![0.0; p];
+    let mut step = |tau: &mut [f64]| {
+        stance
+            .evaluate(&ConstraintState::new(&q, &v, 0.0, &[]), &mut terms.terms())
+            .unwrap();
+        dynamics
+            .mass_matrix_and_nonlinear_effects(&q, &v, &mut m, &mut h)
+            .unwrap();
+        law.run(&m, &h, &b, &terms.a, &terms.b, &a_t, &b_t, None, tau)
+            .unwrap();
+        margin.solve(&mut law, None, tau).unwrap();
+    };
+    step(&mut tau);
+    let before = allocations_on_this_thread();
+    for _ in 0..20 {
+        step(&mut tau);
+    }
+    assert_eq!(allocations_on_this_thread() - before, 0);
+}

@@ -5,6 +5,8 @@
 //! a constraint manifold), the small linear programs of general systems ([`lp`]), and the
 //! solvers ([`topp`]), over any [`gendyn_core::Dynamics`].
 
-pub mod lp;
+/// The small dense LP solver (it lives in `gendyn-core`, shared with the contact-force
+/// objective of the underactuated tracking law).
+pub use gendyn_core::lp;
 pub mod path;
 pub mod topp;

@@ -30,14 +30,18 @@
 //! (`consistent.rs`).
 
 mod consistent;
+mod friction;
 mod gram;
 mod law;
 mod posture;
 mod tracker;
+mod underactuated;
 
 pub use consistent::{
     consistent_state, consistent_state_weighted, constrained_acceleration_stacked,
 };
+pub use friction::{FrictionMargin, MarginOutcome};
 pub use law::{Secondary, TrackingLaw, TrackingOptions, Weighting};
 pub use posture::Posture;
 pub use tracker::{Baumgarte, Tracker, TrackerOptions};
+pub use underactuated::{UnderactuatedLaw, UnderactuatedOptions};

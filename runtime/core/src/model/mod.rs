@@ -261,6 +261,42 @@ impl Model {
     pub fn is_one_coordinate_per_joint(&self) -> bool {
         self.nq == self.joints.len() && self.nv == self.joints.len()
     }
+    /// The velocity entries driven by actuators, in order: every entry except those of
+    /// free-flyer joints (a floating base has no motor) and of the joints named in
+    /// `passive`. Errs on a name that is not a moving joint. Column `k` of the actuation
+    /// matrix `B` (`Q = B τ`) is the unit vector of entry `actuated[k]`
+    /// ([`Model::actuation_matrix`]).
+    pub fn actuated_velocities(
+        &self,
+        passive: &[&str],
+    ) -> Result<Vec<usize>, crate::DynamicsError> {
+        for name in passive {
+            if !self.joints.iter().any(|j| j.name == *name) {
+                let names: Vec<&str> = self.joints.iter().map(|j| j.name.as_str()).collect();
+                return Err(crate::DynamicsError::InvalidArgument {
+                    name: "passive joints",
+                    reason: format!("unknown joint `{name}` (joints: {})", names.join(", ")),
+                });
+            }
+        }
+        Ok(self
+            .joints
+            .iter()
+            .filter(|j| j.kind != JointKind::FreeFlyer && !passive.contains(&j.name.as_str()))
+            .flat_map(|j| j.v_range())
+            .collect())
+    }
+    /// The actuation matrix `B` (nv × actuators, column-major) of
+    /// [`Model::actuated_velocities`]: `Q = B τ`, floating-base rows zero.
+    pub fn actuation_matrix(&self, passive: &[&str]) -> Result<Vec<f64>, crate::DynamicsError> {
+        let actuated = self.actuated_velocities(passive)?;
+        let n = self.nv;
+        let mut b = vec![0.0; n * actuated.len()];
+        for (k, &v) in actuated.iter().enumerate() {
+            b[v + n * k] = 1.0;
+        }
+        Ok(b)
+    }
     /// The joint (index into [`Model::joints`]) owning velocity entry `v`.
     pub fn velocity_joint(&self, v: usize) -> usize {
         self.velocity_joint[v]

@@ -1,6 +1,7 @@
-//! A small dense linear-programming solver for the TOPP stage problems of docs/theory.md §5
-//! (McCarthy & Bobrow's eqs. 7–11): maximise `cᵀy` subject to `E y = f` and `lo ≤ y ≤ hi` (bounds may
-//! be infinite), with a few tens of variables and rows.
+//! A small dense linear-programming solver: maximise `cᵀy` subject to `E y = f` and
+//! `lo ≤ y ≤ hi` (bounds may be infinite), with a few tens of variables and rows — the TOPP
+//! stage problems of docs/theory.md §5 (McCarthy & Bobrow's eqs. 7–11) and the friction
+//! margin of the underactuated tracking law (§3).
 //!
 //! Bounded-variable primal simplex on a dense tableau `B⁻¹ [E | Σ | f]`, two phases
 //! (artificial variables `Σ` on the equalities, their sum minimised first). Non-basic

@@ -1,0 +1,468 @@
+//! Exact tracking with an unactuated base and contacts: every torque that makes the task
+//! rows hold while the contacts hold (docs/theory.md §3, "Robots in contact").
+//!
+//! The robot: `M q̈ + h = B τ + A_cᵀ λ` with `B` the actuation matrix (n×p; the rows of a
+//! floating base are zero) and ideal contact rows `A_c q̈ = b_c` (m_c rows, forces `λ`). The
+//! task: `A_t q̈ = b_t` (m_t rows). With `M = L Lᵀ` and
+//!
+//! ```text
+//! Y = L⁻¹ A_cᵀ,  Z = L⁻¹ B,  V = L⁻¹ A_tᵀ,  u = L⁻¹ h,  G_c = YᵀY = A_c M⁻¹ A_cᵀ
+//! ```
+//!
+//! the contact rows fix the force for any torque (Gauss's principle with the contacts as
+//! the only constraints — the explicit equation of motion of the exact-tracking paper):
+//!
+//! ```text
+//! λ(τ) = G_c⁺ (b_c + Yᵀu − YᵀZ τ)                      from A_c M⁻¹(Bτ − h + A_cᵀλ) = b_c
+//! q̈(τ) = L⁻ᵀ (Z τ − u + Y λ(τ)) = q̈₀ + K τ,            K = L⁻ᵀ P Z,  P = I − Y G_c⁺ Yᵀ
+//! ```
+//!
+//! (`P` is the orthogonal projector off the range of `Y`), so the task is linear in `τ`:
+//!
+//! ```text
+//! A_t q̈ = b_t   ⇔   E τ = r,   E = A_t K = (P V)ᵀ Z,   r = b_t + Vᵀu − (YᵀV)ᵀ λ₀,   λ₀ = G_c⁺ (b_c + Yᵀu)
+//! ```
+//!
+//! and with a torque weight `W = R Rᵀ` (symmetric positive definite, default `I`) every
+//! exact tracking torque is
+//!
+//! ```text
+//! τ = W⁻¹Eᵀ (E W⁻¹ Eᵀ)⁺ r + (I − W⁻¹Eᵀ (E W⁻¹ Eᵀ)⁺ E) τ₀
+//! ```
+//!
+//! — the torque closest to the secondary torque `τ₀` in the `W` norm (`τ₀ = 0`: the
+//! `W`-minimum torque). The null-space part moves the internal forces between the contacts
+//! without disturbing the task; [`FrictionMargin`](super::FrictionMargin) picks it to keep
+//! every contact force inside its friction cone. The task is *realisable with these
+//! contacts* when `r` is in the range of `E`; otherwise the law returns the least-squares
+//! torque and [`UnderactuatedLaw::consistency`] reports `‖E τ − r‖`. With every coordinate
+//! actuated (`B = I`), no contact rows and `W = M⁻¹` it is [`TrackingLaw`](super::TrackingLaw)
+//! with `P = M`.
+//!
+//! Numerics (no allocation after [`UnderactuatedLaw::new`]): Cholesky of `M` and `W`;
+//! `G_c⁺` and `(E W⁻¹ Eᵀ)⁺` through the Gram solve of the tracking law (Cholesky when well
+//! conditioned, a Jacobi eigendecomposition with a relative rank cut otherwise), so
+//! redundant contact rows (four feet fixing a body) are normal input. Inputs are checked
+//! for NaN first; no output is NaN.
+
+// Index loops over small matrices read as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
+use super::gram::GramSolver;
+use crate::linalg;
+use gendyn_core::dynamics::check_input;
+use gendyn_core::error::DynamicsError;
+use nalgebra::Dyn;
+
+/// Where [`UnderactuatedLaw::weighted_min_norm`] writes.
+#[derive(Clone, Copy)]
+enum Target {
+    Particular,
+    Work,
+}
+
+/// Sizes and weighting of an [`UnderactuatedLaw`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct UnderactuatedOptions {
+    /// The torque weight `W` (p×p column-major, symmetric positive definite); `None`: `I`.
+    pub torque_weight: Option<Vec<f64>>,
+    /// Relative rank tolerance of the Gram solves (default 1e-10).
+    pub rank_tolerance: f64,
+}
+
+impl Default for UnderactuatedOptions {
+    fn default() -> Self {
+        UnderactuatedOptions {
+            torque_weight: None,
+            rank_tolerance: 1e-10,
+        }
+    }
+}
+
+/// The underactuated exact-tracking law (see the module docs). Sizes fixed at construction:
+/// `n` velocities, `p` actuators, `m_c` contact rows, `m_t` task rows.
+#[derive(Clone, Debug)]
+pub struct UnderactuatedLaw {
+    n: usize,
+    p: usize,
+    mc: usize,
+    mt: usize,
+    tolerance: f64,
+    /// Cholesky factor of `W` (None: identity).
+    weight: Option<(Vec<f64>, Vec<f64>)>,
+    l: Vec<f64>,
+    l_inv_diag: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    v: Vec<f64>,
+    u: Vec<f64>,
+    gram_c: Vec<f64>,
+    solver_c: GramSolver<Dyn>,
+    ytv: Vec<f64>,
+    pv: Vec<f64>,
+    e: Vec<f64>,
+    e_hat: Vec<f64>,
+    gram_t: Vec<f64>,
+    solver_t: GramSolver<Dyn>,
+    lambda0: Vec<f64>,
+    r: Vec<f64>,
+    work_mt: Vec<f64>,
+    work_p: Vec<f64>,
+    work_n: Vec<f64>,
+    work_mc: Vec<f64>,
+    tau_particular: Vec<f64>,
+    lambda: Vec<f64>,
+    qdd: Vec<f64>,
+    contact_residual: Vec<f64>,
+    task_residual: Vec<f64>,
+    consistency: f64,
+    task_rank: usize,
+}
+
+impl UnderactuatedLaw {
+    /// Buffers for `n` velocities, `p` actuators, `m_c` contact and `m_t` task rows. Errs on
+    /// `p = 0`, a torque weight of the wrong size, not symmetric positive definite, or a
+    /// rank tolerance outside `(0, 1)`.
+    pub fn new(
+        n: usize,
+        p: usize,
+        mc: usize,
+        mt: usize,
+        options: UnderactuatedOptions,
+    ) -> Result<Self, DynamicsError> {
+        if n == 0 || p == 0 {
+            return Err(DynamicsError::InvalidArgument {
+                name: "underactuated law",
+                reason: format!("needs coordinates and actuators, got n = {n}, p = {p}"),
+            });
+        }
+        let tol = options.rank_tolerance;
+        if !(tol > 0.0 && tol < 1.0) {
+            return Err(DynamicsError::InvalidArgument {
+                name: "rank_tolerance",
+                reason: format!("must be in (0, 1), got {tol}"),
+            });
+        }
+        let weight = match options.torque_weight {
+            None => None,
+            Some(w) => {
+                check_input("torque_weight", &w, p * p)?;
+                let symmetric = (0..p).all(|i| {
+                    (0..p).all(|j| {
+                        (w[i + p * j] - w[j + p * i]).abs() <= 1e-12 * (1.0 + w[i + p * j].abs())
+                    })
+                });
+                let mut factor = w.clone();
+                let mut inv = vec![0.0; p];
+                if !symmetric || linalg::cholesky(&mut factor, p, &mut inv).is_err() {
+                    return Err(DynamicsError::InvalidArgument {
+                        name: "torque_weight",
+                        reason: "must be symmetric positive definite".into(),
+                    });
+                }
+                Some((factor, inv))
+            }
+        };
+        Ok(UnderactuatedLaw {
+            n,
+            p,
+            mc,
+            mt,
+            tolerance: tol,
+            weight,
+            l: vec![0.0; n * n],
+            l_inv_diag: vec![0.0; n],
+            y: vec![0.0; n * mc],
+            z: vec![0.0; n * p],
+            v: vec![0.0; n * mt],
+            u: vec![0.0; n],
+            gram_c: vec![0.0; mc * mc],
+            solver_c: GramSolver::new(Dyn(mc)),
+            ytv: vec![0.0; mc * mt],
+            pv: vec![0.0; n * mt],
+            e: vec![0.0; mt * p],
+            e_hat: vec![0.0; mt * p],
+            gram_t: vec![0.0; mt * mt],
+            solver_t: GramSolver::new(Dyn(mt)),
+            lambda0: vec![0.0; mc],
+            r: vec![0.0; mt],
+            work_mt: vec![0.0; mt],
+            work_p: vec![0.0; p],
+            work_n: vec![0.0; n],
+            work_mc: vec![0.0; mc],
+            tau_particular: vec![0.0; p],
+            lambda: vec![0.0; mc],
+            qdd: vec![0.0; n],
+            contact_residual: vec![0.0; mc],
+            task_residual: vec![0.0; mt],
+            consistency: 0.0,
+            task_rank: 0,
+        })
+    }
+
+    /// The torque `τ` (length p): the exact tracking torque closest to `tau0` in the `W`
+    /// norm (`None`: the `W`-minimum torque). `m` (n×n), `b_mat` (`B`, n×p), `a_c` (m_c×n),
+    /// `a_t` (m_t×n) are column-major. Errs on wrong lengths, NaN, or `M` not positive
+    /// definite.
+    #[allow(clippy::too_many_arguments)]
+    pub fn run(
+        &mut self,
+        m: &[f64],
+        h: &[f64],
+        b_mat: &[f64],
+        a_c: &[f64],
+        b_c: &[f64],
+        a_t: &[f64],
+        b_t: &[f64],
+        tau0: Option<&[f64]>,
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (n, p, mc, mt) = (self.n, self.p, self.mc, self.mt);
+        check_input("M", m, n * n)?;
+        check_input("h", h, n)?;
+        check_input("B", b_mat, n * p)?;
+        check_input("A_c", a_c, mc * n)?;
+        check_input("b_c", b_c, mc)?;
+        check_input("A_t", a_t, mt * n)?;
+        check_input("b_t", b_t, mt)?;
+        if let Some(t0) = tau0 {
+            check_input("tau0", t0, p)?;
+        }
+        gendyn_core::dynamics::check_output("tau", tau, p)?;
+        let tol = self.tolerance;
+
+        // M = L Lᵀ; Y = L⁻¹A_cᵀ, Z = L⁻¹B, V = L⁻¹A_tᵀ, u = L⁻¹h.
+        self.l.copy_from_slice(m);
+        linalg::cholesky(&mut self.l, n, &mut self.l_inv_diag)
+            .map_err(|column| DynamicsError::NotPositiveDefinite { name: "M", column })?;
+        let (l, li) = (&self.l, &self.l_inv_diag);
+        for i in 0..mc {
+            let col = &mut self.y[n * i..n * (i + 1)];
+            for j in 0..n {
+                col[j] = a_c[i + mc * j];
+            }
+            linalg::solve_lower(l, li, n, col);
+        }
+        for i in 0..mt {
+            let col = &mut self.v[n * i..n * (i + 1)];
+            for j in 0..n {
+                col[j] = a_t[i + mt * j];
+            }
+            linalg::solve_lower(l, li, n, col);
+        }
+        self.z.copy_from_slice(b_mat);
+        for k in 0..p {
+            linalg::solve_lower(l, li, n, &mut self.z[n * k..n * (k + 1)]);
+        }
+        self.u.copy_from_slice(h);
+        linalg::solve_lower(l, li, n, &mut self.u);
+
+        // G_c = YᵀY, factored; λ₀ = G_c⁺ (b_c + Yᵀu).
+        for i in 0..mc {
+            for j in 0..=i {
+                let g = linalg::dot(&self.y[n * i..n * (i + 1)], &self.y[n * j..n * (j + 1)]);
+                self.gram_c[i + mc * j] = g;
+                self.gram_c[j + mc * i] = g;
+            }
+        }
+        if mc > 0 {
+            self.solver_c.factor(&self.gram_c, 0.0, tol);
+        }
+        for i in 0..mc {
+            self.lambda0[i] = b_c[i] + linalg::dot(&self.y[n * i..n * (i + 1)], &self.u);
+        }
+        if mc > 0 {
+            self.solver_c.solve(&mut self.lambda0, tol);
+        }
+
+        // P V = V − Y G_c⁺ (YᵀV); E = (P V)ᵀ Z; r = b_t + Vᵀu − (YᵀV)ᵀ λ₀.
+        for k in 0..mt {
+            let vk = &self.v[n * k..n * (k + 1)];
+            for i in 0..mc {
+                self.ytv[i + mc * k] = linalg::dot(&self.y[n * i..n * (i + 1)], vk);
+            }
+            self.r[k] = b_t[k] + linalg::dot(vk, &self.u)
+                - linalg::dot(&self.ytv[mc * k..mc * (k + 1)], &self.lambda0);
+            self.work_mc
+                .copy_from_slice(&self.ytv[mc * k..mc * (k + 1)]);
+            if mc > 0 {
+                self.solver_c.solve(&mut self.work_mc, tol);
+            }
+            let pv = &mut self.pv[n * k..n * (k + 1)];
+            pv.copy_from_slice(vk);
+            for i in 0..mc {
+                linalg::axpy(-self.work_mc[i], &self.y[n * i..n * (i + 1)], pv);
+            }
+        }
+        for j in 0..p {
+            for k in 0..mt {
+                self.e[k + mt * j] =
+                    linalg::dot(&self.pv[n * k..n * (k + 1)], &self.z[n * j..n * (j + 1)]);
+            }
+        }
+
+        // Ê = E R⁻ᵀ (row k: R⁻¹ applied to E's row); G_t = Ê Êᵀ.
+        for k in 0..mt {
+            for j in 0..p {
+                self.work_p[j] = self.e[k + mt * j];
+            }
+            if let Some((r, ri)) = &self.weight {
+                linalg::solve_lower(r, ri, p, &mut self.work_p);
+            }
+            for j in 0..p {
+                self.e_hat[k + mt * j] = self.work_p[j];
+            }
+        }
+        for i in 0..mt {
+            for k in 0..=i {
+                let g: f64 = (0..p)
+                    .map(|j| self.e_hat[i + mt * j] * self.e_hat[k + mt * j])
+                    .sum();
+                self.gram_t[i + mt * k] = g;
+                self.gram_t[k + mt * i] = g;
+            }
+        }
+        if mt > 0 {
+            self.solver_t.factor(&self.gram_t, 0.0, tol);
+            self.task_rank = self.solver_t.rank;
+        } else {
+            self.task_rank = 0;
+        }
+
+        // The W-minimum torque W⁻¹Eᵀ G_t⁺ r, then τ = τ₀ + W⁻¹Eᵀ G_t⁺ (r − E τ₀).
+        self.work_mt.copy_from_slice(&self.r);
+        self.weighted_min_norm(Target::Particular);
+        match tau0 {
+            Some(t0) => {
+                tau.copy_from_slice(t0);
+                for k in 0..mt {
+                    self.work_mt[k] =
+                        self.r[k] - (0..p).map(|j| self.e[k + mt * j] * tau[j]).sum::<f64>();
+                }
+                self.weighted_min_norm(Target::Work);
+                for j in 0..p {
+                    tau[j] += self.work_p[j];
+                }
+            }
+            None => tau.copy_from_slice(&self.tau_particular),
+        }
+
+        // Consistency ‖E τ − r‖; λ = λ₀ − G_c⁺ YᵀZ τ; q̈ = L⁻ᵀ(Zτ − u + Yλ).
+        self.consistency = (0..mt)
+            .map(|k| {
+                let d = (0..p).map(|j| self.e[k + mt * j] * tau[j]).sum::<f64>() - self.r[k];
+                d * d
+            })
+            .sum::<f64>()
+            .sqrt();
+        self.work_n.iter_mut().for_each(|x| *x = 0.0);
+        for j in 0..p {
+            linalg::axpy(tau[j], &self.z[n * j..n * (j + 1)], &mut self.work_n);
+        }
+        for i in 0..mc {
+            self.work_mc[i] = linalg::dot(&self.y[n * i..n * (i + 1)], &self.work_n);
+        }
+        if mc > 0 {
+            self.solver_c.solve(&mut self.work_mc, tol);
+        }
+        for i in 0..mc {
+            self.lambda[i] = self.lambda0[i] - self.work_mc[i];
+        }
+        linalg::axpy(-1.0, &self.u, &mut self.work_n);
+        for i in 0..mc {
+            linalg::axpy(
+                self.lambda[i],
+                &self.y[n * i..n * (i + 1)],
+                &mut self.work_n,
+            );
+        }
+        linalg::solve_lower_transpose(&self.l, &self.l_inv_diag, n, &mut self.work_n);
+        self.qdd.copy_from_slice(&self.work_n);
+        for i in 0..mc {
+            self.contact_residual[i] =
+                (0..n).map(|j| a_c[i + mc * j] * self.qdd[j]).sum::<f64>() - b_c[i];
+        }
+        for k in 0..mt {
+            self.task_residual[k] =
+                (0..n).map(|j| a_t[k + mt * j] * self.qdd[j]).sum::<f64>() - b_t[k];
+        }
+        gendyn_core::constraint::check_result("tau", tau)?;
+        gendyn_core::constraint::check_result("lambda", &self.lambda)
+    }
+
+    /// `W⁻¹Eᵀ G_t⁺ y = R⁻ᵀ Êᵀ G_t⁺ y` for `y` in `work_mt` (overwritten), into `target`.
+    fn weighted_min_norm(&mut self, target: Target) {
+        let (p, mt) = (self.p, self.mt);
+        if mt > 0 {
+            self.solver_t.solve(&mut self.work_mt, self.tolerance);
+        }
+        let out = match target {
+            Target::Particular => &mut self.tau_particular,
+            Target::Work => &mut self.work_p,
+        };
+        for j in 0..p {
+            out[j] = (0..mt)
+                .map(|k| self.e_hat[k + mt * j] * self.work_mt[k])
+                .sum();
+        }
+        if let Some((r, ri)) = &self.weight {
+            linalg::solve_lower_transpose(r, ri, p, out);
+        }
+    }
+
+    /// Velocities, actuators, contact rows, task rows.
+    pub fn sizes(&self) -> (usize, usize, usize, usize) {
+        (self.n, self.p, self.mc, self.mt)
+    }
+    /// The contact forces `λ(τ)` of the last call (m_c).
+    pub fn contact_force(&self) -> &[f64] {
+        &self.lambda
+    }
+    /// `q̈(τ)` of the last call (n).
+    pub fn acceleration(&self) -> &[f64] {
+        &self.qdd
+    }
+    /// `A_c q̈ − b_c` of the last call.
+    pub fn contact_residual(&self) -> &[f64] {
+        &self.contact_residual
+    }
+    /// `A_t q̈ − b_t` of the last call.
+    pub fn task_residual(&self) -> &[f64] {
+        &self.task_residual
+    }
+    /// `‖E τ − r‖` of the last call: 0 (to rounding) when the task is realisable with these
+    /// contacts and actuators, the least-squares misfit otherwise.
+    pub fn consistency(&self) -> f64 {
+        self.consistency
+    }
+    /// The rank of `E W⁻¹ Eᵀ` of the last call (task rows the actuators can move).
+    pub fn task_rank(&self) -> usize {
+        self.task_rank
+    }
+    /// The `W`-minimum torque of the last call (the law with `τ₀ = 0`).
+    pub fn particular(&self) -> &[f64] {
+        &self.tau_particular
+    }
+    /// `E` (m_t×p column-major) of the last call: `A_t q̈ = b_t ⇔ E τ = r`.
+    pub fn task_matrix(&self) -> &[f64] {
+        &self.e
+    }
+    /// `r` of the last call.
+    pub fn task_rhs(&self) -> &[f64] {
+        &self.r
+    }
+    /// `λ₀ = λ(0)` of the last call (m_c).
+    pub fn contact_force_at_zero_torque(&self) -> &[f64] {
+        &self.lambda0
+    }
+    /// `∂λ/∂τ = −G_c⁺ YᵀZ`, column `j` written to `out` (m_c), from the last call.
+    pub fn contact_force_column(&mut self, j: usize, out: &mut [f64]) {
+        let (n, mc) = (self.n, self.mc);
+        for i in 0..mc {
+            out[i] = -linalg::dot(&self.y[n * i..n * (i + 1)], &self.z[n * j..n * (j + 1)]);
+        }
+        if mc > 0 {
+            self.solver_c.solve(&mut out[..mc], self.tolerance);
+        }
+    }
+}

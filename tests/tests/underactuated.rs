@@ -1,0 +1,435 @@
+//! The underactuated exact-tracking law against independent dense evaluations: the KKT
+//! system of "minimum `τᵀWτ` subject to the dynamics, the contacts and the task" solved
+//! whole, and each part (`E`, `r`, the particular and null-space torques) from SVD
+//! pseudo-inverses; the rows it must satisfy; and, with every joint actuated and no
+//! contacts, the fully actuated law.
+
+#![allow(clippy::needless_range_loop)]
+
+use gendyn_control::tracking::{
+    TrackingLaw, TrackingOptions, UnderactuatedLaw, UnderactuatedOptions,
+};
+use gendyn_core::configuration;
+use gendyn_core::{ContactSet, Dynamics, ModelDynamics};
+use gendyn_tests::{SoloStance, TestRng};
+use nalgebra::{DMatrix, DVector};
+
+/// Solo-12 at a random state, standing on its four point feet, with a 6-row base task.
+struct Case {
+    n: usize,
+    p: usize,
+    m: DMatrix<f64>,
+    h: DVector<f64>,
+    b: DMatrix<f64>,
+    a_c: DMatrix<f64>,
+    b_c: DVector<f64>,
+    a_t: DMatrix<f64>,
+    b_t: DVector<f64>,
+}
+
+fn case_of(s: SoloStance, b_t: Vec<f64>) -> Case {
+    let n = s.n;
+    Case {
+        n,
+        p: s.p,
+        m: DMatrix::from_column_slice(n, n, &s.m),
+        h: DVector::from_vec(s.h),
+        b: DMatrix::from_column_slice(n, s.p, &s.b),
+        a_c: DMatrix::from_column_slice(12, n, &s.a_c),
+        b_c: DVector::from_vec(s.b_c),
+        a_t: DMatrix::from_column_slice(6, n, &s.a_t),
+        b_t: DVector::from_vec(b_t),
+    }
+}
+
+fn solo_case(seed: u64) -> Case {
+    let model = gendyn_robots::by_name("solo12").unwrap().model().unwrap();
+    let mut rng = TestRng::new(seed);
+    let q = configuration::random_configuration(&model, &mut rng);
+    let v = rng.vector(model.nv(), 1.0);
+    let b_t = rng.vector(6, 2.0);
+    case_of(SoloStance::new(&q, &v, 0.6), b_t)
+}
+
+fn run(c: &Case, w: Option<&DMatrix<f64>>, tau0: Option<&[f64]>) -> (UnderactuatedLaw, Vec<f64>) {
+    let options = UnderactuatedOptions {
+        torque_weight: w.map(|w| w.as_slice().to_vec()),
+        ..UnderactuatedOptions::default()
+    };
+    let mut law = UnderactuatedLaw::new(c.n, c.p, c.a_c.nrows(), c.a_t.nrows(), options).unwrap();
+    let mut tau = vec![0.0; c.p];
+    law.run(
+        c.m.as_slice(),
+        c.h.as_slice(),
+        c.b.as_slice(),
+        c.a_c.as_slice(),
+        c.b_c.as_slice(),
+        c.a_t.as_slice(),
+        c.b_t.as_slice(),
+        tau0,
+        &mut tau,
+    )
+    .unwrap();
+    (law, tau)
+}
+
+fn pinv(a: &DMatrix<f64>) -> DMatrix<f64> {
+    a.clone().svd(true, true).pseudo_inverse(1e-10).unwrap()
+}
+
+fn close(what: &str, ours: &[f64], theirs: &[f64], tol: f64) {
+    let scale = 1.0 + theirs.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    for (i, (a, b)) in ours.iter().zip(theirs).enumerate() {
+        assert!((a - b).abs() <= tol * scale, "{what}[{i}]: {a} vs {b}");
+    }
+}
+
+fn random_spd(rng: &mut TestRng, p: usize) -> DMatrix<f64> {
+    let x = DMatrix::from_fn(p, p, |_, _| rng.range(-1.0, 1.0));
+    &x * x.transpose() + DMatrix::identity(p, p) * 0.5
+}
+
+#[test]
+fn the_law_is_the_solution_of_the_whole_kkt_system() {
+    let mut rng = TestRng::new(1);
+    for seed in 0..4 {
+        let c = solo_case(seed);
+        let (n, p, mc, mt) = (c.n, c.p, 12, 6);
+        let w = if seed % 2 == 0 {
+            DMatrix::identity(p, p)
+        } else {
+            random_spd(&mut rng, p)
+        };
+        let (law, tau) = run(&c, Some(&w), None);
+        // Unknowns x = (q̈, λ, τ); minimise ½ τᵀWτ subject to
+        // M q̈ − A_cᵀλ − Bτ = −h, A_c q̈ = b_c, A_t q̈ = b_t.
+        let nx = n + mc + p;
+        let rows = n + mc + mt;
+        let mut cm = DMatrix::zeros(rows, nx);
+        cm.view_mut((0, 0), (n, n)).copy_from(&c.m);
+        cm.view_mut((0, n), (n, mc))
+            .copy_from(&(-c.a_c.transpose()));
+        cm.view_mut((0, n + mc), (n, p)).copy_from(&(-&c.b));
+        cm.view_mut((n, 0), (mc, n)).copy_from(&c.a_c);
+        cm.view_mut((n + mc, 0), (mt, n)).copy_from(&c.a_t);
+        let mut d = DVector::zeros(rows);
+        d.rows_mut(0, n).copy_from(&(-&c.h));
+        d.rows_mut(n, mc).copy_from(&c.b_c);
+        d.rows_mut(n + mc, mt).copy_from(&c.b_t);
+        let mut kkt = DMatrix::zeros(nx + rows, nx + rows);
+        kkt.view_mut((n + mc, n + mc), (p, p)).copy_from(&w);
+        kkt.view_mut((0, nx), (nx, rows)).copy_from(&cm.transpose());
+        kkt.view_mut((nx, 0), (rows, nx)).copy_from(&cm);
+        let mut rhs = DVector::zeros(nx + rows);
+        rhs.rows_mut(nx, rows).copy_from(&d);
+        let x = pinv(&kkt) * rhs;
+        close("q̈", law.acceleration(), x.rows(0, n).as_slice(), 1e-8);
+        close("λ", law.contact_force(), x.rows(n, mc).as_slice(), 1e-8);
+        close("τ", &tau, x.rows(n + mc, p).as_slice(), 1e-8);
+        assert!(law.consistency() < 1e-9, "{}", law.consistency());
+        assert!(law.contact_residual().iter().all(|r| r.abs() < 1e-9));
+        assert!(law.task_residual().iter().all(|r| r.abs() < 1e-9));
+        assert_eq!(law.task_rank(), 6);
+        // And the dynamics hold with the reported forces: M q̈ + h = Bτ + A_cᵀλ.
+        let qdd = DVector::from_column_slice(law.acceleration());
+        let lambda = DVector::from_column_slice(law.contact_force());
+        let balance = &c.m * qdd + &c.h
+            - &c.b * DVector::from_column_slice(&tau)
+            - c.a_c.transpose() * lambda;
+        assert!(balance.amax() < 1e-9, "{}", balance.amax());
+    }
+}
+
+#[test]
+fn each_part_is_its_dense_pseudo_inverse_evaluation() {
+    let mut rng = TestRng::new(2);
+    let c = solo_case(7);
+    let p = c.p;
+    let w = random_spd(&mut rng, p);
+    let tau0 = rng.vector(p, 5.0);
+    let (law, tau) = run(&c, Some(&w), Some(&tau0));
+    // q̈ = q̈₀ + K τ from the explicit equation with the contacts as constraints.
+    let m_inv = c.m.clone().try_inverse().unwrap();
+    let g_c = &c.a_c * &m_inv * c.a_c.transpose();
+    let proj = DMatrix::identity(c.n, c.n) - &m_inv * c.a_c.transpose() * pinv(&g_c) * &c.a_c;
+    let k = &proj * &m_inv * &c.b;
+    let qdd0 = -(&m_inv * &c.h)
+        + &m_inv * c.a_c.transpose() * pinv(&g_c) * (&c.b_c + &c.a_c * &m_inv * &c.h);
+    let e = &c.a_t * &k;
+    let r = &c.b_t - &c.a_t * &qdd0;
+    close("E", law.task_matrix(), e.as_slice(), 1e-10);
+    close("r", law.task_rhs(), r.as_slice(), 1e-10);
+    // τ = W^{-1/2} (E W^{-1/2})⁺ r + W^{-1/2} (I − (E W^{-1/2})⁺ (E W^{-1/2})) W^{1/2} τ₀.
+    let eig = w.clone().symmetric_eigen();
+    let sqrt = &eig.eigenvectors
+        * DMatrix::from_diagonal(&eig.eigenvalues.map(f64::sqrt))
+        * eig.eigenvectors.transpose();
+    let isqrt = sqrt.clone().try_inverse().unwrap();
+    let ew = &e * &isqrt;
+    let ew_pinv = pinv(&ew);
+    let particular = &isqrt * &ew_pinv * &r;
+    let null = &isqrt
+        * (DMatrix::identity(p, p) - &ew_pinv * &ew)
+        * &sqrt
+        * DVector::from_column_slice(&tau0);
+    close("particular", law.particular(), particular.as_slice(), 1e-9);
+    close("τ", &tau, (&particular + &null).as_slice(), 1e-9);
+    // λ(τ) from the explicit equation.
+    let a_free = &m_inv * (&c.b * DVector::from_column_slice(&tau) - &c.h);
+    let lambda = pinv(&g_c) * (&c.b_c - &c.a_c * a_free);
+    close("λ", law.contact_force(), lambda.as_slice(), 1e-9);
+    // The columns of ∂λ/∂τ.
+    let mut law = law;
+    let dlambda = -pinv(&g_c) * &c.a_c * &m_inv * &c.b;
+    let mut col = vec![0.0; 12];
+    for j in 0..p {
+        law.contact_force_column(j, &mut col);
+        close("∂λ/∂τ", &col, dlambda.column(j).as_slice(), 1e-9);
+    }
+}
+
+#[test]
+fn fully_actuated_without_contacts_it_is_the_tracking_law() {
+    let panda = gendyn_robots::by_name("panda").unwrap();
+    let model = panda.model().unwrap();
+    let n = model.nv();
+    let mut rng = TestRng::new(5);
+    let q = rng.vector(n, 1.5);
+    let v = rng.vector(n, 1.0);
+    let mut dynamics = ModelDynamics::new(model);
+    let (mut m, mut h) = (vec![0.0; n * n], vec![0.0; n]);
+    dynamics.mass_matrix(&q, &mut m).unwrap();
+    dynamics.nonlinear_effects(&q, &v, &mut h).unwrap();
+    let a = rng.vector(3 * n, 1.0);
+    let b = rng.vector(3, 1.0);
+    let mut reference = TrackingLaw::new(n, 3, TrackingOptions::default()).unwrap();
+    let mut expected = vec![0.0; n];
+    reference
+        .control(&m, &h, None, &a, &b, None, None, &mut expected)
+        .unwrap();
+    // P = M in the tracking law is W = M⁻¹ here.
+    let w = DMatrix::from_column_slice(n, n, &m).try_inverse().unwrap();
+    let w = (&w + w.transpose()) * 0.5;
+    let options = UnderactuatedOptions {
+        torque_weight: Some(w.as_slice().to_vec()),
+        ..UnderactuatedOptions::default()
+    };
+    let mut law = UnderactuatedLaw::new(n, n, 0, 3, options).unwrap();
+    let identity = DMatrix::<f64>::identity(n, n);
+    let mut tau = vec![0.0; n];
+    law.run(
+        &m,
+        &h,
+        identity.as_slice(),
+        &[],
+        &[],
+        &a,
+        &b,
+        None,
+        &mut tau,
+    )
+    .unwrap();
+    close("τ", &tau, &expected, 1e-9);
+}
+
+#[test]
+fn an_unrealisable_task_is_reported_not_hidden() {
+    // Ask a foot to accelerate while the contacts hold it: E τ = r has no solution.
+    let mut c = solo_case(3);
+    let mut a_t = DMatrix::zeros(7, c.n);
+    a_t.view_mut((0, 0), (6, c.n)).copy_from(&c.a_t);
+    a_t.row_mut(6).copy_from(&c.a_c.row(0));
+    let mut b_t = DVector::zeros(7);
+    b_t.rows_mut(0, 6).copy_from(&c.b_t);
+    b_t[6] = c.b_c[0] + 1.0;
+    c.a_t = a_t;
+    c.b_t = b_t;
+    let (law, tau) = run(&c, None, None);
+    assert!(tau.iter().all(|x| x.is_finite()));
+    assert!(law.consistency() > 0.1, "{}", law.consistency());
+    // The contacts still hold; the task misses by the reported amount at least on the row.
+    assert!(law.contact_residual().iter().all(|r| r.abs() < 1e-9));
+    assert!(law.task_residual()[6].abs() > 0.5);
+    assert_eq!(law.task_rank(), 6);
+}
+
+#[test]
+fn redundant_contact_rows_are_normal_input() {
+    // Two contacts on the same foot: G_c is singular; the law goes through the eigen path.
+    let mut c = solo_case(4);
+    let mut a_c = DMatrix::zeros(15, c.n);
+    a_c.view_mut((0, 0), (12, c.n)).copy_from(&c.a_c);
+    a_c.view_mut((12, 0), (3, c.n)).copy_from(&c.a_c.rows(0, 3));
+    let mut b_c = DVector::zeros(15);
+    b_c.rows_mut(0, 12).copy_from(&c.b_c);
+    b_c.rows_mut(12, 3).copy_from(&c.b_c.rows(0, 3));
+    let single = run(&c, None, None).1;
+    c.a_c = a_c;
+    c.b_c = b_c;
+    let (law, tau) = run(&c, None, None);
+    close("τ", &tau, &single, 1e-8);
+    assert!(law.contact_residual().iter().all(|r| r.abs() < 1e-8));
+    assert!(law.task_residual().iter().all(|r| r.abs() < 1e-8));
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    assert!(UnderactuatedLaw::new(18, 0, 12, 6, UnderactuatedOptions::default()).is_err());
+    let not_spd = UnderactuatedOptions {
+        torque_weight: Some(vec![1.0, 2.0, 2.0, 1.0]),
+        ..UnderactuatedOptions::default()
+    };
+    let e = UnderactuatedLaw::new(4, 2, 0, 1, not_spd)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("torque_weight"), "{e}");
+    let c = solo_case(0);
+    let mut law = UnderactuatedLaw::new(c.n, c.p, 12, 6, UnderactuatedOptions::default()).unwrap();
+    let mut h = c.h.clone();
+    h[3] = f64::NAN;
+    let mut tau = vec![0.0; c.p];
+    let e = law
+        .run(
+            c.m.as_slice(),
+            h.as_slice(),
+            c.b.as_slice(),
+            c.a_c.as_slice(),
+            c.b_c.as_slice(),
+            c.a_t.as_slice(),
+            c.b_t.as_slice(),
+            None,
+            &mut tau,
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains('h'), "{e}");
+}
+
+/// Solo-12 standing on flat ground (the SRDF pose), the base commanded to accelerate by
+/// `base_acc` (its six velocity coordinates), and the cones of its point feet.
+fn standing_case(base_acc: [f64; 6], friction: f64) -> (Case, ContactSet) {
+    let q = gendyn_robots::by_name("solo12")
+        .unwrap()
+        .named_configuration("standing")
+        .unwrap();
+    let s = SoloStance::new(&q, &[0.0; 18], friction);
+    let stance = s.stance.clone();
+    (case_of(s, base_acc.to_vec()), stance)
+}
+
+/// The same program solved by microlp: the largest margin.
+fn oracle_margin(law: &mut UnderactuatedLaw, cone: &[f64], faces: usize, tau: &[f64]) -> f64 {
+    use microlp::{ComparisonOp, OptimizationDirection, Problem};
+    let (_, p, mc, mt) = law.sizes();
+    let mut lp = Problem::new(OptimizationDirection::Maximize);
+    let t: Vec<_> = (0..p).map(|_| lp.add_var(0.0, (-1e4, 1e4))).collect();
+    let s = lp.add_var(1.0, (-1e4, 1e4));
+    let e = law.task_matrix().to_vec();
+    for k in 0..mt {
+        let row: Vec<_> = (0..p).map(|j| (t[j], e[k + mt * j])).collect();
+        let rhs: f64 = (0..p).map(|j| e[k + mt * j] * tau[j]).sum();
+        lp.add_constraint(&row[..], ComparisonOp::Eq, rhs);
+    }
+    let mut columns = vec![vec![0.0; mc]; p];
+    for j in 0..p {
+        law.contact_force_column(j, &mut columns[j]);
+    }
+    let lambda0 = law.contact_force_at_zero_torque().to_vec();
+    for i in 0..faces {
+        let g = &cone[i * mc..(i + 1) * mc];
+        let norm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let mut row: Vec<_> = (0..p)
+            .map(|j| {
+                (
+                    t[j],
+                    g.iter().zip(&columns[j]).map(|(a, b)| a * b).sum::<f64>(),
+                )
+            })
+            .collect();
+        row.push((s, norm));
+        let rhs = -g.iter().zip(&lambda0).map(|(a, b)| a * b).sum::<f64>();
+        lp.add_constraint(&row[..], ComparisonOp::Le, rhs);
+    }
+    match lp.solve() {
+        Ok(microlp::SolveOutcome::Solution(solution)) => solution.objective(),
+        other => panic!("microlp: {other:?}"),
+    }
+}
+
+#[test]
+fn the_friction_margin_objective_keeps_the_task_and_maximises_the_margin() {
+    use gendyn_control::tracking::FrictionMargin;
+    for (base_acc, inside) in [
+        ([0.0; 6], true),
+        ([0.5, -0.3, 1.0, 0.8, -0.5, 0.3], true),
+        // 9 m/s² sideways on μ = 0.6 ground: no torque keeps the feet from slipping.
+        ([0.0, 9.0, 0.0, 0.0, 0.0, 0.0], false),
+    ] {
+        let (c, stance) = standing_case(base_acc, 0.6);
+        let (mut law, mut tau) = run(&c, None, None);
+        let mut cone = vec![0.0; stance.cone_rows() * 12];
+        stance.cone_matrix(&mut cone).unwrap();
+        let mut objective = FrictionMargin::new(c.p, 12, &cone, 1e4).unwrap();
+        let exact = tau.clone();
+        let outcome = objective.solve(&mut law, None, &mut tau).unwrap();
+        eprintln!("base acceleration {base_acc:?}: {outcome:?}");
+        assert!(
+            outcome.margin >= outcome.margin_before - 1e-9,
+            "{outcome:?}"
+        );
+        assert_eq!(outcome.margin >= 0.0, inside, "{base_acc:?}: {outcome:?}");
+        // The optimum of the same program by another solver.
+        let best = oracle_margin(&mut law, &cone, stance.cone_rows(), &exact);
+        assert!(
+            (outcome.margin - best).abs() < 1e-6 * (1.0 + best.abs()),
+            "{} vs {best}",
+            outcome.margin
+        );
+        // The new torque is still exact: the law keeps it when asked for the exact torque
+        // nearest to it, and its forces have the margin reported.
+        let (again, kept) = run(&c, None, Some(&tau));
+        close("τ kept", &kept, &tau, 1e-7);
+        assert!(again.task_residual().iter().all(|r| r.abs() < 1e-7));
+        assert!(again.contact_residual().iter().all(|r| r.abs() < 1e-7));
+        close("λ", objective.contact_force(), again.contact_force(), 1e-7);
+        let margin = stance.friction_margin(again.contact_force()).unwrap();
+        assert!(
+            (margin - outcome.margin).abs() < 1e-6,
+            "{margin} vs {}",
+            outcome.margin
+        );
+    }
+}
+
+#[test]
+fn torque_limits_that_cannot_realise_the_task_are_an_error() {
+    use gendyn_control::tracking::FrictionMargin;
+    let (c, stance) = standing_case([0.0; 6], 0.6);
+    let (mut law, mut tau) = run(&c, None, None);
+    let mut cone = vec![0.0; stance.cone_rows() * 12];
+    stance.cone_matrix(&mut cone).unwrap();
+    let mut objective = FrictionMargin::new(c.p, 12, &cone, 1e4).unwrap();
+    // Standing needs a few N·m at the knees; 0.01 N·m cannot hold the robot up.
+    let (lo, hi) = (vec![-0.01; c.p], vec![0.01; c.p]);
+    let before = tau.clone();
+    let e = objective
+        .solve(&mut law, Some((&lo, &hi)), &mut tau)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("torque limits"), "{e}");
+    assert_eq!(tau, before);
+    // Within the URDF's limits it stands, with margin.
+    let limits: Vec<f64> = gendyn_robots::by_name("solo12")
+        .unwrap()
+        .model()
+        .unwrap()
+        .joints()[1..]
+        .iter()
+        .map(|j| j.limits.effort)
+        .collect();
+    let neg: Vec<f64> = limits.iter().map(|x| -x).collect();
+    let outcome = objective
+        .solve(&mut law, Some((&neg, &limits)), &mut tau)
+        .unwrap();
+    assert!(outcome.margin > 0.0 && tau.iter().zip(&limits).all(|(t, l)| t.abs() <= l + 1e-9));
+}
