@@ -347,3 +347,110 @@ fn bad_contacts_are_errors_naming_the_input() {
         )
         .is_err());
 }
+
+#[test]
+fn the_pose_task_rows_are_the_frame_kinematics_minus_the_reference() {
+    use gendyn_core::task::{rpy_angular_motion, rpy_rotation};
+    use gendyn_core::FramePoseTask;
+    // ω and ω̇ of an RPY motion against central differences of R(t).
+    let rpy = |t: f64| [0.3 * t.sin(), 0.2 + 0.5 * t, -0.4 * (2.0 * t).cos()];
+    let rate = |t: f64| [0.3 * t.cos(), 0.5, 0.8 * (2.0 * t).sin()];
+    let acc = |t: f64| [-0.3 * t.sin(), 0.0, 1.6 * (2.0 * t).cos()];
+    let (t, eps) = (0.7, 1e-5);
+    let r = |t: f64| {
+        let a = rpy(t);
+        rpy_rotation(a[0], a[1], a[2])
+    };
+    let (w, wd) = rpy_angular_motion(rpy(t), rate(t), acc(t));
+    let skew = (r(t + eps) - r(t - eps)) / (2.0 * eps) * r(t).transpose();
+    let fd = Vector3::new(skew[(2, 1)], skew[(0, 2)], skew[(1, 0)]);
+    assert!((w - fd).norm() < 1e-8, "{w:?} vs {fd:?}");
+    let w_at = |t: f64| rpy_angular_motion(rpy(t), rate(t), acc(t)).0;
+    let fd = (w_at(t + eps) - w_at(t - eps)) / (2.0 * eps);
+    assert!((wd - fd).norm() < 1e-7, "{wd:?} vs {fd:?}");
+
+    // On Solo-12's base: Φ̇ = A q̇ − [ṗ_d; ω_d], dΦ/dt = Φ̇ at Φ = 0, d(A q̇)/dt = −b + [p̈_d; ω̇_d].
+    let solo = gendyn_robots::by_name("solo12").unwrap();
+    let model = solo.model().unwrap();
+    let mut rng = TestRng::new(12);
+    let q = configuration::random_configuration(&model, &mut rng);
+    let qd = rng.vector(18, 1.0);
+    let mut task = FramePoseTask::new("base", &model, "base_link", [0.01, 0.02, -0.03]).unwrap();
+    let mut buffers = ConstraintBuffers::new(&task);
+    // The reference: where the point is at q, moving at rate (ṗ_d, ω_d) = (0.1, −0.2, 0.3, …).
+    let zero = vec![0.0; 18];
+    task.evaluate(
+        &ConstraintState::new(&q, &zero, 0.0, &[]).with_reference(&[0.0; 6], &[0.0; 6], &[0.0; 6]),
+        &mut buffers.terms(),
+    )
+    .unwrap();
+    let position = [buffers.phi[0], buffers.phi[1], buffers.phi[2]];
+    // The attitude as roll–pitch–yaw: R = R_d exp(e) with R_d = I here, so solve by nalgebra.
+    let e = Vector3::new(buffers.phi[3], buffers.phi[4], buffers.phi[5]);
+    let (roll, pitch, yaw) = Rotation3::from_scaled_axis(e).euler_angles();
+    let value = [position[0], position[1], position[2], roll, pitch, yaw];
+    let value_d = [0.1, -0.2, 0.3, 0.2, -0.1, 0.4];
+    let value_dd = [0.5, 0.0, -0.3, 0.1, 0.2, -0.2];
+    let at = |task: &mut FramePoseTask, buffers: &mut ConstraintBuffers, q: &[f64], s: f64| {
+        let r: Vec<f64> = (0..6).map(|k| value[k] + s * value_d[k]).collect();
+        task.evaluate(
+            &ConstraintState::new(q, &qd, s, &[]).with_reference(&r, &value_d, &value_dd),
+            &mut buffers.terms(),
+        )
+        .unwrap();
+        (
+            buffers.phi.clone(),
+            buffers.phi_dot.clone(),
+            buffers.a.clone(),
+            buffers.b.clone(),
+        )
+    };
+    let (phi, phi_dot, a, _) = at(&mut task, &mut buffers, &q, 0.0);
+    assert!(phi.iter().all(|x| x.abs() < 1e-12), "{phi:?}");
+    let (w_d, _) = rpy_angular_motion(
+        [value[3], value[4], value[5]],
+        [value_d[3], value_d[4], value_d[5]],
+        [0.0; 3],
+    );
+    let target = [value_d[0], value_d[1], value_d[2], w_d.x, w_d.y, w_d.z];
+    for k in 0..6 {
+        let aq: f64 = (0..18).map(|j| a[k + 6 * j] * qd[j]).sum();
+        assert!(
+            (phi_dot[k] - (aq - target[k])).abs() < 1e-12,
+            "row {k}: Φ̇ = A q̇ − target"
+        );
+    }
+    // Along q(s) = q ⊕ s q̇ with the reference moving at rate value_d (its angles linearly;
+    // the reference's ω_d is the RPY rate map), Φ(s) changes at Φ̇ to first order.
+    let eps = 1e-6;
+    let step = |sign: f64| {
+        let dq: Vec<f64> = qd.iter().map(|x| sign * eps * x).collect();
+        let mut out = vec![0.0; 19];
+        configuration::integrate(&model, &q, &dq, &mut out).unwrap();
+        out
+    };
+    let plus = at(&mut task, &mut buffers, &step(1.0), eps).0;
+    let minus = at(&mut task, &mut buffers, &step(-1.0), -eps).0;
+    for k in 0..6 {
+        let fd = (plus[k] - minus[k]) / (2.0 * eps);
+        assert!(
+            (fd - phi_dot[k]).abs() < 1e-6 * (1.0 + fd.abs()),
+            "row {k}: dΦ/dt {fd} vs Φ̇ {}",
+            phi_dot[k]
+        );
+    }
+    // Unknown link, bad rows.
+    let e = FramePoseTask::new("x", &model, "base_lnk", [0.0; 3])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("base_lnk") && e.contains("base_link"), "{e}");
+    assert!(FramePoseTask::new("x", &model, "base_link", [0.0; 3])
+        .unwrap()
+        .select_rows(&[2, 1])
+        .is_err());
+    let sub = FramePoseTask::new("x", &model, "base_link", [0.0; 3])
+        .unwrap()
+        .select_rows(&[2, 3, 4])
+        .unwrap();
+    assert_eq!(Constraint::rows(&sub), 3);
+}

@@ -14,7 +14,9 @@
 //! quaternions stay unit and no coordinate is added to an angle it does not belong to.
 //! The adaptive integrator runs on vector spaces only.
 
+use crate::tracking::{UnderactuatedLaw, UnderactuatedOptions};
 use gendyn_core::configuration::{self, JointSpan, Layout};
+use gendyn_core::constraint::{Constraint, ConstraintBuffers, ConstraintState};
 use gendyn_core::dynamics::{check_input, Dynamics, ModelDynamics};
 use gendyn_core::error::DynamicsError;
 use gendyn_core::nalgebra::{DMatrix, DVector};
@@ -39,6 +41,24 @@ pub struct Plant<'a> {
     tau: Vec<f64>,
     /// The joints' spans and `nq` when the configuration is not a vector space.
     manifold: Option<(Vec<JointSpan>, usize)>,
+    /// Ideal constraints the plant's motion obeys (contacts, closed chains).
+    constrained: Option<PlantConstraints<'a>>,
+}
+
+/// Ideal constraint rows a [`Plant`] moves on: with `M q̈ + h = Q + Aᵀλ`, `A q̈ = b̃`, where
+/// `b̃ = b − 2αΦ̇ − α²Φ` holds the drift of the integrated rows at the rate `α` (feet stay on
+/// the ground to the integration error). The acceleration is the explicit equation of
+/// motion with these rows (docs/theory.md §3, "Robots in contact", with `B = I`).
+struct PlantConstraints<'a> {
+    rows: &'a mut dyn Constraint,
+    terms: ConstraintBuffers,
+    b: Vec<f64>,
+    alpha: f64,
+    law: UnderactuatedLaw,
+    identity: Vec<f64>,
+    m: Vec<f64>,
+    h: Vec<f64>,
+    q_acc: Vec<f64>,
 }
 
 impl<'a> Plant<'a> {
@@ -59,7 +79,65 @@ impl<'a> Plant<'a> {
             friction: vec![0.0; n],
             coulomb_velocity: 0.0,
             tau: vec![0.0; n],
+            constrained: None,
         }
+    }
+
+    /// The plant moving on the ideal rows `rows` (e.g. a `ContactSet`: the feet hold), their
+    /// drift held at the rate `alpha` (1/s, ≥ 0). The rows take no parameters or reference
+    /// signals (they are evaluated at `t = 0`). Errs on a size mismatch or such inputs.
+    pub fn with_constraint(
+        mut self,
+        rows: &'a mut dyn Constraint,
+        alpha: f64,
+    ) -> Result<Plant<'a>, DynamicsError> {
+        let n = self.nv();
+        if rows.nv() != n || rows.nq() != self.nq() {
+            return Err(DynamicsError::Dimension {
+                name: "plant constraint coordinates",
+                got: rows.nv(),
+                expected: n,
+            });
+        }
+        if rows.parameter_count() > 0 || rows.reference_count() > 0 {
+            return Err(DynamicsError::InvalidArgument {
+                name: "plant constraint",
+                reason: format!(
+                    "`{}` takes parameters or reference signals; a plant's rows take none",
+                    rows.name()
+                ),
+            });
+        }
+        if !(alpha.is_finite() && alpha >= 0.0) {
+            return Err(DynamicsError::InvalidArgument {
+                name: "alpha",
+                reason: format!("must be finite and ≥ 0 (1/s), got {alpha}"),
+            });
+        }
+        let m = rows.rows();
+        let mut identity = vec![0.0; n * n];
+        for i in 0..n {
+            identity[i + n * i] = 1.0;
+        }
+        self.constrained = Some(PlantConstraints {
+            terms: ConstraintBuffers::new(rows),
+            rows,
+            b: vec![0.0; m],
+            alpha,
+            law: UnderactuatedLaw::new(n, n, m, 0, UnderactuatedOptions::default())?,
+            identity,
+            m: vec![0.0; n * n],
+            h: vec![0.0; n],
+            q_acc: vec![0.0; n],
+        });
+        Ok(self)
+    }
+
+    /// The constraint forces `λ` of the last [`Plant::acceleration`] (empty without rows).
+    pub fn constraint_force(&self) -> &[f64] {
+        self.constrained
+            .as_ref()
+            .map_or(&[], |c| c.law.contact_force())
     }
 
     /// A plant from a generic model, with the URDF's `<dynamics damping friction>` (per
@@ -163,9 +241,46 @@ impl<'a> Plant<'a> {
     ) -> Result<(), DynamicsError> {
         let mut applied = std::mem::take(&mut self.tau);
         self.applied_torque(qd, tau, &mut applied);
-        let r = self.dynamics.forward_dynamics(q, qd, &applied, qdd);
+        let r = match &mut self.constrained {
+            None => self.dynamics.forward_dynamics(q, qd, &applied, qdd),
+            Some(c) => c.acceleration(&mut *self.dynamics, q, qd, &applied, qdd),
+        };
         self.tau = applied;
         r
+    }
+}
+
+impl PlantConstraints<'_> {
+    fn acceleration(
+        &mut self,
+        dynamics: &mut dyn Dynamics,
+        q: &[f64],
+        qd: &[f64],
+        force: &[f64],
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        dynamics.mass_matrix_and_nonlinear_effects(q, qd, &mut self.m, &mut self.h)?;
+        self.rows.evaluate(
+            &ConstraintState::new(q, qd, 0.0, &[]),
+            &mut self.terms.terms(),
+        )?;
+        let a = self.alpha;
+        self.terms.stabilised_b(a, a, a, &mut self.b);
+        // With B = I and no task rows the law's torque is `force` itself and its
+        // acceleration is the explicit equation's.
+        self.law.run(
+            &self.m,
+            &self.h,
+            &self.identity,
+            &self.terms.a,
+            &self.b,
+            &[],
+            &[],
+            Some(force),
+            &mut self.q_acc,
+        )?;
+        qdd.copy_from_slice(self.law.acceleration());
+        Ok(())
     }
 }
 

@@ -250,6 +250,129 @@ impl FrictionCone {
     }
 }
 
+/// The kinematics both contact and task rows read: a model's work buffers, evaluated once
+/// per state, then the Jacobian, `J̇q̇` and placement of any point.
+#[derive(Clone, Debug)]
+pub(crate) struct PointKinematics {
+    pub(crate) model: Model,
+    work: Work<f64>,
+    q_unit: Vec<f64>,
+    /// The last point's 6×nv `LOCAL_WORLD_ALIGNED` Jacobian.
+    pub(crate) jacobian: Vec<f64>,
+}
+
+/// What [`PointKinematics::point`] returns besides the Jacobian.
+pub(crate) struct PointMotion {
+    /// `J̇q̇` (`[a; α]`, root-frame axes).
+    pub(crate) bias: [f64; 6],
+    /// The point's position.
+    pub(crate) position: Vector3<f64>,
+    /// The link's rotation.
+    pub(crate) rotation: Matrix3<f64>,
+}
+
+impl PointKinematics {
+    pub(crate) fn new(model: &Model) -> Self {
+        PointKinematics {
+            work: Work::new(model),
+            q_unit: vec![0.0; model.nq()],
+            jacobian: vec![0.0; 6 * model.nv()],
+            model: model.clone(),
+        }
+    }
+
+    /// The frame of `link`, or an error naming it and listing the links (`what`: the input).
+    pub(crate) fn frame(&self, what: &'static str, link: &str) -> Result<usize, DynamicsError> {
+        self.model.frame_index(link).ok_or_else(|| {
+            let links: Vec<&str> = self
+                .model
+                .frames()
+                .iter()
+                .map(|f| f.name.as_str())
+                .collect();
+            DynamicsError::InvalidArgument {
+                name: what,
+                reason: format!("unknown link `{link}` (links: {})", links.join(", ")),
+            }
+        })
+    }
+
+    /// Placements only (anchoring).
+    pub(crate) fn placements(&mut self, q: &[f64]) -> Result<(), DynamicsError> {
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        algo::forward_kinematics(&self.model, &mut self.work, q)
+    }
+
+    /// Placements, velocities and bias accelerations at `(q, q̇)`.
+    pub(crate) fn motion(&mut self, q: &[f64], qd: &[f64]) -> Result<(), DynamicsError> {
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        algo::motion_kinematics(&self.model, &mut self.work, q, qd)
+    }
+
+    /// Position and rotation of the point `offset` of `frame` (after either pass).
+    pub(crate) fn placement(
+        &self,
+        frame: usize,
+        offset: [f64; 3],
+    ) -> Result<(Vector3<f64>, Matrix3<f64>), DynamicsError> {
+        let placement = algo::frame_placement(&self.model, &self.work, frame)?
+            .compose(&Transform::from_translation(Vec3::from_f64(offset)));
+        Ok((placement.translation(), placement.rotation()))
+    }
+
+    /// The point's Jacobian (into `self.jacobian`), `J̇q̇` and placement (after
+    /// [`PointKinematics::motion`]).
+    pub(crate) fn point(
+        &mut self,
+        frame: usize,
+        offset: [f64; 3],
+    ) -> Result<PointMotion, DynamicsError> {
+        algo::frame_jacobian(
+            &self.model,
+            &self.work,
+            frame,
+            offset,
+            JacobianFrame::LocalWorldAligned,
+            &mut self.jacobian,
+        )?;
+        let bias =
+            algo::frame_classical_acceleration(&self.model, &self.work, frame, offset)?.to_array();
+        let (position, rotation) = self.placement(frame, offset)?;
+        Ok(PointMotion {
+            bias,
+            position,
+            rotation,
+        })
+    }
+
+    /// Write the Jacobian's row `k` into row `row` of `A` (`rows` rows, column-major) and
+    /// return `J_k q̇`.
+    pub(crate) fn write_row(
+        &self,
+        k: usize,
+        a: &mut [f64],
+        row: usize,
+        rows: usize,
+        qd: &[f64],
+    ) -> f64 {
+        let mut rate = 0.0;
+        for (j, v) in qd.iter().enumerate() {
+            let x = self.jacobian[k + 6 * j];
+            a[row + rows * j] = x;
+            rate += x * v;
+        }
+        rate
+    }
+}
+
+/// The error of the derivative kernels the run-time rows do not have.
+pub(crate) fn no_derivatives(robot: &'static str) -> DynamicsError {
+    DynamicsError::KernelNotGenerated {
+        robot,
+        kernel: "constraint derivatives",
+    }
+}
+
 /// One contact resolved on the model: its frame, its anchor and its cone.
 #[derive(Clone, Debug)]
 struct ResolvedContact {
@@ -267,10 +390,7 @@ struct ResolvedContact {
 #[derive(Clone, Debug)]
 pub struct ContactSet {
     name: String,
-    model: Model,
-    work: Work<f64>,
-    q_unit: Vec<f64>,
-    jacobian: Vec<f64>,
+    kinematics: PointKinematics,
     specs: Vec<Contact>,
     contacts: Vec<ResolvedContact>,
     rows: usize,
@@ -292,18 +412,12 @@ impl ContactSet {
                 reason: "a contact set needs at least one contact".into(),
             });
         }
+        let kinematics = PointKinematics::new(model);
         let mut resolved = Vec::with_capacity(contacts.len());
         for c in &contacts {
             c.check()?;
-            let frame = model.frame_index(&c.link).ok_or_else(|| {
-                let links: Vec<&str> = model.frames().iter().map(|f| f.name.as_str()).collect();
-                DynamicsError::InvalidArgument {
-                    name: "contact",
-                    reason: format!("unknown link `{}` (links: {})", c.link, links.join(", ")),
-                }
-            })?;
             resolved.push(ResolvedContact {
-                frame,
+                frame: kinematics.frame("contact", &c.link)?,
                 offset: c.offset,
                 flat: matches!(c.kind, ContactKind::Flat { .. }),
                 anchor: Vector3::zeros(),
@@ -314,10 +428,7 @@ impl ContactSet {
         let rows = contacts.iter().map(Contact::rows).sum();
         let mut set = ContactSet {
             name: name.to_string(),
-            work: Work::new(model),
-            q_unit: vec![0.0; model.nq()],
-            jacobian: vec![0.0; 6 * model.nv()],
-            model: model.clone(),
+            kinematics,
             specs: contacts,
             contacts: resolved,
             rows,
@@ -328,10 +439,9 @@ impl ContactSet {
 
     /// Move the anchors to where the contact points are at `q` (e.g. after a step).
     pub fn anchor_at(&mut self, q: &[f64]) -> Result<(), DynamicsError> {
-        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
-        algo::forward_kinematics(&self.model, &mut self.work, q)?;
+        self.kinematics.placements(q)?;
         for (c, spec) in self.contacts.iter_mut().zip(&self.specs) {
-            let (p, r) = point_placement(&self.model, &self.work, c.frame, c.offset)?;
+            let (p, r) = self.kinematics.placement(c.frame, c.offset)?;
             c.anchor = p;
             c.anchor_rotation = r;
             c.cone = match spec.kind {
@@ -403,7 +513,7 @@ impl ContactSet {
 
 /// `log(R)` as a rotation vector, accurate near the identity (where the contact rows live:
 /// `acos` of the trace loses half the digits there, the skew part does not).
-fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
+pub(crate) fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     let w = 0.5
         * Vector3::new(
             r[(2, 1)] - r[(1, 2)],
@@ -425,27 +535,15 @@ fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     }
 }
 
-/// Root-frame position of the point `offset` of `frame` and the link's rotation.
-fn point_placement(
-    model: &Model,
-    work: &Work<f64>,
-    frame: usize,
-    offset: [f64; 3],
-) -> Result<(Vector3<f64>, Matrix3<f64>), DynamicsError> {
-    let placement = algo::frame_placement(model, work, frame)?
-        .compose(&Transform::from_translation(Vec3::from_f64(offset)));
-    Ok((placement.translation(), placement.rotation()))
-}
-
 impl Constraint for ContactSet {
     fn name(&self) -> &str {
         &self.name
     }
     fn nq(&self) -> usize {
-        self.model.nq()
+        self.kinematics.model.nq()
     }
     fn nv(&self) -> usize {
-        self.model.nv()
+        self.kinematics.model.nv()
     }
     fn rows(&self) -> usize {
         self.rows
@@ -472,41 +570,24 @@ impl Constraint for ContactSet {
     ) -> Result<(), DynamicsError> {
         check_state(self, state)?;
         check_terms(self, out)?;
-        let n = self.model.nv();
-        let q = checked_configuration(&self.model, state.q, &mut self.q_unit)?;
-        algo::motion_kinematics(&self.model, &mut self.work, q, state.qd)?;
+        self.kinematics.motion(state.q, state.qd)?;
         let mut row = 0;
         for c in &self.contacts {
             let k = if c.flat { 6 } else { 3 };
-            algo::frame_jacobian(
-                &self.model,
-                &self.work,
-                c.frame,
-                c.offset,
-                JacobianFrame::LocalWorldAligned,
-                &mut self.jacobian,
-            )?;
-            let bias =
-                algo::frame_classical_acceleration(&self.model, &self.work, c.frame, c.offset)?
-                    .to_array();
-            let (p, r) = point_placement(&self.model, &self.work, c.frame, c.offset)?;
+            let point = self.kinematics.point(c.frame, c.offset)?;
             let mut phi = [0.0; 6];
-            phi[..3].copy_from_slice((p - c.anchor).as_slice());
+            phi[..3].copy_from_slice((point.position - c.anchor).as_slice());
             if c.flat {
-                let relative = c.anchor_rotation.transpose() * r;
+                let relative = c.anchor_rotation.transpose() * point.rotation;
                 let e = c.anchor_rotation * rotation_log(&relative);
                 phi[3..].copy_from_slice(e.as_slice());
             }
-            for i in 0..k {
-                let mut rate = 0.0;
-                for j in 0..n {
-                    let a = self.jacobian[i + 6 * j];
-                    out.a[row + i + self.rows * j] = a;
-                    rate += a * state.qd[j];
-                }
-                out.b[row + i] = -bias[i];
-                out.phi[row + i] = phi[i];
-                out.phi_dot[row + i] = rate;
+            for (i, (phi_i, bias_i)) in phi.iter().zip(point.bias).enumerate().take(k) {
+                out.phi_dot[row + i] =
+                    self.kinematics
+                        .write_row(i, out.a, row + i, self.rows, state.qd);
+                out.b[row + i] = -bias_i;
+                out.phi[row + i] = *phi_i;
             }
             row += k;
         }
@@ -519,9 +600,6 @@ impl Constraint for ContactSet {
         _state: &ConstraintState<'_>,
         _out: &mut ConstraintDerivatives<'_>,
     ) -> Result<(), DynamicsError> {
-        Err(DynamicsError::KernelNotGenerated {
-            robot: "ContactSet",
-            kernel: "constraint derivatives",
-        })
+        Err(no_derivatives("ContactSet"))
     }
 }

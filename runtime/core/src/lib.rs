@@ -23,6 +23,7 @@ pub mod model;
 pub mod random;
 pub mod scalar;
 pub mod spatial;
+pub mod task;
 pub mod trajectory;
 
 pub use algo::JacobianFrame;
@@ -35,4 +36,5 @@ pub use error::{DynamicsError, ModelError};
 pub use model::{Joint, JointKind, JointLimits, Model, Root};
 pub use nalgebra;
 pub use scalar::Scalar;
+pub use task::FramePoseTask;
 pub use trajectory::{JointReference, JointTrajectory};

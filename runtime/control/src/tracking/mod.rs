@@ -30,6 +30,7 @@
 //! (`consistent.rs`).
 
 mod consistent;
+mod contact_tracker;
 mod friction;
 mod gram;
 mod law;
@@ -40,6 +41,7 @@ mod underactuated;
 pub use consistent::{
     consistent_state, consistent_state_weighted, constrained_acceleration_stacked,
 };
+pub use contact_tracker::{ContactTracker, ContactTrackerOptions};
 pub use friction::{FrictionMargin, MarginOutcome};
 pub use law::{Secondary, TrackingLaw, TrackingOptions, Weighting};
 pub use posture::Posture;

@@ -1,0 +1,181 @@
+//! Task rows for floating-base robots: a link's pose following a reference, as a
+//! [`Constraint`] (`A q̈ = b` with `Φ`, `Φ̇`), on any model (free-flyer roots included).
+//!
+//! [`FramePoseTask`]: the point `offset` of a link follows a position `p_d(t)` and the link
+//! an orientation `R_d(t) = R_z(yaw) R_y(pitch) R_x(roll)` (URDF's roll–pitch–yaw), both
+//! given as the reference signals `x, y, z, roll, pitch, yaw` (value and two time
+//! derivatives at every call, e.g. from a spline). Six holonomic rows, root-frame axes:
+//!
+//! ```text
+//! Φ = [p − p_d;  R_d log(R_dᵀ R)],   Φ̇ = J q̇ − [ṗ_d; ω_d],   A = J,   b = [p̈_d; ω̇_d] − J̇ q̇
+//! ```
+//!
+//! with `J` the point's `LOCAL_WORLD_ALIGNED` Jacobian and `ω_d = E(rpy) rpẏ`, `ω̇_d = E ṙpÿ +
+//! Ė rpẏ`, `E = [R_z R_y e_x, R_z e_y, e_z]`. As for a flat contact, the orientation rows'
+//! `Φ̇` is the rate of the rotation error to first order (exact on the task, `Φ = 0`).
+//! A subset of the rows (e.g. only the height and the attitude) is [`FramePoseTask::select_rows`].
+
+use crate::constraint::{
+    check_result, check_state, check_terms, Constraint, ConstraintDerivatives, ConstraintState,
+    ConstraintTerms,
+};
+use crate::contact::{no_derivatives, rotation_log, PointKinematics};
+use crate::error::DynamicsError;
+use crate::model::Model;
+use nalgebra::{Matrix3, Vector3};
+
+/// The reference components of a [`FramePoseTask`], in order.
+pub const POSE_SIGNALS: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+
+/// A link's pose following a reference (see the module docs).
+#[derive(Clone, Debug)]
+pub struct FramePoseTask {
+    name: String,
+    kinematics: PointKinematics,
+    frame: usize,
+    offset: [f64; 3],
+    rows: Vec<usize>,
+}
+
+/// `R_z(yaw) R_y(pitch) R_x(roll)`.
+pub fn rpy_rotation(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
+    *nalgebra::Rotation3::from_euler_angles(roll, pitch, yaw).matrix()
+}
+
+/// The angular velocity and acceleration (root-frame axes) of `R_z(yaw) R_y(pitch) R_x(roll)`
+/// moving with `rpy`, `rpy_d`, `rpy_dd`.
+pub fn rpy_angular_motion(
+    rpy: [f64; 3],
+    rpy_d: [f64; 3],
+    rpy_dd: [f64; 3],
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (p, y) = (rpy[1], rpy[2]);
+    let (pd, yd) = (rpy_d[1], rpy_d[2]);
+    let (sp, cp, sy, cy) = (p.sin(), p.cos(), y.sin(), y.cos());
+    let e = [
+        Vector3::new(cy * cp, sy * cp, -sp),
+        Vector3::new(-sy, cy, 0.0),
+        Vector3::z(),
+    ];
+    let e_dot = [
+        Vector3::new(
+            -sy * cp * yd - cy * sp * pd,
+            cy * cp * yd - sy * sp * pd,
+            -cp * pd,
+        ),
+        Vector3::new(-cy * yd, -sy * yd, 0.0),
+        Vector3::zeros(),
+    ];
+    let mut w = Vector3::zeros();
+    let mut wd = Vector3::zeros();
+    for k in 0..3 {
+        w += e[k] * rpy_d[k];
+        wd += e[k] * rpy_dd[k] + e_dot[k] * rpy_d[k];
+    }
+    (w, wd)
+}
+
+impl FramePoseTask {
+    /// The pose of the point `offset` (link coordinates) of `link`, all six rows. Errs on an
+    /// unknown link (listing the links) or a non-finite offset.
+    pub fn new(
+        name: &str,
+        model: &Model,
+        link: &str,
+        offset: [f64; 3],
+    ) -> Result<Self, DynamicsError> {
+        let kinematics = PointKinematics::new(model);
+        let frame = kinematics.frame("task", link)?;
+        crate::dynamics::check_input("offset", &offset, 3)?;
+        Ok(FramePoseTask {
+            name: name.to_string(),
+            kinematics,
+            frame,
+            offset,
+            rows: (0..6).collect(),
+        })
+    }
+
+    /// Keep only the rows `keep` (indices into `x, y, z, roll, pitch, yaw`'s rows, in
+    /// order); errs on an index ≥ 6, a repeated one, or none.
+    pub fn select_rows(mut self, keep: &[usize]) -> Result<Self, DynamicsError> {
+        let ordered = keep.windows(2).all(|w| w[0] < w[1]);
+        if keep.is_empty() || !ordered || keep.iter().any(|&k| k >= 6) {
+            return Err(DynamicsError::InvalidArgument {
+                name: "task rows",
+                reason: format!("must be increasing indices below 6, got {keep:?}"),
+            });
+        }
+        self.rows = keep.to_vec();
+        Ok(self)
+    }
+}
+
+impl Constraint for FramePoseTask {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn nq(&self) -> usize {
+        self.kinematics.model.nq()
+    }
+    fn nv(&self) -> usize {
+        self.kinematics.model.nv()
+    }
+    fn rows(&self) -> usize {
+        self.rows.len()
+    }
+    fn holonomic_rows(&self) -> usize {
+        self.rows.len()
+    }
+    fn parameter_count(&self) -> usize {
+        0
+    }
+    fn parameter_name(&self, _i: usize) -> &str {
+        ""
+    }
+    fn reference_count(&self) -> usize {
+        6
+    }
+    fn reference_name(&self, i: usize) -> &str {
+        POSE_SIGNALS[i]
+    }
+    fn evaluate(
+        &mut self,
+        state: &ConstraintState<'_>,
+        out: &mut ConstraintTerms<'_>,
+    ) -> Result<(), DynamicsError> {
+        check_state(self, state)?;
+        check_terms(self, out)?;
+        self.kinematics.motion(state.q, state.qd)?;
+        let point = self.kinematics.point(self.frame, self.offset)?;
+        let (p, r, bias) = (point.position, point.rotation, point.bias);
+        let (s, sd, sdd) = (state.reference, state.reference_d, state.reference_dd);
+        let rd = rpy_rotation(s[3], s[4], s[5]);
+        let (w_d, wd_d) = rpy_angular_motion(
+            [s[3], s[4], s[5]],
+            [sd[3], sd[4], sd[5]],
+            [sdd[3], sdd[4], sdd[5]],
+        );
+        let e = rd * rotation_log(&(rd.transpose() * r));
+        let phi = [p.x - s[0], p.y - s[1], p.z - s[2], e.x, e.y, e.z];
+        let target_rate = [sd[0], sd[1], sd[2], w_d.x, w_d.y, w_d.z];
+        let target_acc = [sdd[0], sdd[1], sdd[2], wd_d.x, wd_d.y, wd_d.z];
+        let m = self.rows.len();
+        for (row, &k) in self.rows.iter().enumerate() {
+            let rate = self.kinematics.write_row(k, out.a, row, m, state.qd);
+            out.b[row] = target_acc[k] - bias[k];
+            out.phi[row] = phi[k];
+            out.phi_dot[row] = rate - target_rate[k];
+        }
+        check_result("A", out.a)?;
+        check_result("b", out.b)?;
+        check_result("phi", out.phi)
+    }
+    fn derivatives(
+        &mut self,
+        _state: &ConstraintState<'_>,
+        _out: &mut ConstraintDerivatives<'_>,
+    ) -> Result<(), DynamicsError> {
+        Err(no_derivatives("FramePoseTask"))
+    }
+}
