@@ -200,7 +200,7 @@ fn a_contact_control_step_does_not_allocate() {
     let mut law = UnderactuatedLaw::new(n, p, 12, 6, UnderactuatedOptions::default()).unwrap();
     let mut cone = vec![0.0; stance.cone_rows() * 12];
     stance.cone_matrix(&mut cone).unwrap();
-    let mut margin = FrictionMargin::new(p, 12, &cone, 1e4).unwrap();
+    let mut margin = FrictionMargin::new(n, p, 12, &cone, 1e4).unwrap();
     let v = vec![0.05; n];
     let mut tau = vec![0.0; p];
     let mut step = |tau: &mut [f64]| {
@@ -212,7 +212,7 @@ fn a_contact_control_step_does_not_allocate() {
             .unwrap();
         law.run(&m, &h, &b, &terms.a, &terms.b, &a_t, &b_t, None, tau)
             .unwrap();
-        margin.solve(&mut law, None, tau).unwrap();
+        margin.solve(&law, &b, &terms.a, None, tau).unwrap();
     };
     step(&mut tau);
     let before = allocations_on_this_thread();

@@ -317,38 +317,30 @@ fn standing_case(base_acc: [f64; 6], friction: f64) -> (Case, ContactSet) {
     (case_of(s, base_acc.to_vec()), stance)
 }
 
-/// The same program solved by microlp: the largest margin.
-fn oracle_margin(law: &mut UnderactuatedLaw, cone: &[f64], faces: usize, tau: &[f64]) -> f64 {
+/// The same program solved by microlp, its maps built densely from the case: the largest
+/// margin over torques giving the same motion as `tau`.
+fn oracle_margin(c: &Case, cone: &[f64], faces: usize, tau: &[f64]) -> f64 {
     use microlp::{ComparisonOp, OptimizationDirection, Problem};
-    let (_, p, mc, mt) = law.sizes();
+    let (n, p, mc) = (c.n, c.p, c.a_c.nrows());
+    let m_inv = c.m.clone().try_inverse().unwrap();
+    let g_pinv = pinv(&(&c.a_c * &m_inv * c.a_c.transpose()));
+    let lambda_map = -(&g_pinv * &c.a_c * &m_inv * &c.b);
+    let lambda0 = &g_pinv * (&c.b_c + &c.a_c * &m_inv * &c.h);
+    let k = &m_inv * (&c.b + c.a_c.transpose() * &lambda_map);
+    let motion = &k * DVector::from_column_slice(tau);
     let mut lp = Problem::new(OptimizationDirection::Maximize);
     let t: Vec<_> = (0..p).map(|_| lp.add_var(0.0, (-1e4, 1e4))).collect();
     let s = lp.add_var(1.0, (-1e4, 1e4));
-    let e = law.task_matrix().to_vec();
-    for k in 0..mt {
-        let row: Vec<_> = (0..p).map(|j| (t[j], e[k + mt * j])).collect();
-        let rhs: f64 = (0..p).map(|j| e[k + mt * j] * tau[j]).sum();
-        lp.add_constraint(&row[..], ComparisonOp::Eq, rhs);
+    for r in 0..n {
+        let row: Vec<_> = (0..p).map(|j| (t[j], k[(r, j)])).collect();
+        lp.add_constraint(&row[..], ComparisonOp::Eq, motion[r]);
     }
-    let mut columns = vec![vec![0.0; mc]; p];
-    for j in 0..p {
-        law.contact_force_column(j, &mut columns[j]);
-    }
-    let lambda0 = law.contact_force_at_zero_torque().to_vec();
     for i in 0..faces {
-        let g = &cone[i * mc..(i + 1) * mc];
-        let norm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let mut row: Vec<_> = (0..p)
-            .map(|j| {
-                (
-                    t[j],
-                    g.iter().zip(&columns[j]).map(|(a, b)| a * b).sum::<f64>(),
-                )
-            })
-            .collect();
-        row.push((s, norm));
-        let rhs = -g.iter().zip(&lambda0).map(|(a, b)| a * b).sum::<f64>();
-        lp.add_constraint(&row[..], ComparisonOp::Le, rhs);
+        let g = DVector::from_column_slice(&cone[i * mc..(i + 1) * mc]);
+        let gl = g.transpose() * &lambda_map;
+        let mut row: Vec<_> = (0..p).map(|j| (t[j], gl[j])).collect();
+        row.push((s, g.norm()));
+        lp.add_constraint(&row[..], ComparisonOp::Le, -g.dot(&lambda0));
     }
     match lp.solve() {
         Ok(microlp::SolveOutcome::Solution(solution)) => solution.objective(),
@@ -366,12 +358,14 @@ fn the_friction_margin_objective_keeps_the_task_and_maximises_the_margin() {
         ([0.0, 9.0, 0.0, 0.0, 0.0, 0.0], false),
     ] {
         let (c, stance) = standing_case(base_acc, 0.6);
-        let (mut law, mut tau) = run(&c, None, None);
+        let (law, mut tau) = run(&c, None, None);
         let mut cone = vec![0.0; stance.cone_rows() * 12];
         stance.cone_matrix(&mut cone).unwrap();
-        let mut objective = FrictionMargin::new(c.p, 12, &cone, 1e4).unwrap();
+        let mut objective = FrictionMargin::new(c.n, c.p, 12, &cone, 1e4).unwrap();
         let exact = tau.clone();
-        let outcome = objective.solve(&mut law, None, &mut tau).unwrap();
+        let outcome = objective
+            .solve(&law, c.b.as_slice(), c.a_c.as_slice(), None, &mut tau)
+            .unwrap();
         eprintln!("base acceleration {base_acc:?}: {outcome:?}");
         assert!(
             outcome.margin >= outcome.margin_before - 1e-9,
@@ -379,7 +373,7 @@ fn the_friction_margin_objective_keeps_the_task_and_maximises_the_margin() {
         );
         assert_eq!(outcome.margin >= 0.0, inside, "{base_acc:?}: {outcome:?}");
         // The optimum of the same program by another solver.
-        let best = oracle_margin(&mut law, &cone, stance.cone_rows(), &exact);
+        let best = oracle_margin(&c, &cone, stance.cone_rows(), &exact);
         assert!(
             (outcome.margin - best).abs() < 1e-6 * (1.0 + best.abs()),
             "{} vs {best}",
@@ -405,15 +399,21 @@ fn the_friction_margin_objective_keeps_the_task_and_maximises_the_margin() {
 fn torque_limits_that_cannot_realise_the_task_are_an_error() {
     use gendyn_control::tracking::FrictionMargin;
     let (c, stance) = standing_case([0.0; 6], 0.6);
-    let (mut law, mut tau) = run(&c, None, None);
+    let (law, mut tau) = run(&c, None, None);
     let mut cone = vec![0.0; stance.cone_rows() * 12];
     stance.cone_matrix(&mut cone).unwrap();
-    let mut objective = FrictionMargin::new(c.p, 12, &cone, 1e4).unwrap();
+    let mut objective = FrictionMargin::new(c.n, c.p, 12, &cone, 1e4).unwrap();
     // Standing needs a few N·m at the knees; 0.01 N·m cannot hold the robot up.
     let (lo, hi) = (vec![-0.01; c.p], vec![0.01; c.p]);
     let before = tau.clone();
     let e = objective
-        .solve(&mut law, Some((&lo, &hi)), &mut tau)
+        .solve(
+            &law,
+            c.b.as_slice(),
+            c.a_c.as_slice(),
+            Some((&lo, &hi)),
+            &mut tau,
+        )
         .unwrap_err()
         .to_string();
     assert!(e.contains("torque limits"), "{e}");
@@ -429,7 +429,13 @@ fn torque_limits_that_cannot_realise_the_task_are_an_error() {
         .collect();
     let neg: Vec<f64> = limits.iter().map(|x| -x).collect();
     let outcome = objective
-        .solve(&mut law, Some((&neg, &limits)), &mut tau)
+        .solve(
+            &law,
+            c.b.as_slice(),
+            c.a_c.as_slice(),
+            Some((&neg, &limits)),
+            &mut tau,
+        )
         .unwrap();
     assert!(outcome.margin > 0.0 && tau.iter().zip(&limits).all(|(t, l)| t.abs() <= l + 1e-9));
 }

@@ -98,7 +98,7 @@ impl ContactTracker {
             Some(cap) => {
                 let mut cone = vec![0.0; contacts.cone_rows() * mc];
                 contacts.cone_matrix(&mut cone)?;
-                Some(FrictionMargin::new(p, mc, &cone, cap)?)
+                Some(FrictionMargin::new(n, p, mc, &cone, cap)?)
             }
             None => None,
         };
@@ -158,7 +158,13 @@ impl ContactTracker {
                     .torque_limits
                     .as_ref()
                     .map(|(lo, hi)| (lo.as_slice(), hi.as_slice()));
-                Some(objective.solve(&mut self.law, limits, &mut self.tau)?)
+                Some(objective.solve(
+                    &self.law,
+                    &self.actuation,
+                    &self.contact_terms.a,
+                    limits,
+                    &mut self.tau,
+                )?)
             }
             None => None,
         };

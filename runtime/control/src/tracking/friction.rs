@@ -2,18 +2,21 @@
 //! their friction cones: among all exact tracking torques, the one whose forces have the
 //! largest margin to the nearest cone face (docs/theory.md §3, "Robots in contact").
 //!
-//! With the law's affine force map `λ(τ) = λ₀ + Λ τ` and task equations `E τ = r`, and the
-//! cones `G λ ≤ 0` (rows `Gᵢ`, e.g. from `ContactSet::cone_matrix`), the linear program
+//! The same motion `q̈` as the law's torque `τ*` (with its forces `λ*`) means, by
+//! `M q̈ + h = Bτ + A_cᵀλ`, the same generalised force: `Bτ + A_cᵀλ = Bτ* + A_cᵀλ*`. So with
+//! the cones `G λ ≤ 0` (rows `Gᵢ`, e.g. from `ContactSet::cone_matrix`) the linear program
 //!
 //! ```text
-//! maximise s   over (τ, s)
-//! subject to  E τ = E τ*                                 (the same task accelerations as τ*)
-//!             Gᵢ (λ₀ + Λ τ) + ‖Gᵢ‖ s ≤ 0   for every face i
+//! maximise s   over (τ, λ, s)
+//! subject to  B τ + A_cᵀ λ = B τ* + A_cᵀ λ*             (the same motion as τ*)
+//!             Gᵢ λ + ‖Gᵢ‖ s ≤ 0            for every face i
 //!             τ_lo ≤ τ ≤ τ_hi,  s ≤ s_cap
 //! ```
 //!
-//! (`τ*` the law's torque) moves only the null-space part of the torque, so the task and the
-//! contacts hold exactly as before; `s` is the smallest distance of a force to a face. A
+//! changes only the internal forces between the contacts: every acceleration — the
+//! task's, the contacts', a posture's — is `τ*`'s (and `A_c q̈ = b_c` still holds, so the
+//! new `λ` is the force the contacts exert under the new `τ`); `s` is the smallest distance
+//! of a force to a face. A
 //! negative optimum says no torque keeps every force inside its cone (the task then needs
 //! other contacts, or less acceleration); an infeasible program says the torque limits
 //! cannot realise the task at all. Solved by the vertex simplex of `gendyn_core::lp`,
@@ -23,7 +26,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::UnderactuatedLaw;
-use gendyn_core::dynamics::{check_input, check_output};
+use gendyn_core::dynamics::check_input;
 use gendyn_core::error::DynamicsError;
 use gendyn_core::lp::{LpSolver, LpStatus};
 
@@ -42,6 +45,7 @@ pub struct MarginOutcome {
 /// matrix.
 #[derive(Clone, Debug)]
 pub struct FrictionMargin {
+    n: usize,
     p: usize,
     mc: usize,
     faces: usize,
@@ -54,16 +58,21 @@ pub struct FrictionMargin {
     lo: Vec<f64>,
     hi: Vec<f64>,
     c: Vec<f64>,
-    column: Vec<f64>,
-    gl: Vec<f64>,
     lambda: Vec<f64>,
 }
 
 impl FrictionMargin {
-    /// For `p` actuators, `m_c` contact forces and the cone `G` (row-major, `faces × m_c`);
+    /// For `n` velocities, `p` actuators, `m_c` contact forces and the cone `G` (row-major,
+    /// `faces × m_c`);
     /// the margin is capped at `cap` (N, > 0) to keep the program bounded. Errs on sizes or
     /// a face that is all zeros.
-    pub fn new(p: usize, mc: usize, cone: &[f64], cap: f64) -> Result<Self, DynamicsError> {
+    pub fn new(
+        n: usize,
+        p: usize,
+        mc: usize,
+        cone: &[f64],
+        cap: f64,
+    ) -> Result<Self, DynamicsError> {
         if mc == 0 || cone.len() % mc != 0 || cone.is_empty() {
             return Err(DynamicsError::InvalidArgument {
                 name: "cone",
@@ -91,8 +100,9 @@ impl FrictionMargin {
                 reason: format!("face {i} is all zeros"),
             });
         }
-        let vars = p + 1 + faces;
+        let vars = p + mc + 1 + faces;
         Ok(FrictionMargin {
+            n,
             p,
             mc,
             faces,
@@ -100,13 +110,11 @@ impl FrictionMargin {
             norms,
             cap,
             lp: LpSolver::new(),
-            e: Vec::with_capacity(vars * (faces + 64)),
-            f: Vec::with_capacity(faces + 64),
+            e: Vec::with_capacity(vars * (faces + n)),
+            f: Vec::with_capacity(faces + n),
             lo: vec![0.0; vars],
             hi: vec![0.0; vars],
             c: vec![0.0; vars],
-            column: vec![0.0; mc],
-            gl: vec![0.0; faces * p],
             lambda: vec![0.0; mc],
         })
     }
@@ -121,82 +129,80 @@ impl FrictionMargin {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// Replace `tau` (the law's torque from its last run, length p) by the exact tracking
-    /// torque of largest friction margin within `torque_limits` (`(lower, upper)`, or
-    /// unbounded). Errs when the limits cannot realise the task (`tau` is left as it was).
+    /// Replace `tau` (the law's torque from its last run, length p) by the torque of the
+    /// same motion with the largest friction margin within `torque_limits` (`(lower,
+    /// upper)`, or unbounded); `actuation` (`B`, n×p) and `a_c` (m_c×n) are the law's, both
+    /// column-major. Errs when the limits cannot give that motion (`tau` is left as it was).
     pub fn solve(
         &mut self,
-        law: &mut UnderactuatedLaw,
+        law: &UnderactuatedLaw,
+        actuation: &[f64],
+        a_c: &[f64],
         torque_limits: Option<(&[f64], &[f64])>,
         tau: &mut [f64],
     ) -> Result<MarginOutcome, DynamicsError> {
-        let (_, p, mc, mt) = law.sizes();
-        if p != self.p || mc != self.mc {
+        let (n, p, mc, _) = law.sizes();
+        if n != self.n || p != self.p || mc != self.mc {
             return Err(DynamicsError::InvalidArgument {
                 name: "friction margin",
                 reason: format!(
-                    "sized for {} actuators and {} contact rows, the law has {p} and {mc}",
-                    self.p, self.mc
+                    "sized for {} velocities, {} actuators and {} contact rows, the law has {n}, {p} and {mc}",
+                    self.n, self.p, self.mc
                 ),
             });
         }
-        check_output("tau", tau, p)?;
+        check_input("actuation", actuation, n * p)?;
+        check_input("A_c", a_c, mc * n)?;
         check_input("tau", tau, p)?;
-        let faces = self.faces;
-        let vars = p + 1 + faces;
-        let rows = mt + faces;
-        let margin_before = self.margin_of(law.contact_force());
-        // G Λ, column by column of Λ.
-        for j in 0..p {
-            law.contact_force_column(j, &mut self.column);
-            for i in 0..faces {
-                let row = &self.cone[i * mc..(i + 1) * mc];
-                self.gl[i * p + j] = row.iter().zip(&self.column).map(|(a, b)| a * b).sum();
-            }
-        }
-        let lambda0 = law.contact_force_at_zero_torque();
-        let e_task = law.task_matrix();
-        self.e.clear();
-        self.e.resize(rows * vars, 0.0);
-        self.f.clear();
-        self.f.resize(rows, 0.0);
-        for k in 0..mt {
-            for j in 0..p {
-                self.e[k * vars + j] = e_task[k + mt * j];
-            }
-            self.f[k] = (0..p).map(|j| e_task[k + mt * j] * tau[j]).sum();
-        }
-        for i in 0..faces {
-            let r = mt + i;
-            for j in 0..p {
-                self.e[r * vars + j] = self.gl[i * p + j];
-            }
-            self.e[r * vars + p] = self.norms[i];
-            self.e[r * vars + p + 1 + i] = 1.0;
-            let row = &self.cone[i * mc..(i + 1) * mc];
-            self.f[r] = -row.iter().zip(lambda0).map(|(a, b)| a * b).sum::<f64>();
-        }
-        for j in 0..p {
-            let (lo, hi) = match torque_limits {
-                Some((lo, hi)) => (lo[j], hi[j]),
-                None => (f64::NEG_INFINITY, f64::INFINITY),
-            };
-            self.lo[j] = lo;
-            self.hi[j] = hi;
-            self.c[j] = 0.0;
-        }
-        self.lo[p] = f64::NEG_INFINITY;
-        self.hi[p] = self.cap;
-        self.c[p] = 1.0;
-        for i in 0..faces {
-            self.lo[p + 1 + i] = 0.0;
-            self.hi[p + 1 + i] = f64::INFINITY;
-            self.c[p + 1 + i] = 0.0;
-        }
         if let Some((lo, hi)) = torque_limits {
             check_input("torque lower limits", lo, p)?;
             check_input("torque upper limits", hi, p)?;
         }
+        let faces = self.faces;
+        let vars = p + mc + 1 + faces;
+        let rows = n + faces;
+        let lambda_star = law.contact_force();
+        let margin_before = self.margin_of(lambda_star);
+        self.e.clear();
+        self.e.resize(rows * vars, 0.0);
+        self.f.clear();
+        self.f.resize(rows, 0.0);
+        // B τ + A_cᵀ λ = B τ* + A_cᵀ λ*.
+        for k in 0..n {
+            let row = &mut self.e[k * vars..(k + 1) * vars];
+            let mut rhs = 0.0;
+            for j in 0..p {
+                row[j] = actuation[k + n * j];
+                rhs += row[j] * tau[j];
+            }
+            for i in 0..mc {
+                row[p + i] = a_c[i + mc * k];
+                rhs += row[p + i] * lambda_star[i];
+            }
+            self.f[k] = rhs;
+        }
+        // Gᵢ λ + ‖Gᵢ‖ s + slackᵢ = 0.
+        for i in 0..faces {
+            let row = &mut self.e[(n + i) * vars..(n + i + 1) * vars];
+            row[p..p + mc].copy_from_slice(&self.cone[i * mc..(i + 1) * mc]);
+            row[p + mc] = self.norms[i];
+            row[p + mc + 1 + i] = 1.0;
+        }
+        for j in 0..p {
+            (self.lo[j], self.hi[j]) = match torque_limits {
+                Some((lo, hi)) => (lo[j], hi[j]),
+                None => (f64::NEG_INFINITY, f64::INFINITY),
+            };
+        }
+        for i in 0..mc {
+            (self.lo[p + i], self.hi[p + i]) = (f64::NEG_INFINITY, f64::INFINITY);
+        }
+        (self.lo[p + mc], self.hi[p + mc]) = (f64::NEG_INFINITY, self.cap);
+        for i in 0..faces {
+            (self.lo[p + mc + 1 + i], self.hi[p + mc + 1 + i]) = (0.0, f64::INFINITY);
+        }
+        self.c.iter_mut().for_each(|x| *x = 0.0);
+        self.c[p + mc] = 1.0;
         match self
             .lp
             .maximize(&self.e, &self.f, &self.lo, &self.hi, &self.c)
@@ -205,11 +211,11 @@ impl FrictionMargin {
             LpStatus::Infeasible => {
                 return Err(DynamicsError::InvalidArgument {
                     name: "torque limits",
-                    reason: "no torque within the limits realises the task with these contacts"
+                    reason: "no torque within the limits gives this motion with these contacts"
                         .into(),
                 })
             }
-            // The margin is capped and τ carries no cost: only numerical trouble ends here.
+            // The margin is capped and τ, λ carry no cost: only numerical trouble ends here.
             LpStatus::Unbounded | LpStatus::IterationLimit => {
                 return Err(DynamicsError::NotConverged {
                     what: "friction-margin LP",
@@ -219,13 +225,7 @@ impl FrictionMargin {
         }
         let y = self.lp.solution();
         tau.copy_from_slice(&y[..p]);
-        self.lambda.copy_from_slice(lambda0);
-        for j in 0..p {
-            law.contact_force_column(j, &mut self.column);
-            for i in 0..mc {
-                self.lambda[i] += self.column[i] * tau[j];
-            }
-        }
+        self.lambda.copy_from_slice(&y[p..p + mc]);
         Ok(MarginOutcome {
             margin: self.margin_of(&self.lambda),
             margin_before,
