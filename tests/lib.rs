@@ -356,8 +356,7 @@ pub struct SoloStance {
     pub a_t: Vec<f64>,
 }
 
-/// Solo-12's feet.
-pub const SOLO12_FEET: [&str; 4] = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
+pub use gendyn_robots::contact_examples::SOLO12_FEET;
 
 impl SoloStance {
     /// The stance at `(q, v)` with friction `μ` on flat ground.

@@ -711,7 +711,97 @@ fn bench_floating(c: &mut Criterion) {
     g.finish();
 }
 
+/// Solo-12 standing on four point feet with a 6-DoF base task (the `stand_sway` scenario):
+/// the pieces of one underactuated control step, and the friction-margin LP apart.
+fn bench_contact(c: &mut Criterion) {
+    use gendyn_control::tracking::{
+        ContactTracker, ContactTrackerOptions, FrictionMargin, UnderactuatedLaw,
+        UnderactuatedOptions,
+    };
+    use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState};
+    let scenario =
+        gendyn_robots::contact_examples::contact_scenario("solo12", "stand_sway").unwrap();
+    let model = &scenario.model;
+    let n = model.nv();
+    let (mut contacts, mut task) = (scenario.contact_set().unwrap(), scenario.task().unwrap());
+    let q = scenario.q0.clone();
+    let v = scenario.start_velocity().unwrap();
+    let (r, rd, rdd) = scenario.reference(0.3);
+    let state = ConstraintState::new(&q, &v, 0.3, &[]).with_reference(&r, &rd, &rdd);
+    let actuation = model.actuation_matrix(&[]).unwrap();
+    let p = actuation.len() / n;
+    let mut robot = gendyn_robots::Solo12;
+    let mut g = c.benchmark_group("solo12/contact step (stand_sway)");
+    let mut tc = ConstraintBuffers::new(&contacts);
+    let mut tt = ConstraintBuffers::new(&task);
+    g.bench_function("contact rows (4 feet)", |b| {
+        let state = ConstraintState::new(&q, &v, 0.3, &[]);
+        b.iter(|| {
+            contacts
+                .evaluate(black_box(&state), &mut tc.terms())
+                .unwrap()
+        })
+    });
+    g.bench_function("task rows (base pose)", |b| {
+        b.iter(|| task.evaluate(black_box(&state), &mut tt.terms()).unwrap())
+    });
+    let (mut m, mut h) = (vec![0.0; n * n], vec![0.0; n]);
+    robot
+        .mass_matrix_and_nonlinear_effects(&q, &v, &mut m, &mut h)
+        .unwrap();
+    let mut law = UnderactuatedLaw::new(n, p, 12, 6, UnderactuatedOptions::default()).unwrap();
+    let mut tau = vec![0.0; p];
+    g.bench_function("law only", |b| {
+        b.iter(|| {
+            law.run(
+                black_box(&m),
+                &h,
+                &actuation,
+                &tc.a,
+                &tc.b,
+                &tt.a,
+                &tt.b,
+                None,
+                &mut tau,
+            )
+            .unwrap()
+        })
+    });
+    let mut cone = vec![0.0; contacts.cone_rows() * 12];
+    contacts.cone_matrix(&mut cone).unwrap();
+    let mut margin = FrictionMargin::new(n, p, 12, &cone, 1e4).unwrap();
+    let exact = tau.clone();
+    g.bench_function("friction-margin LP", |b| {
+        b.iter(|| {
+            tau.copy_from_slice(&exact);
+            margin
+                .solve(&law, &actuation, &tc.a, None, black_box(&mut tau))
+                .unwrap()
+        })
+    });
+    for (label, cap) in [
+        ("step without the LP", None),
+        ("step with the LP", Some(1e4)),
+    ] {
+        let options = ContactTrackerOptions {
+            friction_margin_cap: cap,
+            ..ContactTrackerOptions::default()
+        };
+        let mut tracker =
+            ContactTracker::new(&robot, actuation.clone(), &contacts, &task, options).unwrap();
+        g.bench_function(label, |b| {
+            b.iter(|| {
+                tracker
+                    .control(&mut robot, &mut contacts, &mut task, black_box(&state))
+                    .unwrap()[0]
+            })
+        });
+    }
+    g.finish();
+}
+
 fn bench(c: &mut Criterion) {
+    bench_contact(c);
     bench_dcal(c);
     bench_topp_dual_arm(c);
     bench_topp(c);

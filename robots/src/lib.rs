@@ -8,6 +8,7 @@
 
 pub use gendyn_robot_kernels::*;
 
+pub mod contact_examples;
 pub mod defaults;
 pub mod robust_example;
 pub mod topp_examples;
