@@ -3,6 +3,7 @@
 mod bench;
 mod compare;
 mod constraint;
+mod contact;
 mod demo;
 mod eval;
 mod generate;

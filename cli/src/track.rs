@@ -18,67 +18,69 @@ use std::time::Instant;
 pub struct TrackArgs {
     /// A shipped robot (default panda; generated kernels).
     #[arg(long, conflicts_with = "urdf")]
-    robot: Option<String>,
+    pub(crate) robot: Option<String>,
     /// Or a URDF file (generic model + interpreted constraint).
     #[arg(long)]
-    urdf: Option<PathBuf>,
-    /// A shipped constraint set of the robot (default: its first, e.g. `circle` on panda).
+    pub(crate) urdf: Option<PathBuf>,
+    /// A shipped constraint set of the robot (default: its first, e.g. `circle` on panda),
+    /// or on a floating-base robot a contact scenario (`--robot solo12 --constraint
+    /// stand_sway`: the base sways while the four feet stand).
     #[arg(long, conflicts_with = "expr")]
-    constraint: Option<String>,
+    pub(crate) constraint: Option<String>,
     /// Or a constraint expression (interpreted).
     #[arg(long, allow_hyphen_values = true)]
-    expr: Option<String>,
+    pub(crate) expr: Option<String>,
     /// Parameters `name=value`, comma-separated. Shipped sets have defaults that start on
     /// the constraints: the circle radius 0.1 m, one revolution in 5 s, centred 0.1 m behind
     /// the hand; the four-bar's ground pivot at the tip; the UR5 table at the tool height.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-    param: Vec<String>,
+    pub(crate) param: Vec<String>,
     /// Start coordinates (default: the Panda's ready pose, the UR5 tool pointing down, else
     /// the middle of the limits);
     /// projected onto the constraints before the run.
     #[arg(long, allow_hyphen_values = true)]
-    q0: Option<String>,
+    pub(crate) q0: Option<String>,
     /// Duration (s).
     #[arg(long, default_value_t = 10.0)]
-    duration: f64,
+    pub(crate) duration: f64,
     /// Continuous mode: the RK4 step rate (Hz). With --sampled: the control rate, the
     /// integrator runs 10× faster.
     #[arg(long, default_value_t = 1000.0)]
-    rate: f64,
+    pub(crate) rate: f64,
     /// Sample the controller with a zero-order hold (a real control loop).
     #[arg(long)]
-    sampled: bool,
+    pub(crate) sampled: bool,
     /// Baumgarte gains `α,β` (default: off in continuous mode, rate/50 with --sampled).
     #[arg(long, value_delimiter = ',')]
-    baumgarte: Option<Vec<f64>>,
+    pub(crate) baumgarte: Option<Vec<f64>>,
     /// Posture the secondary objective pulls towards (default: the start posture). A
     /// different one changes the joint motion, not the tracked rows.
     #[arg(long, allow_hyphen_values = true)]
-    rest: Option<String>,
+    pub(crate) rest: Option<String>,
     /// Start velocities (default zero), projected onto the constraints.
     #[arg(long, allow_hyphen_values = true)]
-    qd0: Option<String>,
+    pub(crate) qd0: Option<String>,
     /// No actuation: the constraints are physical (a closed chain, a contact) and the run is
     /// the explicit constrained motion of docs/theory.md §4, with joint friction `--friction`
     /// as the non-ideal force; reports the energy balance. The torques shown are the
     /// constraint forces.
     #[arg(long)]
-    passive: bool,
+    pub(crate) passive: bool,
     /// Non-ideal joint friction coefficient for --passive (N·m·s/rad): `F_ni = −c q̇`.
     #[arg(long, default_value_t = 0.0)]
-    friction: f64,
+    pub(crate) friction: f64,
     /// No posture objective (z = 0, τ₀ = 0: the null space is free).
     #[arg(long)]
-    no_posture: bool,
+    pub(crate) no_posture: bool,
     /// Write an SVG plot of the residual and the torques.
     #[arg(long)]
-    plot: Option<PathBuf>,
+    pub(crate) plot: Option<PathBuf>,
     /// Write the logged run as CSV (t, q…, τ…, residual).
     #[arg(long)]
-    csv: Option<PathBuf>,
+    pub(crate) csv: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
-    json: bool,
+    pub(crate) json: bool,
 }
 
 /// The result of a tracking run.
@@ -155,6 +157,51 @@ fn select_constraint(
     Ok((set, constraint, fused))
 }
 
+impl TrackArgs {
+    /// `--baumgarte α,β` (default: off in continuous mode, rate/50 with --sampled).
+    pub(crate) fn baumgarte_gains(&self) -> Result<Baumgarte, String> {
+        match &self.baumgarte {
+            Some(g) if g.len() == 2 && g.iter().all(|x| x.is_finite() && *x >= 0.0) => {
+                Ok(Baumgarte {
+                    alpha: g[0],
+                    beta: g[1],
+                    gamma: g[0],
+                })
+            }
+            Some(_) => Err("--baumgarte takes two non-negative gains `α,β`".into()),
+            None if self.sampled => Ok(Baumgarte::for_sample_rate(self.rate)),
+            None => Ok(Baumgarte::OFF),
+        }
+    }
+
+    /// The options a contact scenario does not take (it brings its own start, task and
+    /// contacts), named if given; and the duration and rate checks.
+    pub(crate) fn reject_for_contacts(&self) -> Result<(), String> {
+        check_args(self)?;
+        let given: Vec<&str> = [
+            ("--expr", self.expr.is_some()),
+            ("--param", !self.param.is_empty()),
+            ("--q0", self.q0.is_some()),
+            ("--qd0", self.qd0.is_some()),
+            ("--rest", self.rest.is_some()),
+            ("--passive", self.passive),
+            ("--no-posture", self.no_posture),
+            ("--csv", self.csv.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(name, on)| on.then_some(name))
+        .collect();
+        if given.is_empty() {
+            Ok(())
+        } else {
+            Err(format!(
+                "{} not used by a contact scenario (it brings its own start, task and contacts)",
+                given.join(", ")
+            ))
+        }
+    }
+}
+
 /// Baumgarte gains and posture from the arguments (`rest` defaults to the start `q0`).
 fn tracker_options(
     args: &TrackArgs,
@@ -162,16 +209,7 @@ fn tracker_options(
     joints: &[&str],
     fused: bool,
 ) -> Result<TrackerOptions, String> {
-    let baumgarte = match &args.baumgarte {
-        Some(g) if g.len() == 2 && g.iter().all(|x| x.is_finite() && *x >= 0.0) => Baumgarte {
-            alpha: g[0],
-            beta: g[1],
-            gamma: g[0],
-        },
-        Some(_) => return Err("--baumgarte takes two non-negative gains `α,β`".into()),
-        None if args.sampled => Baumgarte::for_sample_rate(args.rate),
-        None => Baumgarte::OFF,
-    };
+    let baumgarte = args.baumgarte_gains()?;
     let posture = if args.no_posture {
         None
     } else {
@@ -462,6 +500,9 @@ pub fn write_plot(path: &std::path::Path, r: &TrackReport, title: &str) -> Resul
 }
 
 pub fn run(args: &TrackArgs) -> Result<(), String> {
+    if crate::contact::is_contact_run(args) {
+        return crate::contact::run(args);
+    }
     let r = run_tracking(args)?;
     let max_residual = r.residual.iter().fold(0.0f64, |a, b| a.max(*b));
     let rms_residual =

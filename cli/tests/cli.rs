@@ -879,3 +879,67 @@ fn every_plot_reads_well_short_tick_labels_legends_and_no_hidden_curves() {
         let _ = std::fs::remove_file(f);
     }
 }
+
+#[test]
+fn solo12_stands_and_sways_in_contact() {
+    // Continuous: exact to rounding; sampled at 1 kHz with Baumgarte: within 1e-4.
+    let v = gendyn_json(&[
+        "track",
+        "--robot",
+        "solo12",
+        "--constraint",
+        "stand_sway",
+        "--duration",
+        "3",
+        "--json",
+    ]);
+    let (task, feet, margin) = (
+        v["max_task_residual"].as_f64().unwrap(),
+        v["max_contact_residual"].as_f64().unwrap(),
+        v["min_friction_margin"].as_f64().unwrap(),
+    );
+    assert!(task <= 1e-8 && feet <= 1e-8 && margin > 0.0, "{v}");
+    assert!(v["torque_limit_ratio"].as_f64().unwrap() < 1.0);
+    assert_eq!(v["actuators"].as_array().unwrap().len(), 12);
+    let v = gendyn_json(&[
+        "track",
+        "--robot",
+        "solo12",
+        "--sampled",
+        "--duration",
+        "3",
+        "--json",
+    ]);
+    assert!(v["max_task_residual"].as_f64().unwrap() <= 1e-4, "{v}");
+    assert!(v["max_contact_residual"].as_f64().unwrap() <= 1e-4, "{v}");
+    assert!(v["min_friction_margin"].as_f64().unwrap() > 0.0, "{v}");
+    // The plot names the joints and its labels are short.
+    let path = std::env::temp_dir().join(format!("gendyn-solo-{}.svg", std::process::id()));
+    let (code, _, err) = gendyn(&[
+        "track",
+        "--robot",
+        "solo12",
+        "--duration",
+        "1",
+        "--plot",
+        path.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let texts = svg_texts(&path);
+    assert!(texts.iter().any(|t| t == "FL_KFE"), "{texts:?}");
+    assert!(texts.iter().all(|t| !t.contains("0000000")), "{texts:?}");
+    let _ = std::fs::remove_file(path);
+    // Bad input: unknown scenario, options it does not take, a robot without a scenario.
+    for (args, needle) in [
+        (
+            vec!["track", "--robot", "solo12", "--constraint", "moonwalk"],
+            "moonwalk",
+        ),
+        (vec!["track", "--robot", "solo12", "--q0", "0"], "--q0"),
+        (vec!["track", "--robot", "talos"], "talos"),
+    ] {
+        let (code, _, err) = gendyn(&args);
+        assert_ne!(code, 0, "{args:?}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
