@@ -454,3 +454,68 @@ fn the_pose_task_rows_are_the_frame_kinematics_minus_the_reference() {
         .unwrap();
     assert_eq!(Constraint::rows(&sub), 3);
 }
+
+#[test]
+fn the_com_task_rows_are_the_centre_of_mass_kinematics_minus_the_reference() {
+    use gendyn_core::{CenterOfMassTask, Dynamics, ModelDynamics};
+    let talos = gendyn_robots::by_name("talos").unwrap();
+    let model = talos.model().unwrap();
+    let (nq, n) = (model.nq(), model.nv());
+    let mut rng = TestRng::new(14);
+    let q = talos.named_configuration("half_sitting").unwrap();
+    let qd = rng.vector(n, 0.5);
+    let mut dynamics = ModelDynamics::new(model.clone());
+    let com = dynamics.center_of_mass(&q, None).unwrap();
+    let mut task = CenterOfMassTask::new("com", &model).unwrap();
+    let mut buffers = ConstraintBuffers::new(&task);
+    let (rate, acc) = ([0.05, -0.02, 0.01], [0.3, 0.1, -0.2]);
+    let mut at = |q: &[f64], s: f64| {
+        let r: Vec<f64> = (0..3).map(|k| com[k] + s * rate[k]).collect();
+        task.evaluate(
+            &ConstraintState::new(q, &qd, s, &[]).with_reference(&r, &rate, &acc),
+            &mut buffers.terms(),
+        )
+        .unwrap();
+        (
+            buffers.phi.clone(),
+            buffers.phi_dot.clone(),
+            buffers.a.clone(),
+            buffers.b.clone(),
+        )
+    };
+    let (phi, phi_dot, a, b) = at(&q, 0.0);
+    assert!(phi.iter().all(|x| x.abs() < 1e-15));
+    let bias = dynamics
+        .center_of_mass_classical_acceleration(&q, &qd)
+        .unwrap();
+    for k in 0..3 {
+        let aq: f64 = (0..n).map(|j| a[k + 3 * j] * qd[j]).sum();
+        assert!((phi_dot[k] - (aq - rate[k])).abs() < 1e-12);
+        assert!((b[k] - (acc[k] - bias[k])).abs() < 1e-12);
+    }
+    let eps = 1e-6;
+    let step = |sign: f64| {
+        let dq: Vec<f64> = qd.iter().map(|x| sign * eps * x).collect();
+        let mut out = vec![0.0; nq];
+        configuration::integrate(&model, &q, &dq, &mut out).unwrap();
+        out
+    };
+    let (plus, minus) = (at(&step(1.0), eps).0, at(&step(-1.0), -eps).0);
+    for k in 0..3 {
+        let fd = (plus[k] - minus[k]) / (2.0 * eps);
+        assert!(
+            (fd - phi_dot[k]).abs() < 1e-7,
+            "row {k}: {fd} vs {}",
+            phi_dot[k]
+        );
+    }
+    let horizontal = CenterOfMassTask::new("com", &model)
+        .unwrap()
+        .select_rows(&[0, 1])
+        .unwrap();
+    assert_eq!(Constraint::rows(&horizontal), 2);
+    assert!(CenterOfMassTask::new("com", &model)
+        .unwrap()
+        .select_rows(&[3])
+        .is_err());
+}

@@ -398,3 +398,42 @@ fn classical_acceleration_is_the_rate_of_the_point_velocity_on_free_flyers() {
         }
     }
 }
+
+#[test]
+fn centre_of_mass_classical_acceleration_is_the_rate_of_its_velocity() {
+    // J̇_c q̇ = d/dt (J_c(q) q̇) along q ⊕ t q̇, q̇ constant: manifold central differences on
+    // Solo-12, Talos and the fixed-base Panda.
+    for name in ["solo12", "talos", "panda"] {
+        let model = gendyn_robots::by_name(name).unwrap().model().unwrap();
+        let (nq, n) = (model.nq(), model.nv());
+        let mut rng = gendyn_core::random::SplitMix64::new(31);
+        let q = configuration::random_configuration(&model, &mut rng);
+        let v: Vec<f64> = (0..n)
+            .map(|i| 0.8 * ((i as f64) * 0.7).cos() - 0.1)
+            .collect();
+        let mut dynamics = ModelDynamics::new(model.clone());
+        let ours = dynamics
+            .center_of_mass_classical_acceleration(&q, &v)
+            .unwrap();
+        let eps = 1e-6;
+        let mut rate = |sign: f64| {
+            let step: Vec<f64> = v.iter().map(|x| sign * eps * x).collect();
+            let mut qs = vec![0.0; nq];
+            configuration::integrate(&model, &q, &step, &mut qs).unwrap();
+            let mut jac = vec![0.0; 3 * n];
+            dynamics.center_of_mass(&qs, Some(&mut jac)).unwrap();
+            (0..3)
+                .map(|r| (0..n).map(|c| jac[r + 3 * c] * v[c]).sum::<f64>())
+                .collect::<Vec<f64>>()
+        };
+        let (plus, minus) = (rate(1.0), rate(-1.0));
+        for r in 0..3 {
+            let fd = (plus[r] - minus[r]) / (2.0 * eps);
+            assert!(
+                (ours[r] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                "{name} row {r}: {} vs finite differences {fd}",
+                ours[r]
+            );
+        }
+    }
+}

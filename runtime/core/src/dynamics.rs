@@ -287,6 +287,18 @@ impl ModelDynamics {
         algo::motion_kinematics(&self.model, &mut self.work, q, qd)?;
         Ok(algo::frame_classical_acceleration(&self.model, &self.work, f, offset)?.to_array())
     }
+    /// `J̇_c q̇`: the centre of mass's acceleration at `(q, q̇)` when `q̈ = 0` (root-frame
+    /// axes; the `b` of a centre-of-mass task is `c̈_d − J̇_c q̇`).
+    pub fn center_of_mass_classical_acceleration(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<[f64; 3], DynamicsError> {
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        check_velocities(&self.model, &[("qd", qd)])?;
+        algo::motion_kinematics(&self.model, &mut self.work, q, qd)?;
+        Ok(algo::center_of_mass_classical_acceleration(&self.model, &self.work)?.0)
+    }
     /// The centroidal momentum matrix `A_G` (6×nv column-major, `[linear; angular]` at the
     /// centre of mass, root-frame axes; Pinocchio's `ccrba`) at `q`; returns the centre of
     /// mass.

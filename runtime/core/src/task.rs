@@ -14,6 +14,8 @@
 //! Ė rpẏ`, `E = [R_z R_y e_x, R_z e_y, e_z]`. As for a flat contact, the orientation rows'
 //! `Φ̇` is the rate of the rotation error to first order (exact on the task, `Φ = 0`).
 //! A subset of the rows (e.g. only the height and the attitude) is [`FramePoseTask::select_rows`].
+//!
+//! [`CenterOfMassTask`]: the centre of mass following `com_x, com_y, com_z` (three rows).
 
 use crate::constraint::{
     check_result, check_state, check_terms, Constraint, ConstraintDerivatives, ConstraintState,
@@ -99,14 +101,7 @@ impl FramePoseTask {
     /// Keep only the rows `keep` (indices into `x, y, z, roll, pitch, yaw`'s rows, in
     /// order); errs on an index ≥ 6, a repeated one, or none.
     pub fn select_rows(mut self, keep: &[usize]) -> Result<Self, DynamicsError> {
-        let ordered = keep.windows(2).all(|w| w[0] < w[1]);
-        if keep.is_empty() || !ordered || keep.iter().any(|&k| k >= 6) {
-            return Err(DynamicsError::InvalidArgument {
-                name: "task rows",
-                reason: format!("must be increasing indices below 6, got {keep:?}"),
-            });
-        }
-        self.rows = keep.to_vec();
+        self.rows = checked_rows(keep, 6)?;
         Ok(self)
     }
 }
@@ -177,5 +172,127 @@ impl Constraint for FramePoseTask {
         _out: &mut ConstraintDerivatives<'_>,
     ) -> Result<(), DynamicsError> {
         Err(no_derivatives("FramePoseTask"))
+    }
+}
+
+/// The reference components of a [`CenterOfMassTask`], in order.
+pub const COM_SIGNALS: [&str; 3] = ["com_x", "com_y", "com_z"];
+
+/// The centre of mass following a reference (`com_x, com_y, com_z`, root-frame axes): three
+/// holonomic rows `Φ = c − c_d`, `Φ̇ = J_c q̇ − ċ_d`, `A = J_c`, `b = c̈_d − J̇_c q̇`, on any
+/// model (free-flyer roots included); [`CenterOfMassTask::select_rows`] keeps some of them
+/// (e.g. only the horizontal ones).
+#[derive(Clone, Debug)]
+pub struct CenterOfMassTask {
+    name: String,
+    model: Model,
+    work: crate::algo::Work<f64>,
+    q_unit: Vec<f64>,
+    jacobian: Vec<f64>,
+    rows: Vec<usize>,
+}
+
+impl CenterOfMassTask {
+    /// All three rows; errs on a model without moving mass.
+    pub fn new(name: &str, model: &Model) -> Result<Self, DynamicsError> {
+        let mut work = crate::algo::Work::new(model);
+        crate::algo::center_of_mass(model, &mut work, &crate::configuration::neutral(model))?;
+        Ok(CenterOfMassTask {
+            name: name.to_string(),
+            work,
+            q_unit: vec![0.0; model.nq()],
+            jacobian: vec![0.0; 3 * model.nv()],
+            model: model.clone(),
+            rows: vec![0, 1, 2],
+        })
+    }
+
+    /// Keep only the rows `keep` (increasing indices below 3).
+    pub fn select_rows(mut self, keep: &[usize]) -> Result<Self, DynamicsError> {
+        self.rows = checked_rows(keep, 3)?;
+        Ok(self)
+    }
+}
+
+/// `keep` as increasing indices below `count`, or the error naming it.
+fn checked_rows(keep: &[usize], count: usize) -> Result<Vec<usize>, DynamicsError> {
+    let ordered = keep.windows(2).all(|w| w[0] < w[1]);
+    if keep.is_empty() || !ordered || keep.iter().any(|&k| k >= count) {
+        return Err(DynamicsError::InvalidArgument {
+            name: "task rows",
+            reason: format!("must be increasing indices below {count}, got {keep:?}"),
+        });
+    }
+    Ok(keep.to_vec())
+}
+
+impl Constraint for CenterOfMassTask {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn nq(&self) -> usize {
+        self.model.nq()
+    }
+    fn nv(&self) -> usize {
+        self.model.nv()
+    }
+    fn rows(&self) -> usize {
+        self.rows.len()
+    }
+    fn holonomic_rows(&self) -> usize {
+        self.rows.len()
+    }
+    fn parameter_count(&self) -> usize {
+        0
+    }
+    fn parameter_name(&self, _i: usize) -> &str {
+        ""
+    }
+    fn reference_count(&self) -> usize {
+        3
+    }
+    fn reference_name(&self, i: usize) -> &str {
+        COM_SIGNALS[i]
+    }
+    fn evaluate(
+        &mut self,
+        state: &ConstraintState<'_>,
+        out: &mut ConstraintTerms<'_>,
+    ) -> Result<(), DynamicsError> {
+        check_state(self, state)?;
+        check_terms(self, out)?;
+        let q =
+            crate::configuration::checked_configuration(&self.model, state.q, &mut self.q_unit)?;
+        let com = crate::algo::center_of_mass_jacobian(
+            &self.model,
+            &mut self.work,
+            q,
+            &mut self.jacobian,
+        )?;
+        crate::algo::motion_kinematics(&self.model, &mut self.work, q, state.qd)?;
+        let bias = crate::algo::center_of_mass_classical_acceleration(&self.model, &self.work)?;
+        let (s, sd, sdd) = (state.reference, state.reference_d, state.reference_dd);
+        let m = self.rows.len();
+        for (row, &k) in self.rows.iter().enumerate() {
+            let mut rate = 0.0;
+            for (j, v) in state.qd.iter().enumerate() {
+                let a = self.jacobian[k + 3 * j];
+                out.a[row + m * j] = a;
+                rate += a * v;
+            }
+            out.b[row] = sdd[k] - bias.0[k];
+            out.phi[row] = com.0[k] - s[k];
+            out.phi_dot[row] = rate - sd[k];
+        }
+        check_result("A", out.a)?;
+        check_result("b", out.b)?;
+        check_result("phi", out.phi)
+    }
+    fn derivatives(
+        &mut self,
+        _state: &ConstraintState<'_>,
+        _out: &mut ConstraintDerivatives<'_>,
+    ) -> Result<(), DynamicsError> {
+        Err(no_derivatives("CenterOfMassTask"))
     }
 }

@@ -93,7 +93,7 @@ pub struct UnderactuatedLaw {
     l: Vec<f64>,
     l_inv_diag: Vec<f64>,
     y: Vec<f64>,
-    z: Vec<f64>,
+    actuation: Vec<f64>,
     v: Vec<f64>,
     u: Vec<f64>,
     gram_c: Vec<f64>,
@@ -173,7 +173,7 @@ impl UnderactuatedLaw {
             l: vec![0.0; n * n],
             l_inv_diag: vec![0.0; n],
             y: vec![0.0; n * mc],
-            z: vec![0.0; n * p],
+            actuation: vec![0.0; n * p],
             v: vec![0.0; n * mt],
             u: vec![0.0; n],
             gram_c: vec![0.0; mc * mc],
@@ -250,10 +250,9 @@ impl UnderactuatedLaw {
             }
             linalg::solve_lower(l, li, n, col);
         }
-        self.z.copy_from_slice(b_mat);
-        for k in 0..p {
-            linalg::solve_lower(l, li, n, &mut self.z[n * k..n * (k + 1)]);
-        }
+        // B itself, not Z = L⁻¹B: every product with Z is taken as L⁻¹(B x) or (L⁻ᵀX)ᵀB,
+        // which skips B's zeros (a floating base's rows, the selection of the joints).
+        self.actuation.copy_from_slice(b_mat);
         self.u.copy_from_slice(h);
         linalg::solve_lower(l, li, n, &mut self.u);
 
@@ -275,7 +274,7 @@ impl UnderactuatedLaw {
             self.solver_c.solve(&mut self.lambda0, tol);
         }
 
-        // P V = V − Y G_c⁺ (YᵀV); E = (P V)ᵀ Z; r = b_t + Vᵀu − (YᵀV)ᵀ λ₀.
+        // P V = V − Y G_c⁺ (YᵀV); r = b_t + Vᵀu − (YᵀV)ᵀ λ₀.
         for k in 0..mt {
             let vk = &self.v[n * k..n * (k + 1)];
             for i in 0..mc {
@@ -294,10 +293,20 @@ impl UnderactuatedLaw {
                 linalg::axpy(-self.work_mc[i], &self.y[n * i..n * (i + 1)], pv);
             }
         }
+        // E = (P V)ᵀ L⁻¹ B = (L⁻ᵀ P V)ᵀ B.
+        for k in 0..mt {
+            linalg::solve_lower_transpose(l, li, n, &mut self.pv[n * k..n * (k + 1)]);
+        }
         for j in 0..p {
+            let bj = &self.actuation[n * j..n * (j + 1)];
             for k in 0..mt {
-                self.e[k + mt * j] =
-                    linalg::dot(&self.pv[n * k..n * (k + 1)], &self.z[n * j..n * (j + 1)]);
+                let xk = &self.pv[n * k..n * (k + 1)];
+                self.e[k + mt * j] = bj
+                    .iter()
+                    .zip(xk)
+                    .filter(|(b, _)| **b != 0.0)
+                    .map(|(b, x)| b * x)
+                    .sum();
             }
         }
 
@@ -355,10 +364,7 @@ impl UnderactuatedLaw {
             })
             .sum::<f64>()
             .sqrt();
-        self.work_n.iter_mut().for_each(|x| *x = 0.0);
-        for j in 0..p {
-            linalg::axpy(tau[j], &self.z[n * j..n * (j + 1)], &mut self.work_n);
-        }
+        self.actuate(tau);
         for i in 0..mc {
             self.work_mc[i] = linalg::dot(&self.y[n * i..n * (i + 1)], &self.work_n);
         }
@@ -388,6 +394,24 @@ impl UnderactuatedLaw {
         }
         gendyn_core::constraint::check_result("tau", tau)?;
         gendyn_core::constraint::check_result("lambda", &self.lambda)
+    }
+
+    /// `work_n := Z x = L⁻¹ (B x)`, skipping `B`'s zeros.
+    fn actuate(&mut self, x: &[f64]) {
+        let n = self.n;
+        self.work_n.iter_mut().for_each(|v| *v = 0.0);
+        for (j, xj) in x.iter().enumerate() {
+            for (w, b) in self
+                .work_n
+                .iter_mut()
+                .zip(&self.actuation[n * j..n * (j + 1)])
+            {
+                if *b != 0.0 {
+                    *w += b * xj;
+                }
+            }
+        }
+        linalg::solve_lower(&self.l, &self.l_inv_diag, n, &mut self.work_n);
     }
 
     /// `W⁻¹Eᵀ G_t⁺ y = R⁻ᵀ Êᵀ G_t⁺ y` for `y` in `work_mt` (overwritten), into `target`.
@@ -458,8 +482,13 @@ impl UnderactuatedLaw {
     /// `∂λ/∂τ = −G_c⁺ YᵀZ`, column `j` written to `out` (m_c), from the last call.
     pub fn contact_force_column(&mut self, j: usize, out: &mut [f64]) {
         let (n, mc) = (self.n, self.mc);
+        self.work_p.iter_mut().for_each(|x| *x = 0.0);
+        self.work_p[j] = 1.0;
+        let unit = std::mem::take(&mut self.work_p);
+        self.actuate(&unit);
+        self.work_p = unit;
         for i in 0..mc {
-            out[i] = -linalg::dot(&self.y[n * i..n * (i + 1)], &self.z[n * j..n * (j + 1)]);
+            out[i] = -linalg::dot(&self.y[n * i..n * (i + 1)], &self.work_n);
         }
         if mc > 0 {
             self.solver_c.solve(&mut out[..mc], self.tolerance);

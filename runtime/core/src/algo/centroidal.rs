@@ -162,3 +162,29 @@ fn at_point<S: Scalar>(f: &Force<S>, c: Vec3<S>) -> Force<S> {
         ang: f.ang - c.cross(f.lin),
     }
 }
+
+/// `J̇_c q̇`, the centre of mass's acceleration when `q̈ = 0` (root-frame axes), from the
+/// last [`motion_kinematics`](super::motion_kinematics): per body with mass `m`, first moment
+/// `h = m c`, velocity `(v, ω)` and acceleration `(a, α)` at its origin,
+/// `m (a + ω × v) + α × h + ω × (ω × h)` rotated to the root frame, summed and divided by
+/// the moving mass.
+pub fn center_of_mass_classical_acceleration<S: Scalar>(
+    model: &Model,
+    work: &Work<S>,
+) -> Result<Vec3<S>, DynamicsError> {
+    let m = total_mass(model)?;
+    check_work(model, work)?;
+    let mut sum = Vec3::<S>::zero();
+    for b in 1..model.bodies().len() {
+        let inertia = &model.bodies()[b].inertia;
+        let (mass, h) = (
+            S::from_f64(inertia.mass),
+            Vec3::<S>::from_f64(inertia.first_moment.0),
+        );
+        let (v, a) = (work.vel[b], work.acc[b]);
+        let local =
+            (a.lin + v.ang.cross(v.lin)).scale(mass) + a.ang.cross(h) + v.ang.cross(v.ang.cross(h));
+        sum += work.root_m_body[b].rot.mul_vec(local);
+    }
+    Ok(sum.scale(S::from_f64(1.0 / m)))
+}

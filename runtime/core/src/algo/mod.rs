@@ -27,7 +27,8 @@ mod rnea_derivatives;
 
 pub use aba::aba;
 pub use centroidal::{
-    center_of_mass, center_of_mass_jacobian, centroidal_momentum, centroidal_momentum_matrix,
+    center_of_mass, center_of_mass_classical_acceleration, center_of_mass_jacobian,
+    centroidal_momentum, centroidal_momentum_matrix,
 };
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;
