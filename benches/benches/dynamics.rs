@@ -733,7 +733,7 @@ fn bench_contact(c: &mut Criterion) {
     let mut robot = gendyn_robots::Solo12;
     let mut g = c.benchmark_group("solo12/contact step (stand_sway)");
     let mut tc = ConstraintBuffers::new(&contacts);
-    let mut tt = ConstraintBuffers::new(&task);
+    let mut tt = ConstraintBuffers::new(task.as_ref());
     g.bench_function("contact rows (4 feet)", |b| {
         let state = ConstraintState::new(&q, &v, 0.3, &[]);
         b.iter(|| {
@@ -761,7 +761,7 @@ fn bench_contact(c: &mut Criterion) {
                 &tc.b,
                 &tt.a,
                 &tt.b,
-                None,
+                gendyn_control::tracking::Secondary::None,
                 &mut tau,
             )
             .unwrap()
@@ -788,11 +788,12 @@ fn bench_contact(c: &mut Criterion) {
             ..ContactTrackerOptions::default()
         };
         let mut tracker =
-            ContactTracker::new(&robot, actuation.clone(), &contacts, &task, options).unwrap();
+            ContactTracker::new(&robot, actuation.clone(), &contacts, task.as_ref(), options)
+                .unwrap();
         g.bench_function(label, |b| {
             b.iter(|| {
                 tracker
-                    .control(&mut robot, &mut contacts, &mut task, black_box(&state))
+                    .control(&mut robot, &mut contacts, task.as_mut(), black_box(&state))
                     .unwrap()[0]
             })
         });

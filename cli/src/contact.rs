@@ -87,7 +87,7 @@ pub fn run(args: &TrackArgs) -> Result<(), String> {
             format!("continuous-time law, RK4 at {} Hz", args.rate)
         },
         scenario.contacts.iter().map(|c| c.rows()).sum::<usize>(),
-        6,
+        scenario.task().map_err(|e| e.to_string())?.rows(),
         r.actuators.len()
     );
     println!(
@@ -119,6 +119,9 @@ pub fn run(args: &TrackArgs) -> Result<(), String> {
     );
     Ok(())
 }
+
+/// At most this many torques are named in the plot's legend.
+const LEGEND_ENTRIES: usize = 12;
 
 /// Task and contact residuals (log), the friction margin, and the torques, over time.
 fn write_plot(path: &std::path::Path, r: &ContactRun, title: &str) -> Result<(), String> {
@@ -152,14 +155,26 @@ fn write_plot(path: &std::path::Path, r: &ContactRun, title: &str) -> Result<(),
         .iter()
         .fold((0.0f64, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
     let span = (t_hi - t_lo).max(1e-9);
+    // Every torque is drawn; with many actuators (a humanoid) the legend names the
+    // largest ones.
+    let peak = |j: usize| (0..times.len()).fold(0.0f64, |a, k| a.max(r.torques[k * p + j].abs()));
+    let mut by_peak: Vec<usize> = (0..p).collect();
+    by_peak.sort_by(|a, b| peak(*b).total_cmp(&peak(*a)));
+    let named: Vec<usize> = by_peak.into_iter().take(LEGEND_ENTRIES).collect();
     let torques = (0..p)
         .map(|j| {
             let points = (0..times.len())
                 .map(|k| (times[k], r.torques[k * p + j]))
                 .collect();
-            Series::line(Some(r.actuators[j].clone()), points, palette(j))
+            let label = named.contains(&j).then(|| r.actuators[j].clone());
+            Series::line(label, points, palette(j))
         })
         .collect();
+    let torque_title = if p > LEGEND_ENTRIES {
+        format!("actuator torques (N·m; the {LEGEND_ENTRIES} largest of {p} named)")
+    } else {
+        "actuator torques (N·m)".to_string()
+    };
     crate::plot::write_svg(
         path,
         900,
@@ -192,7 +207,7 @@ fn write_plot(path: &std::path::Path, r: &ContactRun, title: &str) -> Result<(),
                 legend: false,
             },
             Panel {
-                title: "actuator torques (N·m)".into(),
+                title: torque_title,
                 height: 420,
                 x: (0.0, t_end),
                 x_label: "t (s)",

@@ -929,14 +929,23 @@ fn solo12_stands_and_sways_in_contact() {
     assert!(texts.iter().any(|t| t == "FL_KFE"), "{texts:?}");
     assert!(texts.iter().all(|t| !t.contains("0000000")), "{texts:?}");
     let _ = std::fs::remove_file(path);
-    // Bad input: unknown scenario, options it does not take, a robot without a scenario.
+    // Bad input: unknown scenario, options it does not take, another robot's scenario.
     for (args, needle) in [
         (
             vec!["track", "--robot", "solo12", "--constraint", "moonwalk"],
             "moonwalk",
         ),
         (vec!["track", "--robot", "solo12", "--q0", "0"], "--q0"),
-        (vec!["track", "--robot", "talos"], "talos"),
+        (
+            vec![
+                "track",
+                "--robot",
+                "solo12",
+                "--constraint",
+                "double_support_com",
+            ],
+            "talos double_support_com",
+        ),
     ] {
         let (code, _, err) = gendyn(&args);
         assert_ne!(code, 0, "{args:?}");

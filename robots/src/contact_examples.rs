@@ -7,25 +7,59 @@
 //! ±0.08 rad at 0.3 Hz, pitch ±0.06 rad at 0.4 Hz, yaw ±0.1 rad at 0.25 Hz — with the
 //! underactuated law (12 motors, 12 contact rows, 6 task rows) and the friction-margin
 //! objective for the internal forces.
+//!
+//! `double_support_com`: Talos on both flat soles (20 × 10 cm rectangles, half-lengths
+//! 0.1 × 0.05 m, μ = 0.6, the 16-face contact wrench cones) at its SRDF `half_sitting` pose,
+//! its centre of mass on a horizontal circle of 5 cm radius through its start (one turn in
+//! 5 s, the far side 10 cm towards the left foot) at constant height, the
+//! torso's attitude held, and a posture objective (`k_p = 25 /s²`, `k_d = 10 /s` to
+//! `half_sitting`) for the 20 degrees of freedom the contacts and the task leave free.
 
 use crate::ShippedRobot;
 use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
-use gendyn_control::tracking::{Baumgarte, ContactTracker, ContactTrackerOptions};
+use gendyn_control::tracking::{Baumgarte, ContactTracker, ContactTrackerOptions, Posture};
 use gendyn_core::nalgebra::{DMatrix, DVector};
 use gendyn_core::{
-    Constraint, ConstraintBuffers, ConstraintState, Contact, ContactSet, DynamicsError,
-    FramePoseTask, Model, ModelDynamics,
+    CenterOfMassTask, Constraint, ConstraintBuffers, ConstraintStack, ConstraintState, Contact,
+    ContactSet, Dynamics, DynamicsError, FramePoseTask, Model, ModelDynamics,
 };
 use std::time::Instant;
 
 /// The shipped contact scenarios: `(robot, name)`.
-pub const CONTACT_SCENARIOS: [(&str, &str); 1] = [("solo12", "stand_sway")];
+pub const CONTACT_SCENARIOS: [(&str, &str); 2] =
+    [("solo12", "stand_sway"), ("talos", "double_support_com")];
+
+/// Talos' soles.
+pub const TALOS_SOLES: [&str; 2] = ["left_sole_link", "right_sole_link"];
+
+/// The link whose attitude Talos holds.
+pub const TALOS_TORSO: &str = "torso_2_link";
 
 /// Solo-12's feet.
 pub const SOLO12_FEET: [&str; 4] = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
 
 /// One sinusoid per task component: `(amplitude, frequency in Hz)` about the start.
 type Waves = [(f64, f64); 6];
+
+/// What a scenario's task is.
+#[derive(Clone, Debug)]
+enum TaskKind {
+    /// A link's pose on sinusoids about its start (`FramePoseTask`).
+    Pose {
+        link: &'static str,
+        start: [f64; 6],
+        waves: Waves,
+    },
+    /// The centre of mass on a horizontal circle (`CenterOfMassTask`) and a link's attitude
+    /// held (`FramePoseTask`, rows roll, pitch, yaw).
+    ComCircle {
+        start: [f64; 3],
+        radius: f64,
+        frequency: f64,
+        link: &'static str,
+        attitude: [f64; 3],
+    },
+}
 
 /// A robot in contact with a task: everything a run needs.
 #[derive(Clone, Debug)]
@@ -40,11 +74,9 @@ pub struct ContactScenario {
     pub q0: Vec<f64>,
     /// The contacts.
     pub contacts: Vec<Contact>,
-    /// The link whose pose is the task, and the point on it.
-    pub task_link: &'static str,
-    /// The task's start pose `x, y, z, roll, pitch, yaw`.
-    pub task_start: [f64; 6],
-    waves: Waves,
+    /// The posture objective for the motion the task leaves free, if any.
+    pub posture: Option<Posture>,
+    kind: TaskKind,
 }
 
 /// The scenario `name` of `robot`; errs naming the shipped ones otherwise.
@@ -64,55 +96,139 @@ pub fn contact_scenario(robot: &str, name: &str) -> Result<ContactScenario, Stri
     }
     let shipped = crate::by_name(robot).ok_or_else(|| format!("unknown robot `{robot}`"))?;
     let model = shipped.model().map_err(|e| e.to_string())?;
+    let err = |e: DynamicsError| e.to_string();
+    if name == "stand_sway" {
+        let q0 = shipped
+            .named_configuration("standing")
+            .map_err(|e| e.to_string())?;
+        let contacts = SOLO12_FEET
+            .iter()
+            .map(|f| Contact::point(f, [0.0; 3], 0.6))
+            .collect();
+        return Ok(ContactScenario {
+            name: "stand_sway",
+            robot: shipped,
+            model,
+            // The SRDF pose has the base level.
+            kind: TaskKind::Pose {
+                link: "base_link",
+                start: [q0[0], q0[1], q0[2], 0.0, 0.0, 0.0],
+                waves: [
+                    (0.0, 0.0),
+                    (0.0, 0.0),
+                    (0.02, 0.5),
+                    (0.08, 0.3),
+                    (0.06, 0.4),
+                    (0.1, 0.25),
+                ],
+            },
+            q0,
+            contacts,
+            posture: None,
+        });
+    }
     let q0 = shipped
-        .named_configuration("standing")
+        .named_configuration("half_sitting")
         .map_err(|e| e.to_string())?;
-    let contacts = SOLO12_FEET
+    let contacts = TALOS_SOLES
         .iter()
-        .map(|f| Contact::point(f, [0.0; 3], 0.6))
+        .map(|s| Contact::flat(s, [0.0; 3], 0.1, 0.05, 0.6))
         .collect();
+    let mut dynamics = ModelDynamics::new(model.clone());
+    let com = dynamics.center_of_mass(&q0, None).map_err(err)?;
+    let torso = dynamics
+        .link_placement(&q0, TALOS_TORSO)
+        .map_err(err)?
+        .rotation();
+    let (roll, pitch, yaw) =
+        gendyn_core::nalgebra::Rotation3::from_matrix_unchecked(torso).euler_angles();
     Ok(ContactScenario {
-        name: "stand_sway",
+        name: "double_support_com",
         robot: shipped,
         model,
-        // The SRDF pose has the base level at the origin of x, y.
-        task_start: [q0[0], q0[1], q0[2], 0.0, 0.0, 0.0],
+        kind: TaskKind::ComCircle {
+            start: com,
+            radius: 0.05,
+            frequency: 0.2,
+            link: TALOS_TORSO,
+            attitude: [roll, pitch, yaw],
+        },
+        posture: Some(Posture::pd(q0.clone())),
         q0,
         contacts,
-        task_link: "base_link",
-        waves: [
-            (0.0, 0.0),
-            (0.0, 0.0),
-            (0.02, 0.5),
-            (0.08, 0.3),
-            (0.06, 0.4),
-            (0.1, 0.25),
-        ],
     })
 }
 
 impl ContactScenario {
-    /// The task reference at `t`: values, rates, accelerations of `x, y, z, roll, pitch,
-    /// yaw`.
-    pub fn reference(&self, t: f64) -> ([f64; 6], [f64; 6], [f64; 6]) {
-        let (mut r, mut rd, mut rdd) = (self.task_start, [0.0; 6], [0.0; 6]);
-        for (k, (a, f)) in self.waves.iter().enumerate() {
-            let w = std::f64::consts::TAU * f;
-            r[k] += a * (w * t).sin();
-            rd[k] = a * w * (w * t).cos();
-            rdd[k] = -a * w * w * (w * t).sin();
+    /// The task reference at `t`: values, rates and accelerations of the task's signals
+    /// (`x, y, z, roll, pitch, yaw` of the pose; `com_x, com_y, com_z` then the torso's
+    /// `x, y, z, roll, pitch, yaw` for the centre-of-mass circle).
+    pub fn reference(&self, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        match &self.kind {
+            TaskKind::Pose { start, waves, .. } => {
+                let (mut r, mut rd, mut rdd) = (start.to_vec(), vec![0.0; 6], vec![0.0; 6]);
+                for (k, (a, f)) in waves.iter().enumerate() {
+                    let w = std::f64::consts::TAU * f;
+                    r[k] += a * (w * t).sin();
+                    rd[k] = a * w * (w * t).cos();
+                    rdd[k] = -a * w * w * (w * t).sin();
+                }
+                (r, rd, rdd)
+            }
+            TaskKind::ComCircle {
+                start,
+                radius,
+                frequency,
+                attitude,
+                ..
+            } => {
+                // c(t) = c₀ + ρ (sin ωt, 1 − cos ωt, 0): through c₀, its far side 2ρ
+                // towards the left foot (the support is wide across the feet, short along
+                // them).
+                let w = std::f64::consts::TAU * frequency;
+                let (c, sn) = ((w * t).cos(), (w * t).sin());
+                let mut r = vec![
+                    start[0] + radius * sn,
+                    start[1] + radius * (1.0 - c),
+                    start[2],
+                ];
+                let mut rd = vec![radius * w * c, radius * w * sn, 0.0];
+                let mut rdd = vec![-radius * w * w * sn, radius * w * w * c, 0.0];
+                // The torso's position signals are unused (its rows are the attitude).
+                r.extend([0.0, 0.0, 0.0]);
+                r.extend(attitude);
+                rd.extend([0.0; 6]);
+                rdd.extend([0.0; 6]);
+                (r, rd, rdd)
+            }
         }
-        (r, rd, rdd)
+    }
+
+    /// The task rows.
+    pub fn task(&self) -> Result<Box<dyn Constraint + Send>, DynamicsError> {
+        match &self.kind {
+            TaskKind::Pose { link, .. } => Ok(Box::new(FramePoseTask::new(
+                "base",
+                &self.model,
+                link,
+                [0.0; 3],
+            )?)),
+            TaskKind::ComCircle { link, .. } => Ok(Box::new(ConstraintStack::new(
+                "com_and_torso",
+                vec![
+                    Box::new(CenterOfMassTask::new("com", &self.model)?),
+                    Box::new(
+                        FramePoseTask::new("torso", &self.model, link, [0.0; 3])?
+                            .select_rows(&[3, 4, 5])?,
+                    ),
+                ],
+            )?)),
+        }
     }
 
     /// The contact rows, anchored at the start.
     pub fn contact_set(&self) -> Result<ContactSet, DynamicsError> {
         ContactSet::new("stance", &self.model, self.contacts.clone(), &self.q0)
-    }
-
-    /// The task rows.
-    pub fn task(&self) -> Result<FramePoseTask, DynamicsError> {
-        FramePoseTask::new("base", &self.model, self.task_link, [0.0; 3])
     }
 
     /// The start velocity on the contacts and the task: `[A_c; A_t] v = [0; ṙ(0)]` (least
@@ -123,7 +239,7 @@ impl ContactScenario {
         let (r, rd, rdd) = self.reference(0.0);
         let zero = vec![0.0; n];
         let mut tc = ConstraintBuffers::new(&contacts);
-        let mut tt = ConstraintBuffers::new(&task);
+        let mut tt = ConstraintBuffers::new(task.as_ref());
         contacts.evaluate(
             &ConstraintState::new(&self.q0, &zero, 0.0, &[]),
             &mut tc.terms(),
@@ -227,13 +343,14 @@ pub fn run_contact_tracking(
     let tracker_options = ContactTrackerOptions {
         task_baumgarte: options.baumgarte,
         contact_baumgarte: options.baumgarte,
+        posture: scenario.posture.clone(),
         ..ContactTrackerOptions::default()
     };
     let mut tracker = ContactTracker::new(
         controller_robot.as_ref(),
         actuation.clone(),
         &contacts,
-        &task,
+        task.as_ref(),
         tracker_options,
     )?;
     // Per control call: the margin (folded into the logged intervals below) and the time.
@@ -244,7 +361,12 @@ pub fn run_contact_tracking(
         let state = ConstraintState::new(q, v, t, &[]).with_reference(&r, &rd, &rdd);
         let start = Instant::now();
         let tau = tracker
-            .control(controller_robot.as_mut(), &mut contacts, &mut task, &state)?
+            .control(
+                controller_robot.as_mut(),
+                &mut contacts,
+                task.as_mut(),
+                &state,
+            )?
             .to_vec();
         step_ns.push(start.elapsed().as_secs_f64() * 1e9);
         force.iter_mut().for_each(|x| *x = 0.0);
@@ -278,7 +400,7 @@ pub fn run_contact_tracking(
     // Residuals along the logged motion, evaluated afresh.
     let (mut check_contacts, mut check_task) = (scenario.contact_set()?, scenario.task()?);
     let mut tc = ConstraintBuffers::new(&check_contacts);
-    let mut tt = ConstraintBuffers::new(&check_task);
+    let mut tt = ConstraintBuffers::new(check_task.as_ref());
     let infinity_norm = |x: &[f64]| x.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     let (mut task_residual, mut contact_residual) = (Vec::new(), Vec::new());
     let mut torques = Vec::with_capacity(trajectory.len() * p);

@@ -91,3 +91,50 @@ fn unknown_scenarios_name_the_shipped_ones() {
         "{e}"
     );
 }
+
+#[test]
+fn talos_moves_its_centre_of_mass_in_double_support() {
+    // Two flat soles (16-face wrench cones), the centre of mass on its circle, the torso
+    // upright, a posture for the 26 other degrees of freedom; 1 s of the 5 s turn.
+    let scenario = contact_scenario("talos", "double_support_com").unwrap();
+    let options = ContactRunOptions {
+        duration: 1.0,
+        rate: 1000.0,
+        sampled: false,
+        baumgarte: Baumgarte::OFF,
+    };
+    let run = run_contact_tracking(&scenario, &options).unwrap();
+    eprintln!(
+        "talos: task {:.2e} contact {:.2e} margin {:.3} N, |τ|/limit {:.3}",
+        run.max_task_residual(),
+        run.max_contact_residual(),
+        run.min_friction_margin(),
+        run.torque_limit_ratio
+    );
+    assert!(
+        run.max_task_residual() <= 1e-8,
+        "task {:e}",
+        run.max_task_residual()
+    );
+    assert!(
+        run.max_contact_residual() <= 1e-8,
+        "soles {:e}",
+        run.max_contact_residual()
+    );
+    assert!(
+        run.min_friction_margin() > 0.0,
+        "margin {}",
+        run.min_friction_margin()
+    );
+    assert!(run.torque_limit_ratio < 1.0, "{}", run.torque_limit_ratio);
+    // The posture holds the arms: the left shoulder stays within 0.05 rad of half-sitting.
+    let model = &scenario.model;
+    let joint = model
+        .joints()
+        .iter()
+        .find(|j| j.name == "arm_left_2_joint")
+        .unwrap();
+    let k = run.trajectory.len() - 1;
+    let moved = (run.trajectory.motion.q(k)[joint.idx_q] - scenario.q0[joint.idx_q]).abs();
+    assert!(moved < 0.05, "arm_left_2_joint moved {moved} rad");
+}

@@ -519,3 +519,55 @@ fn the_com_task_rows_are_the_centre_of_mass_kinematics_minus_the_reference() {
         .select_rows(&[3])
         .is_err());
 }
+
+#[test]
+fn a_stack_is_its_members_rows_holonomic_first() {
+    use gendyn_core::ConstraintStack;
+    // planar3: knife edge (1 nonholonomic row) then four-bar (2 holonomic rows, 2 params):
+    // stacked, the four-bar's rows come first, then the knife edge's; parameters in order.
+    let member = |set: &str| gendyn_robots::generated_constraint("planar3", set).unwrap();
+    let mut stack =
+        ConstraintStack::new("both", vec![member("knife_edge"), member("four_bar")]).unwrap();
+    assert_eq!(
+        (
+            stack.rows(),
+            stack.holonomic_rows(),
+            stack.parameter_count()
+        ),
+        (3, 2, 2)
+    );
+    assert_eq!(stack.parameter_name(0), "four_bar.ground_x");
+    let mut rng = TestRng::new(2);
+    let (q, qd) = (rng.vector(3, 1.0), rng.vector(3, 1.0));
+    let params = [1.2, 0.3];
+    let mut out = ConstraintBuffers::new(&stack);
+    stack
+        .evaluate(
+            &ConstraintState::new(&q, &qd, 0.0, &params),
+            &mut out.terms(),
+        )
+        .unwrap();
+    let (mut knife, mut bar) = (member("knife_edge"), member("four_bar"));
+    let mut k = ConstraintBuffers::new(knife.as_ref());
+    let mut b = ConstraintBuffers::new(bar.as_ref());
+    knife
+        .evaluate(&ConstraintState::new(&q, &qd, 0.0, &[]), &mut k.terms())
+        .unwrap();
+    bar.evaluate(&ConstraintState::new(&q, &qd, 0.0, &params), &mut b.terms())
+        .unwrap();
+    for j in 0..3 {
+        assert_eq!(out.a[3 * j], b.a[2 * j]);
+        assert_eq!(out.a[1 + 3 * j], b.a[1 + 2 * j]);
+        assert_eq!(out.a[2 + 3 * j], k.a[j]);
+    }
+    assert_eq!(out.b, [b.b[0], b.b[1], k.b[0]]);
+    assert_eq!(out.phi, b.phi);
+    assert_eq!(out.psi, k.psi);
+    // Members of different robots are refused, naming them.
+    let other = gendyn_robots::generated_constraint("panda", "circle").unwrap();
+    let e = ConstraintStack::new("bad", vec![member("four_bar"), other])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("circle") && e.contains("four_bar"), "{e}");
+}

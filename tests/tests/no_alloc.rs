@@ -210,8 +210,18 @@ fn a_contact_control_step_does_not_allocate() {
         dynamics
             .mass_matrix_and_nonlinear_effects(&q, &v, &mut m, &mut h)
             .unwrap();
-        law.run(&m, &h, &b, &terms.a, &terms.b, &a_t, &b_t, None, tau)
-            .unwrap();
+        law.run(
+            &m,
+            &h,
+            &b,
+            &terms.a,
+            &terms.b,
+            &a_t,
+            &b_t,
+            gendyn_control::tracking::Secondary::None,
+            tau,
+        )
+        .unwrap();
         margin.solve(&law, &b, &terms.a, None, tau).unwrap();
     };
     step(&mut tau);

@@ -7,7 +7,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use gendyn_control::tracking::{
-    TrackingLaw, TrackingOptions, UnderactuatedLaw, UnderactuatedOptions,
+    Secondary, TrackingLaw, TrackingOptions, UnderactuatedLaw, UnderactuatedOptions,
 };
 use gendyn_core::configuration;
 use gendyn_core::{ContactSet, Dynamics, ModelDynamics};
@@ -66,7 +66,7 @@ fn run(c: &Case, w: Option<&DMatrix<f64>>, tau0: Option<&[f64]>) -> (Underactuat
         c.b_c.as_slice(),
         c.a_t.as_slice(),
         c.b_t.as_slice(),
-        tau0,
+        tau0.map_or(Secondary::None, Secondary::Torque),
         &mut tau,
     )
     .unwrap();
@@ -225,7 +225,7 @@ fn fully_actuated_without_contacts_it_is_the_tracking_law() {
         &[],
         &a,
         &b,
-        None,
+        Secondary::None,
         &mut tau,
     )
     .unwrap();
@@ -297,7 +297,7 @@ fn bad_input_is_an_error() {
             c.b_c.as_slice(),
             c.a_t.as_slice(),
             c.b_t.as_slice(),
-            None,
+            Secondary::None,
             &mut tau,
         )
         .unwrap_err()
@@ -438,4 +438,60 @@ fn torque_limits_that_cannot_realise_the_task_are_an_error() {
         )
         .unwrap();
     assert!(outcome.margin > 0.0 && tau.iter().zip(&limits).all(|(t, l)| t.abs() <= l + 1e-9));
+}
+
+#[test]
+fn an_acceleration_objective_gives_the_m_closest_exact_motion() {
+    // Solo-12 with only the base height and attitude as the task (4 rows): the legs'
+    // motion is partly free; with a secondary acceleration w the law's torque is exact and
+    // its motion is stationary for ‖q̈ − w‖_M along every torque that keeps the task.
+    let mut rng = TestRng::new(9);
+    let mut c = solo_case(5);
+    c.a_t = c.a_t.rows(2, 4).into_owned();
+    c.b_t = c.b_t.rows(2, 4).into_owned();
+    let w = rng.vector(c.n, 3.0);
+    let options = UnderactuatedOptions::default();
+    let mut law = UnderactuatedLaw::new(c.n, c.p, 12, 4, options).unwrap();
+    let mut tau = vec![0.0; c.p];
+    law.run(
+        c.m.as_slice(),
+        c.h.as_slice(),
+        c.b.as_slice(),
+        c.a_c.as_slice(),
+        c.b_c.as_slice(),
+        c.a_t.as_slice(),
+        c.b_t.as_slice(),
+        Secondary::Acceleration(&w),
+        &mut tau,
+    )
+    .unwrap();
+    assert!(law.task_residual().iter().all(|r| r.abs() < 1e-9));
+    assert!(law.contact_residual().iter().all(|r| r.abs() < 1e-9));
+    // Dense: K = ∂q̈/∂τ, E = A_t K; every δ ∈ ker E is a direction of exact torques.
+    let m_inv = c.m.clone().try_inverse().unwrap();
+    let g_pinv = pinv(&(&c.a_c * &m_inv * c.a_c.transpose()));
+    let k = (DMatrix::identity(c.n, c.n) - &m_inv * c.a_c.transpose() * &g_pinv * &c.a_c)
+        * &m_inv
+        * &c.b;
+    let e = &c.a_t * &k;
+    let eig = (e.transpose() * &e).symmetric_eigen();
+    let scale = eig.eigenvalues.amax();
+    let qdd = DVector::from_column_slice(law.acceleration());
+    let gradient = k.transpose() * &c.m * (&qdd - DVector::from_vec(w.clone()));
+    let mut checked = 0;
+    for (i, lambda) in eig.eigenvalues.iter().enumerate() {
+        if *lambda > 1e-12 * scale {
+            continue;
+        }
+        let g = gradient.dot(&eig.eigenvectors.column(i));
+        assert!(
+            g.abs() < 1e-8 * (1.0 + gradient.norm()),
+            "null direction {i}: {g}"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, c.p - 4, "ker E has p − 4 dimensions");
+    // And it is not the W-minimum torque: the objective moved the null-space part.
+    let (_, plain) = run(&c, None, None);
+    assert!(tau.iter().zip(&plain).any(|(a, b)| (a - b).abs() > 1e-6));
 }

@@ -14,7 +14,7 @@
 //! quaternions stay unit and no coordinate is added to an angle it does not belong to.
 //! The adaptive integrator runs on vector spaces only.
 
-use crate::tracking::{UnderactuatedLaw, UnderactuatedOptions};
+use crate::tracking::{Secondary, UnderactuatedLaw, UnderactuatedOptions};
 use gendyn_core::configuration::{self, JointSpan, Layout};
 use gendyn_core::constraint::{Constraint, ConstraintBuffers, ConstraintState};
 use gendyn_core::dynamics::{check_input, Dynamics, ModelDynamics};
@@ -276,7 +276,7 @@ impl PlantConstraints<'_> {
             &self.b,
             &[],
             &[],
-            Some(force),
+            Secondary::Torque(force),
             &mut self.q_acc,
         )?;
         qdd.copy_from_slice(self.law.acceleration());

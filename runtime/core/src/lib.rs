@@ -36,5 +36,5 @@ pub use error::{DynamicsError, ModelError};
 pub use model::{Joint, JointKind, JointLimits, Model, Root};
 pub use nalgebra;
 pub use scalar::Scalar;
-pub use task::{CenterOfMassTask, FramePoseTask};
+pub use task::{CenterOfMassTask, ConstraintStack, FramePoseTask};
 pub use trajectory::{JointReference, JointTrajectory};

@@ -296,3 +296,152 @@ impl Constraint for CenterOfMassTask {
         Err(no_derivatives("CenterOfMassTask"))
     }
 }
+
+/// Several constraint sets as one (e.g. a centre-of-mass task and a torso attitude): rows
+/// of every holonomic part first, in member order, then every nonholonomic part; the
+/// parameters and reference signals of the members concatenated in member order. Members
+/// must share `nq` and `nv`. Allocates nothing per evaluation.
+pub struct ConstraintStack {
+    name: String,
+    members: Vec<Box<dyn Constraint + Send>>,
+    buffers: Vec<crate::constraint::ConstraintBuffers>,
+    names_params: Vec<String>,
+    names_refs: Vec<String>,
+    holonomic: usize,
+    rows: usize,
+}
+
+impl ConstraintStack {
+    /// Stack `members`; errs on none or on members of different robots' sizes.
+    pub fn new(
+        name: &str,
+        members: Vec<Box<dyn Constraint + Send>>,
+    ) -> Result<Self, DynamicsError> {
+        let Some(first) = members.first() else {
+            return Err(DynamicsError::InvalidArgument {
+                name: "constraint stack",
+                reason: "needs at least one member".into(),
+            });
+        };
+        let (nq, nv) = (first.nq(), first.nv());
+        if let Some(m) = members.iter().find(|m| m.nq() != nq || m.nv() != nv) {
+            return Err(DynamicsError::InvalidArgument {
+                name: "constraint stack",
+                reason: format!(
+                    "member `{}` has nq = {}, nv = {}; `{}` has {nq}, {nv}",
+                    m.name(),
+                    m.nq(),
+                    m.nv(),
+                    first.name()
+                ),
+            });
+        }
+        let buffers = members
+            .iter()
+            .map(|m| crate::constraint::ConstraintBuffers::new(m.as_ref()))
+            .collect();
+        // Member-qualified names: `com.com_x`, `torso.roll`.
+        let names_params = members
+            .iter()
+            .flat_map(|m| {
+                (0..m.parameter_count())
+                    .map(move |i| format!("{}.{}", m.name(), m.parameter_name(i)))
+            })
+            .collect();
+        let names_refs = members
+            .iter()
+            .flat_map(|m| {
+                (0..m.reference_count())
+                    .map(move |i| format!("{}.{}", m.name(), m.reference_name(i)))
+            })
+            .collect();
+        Ok(ConstraintStack {
+            name: name.to_string(),
+            holonomic: members.iter().map(|m| m.holonomic_rows()).sum(),
+            rows: members.iter().map(|m| m.rows()).sum(),
+            members,
+            buffers,
+            names_params,
+            names_refs,
+        })
+    }
+}
+
+impl Constraint for ConstraintStack {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn nq(&self) -> usize {
+        self.members[0].nq()
+    }
+    fn nv(&self) -> usize {
+        self.members[0].nv()
+    }
+    fn rows(&self) -> usize {
+        self.rows
+    }
+    fn holonomic_rows(&self) -> usize {
+        self.holonomic
+    }
+    fn parameter_count(&self) -> usize {
+        self.names_params.len()
+    }
+    fn parameter_name(&self, i: usize) -> &str {
+        &self.names_params[i]
+    }
+    fn reference_count(&self) -> usize {
+        self.names_refs.len()
+    }
+    fn reference_name(&self, i: usize) -> &str {
+        &self.names_refs[i]
+    }
+    fn evaluate(
+        &mut self,
+        state: &ConstraintState<'_>,
+        out: &mut ConstraintTerms<'_>,
+    ) -> Result<(), DynamicsError> {
+        check_state(self, state)?;
+        check_terms(self, out)?;
+        let (n, m) = (self.nv(), self.rows);
+        let (mut p, mut r) = (0, 0);
+        let (mut h_row, mut k_row) = (0, self.holonomic);
+        for (member, buf) in self.members.iter_mut().zip(&mut self.buffers) {
+            let (pc, rc) = (member.parameter_count(), member.reference_count());
+            let sub = ConstraintState {
+                q: state.q,
+                qd: state.qd,
+                t: state.t,
+                params: &state.params[p..p + pc],
+                reference: &state.reference[r..r + rc],
+                reference_d: &state.reference_d[r..r + rc],
+                reference_dd: &state.reference_dd[r..r + rc],
+            };
+            member.evaluate(&sub, &mut buf.terms())?;
+            let (mm, hh) = (member.rows(), member.holonomic_rows());
+            for i in 0..mm {
+                let row = if i < hh { h_row + i } else { k_row + i - hh };
+                for j in 0..n {
+                    out.a[row + m * j] = buf.a[i + mm * j];
+                }
+                out.b[row] = buf.b[i];
+            }
+            out.phi[h_row..h_row + hh].copy_from_slice(&buf.phi);
+            out.phi_dot[h_row..h_row + hh].copy_from_slice(&buf.phi_dot);
+            let kk = mm - hh;
+            let psi_at = k_row - self.holonomic;
+            out.psi[psi_at..psi_at + kk].copy_from_slice(&buf.psi);
+            h_row += hh;
+            k_row += kk;
+            p += pc;
+            r += rc;
+        }
+        Ok(())
+    }
+    fn derivatives(
+        &mut self,
+        _state: &ConstraintState<'_>,
+        _out: &mut ConstraintDerivatives<'_>,
+    ) -> Result<(), DynamicsError> {
+        Err(no_derivatives("ConstraintStack"))
+    }
+}

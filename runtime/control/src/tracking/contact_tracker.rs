@@ -4,7 +4,12 @@
 //! optionally the [`FrictionMargin`] objective for the null-space torque. Configured once,
 //! allocation-free per step (the friction LP after its first solve).
 
-use super::{Baumgarte, FrictionMargin, MarginOutcome, UnderactuatedLaw, UnderactuatedOptions};
+// Index loops over small vectors read as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
+use super::{
+    Baumgarte, FrictionMargin, MarginOutcome, Secondary, UnderactuatedLaw, UnderactuatedOptions,
+};
 use gendyn_core::constraint::{Constraint, ConstraintBuffers, ConstraintState};
 use gendyn_core::contact::ContactSet;
 use gendyn_core::dynamics::{check_input, Dynamics};
@@ -24,6 +29,10 @@ pub struct ContactTrackerOptions {
     pub friction_margin_cap: Option<f64>,
     /// Torque limits `(lower, upper)` for the friction objective (default none).
     pub torque_limits: Option<(Vec<f64>, Vec<f64>)>,
+    /// A posture for the motion the task and contacts leave free (a humanoid's arms): among
+    /// the exact torques, the one whose motion is `M`-closest to `w = k_p (q_rest ⊖ q) −
+    /// k_d q̇` (`rest`: `nq` entries; default none: the `W`-minimum torque).
+    pub posture: Option<super::Posture>,
 }
 
 impl Default for ContactTrackerOptions {
@@ -34,6 +43,7 @@ impl Default for ContactTrackerOptions {
             contact_baumgarte: Baumgarte::OFF,
             friction_margin_cap: Some(1e4),
             torque_limits: None,
+            posture: None,
         }
     }
 }
@@ -55,6 +65,8 @@ pub struct ContactTracker {
     b_c: Vec<f64>,
     b_t: Vec<f64>,
     tau: Vec<f64>,
+    posture: Option<super::Posture>,
+    w: Vec<f64>,
 }
 
 impl ContactTracker {
@@ -94,6 +106,27 @@ impl ContactTracker {
             check_input("torque lower limits", lo, p)?;
             check_input("torque upper limits", hi, p)?;
         }
+        if let Some(posture) = &options.posture {
+            let bad = |reason: String| DynamicsError::InvalidArgument {
+                name: "posture",
+                reason,
+            };
+            let rest = posture
+                .rest
+                .as_ref()
+                .ok_or_else(|| bad("needs a rest configuration".into()))?;
+            check_input("posture rest", rest, robot.nq())?;
+            if !(posture.kp.is_finite()
+                && posture.kp >= 0.0
+                && posture.kd.is_finite()
+                && posture.kd >= 0.0)
+            {
+                return Err(bad(format!(
+                    "gains must be finite and ≥ 0, got kp = {}, kd = {}",
+                    posture.kp, posture.kd
+                )));
+            }
+        }
         let margin = match options.friction_margin_cap {
             Some(cap) => {
                 let mut cone = vec![0.0; contacts.cone_rows() * mc];
@@ -117,6 +150,8 @@ impl ContactTracker {
             b_c: vec![0.0; mc],
             b_t: vec![0.0; mt],
             tau: vec![0.0; p],
+            posture: options.posture,
+            w: vec![0.0; n],
         })
     }
 
@@ -141,6 +176,27 @@ impl ContactTracker {
         let Baumgarte { alpha, beta, gamma } = self.task_baumgarte;
         self.task_terms
             .stabilised_b(alpha, beta, gamma, &mut self.b_t);
+        let secondary = match &self.posture {
+            Some(posture) => {
+                let n = self.h.len();
+                let rest = posture.rest.as_deref().unwrap_or(state.q);
+                match robot.configuration_space() {
+                    Some(space) => {
+                        gendyn_core::configuration::difference(&space, state.q, rest, &mut self.w)?
+                    }
+                    None => {
+                        for i in 0..n {
+                            self.w[i] = rest[i] - state.q[i];
+                        }
+                    }
+                }
+                for i in 0..n {
+                    self.w[i] = posture.kp * self.w[i] - posture.kd * state.qd[i];
+                }
+                Secondary::Acceleration(&self.w)
+            }
+            None => Secondary::None,
+        };
         self.law.run(
             &self.mass,
             &self.h,
@@ -149,7 +205,7 @@ impl ContactTracker {
             &self.b_c,
             &self.task_terms.a,
             &self.b_t,
-            None,
+            secondary,
             &mut self.tau,
         )?;
         self.last_margin = match &mut self.margin {

@@ -109,7 +109,14 @@ impl FrictionMargin {
             cone: cone.to_vec(),
             norms,
             cap,
-            lp: LpSolver::new(),
+            lp: {
+                // Consecutive control steps start from the last optimal basis: while it stays
+                // optimal the torque moves continuously with the state instead of jumping
+                // between equally good vertices (and fewer pivots remain).
+                let mut lp = LpSolver::new();
+                lp.set_warm_start(true);
+                lp
+            },
             e: Vec::with_capacity(vars * (faces + n)),
             f: Vec::with_capacity(faces + n),
             lo: vec![0.0; vars],

@@ -49,6 +49,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::gram::GramSolver;
+use super::law::Secondary;
 use crate::linalg;
 use gendyn_core::dynamics::check_input;
 use gendyn_core::error::DynamicsError;
@@ -117,6 +118,13 @@ pub struct UnderactuatedLaw {
     task_residual: Vec<f64>,
     consistency: f64,
     task_rank: usize,
+    null_torque: Vec<f64>,
+    pz: Vec<f64>,
+    f_mat: Vec<f64>,
+    d_vec: Vec<f64>,
+    gram_p: Vec<f64>,
+    z_vec: Vec<f64>,
+    solver_p: GramSolver<Dyn>,
 }
 
 impl UnderactuatedLaw {
@@ -197,11 +205,21 @@ impl UnderactuatedLaw {
             task_residual: vec![0.0; mt],
             consistency: 0.0,
             task_rank: 0,
+            null_torque: vec![0.0; p * p],
+            pz: vec![0.0; n * p],
+            f_mat: vec![0.0; n * p],
+            d_vec: vec![0.0; n],
+            gram_p: vec![0.0; p * p],
+            z_vec: vec![0.0; p],
+            solver_p: GramSolver::new(Dyn(p)),
         })
     }
 
-    /// The torque `τ` (length p): the exact tracking torque closest to `tau0` in the `W`
-    /// norm (`None`: the `W`-minimum torque). `m` (n×n), `b_mat` (`B`, n×p), `a_c` (m_c×n),
+    /// The torque `τ` (length p): the exact tracking torque that is `W`-closest to a
+    /// secondary torque (`Secondary::Torque(τ₀)`), or whose motion is `M`-closest to a
+    /// secondary acceleration (`Secondary::Acceleration(w)`: among the exact torques, the
+    /// one with `‖q̈(τ) − w‖_M` least — a posture for the motion the task leaves free), or the
+    /// `W`-minimum torque (`Secondary::None`). `m` (n×n), `b_mat` (`B`, n×p), `a_c` (m_c×n),
     /// `a_t` (m_t×n) are column-major. Errs on wrong lengths, NaN, or `M` not positive
     /// definite.
     #[allow(clippy::too_many_arguments)]
@@ -214,7 +232,7 @@ impl UnderactuatedLaw {
         b_c: &[f64],
         a_t: &[f64],
         b_t: &[f64],
-        tau0: Option<&[f64]>,
+        secondary: Secondary<'_>,
         tau: &mut [f64],
     ) -> Result<(), DynamicsError> {
         let (n, p, mc, mt) = (self.n, self.p, self.mc, self.mt);
@@ -225,8 +243,10 @@ impl UnderactuatedLaw {
         check_input("b_c", b_c, mc)?;
         check_input("A_t", a_t, mt * n)?;
         check_input("b_t", b_t, mt)?;
-        if let Some(t0) = tau0 {
-            check_input("tau0", t0, p)?;
+        match secondary {
+            Secondary::None => {}
+            Secondary::Torque(t0) => check_input("tau0", t0, p)?,
+            Secondary::Acceleration(w) => check_input("w", w, n)?,
         }
         gendyn_core::dynamics::check_output("tau", tau, p)?;
         let tol = self.tolerance;
@@ -341,8 +361,8 @@ impl UnderactuatedLaw {
         // The W-minimum torque W⁻¹Eᵀ G_t⁺ r, then τ = τ₀ + W⁻¹Eᵀ G_t⁺ (r − E τ₀).
         self.work_mt.copy_from_slice(&self.r);
         self.weighted_min_norm(Target::Particular);
-        match tau0 {
-            Some(t0) => {
+        match secondary {
+            Secondary::Torque(t0) => {
                 tau.copy_from_slice(t0);
                 for k in 0..mt {
                     self.work_mt[k] =
@@ -353,7 +373,12 @@ impl UnderactuatedLaw {
                     tau[j] += self.work_p[j];
                 }
             }
-            None => tau.copy_from_slice(&self.tau_particular),
+            Secondary::Acceleration(w) => {
+                tau.copy_from_slice(&self.tau_particular);
+                self.motion_of(tau);
+                self.closest_acceleration(w, tau);
+            }
+            Secondary::None => tau.copy_from_slice(&self.tau_particular),
         }
 
         // Consistency ‖E τ − r‖; λ = λ₀ − G_c⁺ YᵀZ τ; q̈ = L⁻ᵀ(Zτ − u + Yλ).
@@ -364,6 +389,22 @@ impl UnderactuatedLaw {
             })
             .sum::<f64>()
             .sqrt();
+        self.motion_of(tau);
+        for i in 0..mc {
+            self.contact_residual[i] =
+                (0..n).map(|j| a_c[i + mc * j] * self.qdd[j]).sum::<f64>() - b_c[i];
+        }
+        for k in 0..mt {
+            self.task_residual[k] =
+                (0..n).map(|j| a_t[k + mt * j] * self.qdd[j]).sum::<f64>() - b_t[k];
+        }
+        gendyn_core::constraint::check_result("tau", tau)?;
+        gendyn_core::constraint::check_result("lambda", &self.lambda)
+    }
+
+    /// `λ(τ)` into `lambda` and `q̈(τ)` into `qdd` (after the factorisations of `run`).
+    fn motion_of(&mut self, tau: &[f64]) {
+        let (n, mc, tol) = (self.n, self.mc, self.tolerance);
         self.actuate(tau);
         for i in 0..mc {
             self.work_mc[i] = linalg::dot(&self.y[n * i..n * (i + 1)], &self.work_n);
@@ -384,16 +425,86 @@ impl UnderactuatedLaw {
         }
         linalg::solve_lower_transpose(&self.l, &self.l_inv_diag, n, &mut self.work_n);
         self.qdd.copy_from_slice(&self.work_n);
+    }
+
+    /// From `tau = τ_p` (with `qdd = q̈(τ_p)`): `τ = τ_p + N z` with `z` minimising
+    /// `‖q̈(τ) − w‖_M`, i.e. `‖P Z N z − Lᵀ(w − q̈(τ_p))‖` (`N = I − W⁻¹EᵀG_t⁺E`, `P Z` the
+    /// torque's effect off the contacts).
+    fn closest_acceleration(&mut self, w: &[f64], tau: &mut [f64]) {
+        let (n, p, mt, tol) = (self.n, self.p, self.mt, self.tolerance);
+        // N, column by column: e_j − W⁻¹Eᵀ G_t⁺ E e_j.
+        for j in 0..p {
+            for k in 0..mt {
+                self.work_mt[k] = self.e[k + mt * j];
+            }
+            self.weighted_min_norm(Target::Work);
+            for i in 0..p {
+                self.null_torque[i + p * j] = if i == j { 1.0 } else { 0.0 } - self.work_p[i];
+            }
+        }
+        // P Z, column by column: s = L⁻¹B e_j, then s − Y G_c⁺ Yᵀ s.
+        for j in 0..p {
+            self.work_p.iter_mut().for_each(|x| *x = 0.0);
+            self.work_p[j] = 1.0;
+            let unit = std::mem::take(&mut self.work_p);
+            self.actuate(&unit);
+            self.work_p = unit;
+            self.project_off_contacts();
+            self.pz[n * j..n * (j + 1)].copy_from_slice(&self.work_n);
+        }
+        // F = (P Z) N; d = Lᵀ(w − q̈_p).
+        for j in 0..p {
+            let col = &mut self.f_mat[n * j..n * (j + 1)];
+            col.iter_mut().for_each(|x| *x = 0.0);
+            for k in 0..p {
+                let c = self.null_torque[k + p * j];
+                if c != 0.0 {
+                    linalg::axpy(c, &self.pz[n * k..n * (k + 1)], col);
+                }
+            }
+        }
+        for i in 0..n {
+            self.work_n[i] = w[i] - self.qdd[i];
+        }
+        linalg::lower_transpose_times(&self.l, n, &self.work_n, &mut self.d_vec);
+        // z = (FᵀF)⁺ Fᵀ d; τ += N z.
+        for i in 0..p {
+            for k in 0..=i {
+                let g = linalg::dot(
+                    &self.f_mat[n * i..n * (i + 1)],
+                    &self.f_mat[n * k..n * (k + 1)],
+                );
+                self.gram_p[i + p * k] = g;
+                self.gram_p[k + p * i] = g;
+            }
+            self.z_vec[i] = linalg::dot(&self.f_mat[n * i..n * (i + 1)], &self.d_vec);
+        }
+        self.solver_p.factor(&self.gram_p, 0.0, tol);
+        self.solver_p.solve(&mut self.z_vec, tol);
+        for i in 0..p {
+            tau[i] += (0..p)
+                .map(|k| self.null_torque[i + p * k] * self.z_vec[k])
+                .sum::<f64>();
+        }
+    }
+
+    /// `work_n := P work_n = work_n − Y G_c⁺ Yᵀ work_n`.
+    fn project_off_contacts(&mut self) {
+        let (n, mc, tol) = (self.n, self.mc, self.tolerance);
+        if mc == 0 {
+            return;
+        }
         for i in 0..mc {
-            self.contact_residual[i] =
-                (0..n).map(|j| a_c[i + mc * j] * self.qdd[j]).sum::<f64>() - b_c[i];
+            self.work_mc[i] = linalg::dot(&self.y[n * i..n * (i + 1)], &self.work_n);
         }
-        for k in 0..mt {
-            self.task_residual[k] =
-                (0..n).map(|j| a_t[k + mt * j] * self.qdd[j]).sum::<f64>() - b_t[k];
+        self.solver_c.solve(&mut self.work_mc, tol);
+        for i in 0..mc {
+            linalg::axpy(
+                -self.work_mc[i],
+                &self.y[n * i..n * (i + 1)],
+                &mut self.work_n,
+            );
         }
-        gendyn_core::constraint::check_result("tau", tau)?;
-        gendyn_core::constraint::check_result("lambda", &self.lambda)
     }
 
     /// `work_n := Z x = L⁻¹ (B x)`, skipping `B`'s zeros.
