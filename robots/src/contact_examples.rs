@@ -11,9 +11,9 @@
 //! `double_support_com`: Talos on both flat soles (20 × 10 cm rectangles, half-lengths
 //! 0.1 × 0.05 m, μ = 0.6, the 16-face contact wrench cones) at its SRDF `half_sitting` pose,
 //! its centre of mass on a horizontal circle of 5 cm radius through its start (one turn in
-//! 5 s, the far side 10 cm towards the left foot) at constant height, the
-//! torso's attitude held, and a posture objective (`k_p = 25 /s²`, `k_d = 10 /s` to
-//! `half_sitting`) for the 20 degrees of freedom the contacts and the task leave free.
+//! 5 s, the far side 10 cm towards the left foot) at constant height, the torso's attitude
+//! held, and a posture objective (`k_p = 25 /s²`, `k_d = 10 /s` to `half_sitting`) for the 32
+//! degrees of freedom the contacts and the task leave free (50 − 12 − 6).
 
 use crate::ShippedRobot;
 use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};

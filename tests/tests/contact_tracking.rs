@@ -95,7 +95,7 @@ fn unknown_scenarios_name_the_shipped_ones() {
 #[test]
 fn talos_moves_its_centre_of_mass_in_double_support() {
     // Two flat soles (16-face wrench cones), the centre of mass on its circle, the torso
-    // upright, a posture for the 26 other degrees of freedom; 1 s of the 5 s turn.
+    // upright, a posture for the 32 other degrees of freedom; 1 s of the 5 s turn.
     let scenario = contact_scenario("talos", "double_support_com").unwrap();
     let options = ContactRunOptions {
         duration: 1.0,
