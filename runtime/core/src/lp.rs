@@ -263,6 +263,11 @@ impl LpSolver {
         }
         self.state.clear();
         self.state.resize(total, At::Lower);
+        // The warm start's scratch, sized with the rest so that it never allocates later.
+        for v in [&mut self.new_basis_row, &mut self.scratch_basis] {
+            v.reserve(m.saturating_sub(v.len()));
+        }
+        self.assigned.reserve(m.saturating_sub(self.assigned.len()));
         for j in 0..n {
             self.lo[j] = lo[j];
             self.hi[j] = hi[j];
