@@ -336,5 +336,6 @@ fn next_steps() {
     println!(
         "      `gendyn compare --payload 2 --plot err.svg` (robust tracking under model error),"
     );
+    println!("      `gendyn track --robot solo12 --constraint stand_sway --plot sway.svg` (a quadruped in contact),");
     println!("      `gendyn generate panda --links panda_hand -o panda.rs` to read the generated kernels");
 }
