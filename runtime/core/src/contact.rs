@@ -309,6 +309,26 @@ impl PointKinematics {
         algo::motion_kinematics(&self.model, &mut self.work, q, qd)
     }
 
+    /// The centre of mass, its 3×nv Jacobian (into the first `3·nv` entries of
+    /// `self.jacobian`) and `J̇_c q̇` at `(q, q̇)`.
+    pub(crate) fn center_of_mass(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<([f64; 3], [f64; 3]), DynamicsError> {
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        let n = self.model.nv();
+        let com = algo::center_of_mass_jacobian(
+            &self.model,
+            &mut self.work,
+            q,
+            &mut self.jacobian[..3 * n],
+        )?;
+        algo::motion_kinematics(&self.model, &mut self.work, q, qd)?;
+        let bias = algo::center_of_mass_classical_acceleration(&self.model, &self.work)?;
+        Ok((com.0, bias.0))
+    }
+
     /// Position and rotation of the point `offset` of `frame` (after either pass).
     pub(crate) fn placement(
         &self,

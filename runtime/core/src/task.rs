@@ -185,24 +185,20 @@ pub const COM_SIGNALS: [&str; 3] = ["com_x", "com_y", "com_z"];
 #[derive(Clone, Debug)]
 pub struct CenterOfMassTask {
     name: String,
-    model: Model,
-    work: crate::algo::Work<f64>,
-    q_unit: Vec<f64>,
-    jacobian: Vec<f64>,
+    kinematics: PointKinematics,
     rows: Vec<usize>,
 }
 
 impl CenterOfMassTask {
     /// All three rows; errs on a model without moving mass.
     pub fn new(name: &str, model: &Model) -> Result<Self, DynamicsError> {
-        let mut work = crate::algo::Work::new(model);
-        crate::algo::center_of_mass(model, &mut work, &crate::configuration::neutral(model))?;
+        let mut kinematics = PointKinematics::new(model);
+        // Fails here, not at the first evaluation, on a model without moving mass.
+        let neutral = crate::configuration::neutral(model);
+        kinematics.center_of_mass(&neutral, &vec![0.0; model.nv()])?;
         Ok(CenterOfMassTask {
             name: name.to_string(),
-            work,
-            q_unit: vec![0.0; model.nq()],
-            jacobian: vec![0.0; 3 * model.nv()],
-            model: model.clone(),
+            kinematics,
             rows: vec![0, 1, 2],
         })
     }
@@ -231,10 +227,10 @@ impl Constraint for CenterOfMassTask {
         &self.name
     }
     fn nq(&self) -> usize {
-        self.model.nq()
+        self.kinematics.model.nq()
     }
     fn nv(&self) -> usize {
-        self.model.nv()
+        self.kinematics.model.nv()
     }
     fn rows(&self) -> usize {
         self.rows.len()
@@ -261,27 +257,18 @@ impl Constraint for CenterOfMassTask {
     ) -> Result<(), DynamicsError> {
         check_state(self, state)?;
         check_terms(self, out)?;
-        let q =
-            crate::configuration::checked_configuration(&self.model, state.q, &mut self.q_unit)?;
-        let com = crate::algo::center_of_mass_jacobian(
-            &self.model,
-            &mut self.work,
-            q,
-            &mut self.jacobian,
-        )?;
-        crate::algo::motion_kinematics(&self.model, &mut self.work, q, state.qd)?;
-        let bias = crate::algo::center_of_mass_classical_acceleration(&self.model, &self.work)?;
+        let (com, bias) = self.kinematics.center_of_mass(state.q, state.qd)?;
         let (s, sd, sdd) = (state.reference, state.reference_d, state.reference_dd);
         let m = self.rows.len();
         for (row, &k) in self.rows.iter().enumerate() {
             let mut rate = 0.0;
             for (j, v) in state.qd.iter().enumerate() {
-                let a = self.jacobian[k + 3 * j];
+                let a = self.kinematics.jacobian[k + 3 * j];
                 out.a[row + m * j] = a;
                 rate += a * v;
             }
-            out.b[row] = sdd[k] - bias.0[k];
-            out.phi[row] = com.0[k] - s[k];
+            out.b[row] = sdd[k] - bias[k];
+            out.phi[row] = com[k] - s[k];
             out.phi_dot[row] = rate - sd[k];
         }
         check_result("A", out.a)?;
