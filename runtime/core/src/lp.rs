@@ -59,6 +59,10 @@ pub struct LpSolver {
     assigned: Vec<bool>,
     new_basis_row: Vec<usize>,
     scratch_basis: Vec<usize>,
+    /// Phase 1 of a cold start: the artificial columns `B⁻¹ Σ` are live. Afterwards the
+    /// artificials are fixed at 0, never enter, and their columns are not read, so pivots
+    /// and pricing skip them (and a warm start never builds them).
+    phase_one: bool,
 }
 
 /// Relative tolerances.
@@ -126,6 +130,7 @@ impl LpSolver {
             return LpStatus::Infeasible;
         }
         // Phase 2: artificials fixed at 0.
+        self.phase_one = false;
         for j in n..n + m {
             self.lo[j] = 0.0;
             self.hi[j] = 0.0;
@@ -191,7 +196,9 @@ impl LpSolver {
             self.state[j] = At::Lower;
             self.value[j] = 0.0;
         }
-        // Tableau [E | 0 | f], then Gauss–Jordan on the basic columns (partial pivoting).
+        // Tableau [E | 0 | f], then Gauss–Jordan on the basic columns (partial pivoting);
+        // the artificial block stays unbuilt.
+        self.phase_one = false;
         self.t.clear();
         self.t.resize(m * w, 0.0);
         for i in 0..m {
@@ -248,6 +255,7 @@ impl LpSolver {
         self.n = n;
         self.m = m;
         self.pivots = 0;
+        self.phase_one = true;
         self.t.clear();
         self.t.resize(m * w, 0.0);
         self.basis.clear();
@@ -309,17 +317,16 @@ impl LpSolver {
         let mut degenerate = 0usize;
         let limit = 50 * (total + 10);
         for _ in 0..limit {
-            // Reduced costs d_j = c_j − c_Bᵀ T_j.
+            // Reduced costs d_j = c_j − c_Bᵀ T_j (of the columns that may enter).
+            let live = if self.phase_one { total } else { n };
             let cscale = 1.0 + self.cost.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            for j in 0..total {
-                self.reduced[j] = self.cost[j];
-            }
+            self.reduced[..live].copy_from_slice(&self.cost[..live]);
             for i in 0..m {
                 let cb = self.cost[self.basis[i]];
                 if cb != 0.0 {
-                    let row = &self.t[i * w..i * w + total];
-                    for j in 0..total {
-                        self.reduced[j] -= cb * row[j];
+                    let row = &self.t[i * w..i * w + live];
+                    for (d, t) in self.reduced[..live].iter_mut().zip(row) {
+                        *d -= cb * t;
                     }
                 }
             }
@@ -327,7 +334,7 @@ impl LpSolver {
             let bland = degenerate > 2 * total;
             let mut enter: Option<(usize, f64)> = None;
             let mut best = 0.0;
-            for j in 0..total {
+            for j in 0..live {
                 let d = self.reduced[j];
                 let dir = match self.state[j] {
                     At::Basic => continue,
@@ -408,21 +415,25 @@ impl LpSolver {
         LpStatus::IterationLimit
     }
 
+    /// Gauss–Jordan step on `(r, j)` over the live columns (all in phase 1; the real ones
+    /// and `B⁻¹ f` after it).
     fn pivot(&mut self, r: usize, j: usize) {
         let w = self.n + self.m + 1;
-        let p = 1.0 / self.t[r * w + j];
-        for k in 0..w {
-            self.t[r * w + k] *= p;
+        let live = if self.phase_one { w - 1 } else { self.n };
+        let (before, rest) = self.t.split_at_mut(r * w);
+        let (row_r, after) = rest.split_at_mut(w);
+        let p = 1.0 / row_r[j];
+        for v in row_r[..live].iter_mut() {
+            *v *= p;
         }
-        for i in 0..self.m {
-            if i == r {
-                continue;
-            }
-            let factor = self.t[i * w + j];
+        row_r[w - 1] *= p;
+        for row in before.chunks_exact_mut(w).chain(after.chunks_exact_mut(w)) {
+            let factor = row[j];
             if factor != 0.0 {
-                for k in 0..w {
-                    self.t[i * w + k] -= factor * self.t[r * w + k];
+                for (v, pv) in row[..live].iter_mut().zip(&row_r[..live]) {
+                    *v -= factor * pv;
                 }
+                row[w - 1] -= factor * row_r[w - 1];
             }
         }
     }
@@ -434,7 +445,8 @@ impl LpSolver {
         for i in 0..m {
             let row = &self.t[i * w..(i + 1) * w];
             let mut v = row[w - 1];
-            for j in 0..n + m {
+            // Non-basic artificials are 0 (and their columns stale after phase 1).
+            for j in 0..n {
                 if self.state[j] != At::Basic {
                     v -= row[j] * self.value[j];
                 }
