@@ -133,7 +133,8 @@ fn topp_spline() -> Result<(), String> {
     let dual = crate::topp::run_topp(&parse(&[
         "--robot", "dual-arm", "--limits", "torque", "--repeat", "3",
     ])?)?;
-    let (l, on_arcs, _) = crate::topp::saturation_report(&dual.solution);
+    let theorem = dual.solution.saturation_summary(1e-9);
+    let (l, on_arcs) = (theorem.bound, theorem.min_on_arcs);
     println!(
         "  two Pandas holding one workpiece (`--robot dual-arm`, 14 coordinates, 6 grasp rows): \
          T = {:.4} s, solved in {:.1} ms; Theorem 4: L = {l}, fewest saturated on the arcs {}",
@@ -337,5 +338,6 @@ fn next_steps() {
         "      `gendyn compare --payload 2 --plot err.svg` (robust tracking under model error),"
     );
     println!("      `gendyn track --robot solo12 --constraint stand_sway --plot sway.svg` (a quadruped in contact),");
+    println!("      `gendyn topp --robot solo12-base --plot base.svg` (its fastest base motion inside the friction cones),");
     println!("      `gendyn generate panda --links panda_hand -o panda.rs` to read the generated kernels");
 }

@@ -5,7 +5,7 @@
 use gendyn_core::{Dynamics, Model};
 use gendyn_planning::path::{CubicSpline, Path as GeometricPath, SplineEnd};
 use gendyn_planning::topp::{
-    solve, solve_general, ActiveBound, Arc, Bounds, Discretisation, GeneralSystem, Method,
+    solve, solve_general, ActiveBound, Actuation, Bounds, Discretisation, GeneralSystem, Method,
     ToppLimits, ToppOptions, ToppSolution,
 };
 use serde::Deserialize;
@@ -216,6 +216,8 @@ pub struct ToppRun {
     pub problem: Problem,
     /// Joint names.
     pub joints: Vec<String>,
+    /// Internal-force names (examples with constraint forces; empty otherwise).
+    pub forces: Vec<String>,
     /// The dynamics solved with (for replaying the output).
     pub robot: Box<dyn Dynamics>,
 }
@@ -268,31 +270,40 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
         }
         None => None,
     };
-    let (mut robot, mut problem, mut internal): (Box<dyn Dynamics>, Problem, _) = match example {
-        Some(ex) => {
-            let problem = Problem {
-                path: ex.path,
-                limits: ex.limits,
-                source: format!(
-                    "{}: {}",
-                    args.robot.as_deref().unwrap_or_default(),
-                    ex.about
-                ),
-            };
-            (ex.robot, problem, Some((ex.constraint, ex.params)))
-        }
-        None => {
-            let names = gendyn_robots::topp_examples::TOPP_EXAMPLES.join(", ");
-            let (shipped, model) = crate::select_robot(args.robot.as_deref(), args.urdf.as_deref())
-                .map_err(|e| format!("{e}; TOPP examples: {names}"))?;
-            let robot = crate::robot_dynamics(shipped, &model);
-            let problem = match &args.problem {
-                Some(file) => read_problem(file, robot.as_ref())?,
-                None => seeded_problem(&model, args.seed.unwrap_or(0), robot.as_ref())?,
-            };
-            (robot, problem, None)
-        }
-    };
+    let mut forces = Vec::new();
+    let (mut robot, mut problem, mut internal, actuation): (Box<dyn Dynamics>, Problem, _, _) =
+        match example {
+            Some(ex) => {
+                let problem = Problem {
+                    path: ex.path,
+                    limits: ex.limits,
+                    source: format!(
+                        "{}: {}",
+                        args.robot.as_deref().unwrap_or_default(),
+                        ex.about
+                    ),
+                };
+                forces = ex.force_names;
+                (
+                    ex.robot,
+                    problem,
+                    Some((ex.constraint, ex.params)),
+                    ex.actuation,
+                )
+            }
+            None => {
+                let names = gendyn_robots::topp_examples::TOPP_EXAMPLES.join(", ");
+                let (shipped, model) =
+                    crate::select_robot(args.robot.as_deref(), args.urdf.as_deref())
+                        .map_err(|e| format!("{e}; TOPP examples: {names}"))?;
+                let robot = crate::robot_dynamics(shipped, &model);
+                let problem = match &args.problem {
+                    Some(file) => read_problem(file, robot.as_ref())?,
+                    None => seeded_problem(&model, args.seed.unwrap_or(0), robot.as_ref())?,
+                };
+                (robot, problem, None, None)
+            }
+        };
     match args.limits.as_str() {
         "all" => {}
         "torque" => problem.limits = problem.limits.forces_only(),
@@ -313,6 +324,12 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
                 Some((c, params)) => GeneralSystem::with_forces(c.as_mut(), params),
                 None => GeneralSystem::fully_actuated(),
             };
+            if let Some(b) = &actuation {
+                system.actuation = Actuation::Constant {
+                    actuators: problem.limits.torque.lower.len(),
+                    matrix: b,
+                };
+            }
             solve_general(
                 robot.as_mut(),
                 &problem.path,
@@ -336,6 +353,7 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
         solve_seconds: times[times.len() / 2],
         problem,
         joints,
+        forces,
         robot,
     })
 }
@@ -375,23 +393,6 @@ fn usage(sol: &ToppSolution) -> (f64, f64, f64, f64) {
         t_active as f64 / points,
         v_active as f64 / points,
     )
-}
-
-/// Theorem 4 on a solution: `L = p + m + 1 − n` and the minimum, over the grid points on
-/// bang-bang arcs (s̈ at the LP's max or min), of the actuator and internal-force bounds
-/// active within 1e-9 relative at the LP's vertex; and the minimum over all points.
-pub fn saturation_report(sol: &ToppSolution) -> (i64, Option<usize>, Option<usize>) {
-    let (mut on_arcs, mut everywhere) = (None::<usize>, None::<usize>);
-    for i in 0..sol.s.len() {
-        if let Some(sat) = sol.saturation(i, 1e-9) {
-            let c = sat.count();
-            everywhere = Some(everywhere.map_or(c, |m| m.min(c)));
-            if sat.arc != Arc::Interior {
-                on_arcs = Some(on_arcs.map_or(c, |m| m.min(c)));
-            }
-        }
-    }
-    (sol.theorem_bound(), on_arcs, everywhere)
 }
 
 fn write_csv(path: &Path, run: &mut ToppRun, rate: f64) -> Result<(), String> {
@@ -511,38 +512,64 @@ pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String>
         torques.push(Series::line(Some(name), ratios, palette(j)));
         torques.push(Series::dots(None, saturated, palette(j), 2));
     }
-    crate::plot::write_svg(
-        path,
-        900,
-        &[
-            Panel {
-                title: format!(
-                    "{title}: phase plane, T = {:.4} s ({:?}, {} stages)",
-                    sol.duration,
-                    sol.method(),
-                    sol.stages()
-                ),
-                height: 420,
-                x: (s0, s1),
-                x_label: "s",
-                y: Axis::Linear(0.0, ymax),
-                y_label: Some("ṡ (1/s)"),
-                series: phase_plane,
-                legend: true,
-            },
-            Panel {
-                title: "actuator torques / bounds (dots: at a bound)".into(),
-                height: 330,
-                x: (s0, s1),
-                x_label: "s",
-                // Headroom above ±1 for the legend, so it covers no curve.
-                y: Axis::Linear(-1.1, 2.2),
-                y_label: None,
-                series: torques,
-                legend: true,
-            },
-        ],
-    )
+    let mut panels = vec![
+        Panel {
+            title: format!(
+                "{title}: phase plane, T = {:.4} s ({:?}, {} stages)",
+                sol.duration,
+                sol.method(),
+                sol.stages()
+            ),
+            height: 420,
+            x: (s0, s1),
+            x_label: "s",
+            y: Axis::Linear(0.0, ymax),
+            y_label: Some("ṡ (1/s)"),
+            series: phase_plane,
+            legend: true,
+        },
+        Panel {
+            title: "actuator torques / bounds (dots: at a bound)".into(),
+            height: 330,
+            x: (s0, s1),
+            x_label: "s",
+            // Headroom above ±1 for the legend, so it covers no curve.
+            y: Axis::Linear(-1.1, 2.2),
+            y_label: None,
+            series: torques,
+            legend: true,
+        },
+    ];
+    // Contact forces, where cones bound them: what the friction limits act on.
+    if sol.internal_forces() > 0 && l.inequalities.is_some() {
+        let m = sol.internal_forces();
+        let lambda: Vec<Vec<f64>> = (0..sol.s.len())
+            .map(|i| sol.saturation(i, 1e-9).map_or(vec![0.0; m], |s| s.lambda))
+            .collect();
+        let peak = lambda.iter().flatten().fold(1e-9f64, |a, v| a.max(v.abs()));
+        let series = (0..m)
+            .map(|k| {
+                let name = run
+                    .forces
+                    .get(k)
+                    .cloned()
+                    .unwrap_or_else(|| format!("λ{k}"));
+                let points = (0..sol.s.len()).map(|i| (sol.s[i], lambda[i][k])).collect();
+                Series::line(Some(name), points, palette(k))
+            })
+            .collect();
+        panels.push(Panel {
+            title: "internal (contact) forces λ, N, at one optimal LP vertex per grid point (their split is not unique)".into(),
+            height: 380,
+            x: (s0, s1),
+            x_label: "s",
+            y: Axis::Linear(-1.05 * peak, 2.2 * peak),
+            y_label: None,
+            series,
+            legend: true,
+        });
+    }
+    crate::plot::write_svg(path, 900, &panels)
 }
 
 /// One-paragraph summary lines of a run (shared with the demo).
@@ -601,11 +628,14 @@ pub fn run(args: &ToppArgs) -> Result<(), String> {
             "limits": args.limits,
             "lp_solves": sol.lp_solves,
         });
-        let (l, on_arcs, everywhere) = saturation_report(sol);
+        let theorem = sol.saturation_summary(1e-9);
         let mut j = j;
-        j["L"] = json!(l);
-        j["saturated_min"] = json!(on_arcs.unwrap_or(0));
-        j["saturated_min_all_points"] = json!(everywhere.unwrap_or(0));
+        j["L"] = json!(theorem.bound);
+        j["saturated_min"] = json!(theorem.min_on_arcs.unwrap_or(0));
+        j["saturated_min_all_points"] = json!(theorem.min_all_points.unwrap_or(0));
+        if sol.limits().inequalities.is_some() {
+            j["max_cone_violation"] = json!(theorem.max_inequality_violation);
+        }
         println!("{}", serde_json::to_string(&j).map_err(|e| e.to_string())?);
         return Ok(());
     }
@@ -613,17 +643,29 @@ pub fn run(args: &ToppArgs) -> Result<(), String> {
     for line in summary(&r) {
         println!("{line}");
     }
-    let (l, on_arcs, everywhere) = saturation_report(sol);
+    let theorem = sol.saturation_summary(1e-9);
     println!(
-        "Theorem 4: L = p + m + 1 − n = {l}; saturated actuator/force bounds, minimum over the \
+        "Theorem 4: L = p + m + 1 − n = {}; saturated actuator/force bounds{}, minimum over the \
          bang-bang arcs {} (over all grid points {}){}",
-        on_arcs.map_or("–".into(), |c| c.to_string()),
-        everywhere.map_or("–".into(), |c| c.to_string()),
+        theorem.bound,
+        if sol.limits().inequalities.is_some() {
+            " and active cone faces"
+        } else {
+            ""
+        },
+        theorem.min_on_arcs.map_or("–".into(), |c| c.to_string()),
+        theorem.min_all_points.map_or("–".into(), |c| c.to_string()),
         if args.limits == "all" {
             " — velocity bounds are not counted; --limits torque is the theorem's setting"
         } else {
             ""
         }
     );
+    if sol.limits().inequalities.is_some() {
+        println!(
+            "friction cones at the grid points' vertices: largest violation {:.2e}",
+            theorem.max_inequality_violation
+        );
+    }
     Ok(())
 }

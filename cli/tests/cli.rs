@@ -487,6 +487,46 @@ fn topp_json_has_the_documented_keys() {
 }
 
 #[test]
+fn topp_moves_a_quadrupeds_base_over_its_feet_inside_the_friction_cones() {
+    // n = 18, p = 12 motors, m = 12 foot forces: L = 7, cone faces counted.
+    let v = gendyn_json(&[
+        "topp",
+        "--robot",
+        "solo12-base",
+        "--json",
+        "--repeat",
+        "1",
+        "--grid",
+        "300",
+    ]);
+    assert_eq!(v["L"], 7);
+    assert!(v["saturated_min"].as_i64().unwrap() >= 7, "{v}");
+    let violation = v["max_cone_violation"].as_f64().unwrap();
+    assert!((0.0..=1e-6).contains(&violation), "{v}");
+    let duration = v["duration"].as_f64().unwrap();
+    assert!(duration > 0.1 && duration < 1.0, "{v}");
+    // A text run prints the cone line and writes a plot.
+    let plot = std::env::temp_dir().join("gendyn_solo12_base_topp.svg");
+    let (code, out, err) = gendyn(&[
+        "topp",
+        "--robot",
+        "solo12-base",
+        "--repeat",
+        "1",
+        "--grid",
+        "200",
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("active cone faces") && out.contains("friction cones"),
+        "{out}"
+    );
+    assert!(std::fs::metadata(&plot).unwrap().len() > 1000);
+}
+
+#[test]
 fn topp_solves_a_problem_file_like_toppra_and_writes_plot_and_csv() {
     let dir = std::env::temp_dir();
     let id = std::process::id();

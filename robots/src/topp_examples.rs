@@ -6,11 +6,22 @@
 //! - `dual-arm`: two Pandas holding one rigid workpiece (`robots/urdf/dual_panda.urdf`, six
 //!   grasp rows: the right hand's pose fixed in the left hand's frame), `n = p = 14`,
 //!   `m = 6`, `d = 8`, `L = 7`. `DualPanda` has its core and path kernels generated, and
-//!   the grasp rows (`constraint_sets::DUAL_PANDA_GRASP`) as `DualPandaGrasp`.
+//!   the grasp rows (`constraint_sets::DUAL_PANDA_GRASP`) as `DualPandaGrasp`;
+//! - `solo12-base`: Solo-12 standing on its four point feet (the SRDF `standing` pose), the
+//!   base moving [`SOLO12_BASE_FORWARD`] forward and [`SOLO12_BASE_DOWN`] down, level, while
+//!   the feet stay put: the legs solved on the contact rows along the way
+//!   ([`ConstrainedPath::on_model`] over a [`FreeFlyerPath`]). Twelve motors (`B` with the
+//!   base rows zero), the twelve foot-force components as internal forces, free, and the
+//!   feet's 4-face friction pyramids (`μ` = [`SOLO12_FRICTION`]) as inequalities on them:
+//!   `n = 18`, `p = 12`, `m = 12`, Theorem 4's `L = 7`, active cone faces counted. Solo's
+//!   URDF gives 1000 N·m and 1000 rad/s per joint (placeholders), so friction and the
+//!   unilateral contacts are what bind.
 
-use gendyn_core::{Constraint, Dynamics, ModelDynamics};
-use gendyn_planning::path::{ConstrainedPath, CubicSpline, Path, SplineEnd};
-use gendyn_planning::topp::{Bounds, ToppLimits};
+use gendyn_core::{Constraint, ContactSet, Dynamics, JointKind, ModelDynamics};
+use gendyn_planning::path::{
+    ConstrainedPath, CubicSpline, FreeFlyerPath, Path, SplineEnd, StraightPath,
+};
+use gendyn_planning::topp::{Bounds, ForceInequalities, ToppLimits};
 
 /// A built example: robot, path on its constraint manifold, the constraint rows whose forces
 /// act, their parameters, and the bounds (URDF torques and velocities, force bounds).
@@ -23,14 +34,27 @@ pub struct ToppExample {
     pub constraint: Box<dyn Constraint + Send>,
     /// Their parameters.
     pub params: Vec<f64>,
-    /// Torque, internal-force and velocity bounds.
+    /// Torque, internal-force and velocity bounds (and inequalities on the forces).
     pub limits: ToppLimits,
+    /// `B` (`n × p`, column-major) when not every coordinate has a motor; `None` is `B = I`.
+    pub actuation: Option<Vec<f64>>,
+    /// A name per internal force (constraint row), for plots and reports.
+    pub force_names: Vec<String>,
     /// One line on what it is.
     pub about: &'static str,
 }
 
 /// The examples' names.
-pub const TOPP_EXAMPLES: &[&str] = &["ur5-plane", "dual-arm"];
+pub const TOPP_EXAMPLES: &[&str] = &["ur5-plane", "dual-arm", "solo12-base"];
+
+/// How far `solo12-base` moves the base forward (m).
+pub const SOLO12_BASE_FORWARD: f64 = 0.15;
+
+/// How far `solo12-base` lowers the base (m).
+pub const SOLO12_BASE_DOWN: f64 = 0.05;
+
+/// Friction coefficient of `solo12-base`'s feet.
+pub const SOLO12_FRICTION: f64 = 0.6;
 
 /// The two-Panda URDF.
 pub const DUAL_PANDA_URDF: &str = include_str!("../urdf/dual_panda.urdf");
@@ -46,6 +70,7 @@ pub fn topp_example(name: &str) -> Option<Result<ToppExample, String>> {
     match name {
         "ur5-plane" => Some(ur5_plane()),
         "dual-arm" => Some(dual_arm()),
+        "solo12-base" => Some(solo12_base()),
         _ => None,
     }
 }
@@ -99,6 +124,10 @@ fn ur5_plane() -> Result<ToppExample, String> {
         constraint,
         params: vec![height],
         limits,
+        actuation: None,
+        force_names: ["normal force", "contact moment x", "contact moment y"]
+            .map(String::from)
+            .to_vec(),
         about: "UR5 keeping its tool flat on a table (planar contact: λ_n ≥ 0, two moments \
                 ±30 N·m); pan, elbow and wrist 3 prescribed, the rest on the manifold",
     })
@@ -179,7 +208,76 @@ fn dual_arm() -> Result<ToppExample, String> {
         constraint: Box::new(crate::DualPandaGrasp),
         params,
         limits,
+        actuation: None,
+        force_names: [
+            "grasp x", "grasp y", "grasp z", "grasp rx", "grasp ry", "grasp rz",
+        ]
+        .map(String::from)
+        .to_vec(),
         about: "two Pandas holding one rigid workpiece (six grasp rows, internal forces ±100); \
                 the left arm and the right arm's first joint prescribed, the rest on the manifold",
+    })
+}
+
+fn solo12_base() -> Result<ToppExample, String> {
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    let shipped = crate::by_name("solo12").ok_or("no solo12")?;
+    let model = shipped.model().map_err(|x| e(&x))?;
+    let q0 = shipped.named_configuration("standing").map_err(|x| e(&x))?;
+    let feet = || {
+        crate::contact_examples::SOLO12_FEET
+            .iter()
+            .map(|f| gendyn_core::Contact::point(f, [0.0; 3], SOLO12_FRICTION))
+            .collect::<Vec<_>>()
+    };
+    let contacts = ContactSet::new("feet", &model, feet(), &q0).map_err(|x| e(&x))?;
+    // The SRDF pose has the base level: the pose path is a straight segment in
+    // [x, y, z, roll, pitch, yaw].
+    let start = [q0[0], q0[1], q0[2], 0.0, 0.0, 0.0];
+    let mut end = start;
+    end[0] += SOLO12_BASE_FORWARD;
+    end[2] -= SOLO12_BASE_DOWN;
+    let pose = FreeFlyerPath::new(StraightPath::new(&start, &end).map_err(|x| e(&x))?)
+        .map_err(|x| e(&x))?;
+    let base = model
+        .joints()
+        .iter()
+        .find(|j| j.kind == JointKind::FreeFlyer)
+        .ok_or("solo12 has no free-flyer")?
+        .name
+        .clone();
+    let path = ConstrainedPath::on_model(
+        pose,
+        Box::new(contacts.clone()),
+        Vec::new(),
+        &model,
+        &[base.as_str()],
+        &q0,
+        200,
+    )
+    .map_err(|x| e(&x))?;
+    let robot: Box<dyn Dynamics + Send> = Box::new(crate::Solo12);
+    let actuated = model.actuated_velocities(&[]).map_err(|x| e(&x))?;
+    let urdf = ToppLimits::from_actuated(robot.as_ref(), &actuated).map_err(|x| e(&x))?;
+    let (p, m) = (actuated.len(), contacts.rows());
+    let mut g = vec![0.0; contacts.cone_rows() * m];
+    contacts.cone_matrix(&mut g).map_err(|x| e(&x))?;
+    let cones = ForceInequalities::on_forces(p, m, &g, &vec![0.0; contacts.cone_rows()])
+        .map_err(|x| e(&x))?;
+    let limits = urdf.with_inequalities(cones).map_err(|x| e(&x))?;
+    Ok(ToppExample {
+        robot,
+        path: Box::new(path),
+        constraint: Box::new(contacts),
+        params: Vec::new(),
+        limits,
+        actuation: Some(model.actuation_matrix(&[]).map_err(|x| e(&x))?),
+        force_names: crate::contact_examples::SOLO12_FEET
+            .iter()
+            .flat_map(|f| ["x", "y", "z"].map(|a| format!("{f} {a}")))
+            .collect(),
+        about: "Solo-12 on its four feet, the base 15 cm forward and 5 cm down while the feet \
+                stay (12 motors, 12 free foot-force components inside 4-face friction \
+                pyramids, μ = 0.6)",
     })
 }

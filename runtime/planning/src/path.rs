@@ -1,7 +1,13 @@
 //! Geometric paths `γ(s)` in joint space with `γ′(s)`, `γ″(s)` (docs/theory.md §5): C² cubic
 //! splines through waypoints (end conditions not-a-knot — scipy's `CubicSpline` default and
-//! so toppra's `SplineInterpolator` — natural, or clamped), straight segments, and the
-//! [`Path`] trait for users' own paths.
+//! so toppra's `SplineInterpolator` — natural, or clamped), straight segments, paths on a
+//! constraint manifold ([`ConstrainedPath`], also with a floating base), a free-flyer's pose
+//! ([`FreeFlyerPath`]), and the [`Path`] trait for users' own paths.
+//!
+//! On a robot whose configuration is not a vector space (a free-flyer: `nq = nv + 1`), `γ(s)`
+//! is a configuration (`nq` entries, unit quaternion) and `γ′`, `γ″` are tangent vectors
+//! (`nv` entries, the model's velocity convention: the free-flyer's in its own frame), so
+//! that along the path `q̇ = γ′ ṡ`, `q̈ = γ″ ṡ² + γ′ s̈` as for joint-space paths.
 
 // Index loops over waypoints and coordinates read as the formulas do.
 #![allow(clippy::needless_range_loop)]
@@ -28,13 +34,18 @@ pub enum PathError {
 
 /// A path in joint space, parameterised by `s` on [`Path::domain`].
 pub trait Path {
-    /// Number of coordinates.
+    /// Number of coordinates (velocity entries: the length of `γ′`, `γ″`).
     fn dof(&self) -> usize;
+    /// Number of configuration entries (the length of `γ`): [`Path::dof`] for a path in a
+    /// vector space, more on a free-flyer's (its quaternion).
+    fn nq(&self) -> usize {
+        self.dof()
+    }
     /// The parameter interval `[s₀, s₁]`.
     fn domain(&self) -> (f64, f64);
-    /// `γ(s)`, `γ′(s)`, `γ″(s)` (each of length [`Path::dof`]). Outside the domain the end
-    /// pieces are extended. Errs ([`PathError::Evaluation`]) where the path has no value;
-    /// the outputs are then unspecified.
+    /// `γ(s)` ([`Path::nq`] entries), `γ′(s)`, `γ″(s)` ([`Path::dof`] each). Outside the
+    /// domain the end pieces are extended. Errs ([`PathError::Evaluation`]) where the path
+    /// has no value; the outputs are then unspecified.
     fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64])
         -> Result<(), PathError>;
 }
@@ -43,6 +54,9 @@ pub trait Path {
 impl<P: Path + ?Sized> Path for Box<P> {
     fn dof(&self) -> usize {
         (**self).dof()
+    }
+    fn nq(&self) -> usize {
+        (**self).nq()
     }
     fn domain(&self) -> (f64, f64) {
         (**self).domain()
@@ -332,6 +346,11 @@ impl Path for StraightPath {
 /// (`b = −J̇ γ′` is the constraint's acceleration-level right-hand side at `q̇ = γ′`). So `γ′`,
 /// `γ″` are the exact derivatives of `γ` (a pseudo-inverse resolution would not give that).
 ///
+/// [`ConstrainedPath::new`] partitions a vector-space robot by coordinate indices;
+/// [`ConstrainedPath::on_model`] by joints, so the independent part may be a free-flyer (a
+/// legged robot's base pose along a [`FreeFlyerPath`], the legs solved so that the feet
+/// stay put on their contacts); the dependent joints are then one-coordinate joints.
+///
 /// The constraint must be holonomic and time-invariant, without reference signals. At
 /// construction the dependent coordinates are followed along the path from `guess` (one
 /// Newton solve per sample, warm-started), and every evaluation starts Newton from the
@@ -340,12 +359,21 @@ impl Path for StraightPath {
 /// ([`PathError::Evaluation`] naming `s` and why), and TOPP reports it.
 pub struct ConstrainedPath<P: Path> {
     base: P,
-    n: usize,
-    independent: Vec<usize>,
-    dependent: Vec<usize>,
+    nq: usize,
+    nv: usize,
+    partition: Partition,
     samples: Vec<f64>,
     seeds: Vec<Vec<f64>>,
     inner: std::cell::RefCell<ConstrainedInner>,
+}
+
+/// Which configuration and velocity entries the base path gives (in its order) and which
+/// Newton solves for (one-coordinate entries: `q` index and `v` index each).
+struct Partition {
+    independent_q: Vec<usize>,
+    independent_v: Vec<usize>,
+    dependent_q: Vec<usize>,
+    dependent_v: Vec<usize>,
 }
 
 struct ConstrainedInner {
@@ -354,10 +382,15 @@ struct ConstrainedInner {
     buffers: gendyn_core::constraint::ConstraintBuffers,
 }
 
+fn constrained_error<T>(why: String) -> Result<T, PathError> {
+    Err(PathError::Waypoints(format!("constrained path: {why}")))
+}
+
 impl<P: Path> ConstrainedPath<P> {
     /// Partition by `independent` (indices of the coordinates `base` gives, in its order);
     /// `guess` is a full `q` near the manifold at the start; `samples` (≥ 2) points follow
-    /// the branch along the domain.
+    /// the branch along the domain. For robots whose coordinates are a vector space
+    /// (`nq = nv`); see [`ConstrainedPath::on_model`] for the others.
     pub fn new(
         base: P,
         constraint: Box<dyn gendyn_core::constraint::Constraint>,
@@ -367,23 +400,16 @@ impl<P: Path> ConstrainedPath<P> {
         samples: usize,
     ) -> Result<Self, PathError> {
         let n = constraint.nv();
-        let h = constraint.rows();
-        let bad = |why: String| Err(PathError::Waypoints(format!("constrained path: {why}")));
-        if constraint.holonomic_rows() != h {
-            return bad("every constraint row must be holonomic (Φ(q) = 0)".into());
-        }
-        if constraint.reference_count() > 0 {
-            return bad("the constraint uses reference signals".into());
-        }
-        if params.len() != constraint.parameter_count() {
-            return bad(format!(
-                "{} parameters given, the constraint has {}",
-                params.len(),
-                constraint.parameter_count()
+        if constraint.nq() != n {
+            return constrained_error(format!(
+                "the constraint's configuration has {} entries for {n} velocities: partition by joints (ConstrainedPath::on_model)",
+                constraint.nq()
             ));
         }
-        if independent.len() + h != n || base.dof() != independent.len() {
-            return bad(format!(
+        let h = constraint.rows();
+        if independent.len() + h != n || base.dof() != independent.len() || base.nq() != base.dof()
+        {
+            return constrained_error(format!(
                 "{} independent coordinates and {h} rows for {n} coordinates (the base path has {})",
                 independent.len(),
                 base.dof()
@@ -392,20 +418,129 @@ impl<P: Path> ConstrainedPath<P> {
         if independent.iter().any(|&j| j >= n)
             || (1..independent.len()).any(|k| independent[..k].contains(&independent[k]))
         {
-            return bad(format!(
+            return constrained_error(format!(
                 "independent coordinates {independent:?} are not distinct indices below {n}"
             ));
         }
-        if guess.len() != n || guess.iter().any(|x| !x.is_finite()) {
-            return bad(format!("the guess must have {n} finite values"));
-        }
         let dependent: Vec<usize> = (0..n).filter(|j| !independent.contains(j)).collect();
+        let partition = Partition {
+            independent_q: independent.to_vec(),
+            independent_v: independent.to_vec(),
+            dependent_q: dependent.clone(),
+            dependent_v: dependent,
+        };
+        Self::build(base, constraint, params, partition, guess, samples)
+    }
+
+    /// Partition by joints of `model` (the constraint's robot): `base` gives the
+    /// configuration and velocity entries of the joints named in `independent`, in that
+    /// order (a free-flyer's along a [`FreeFlyerPath`]); every other moving joint must be a
+    /// one-coordinate joint, and there must be as many of them as constraint rows. `guess`
+    /// is a full configuration (`nq` entries) near the manifold at the start.
+    pub fn on_model(
+        base: P,
+        constraint: Box<dyn gendyn_core::constraint::Constraint>,
+        params: Vec<f64>,
+        model: &gendyn_core::Model,
+        independent: &[&str],
+        guess: &[f64],
+        samples: usize,
+    ) -> Result<Self, PathError> {
+        if (constraint.nq(), constraint.nv()) != (model.nq(), model.nv()) {
+            return constrained_error(format!(
+                "the constraint has nq = {}, nv = {}, the model nq = {}, nv = {}",
+                constraint.nq(),
+                constraint.nv(),
+                model.nq(),
+                model.nv()
+            ));
+        }
+        let joints = model.joints();
+        let mut partition = Partition {
+            independent_q: Vec::new(),
+            independent_v: Vec::new(),
+            dependent_q: Vec::new(),
+            dependent_v: Vec::new(),
+        };
+        for name in independent {
+            let Some(j) = joints.iter().find(|j| j.name == *name) else {
+                let names: Vec<&str> = joints.iter().map(|j| j.name.as_str()).collect();
+                return constrained_error(format!(
+                    "unknown joint `{name}` (joints: {})",
+                    names.join(", ")
+                ));
+            };
+            if partition.independent_q.contains(&j.idx_q) {
+                return constrained_error(format!("joint `{name}` is named twice"));
+            }
+            partition.independent_q.extend(j.q_range());
+            partition.independent_v.extend(j.v_range());
+        }
+        for j in joints
+            .iter()
+            .filter(|j| !independent.contains(&j.name.as_str()))
+        {
+            if j.nq() != 1 || j.nv() != 1 {
+                return constrained_error(format!(
+                    "joint `{}` ({}) is not a one-coordinate joint: name it independent",
+                    j.name,
+                    j.kind.urdf_name()
+                ));
+            }
+            partition.dependent_q.push(j.idx_q);
+            partition.dependent_v.push(j.idx_v);
+        }
+        if base.nq() != partition.independent_q.len() || base.dof() != partition.independent_v.len()
+        {
+            return constrained_error(format!(
+                "the base path has nq = {}, dof = {}; the joints {independent:?} have nq = {}, nv = {}",
+                base.nq(),
+                base.dof(),
+                partition.independent_q.len(),
+                partition.independent_v.len()
+            ));
+        }
+        if partition.dependent_v.len() != constraint.rows() {
+            return constrained_error(format!(
+                "{} rows for the {} coordinates of the other joints (the system must be square)",
+                constraint.rows(),
+                partition.dependent_v.len()
+            ));
+        }
+        Self::build(base, constraint, params, partition, guess, samples)
+    }
+
+    fn build(
+        base: P,
+        constraint: Box<dyn gendyn_core::constraint::Constraint>,
+        params: Vec<f64>,
+        partition: Partition,
+        guess: &[f64],
+        samples: usize,
+    ) -> Result<Self, PathError> {
+        if constraint.holonomic_rows() != constraint.rows() {
+            return constrained_error("every constraint row must be holonomic (Φ(q) = 0)".into());
+        }
+        if constraint.reference_count() > 0 {
+            return constrained_error("the constraint uses reference signals".into());
+        }
+        if params.len() != constraint.parameter_count() {
+            return constrained_error(format!(
+                "{} parameters given, the constraint has {}",
+                params.len(),
+                constraint.parameter_count()
+            ));
+        }
+        let (nq, nv) = (constraint.nq(), constraint.nv());
+        if guess.len() != nq || guess.iter().any(|x| !x.is_finite()) {
+            return constrained_error(format!("the guess must have {nq} finite values"));
+        }
         let buffers = gendyn_core::constraint::ConstraintBuffers::new(constraint.as_ref());
         let mut path = ConstrainedPath {
             base,
-            n,
-            independent: independent.to_vec(),
-            dependent,
+            nq,
+            nv,
+            partition,
             samples: Vec::new(),
             seeds: Vec::new(),
             inner: std::cell::RefCell::new(ConstrainedInner {
@@ -417,29 +552,42 @@ impl<P: Path> ConstrainedPath<P> {
         let (s0, s1) = path.base.domain();
         let count = samples.max(2);
         let mut q = guess.to_vec();
+        let (mut qd, mut qdd) = (vec![0.0; nv], vec![0.0; nv]);
         for k in 0..count {
             let s = s0 + (s1 - s0) * k as f64 / (count - 1) as f64;
             if let Err(why) = path
-                .set_independent(s, &mut q)
+                .set_independent(s, &mut q, &mut qd, &mut qdd)
                 .and_then(|()| path.project(&mut q))
             {
-                return bad(format!("at s = {s:.6}: {why}"));
+                return constrained_error(format!("at s = {s:.6}: {why}"));
             }
             path.samples.push(s);
             path.seeds
-                .push(path.dependent.iter().map(|&j| q[j]).collect());
+                .push(path.partition.dependent_q.iter().map(|&j| q[j]).collect());
         }
         Ok(path)
     }
 
-    fn set_independent(&self, s: f64, q: &mut [f64]) -> Result<(), String> {
-        let d = self.independent.len();
-        let (mut qi, mut dqi, mut ddqi) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+    /// The base path's entries at `s` into `q`, `dq`, `ddq` (the independent ones).
+    fn set_independent(
+        &self,
+        s: f64,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+    ) -> Result<(), String> {
+        let part = &self.partition;
+        let (dq_len, dv) = (part.independent_q.len(), part.independent_v.len());
+        let (mut qi, mut dqi, mut ddqi) = (vec![0.0; dq_len], vec![0.0; dv], vec![0.0; dv]);
         self.base
             .eval(s, &mut qi, &mut dqi, &mut ddqi)
             .map_err(|e| e.to_string())?;
-        for (k, &j) in self.independent.iter().enumerate() {
+        for (k, &j) in part.independent_q.iter().enumerate() {
             q[j] = qi[k];
+        }
+        for (k, &j) in part.independent_v.iter().enumerate() {
+            dq[j] = dqi[k];
+            ddq[j] = ddqi[k];
         }
         Ok(())
     }
@@ -458,16 +606,17 @@ impl<P: Path> ConstrainedPath<P> {
             .map_err(|e| e.to_string())
     }
 
-    /// `J_dep` (h × h) and `J_ind` columns from the last evaluation.
+    /// `J_dep` (h × h) from the last evaluation.
     fn dependent_jacobian(&self) -> nalgebra::DMatrix<f64> {
         let inner = self.inner.borrow();
-        let h = self.dependent.len();
-        nalgebra::DMatrix::from_fn(h, h, |r, c| inner.buffers.a[r + h * self.dependent[c]])
+        let dep = &self.partition.dependent_v;
+        let h = dep.len();
+        nalgebra::DMatrix::from_fn(h, h, |r, c| inner.buffers.a[r + h * dep[c]])
     }
 
     /// Newton on the dependent coordinates until `‖Φ‖∞ ≤ 1e-13`.
     fn project(&self, q: &mut [f64]) -> Result<(), String> {
-        let zero = vec![0.0; self.n];
+        let zero = vec![0.0; self.nv];
         for _ in 0..50 {
             self.evaluate(q, &zero)?;
             let phi = nalgebra::DVector::from_column_slice(&self.inner.borrow().buffers.phi);
@@ -479,7 +628,7 @@ impl<P: Path> ConstrainedPath<P> {
                 .lu()
                 .solve(&phi)
                 .ok_or("the constraint Jacobian of the dependent coordinates is singular")?;
-            for (k, &j) in self.dependent.iter().enumerate() {
+            for (k, &j) in self.partition.dependent_q.iter().enumerate() {
                 q[j] -= step[k];
             }
             if q.iter().any(|x| !x.is_finite()) {
@@ -497,12 +646,9 @@ impl<P: Path> ConstrainedPath<P> {
         dq: &mut [f64],
         ddq: &mut [f64],
     ) -> Result<(), String> {
-        let (n, d) = (self.n, self.independent.len());
-        let h = n - d;
-        let (mut qi, mut dqi, mut ddqi) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
-        self.base
-            .eval(s, &mut qi, &mut dqi, &mut ddqi)
-            .map_err(|e| e.to_string())?;
+        let part = &self.partition;
+        let h = part.dependent_v.len();
+        self.set_independent(s, q, dq, ddq)?;
         // Start from the nearest sample's dependent coordinates.
         let k = match self.samples.binary_search_by(|x| x.total_cmp(&s)) {
             Ok(k) => k,
@@ -516,39 +662,34 @@ impl<P: Path> ConstrainedPath<P> {
                 }
             }
         };
-        for (m, &j) in self.dependent.iter().enumerate() {
+        for (m, &j) in part.dependent_q.iter().enumerate() {
             q[j] = self.seeds[k][m];
-        }
-        for (m, &j) in self.independent.iter().enumerate() {
-            q[j] = qi[m];
-            dq[j] = dqi[m];
-            ddq[j] = ddqi[m];
         }
         self.project(q)?;
         let jd = self.dependent_jacobian().lu();
         let a = self.inner.borrow().buffers.a.clone();
+        // J_ind v_ind for the independent velocity entries of `v`.
         let ind = |v: &[f64]| -> nalgebra::DVector<f64> {
             nalgebra::DVector::from_fn(h, |r, _| {
-                self.independent
+                part.independent_v
                     .iter()
-                    .enumerate()
-                    .map(|(m, &j)| a[r + h * j] * v[m])
+                    .map(|&j| a[r + h * j] * v[j])
                     .sum::<f64>()
             })
         };
         let dd = jd
-            .solve(&(-ind(&dqi)))
+            .solve(&(-ind(dq)))
             .ok_or("the constraint Jacobian of the dependent coordinates is singular")?;
-        for (m, &j) in self.dependent.iter().enumerate() {
+        for (m, &j) in part.dependent_v.iter().enumerate() {
             dq[j] = dd[m];
         }
         // b(γ, γ′) = −J̇ γ′: the acceleration-level right-hand side with q̇ = γ′.
         self.evaluate(q, dq)?;
         let b = nalgebra::DVector::from_column_slice(&self.inner.borrow().buffers.b);
         let ddd = jd
-            .solve(&(b - ind(&ddqi)))
+            .solve(&(b - ind(ddq)))
             .ok_or("the constraint Jacobian of the dependent coordinates is singular")?;
-        for (m, &j) in self.dependent.iter().enumerate() {
+        for (m, &j) in part.dependent_v.iter().enumerate() {
             ddq[j] = ddd[m];
         }
         Ok(())
@@ -557,7 +698,10 @@ impl<P: Path> ConstrainedPath<P> {
 
 impl<P: Path> Path for ConstrainedPath<P> {
     fn dof(&self) -> usize {
-        self.n
+        self.nv
+    }
+    fn nq(&self) -> usize {
+        self.nq
     }
     fn domain(&self) -> (f64, f64) {
         self.base.domain()
@@ -571,5 +715,81 @@ impl<P: Path> Path for ConstrainedPath<P> {
     ) -> Result<(), PathError> {
         self.resolve(s, q, dq, ddq)
             .map_err(|reason| PathError::Evaluation { s, reason })
+    }
+}
+
+/// A free-flyer's pose along a path `π(s)` of its position and roll–pitch–yaw angles
+/// (`[x, y, z, roll, pitch, yaw]`, `R = R_z(yaw) R_y(pitch) R_x(roll)`, 6 coordinates): `γ`
+/// is the free-flyer's configuration `[x, y, z, qx, qy, qz, qw]` (7 entries), `γ′` its
+/// velocity in its own frame, `[Rᵀ p′; Rᵀ ω]` (the model's convention), and `γ″` the
+/// derivative of that, `[Rᵀ p″ − ω_b × Rᵀ p′; Rᵀ ω′]` (`ω`, `ω′` from the angles' rates,
+/// [`gendyn_core::task::rpy_angular_motion`]; `ω_b = Rᵀ ω`). Stay away from pitch ±π/2,
+/// where roll–pitch–yaw angles are singular.
+pub struct FreeFlyerPath<P: Path> {
+    pose: P,
+}
+
+impl<P: Path> FreeFlyerPath<P> {
+    /// The pose path (6 coordinates).
+    pub fn new(pose: P) -> Result<Self, PathError> {
+        if pose.dof() != 6 || pose.nq() != 6 {
+            return Err(PathError::Waypoints(format!(
+                "free-flyer path: the pose path must have the 6 coordinates x, y, z, roll, pitch, yaw, it has {}",
+                pose.dof()
+            )));
+        }
+        Ok(FreeFlyerPath { pose })
+    }
+}
+
+impl<P: Path> Path for FreeFlyerPath<P> {
+    fn dof(&self) -> usize {
+        6
+    }
+    fn nq(&self) -> usize {
+        7
+    }
+    fn domain(&self) -> (f64, f64) {
+        self.pose.domain()
+    }
+    fn eval(
+        &self,
+        s: f64,
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+    ) -> Result<(), PathError> {
+        use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+        let (mut x, mut xd, mut xdd) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+        self.pose.eval(s, &mut x, &mut xd, &mut xdd)?;
+        let rotation = Rotation3::from_euler_angles(x[3], x[4], x[5]);
+        let (w, wd) = gendyn_core::task::rpy_angular_motion(
+            [x[3], x[4], x[5]],
+            [xd[3], xd[4], xd[5]],
+            [xdd[3], xdd[4], xdd[5]],
+        );
+        let rt = rotation.inverse();
+        let v = rt * Vector3::new(xd[0], xd[1], xd[2]);
+        let w_body = rt * w;
+        let vd = rt * Vector3::new(xdd[0], xdd[1], xdd[2]) - w_body.cross(&v);
+        let wd_body = rt * wd;
+        let quaternion = UnitQuaternion::from_rotation_matrix(&rotation);
+        q[..3].copy_from_slice(&x[..3]);
+        q[3..7].copy_from_slice(quaternion.coords.as_slice());
+        dq[..3].copy_from_slice(v.as_slice());
+        dq[3..].copy_from_slice(w_body.as_slice());
+        ddq[..3].copy_from_slice(vd.as_slice());
+        ddq[3..].copy_from_slice(wd_body.as_slice());
+        if q.iter()
+            .chain(dq.iter())
+            .chain(ddq.iter())
+            .any(|v| !v.is_finite())
+        {
+            return Err(PathError::Evaluation {
+                s,
+                reason: "the free-flyer's pose is not finite there".into(),
+            });
+        }
+        Ok(())
     }
 }

@@ -35,10 +35,13 @@ mod stage;
 mod stages;
 
 pub use general::{
-    kutzbach_grubler, saturation_bound, Actuation, Arc, GeneralSystem, InternalForces, Saturation,
+    bound_violation, kutzbach_grubler, saturation_bound, Actuation, Arc, GeneralSystem,
+    InternalForces, Saturation,
 };
 pub use reference::ToppReference;
-pub use solution::{ActiveBound, SwitchingKind, SwitchingPoint, TimedPath, ToppSolution};
+pub use solution::{
+    ActiveBound, SaturationSummary, SwitchingKind, SwitchingPoint, TimedPath, ToppSolution,
+};
 
 use crate::path::{Path, PathError};
 use gendyn_core::dynamics::Dynamics;
@@ -102,6 +105,17 @@ fn check_path(robot: &dyn Dynamics, path: &dyn Path) -> Result<(), DynamicsError
             name: "path coordinates",
             got: path.dof(),
             expected: robot.nv(),
+        });
+    }
+    if path.nq() != robot.nq() {
+        return Err(DynamicsError::InvalidArgument {
+            name: "path",
+            reason: format!(
+                "gives configurations of {} entries, the robot has nq = {} (nv = {}): on free-flyer, spherical or planar joints a path must run on the configuration space (e.g. a FreeFlyerPath, or ConstrainedPath::on_model)",
+                path.nq(),
+                robot.nq(),
+                robot.nv()
+            ),
         });
     }
     Ok(())
@@ -292,33 +306,161 @@ pub struct ToppLimits {
     /// Bounds of the internal forces `λ` of a [`GeneralSystem`] (unilateral contact:
     /// `λ_n ≥ 0`); `None` leaves them free.
     pub internal: Option<Bounds>,
+    /// Linear inequalities on the actuator torques and internal forces together (friction
+    /// cones of contacts); set with [`ToppLimits::with_inequalities`].
+    pub inequalities: Option<ForceInequalities>,
+}
+
+/// Linear inequalities `G [τ; λ] ≤ g` on a general system's actuator torques and internal
+/// forces, the same all along the path: the linearised friction cones of contacts that
+/// stay put ([`gendyn_core::ContactSet::cone_matrix`], which are in root-frame axes), or any
+/// coupling bound. Each becomes a row of the stage LP with a slack `σ ≥ 0`; a row holding
+/// with equality (`σ = 0`) is an active bound in Theorem 4's count (an active cone face).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForceInequalities {
+    /// Columns: `p` actuators then `m` internal forces.
+    pub columns: usize,
+    /// `G`, row-major `rows × columns`.
+    pub matrix: Vec<f64>,
+    /// `g` (`rows`).
+    pub bound: Vec<f64>,
+}
+
+impl ForceInequalities {
+    /// `G_λ λ ≤ g` on the `m` internal forces alone (`g_lambda` row-major `rows × m`) of a
+    /// system with `p` actuators: the torque columns are zero. Errs on sizes that do not
+    /// match or entries that are not finite.
+    pub fn on_forces(
+        actuators: usize,
+        forces: usize,
+        g_lambda: &[f64],
+        bound: &[f64],
+    ) -> Result<Self, ToppError> {
+        let rows = bound.len();
+        if g_lambda.len() != rows * forces {
+            return Err(LimitsError::Count {
+                quantity: "inequality",
+                lower: g_lambda.len(),
+                upper: bound.len(),
+                expected: rows * forces,
+            }
+            .into());
+        }
+        let columns = actuators + forces;
+        let mut matrix = vec![0.0; rows * columns];
+        for r in 0..rows {
+            matrix[r * columns + actuators..(r + 1) * columns]
+                .copy_from_slice(&g_lambda[r * forces..(r + 1) * forces]);
+        }
+        let out = ForceInequalities {
+            columns,
+            matrix,
+            bound: bound.to_vec(),
+        };
+        out.check()?;
+        Ok(out)
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.bound.len()
+    }
+
+    /// The largest `(G [τ; λ] − g)ᵢ` over the rows, clipped at 0 (0: every row holds).
+    pub fn violation(&self, tau: &[f64], lambda: &[f64]) -> f64 {
+        self.matrix
+            .chunks(self.columns.max(1))
+            .zip(&self.bound)
+            .map(|(row, g)| {
+                let dot: f64 = row
+                    .iter()
+                    .zip(tau.iter().chain(lambda))
+                    .map(|(a, b)| a * b)
+                    .sum();
+                dot - g
+            })
+            .fold(0.0, f64::max)
+    }
+
+    fn check(&self) -> Result<(), ToppError> {
+        if self.matrix.len() != self.rows() * self.columns {
+            return Err(LimitsError::Count {
+                quantity: "inequality",
+                lower: self.matrix.len(),
+                upper: self.rows(),
+                expected: self.rows() * self.columns,
+            }
+            .into());
+        }
+        if let Some(k) = self
+            .matrix
+            .iter()
+            .chain(&self.bound)
+            .position(|v| !v.is_finite())
+        {
+            return Err(LimitsError::NotFinite {
+                quantity: "inequality",
+                index: k,
+            }
+            .into());
+        }
+        Ok(())
+    }
 }
 
 impl ToppLimits {
     /// The URDF's effort and velocity limits, symmetric. A joint whose file gives none (0)
     /// is an error naming it: pass limits with [`ToppLimits::new`] instead.
     pub fn from_robot(robot: &dyn Dynamics) -> Result<Self, ToppError> {
+        let all: Vec<usize> = (0..robot.nv()).collect();
+        let l = Self::from_actuated(robot, &all)?;
+        Self::new(robot.nv(), l.torque, l.velocity, None)
+    }
+
+    /// For a general system whose actuator `k` drives coordinate `actuated[k]` (a floating
+    /// base or passive joints left out, [`gendyn_core::Model::actuated_velocities`]): the
+    /// URDF's effort limits of those coordinates as the `p` torque bounds, and the velocity
+    /// limits of every coordinate — unbounded for an unactuated coordinate whose file gives
+    /// none (a free-flyer's). An actuated joint without a positive finite effort or velocity
+    /// limit is an error naming it.
+    pub fn from_actuated(robot: &dyn Dynamics, actuated: &[usize]) -> Result<Self, ToppError> {
         let n = robot.nv();
-        let mut effort = Vec::with_capacity(n);
-        let mut velocity = Vec::with_capacity(n);
-        for i in 0..n {
+        let missing = |i: usize, quantity: &'static str, value: f64| -> ToppError {
+            LimitsError::NotInRobotDescription {
+                joint: robot.joint_name(i).to_string(),
+                quantity,
+                value,
+            }
+            .into()
+        };
+        let valid = |v: f64| v > 0.0 && v.is_finite();
+        let mut effort = Vec::with_capacity(actuated.len());
+        for &i in actuated {
+            if i >= n {
+                return Err(ToppError::Options {
+                    name: "actuated coordinates",
+                    reason: format!("index {i} is not below nv = {n}"),
+                });
+            }
             let l = robot.joint_limits(i);
-            for (what, v) in [("effort", l.effort), ("velocity", l.velocity)] {
-                if !(v > 0.0 && v.is_finite()) {
-                    return Err(LimitsError::NotInRobotDescription {
-                        joint: robot.joint_name(i).to_string(),
-                        quantity: what,
-                        value: v,
-                    }
-                    .into());
-                }
+            if !valid(l.effort) {
+                return Err(missing(i, "effort", l.effort));
             }
             effort.push(l.effort);
-            velocity.push(l.velocity);
         }
-        Self::new(
+        let mut velocity = Vec::with_capacity(n);
+        for i in 0..n {
+            let l = robot.joint_limits(i).velocity;
+            velocity.push(match (valid(l), actuated.contains(&i)) {
+                (true, _) => l,
+                (false, true) => return Err(missing(i, "velocity", l)),
+                (false, false) => f64::INFINITY,
+            });
+        }
+        Self::general(
             n,
             Bounds::symmetric(&effort),
+            None,
             Bounds::symmetric(&velocity),
             None,
         )
@@ -367,7 +509,17 @@ impl ToppLimits {
             velocity,
             acceleration,
             internal,
+            inequalities: None,
         })
+    }
+
+    /// These bounds and the inequalities `G [τ; λ] ≤ g` (for [`solve_general`], which
+    /// checks that `G` has a column per actuator and internal force). Errs on sizes that do
+    /// not match or entries that are not finite.
+    pub fn with_inequalities(mut self, inequalities: ForceInequalities) -> Result<Self, ToppError> {
+        inequalities.check()?;
+        self.inequalities = Some(inequalities);
+        Ok(self)
     }
 }
 
@@ -528,6 +680,27 @@ pub enum LimitsError {
         /// Whether the interval must contain 0.
         around_zero: bool,
     },
+    /// A value that is not finite.
+    #[error("{quantity} entry {index} is not finite")]
+    NotFinite {
+        /// `inequality`.
+        quantity: &'static str,
+        /// The entry.
+        index: usize,
+    },
+    /// Inequalities whose columns are not the system's actuators and internal forces.
+    #[error("inequalities have {columns} columns for {actuators} actuators and {forces} internal forces")]
+    InequalityColumns {
+        /// Columns of `G`.
+        columns: usize,
+        /// Actuators `p`.
+        actuators: usize,
+        /// Internal forces `m`.
+        forces: usize,
+    },
+    /// Inequalities for [`solve`], whose closed form has no stage LP.
+    #[error("inequalities on torques and forces need the stage LP: use solve_general")]
+    InequalitiesWithoutSystem,
     /// Internal-force bounds for [`solve`], which has no constraint forces.
     #[error("internal-force bounds need a system with constraint forces: use solve_general")]
     InternalForcesWithoutSystem,
@@ -537,12 +710,16 @@ pub enum LimitsError {
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct PathTable {
     pub n: usize,
+    /// Configuration entries per point (`n` on a vector space).
+    pub nq: usize,
     /// Actuators and internal forces (general systems; `p = n`, `m = 0` otherwise).
     pub p: usize,
     pub m: usize,
     /// `B̄` per point (`n × p` column-major), empty for `B = I`; `Āᵀ` per point (`n × m`).
     pub actuation: Vec<f64>,
     pub forces: Vec<f64>,
+    /// The internal forces in face coordinates, when the stage LP uses them.
+    pub faces: Option<general::FaceCoordinates>,
     pub names: Vec<String>,
     pub s: Vec<f64>,
     pub q: Vec<f64>,
@@ -556,20 +733,22 @@ pub(crate) struct PathTable {
 impl PathTable {
     fn new(robot: &mut dyn Dynamics, path: &dyn Path, stages: usize) -> Result<Self, ToppError> {
         check_path(robot, path)?;
-        let n = robot.nv();
+        let (n, nq) = (robot.nv(), robot.nq());
         let (s0, s1) = path.domain();
         let len = (stages + 1) * n;
         let mut t = PathTable {
             n,
+            nq,
             p: n,
             m: 0,
             actuation: Vec::new(),
             forces: Vec::new(),
+            faces: None,
             names: (0..n).map(|j| robot.joint_name(j).to_string()).collect(),
             s: (0..=stages)
                 .map(|i| s0 + (s1 - s0) * i as f64 / stages as f64)
                 .collect(),
-            q: vec![0.0; len],
+            q: vec![0.0; (stages + 1) * nq],
             dq: vec![0.0; len],
             ddq: vec![0.0; len],
             a: vec![0.0; len],
@@ -578,15 +757,16 @@ impl PathTable {
         };
         for i in 0..=stages {
             let r = i * n..(i + 1) * n;
+            let rq = i * nq..(i + 1) * nq;
             path.eval(
                 t.s[i],
-                &mut t.q[r.clone()],
+                &mut t.q[rq.clone()],
                 &mut t.dq[r.clone()],
                 &mut t.ddq[r.clone()],
             )?;
             robot
                 .path_coefficients(
-                    &t.q[r.clone()],
+                    &t.q[rq],
                     &t.dq[r.clone()],
                     &t.ddq[r.clone()],
                     &mut t.a[r.clone()],
@@ -647,10 +827,12 @@ pub fn solve(
     options: &ToppOptions,
 ) -> Result<ToppSolution, ToppError> {
     let n = robot.nv();
-    check_vector_space(robot)?;
     check_options(path, options)?;
     if limits.internal.is_some() {
         return Err(LimitsError::InternalForcesWithoutSystem.into());
+    }
+    if limits.inequalities.is_some() {
+        return Err(LimitsError::InequalitiesWithoutSystem.into());
     }
     let limits = ToppLimits::new(
         n,
@@ -680,22 +862,34 @@ pub fn solve_general(
     options: &ToppOptions,
 ) -> Result<ToppSolution, ToppError> {
     let n = robot.nv();
-    check_vector_space(robot)?;
     check_options(path, options)?;
     let (p, m) = (system.actuators(n), system.forces());
+    let inequalities = limits.inequalities.clone();
     check_bounds("actuator torque", &limits.torque, p, false)?;
     if let Some(b) = &limits.internal {
         check_bounds("internal-force", b, m, false)?;
     }
-    let limits = ToppLimits::general(
+    let mut limits = ToppLimits::general(
         n,
         limits.torque.clone(),
         limits.internal.clone(),
         limits.velocity.clone(),
         limits.acceleration.clone(),
     )?;
+    if let Some(g) = &inequalities {
+        if g.columns != p + m {
+            return Err(LimitsError::InequalityColumns {
+                columns: g.columns,
+                actuators: p,
+                forces: m,
+            }
+            .into());
+        }
+        limits = limits.with_inequalities(g.clone())?;
+    }
     let mut table = PathTable::new(robot, path, options.stages)?;
     system.tabulate(robot, &mut table)?;
+    table.faces = general::FaceCoordinates::new(&table, &limits);
     let mut stages = general::LpStages::new(&table, &limits, options.discretisation);
     let mut profile = match options.method {
         Method::Reach => reach::solve(&table, &mut stages, options)?,
@@ -706,22 +900,6 @@ pub fn solve_general(
 }
 
 /// Check the options and the path's domain.
-/// A path runs in a vector space of coordinates: robots with free-flyer, spherical or
-/// planar joints are refused.
-fn check_vector_space(robot: &dyn Dynamics) -> Result<(), ToppError> {
-    if robot.nq() == robot.nv() && robot.configuration_space().is_none() {
-        return Ok(());
-    }
-    Err(ToppError::Options {
-        name: "robot",
-        reason: format!(
-            "has free-flyer, spherical or planar joints (nq = {}, nv = {}); time-optimal path following runs on robots whose coordinates are a vector space",
-            robot.nq(),
-            robot.nv()
-        ),
-    })
-}
-
 fn check_options(path: &dyn Path, options: &ToppOptions) -> Result<(), ToppError> {
     if options.stages == 0 {
         return Err(ToppError::Options {

@@ -86,6 +86,23 @@ pub struct ToppSolution {
     limits: ToppLimits,
 }
 
+/// Theorem 4 checked on a solution ([`ToppSolution::saturation_summary`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SaturationSummary {
+    /// `L = p + m + 1 − n`.
+    pub bound: i64,
+    /// The fewest bounds active at a point on a bang-bang arc (`s̈` at the LP's max or min);
+    /// the theorem says at least `L`. `None` if no point is on one.
+    pub min_on_arcs: Option<usize>,
+    /// The fewest over all grid points.
+    pub min_all_points: Option<usize>,
+    /// Grid points on bang-bang arcs.
+    pub points_on_arcs: usize,
+    /// The largest `(G [τ; λ] − g)ᵢ` at the points' vertices (0 when every row holds or
+    /// there are no inequalities).
+    pub max_inequality_violation: f64,
+}
+
 /// A time-optimal motion sampled at a fixed rate: the path state `s, ṡ, s̈` per sample and
 /// the joint motion ([`JointTrajectory`], the layout of every sampled motion); the last
 /// sample is at the end of the motion.
@@ -163,10 +180,18 @@ impl ToppSolution {
         &self.limits
     }
 
-    /// `γ(s_i)`, `γ′(s_i)` at grid point `i`.
+    /// Number of configuration entries (`nv` on a vector space).
+    pub fn nq(&self) -> usize {
+        self.table.nq
+    }
+
+    /// `γ(s_i)` (`nq` entries), `γ′(s_i)` (`nv`) at grid point `i`.
     pub fn path_point(&self, i: usize) -> (&[f64], &[f64]) {
-        let r = i * self.table.n..(i + 1) * self.table.n;
-        (&self.table.q[r.clone()], &self.table.dq[r])
+        let (n, nq) = (self.table.n, self.table.nq);
+        (
+            &self.table.q[i * nq..(i + 1) * nq],
+            &self.table.dq[i * n..(i + 1) * n],
+        )
     }
 
     /// The stage whose `s̈` applies at grid point `i` going forward (the last point takes
@@ -208,6 +233,37 @@ impl ToppSolution {
         let x = self.sd[i] * self.sd[i];
         let u = (i < self.stages()).then(|| self.sdd[i]);
         lp.saturation(i, u, x, rel)
+    }
+
+    /// Theorem 4 over the grid: at every point, the vertex of [`ToppSolution::saturation`]
+    /// (bounds active within `rel`), the fewest saturated actuator, internal-force and
+    /// inequality bounds on the bang-bang arcs and over all points, and the largest
+    /// violation of the inequalities `G [τ; λ] ≤ g` there.
+    pub fn saturation_summary(&self, rel: f64) -> SaturationSummary {
+        let mut out = SaturationSummary {
+            bound: self.theorem_bound(),
+            min_on_arcs: None,
+            min_all_points: None,
+            points_on_arcs: 0,
+            max_inequality_violation: 0.0,
+        };
+        for i in 0..self.s.len() {
+            let Some(sat) = self.saturation(i, rel) else {
+                continue;
+            };
+            let c = sat.count();
+            out.min_all_points = Some(out.min_all_points.map_or(c, |m| m.min(c)));
+            if sat.arc != super::Arc::Interior {
+                out.points_on_arcs += 1;
+                out.min_on_arcs = Some(out.min_on_arcs.map_or(c, |m| m.min(c)));
+            }
+            if let Some(g) = &self.limits.inequalities {
+                out.max_inequality_violation = out
+                    .max_inequality_violation
+                    .max(g.violation(&sat.tau, &sat.lambda));
+            }
+        }
+        out
     }
 
     /// `τ = a s̈ + b ṡ² + c` at grid point `i` with the `s̈` of `stage` (`i` or `i − 1`:
@@ -321,11 +377,12 @@ impl ToppSolution {
     /// at the end: `q = γ(s(t))`, `q̇ = γ′ ṡ`, `q̈ = γ″ ṡ² + γ′ s̈` on the path solved for
     /// (`path` must be that path). Errs where the path has no value or has another size.
     pub fn resample(&self, path: &dyn Path, rate: f64) -> Result<TimedPath, PathError> {
-        let n = self.table.n;
-        if path.dof() != n {
+        let (n, nq) = (self.table.n, self.table.nq);
+        if path.dof() != n || path.nq() != nq {
             return Err(PathError::Waypoints(format!(
-                "resample: the path has {} coordinates, the solution {n}",
-                path.dof()
+                "resample: the path has {} coordinates ({} configuration entries), the solution {n} ({nq})",
+                path.dof(),
+                path.nq()
             )));
         }
         let times = sample_times(self.duration, rate);
@@ -334,9 +391,13 @@ impl ToppSolution {
             s: Vec::with_capacity(count),
             sd: Vec::with_capacity(count),
             sdd: Vec::with_capacity(count),
-            motion: JointTrajectory::with_capacity(n, count),
+            motion: if nq == n {
+                JointTrajectory::with_capacity(n, count)
+            } else {
+                JointTrajectory::on_configuration_space(nq, n)
+            },
         };
-        let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut q, mut dq, mut ddq) = (vec![0.0; nq], vec![0.0; n], vec![0.0; n]);
         let (mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n]);
         let mut i = 0;
         for &t in &times {
