@@ -249,6 +249,12 @@ fn theorem_4_and_the_replay_of_solo_moving_its_base_over_fixed_feet() {
     // to 1e-3, between the grid points too.
     let traj = sol.resample(ex.path.as_ref(), 10_000.0).unwrap();
     assert_eq!(traj.motion.nq(), 19);
+    // A joint reference runs on a vector space: refused, pointing to resample.
+    let e = gendyn_planning::topp::ToppReference::new(&sol, ex.path.as_ref())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("resample"), "{e}");
     let b = ex.actuation.clone().unwrap();
     let mut system = motors_and_feet(&b, feet.as_mut());
     let mut worst = 0.0f64;

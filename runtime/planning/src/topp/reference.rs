@@ -23,6 +23,16 @@ impl<'a> ToppReference<'a> {
                 expected: solution.nv(),
             });
         }
+        if path.nq() != path.dof() {
+            return Err(DynamicsError::InvalidArgument {
+                name: "path",
+                reason: format!(
+                    "its configuration has {} entries for {} coordinates: a joint reference runs on a vector space (resample the solution instead, ToppSolution::resample)",
+                    path.nq(),
+                    path.dof()
+                ),
+            });
+        }
         Ok(ToppReference { solution, path })
     }
 }
@@ -50,7 +60,7 @@ impl JointReference for ToppReference<'_> {
                 t,
                 reason: e.to_string(),
             })?;
-        for i in 0..q.len() {
+        for i in 0..qd.len() {
             let (d1, d2) = (qd[i], qdd[i]);
             qd[i] = d1 * sd;
             qdd[i] = d2 * sd * sd + d1 * sdd;
