@@ -8,7 +8,7 @@
 
 use super::stages::Stages;
 use super::{
-    velocity_cap_sq, Discretisation, LimitsError, PathTable, ToppError, ToppLimits, X_MAX,
+    check_bounds, velocity_cap_sq, Discretisation, PathTable, ToppError, ToppLimits, X_MAX,
 };
 use crate::lp::{LpSolver, LpStatus};
 use gendyn_core::constraint::{Constraint, ConstraintBuffers, ConstraintState};
@@ -228,33 +228,21 @@ pub fn bound_violation(
             sides.push((j, -1.0, lo));
         }
     };
-    if limits.torque.lower.len() != p {
-        return Err(LimitsError::Count {
-            quantity: "actuator torque",
-            lower: limits.torque.lower.len(),
-            upper: limits.torque.upper.len(),
-            expected: p,
-        }
-        .into());
-    }
+    check_bounds("actuator torque", &limits.torque, p, false)?;
     for l in 0..p {
         push(l, limits.torque.lower[l], limits.torque.upper[l]);
     }
     if let Some(b) = &limits.internal {
-        for l in 0..m.min(b.lower.len()) {
+        check_bounds("internal-force", b, m, false)?;
+        for l in 0..m {
             push(p + l, b.lower[l], b.upper[l]);
         }
     }
     let ineq = limits.inequalities.as_ref();
-    let r_ineq = ineq.map_or(0, |g| g.rows());
-    if let Some(g) = ineq.filter(|g| g.columns != p + m) {
-        return Err(LimitsError::InequalityColumns {
-            columns: g.columns,
-            actuators: p,
-            forces: m,
-        }
-        .into());
+    if let Some(g) = ineq {
+        g.check_for(p, m)?;
     }
+    let r_ineq = ineq.map_or(0, |g| g.rows());
     let slacks = sides.len() + r_ineq;
     let t = p + m;
     let vars = p + m + 1 + slacks;

@@ -382,6 +382,21 @@ impl ForceInequalities {
             .fold(0.0, f64::max)
     }
 
+    /// [`ForceInequalities::check`] and a column per actuator (`p`) and internal force (`m`).
+    pub(crate) fn check_for(&self, p: usize, m: usize) -> Result<(), ToppError> {
+        self.check()?;
+        if self.columns != p + m {
+            return Err(LimitsError::InequalityColumns {
+                columns: self.columns,
+                actuators: p,
+                forces: m,
+            }
+            .into());
+        }
+        Ok(())
+    }
+
+    /// Sizes agree and every entry is finite.
     fn check(&self) -> Result<(), ToppError> {
         if self.matrix.len() != self.rows() * self.columns {
             return Err(LimitsError::Count {
@@ -864,29 +879,23 @@ pub fn solve_general(
     let n = robot.nv();
     check_options(path, options)?;
     let (p, m) = (system.actuators(n), system.forces());
-    let inequalities = limits.inequalities.clone();
     check_bounds("actuator torque", &limits.torque, p, false)?;
     if let Some(b) = &limits.internal {
         check_bounds("internal-force", b, m, false)?;
     }
-    let mut limits = ToppLimits::general(
-        n,
-        limits.torque.clone(),
-        limits.internal.clone(),
-        limits.velocity.clone(),
-        limits.acceleration.clone(),
-    )?;
-    if let Some(g) = &inequalities {
-        if g.columns != p + m {
-            return Err(LimitsError::InequalityColumns {
-                columns: g.columns,
-                actuators: p,
-                forces: m,
-            }
-            .into());
-        }
-        limits = limits.with_inequalities(g.clone())?;
+    if let Some(g) = &limits.inequalities {
+        g.check_for(p, m)?;
     }
+    let limits = ToppLimits {
+        inequalities: limits.inequalities.clone(),
+        ..ToppLimits::general(
+            n,
+            limits.torque.clone(),
+            limits.internal.clone(),
+            limits.velocity.clone(),
+            limits.acceleration.clone(),
+        )?
+    };
     let mut table = PathTable::new(robot, path, options.stages)?;
     system.tabulate(robot, &mut table)?;
     table.faces = general::FaceCoordinates::new(&table, &limits);
