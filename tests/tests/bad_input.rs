@@ -140,6 +140,24 @@ fn zero_axis_on_moving_joints_only() {
     assert!(
         (m.joints()[1].axis[1] - 0.6).abs() < 1e-15 && (m.joints()[1].axis[2] - 0.8).abs() < 1e-15
     );
+    // Huge entries are normalised without overflow (their squares are infinite), so the
+    // joint keeps its axis and the link its inertia in M; tiny ones are still the zero vector.
+    let m = load(&[("{axis2}", "0 1e300 1e300")]).unwrap();
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    assert!(
+        (m.joints()[1].axis[1] - h).abs() < 1e-15 && (m.joints()[1].axis[2] - h).abs() < 1e-15,
+        "{:?}",
+        m.joints()[1].axis
+    );
+    let mut d = ModelDynamics::new(m);
+    let mut mass = [0.0; 4];
+    d.mass_matrix(&[0.1, 0.2], &mut mass).unwrap();
+    assert!(
+        mass[3] > 1e-3,
+        "the second joint moves its link: M = {mass:?}"
+    );
+    let e = err(&[("{axis2}", "0 1e-300 0")]);
+    assert!(e.contains("zero vector"), "{e}");
 }
 
 #[test]
@@ -436,4 +454,206 @@ fn generated_link_lookup_by_name_names_the_links_it_has() {
         message.contains("`elbow`") && message.contains("`tip`"),
         "{message}"
     );
+}
+
+#[test]
+fn deep_nesting_and_content_after_the_root_are_refused_naming_the_line() {
+    // 30 000 nested unknown elements inside <robot>: refused by the linear scan (the XML
+    // parsers would recurse once per level), on the 2 MiB stack of a test thread.
+    let deep = urdf(&[(
+        "{extra}",
+        &format!("{}{}", "<x>".repeat(30_000), "</x>".repeat(30_000)),
+    )]);
+    let e = Model::from_urdf_str(&deep, "bad.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("line 22: elements nested more than 64 deep"),
+        "{e}"
+    );
+    // 63 levels inside <robot>, with comments, CDATA and quoted `>` and `/`, still load.
+    let inner = "<x a=\"1>2\" b='/'><!-- <y> --><![CDATA[<y>]]>";
+    let fine = urdf(&[(
+        "{extra}",
+        &format!("{}{}", inner.repeat(63), "</x>".repeat(63)),
+    )]);
+    assert_eq!(Model::from_urdf_str(&fine, "ok.urdf").unwrap().nv(), 2);
+    for (extra_after_root, expect) in [
+        (
+            "<robot name=\"second\"/>",
+            "line 24: an element after the root element's end",
+        ),
+        (
+            "trailing text",
+            "line 24: text after the root element's end",
+        ),
+    ] {
+        let text = format!("{}\n{extra_after_root}", urdf(&[]));
+        let e = Model::from_urdf_str(&text, "bad.urdf")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("bad.urdf: ") && e.contains(expect), "{e}");
+    }
+    let with_nul = urdf(&[("{extra}", "\0")]);
+    let e = Model::from_urdf_str(&with_nul, "bad.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 22: NUL character"), "{e}");
+    // Comments and white space after the root are fine.
+    let text = format!("{}\n<!-- end -->\n\n", urdf(&[]));
+    assert!(Model::from_urdf_str(&text, "ok.urdf").is_ok());
+}
+
+/// Three revolute joints in a chain; `mimics[k]` is the `<mimic>` element of joint `k + 1`.
+fn mimic_chain(mimics: [&str; 3]) -> String {
+    let mut s = String::from("<robot name=\"m\"><link name=\"l0\"/>");
+    for k in 1..=3 {
+        s += &format!(
+            r#"<joint name="j{k}" type="revolute"><parent link="l{p}"/><child link="l{k}"/>
+  <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>{m}</joint>
+<link name="l{k}"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+  <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>"#,
+            p = k - 1,
+            m = mimics[k - 1]
+        );
+    }
+    s + "</robot>"
+}
+
+#[test]
+fn mimic_cycles_and_self_mimic_are_refused_naming_the_joint() {
+    let e = Model::from_urdf_str(&mimic_chain(["<mimic joint=\"j1\"/>", "", ""]), "m.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("joint \"j1\" <mimic>") && e.contains("mimic itself"),
+        "{e}"
+    );
+    let cycle = [
+        "<mimic joint=\"j3\"/>",
+        "<mimic joint=\"j1\"/>",
+        "<mimic joint=\"j2\"/>",
+    ];
+    let e = Model::from_urdf_str(&mimic_chain(cycle), "m.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("<mimic> relations form a cycle") && e.contains("joint \"j1\""),
+        "{e}"
+    );
+    // A chain that ends at a free joint is fine.
+    let chain = ["", "<mimic joint=\"j1\"/>", "<mimic joint=\"j2\"/>"];
+    assert_eq!(
+        Model::from_urdf_str(&mimic_chain(chain), "m.urdf")
+            .unwrap()
+            .mimics()
+            .len(),
+        2
+    );
+}
+
+#[test]
+fn results_that_overflow_are_errors_naming_the_result() {
+    let mut d = ModelDynamics::new(load(&[]).unwrap());
+    let mut h = [0.0; 2];
+    let e = d
+        .nonlinear_effects(&[0.1, 0.2], &[1e308, 1e308], &mut h)
+        .unwrap_err();
+    assert!(
+        matches!(e, DynamicsError::NonFiniteResult { name: "h", .. }),
+        "{e:?}"
+    );
+    let mut tau = [0.0; 2];
+    let e = d
+        .inverse_dynamics(&[0.1, 0.2], &[1e308, 0.0], &[0.0; 2], &mut tau)
+        .unwrap_err();
+    assert!(
+        matches!(e, DynamicsError::NonFiniteResult { name: "tau", .. }),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn number_errors_name_the_element_and_attribute() {
+    let cases = [
+        (
+            vec![("{l2_inertial}", inertial("abc", DIAG))],
+            r#"link "l2" <inertial> <mass value="abc">: `abc` is not a number"#,
+        ),
+        (
+            vec![("{j1_xyz}", "0 0".to_string())],
+            r#"joint "j1" <origin xyz="0 0">: expected 3 numbers, got 2"#,
+        ),
+        (
+            // The URDF parser read this as three numbers, dropping the word.
+            vec![("{axis2}", "0 abc 1 0".to_string())],
+            r#"joint "j2" <axis xyz="0 abc 1 0">: `abc` is not a number"#,
+        ),
+        (
+            vec![(
+                "{l2_inertial}",
+                r#"<inertial><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#
+                    .to_string(),
+            )],
+            r#"link "l2" <inertial>: missing <mass>"#,
+        ),
+        (
+            vec![(
+                "{l2_inertial}",
+                r#"<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0"/></inertial>"#
+                    .to_string(),
+            )],
+            r#"link "l2" <inertial> <inertia>: missing `izz`"#,
+        ),
+    ];
+    for (patch, expect) in cases {
+        let patch: Vec<(&str, &str)> = patch.iter().map(|(k, v)| (*k, v.as_str())).collect();
+        let e = err(&patch);
+        assert!(e.contains(expect), "got `{e}`, expected `{expect}`");
+    }
+}
+
+#[test]
+fn slightly_indefinite_inertia_is_used_with_a_warning_and_repair_is_opt_in() {
+    use gendyn_core::model::urdf::INERTIA_TOLERANCE;
+    // Tiago's antenna links: an eigenvalue of −3.5e-8 kg·m², within the tolerance.
+    let small = r#"ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="-3.5e-8""#;
+    let m = load(&[("{l2_inertial}", &inertial("0.01", small))]).unwrap();
+    let w = m.warnings().join("\n");
+    assert!(
+        w.contains("link \"l2\": inertia tensor is indefinite within the tolerance"),
+        "{w}"
+    );
+    let l2 = m.frames().iter().find(|f| f.name == "l2").unwrap();
+    assert_eq!(l2.inertia.rot_inertia.0[2][2], -3.5e-8, "used as given");
+    // Beyond the tolerance: rejected, naming the option that repairs it.
+    let e = err(&[("{l2_inertial}", &inertial("0.5", INDEFINITE))]);
+    assert!(
+        e.contains("repair_inertia") && e.contains("--repair-inertia"),
+        "{e}"
+    );
+    const { assert!(0.04 > INERTIA_TOLERANCE) };
+    // Repaired on request: the nearest PSD tensor (eigenvalues of [[.01, .05], [.05, .01]]
+    // are .06 and −.04 along (1, ±1)/√2; the negative one is set to 0).
+    let options = gendyn_core::UrdfOptions {
+        repair_inertia: true,
+    };
+    let text = urdf(&[("{l2_inertial}", &inertial("0.5", INDEFINITE))]);
+    let m = Model::from_urdf_str_with_options(&text, "bad.urdf", Root::Fixed, options).unwrap();
+    assert!(m
+        .warnings()
+        .join("\n")
+        .contains("link \"l2\": inertia tensor is not positive semi-definite"));
+    let l2 = m.frames().iter().find(|f| f.name == "l2").unwrap();
+    let expect = [[0.03, 0.03, 0.0], [0.03, 0.03, 0.0], [0.0, 0.0, 0.01]];
+    for (got, expect) in l2
+        .inertia
+        .rot_inertia
+        .0
+        .iter()
+        .flatten()
+        .zip(expect.iter().flatten())
+    {
+        assert!((got - expect).abs() < 1e-12, "{:?}", l2.inertia.rot_inertia);
+    }
 }

@@ -7,6 +7,7 @@
 
 use crate::algo::{self, JacobianFrame, Work};
 use crate::configuration::checked_configuration;
+use crate::constraint::check_result;
 use crate::error::DynamicsError;
 use crate::model::{JointLimits, Model};
 use crate::spatial::Transform;
@@ -124,7 +125,9 @@ pub trait Dynamics {
 }
 
 /// The generic (model-driven) numeric path: a [`Model`] and its [`Work`] buffers.
-/// Allocation-free per call once constructed; checks lengths and finiteness of inputs.
+/// Allocation-free per call once constructed; checks lengths and finiteness of inputs, and
+/// of results (a finite input can overflow, e.g. `q̇ = 1e308`: the call then errs with
+/// [`DynamicsError::NonFiniteResult`] naming the result).
 #[derive(Clone, Debug)]
 pub struct ModelDynamics {
     model: Model,
@@ -330,18 +333,22 @@ impl ModelDynamics {
     ) -> Result<(), DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         check_velocities(&self.model, &[("qd", qd), ("qdd", qdd)])?;
-        algo::rnea_derivatives(&self.model, &mut self.work, q, qd, qdd, dtau_dq, dtau_dqd)
+        algo::rnea_derivatives(&self.model, &mut self.work, q, qd, qdd, dtau_dq, dtau_dqd)?;
+        check_result("dtau_dq", dtau_dq)?;
+        check_result("dtau_dqd", dtau_dqd)
     }
     /// Kinetic energy at `(q, q̇)`.
     pub fn kinetic_energy(&mut self, q: &[f64], qd: &[f64]) -> Result<f64, DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         check_velocities(&self.model, &[("qd", qd)])?;
-        algo::kinetic_energy(&self.model, &mut self.work, q, qd)
+        let e = algo::kinetic_energy(&self.model, &mut self.work, q, qd)?;
+        check_result("kinetic_energy", &[e]).map(|()| e)
     }
     /// Potential energy at `q`.
     pub fn potential_energy(&mut self, q: &[f64]) -> Result<f64, DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
-        algo::potential_energy(&self.model, &mut self.work, q)
+        let e = algo::potential_energy(&self.model, &mut self.work, q)?;
+        check_result("potential_energy", &[e]).map(|()| e)
     }
     /// `M(q)` as a new matrix (allocates; for tools, not control loops).
     pub fn mass_matrix_owned(&mut self, q: &[f64]) -> Result<DMatrix<f64>, DynamicsError> {
@@ -401,7 +408,8 @@ impl Dynamics for ModelDynamics {
     }
     fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
-        algo::crba(&self.model, &mut self.work, q, m)
+        algo::crba(&self.model, &mut self.work, q, m)?;
+        check_result("M", m)
     }
     fn nonlinear_effects(
         &mut self,
@@ -411,11 +419,13 @@ impl Dynamics for ModelDynamics {
     ) -> Result<(), DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         check_velocities(&self.model, &[("qd", qd)])?;
-        algo::nonlinear_effects(&self.model, &mut self.work, q, qd, h)
+        algo::nonlinear_effects(&self.model, &mut self.work, q, qd, h)?;
+        check_result("h", h)
     }
     fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
-        algo::gravity_torque(&self.model, &mut self.work, q, g)
+        algo::gravity_torque(&self.model, &mut self.work, q, g)?;
+        check_result("g", g)
     }
     fn inverse_dynamics(
         &mut self,
@@ -426,7 +436,8 @@ impl Dynamics for ModelDynamics {
     ) -> Result<(), DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         check_velocities(&self.model, &[("qd", qd), ("qdd", qdd)])?;
-        algo::rnea(&self.model, &mut self.work, q, qd, qdd, tau)
+        algo::rnea(&self.model, &mut self.work, q, qd, qdd, tau)?;
+        check_result("tau", tau)
     }
     fn forward_dynamics(
         &mut self,
@@ -446,7 +457,7 @@ impl Dynamics for ModelDynamics {
                     .clone(),
             });
         }
-        Ok(())
+        check_result("qdd", qdd)
     }
     fn coriolis_matrix(
         &mut self,
@@ -456,6 +467,7 @@ impl Dynamics for ModelDynamics {
     ) -> Result<(), DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         check_velocities(&self.model, &[("qd", qd)])?;
-        algo::coriolis_matrix(&self.model, &mut self.work, q, qd, c)
+        algo::coriolis_matrix(&self.model, &mut self.work, q, qd, c)?;
+        check_result("C", c)
     }
 }

@@ -33,6 +33,7 @@ pub use constraint::{
 pub use contact::{Contact, ContactKind, ContactSet, FrictionCone};
 pub use dynamics::{Dynamics, ModelDynamics};
 pub use error::{DynamicsError, ModelError};
+pub use model::urdf::UrdfOptions;
 pub use model::{Joint, JointKind, JointLimits, Model, Root};
 pub use nalgebra;
 pub use scalar::Scalar;

@@ -2,7 +2,8 @@
 //!
 //! A [`Model`] holds structure and `f64` parameters and is never changed by an algorithm
 //! (Pinocchio's Model/Data split; per-call scratch lives in [`crate::algo::Work`]). Only
-//! [`urdf`] (the description) and [`srdf`] (reference poses) know XML.
+//! [`urdf`] (the description) and [`srdf`] (reference poses) know XML; both first run
+//! [`xml_scan`], a linear check of the document's nesting and its end.
 //!
 //! Structure: body 0 is fixed to the world — the root link with every link attached to it
 //! through fixed joints merged in, or, for a model loaded with a free-flyer root
@@ -22,6 +23,7 @@
 
 pub mod srdf;
 pub mod urdf;
+pub mod xml_scan;
 
 use crate::error::ModelError;
 use crate::spatial::{Inertia, Mat3, Transform, Vec3};

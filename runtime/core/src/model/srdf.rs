@@ -19,6 +19,7 @@ fn group_states(srdf: &str, file: &Path) -> Result<GroupStates, ModelError> {
         file: file.to_path_buf(),
         reason,
     };
+    super::xml_scan::check_structure(srdf).map_err(parse)?;
     let root: xml::Element = srdf
         .parse()
         .map_err(|e: xml::BuilderError| parse(e.to_string()))?;

@@ -3,9 +3,12 @@
 //! Conventions (docs/theory.md §1): `rpy` is `R = Rz(yaw)·Ry(pitch)·Rx(roll)`; inertial origins
 //! may be rotated (the tensor is rotated into the link frame); joint axes are normalised
 //! and a zero axis on a moving joint is an error (a fixed joint's axis is ignored); fixed
-//! joints are merged into their parent body; negative masses and indefinite inertia
-//! tensors are rejected, zero or semi-definite ones accepted; a tensor violating the
-//! triangle inequality is a warning. A `floating` joint is a free-flyer; a `planar` joint moves
+//! joints are merged into their parent body; negative masses are rejected; zero or
+//! semi-definite inertia tensors are accepted, indefinite ones within [`INERTIA_TOLERANCE`]
+//! used as given with a warning and beyond it rejected (or, with
+//! [`UrdfOptions::repair_inertia`], replaced by the nearest positive semi-definite tensor,
+//! warned); a tensor violating the triangle inequality is a warning. Numeric attributes are
+//! checked before the parser reads them, so their errors name element and attribute. A `floating` joint is a free-flyer; a `planar` joint moves
 //! in its frame's x–y plane (Pinocchio ignores the URDF axis, so any axis but `0 0 1` is
 //! rejected rather than silently misread); URDF's `spherical` type is not in the URDF
 //! specification and is rejected (make a joint spherical with [`Model::set_spherical`]).
@@ -35,12 +38,7 @@ impl Model {
         path: impl AsRef<Path>,
         root: Root,
     ) -> Result<Model, ModelError> {
-        let path = path.as_ref();
-        let xml = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
-        Model::from_urdf_str_with_root(&xml, path, root)
+        Model::from_urdf_file_with_options(path, root, UrdfOptions::default())
     }
 
     /// Load a URDF from a string, root welded to the world; `file` names it in error
@@ -56,29 +54,68 @@ impl Model {
         file: impl AsRef<Path>,
         root: Root,
     ) -> Result<Model, ModelError> {
+        Model::from_urdf_str_with_options(xml, file, root, UrdfOptions::default())
+    }
+
+    /// Load a URDF file with the given root attachment and loader options (e.g.
+    /// [`UrdfOptions::repair_inertia`]).
+    pub fn from_urdf_file_with_options(
+        path: impl AsRef<Path>,
+        root: Root,
+        options: UrdfOptions,
+    ) -> Result<Model, ModelError> {
+        let path = path.as_ref();
+        let xml = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        Model::from_urdf_str_with_options(&xml, path, root, options)
+    }
+
+    /// Load a URDF from a string with the given root attachment and loader options; `file`
+    /// names it in error messages.
+    pub fn from_urdf_str_with_options(
+        xml: &str,
+        file: impl AsRef<Path>,
+        root: Root,
+        options: UrdfOptions,
+    ) -> Result<Model, ModelError> {
         let file = file.as_ref().to_path_buf();
         let parse_error = |reason: String| ModelError::Parse {
             file: file.clone(),
             reason,
         };
-        let dynamics_only = strip_geometry(xml).map_err(parse_error)?;
+        super::xml_scan::check_structure(xml).map_err(parse_error)?;
+        let dynamics_only = strip_geometry(xml, &file)?;
         let robot =
             urdf_rs::read_from_string(&dynamics_only).map_err(|e| parse_error(e.to_string()))?;
-        build(&robot, &file, root)
+        build(&robot, &file, root, options)
     }
 }
 
 /// Remove what dynamics does not read — `<visual>`, `<collision>` and `<material>` — so
 /// that malformed geometry (a `<texture/>` without a file, a mesh we never load) cannot
-/// reject a model whose kinematics and inertias are fine.
-fn strip_geometry(text: &str) -> Result<String, String> {
-    let mut root: xml::Element = text.parse().map_err(|e: xml::BuilderError| e.to_string())?;
+/// reject a model whose kinematics and inertias are fine; check the numbers dynamics does
+/// read ([`check_numbers`]) so their errors name the element and attribute.
+fn strip_geometry(text: &str, file: &Path) -> Result<String, ModelError> {
+    let parse_error = |reason: String| ModelError::Parse {
+        file: file.to_path_buf(),
+        reason,
+    };
+    let mut root: xml::Element = text
+        .parse()
+        .map_err(|e: xml::BuilderError| parse_error(e.to_string()))?;
     if root.name != "robot" {
-        return Err(format!(
+        return Err(parse_error(format!(
             "the root element is <{}>, expected <robot>",
             root.name
-        ));
+        )));
     }
+    check_numbers(&root).map_err(|(element, reason)| ModelError::Invalid {
+        file: file.to_path_buf(),
+        element,
+        reason,
+    })?;
     root.children
         .retain(|c| !matches!(c, xml::Xml::ElementNode(e) if e.name == "material"));
     for child in &mut root.children {
@@ -91,6 +128,131 @@ fn strip_geometry(text: &str) -> Result<String, String> {
     Ok(root.to_string())
 }
 
+/// The numeric attributes dynamics reads, per element: `(element, [(attribute, numbers
+/// it holds, required)])`.
+type NumericAttributes = [(&'static str, &'static [(&'static str, usize, bool)])];
+
+const INERTIAL_NUMBERS: &NumericAttributes = &[
+    ("origin", &[("xyz", 3, false), ("rpy", 3, false)]),
+    ("mass", &[("value", 1, true)]),
+    (
+        "inertia",
+        &[
+            ("ixx", 1, true),
+            ("ixy", 1, true),
+            ("ixz", 1, true),
+            ("iyy", 1, true),
+            ("iyz", 1, true),
+            ("izz", 1, true),
+        ],
+    ),
+];
+
+const JOINT_NUMBERS: &NumericAttributes = &[
+    ("origin", &[("xyz", 3, false), ("rpy", 3, false)]),
+    ("axis", &[("xyz", 3, false)]),
+    (
+        "limit",
+        &[
+            ("lower", 1, false),
+            ("upper", 1, false),
+            ("effort", 1, false),
+            ("velocity", 1, true),
+        ],
+    ),
+    ("dynamics", &[("damping", 1, false), ("friction", 1, false)]),
+    ("mimic", &[("multiplier", 1, false), ("offset", 1, false)]),
+];
+
+/// Check every numeric attribute dynamics reads before the URDF parser does (it reports
+/// "invalid float literal" without saying where, and reads `xyz="0 abc 0 0"` as three
+/// numbers). `Err` is `(element, reason)`, e.g. `link "l2" <inertial> <mass value="abc">` and
+/// ``"`abc` is not a number"``.
+fn check_numbers(root: &xml::Element) -> Result<(), (String, String)> {
+    let named = |e: &xml::Element| {
+        format!(
+            "{} \"{}\"",
+            e.name,
+            e.get_attribute("name", None).unwrap_or("")
+        )
+    };
+    let check = |owner: String, parent: &xml::Element, table: &NumericAttributes| {
+        for (child_name, attributes) in table {
+            for child in parent.get_children(child_name, None) {
+                for &(attribute, count, required) in *attributes {
+                    let at =
+                        |value: &str| format!("{owner} <{child_name} {attribute}=\"{value}\">");
+                    let Some(value) = child.get_attribute(attribute, None) else {
+                        if required {
+                            return Err((
+                                format!("{owner} <{child_name}>"),
+                                format!("missing `{attribute}`"),
+                            ));
+                        }
+                        continue;
+                    };
+                    let words: Vec<&str> = value.split_whitespace().collect();
+                    if let Some(bad) = words.iter().find(|w| w.parse::<f64>().is_err()) {
+                        return Err((at(value), format!("`{bad}` is not a number")));
+                    }
+                    if words.len() != count {
+                        let expected = if count == 1 {
+                            "one number".to_string()
+                        } else {
+                            format!("{count} numbers")
+                        };
+                        return Err((
+                            at(value),
+                            format!("expected {expected}, got {}", words.len()),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    };
+    for link in root.get_children("link", None) {
+        for inertial in link.get_children("inertial", None) {
+            let owner = format!("{} <inertial>", named(link));
+            for required in ["mass", "inertia"] {
+                if inertial.get_child(required, None).is_none() {
+                    return Err((owner, format!("missing <{required}>")));
+                }
+            }
+            check(owner, inertial, INERTIAL_NUMBERS)?;
+        }
+    }
+    for joint in root.get_children("joint", None) {
+        check(named(joint), joint, JOINT_NUMBERS)?;
+    }
+    Ok(())
+}
+
+/// How far below zero (kg·m²) an eigenvalue of a link's inertia tensor may be for the
+/// loader to use the tensor as given, with a warning: CAD exports round small tensors
+/// (Tiago's antenna links: −3.5e-8), and Pinocchio accepts them.
+pub const INERTIA_TOLERANCE: f64 = 1e-7;
+
+/// Options of the URDF loader for what real files get slightly wrong.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct UrdfOptions {
+    /// Replace an inertia tensor that is indefinite beyond [`INERTIA_TOLERANCE`] by the
+    /// nearest positive semi-definite tensor (negative eigenvalues set to zero), with a
+    /// warning, instead of rejecting the file.
+    pub repair_inertia: bool,
+}
+
+/// What to do with an indefinite inertia tensor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Indefinite {
+    /// Reject it (API edits: the caller chose the numbers).
+    Reject,
+    /// Use it within [`INERTIA_TOLERANCE`] (warned), reject beyond.
+    Tolerate,
+    /// Use it within the tolerance, repair it beyond (warned either way).
+    Repair,
+}
+
 /// Check inertial parameters (mass, centre of mass and the tensor about it, all in the link
 /// frame) and build the inertia. `Err` carries the reason.
 pub(crate) fn checked_inertia(
@@ -98,6 +260,17 @@ pub(crate) fn checked_inertia(
     com: [f64; 3],
     inertia_com: [[f64; 3]; 3],
 ) -> Result<Inertia<f64>, String> {
+    checked_inertia_as(mass, com, inertia_com, Indefinite::Reject).map(|(i, _)| i)
+}
+
+/// [`checked_inertia`] with the treatment of indefinite tensors chosen; the second value is
+/// a warning when the tensor was used within the tolerance or repaired.
+fn checked_inertia_as(
+    mass: f64,
+    com: [f64; 3],
+    inertia_com: [[f64; 3]; 3],
+    indefinite: Indefinite,
+) -> Result<(Inertia<f64>, Option<String>), String> {
     if !mass.is_finite() {
         return Err(format!("mass is not finite ({mass})"));
     }
@@ -110,17 +283,42 @@ pub(crate) fn checked_inertia(
     if inertia_com.iter().flatten().any(|x| !x.is_finite()) {
         return Err("inertia tensor has a non-finite entry".into());
     }
-    let t = nalgebra::Matrix3::from_fn(|i, j| 0.5 * (inertia_com[i][j] + inertia_com[j][i]));
-    let eig = t.symmetric_eigenvalues();
+    let mut t = nalgebra::Matrix3::from_fn(|i, j| 0.5 * (inertia_com[i][j] + inertia_com[j][i]));
+    let eigen = t.symmetric_eigen();
+    let eig = eigen.eigenvalues;
     let scale = eig.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
     let min = eig.min();
+    let mut warning = None;
     if min < -1e-9 * scale - 1e-14 {
-        return Err(format!(
-            "inertia tensor is not positive semi-definite (eigenvalues {:.6e}, {:.6e}, {:.6e})",
-            eig[0], eig[1], eig[2]
-        ));
+        let eigenvalues = format!("eigenvalues {:.6e}, {:.6e}, {:.6e}", eig[0], eig[1], eig[2]);
+        if indefinite != Indefinite::Reject && min >= -INERTIA_TOLERANCE {
+            warning = Some(format!(
+                "inertia tensor is indefinite within the tolerance of {INERTIA_TOLERANCE:e} kg·m² ({eigenvalues}); used as given"
+            ));
+        } else if indefinite == Indefinite::Repair {
+            let clamped = eig.map(|x| x.max(0.0));
+            t = eigen.eigenvectors
+                * nalgebra::Matrix3::from_diagonal(&clamped)
+                * eigen.eigenvectors.transpose();
+            warning = Some(format!(
+                "inertia tensor is not positive semi-definite ({eigenvalues}); repaired to the nearest positive semi-definite tensor (eigenvalues {:.6e}, {:.6e}, {:.6e})",
+                clamped[0], clamped[1], clamped[2]
+            ));
+        } else {
+            let hint = if indefinite == Indefinite::Tolerate {
+                format!("; beyond the tolerance of {INERTIA_TOLERANCE:e} kg·m² — load with UrdfOptions::repair_inertia (CLI: --repair-inertia) to use the nearest positive semi-definite tensor")
+            } else {
+                String::new()
+            };
+            return Err(format!(
+                "inertia tensor is not positive semi-definite ({eigenvalues}){hint}"
+            ));
+        }
     }
-    Ok(Inertia::from_mass_com(mass, Vec3(com), &Mat3(t.into())))
+    Ok((
+        Inertia::from_mass_com(mass, Vec3(com), &Mat3(t.into())),
+        warning,
+    ))
 }
 
 /// Principal moments violating `I₁ + I₂ ≥ I₃` (beyond rounding), as a warning text.
@@ -150,6 +348,7 @@ fn origin_transform(pose: &urdf_rs::Pose) -> Transform<f64> {
 struct Loader<'a> {
     robot: &'a urdf_rs::Robot,
     file: &'a Path,
+    options: UrdfOptions,
     warnings: Vec<String>,
 }
 
@@ -172,10 +371,16 @@ struct Flattened<'a> {
     pending_mimic: Vec<(usize, &'a urdf_rs::Mimic, &'a str)>,
 }
 
-fn build(robot: &urdf_rs::Robot, file: &Path, root_kind: Root) -> Result<Model, ModelError> {
+fn build(
+    robot: &urdf_rs::Robot,
+    file: &Path,
+    root_kind: Root,
+    options: UrdfOptions,
+) -> Result<Model, ModelError> {
     let mut loader = Loader {
         robot,
         file,
+        options,
         warnings: Vec::new(),
     };
     let (link_index, link_inertia) = loader.links()?;
@@ -237,10 +442,19 @@ impl<'a> Loader<'a> {
             // Rotate the tensor from the inertial frame into the link frame.
             let r = Transform::from_xyz_rpy(inl.origin.xyz.0, inl.origin.rpy.0).rot;
             let tensor_link = Mat3(tensor).congruence_sym(&r);
-            let inertia = checked_inertia(inl.mass.value, inl.origin.xyz.0, tensor_link.0)
-                .map_err(|reason| {
-                    self.invalid(format!("link \"{}\" <inertial>", link.name), reason)
-                })?;
+            let indefinite = if self.options.repair_inertia {
+                Indefinite::Repair
+            } else {
+                Indefinite::Tolerate
+            };
+            let (inertia, warning) =
+                checked_inertia_as(inl.mass.value, inl.origin.xyz.0, tensor_link.0, indefinite)
+                    .map_err(|reason| {
+                        self.invalid(format!("link \"{}\" <inertial>", link.name), reason)
+                    })?;
+            if let Some(w) = warning {
+                self.warnings.push(format!("link \"{}\": {w}", link.name));
+            }
             if let Some(w) = triangle_warning(&Mat3(tensor)) {
                 self.warnings.push(format!("link \"{}\": {w}", link.name));
             }
@@ -444,11 +658,15 @@ impl<'a> Loader<'a> {
         if !finite(&a) {
             return Err(self.invalid(el, "<axis> has a non-finite entry".into()));
         }
-        let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-        if norm < 1e-12 {
+        // Normalise after scaling by the largest entry: squares of huge entries (1e300)
+        // would overflow to a zero axis, of tiny ones underflow.
+        let largest = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        if largest < 1e-12 {
             return Err(self.invalid(el, "<axis> is the zero vector".into()));
         }
-        let mut axis = a.map(|x| x / norm);
+        let [x, y, z] = a.map(|x| x / largest);
+        let norm = (x * x + y * y + z * z).sqrt();
+        let mut axis = [x, y, z].map(|x| x / norm);
         for x in &mut axis {
             for c in [0.0, 1.0, -1.0] {
                 if (*x - c).abs() <= SNAP_TOLERANCE {
@@ -541,12 +759,34 @@ impl<'a> Loader<'a> {
             if !finite(&[multiplier, offset]) {
                 return Err(self.invalid(el, "non-finite multiplier or offset".into()));
             }
+            if leader == index {
+                return Err(self.invalid(el, "a joint cannot mimic itself".into()));
+            }
             mimics.push(Mimic {
                 joint: index,
                 leader,
                 multiplier,
                 offset,
             });
+        }
+        // A chain of leaders must end at a joint that follows no one: a cycle leaves every
+        // joint on it without a free coordinate.
+        let leader_of = |j: usize| mimics.iter().find(|m| m.joint == j).map(|m| m.leader);
+        for m in &mimics {
+            let mut at = m.leader;
+            for _ in 0..mimics.len() {
+                match leader_of(at) {
+                    Some(next) => at = next,
+                    None => break,
+                }
+                if at == m.joint {
+                    let name = &joints[m.joint].name;
+                    return Err(self.invalid(
+                        format!("joint \"{name}\" <mimic>"),
+                        "the <mimic> relations form a cycle through this joint; one joint of the cycle must have its own coordinate".into(),
+                    ));
+                }
+            }
         }
         Ok(mimics)
     }
