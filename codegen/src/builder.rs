@@ -265,13 +265,19 @@ impl Robot {
         self
     }
 
-    /// Links to generate placement + Jacobian kernels for.
+    /// Links to generate placement + Jacobian kernels for (a link listed twice gets one
+    /// kernel).
     pub fn links<I, S>(mut self, links: I) -> Self
     where
         I: IntoIterator<Item = S>,
         S: Into<String>,
     {
-        self.links.extend(links.into_iter().map(Into::into));
+        for link in links {
+            let link = link.into();
+            if !self.links.contains(&link) {
+                self.links.push(link);
+            }
+        }
         self
     }
 
@@ -437,7 +443,18 @@ impl Robot {
                 OptionalKernel::CenterOfMass => ks.push(kernels::center_of_mass(m)),
             }
         }
+        let mut link_fns: Vec<(String, &str)> = Vec::new();
         for link in &self.links {
+            let name = link_fn_name(link);
+            if let Some((_, other)) = link_fns.iter().find(|(f, _)| *f == name) {
+                return Err(CodegenError::Unsupported {
+                    file: self.file.clone(),
+                    reason: format!(
+                        "links `{other}` and `{link}` would both be generated as `{name}` (names differing only in case or in non-alphanumeric characters); list one of them"
+                    ),
+                });
+            }
+            link_fns.push((name, link));
             let Some(f) = m.frame_index(link) else {
                 return Err(CodegenError::UnknownLink {
                     file: self.file.clone(),

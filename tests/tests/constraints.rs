@@ -344,6 +344,11 @@ fn bad_expressions_are_rejected_with_the_reason() {
         (r#"radius * q(0)"#, "unknown name `radius`"),
         (r#"q(0);"#, "remove the trailing `;`"),
         ("", "empty constraint"),
+        ("[]", "gives no rows"),
+        ("[[], []]", "gives no rows"),
+        ("1e400 * q(0)", "constant that is not finite"),
+        ("q(0) - ln(0.0)", "constant that is not finite"),
+        ("pow(q(0), 0.0 / 0.0)", "constant that is not finite"),
     ];
     for (text, expect) in cases {
         let e = error_of("panda", text);
@@ -600,5 +605,67 @@ fn the_named_typed_api_is_the_trait_evaluation() {
     let hold = PandaOrientationHold::terms(&q, &qd, t, &Default::default(), &reference);
     for i in 0..3 {
         assert!((hold.phi[3 + i] - (p.translation()[i] - reference.value[i])).abs() < 1e-12);
+    }
+}
+
+/// Run `f` on a thread with the 2 MiB stack `cargo test` gives its threads, so a test of the
+/// nesting bounds fails by overflow (not by luck with a larger main-thread stack).
+fn on_small_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    std::thread::Builder::new()
+        .stack_size(2 << 20)
+        .spawn(f)
+        .unwrap()
+        .join()
+        .unwrap()
+}
+
+#[test]
+fn nesting_beyond_the_bound_is_refused_before_parsing() {
+    use gendyn_codegen::constraint::language::{MAX_NESTING, MAX_TOKENS};
+    let nested = |open: &str, close: &str, depth: usize| {
+        format!("{}q(0){}", open.repeat(depth), close.repeat(depth))
+    };
+    let refused = [
+        (nested("(", ")", 3000), "nested too deeply"),
+        (nested("[", "]", 3000), "nested too deeply"),
+        (format!("{}q(0)", "-".repeat(3000)), "nested too deeply"),
+        (
+            format!("{}q(0)", "-(".repeat(100)) + &")".repeat(100),
+            "nested too deeply",
+        ),
+        (
+            format!("{}(q(0) > 0)", "!".repeat(3000)),
+            "nested too deeply",
+        ),
+        (vec!["q(0)"; 5000].join(" + "), "more than 4096 tokens"),
+    ];
+    for (text, expect) in refused {
+        let e = on_small_stack(move || error_of("panda", &text));
+        assert!(e.contains(expect), "got `{e}`, expected `{expect}`");
+        assert!(e.contains("line 1 column"), "the error has a position: {e}");
+    }
+    // At the bounds the text still parses, evaluates and gives the expected row.
+    let at_bound = [
+        nested("(", ")", MAX_NESTING - 2),
+        format!("{}q(0)", "-".repeat(MAX_NESTING)),
+        vec!["q(0)"; (MAX_TOKENS - 1) / 5].join(" + "),
+    ];
+    for (k, text) in at_bound.into_iter().enumerate() {
+        let rows = on_small_stack(move || {
+            let model = gendyn_robots::by_name("panda").unwrap().model().unwrap();
+            let set =
+                ConstraintSet::from_text(&model, "deep", &text).unwrap_or_else(|e| panic!("{e}"));
+            let mut con = Interpreted::new(&set);
+            let q = [0.5, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0];
+            let state = ConstraintState::new(&q, &[0.0; 7], 0.0, &[]);
+            let mut out = ConstraintBuffers::new(&con);
+            con.evaluate(&state, &mut out.terms()).unwrap();
+            out.phi[0]
+        });
+        let expect = [0.5, 0.5, 0.5 * ((MAX_TOKENS - 1) / 5) as f64][k];
+        assert!(
+            (rows - expect).abs() < 1e-9,
+            "case {k}: Φ = {rows}, expected {expect}"
+        );
     }
 }

@@ -317,3 +317,34 @@ fn kernels_not_generated_are_errors_not_panics() {
     let e = ur5.mass_matrix(&[0.0; 5], &mut c).unwrap_err();
     assert!(e.to_string().contains("length 5, expected 6"), "{e}");
 }
+
+#[test]
+fn links_that_would_share_a_kernel_name_are_refused_and_repeats_are_one_kernel() {
+    let urdf = r#"<robot name="names">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a-b"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <link name="a-b"><inertial><mass value="1"/>
+    <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <joint name="j2" type="fixed"><parent link="a-b"/><child link="a_b"/></joint>
+  <link name="a_b"/>
+  <joint name="j3" type="fixed"><parent link="a-b"/><child link="A_B"/></joint>
+  <link name="A_B"/>
+</robot>"#;
+    let model = gendyn_core::Model::from_urdf_str(urdf, "names.urdf").unwrap();
+    let e = Robot::from_model(model.clone(), "names.urdf")
+        .links(["a-b", "a_b", "A_B"])
+        .generate()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("links `a-b` and `a_b` would both be generated as `link_a_b`"),
+        "{e}"
+    );
+    let source = Robot::from_model(model, "names.urdf")
+        .links(["a-b", "a-b"])
+        .generate()
+        .unwrap()
+        .source;
+    assert_eq!(source.matches("pub fn link_a_b(").count(), 1);
+}

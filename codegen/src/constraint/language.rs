@@ -31,9 +31,105 @@ use proc_macro2::{Span, TokenStream};
 use quote::ToTokens;
 use syn::{BinOp, Expr, Lit, Stmt, UnOp};
 
-/// Parse constraint text (a block's statements without the braces).
+/// Most levels of brackets (`(`, `[`, `{`) and prefix operators (`-`, `!`, `*`, `&`) one
+/// constraint may nest. Parsing and evaluation recurse once per level, so the bound keeps a
+/// malicious or generated text from overflowing the stack (128 levels parse and evaluate
+/// on a 2 MiB thread); real constraints nest a handful of levels.
+pub const MAX_NESTING: usize = 128;
+
+/// Most tokens one constraint may have. A chain of binary operators nests one level per
+/// operator in the parsed tree, so this bounds that depth too (and the work of the passes).
+pub const MAX_TOKENS: usize = 4096;
+
+/// Most components one reference signal may have (`reference("s", i)` needs
+/// `i < MAX_REFERENCE_COMPONENTS`): the signal's width sizes the generated arguments and
+/// the buffers of every caller.
+pub const MAX_REFERENCE_COMPONENTS: usize = 1024;
+
+/// Parse constraint text (a block's statements without the braces). Text nesting deeper
+/// than [`MAX_NESTING`] or longer than [`MAX_TOKENS`] tokens is refused at the offending
+/// token before the parser sees it.
 pub fn parse(tokens: TokenStream) -> syn::Result<Vec<Stmt>> {
+    check_size(&tokens)?;
     syn::parse::Parser::parse2(syn::Block::parse_within, tokens)
+}
+
+/// Walk the tokens without recursion: count them, and track the nesting of brackets and of
+/// runs of prefix operators (an operator is a prefix one where no operand precedes it: at the
+/// start of a group or after another operator), the two things the parser recurses on.
+fn check_size(tokens: &TokenStream) -> syn::Result<()> {
+    use proc_macro2::TokenTree;
+    // Each open group: its remaining tokens, its depth, and whether an operand was the last
+    // token seen in it (then `-` is binary) with the length of the current prefix run.
+    struct Level {
+        tokens: proc_macro2::token_stream::IntoIter,
+        depth: usize,
+        after_operand: bool,
+        prefix_run: usize,
+    }
+    let mut stack = vec![Level {
+        tokens: tokens.clone().into_iter(),
+        depth: 0,
+        after_operand: false,
+        prefix_run: 0,
+    }];
+    let mut count = 0usize;
+    while let Some(level) = stack.last_mut() {
+        let Some(token) = level.tokens.next() else {
+            stack.pop();
+            if let Some(parent) = stack.last_mut() {
+                parent.after_operand = true;
+                parent.prefix_run = 0;
+            }
+            continue;
+        };
+        count += 1;
+        if count > MAX_TOKENS {
+            return Err(syn::Error::new(
+                token.span(),
+                format!("constraint too long: more than {MAX_TOKENS} tokens"),
+            ));
+        }
+        let too_deep = |span: Span| {
+            syn::Error::new(
+                span,
+                format!(
+                    "constraint nested too deeply: more than {MAX_NESTING} levels of brackets and prefix operators"
+                ),
+            )
+        };
+        match token {
+            TokenTree::Group(g) => {
+                let depth = level.depth + level.prefix_run + 1;
+                if depth > MAX_NESTING {
+                    return Err(too_deep(g.span_open()));
+                }
+                stack.push(Level {
+                    tokens: g.stream().into_iter(),
+                    depth,
+                    after_operand: false,
+                    prefix_run: 0,
+                });
+            }
+            TokenTree::Punct(p) => {
+                let prefix = matches!(p.as_char(), '-' | '!' | '*' | '&') && !level.after_operand;
+                if prefix {
+                    level.prefix_run += 1;
+                    if level.depth + level.prefix_run > MAX_NESTING {
+                        return Err(too_deep(p.span()));
+                    }
+                } else {
+                    level.prefix_run = 0;
+                }
+                level.after_operand = false;
+            }
+            TokenTree::Ident(_) | TokenTree::Literal(_) => {
+                level.after_operand = true;
+                level.prefix_run = 0;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A value of the language.
@@ -193,6 +289,12 @@ pub fn evaluate(model: &Model, stmts: &[Stmt], inputs: &mut Inputs) -> syn::Resu
             Value::Matrix(m) => m.0.iter().flatten().for_each(|&s| push(&mut rows, s)),
         }
     }
+    if rows.is_empty() {
+        return Err(err(
+            expr,
+            "the rows expression gives no rows: write at least one row",
+        ));
+    }
     Ok(rows)
 }
 
@@ -228,7 +330,27 @@ impl Evaluator<'_> {
         }
     }
 
+    /// The value of `e`. A constant that is not finite (`1e400`, `ln(0.0)`, `pow(q(0), 0 / 0)`)
+    /// is an error at the smallest expression that gives it, as the evaluator would reject
+    /// it at run time and the emitter would write `f64::NAN` into generated code.
     fn expr(&mut self, e: &Expr) -> syn::Result<Value> {
+        let v = self.expr_unchecked(e)?;
+        let constants_finite = match &v {
+            Value::Scalar(s) => finite_or_symbolic(s),
+            Value::Vector(v) => v.iter().all(finite_or_symbolic),
+            Value::Matrix(m) => m.0.iter().flatten().all(finite_or_symbolic),
+        };
+        if constants_finite {
+            Ok(v)
+        } else {
+            Err(err(
+                e,
+                "this expression is a constant that is not finite (NaN or infinite)",
+            ))
+        }
+    }
+
+    fn expr_unchecked(&mut self, e: &Expr) -> syn::Result<Value> {
         match e {
             Expr::Lit(l) => match &l.lit {
                 Lit::Int(i) => Ok(Value::Scalar(Sym::from_f64(i.base10_parse::<f64>()?))),
@@ -491,6 +613,15 @@ impl Evaluator<'_> {
             string_literal(signal, "a reference signal")?,
             index_literal(index)?,
         );
+        if key.1 >= MAX_REFERENCE_COMPONENTS {
+            return Err(err(
+                index,
+                format!(
+                    "reference component {} out of range: a signal has at most {MAX_REFERENCE_COMPONENTS} components",
+                    key.1
+                ),
+            ));
+        }
         if let Some((_, v)) = self.inputs.references.iter().find(|(k, _)| *k == key) {
             return Ok(*v);
         }
@@ -650,6 +781,10 @@ impl Evaluator<'_> {
             )),
         }
     }
+}
+
+fn finite_or_symbolic(s: &Sym) -> bool {
+    s.constant_value().is_none_or(f64::is_finite)
 }
 
 fn string_literal(e: &Expr, what: &str) -> syn::Result<String> {
