@@ -19,8 +19,8 @@ pub struct BenchArgs {
     #[arg(long, requires = "urdf")]
     floating_base: bool,
     /// Timing rounds per kernel (the median over rounds is reported).
-    #[arg(long, default_value_t = 300)]
-    rounds: usize,
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    rounds: u32,
     /// Print JSON: {"robot", "kernels": {"M": {"generated_ns", "generic_ns"}, …}}.
     #[arg(long)]
     json: bool,
@@ -122,9 +122,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                 )
             }
         };
-    if args.rounds == 0 {
-        return Err("--rounds must be at least 1".into());
-    }
+    let rounds = args.rounds as usize;
     let n = model.nv();
     let mut rng = gendyn_core::random::SplitMix64::new(7);
     // One-coordinate robots keep their historical states (entries in ±2); others sample
@@ -143,10 +141,10 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         qdd: gen_vec(2.0),
     };
     let mut generic = ModelDynamics::new(model);
-    let generic_t = time_all(&mut generic, &states, args.rounds);
+    let generic_t = time_all(&mut generic, &states, rounds);
     let generated_t = generated
         .as_mut()
-        .map(|g| time_all(g.as_mut(), &states, args.rounds));
+        .map(|g| time_all(g.as_mut(), &states, rounds));
     let rows: Vec<Row> = generic_t
         .iter()
         .enumerate()

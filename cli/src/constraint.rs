@@ -45,7 +45,7 @@ pub struct ConstraintArgs {
 }
 
 /// Parameter values from `name=value` options, in the set's order; `defaults` (if any)
-/// fill what is not given. Errs naming unknown, missing or non-finite parameters.
+/// fill what is not given. Errs naming unknown, missing, repeated or non-finite parameters.
 pub(crate) fn parse_params(
     names: &[String],
     given: &[String],
@@ -55,6 +55,7 @@ pub(crate) fn parse_params(
         Some(d) => d.into_iter().map(Some).collect(),
         None => vec![None; names.len()],
     };
+    let mut seen = vec![false; names.len()];
     for g in given {
         let (name, value) = g
             .split_once('=')
@@ -65,6 +66,9 @@ pub(crate) fn parse_params(
                 names.join(", ")
             )
         })?;
+        if std::mem::replace(&mut seen[i], true) {
+            return Err(format!("--param: `{}` is given twice", names[i]));
+        }
         values[i] = Some(
             value
                 .trim()

@@ -13,7 +13,7 @@ mod topp;
 mod track;
 
 use clap::{Parser, Subcommand};
-use gendyn_core::{Model, Root};
+use gendyn_core::{Model, Root, UrdfOptions};
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -24,8 +24,22 @@ use std::process::ExitCode;
     about = "Compile a robot: rigid-body dynamics from URDF, tracking control, time-optimal paths"
 )]
 struct Cli {
+    /// Load URDF files whose inertia tensors are indefinite beyond the loader's tolerance,
+    /// using the nearest positive semi-definite tensor (warned).
+    #[arg(long, global = true)]
+    repair_inertia: bool,
     #[command(subcommand)]
     command: Command,
+}
+
+/// `--repair-inertia`, set once in `main` before any command runs.
+static REPAIR_INERTIA: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// The loader options the global flags ask for.
+fn urdf_options() -> UrdfOptions {
+    UrdfOptions {
+        repair_inertia: REPAIR_INERTIA.load(std::sync::atomic::Ordering::Relaxed),
+    }
 }
 
 #[derive(Subcommand)]
@@ -84,7 +98,18 @@ pub(crate) fn load_model(urdf: &str, floating_base: bool) -> Result<Model, Strin
                 .map_err(|e| e.to_string());
         }
     }
-    Model::from_urdf_file_with_root(urdf, root).map_err(|e| e.to_string())
+    let model = Model::from_urdf_file_with_options(urdf, root, urdf_options())
+        .map_err(|e| e.to_string())?;
+    print_warnings(urdf, &model);
+    Ok(model)
+}
+
+/// Print a loaded file's warnings on stderr (`warning: FILE: …`), so no command uses a
+/// model whose loader had something to say without saying it.
+fn print_warnings(file: impl std::fmt::Display, model: &Model) {
+    for w in model.warnings() {
+        eprintln!("warning: {file}: {w}");
+    }
 }
 
 /// `--robot NAME` (a shipped robot, default panda) or `--urdf FILE` (the generic model).
@@ -93,10 +118,10 @@ pub(crate) fn select_robot(
     urdf: Option<&Path>,
 ) -> Result<(Option<&'static gendyn_robots::ShippedRobot>, Model), String> {
     if let Some(path) = urdf {
-        return Ok((
-            None,
-            Model::from_urdf_file(path).map_err(|e| e.to_string())?,
-        ));
+        let model = Model::from_urdf_file_with_options(path, Root::Fixed, urdf_options())
+            .map_err(|e| e.to_string())?;
+        print_warnings(path.display(), &model);
+        return Ok((None, model));
     }
     let name = robot.unwrap_or("panda");
     let shipped = gendyn_robots::by_name(name).ok_or_else(|| {
@@ -131,8 +156,21 @@ pub(crate) fn robot_dynamics(
     }
 }
 
+/// Restore SIGPIPE's default action (Rust's runtime ignores it, so a write to a closed
+/// pipe would panic in `println!`): `gendyn … | head` then ends quietly, as Unix tools do.
+fn default_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: called first in `main`, before any thread exists; `SIG_DFL` is a valid
+    // disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    default_sigpipe();
     let cli = Cli::parse();
+    REPAIR_INERTIA.store(cli.repair_inertia, std::sync::atomic::Ordering::Relaxed);
     let result = match cli.command {
         Command::Inspect {
             urdf,

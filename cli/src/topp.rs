@@ -33,8 +33,9 @@ pub struct ToppArgs {
     #[arg(long)]
     seed: Option<u64>,
     /// Number of stages N (N + 1 grid points, as toppra counts).
-    #[arg(long, default_value_t = 1000)]
-    grid: usize,
+    #[arg(long, default_value_t = 1000, allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    grid: u32,
     /// Algorithm: `reach` (reachability, TOPP-RA) or `integrate` (bang-bang numerical
     /// integration with switching points).
     #[arg(long, default_value = "reach")]
@@ -133,7 +134,15 @@ pub fn seeded_problem(model: &Model, seed: u64, robot: &dyn Dynamics) -> Result<
 pub fn read_problem(file: &Path, robot: &dyn Dynamics) -> Result<Problem, String> {
     let at = |what: &str| format!("{}: {what}", file.display());
     let text = std::fs::read_to_string(file).map_err(|e| at(&format!("cannot read: {e}")))?;
-    let p: ProblemFile = serde_json::from_str(&text).map_err(|e| at(&e.to_string()))?;
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| at(&e.to_string()))?;
+    // serde reads a struct from an array too (fields by position); a problem file is an
+    // object with named keys.
+    if !value.is_object() {
+        return Err(at(
+            "the top level must be an object with \"waypoints\" (and optional \"ss_waypoints\", \"spline\", limits)",
+        ));
+    }
+    let p: ProblemFile = serde_json::from_value(value).map_err(|e| at(&e.to_string()))?;
     let n = robot.nv();
     let k = p.waypoints.len();
     if k < 2 {
@@ -243,9 +252,6 @@ fn parse_method(method: &str, discretisation: &str) -> Result<(Method, Discretis
 /// Solve the problem described by `args`.
 pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
     let (method, discretisation) = parse_method(&args.method, &args.discretisation)?;
-    if !(1..=1_000_000).contains(&args.grid) {
-        return Err(format!("--grid must be in [1, 1000000], got {}", args.grid));
-    }
     if !(1..=10_000).contains(&args.repeat) {
         return Err(format!(
             "--repeat must be in [1, 10000], got {}",
@@ -310,7 +316,7 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
         other => return Err(format!("--limits: `{other}` is not all or torque")),
     }
     let options = ToppOptions {
-        stages: args.grid,
+        stages: args.grid as usize,
         method,
         discretisation,
         ..Default::default()

@@ -613,7 +613,13 @@ fn topp_rejects_bad_input_with_the_reason() {
         "typo",
         r#"{"waypoints": [[0,0,0,0,0,0,0],[1,1,1,1,1,1,1]], "torque_limits": [1]}"#,
     );
+    let array = write("array", r#"[[[0,0,0,0,0,0,0],[1,1,1,1,1,1,1]]]"#);
     for (args, expect) in [
+        (
+            vec!["--problem", array.as_str()],
+            "the top level must be an object",
+        ),
+        (vec!["--grid", "-1"], "--grid"),
         (vec!["--problem", short.as_str()], "7 coordinates"),
         (vec!["--problem", weak.as_str()], "infeasible at s = "),
         (vec!["--problem", typo.as_str()], "unknown field"),
@@ -628,7 +634,7 @@ fn topp_rejects_bad_input_with_the_reason() {
         assert_ne!(code, 0, "{args:?}");
         assert!(err.contains(expect), "{args:?}: {err}");
     }
-    for p in [short, weak, typo] {
+    for p in [short, weak, typo, array] {
         let _ = std::fs::remove_file(p);
     }
 }
@@ -991,4 +997,126 @@ fn solo12_stands_and_sways_in_contact() {
         assert_ne!(code, 0, "{args:?}");
         assert!(err.contains(needle), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn numbers_that_would_size_memory_are_bounded() {
+    let (code, _, err) = gendyn(&["bench", "--robot", "planar2", "--rounds", "1000000000"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--rounds") && err.contains("1..=100000"),
+        "{err}"
+    );
+    let (code, _, err) = gendyn(&["bench", "--robot", "planar2", "--rounds", "0"]);
+    assert!(code == 2 && err.contains("--rounds"), "{err}");
+    let (code, _, err) = gendyn(&[
+        "constraint",
+        "planar2",
+        "--expr",
+        "q(0) - reference(\"s\", 1000000000)",
+        "--q",
+        "0.1,0.2",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("reference component 1000000000 out of range"),
+        "{err}"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_the_command_quietly() {
+    use std::io::Read;
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gendyn"))
+        .args(["topp", "--csv", "/dev/stdout", "--rate", "100000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run gendyn");
+    let mut head = [0u8; 100];
+    child.stdout.take().unwrap().read_exact(&mut head).unwrap();
+    // The reader is gone: the next write gets SIGPIPE.
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(
+        out.status.signal(),
+        Some(libc_sigpipe()),
+        "{:?}: {err}",
+        out.status
+    );
+}
+
+/// SIGPIPE's number on Linux and the BSDs.
+#[cfg(unix)]
+fn libc_sigpipe() -> i32 {
+    13
+}
+
+#[test]
+fn every_command_that_loads_a_urdf_prints_its_warnings() {
+    let text = std::fs::read_to_string(urdf_path("planar2.urdf")).unwrap();
+    // Reverse joint2's limits: the loader warns (lower > upper).
+    let start = text.find("name=\"joint2\"").unwrap();
+    let at = start + text[start..].find("<limit").unwrap();
+    let end = at + text[at..].find("/>").unwrap() + 2;
+    let reversed = format!(
+        "{}<limit lower=\"1\" upper=\"-1\" effort=\"10\" velocity=\"1\"/>{}",
+        &text[..at],
+        &text[end..]
+    );
+    let file = std::env::temp_dir().join(format!("gendyn-warn-{}.urdf", std::process::id()));
+    std::fs::write(&file, reversed).unwrap();
+    let f = file.to_str().unwrap();
+    for args in [
+        vec!["eval", f, "--q", "0.1,0.2"],
+        vec!["constraint", f, "--expr", "q(0) - 0.1", "--q", "0.1,0.2"],
+        vec!["inspect", f],
+    ] {
+        let (code, _, err) = gendyn(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        assert!(
+            err.contains(&format!(
+                "warning: {f}: joint \"joint2\": lower limit 1 > upper limit -1"
+            )),
+            "{args:?}: {err}"
+        );
+    }
+    let _ = std::fs::remove_file(file);
+}
+
+#[test]
+fn repair_inertia_is_a_global_option() {
+    let text = std::fs::read_to_string(urdf_path("planar2.urdf")).unwrap();
+    let at = text.find("<inertia ").unwrap();
+    let end = at + text[at..].find("/>").unwrap() + 2;
+    let indefinite = format!(
+        "{}<inertia ixx=\"0.01\" ixy=\"0.05\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/>{}",
+        &text[..at],
+        &text[end..]
+    );
+    let file = std::env::temp_dir().join(format!("gendyn-indefinite-{}.urdf", std::process::id()));
+    std::fs::write(&file, indefinite).unwrap();
+    let f = file.to_str().unwrap();
+    let (code, _, err) = gendyn(&["eval", f, "--q", "0.1,0.2"]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("not positive semi-definite") && err.contains("--repair-inertia"),
+        "{err}"
+    );
+    for args in [
+        vec!["--repair-inertia", "eval", f, "--q", "0.1,0.2"],
+        vec!["eval", f, "--q", "0.1,0.2", "--repair-inertia"],
+    ] {
+        let (code, _, err) = gendyn(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        assert!(
+            err.contains("repaired to the nearest positive semi-definite tensor"),
+            "{err}"
+        );
+    }
+    let _ = std::fs::remove_file(file);
 }
