@@ -495,3 +495,50 @@ fn an_acceleration_objective_gives_the_m_closest_exact_motion() {
     let (_, plain) = run(&c, None, None);
     assert!(tau.iter().zip(&plain).any(|(a, b)| (a - b).abs() > 1e-6));
 }
+
+#[test]
+fn an_acceleration_objective_adds_nothing_when_the_rows_fix_the_motion() {
+    // Four feet (12 rows) and the whole base pose (6 rows) fix all 18 accelerations: the
+    // torques that keep the task move nothing off the contacts, so the objective's matrix
+    // `P Z N` is rounding noise and the law must return the W-minimum torque's motion
+    // (amplifying the noise broke the task by ‖Eτ − r‖ = 17 on such states).
+    for seed in 0..20 {
+        let mut rng = TestRng::new(100 + seed);
+        let c = solo_case(seed);
+        let w = rng.vector(c.n, 3.0);
+        let mut law =
+            UnderactuatedLaw::new(c.n, c.p, 12, 6, UnderactuatedOptions::default()).unwrap();
+        let mut tau = vec![0.0; c.p];
+        law.run(
+            c.m.as_slice(),
+            c.h.as_slice(),
+            c.b.as_slice(),
+            c.a_c.as_slice(),
+            c.b_c.as_slice(),
+            c.a_t.as_slice(),
+            c.b_t.as_slice(),
+            Secondary::Acceleration(&w),
+            &mut tau,
+        )
+        .unwrap();
+        let scale = 1.0 + c.b_t.amax() + c.b_c.amax();
+        assert!(
+            law.consistency() < 1e-8 * scale,
+            "seed {seed}: ‖Eτ − r‖ = {}",
+            law.consistency()
+        );
+        assert!(
+            law.task_residual().iter().all(|r| r.abs() < 1e-8 * scale),
+            "seed {seed}"
+        );
+        assert!(
+            law.contact_residual()
+                .iter()
+                .all(|r| r.abs() < 1e-8 * scale),
+            "seed {seed}"
+        );
+        // The motion is the one the rows fix: the plain law's.
+        let (plain, _) = run(&c, None, None);
+        close("q̈", law.acceleration(), plain.acceleration(), 1e-7);
+    }
+}

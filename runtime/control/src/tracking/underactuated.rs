@@ -463,6 +463,16 @@ impl UnderactuatedLaw {
                 }
             }
         }
+        // When the rows fix the motion (the torques that keep the task move nothing off the
+        // contacts: Solo's 12 contact + 6 base rows), F is rounding noise, and the Gram
+        // solve's rank cut, relative to F's own scale, would keep and amplify it (‖Eτ − r‖
+        // of 17 seen). Measure F against P Z's scale instead; below the rank tolerance τ_p is
+        // the answer.
+        let pz_size: f64 = self.pz.iter().map(|x| x * x).sum();
+        let f_size: f64 = self.f_mat.iter().map(|x| x * x).sum();
+        if f_size <= tol * pz_size {
+            return;
+        }
         for i in 0..n {
             self.work_n[i] = w[i] - self.qdd[i];
         }
