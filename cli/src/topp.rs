@@ -133,7 +133,8 @@ pub fn seeded_problem(model: &Model, seed: u64, robot: &dyn Dynamics) -> Result<
 /// Read a problem file for `robot`.
 pub fn read_problem(file: &Path, robot: &dyn Dynamics) -> Result<Problem, String> {
     let at = |what: &str| format!("{}: {what}", file.display());
-    let text = std::fs::read_to_string(file).map_err(|e| at(&format!("cannot read: {e}")))?;
+    let text =
+        gendyn_core::text_file::read_bounded(file).map_err(|e| at(&format!("cannot read: {e}")))?;
     let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| at(&e.to_string()))?;
     // serde reads a struct from an array too (fields by position); a problem file is an
     // object with named keys.

@@ -559,7 +559,12 @@ impl Robot {
     pub fn write(&self, path: impl AsRef<Path>) -> Result<Generated, CodegenError> {
         let path = path.as_ref();
         let generated = self.generate()?;
-        if std::fs::read_to_string(path).ok().as_deref() != Some(generated.source.as_str()) {
+        // Compare sizes first: an existing output of another size (or a device) is not read.
+        let same_size = std::fs::metadata(path)
+            .is_ok_and(|m| m.is_file() && m.len() == generated.source.len() as u64);
+        let unchanged =
+            same_size && std::fs::read(path).is_ok_and(|old| old == generated.source.as_bytes());
+        if !unchanged {
             std::fs::write(path, &generated.source).map_err(|source| CodegenError::Io {
                 file: path.to_path_buf(),
                 source,

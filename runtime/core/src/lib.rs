@@ -24,6 +24,7 @@ pub mod random;
 pub mod scalar;
 pub mod spatial;
 pub mod task;
+pub mod text_file;
 pub mod trajectory;
 
 pub use algo::JacobianFrame;

@@ -65,7 +65,7 @@ impl Model {
         options: UrdfOptions,
     ) -> Result<Model, ModelError> {
         let path = path.as_ref();
-        let xml = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        let xml = crate::text_file::read_bounded(path).map_err(|source| ModelError::Io {
             file: path.to_path_buf(),
             source,
         })?;
