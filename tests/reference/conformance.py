@@ -46,7 +46,8 @@ def indefinite_link(path, message):
     if ev[0] >= -1e-9 * abs(ev).max():
         return None
     return (f"indefinite inertia tensor at link {m.group(1)} (eigenvalues {ev[0]:.2e}..{ev[-1]:.2e}, checked "
-            "here with numpy): gendyn rejects it by design (docs/theory.md §1), Pinocchio accepts it")
+            "here with numpy), beyond gendyn's tolerance of 1e-7 kg·m²: refused unless loaded with "
+            "--repair-inertia (docs/theory.md §1), which changes the tensor; Pinocchio accepts it")
 
 
 def check(path, exe, rng):
