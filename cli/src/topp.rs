@@ -65,7 +65,7 @@ pub struct ToppArgs {
     /// Output rate of --csv (Hz).
     #[arg(long, default_value_t = 1000.0)]
     rate: f64,
-    /// Print JSON: `{"duration", "solve_seconds", "grid", "method", …}`.
+    /// Print JSON: `{"duration", "solve_seconds", "grid", "method", …, "warnings"}`.
     #[arg(long)]
     json: bool,
 }
@@ -618,6 +618,9 @@ pub fn run(args: &ToppArgs) -> Result<(), String> {
         write_plot(path, &r, "gendyn topp")?;
     }
     let sol = &r.solution;
+    for w in &sol.warnings {
+        eprintln!("warning: {w}");
+    }
     if args.json {
         let (torque, velocity, t_active, v_active) = usage(sol);
         let j = json!({
@@ -634,6 +637,7 @@ pub fn run(args: &ToppArgs) -> Result<(), String> {
             "velocity_active_fraction": v_active,
             "limits": args.limits,
             "lp_solves": sol.lp_solves,
+            "warnings": sol.warnings,
         });
         let theorem = sol.saturation_summary(1e-9);
         let mut j = j;

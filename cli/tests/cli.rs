@@ -634,7 +634,17 @@ fn topp_rejects_bad_input_with_the_reason() {
         assert_ne!(code, 0, "{args:?}");
         assert!(err.contains(expect), "{args:?}: {err}");
     }
-    for p in [short, weak, typo, array] {
+    // Waypoints at 10 rad: timed, with a warning naming the joint on stderr and in the JSON.
+    let far = write(
+        "far",
+        r#"{"waypoints": [[0, 0.3, 0, -1.5, 0, 1.8, 0.7], [10, 0.3, 0, -1.5, 0, 1.8, 0.7]]}"#,
+    );
+    let (code, out, err) = gendyn(&["topp", "--problem", far.as_str(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("warning: the path leaves joint `panda_joint1`'s position limits"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["warnings"].as_array().map(Vec::len), Some(1), "{out}");
+    for p in [short, weak, typo, array, far] {
         let _ = std::fs::remove_file(p);
     }
 }

@@ -96,7 +96,7 @@ pub fn generate(rng: &mut SplitMix64) -> Input {
 
 /// A mutation that makes the file invalid in a way the loader must refuse, with the reason.
 fn invalid_mutation(rng: &mut SplitMix64, text: &str) -> Option<(String, String)> {
-    let choice = below(rng, 8);
+    let choice = below(rng, 10);
     let swap = |rng: &mut SplitMix64, tag: &str, attr: &str, values: &[&str]| {
         let ranges = values_of(text, tag, attr);
         if ranges.is_empty() {
@@ -118,7 +118,17 @@ fn invalid_mutation(rng: &mut SplitMix64, text: &str) -> Option<(String, String)
         ),
         1 => swap(rng, "inertia", "ixx", &["nan", "abc", "1e999", "", "-5"]),
         2 => swap(rng, "inertia", "izz", &["-inf", "x", "1 1"]),
-        3 => swap(rng, "limit", "velocity", &["abc", "nan", "", "1 2"]),
+        // A fixed joint's `<limit>` is not read (as in Pinocchio), so a NaN there is not
+        // an invalidity; any joint's non-number is.
+        3 => swap(rng, "limit", "velocity", &["abc", "", "1 2"]),
+        8 => in_moving_joint(
+            rng,
+            text,
+            "limit",
+            "velocity",
+            &["nan", "abc"],
+            "a moving joint's velocity limit is not a number",
+        ),
         4 => swap(rng, "parent", "link", &["no_such_link"]),
         5 => swap(rng, "child", "link", &["no_such_link"]),
         6 => {
@@ -131,31 +141,48 @@ fn invalid_mutation(rng: &mut SplitMix64, text: &str) -> Option<(String, String)
                 "a link is listed twice".into(),
             ))
         }
-        _ => {
-            // A moving joint's axis set to zero.
-            let joints: Vec<_> = elements(text, "joint")
-                .into_iter()
-                .filter(|r| {
-                    let head = &text[r.clone()];
-                    ["revolute", "prismatic", "continuous"]
-                        .iter()
-                        .any(|t| head.contains(&format!("type=\"{t}\"")))
-                        && head.contains("<axis")
-                })
-                .collect();
-            if joints.is_empty() {
-                return None;
-            }
-            let j = pick(rng, &joints).clone();
-            let axes = values_of(&text[j.clone()], "axis", "xyz");
-            let a = axes.first()?.clone();
-            let r = j.start + a.start..j.start + a.end;
-            Some((
-                replaced(text, r, "0 0 0"),
-                "a moving joint's axis is zero".into(),
-            ))
-        }
+        _ => in_moving_joint(
+            rng,
+            text,
+            "axis",
+            "xyz",
+            &["0 0 0"],
+            "a moving joint's axis is zero",
+        ),
     }
+}
+
+/// Replace attribute `attr` of element `tag` inside a revolute, prismatic or continuous
+/// joint (the joints whose axis and limits the loader reads) by one of `values`.
+fn in_moving_joint(
+    rng: &mut SplitMix64,
+    text: &str,
+    tag: &str,
+    attr: &str,
+    values: &[&str],
+    why: &str,
+) -> Option<(String, String)> {
+    let joints: Vec<_> = elements(text, "joint")
+        .into_iter()
+        .filter(|r| {
+            let joint = &text[r.clone()];
+            ["revolute", "prismatic", "continuous"]
+                .iter()
+                .any(|t| joint.contains(&format!("type=\"{t}\"")))
+                && !values_of(joint, tag, attr).is_empty()
+        })
+        .collect();
+    if joints.is_empty() {
+        return None;
+    }
+    let j = pick(rng, &joints).clone();
+    let found = values_of(&text[j.clone()], tag, attr);
+    let a = found.first()?.clone();
+    let value = pick_str(rng, values);
+    Some((
+        replaced(text, j.start + a.start..j.start + a.end, value),
+        why.to_string(),
+    ))
 }
 
 /// A mutation with no oracle but "no panic, no NaN".

@@ -487,10 +487,11 @@ fn degenerate_paths_are_handled_not_nan() {
     let mut robot = gendyn_robots::Panda;
     let lim = ToppLimits::from_robot(&robot).unwrap();
     let q0 = vec![0.0, 0.3, 0.0, -1.5, 0.0, 1.8, 0.7];
-    // A path that stands still: nothing to do, in (almost) no time.
+    // A path that stands still has nothing to time: an error saying so (it used to report
+    // the 1e-6 s that the ṡ cap gives).
     let still = StraightPath::new(&q0, &q0).unwrap();
     for method in [Method::Reach, Method::Integrate] {
-        let sol = solve(
+        let e = solve(
             &mut robot,
             &still,
             &lim,
@@ -499,13 +500,11 @@ fn degenerate_paths_are_handled_not_nan() {
                 ..Default::default()
             },
         )
-        .unwrap();
+        .unwrap_err();
         assert!(
-            sol.duration.is_finite() && sol.duration < 1e-3,
-            "{}",
-            sol.duration
+            matches!(&e, ToppError::Options { name: "path", reason } if reason.contains("does not move")),
+            "{e:?}"
         );
-        assert!(sol.sd.iter().chain(&sol.sdd).all(|x| x.is_finite()));
     }
     // γ′ = 0 at both ends (clamped spline with zero end slopes), and a waypoint repeated.
     let mut q1 = q0.clone();
@@ -616,5 +615,50 @@ fn a_users_path_with_a_curvature_jump() {
             .any(|p| p.kind == SwitchingKind::Discontinuity && (p.s - 0.5).abs() < 2e-3),
         "{:?}",
         integ.switching
+    );
+}
+
+#[test]
+fn rescaling_the_path_parameter_does_not_change_the_motion() {
+    // The same waypoints over s ∈ [0, 1] and over s ∈ [0, 1e9]: the same motion in time (the
+    // ṡ cap used to bind on the long domain: 1004 s instead of 2.75 s). And over [0, 1e-6].
+    let mut robot = gendyn_robots::Panda;
+    let lim = ToppLimits::from_robot(&robot).unwrap();
+    let q0 = vec![0.0, 0.3, 0.0, -1.5, 0.0, 1.8, 0.7];
+    let q1 = vec![1.0, -0.2, 0.5, -2.0, 0.3, 2.2, 0.1];
+    let q2 = vec![-0.5, 0.4, -0.3, -1.2, -0.4, 1.5, 1.2];
+    let waypoints = [q0, q1, q2];
+    let duration = |scale: f64, robot: &mut gendyn_robots::Panda| {
+        let knots: Vec<f64> = [0.0, 0.4, 1.0].iter().map(|s| s * scale).collect();
+        let path = CubicSpline::new(&knots, &waypoints, SplineEnd::NotAKnot).unwrap();
+        let sol = solve(robot, &path, &lim, &ToppOptions::default()).unwrap();
+        assert!(sol.warnings.is_empty(), "{:?}", sol.warnings);
+        sol.duration
+    };
+    let unit = duration(1.0, &mut robot);
+    for scale in [1e9, 1e-6] {
+        let d = duration(scale, &mut robot);
+        assert!(
+            (d - unit).abs() <= 1e-6 * unit,
+            "knots × {scale}: {d} s vs {unit} s"
+        );
+    }
+}
+
+#[test]
+fn a_path_beyond_the_position_limits_is_timed_with_a_warning_naming_the_joint() {
+    let mut robot = gendyn_robots::Panda;
+    let lim = ToppLimits::from_robot(&robot).unwrap();
+    let q0 = vec![0.0, 0.3, 0.0, -1.5, 0.0, 1.8, 0.7];
+    let mut q1 = q0.clone();
+    q1[0] = 10.0;
+    let path = StraightPath::new(&q0, &q1).unwrap();
+    let sol = solve(&mut robot, &path, &lim, &ToppOptions::default()).unwrap();
+    assert_eq!(sol.warnings.len(), 1, "{:?}", sol.warnings);
+    let w = &sol.warnings[0];
+    assert!(
+        w.contains("joint `panda_joint1`'s position limits [-2.8973, 2.8973]")
+            && w.contains(": 10 at s = 1.000000"),
+        "{w}"
     );
 }

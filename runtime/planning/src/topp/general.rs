@@ -7,9 +7,7 @@
 //! serves — reachability and integration are not written twice.
 
 use super::stages::Stages;
-use super::{
-    check_bounds, velocity_cap_sq, Discretisation, PathTable, ToppError, ToppLimits, X_MAX,
-};
+use super::{check_bounds, velocity_cap_sq, Discretisation, PathTable, ToppError, ToppLimits};
 use crate::lp::{LpSolver, LpStatus};
 use gendyn_core::constraint::{Constraint, ConstraintBuffers, ConstraintState};
 use gendyn_core::dynamics::Dynamics;
@@ -595,7 +593,7 @@ impl<'a> LpStages<'a> {
             }
         }
         let pt = t.point(i);
-        let cap = velocity_cap_sq(pt.dq, &self.limits.velocity).min(X_MAX);
+        let cap = velocity_cap_sq(pt.dq, &self.limits.velocity).min(pt.x_max);
         (self.lo[x], self.hi[x]) = match x_fixed {
             Some(v) => (v, v),
             None => (0.0, cap),

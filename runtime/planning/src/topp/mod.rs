@@ -193,7 +193,10 @@ pub fn velocity_limit(pd: &PathDynamics, velocity: &Bounds) -> f64 {
     velocity_cap_sq(&pd.dq, velocity).sqrt()
 }
 
-/// `ṡ²` at most [`X_MAX`]: the speed used where nothing limits `ṡ` (a path that stands still).
+/// `ṡ²` at most [`X_MAX`] on a path over a unit domain: the speed used where nothing limits
+/// `ṡ` (a point where the path stands still). On a domain of length `L` the cap is
+/// `X_MAX · max(1, L²)`, so rescaling `s` (knots × 1e9) rescales `ṡ` with it instead of
+/// hitting the cap.
 pub const X_MAX: f64 = 1e12;
 
 /// `(velocity_limit)²`, without the cap.
@@ -231,6 +234,8 @@ pub(crate) struct Point<'a> {
     pub c: &'a [f64],
     pub dq: &'a [f64],
     pub ddq: &'a [f64],
+    /// The cap on `ṡ²` where nothing else limits it ([`X_MAX`] scaled to the domain).
+    pub x_max: f64,
 }
 
 impl PathDynamics {
@@ -241,6 +246,7 @@ impl PathDynamics {
             c: &self.c,
             dq: &self.dq,
             ddq: &self.ddq,
+            x_max: X_MAX,
         }
     }
 }
@@ -290,7 +296,7 @@ pub(crate) fn add_point_rows(
 
 /// The stage problem of a single point: its own bounds, `0 ≤ x ≤ min(velocity cap², X_MAX)`.
 pub(crate) fn point_stage(stage: &mut Stage, pt: &Point<'_>, limits: &ToppLimits) {
-    stage.reset(0.0, velocity_cap_sq(pt.dq, &limits.velocity).min(X_MAX));
+    stage.reset(0.0, velocity_cap_sq(pt.dq, &limits.velocity).min(pt.x_max));
     add_point_rows(stage, pt, limits, None, 0);
 }
 
@@ -743,6 +749,10 @@ pub(crate) struct PathTable {
     pub a: Vec<f64>,
     pub b: Vec<f64>,
     pub c: Vec<f64>,
+    /// The cap on `ṡ²`: [`X_MAX`] · max(1, L²) for a domain of length `L`.
+    pub x_max: f64,
+    /// What the solution should say about its path (position limits left).
+    pub warnings: Vec<String>,
 }
 
 impl PathTable {
@@ -769,6 +779,8 @@ impl PathTable {
             a: vec![0.0; len],
             b: vec![0.0; len],
             c: vec![0.0; len],
+            x_max: X_MAX * (s1 - s0).powi(2).max(1.0),
+            warnings: Vec::new(),
         };
         for i in 0..=stages {
             let r = i * n..(i + 1) * n;
@@ -796,7 +808,53 @@ impl PathTable {
                     e => e.into(),
                 })?;
         }
+        t.check_moves()?;
+        t.warnings = t.position_limit_warnings(robot);
         Ok(t)
+    }
+
+    /// A path that does not move the robot (`γ′ = 0` at every grid point) has nothing to
+    /// time: an error, not the duration of the `ṡ` cap.
+    fn check_moves(&self) -> Result<(), ToppError> {
+        if self.dq.iter().all(|&d| d == 0.0) {
+            return Err(ToppError::Options {
+                name: "path",
+                reason: "it does not move the robot (γ′ = 0 at every grid point): there is nothing to time".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Where the path leaves the robot's joint position limits (one-coordinate joints of a
+    /// vector-space robot; a joint without limits, or with reversed ones, is not checked):
+    /// one warning per joint, at its worst grid point. Not an error: a spline through
+    /// waypoints inside the limits can overshoot them slightly between the waypoints, and
+    /// toppra, whose problems are compared like with like, does not check either.
+    fn position_limit_warnings(&self, robot: &dyn Dynamics) -> Vec<String> {
+        if self.nq != self.n {
+            return Vec::new();
+        }
+        let mut warnings = Vec::new();
+        for j in 0..self.n {
+            let limits = robot.joint_limits(j);
+            let (lo, hi) = (limits.lower, limits.upper);
+            if lo.is_nan() || hi.is_nan() || lo > hi {
+                continue;
+            }
+            let worst = (0..self.s.len())
+                .map(|i| {
+                    let q = self.q[i * self.nq + j];
+                    ((lo - q).max(q - hi), i, q)
+                })
+                .fold((0.0, 0, 0.0), |w, c| if c.0 > w.0 { c } else { w });
+            if worst.0 > 1e-9 * (1.0 + lo.abs().max(hi.abs()).min(1e300)) {
+                warnings.push(format!(
+                    "the path leaves joint `{}`'s position limits [{lo}, {hi}]: {} at s = {:.6} ({:.3e} beyond)",
+                    self.names[j], worst.2, self.s[worst.1], worst.0
+                ));
+            }
+        }
+        warnings
     }
 
     /// Number of stages.
@@ -813,6 +871,7 @@ impl PathTable {
             c: &self.c[r.clone()],
             dq: &self.dq[r.clone()],
             ddq: &self.ddq[r],
+            x_max: self.x_max,
         }
     }
 

@@ -82,6 +82,10 @@ pub struct ToppSolution {
     pub switching: Vec<SwitchingPoint>,
     /// Stage LPs solved (general systems; 0 for the closed form).
     pub lp_solves: usize,
+    /// What the solve noticed about the problem without refusing it: where the path leaves
+    /// the robot's joint position limits (TOPP times the path it is given; a spline can
+    /// overshoot the limits between waypoints).
+    pub warnings: Vec<String>,
     table: PathTable,
     limits: ToppLimits,
 }
@@ -150,6 +154,7 @@ impl ToppSolution {
             envelope: profile.envelope,
             switching: profile.switching,
             lp_solves: profile.lp_solves,
+            warnings: table.warnings.clone(),
             table,
             limits,
         })
