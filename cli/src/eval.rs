@@ -15,9 +15,9 @@ pub struct EvalArgs {
     floating_base: bool,
     /// Configuration, comma-separated, nq entries in coordinate order (see `gendyn inspect`):
     /// continuous joints as one angle, quaternions as `qx, qy, qz, qw`, planar joints as
-    /// `x, y, theta`.
+    /// `x, y, theta` (default: the neutral configuration, zeros and identity quaternions).
     #[arg(long, allow_hyphen_values = true)]
-    q: String,
+    q: Option<String>,
     /// Velocities, nv entries (default zero).
     #[arg(long, allow_hyphen_values = true)]
     qd: Option<String>,
@@ -40,6 +40,10 @@ pub(crate) fn parse_vector(
     let Some(text) = text else {
         return Ok(vec![0.0; n]);
     };
+    // A robot without coordinates takes the empty vector.
+    if n == 0 && text.trim().is_empty() {
+        return Ok(Vec::new());
+    }
     let values: Vec<f64> = text
         .split(',')
         .map(|t| {
@@ -76,7 +80,10 @@ pub fn run(args: &EvalArgs) -> Result<(), String> {
     let names: Vec<String> = model.joint_names().iter().map(|s| s.to_string()).collect();
     let q_names = model.configuration_names();
     let v_names = model.velocity_names();
-    let q = parse_vector("q", Some(&args.q), model.nq(), &as_str(&q_names))?;
+    let q = match &args.q {
+        Some(text) => parse_vector("q", Some(text), model.nq(), &as_str(&q_names))?,
+        None => gendyn_core::configuration::neutral(&model),
+    };
     let qd = parse_vector("qd", args.qd.as_deref(), n, &as_str(&v_names))?;
     let qdd = parse_vector("qdd", args.qdd.as_deref(), n, &as_str(&v_names))?;
     let mut d = ModelDynamics::new(model);

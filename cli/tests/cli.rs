@@ -641,7 +641,10 @@ fn topp_rejects_bad_input_with_the_reason() {
     );
     let (code, out, err) = gendyn(&["topp", "--problem", far.as_str(), "--json"]);
     assert_eq!(code, 0, "{err}");
-    assert!(err.contains("warning: the path leaves joint `panda_joint1`'s position limits"), "{err}");
+    assert!(
+        err.contains("warning: the path leaves joint `panda_joint1`'s position limits"),
+        "{err}"
+    );
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["warnings"].as_array().map(Vec::len), Some(1), "{out}");
     for p in [short, weak, typo, array, far] {
@@ -1128,5 +1131,29 @@ fn repair_inertia_is_a_global_option() {
             "{err}"
         );
     }
+    let _ = std::fs::remove_file(file);
+}
+
+#[test]
+fn a_robot_without_joints_evaluates_and_q_defaults_to_neutral() {
+    let file = std::env::temp_dir().join(format!("gendyn-one-link-{}.urdf", std::process::id()));
+    std::fs::write(
+        &file,
+        r#"<robot name="one"><link name="base"><inertial><mass value="2"/>
+<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link></robot>"#,
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let v = gendyn_json(&["eval", f, "--json"]);
+    assert_eq!(v["nv"], 0);
+    let v = gendyn_json(&["eval", f, "--q", "", "--json"]);
+    assert_eq!(v["nv"], 0);
+    // With a free-flyer root the neutral configuration is the identity: h = m g upwards.
+    let v = gendyn_json(&["eval", f, "--floating-base", "--json"]);
+    assert_eq!(v["nv"], 6);
+    assert!(
+        (v["h"][2].as_f64().unwrap() - 2.0 * 9.81).abs() < 1e-12,
+        "{v}"
+    );
     let _ = std::fs::remove_file(file);
 }

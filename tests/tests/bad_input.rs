@@ -657,3 +657,26 @@ fn slightly_indefinite_inertia_is_used_with_a_warning_and_repair_is_opt_in() {
         assert!((got - expect).abs() < 1e-12, "{:?}", l2.inertia.rot_inertia);
     }
 }
+
+#[test]
+fn limits_that_are_probably_mistakes_are_warned() {
+    let m = load(&[(
+        r#"<limit lower="-1" upper="1" effort="10" velocity="1"/>
+  </joint>
+  <link name="l2">"#,
+        r#"<limit effort="-10" velocity="1"/>
+  </joint>
+  <link name="l2">"#,
+    )])
+    .unwrap();
+    let w = m.warnings().join("\n");
+    assert!(
+        w.contains("joint \"j2\": position limits [0, 0] (no <limit> in the file?)"),
+        "{w}"
+    );
+    assert!(
+        w.contains("joint \"j2\": negative velocity or effort limit"),
+        "{w}"
+    );
+    assert!(!w.contains("joint \"j1\""), "{w}");
+}

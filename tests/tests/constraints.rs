@@ -349,6 +349,8 @@ fn bad_expressions_are_rejected_with_the_reason() {
         ("1e400 * q(0)", "constant that is not finite"),
         ("q(0) - ln(0.0)", "constant that is not finite"),
         ("pow(q(0), 0.0 / 0.0)", "constant that is not finite"),
+        ("q(0) - \"open", "line 1 column"),
+        ("q(0) + (1", "cannot tokenize"),
     ];
     for (text, expect) in cases {
         let e = error_of("panda", text);

@@ -241,7 +241,17 @@ impl ConstraintSet {
             }
         };
         let tokens: TokenStream = text.parse().map_err(|e: proc_macro2::LexError| {
-            format!("constraint `{name}`: cannot tokenize: {e}")
+            let start = e.span().start();
+            let what = "cannot tokenize (an unclosed bracket or string, or a character Rust does not allow)";
+            if start.line == 0 {
+                format!("constraint `{name}`: {what}: {e}")
+            } else {
+                format!(
+                    "constraint `{name}`, line {} column {}: {what}",
+                    start.line,
+                    start.column + 1
+                )
+            }
         })?;
         ConstraintSet::new(model, name, tokens).map_err(|e| located(&e))
     }

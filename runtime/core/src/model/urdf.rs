@@ -704,6 +704,24 @@ impl<'a> Loader<'a> {
                 j.name
             ));
         }
+        // The URDF parser gives a joint without `<limit>` all zeros: a revolute or prismatic
+        // joint then has no room to move, which real files rarely mean. Accepted (Pinocchio
+        // does too), but said.
+        if matches!(kind, JointKind::Revolute | JointKind::Prismatic)
+            && lower == 0.0
+            && upper == 0.0
+        {
+            self.warnings.push(format!(
+                "joint \"{}\": position limits [0, 0] (no <limit> in the file?): the joint has no room to move within them",
+                j.name
+            ));
+        }
+        if l.velocity < 0.0 || l.effort < 0.0 {
+            self.warnings.push(format!(
+                "joint \"{}\": negative velocity or effort limit (velocity {}, effort {}); planners refuse it",
+                j.name, l.velocity, l.effort
+            ));
+        }
         let (damping, friction) = j
             .dynamics
             .as_ref()

@@ -1044,9 +1044,20 @@ pub(crate) fn diagnose_point(table: &PathTable, limits: &ToppLimits, i: usize) -
     }
     let (u_lo, u_hi) = view.u_interval(view.x_lo, None);
     match stage.binding_rows(view.x_lo, None) {
+        (Some(lo), Some(hi)) if u_lo > u_hi => format!(
+            "even at the slowest ṡ, {} needs s̈ ≥ {u_lo:.9} but {} allows s̈ ≤ {u_hi:.9}, \
+             {:.3e} less (gravity beyond the torque bounds?)",
+            describe_row(lo, n, &name),
+            describe_row(hi, n, &name),
+            u_lo - u_hi
+        ),
+        // Not empty at this point alone, but too narrow to go on from it: say so rather than
+        // print two bounds that look compatible.
         (Some(lo), Some(hi)) => format!(
-            "even at the slowest ṡ, {} needs s̈ ≥ {u_lo:.6} but {} allows s̈ ≤ {u_hi:.6} \
-             (gravity beyond the torque bounds?)",
+            "even at the slowest ṡ, only s̈ in [{u_lo:.9}, {u_hi:.9}] (width {:.3e}) is left \
+             between {} and {}, too narrow to move on from here (the bounds nearly conflict: \
+             gravity at the torque bounds?)",
+            u_hi - u_lo,
             describe_row(lo, n, &name),
             describe_row(hi, n, &name)
         ),
