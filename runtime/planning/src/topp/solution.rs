@@ -233,11 +233,62 @@ impl ToppSolution {
     /// no stage starts, the minimum `s̈`). `None` if the point's LP
     /// has no solution there (cannot happen on a solved collocation problem).
     pub fn saturation(&self, i: usize, rel: f64) -> Option<super::general::Saturation> {
+        if !self.is_general() {
+            return self.saturation_closed_form(i, rel);
+        }
         let mut lp =
             super::general::LpStages::new(&self.table, &self.limits, self.options.discretisation);
         let x = self.sd[i] * self.sd[i];
         let u = (i < self.stages()).then(|| self.sdd[i]);
         lp.saturation(i, u, x, rel)
+    }
+
+    /// [`ToppSolution::saturation`] for one actuator per coordinate and no internal forces,
+    /// in O(n): the torque `τ = a s̈ + b ṡ² + c` is unique at `(s̈, ṡ²)`, so the point's LP
+    /// has one vertex per `s̈`, and its largest and smallest `s̈` are the closed-form
+    /// interval of the point's stage. (The LP costs O(n³) a point: a 1000-joint chain's
+    /// 100-stage report took minutes.)
+    fn saturation_closed_form(&self, i: usize, rel: f64) -> Option<super::general::Saturation> {
+        use super::general::{Arc, Saturation};
+        let x = self.sd[i] * self.sd[i];
+        let mut stage = Stage::default();
+        point_stage(&mut stage, &self.table.point(i), &self.limits);
+        let view = stage.view();
+        if view.violated.is_some() {
+            return None;
+        }
+        let (lo, hi) = view.u_interval(x, None);
+        if !(lo.is_finite() || hi.is_finite()) || lo > hi + rel * lo.abs().max(hi.abs()).max(1.0) {
+            return None;
+        }
+        let near = |a: f64, b: f64| (a - b).abs() <= rel * a.abs().max(b.abs()).max(1.0);
+        // As the LP rule: the maximum s̈ when the profile takes it, else the minimum, else
+        // the profile's own s̈; the last point (no stage starts there) takes the minimum.
+        let (u, arc) = match (i < self.stages()).then(|| self.sdd[i]) {
+            Some(u) if hi.is_finite() && near(hi, u) => (hi, Arc::Accelerating),
+            Some(u) if lo.is_finite() && near(lo, u) => (lo, Arc::Decelerating),
+            Some(u) => (u, Arc::Interior),
+            None => (lo, Arc::Decelerating),
+        };
+        let p = self.table.point(i);
+        let tau: Vec<f64> = (0..self.table.n)
+            .map(|j| p.a[j] * u + p.b[j] * x + p.c[j])
+            .collect();
+        let torque = &self.limits.torque;
+        let at = |v: f64, bound: f64| {
+            bound.is_finite() && (v - bound).abs() <= rel * bound.abs().max(1.0)
+        };
+        let actuators = (0..self.table.n)
+            .filter(|&j| at(tau[j], torque.lower[j]) || at(tau[j], torque.upper[j]))
+            .collect();
+        Some(Saturation {
+            tau,
+            lambda: Vec::new(),
+            actuators,
+            forces: Vec::new(),
+            faces: Vec::new(),
+            arc,
+        })
     }
 
     /// Theorem 4 over the grid: at every point, the vertex of [`ToppSolution::saturation`]
@@ -426,5 +477,52 @@ impl ToppSolution {
                 })?;
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::path::{CubicSpline, SplineEnd};
+    use crate::topp::{self, general::LpStages, ToppLimits, ToppOptions};
+    use gendyn_core::random::SplitMix64;
+    use gendyn_core::{Model, ModelDynamics};
+
+    /// The closed-form saturation is the point LP's vertex: same arc, same active actuators,
+    /// same torques, at every grid point of seeded UR5 problems.
+    #[test]
+    fn the_closed_form_saturation_is_the_point_lp_vertex() {
+        let urdf = include_str!("../../../../robots/urdf/ur5.urdf");
+        let model = Model::from_urdf_str(urdf, "ur5.urdf").unwrap();
+        let mut robot = ModelDynamics::new(model);
+        let limits = ToppLimits::from_robot(&robot).unwrap();
+        let mut rng = SplitMix64::new(3);
+        let mut compared = 0;
+        for _ in 0..4 {
+            let waypoints: Vec<Vec<f64>> = (0..4).map(|_| rng.vector(6, 1.5)).collect();
+            let path =
+                CubicSpline::new(&[0.0, 0.3, 0.7, 1.0], &waypoints, SplineEnd::NotAKnot).unwrap();
+            let options = ToppOptions {
+                stages: 60,
+                ..ToppOptions::default()
+            };
+            let sol = topp::solve(&mut robot, &path, &limits, &options).unwrap();
+            for i in 0..sol.s.len() {
+                let closed = sol.saturation(i, 1e-9).unwrap();
+                let mut lp = LpStages::new(&sol.table, &sol.limits, sol.options.discretisation);
+                let x = sol.sd[i] * sol.sd[i];
+                let u = (i < sol.stages()).then(|| sol.sdd[i]);
+                let vertex = lp.saturation(i, u, x, 1e-9).unwrap();
+                assert_eq!(closed.arc, vertex.arc, "point {i}");
+                assert_eq!(closed.actuators, vertex.actuators, "point {i}");
+                for (a, b) in closed.tau.iter().zip(&vertex.tau) {
+                    assert!(
+                        (a - b).abs() <= 1e-7 * (1.0 + b.abs()),
+                        "point {i}: τ {a} vs {b}"
+                    );
+                }
+                compared += 1;
+            }
+        }
+        assert_eq!(compared, 4 * 61);
     }
 }
