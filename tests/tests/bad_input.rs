@@ -680,3 +680,47 @@ fn limits_that_are_probably_mistakes_are_warned() {
     );
     assert!(!w.contains("joint \"j1\""), "{w}");
 }
+
+#[test]
+fn structure_errors_name_the_element() {
+    let cases = [
+        ("", "the file is empty"),
+        (
+            "<?xml version=\"1.0\"?><!-- nothing -->",
+            "the file has no XML element",
+        ),
+        (
+            r#"<robot name="r"><link name="a"/><joint name="j" type="revolute"><child link="a"/></joint></robot>"#,
+            r#"joint "j": missing <parent>"#,
+        ),
+        (
+            r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="fixed"><parent/><child link="b"/></joint></robot>"#,
+            r#"joint "j" <parent>: missing `link`"#,
+        ),
+        (
+            r#"<robot name="r"><link name="a"><inertial><mass value="1"/><mass value="2"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link></robot>"#,
+            r#"link "a" <inertial>: <mass> given more than once"#,
+        ),
+        (
+            r#"<robot name="r"><link/></robot>"#,
+            "<link> number 1: missing `name`",
+        ),
+        (
+            r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j"><parent link="a"/><child link="b"/></joint></robot>"#,
+            r#"joint "j": missing `type`"#,
+        ),
+        (
+            r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><axis xyz="1 0 0"/><limit effort="1" velocity="1"/></joint></robot>"#,
+            r#"joint "j": <axis> given more than once"#,
+        ),
+    ];
+    for (text, expect) in cases {
+        let e = Model::from_urdf_str(text, "bad.urdf")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("bad.urdf: ") && e.contains(expect),
+            "`{text}`: got `{e}`, expected `{expect}`"
+        );
+    }
+}

@@ -102,9 +102,17 @@ fn strip_geometry(text: &str, file: &Path) -> Result<String, ModelError> {
         file: file.to_path_buf(),
         reason,
     };
-    let mut root: xml::Element = text
-        .parse()
-        .map_err(|e: xml::BuilderError| parse_error(e.to_string()))?;
+    if text.trim().is_empty() {
+        return Err(parse_error("the file is empty".into()));
+    }
+    let mut root: xml::Element = text.parse().map_err(|e: xml::BuilderError| {
+        let message = e.to_string();
+        parse_error(if message == "No elements found" {
+            "the file has no XML element (a URDF is one <robot> element)".into()
+        } else {
+            message
+        })
+    })?;
     if root.name != "robot" {
         return Err(parse_error(format!(
             "the root element is <{}>, expected <robot>",
@@ -164,10 +172,27 @@ const JOINT_NUMBERS: &NumericAttributes = &[
     ("mimic", &[("multiplier", 1, false), ("offset", 1, false)]),
 ];
 
-/// Check every numeric attribute dynamics reads before the URDF parser does (it reports
+/// `Err` naming the first of `children` that `parent` has more than once (the URDF parser
+/// said only "duplicate field").
+fn at_most_once(
+    owner: &str,
+    parent: &xml::Element,
+    children: &[&str],
+) -> Result<(), (String, String)> {
+    for child in children {
+        if parent.get_children(child, None).nth(1).is_some() {
+            return Err((owner.to_string(), format!("<{child}> given more than once")));
+        }
+    }
+    Ok(())
+}
+
+/// Check the structure the URDF parser would report without saying where (a missing
+/// `name`, `type`, `<parent>` or `<child>`, an element given twice) and every numeric
+/// attribute dynamics reads (it reports
 /// "invalid float literal" without saying where, and reads `xyz="0 abc 0 0"` as three
-/// numbers). `Err` is `(element, reason)`, e.g. `link "l2" <inertial> <mass value="abc">` and
-/// ``"`abc` is not a number"``.
+/// numbers), before the parser does. `Err` is `(element, reason)`, e.g. `link "l2"
+/// <inertial> <mass value="abc">` and ``"`abc` is not a number"``.
 fn check_numbers(root: &xml::Element) -> Result<(), (String, String)> {
     let named = |e: &xml::Element| {
         format!(
@@ -211,9 +236,14 @@ fn check_numbers(root: &xml::Element) -> Result<(), (String, String)> {
         }
         Ok(())
     };
-    for link in root.get_children("link", None) {
+    for (k, link) in root.get_children("link", None).enumerate() {
+        if link.get_attribute("name", None).is_none() {
+            return Err((format!("<link> number {}", k + 1), "missing `name`".into()));
+        }
+        at_most_once(&named(link), link, &["inertial"])?;
         for inertial in link.get_children("inertial", None) {
             let owner = format!("{} <inertial>", named(link));
+            at_most_once(&owner, inertial, &["origin", "mass", "inertia"])?;
             for required in ["mass", "inertia"] {
                 if inertial.get_child(required, None).is_none() {
                     return Err((owner, format!("missing <{required}>")));
@@ -222,8 +252,35 @@ fn check_numbers(root: &xml::Element) -> Result<(), (String, String)> {
             check(owner, inertial, INERTIAL_NUMBERS)?;
         }
     }
-    for joint in root.get_children("joint", None) {
-        check(named(joint), joint, JOINT_NUMBERS)?;
+    for (k, joint) in root.get_children("joint", None).enumerate() {
+        if joint.get_attribute("name", None).is_none() {
+            return Err((format!("<joint> number {}", k + 1), "missing `name`".into()));
+        }
+        let owner = named(joint);
+        if joint.get_attribute("type", None).is_none() {
+            return Err((
+                owner,
+                "missing `type` (revolute, continuous, prismatic, fixed, floating or planar)"
+                    .into(),
+            ));
+        }
+        at_most_once(
+            &owner,
+            joint,
+            &[
+                "parent", "child", "origin", "axis", "limit", "dynamics", "mimic",
+            ],
+        )?;
+        for required in ["parent", "child"] {
+            match joint.get_child(required, None) {
+                None => return Err((owner, format!("missing <{required}>"))),
+                Some(e) if e.get_attribute("link", None).is_none() => {
+                    return Err((format!("{owner} <{required}>"), "missing `link`".into()))
+                }
+                Some(_) => {}
+            }
+        }
+        check(owner, joint, JOINT_NUMBERS)?;
     }
     Ok(())
 }
