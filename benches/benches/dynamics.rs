@@ -516,9 +516,11 @@ fn bench_topp(c: &mut Criterion) {
                 Discretisation::Interpolation,
             ),
         ] {
+            // The fixed grid, like with like against toppra (speed bars).
             let options = ToppOptions {
                 method,
                 discretisation: d,
+                refinement: None,
                 ..Default::default()
             };
             g.bench_function(format!("generated/{label}"), |b| {
@@ -529,6 +531,18 @@ fn bench_topp(c: &mut Criterion) {
                 })
             });
             if method == Method::Reach && d == Discretisation::Interpolation {
+                // The default: refined from 1000 stages to a 0.5 % estimated error.
+                let refined = ToppOptions {
+                    refinement: Some(Default::default()),
+                    ..options
+                };
+                g.bench_function(format!("generated/{label} refined"), |b| {
+                    b.iter(|| {
+                        solve(&mut generated, &path, &limits, &refined)
+                            .unwrap()
+                            .duration
+                    })
+                });
                 g.bench_function(format!("generic/{label}"), |b| {
                     b.iter(|| {
                         solve(&mut generic, &path, &limits, &options)
@@ -571,6 +585,7 @@ fn bench_topp_dual_arm(c: &mut Criterion) {
     ] {
         let options = ToppOptions {
             discretisation: d,
+            refinement: None,
             ..Default::default()
         };
         let mut run = || {

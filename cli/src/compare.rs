@@ -291,7 +291,14 @@ fn time_optimal_reference(
             .chain(b.upper.iter_mut())
             .for_each(|x| *x *= TOPP_FRACTION);
     }
-    let solution = solve(dynamics.as_mut(), &spline, &limits, &ToppOptions::default())
+    // A uniform grid: refinement would follow the singular points' short bursts of s̈ (the
+    // converged optimum has them), and the robust analysis bounds the reference's largest
+    // acceleration; a 0.5 % longer duration costs a tracking reference nothing.
+    let options = ToppOptions {
+        refinement: None,
+        ..Default::default()
+    };
+    let solution = solve(dynamics.as_mut(), &spline, &limits, &options)
         .map_err(|e| format!("time-optimal reference: {e}"))?;
     Ok((spline, solution))
 }

@@ -6,7 +6,7 @@ use gendyn_core::{Dynamics, Model};
 use gendyn_planning::path::{CubicSpline, Path as GeometricPath, SplineEnd};
 use gendyn_planning::topp::{
     solve, solve_general, ActiveBound, Actuation, Bounds, Discretisation, GeneralSystem, Method,
-    ToppLimits, ToppOptions, ToppSolution,
+    Refinement, ToppLimits, ToppOptions, ToppSolution,
 };
 use serde::Deserialize;
 use serde_json::json;
@@ -32,10 +32,19 @@ pub struct ToppArgs {
     /// range at s = 0, ¼, ½, ¾, 1, not-a-knot spline, URDF limits.
     #[arg(long)]
     seed: Option<u64>,
-    /// Number of stages N (N + 1 grid points, as toppra counts).
+    /// Number of stages N (N + 1 grid points, as toppra counts): the starting grid, refined
+    /// where the profile needs it until the duration converges to --tolerance; with
+    /// --fixed-grid, the grid.
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true,
           value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     grid: u32,
+    /// Solve on the uniform --grid alone, without refinement (toppra's behaviour: for
+    /// like-with-like comparisons and speed bars).
+    #[arg(long)]
+    fixed_grid: bool,
+    /// Relative tolerance on the duration's estimated discretisation error when refining.
+    #[arg(long, default_value_t = 0.005, conflicts_with = "fixed_grid")]
+    tolerance: f64,
     /// Algorithm: `reach` (reachability, TOPP-RA) or `integrate` (bang-bang numerical
     /// integration with switching points).
     #[arg(long, default_value = "reach")]
@@ -65,7 +74,9 @@ pub struct ToppArgs {
     /// Output rate of --csv (Hz).
     #[arg(long, default_value_t = 1000.0)]
     rate: f64,
-    /// Print JSON: `{"duration", "solve_seconds", "grid", "method", …, "warnings"}`.
+    /// Print JSON: `{"duration", "solve_seconds", "grid" (stages solved on), "initial_grid",
+    /// "fixed_grid", "refinement_rounds", "estimated_error" (relative, null on a fixed grid),
+    /// "converged", "method", …, "warnings"}`.
     #[arg(long)]
     json: bool,
 }
@@ -316,8 +327,19 @@ pub fn run_topp(args: &ToppArgs) -> Result<ToppRun, String> {
         "torque" => problem.limits = problem.limits.forces_only(),
         other => return Err(format!("--limits: `{other}` is not all or torque")),
     }
+    if !(args.tolerance > 0.0 && args.tolerance < 1.0) {
+        return Err(format!(
+            "--tolerance must be in (0, 1) (a relative error), got {}",
+            args.tolerance
+        ));
+    }
+    let refinement = (!args.fixed_grid).then_some(Refinement {
+        tolerance: args.tolerance,
+        ..Default::default()
+    });
     let options = ToppOptions {
         stages: args.grid as usize,
+        refinement,
         method,
         discretisation,
         ..Default::default()
@@ -583,9 +605,25 @@ pub fn write_plot(path: &Path, run: &ToppRun, title: &str) -> Result<(), String>
 pub fn summary(run: &ToppRun) -> Vec<String> {
     let sol = &run.solution;
     let (torque, velocity, t_active, v_active) = usage(sol);
+    let grid = &sol.grid;
+    let refined = match (sol.options.refinement, grid.estimated_error) {
+        (None, _) => "fixed grid".to_string(),
+        (Some(r), Some(e)) => format!(
+            "refined from {} in {} rounds, estimated error {:.2e} {} {:.1e}",
+            grid.initial_stages,
+            grid.rounds,
+            e,
+            if grid.converged { "≤" } else { "NOT within" },
+            r.tolerance
+        ),
+        (Some(_), None) => format!(
+            "refined from {} in {} rounds, error not estimated",
+            grid.initial_stages, grid.rounds
+        ),
+    };
     vec![
         format!(
-            "duration {:.6} s — {:?}, {:?}, {} stages; full solve (path dynamics + algorithm) median {:.3} ms",
+            "duration {:.6} s — {:?}, {:?}, {} stages ({refined}); full solve (path dynamics + algorithm) median {:.3} ms",
             sol.duration,
             sol.method(),
             sol.discretisation(),
@@ -621,12 +659,27 @@ pub fn run(args: &ToppArgs) -> Result<(), String> {
     for w in &sol.warnings {
         eprintln!("warning: {w}");
     }
+    if sol.options.refinement.is_some() && !sol.grid.converged {
+        eprintln!(
+            "warning: the grid refinement stopped at {} stages before the duration's estimated error ({}) met --tolerance {}",
+            sol.grid.stages,
+            sol.grid
+                .estimated_error
+                .map_or("unknown".to_string(), |e| format!("{e:.2e}")),
+            args.tolerance
+        );
+    }
     if args.json {
         let (torque, velocity, t_active, v_active) = usage(sol);
         let j = json!({
             "duration": sol.duration,
             "solve_seconds": r.solve_seconds,
             "grid": sol.stages(),
+            "initial_grid": sol.grid.initial_stages,
+            "fixed_grid": args.fixed_grid,
+            "refinement_rounds": sol.grid.rounds,
+            "estimated_error": sol.grid.estimated_error,
+            "converged": sol.grid.converged,
             "method": args.method,
             "discretisation": args.discretisation,
             "repeat": args.repeat,

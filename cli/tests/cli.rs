@@ -422,10 +422,31 @@ fn topp_reference_problem(k: usize) -> (serde_json::Value, f64) {
 #[test]
 fn topp_json_has_the_documented_keys() {
     let v = gendyn_json(&["topp", "--json", "--repeat", "3"]);
-    for key in ["duration", "solve_seconds", "grid", "method"] {
+    for key in [
+        "duration",
+        "solve_seconds",
+        "grid",
+        "initial_grid",
+        "fixed_grid",
+        "refinement_rounds",
+        "estimated_error",
+        "converged",
+        "method",
+    ] {
         assert!(v.get(key).is_some(), "{key} missing: {v}");
     }
-    assert_eq!(v["grid"], 1000);
+    // Refined from 1000 stages until the estimated error is within the 0.5 % default.
+    assert_eq!(v["initial_grid"], 1000);
+    assert!(v["grid"].as_u64().unwrap() >= 1000, "{v}");
+    assert_eq!(v["converged"], true);
+    assert!(v["estimated_error"].as_f64().unwrap() <= 0.005, "{v}");
+    let fixed = gendyn_json(&["topp", "--json", "--repeat", "1", "--fixed-grid"]);
+    assert_eq!(fixed["grid"], 1000);
+    assert_eq!(fixed["fixed_grid"], true);
+    assert!(fixed["estimated_error"].is_null(), "{fixed}");
+    let rel = (fixed["duration"].as_f64().unwrap() - v["duration"].as_f64().unwrap()).abs()
+        / v["duration"].as_f64().unwrap();
+    assert!(rel < 0.01, "fixed and refined grids: {fixed} {v}");
     assert_eq!(v["method"], "reach");
     assert!(v["duration"].as_f64().unwrap() > 0.1);
     assert!(v["max_torque_ratio"].as_f64().unwrap() <= 1.0 + 1e-6);

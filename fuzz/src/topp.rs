@@ -5,7 +5,9 @@ use crate::{finite_or_bug, judged, Class};
 use gendyn_core::random::SplitMix64;
 use gendyn_core::{Model, ModelDynamics};
 use gendyn_planning::path::{CubicSpline, SplineEnd};
-use gendyn_planning::topp::{self, Bounds, Discretisation, Method, ToppLimits, ToppOptions};
+use gendyn_planning::topp::{
+    self, Bounds, Discretisation, Method, Refinement, ToppLimits, ToppOptions,
+};
 
 /// Values a waypoint entry or a knot may take: ordinary, extreme, not finite.
 const COORDINATES: [f64; 10] = [
@@ -78,6 +80,14 @@ pub fn generate(rng: &mut SplitMix64) -> Input {
             Discretisation::Interpolation
         } else {
             Discretisation::Collocation
+        },
+        refinement: if chance(rng, 0.5) {
+            None
+        } else {
+            Some(Refinement {
+                tolerance: *pick(rng, &[0.005, 1e-4, 0.5]),
+                max_stages: *pick(rng, &[100, 1000, 20_000]),
+            })
         },
         ..ToppOptions::default()
     };

@@ -3,7 +3,8 @@
 
 For each shipped robot (robots/urdf/*.urdf), and for the shipped constraint sets
 (constraints.py -> constraints.json), the cubic-spline paths (paths.py, scipy ->
-paths.json), the time-optimal path parameterisations (topp.py, toppra -> topp.json) and the
+paths.json), the time-optimal path parameterisations (topp.py, toppra -> topp.json; the
+converged sweep topp_sweep.py -> topp_sweep.json) and the
 floating-base robots and random multi-coordinate trees (floating.py, numeric Pinocchio ->
 floating/*.json):
   1. Pinocchio (pin, PyPI) loads the URDF; its numeric algorithms are the independent truth.
@@ -273,9 +274,12 @@ def main():
     ap.add_argument("--no-constraints", action="store_true", help="skip tests/reference/constraints.json")
     ap.add_argument("--only-topp", action="store_true", help="write only tests/reference/topp.json")
     ap.add_argument("--only-floating", action="store_true", help="write only tests/reference/floating/")
+    ap.add_argument("--only-topp-sweep", action="store_true", help="write only tests/reference/topp_sweep.json")
     args = ap.parse_args()
     if args.only_topp:
         return write_topp(args.seed)
+    if args.only_topp_sweep:
+        return write_topp_sweep(args.seed)
     if args.only_floating:
         import floating
         for w in floating.generate(args.seed + 400):
@@ -305,6 +309,7 @@ def main():
         fh.write("\n")
     print(f"paths: {len(ref['cases'])} spline cases -> {os.path.relpath(out, ROOT)}")
     write_topp(args.seed)
+    write_topp_sweep(args.seed)
     import floating
     for w in floating.generate(args.seed + 400):
         print("floating: %s: nq %d (Pinocchio) nv %d, %d states -> %s" % w)
@@ -318,6 +323,17 @@ def write_topp(seed):
         json.dump(round_floats(ref), fh, separators=(",", ":"))
         fh.write("\n")
     print(f"topp: {len(ref['problems'])} toppra problems -> {os.path.relpath(out, ROOT)}")
+
+
+def write_topp_sweep(seed):
+    import topp_sweep
+    ref = topp_sweep.generate(ROOT, seed + 500)
+    out = os.path.join(HERE, "topp_sweep.json")
+    with open(out, "w") as fh:
+        json.dump(round_floats(ref), fh, separators=(",", ":"))
+        fh.write("\n")
+    feasible = sum(p["feasible"] for p in ref["problems"])
+    print(f"topp sweep: {len(ref['problems'])} problems, {feasible} feasible -> {os.path.relpath(out, ROOT)}")
 
 
 if __name__ == "__main__":

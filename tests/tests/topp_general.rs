@@ -40,6 +40,7 @@ fn options(method: Method, d: Discretisation, stages: usize) -> ToppOptions {
         stages,
         method,
         discretisation: d,
+        refinement: None,
         ..Default::default()
     }
 }

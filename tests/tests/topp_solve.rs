@@ -68,11 +68,13 @@ fn limits(p: &Problem) -> ToppLimits {
     .unwrap()
 }
 
+/// The uniform grid of `stages` alone: like with like against toppra.
 fn options(method: Method, discretisation: Discretisation, stages: usize) -> ToppOptions {
     ToppOptions {
         stages,
         method,
         discretisation,
+        refinement: None,
         ..Default::default()
     }
 }

@@ -30,6 +30,7 @@ mod general;
 mod integrate;
 mod reach;
 mod reference;
+mod refine;
 mod solution;
 mod stage;
 mod stages;
@@ -40,7 +41,8 @@ pub use general::{
 };
 pub use reference::ToppReference;
 pub use solution::{
-    ActiveBound, SaturationSummary, SwitchingKind, SwitchingPoint, TimedPath, ToppSolution,
+    ActiveBound, GridReport, SaturationSummary, SwitchingKind, SwitchingPoint, TimedPath,
+    ToppSolution,
 };
 
 use crate::path::{Path, PathError};
@@ -603,11 +605,42 @@ pub enum Method {
     Integrate,
 }
 
+/// Grid refinement of [`solve`] (docs/theory.md §5, "Grid refinement"): the duration on a
+/// grid differs from the continuous problem's by a discretisation error that is small on
+/// most of a path and large near its singular points (a binding joint whose inertia along
+/// the path vanishes, a switch between velocity- and torque-limited arcs), where a coarse
+/// stage forces `ṡ` down. The solve compares the starting grid with its every-other-point
+/// subgrid, estimates each stage's share of the error from their stage times, bisects the
+/// stages that carry most of it, and repeats until the estimate is within `tolerance` of
+/// the duration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Refinement {
+    /// Relative tolerance on the estimated discretisation error of the duration (default
+    /// 0.005: 0.5 %).
+    pub tolerance: f64,
+    /// The refined grid stops growing at this many stages (default 200 000); the solution
+    /// then says it did not converge.
+    pub max_stages: usize,
+}
+
+impl Default for Refinement {
+    fn default() -> Self {
+        Refinement {
+            tolerance: 0.005,
+            max_stages: 200_000,
+        }
+    }
+}
+
 /// Options of [`solve`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ToppOptions {
-    /// Number of stages `N` (`N + 1` grid points, uniform in `s`).
+    /// Number of stages `N` (`N + 1` grid points, uniform in `s`): the starting grid when
+    /// refining, the grid otherwise.
     pub stages: usize,
+    /// Refine the grid until the duration converges (the default), or `None`: solve on the
+    /// uniform grid of `stages` alone, as toppra does (like-with-like comparisons).
+    pub refinement: Option<Refinement>,
     /// The algorithm.
     pub method: Method,
     /// Where bounds are enforced.
@@ -622,6 +655,7 @@ impl Default for ToppOptions {
     fn default() -> Self {
         ToppOptions {
             stages: 1000,
+            refinement: Some(Refinement::default()),
             method: Method::Reach,
             discretisation: Discretisation::Interpolation,
             sd_start: 0.0,
@@ -756,11 +790,30 @@ pub(crate) struct PathTable {
 }
 
 impl PathTable {
+    /// The path dynamics on a uniform grid of `stages` stages over the path's domain.
     fn new(robot: &mut dyn Dynamics, path: &dyn Path, stages: usize) -> Result<Self, ToppError> {
+        let (s0, s1) = path.domain();
+        let grid = (0..=stages)
+            .map(|i| s0 + (s1 - s0) * i as f64 / stages as f64)
+            .collect();
+        Self::on_grid(robot, path, grid, None)
+    }
+
+    /// The path dynamics at the points `grid` (increasing, over the path's domain). Points
+    /// that `reuse` already holds (same `s`, bit for bit) are copied from it instead of
+    /// evaluated: a refined grid costs only its new points. The general system's columns
+    /// (`actuation`, `forces`) are left empty, for [`GeneralSystem::tabulate`].
+    fn on_grid(
+        robot: &mut dyn Dynamics,
+        path: &dyn Path,
+        grid: Vec<f64>,
+        reuse: Option<&PathTable>,
+    ) -> Result<Self, ToppError> {
         check_path(robot, path)?;
         let (n, nq) = (robot.nv(), robot.nq());
         let (s0, s1) = path.domain();
-        let len = (stages + 1) * n;
+        let points = grid.len();
+        let len = points * n;
         let mut t = PathTable {
             n,
             nq,
@@ -770,10 +823,8 @@ impl PathTable {
             forces: Vec::new(),
             faces: None,
             names: (0..n).map(|j| robot.joint_name(j).to_string()).collect(),
-            s: (0..=stages)
-                .map(|i| s0 + (s1 - s0) * i as f64 / stages as f64)
-                .collect(),
-            q: vec![0.0; (stages + 1) * nq],
+            s: grid,
+            q: vec![0.0; points * nq],
             dq: vec![0.0; len],
             ddq: vec![0.0; len],
             a: vec![0.0; len],
@@ -782,9 +833,29 @@ impl PathTable {
             x_max: X_MAX * (s1 - s0).powi(2).max(1.0),
             warnings: Vec::new(),
         };
-        for i in 0..=stages {
+        let mut old = 0;
+        for i in 0..points {
             let r = i * n..(i + 1) * n;
             let rq = i * nq..(i + 1) * nq;
+            if let Some(from) = reuse {
+                while old < from.s.len() && from.s[old] < t.s[i] {
+                    old += 1;
+                }
+                if old < from.s.len() && from.s[old] == t.s[i] {
+                    let (ro, rqo) = (old * n..(old + 1) * n, old * nq..(old + 1) * nq);
+                    t.q[rq].copy_from_slice(&from.q[rqo]);
+                    for (to, src) in [
+                        (&mut t.dq, &from.dq),
+                        (&mut t.ddq, &from.ddq),
+                        (&mut t.a, &from.a),
+                        (&mut t.b, &from.b),
+                        (&mut t.c, &from.c),
+                    ] {
+                        to[r.clone()].copy_from_slice(&src[ro.clone()]);
+                    }
+                    continue;
+                }
+            }
             path.eval(
                 t.s[i],
                 &mut t.q[rq.clone()],
@@ -811,6 +882,49 @@ impl PathTable {
         t.check_moves()?;
         t.warnings = t.position_limit_warnings(robot);
         Ok(t)
+    }
+
+    /// The table on every other grid point (and the last): the coarser grid the refinement
+    /// compares with, without evaluating anything (a general system's face coordinates are
+    /// made again for its points). `None` below two stages.
+    fn every_other(&self, limits: &ToppLimits) -> Option<PathTable> {
+        let last = self.stages();
+        if last < 2 {
+            return None;
+        }
+        let mut keep: Vec<usize> = (0..=last).step_by(2).collect();
+        if last % 2 == 1 {
+            keep.push(last);
+        }
+        let pick = |v: &[f64], width: usize| -> Vec<f64> {
+            keep.iter()
+                .flat_map(|&i| v[i * width..(i + 1) * width].iter().copied())
+                .collect()
+        };
+        let (n, nq) = (self.n, self.nq);
+        let mut sub = PathTable {
+            s: keep.iter().map(|&i| self.s[i]).collect(),
+            q: pick(&self.q, nq),
+            dq: pick(&self.dq, n),
+            ddq: pick(&self.ddq, n),
+            a: pick(&self.a, n),
+            b: pick(&self.b, n),
+            c: pick(&self.c, n),
+            actuation: if self.actuation.is_empty() {
+                Vec::new()
+            } else {
+                pick(&self.actuation, n * self.p)
+            },
+            forces: pick(&self.forces, n * self.m),
+            faces: None,
+            names: self.names.clone(),
+            warnings: self.warnings.clone(),
+            ..*self
+        };
+        if self.faces.is_some() {
+            sub.faces = general::FaceCoordinates::new(&sub, limits);
+        }
+        Some(sub)
     }
 
     /// A path that does not move the robot (`γ′ = 0` at every grid point) has nothing to
@@ -915,12 +1029,25 @@ pub fn solve(
         limits.acceleration.clone(),
     )?;
     let table = PathTable::new(robot, path, options.stages)?;
-    let mut stages = stages::LineStages::new(&table, &limits, options.discretisation);
-    let profile = match options.method {
-        Method::Reach => reach::solve(&table, &mut stages, options)?,
-        Method::Integrate => integrate::solve(&table, &limits, &mut stages, options)?,
-    };
-    ToppSolution::new(table, limits, *options, profile)
+    let (table, profile, grid) = refine::solve_on_grids(
+        table,
+        &limits,
+        options,
+        &mut |grid, reuse| PathTable::on_grid(robot, path, grid, Some(reuse)),
+        &mut |table| {
+            let mut stages = stages::LineStages::new(table, &limits, options.discretisation);
+            match options.method {
+                Method::Reach => reach::solve(table, &mut stages, options),
+                Method::Integrate => integrate::solve(table, &limits, &mut stages, options),
+            }
+        },
+        &mut |table, i| {
+            let mut stage = Stage::default();
+            point_stage(&mut stage, &table.point(i), &limits);
+            stage.view().max_x(None).is_some()
+        },
+    )?;
+    ToppSolution::new(table, limits, *options, profile, grid)
 }
 
 /// The fastest motion along `path` for a general system (McCarthy & Bobrow's eqs. 7–11): actuation
@@ -958,13 +1085,34 @@ pub fn solve_general(
     let mut table = PathTable::new(robot, path, options.stages)?;
     system.tabulate(robot, &mut table)?;
     table.faces = general::FaceCoordinates::new(&table, &limits);
-    let mut stages = general::LpStages::new(&table, &limits, options.discretisation);
-    let mut profile = match options.method {
-        Method::Reach => reach::solve(&table, &mut stages, options)?,
-        Method::Integrate => integrate::solve(&table, &limits, &mut stages, options)?,
-    };
-    profile.lp_solves = stages.solves;
-    ToppSolution::new(table, limits, *options, profile)
+    let mut lp_solves = 0;
+    let (table, mut profile, grid) = refine::solve_on_grids(
+        table,
+        &limits,
+        options,
+        &mut |grid, reuse| {
+            let mut table = PathTable::on_grid(robot, path, grid, Some(reuse))?;
+            system.tabulate(robot, &mut table)?;
+            table.faces = general::FaceCoordinates::new(&table, &limits);
+            Ok(table)
+        },
+        &mut |table| {
+            let mut stages = general::LpStages::new(table, &limits, options.discretisation);
+            let profile = match options.method {
+                Method::Reach => reach::solve(table, &mut stages, options),
+                Method::Integrate => integrate::solve(table, &limits, &mut stages, options),
+            };
+            lp_solves += stages.solves;
+            profile
+        },
+        &mut |table, i| {
+            // Collocation's stage i is point i's own bounds.
+            let mut stages = general::LpStages::new(table, &limits, Discretisation::Collocation);
+            stages::Stages::max_x(&mut stages, i, None).is_some()
+        },
+    )?;
+    profile.lp_solves = lp_solves;
+    ToppSolution::new(table, limits, *options, profile, grid)
 }
 
 /// Check the options and the path's domain.
@@ -974,6 +1122,23 @@ fn check_options(path: &dyn Path, options: &ToppOptions) -> Result<(), ToppError
             name: "stages",
             reason: "must be at least 1, got 0".into(),
         });
+    }
+    if let Some(r) = &options.refinement {
+        if !(r.tolerance > 0.0 && r.tolerance.is_finite()) {
+            return Err(ToppError::Options {
+                name: "refinement tolerance",
+                reason: format!("must be finite and > 0, got {}", r.tolerance),
+            });
+        }
+        if r.max_stages < options.stages {
+            return Err(ToppError::Options {
+                name: "refinement max_stages",
+                reason: format!(
+                    "must be at least the starting grid's {} stages, got {}",
+                    options.stages, r.max_stages
+                ),
+            });
+        }
     }
     for (what, v) in [("sd_start", options.sd_start), ("sd_end", options.sd_end)] {
         if !(v >= 0.0 && v.is_finite()) {

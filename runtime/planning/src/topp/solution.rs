@@ -73,8 +73,11 @@ pub struct ToppSolution {
     pub t: Vec<f64>,
     /// Total time.
     pub duration: f64,
-    /// The options solved with (method, discretisation, grid).
+    /// The options solved with (method, discretisation, starting grid, refinement).
     pub options: ToppOptions,
+    /// The grid solved on: its stages (after refinement) and the duration's estimated
+    /// discretisation error.
+    pub grid: GridReport,
     /// The `ṡ²` interval the algorithm kept the profile in at each grid point: the
     /// controllable sets (reach) or `[0, backward profile]` (integrate).
     pub envelope: Vec<(f64, f64)>,
@@ -86,7 +89,7 @@ pub struct ToppSolution {
     /// the robot's joint position limits (TOPP times the path it is given; a spline can
     /// overshoot the limits between waypoints).
     pub warnings: Vec<String>,
-    table: PathTable,
+    pub(crate) table: PathTable,
     limits: ToppLimits,
 }
 
@@ -122,28 +125,54 @@ pub struct TimedPath {
     pub motion: JointTrajectory,
 }
 
+/// The grid a solution was found on and how far its duration is from converged (see
+/// [`super::Refinement`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridReport {
+    /// Stages of the starting grid (`ToppOptions::stages`).
+    pub initial_stages: usize,
+    /// Stages of the grid solved on last (the solution's).
+    pub stages: usize,
+    /// Refinement rounds: grids solved after the starting one and its subgrid.
+    pub rounds: usize,
+    /// The estimated discretisation error of the duration, relative to it (`None` on a
+    /// fixed grid, or when no coarser grid could be solved to compare with).
+    pub estimated_error: Option<f64>,
+    /// Whether the estimate met the tolerance (`false` on a fixed grid, or when the grid
+    /// reached `max_stages` first).
+    pub converged: bool,
+}
+
+/// Time at the grid points of a profile `x = ṡ²` with constant `s̈` per stage (`t` from 0).
+/// Errs where the speed is 0 at both ends of a stage (no motion from rest there).
+pub(crate) fn grid_times(s: &[f64], x: &[f64]) -> Result<Vec<f64>, ToppError> {
+    let mut t = vec![0.0; s.len()];
+    for i in 0..s.len() - 1 {
+        let v = x[i].max(0.0).sqrt() + x[i + 1].max(0.0).sqrt();
+        if v <= 0.0 {
+            return Err(ToppError::Infeasible {
+                s: s[i],
+                reason: "the path speed stays 0 over a whole stage: the bounds allow no \
+                         motion from rest there"
+                    .into(),
+            });
+        }
+        t[i + 1] = t[i] + 2.0 * (s[i + 1] - s[i]) / v;
+    }
+    Ok(t)
+}
+
 impl ToppSolution {
     pub(crate) fn new(
         table: PathTable,
         limits: ToppLimits,
         options: ToppOptions,
         profile: Profile,
+        grid: GridReport,
     ) -> Result<Self, ToppError> {
         let stages = table.stages();
         let sd: Vec<f64> = profile.x.iter().map(|x| x.max(0.0).sqrt()).collect();
-        let mut t = vec![0.0; stages + 1];
-        for i in 0..stages {
-            let v = sd[i] + sd[i + 1];
-            if v <= 0.0 {
-                return Err(ToppError::Infeasible {
-                    s: table.s[i],
-                    reason: "the path speed stays 0 over a whole stage: the bounds allow no \
-                             motion from rest there"
-                        .into(),
-                });
-            }
-            t[i + 1] = t[i] + 2.0 * (table.s[i + 1] - table.s[i]) / v;
-        }
+        let t = grid_times(&table.s, &profile.x)?;
         Ok(ToppSolution {
             s: table.s.clone(),
             sd,
@@ -151,6 +180,7 @@ impl ToppSolution {
             duration: t[stages],
             t,
             options,
+            grid,
             envelope: profile.envelope,
             switching: profile.switching,
             lp_solves: profile.lp_solves,
@@ -503,6 +533,7 @@ mod tests {
                 CubicSpline::new(&[0.0, 0.3, 0.7, 1.0], &waypoints, SplineEnd::NotAKnot).unwrap();
             let options = ToppOptions {
                 stages: 60,
+                refinement: None,
                 ..ToppOptions::default()
             };
             let sol = topp::solve(&mut robot, &path, &limits, &options).unwrap();
