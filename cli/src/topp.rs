@@ -609,16 +609,19 @@ pub fn summary(run: &ToppRun) -> Vec<String> {
     let refined = match (sol.options.refinement, grid.estimated_error) {
         (None, _) => "fixed grid".to_string(),
         (Some(r), Some(e)) => format!(
-            "refined from {} in {} rounds, estimated error {:.2e} {} {:.1e}",
+            "refined from {} in {} round{}, estimated error {:.2e} {} {:.1e}",
             grid.initial_stages,
             grid.rounds,
+            if grid.rounds == 1 { "" } else { "s" },
             e,
             if grid.converged { "≤" } else { "NOT within" },
             r.tolerance
         ),
         (Some(_), None) => format!(
-            "refined from {} in {} rounds, error not estimated",
-            grid.initial_stages, grid.rounds
+            "refined from {} in {} round{}, error not estimated",
+            grid.initial_stages,
+            grid.rounds,
+            if grid.rounds == 1 { "" } else { "s" }
         ),
     };
     vec![

@@ -786,7 +786,7 @@ fn forward_dynamics_tokens(robot: &Robot, rt: &TokenStream) -> (TokenStream, Tok
                 qdd.fill(0.0);
                 return Err(#rt::DynamicsError::SingularInertia { joint: Self::JOINT_NAMES[Self::VELOCITY_JOINTS[i]].to_string() });
             }
-            Ok(())
+            #rt::constraint::check_result("qdd", &qdd[..])
         }
     } else {
         quote! {
@@ -875,8 +875,9 @@ fn link_lookup_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
 }
 
 /// The slice-based `Dynamics` implementation over the `_into` kernels: inputs checked once,
-/// outputs written in place; optional kernels that were not generated answer
-/// `KernelNotGenerated`.
+/// outputs written in place and checked finite (finite inputs can overflow: `q̇ = 1e200`
+/// gives `h = ∞`, an error naming the result, never `Ok` with a NaN); optional kernels that
+/// were not generated answer `KernelNotGenerated`.
 fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
     let model = &robot.model;
     let n = emit::lit_usize(model.nv());
@@ -893,7 +894,7 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
             let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
             let c = #rt::dynamics::checked_output::<#nn>("C", c)?;
             Self::coriolis_matrix_into(q, qd, c);
-            Ok(())
+            #rt::constraint::check_result("C", &c[..])
         }
     } else {
         quote! {
@@ -909,7 +910,8 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
                 let m = #rt::dynamics::checked_output::<#nn>("M", m)?;
                 let h = #rt::dynamics::checked_output::<#n>("h", h)?;
                 Self::mass_matrix_and_nonlinear_effects_into(q, qd, m, h);
-                Ok(())
+                #rt::constraint::check_result("M", &m[..])?;
+                #rt::constraint::check_result("h", &h[..])
             }
         }
     } else {
@@ -947,7 +949,9 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
                 let b = #rt::dynamics::checked_output::<#n>("b", b)?;
                 let c = #rt::dynamics::checked_output::<#n>("c", c)?;
                 Self::path_coefficients_into(q, dq, ddq, a, b, c);
-                Ok(())
+                #rt::constraint::check_result("a", &a[..])?;
+                #rt::constraint::check_result("b", &b[..])?;
+                #rt::constraint::check_result("c", &c[..])
             }
         }
     } else {
@@ -978,20 +982,20 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
                 #qcheck
                 let m = #rt::dynamics::checked_output::<#nn>("M", m)?;
                 Self::mass_matrix_into(q, m);
-                Ok(())
+                #rt::constraint::check_result("M", &m[..])
             }
             fn nonlinear_effects(&mut self, q: &[f64], qd: &[f64], h: &mut [f64]) -> Result<(), #rt::DynamicsError> {
                 #qcheck
                 let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
                 let h = #rt::dynamics::checked_output::<#n>("h", h)?;
                 Self::nonlinear_effects_into(q, qd, h);
-                Ok(())
+                #rt::constraint::check_result("h", &h[..])
             }
             fn gravity_torque(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), #rt::DynamicsError> {
                 #qcheck
                 let g = #rt::dynamics::checked_output::<#n>("g", g)?;
                 Self::gravity_torque_into(q, g);
-                Ok(())
+                #rt::constraint::check_result("g", &g[..])
             }
             fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) -> Result<(), #rt::DynamicsError> {
                 #qcheck
@@ -999,7 +1003,7 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
                 let qdd = #rt::dynamics::checked_vector::<#n>("qdd", qdd)?;
                 let tau = #rt::dynamics::checked_output::<#n>("tau", tau)?;
                 Self::inverse_dynamics_into(q, qd, qdd, tau);
-                Ok(())
+                #rt::constraint::check_result("tau", &tau[..])
             }
             fn forward_dynamics(&mut self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), #rt::DynamicsError> {
                 #fd_impl

@@ -573,6 +573,45 @@ fn results_that_overflow_are_errors_naming_the_result() {
     );
 }
 
+/// The generated robots check their results too: finite inputs whose products overflow are
+/// errors naming the result, through every `Dynamics` method.
+#[test]
+fn generated_results_that_overflow_are_errors_naming_the_result() {
+    let mut panda = gendyn_robots::Panda;
+    let q = [0.1; 7];
+    let fast = [1e200; 7];
+    let named = |r: Result<(), DynamicsError>, want: &str| match r {
+        Err(DynamicsError::NonFiniteResult { name, .. }) => assert_eq!(name, want),
+        other => panic!("{want}: {other:?}"),
+    };
+    let (mut h, mut tau, mut qdd) = ([0.0; 7], [0.0; 7], [0.0; 7]);
+    let mut m = [0.0; 49];
+    named(panda.nonlinear_effects(&q, &fast, &mut h), "h");
+    named(
+        panda.inverse_dynamics(&q, &fast, &[0.0; 7], &mut tau),
+        "tau",
+    );
+    named(
+        panda.mass_matrix_and_nonlinear_effects(&q, &fast, &mut m, &mut h),
+        "h",
+    );
+    let r = panda.forward_dynamics(&q, &fast, &[0.0; 7], &mut qdd);
+    assert!(
+        matches!(r, Err(DynamicsError::NonFiniteResult { name: "qdd", .. })),
+        "{r:?}"
+    );
+    let (mut a, mut b, mut cc) = ([0.0; 7], [0.0; 7], [0.0; 7]);
+    // a = M γ′ stays finite at γ′ = 1e200; b = M γ″ + C(γ, γ′) γ′ overflows.
+    named(
+        panda.path_coefficients(&q, &fast, &fast, &mut a, &mut b, &mut cc),
+        "b",
+    );
+    // Ordinary states stay Ok.
+    assert!(panda
+        .inverse_dynamics(&q, &[1.0; 7], &[1.0; 7], &mut tau)
+        .is_ok());
+}
+
 #[test]
 fn number_errors_name_the_element_and_attribute() {
     let cases = [

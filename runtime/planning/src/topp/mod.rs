@@ -872,10 +872,12 @@ impl PathTable {
                     &mut t.c[r.clone()],
                 )
                 .map_err(|e| match e {
-                    DynamicsError::NonFinite { .. } => ToppError::Infeasible {
-                        s: t.s[i],
-                        reason: format!("the path is not finite there ({e})"),
-                    },
+                    DynamicsError::NonFinite { .. } | DynamicsError::NonFiniteResult { .. } => {
+                        ToppError::Infeasible {
+                            s: t.s[i],
+                            reason: format!("the path is not finite there ({e})"),
+                        }
+                    }
                     e => e.into(),
                 })?;
         }
