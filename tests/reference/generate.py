@@ -288,25 +288,19 @@ def main():
     for k, robot in enumerate(args.robots):
         ref = generate(robot, args.seed + k)
         out = os.path.join(HERE, robot + ".json")
-        with open(out, "w") as fh:
-            json.dump(round_floats(ref), fh, separators=(",", ":"))
-            fh.write("\n")
+        write_json(out, ref)
         w = ", ".join(f"{k} {v:.1e}" for k, v in ref["worst_casadi_vs_pinocchio"].items())
         print(f"{robot}: {len(ref['states'])} states, {len(ref['links'])} links -> {os.path.relpath(out, ROOT)} (SX vs pin: {w})")
     if not args.no_constraints:
         import constraints
         ref = constraints.generate(ROOT, SXModel, args.seed + 100)
         out = os.path.join(HERE, "constraints.json")
-        with open(out, "w") as fh:
-            json.dump(round_floats(ref), fh, separators=(",", ":"))
-            fh.write("\n")
+        write_json(out, ref)
         print(f"constraints: {len(ref['sets'])} sets -> {os.path.relpath(out, ROOT)}")
     import paths
     ref = paths.generate(args.seed + 200)
     out = os.path.join(HERE, "paths.json")
-    with open(out, "w") as fh:
-        json.dump(round_floats(ref), fh, separators=(",", ":"))
-        fh.write("\n")
+    write_json(out, ref)
     print(f"paths: {len(ref['cases'])} spline cases -> {os.path.relpath(out, ROOT)}")
     write_topp(args.seed)
     write_topp_sweep(args.seed)
@@ -315,13 +309,18 @@ def main():
         print("floating: %s: nq %d (Pinocchio) nv %d, %d states -> %s" % w)
 
 
+def write_json(out, ref):
+    """The committed form of every reference file: floats to 15 digits, compact, one line."""
+    with open(out, "w") as fh:
+        json.dump(round_floats(ref), fh, separators=(",", ":"))
+        fh.write("\n")
+
+
 def write_topp(seed):
     import topp
     ref = topp.generate(ROOT, seed + 300)
     out = os.path.join(HERE, "topp.json")
-    with open(out, "w") as fh:
-        json.dump(round_floats(ref), fh, separators=(",", ":"))
-        fh.write("\n")
+    write_json(out, ref)
     print(f"topp: {len(ref['problems'])} toppra problems -> {os.path.relpath(out, ROOT)}")
 
 
@@ -329,9 +328,7 @@ def write_topp_sweep(seed):
     import topp_sweep
     ref = topp_sweep.generate(ROOT, seed + 500)
     out = os.path.join(HERE, "topp_sweep.json")
-    with open(out, "w") as fh:
-        json.dump(round_floats(ref), fh, separators=(",", ":"))
-        fh.write("\n")
+    write_json(out, ref)
     feasible = sum(p["feasible"] for p in ref["problems"])
     print(f"topp sweep: {len(ref['problems'])} problems, {feasible} feasible -> {os.path.relpath(out, ROOT)}")
 
