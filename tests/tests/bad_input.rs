@@ -242,7 +242,11 @@ fn nan_in_origins_axes_and_inertials() {
 #[test]
 fn unknown_and_unsupported_joint_types() {
     let e = err(&[("{j2_type}", "screw")]);
-    assert!(e.contains("not a valid URDF") && e.contains("screw"), "{e}");
+    // Named by joint and type (the URDF parser said only "unknown variant `screw`").
+    assert!(
+        e.contains(r#"joint "j2": type "screw" is not one of revolute"#),
+        "{e}"
+    );
     // Floating and planar joints load (nq, nv as Pinocchio's, planar θ as one angle).
     let m = load(&[("{j2_type}", "floating")]).unwrap();
     assert_eq!(
@@ -747,6 +751,10 @@ fn structure_errors_name_the_element() {
         (
             r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j"><parent link="a"/><child link="b"/></joint></robot>"#,
             r#"joint "j": missing `type`"#,
+        ),
+        (
+            r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="weird"><parent link="a"/><child link="b"/></joint></robot>"#,
+            r#"joint "j": type "weird" is not one of revolute, continuous"#,
         ),
         (
             r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><axis xyz="1 0 0"/><limit effort="1" velocity="1"/></joint></robot>"#,

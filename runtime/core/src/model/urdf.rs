@@ -257,12 +257,30 @@ fn check_numbers(root: &xml::Element) -> Result<(), (String, String)> {
             return Err((format!("<joint> number {}", k + 1), "missing `name`".into()));
         }
         let owner = named(joint);
-        if joint.get_attribute("type", None).is_none() {
-            return Err((
-                owner,
-                "missing `type` (revolute, continuous, prismatic, fixed, floating or planar)"
-                    .into(),
-            ));
+        const TYPES: [&str; 7] = [
+            "revolute",
+            "continuous",
+            "prismatic",
+            "fixed",
+            "floating",
+            "planar",
+            "spherical",
+        ];
+        match joint.get_attribute("type", None) {
+            None => {
+                return Err((
+                    owner,
+                    "missing `type` (revolute, continuous, prismatic, fixed, floating or planar)"
+                        .into(),
+                ))
+            }
+            Some(t) if !TYPES.contains(&t) => {
+                return Err((
+                    owner,
+                    format!("type \"{t}\" is not one of {}", TYPES.join(", ")),
+                ))
+            }
+            Some(_) => {}
         }
         at_most_once(
             &owner,
