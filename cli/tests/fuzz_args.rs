@@ -77,7 +77,10 @@ fn mutated(rng: &mut SplitMix64, base: &[String]) -> Vec<String> {
 
 #[test]
 fn mutated_arguments_end_in_an_answer_or_a_clear_error() {
-    let out = std::env::temp_dir().join(format!("gendyn-fuzz-args-{}.rs", std::process::id()));
+    // Every run in its own empty directory: a mutated `-o` value is a relative path, and the
+    // files it names must not land in the source tree.
+    let dir = std::env::temp_dir().join(format!("gendyn-fuzz-args-{}", std::process::id()));
+    let out = dir.join("generated.rs");
     let bases = bases(out.to_str().unwrap());
     let mut rng = SplitMix64::new(2026);
     let mut failures = Vec::new();
@@ -93,10 +96,14 @@ fn mutated_arguments_end_in_an_answer_or_a_clear_error() {
         } else {
             mutated(&mut rng, base)
         };
+        let cwd = dir.join(format!("run{i}"));
+        std::fs::create_dir_all(&cwd).expect("temporary directory");
         let run = Command::new(env!("CARGO_BIN_EXE_gendyn"))
             .args(&args)
+            .current_dir(&cwd)
             .output()
             .expect("run gendyn");
+        let _ = std::fs::remove_dir_all(&cwd);
         let (stdout, stderr) = (
             String::from_utf8_lossy(&run.stdout),
             String::from_utf8_lossy(&run.stderr),
@@ -124,7 +131,7 @@ fn mutated_arguments_end_in_an_answer_or_a_clear_error() {
             failures.push(format!("{args:?}: {why}\n{stderr}"));
         }
     }
-    let _ = std::fs::remove_file(out);
+    let _ = std::fs::remove_dir_all(&dir);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     // The variations reach success, runtime errors and usage errors alike.
     assert!(
