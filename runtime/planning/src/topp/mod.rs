@@ -790,15 +790,6 @@ pub(crate) struct PathTable {
 }
 
 impl PathTable {
-    /// The path dynamics on a uniform grid of `stages` stages over the path's domain.
-    fn new(robot: &mut dyn Dynamics, path: &dyn Path, stages: usize) -> Result<Self, ToppError> {
-        let (s0, s1) = path.domain();
-        let grid = (0..=stages)
-            .map(|i| s0 + (s1 - s0) * i as f64 / stages as f64)
-            .collect();
-        Self::on_grid(robot, path, grid, None)
-    }
-
     /// The path dynamics at the points `grid` (increasing, over the path's domain). Points
     /// that `reuse` already holds (same `s`, bit for bit) are copied from it instead of
     /// evaluated: a refined grid costs only its new points. The general system's columns
@@ -1030,12 +1021,11 @@ pub fn solve(
         limits.velocity.clone(),
         limits.acceleration.clone(),
     )?;
-    let table = PathTable::new(robot, path, options.stages)?;
     let (table, profile, grid) = refine::solve_on_grids(
-        table,
+        uniform_grid(path, options.stages),
         &limits,
         options,
-        &mut |grid, reuse| PathTable::on_grid(robot, path, grid, Some(reuse)),
+        &mut |grid, reuse| PathTable::on_grid(robot, path, grid, reuse),
         &mut |table| {
             let mut stages = stages::LineStages::new(table, &limits, options.discretisation);
             match options.method {
@@ -1084,16 +1074,13 @@ pub fn solve_general(
             limits.acceleration.clone(),
         )?
     };
-    let mut table = PathTable::new(robot, path, options.stages)?;
-    system.tabulate(robot, &mut table)?;
-    table.faces = general::FaceCoordinates::new(&table, &limits);
     let mut lp_solves = 0;
     let (table, mut profile, grid) = refine::solve_on_grids(
-        table,
+        uniform_grid(path, options.stages),
         &limits,
         options,
         &mut |grid, reuse| {
-            let mut table = PathTable::on_grid(robot, path, grid, Some(reuse))?;
+            let mut table = PathTable::on_grid(robot, path, grid, reuse)?;
             system.tabulate(robot, &mut table)?;
             table.faces = general::FaceCoordinates::new(&table, &limits);
             Ok(table)
@@ -1115,6 +1102,14 @@ pub fn solve_general(
     )?;
     profile.lp_solves = lp_solves;
     ToppSolution::new(table, limits, *options, profile, grid)
+}
+
+/// `stages + 1` evenly spaced points over the path's domain.
+fn uniform_grid(path: &dyn Path, stages: usize) -> Vec<f64> {
+    let (s0, s1) = path.domain();
+    (0..=stages)
+        .map(|i| s0 + (s1 - s0) * i as f64 / stages as f64)
+        .collect()
 }
 
 /// Check the options and the path's domain.

@@ -2,7 +2,8 @@
 //! its every-other-point subgrid, read each coarse stage's share of the discretisation error
 //! from the difference of their stage times, bisect the stages that carry most of it (Dörfler
 //! marking), solve again, and repeat until the estimated error of the duration is within the
-//! tolerance (with a safety factor of 2). Only new grid points are evaluated ([`PathTable::on_grid`] reuses the rest).
+//! tolerance (with a safety factor of 2). Only new grid points are evaluated
+//! ([`PathTable::on_grid`] reuses the rest).
 //!
 //! The estimate: for a method of first order in the stage length, the duration error of the
 //! finer of two nested grids is about their difference. Per stage of the finer grid, `e` is
@@ -35,8 +36,9 @@ const RESCUE_STAGES: usize = 100_000;
 /// sets allow.
 const STALLED: f64 = 1e-6;
 
-/// Makes the table on a finer grid, reusing a coarser table's points.
-pub(crate) type Tabulate<'a> = dyn FnMut(Vec<f64>, &PathTable) -> Result<PathTable, ToppError> + 'a;
+/// Makes the table on a grid, reusing a coarser table's points where given.
+pub(crate) type Tabulate<'a> =
+    dyn FnMut(Vec<f64>, Option<&PathTable>) -> Result<PathTable, ToppError> + 'a;
 
 /// A solved grid: its table, profile and grid-point times.
 struct Solved {
@@ -45,17 +47,19 @@ struct Solved {
     t: Vec<f64>,
 }
 
-/// Solve `first` and refine as `options.refinement` asks. `tabulate(grid, reuse)` makes the
-/// table on a finer grid (reusing `reuse`'s points); `profile_of` runs the algorithm;
-/// `point_feasible(table, i)` says whether grid point `i` admits any motion on its own.
+/// Solve on the starting `grid` and refine as `options.refinement` asks.
+/// `tabulate(grid, reuse)` makes the table on a grid (reusing `reuse`'s points);
+/// `profile_of` runs the algorithm; `point_feasible(table, i)` says whether grid point `i`
+/// admits any motion on its own.
 pub(crate) fn solve_on_grids(
-    first: PathTable,
+    grid: Vec<f64>,
     limits: &ToppLimits,
     options: &ToppOptions,
     tabulate: &mut Tabulate<'_>,
     profile_of: &mut dyn FnMut(&PathTable) -> Result<Profile, ToppError>,
     point_feasible: &mut dyn FnMut(&PathTable, usize) -> bool,
 ) -> Result<(PathTable, Profile, GridReport), ToppError> {
+    let first = tabulate(grid, None)?;
     let initial = first.stages();
     let mut report = GridReport {
         initial_stages: initial,
@@ -82,43 +86,42 @@ pub(crate) fn solve_on_grids(
     };
 
     // The starting grid, bisected where its failure or a stage without speed may be the
-    // grid's own.
+    // grid's own: the stages around stage `at`, unless the rounds or the stages run out.
+    let rescue_grid = |table: &PathTable, at: usize, rescued: usize| -> Option<Vec<f64>> {
+        let marked: Vec<bool> = (0..table.stages())
+            .map(|k| k + RESCUE_WINDOW >= at && k <= at + RESCUE_WINDOW)
+            .collect();
+        let grid = bisected(&table.s, &marked);
+        (rescued < RESCUE_ROUNDS && grid.len() > table.s.len() && grid.len() - 1 <= max_stages)
+            .then_some(grid)
+    };
     let mut current = first;
     let mut rescued = 0;
     let mut fine = loop {
-        let (window, outcome) = match solve_table(current) {
-            Ok(solved) => match stalled_stage(&solved) {
-                Some(j) if rescued < RESCUE_ROUNDS => (j, Ok(solved)),
-                _ => break solved,
-            },
+        current = match solve_table(current) {
+            Ok(solved) => {
+                let grid =
+                    stalled_stage(&solved).and_then(|j| rescue_grid(&solved.table, j, rescued));
+                match grid {
+                    Some(grid) => tabulate(grid, Some(&solved.table))?,
+                    None => break solved,
+                }
+            }
             Err(failed) => {
                 let (e, table) = *failed;
                 let ToppError::Infeasible { s, .. } = e else {
                     return Err(e);
                 };
                 let i = table.s.partition_point(|x| *x < s).min(table.stages());
-                if rescued >= RESCUE_ROUNDS || !point_feasible(&table, i) {
-                    return Err(e);
+                let grid = point_feasible(&table, i)
+                    .then(|| rescue_grid(&table, i.min(table.stages() - 1), rescued))
+                    .flatten();
+                match grid {
+                    Some(grid) => tabulate(grid, Some(&table))?,
+                    None => return Err(e),
                 }
-                (i.min(table.stages() - 1), Err(table))
             }
         };
-        let table = match outcome {
-            Ok(solved) => solved.table,
-            Err(table) => table,
-        };
-        let stages = table.stages();
-        let marked: Vec<bool> = (0..stages)
-            .map(|k| k + RESCUE_WINDOW >= window && k <= window + RESCUE_WINDOW)
-            .collect();
-        let grid = bisected(&table.s, &marked);
-        if grid.len() == table.s.len() || grid.len() - 1 > max_stages {
-            // Nothing left to bisect: solve once more to report the failure.
-            current = table;
-            rescued = RESCUE_ROUNDS;
-            continue;
-        }
-        current = tabulate(grid, &table)?;
         rescued += 1;
         report.rounds += 1;
     };
@@ -134,6 +137,7 @@ pub(crate) fn solve_on_grids(
         report.stages = fine.table.stages();
         return Ok((fine.table, fine.profile, report));
     };
+    // From here on `report.stages` is set once, at the end.
 
     // Per-stage error estimates of the current grid.
     let mut estimate: Vec<f64> = match &coarse {
@@ -144,7 +148,6 @@ pub(crate) fn solve_on_grids(
     loop {
         let duration = *fine.t.last().expect("at least one stage");
         let total: f64 = estimate.iter().sum();
-        report.stages = fine.table.stages();
         report.estimated_error = total.is_finite().then(|| total / duration);
         if total <= SAFETY * refinement.tolerance * duration {
             report.converged = true;
@@ -159,7 +162,7 @@ pub(crate) fn solve_on_grids(
         if grid.len() == fine.table.s.len() {
             break; // stages too short to bisect in floating point
         }
-        let table = tabulate(grid, &fine.table)?;
+        let table = tabulate(grid, Some(&fine.table))?;
         report.rounds += 1;
         match solve_table(table) {
             Ok(finer) => {
@@ -231,7 +234,7 @@ fn mark(estimate: &[f64], room: usize) -> Vec<bool> {
 fn shares(coarse: &Solved, fine: &Solved, previous: &[f64]) -> Vec<f64> {
     let (cs, fs) = (&coarse.table.s, &fine.table.s);
     let mut estimate = vec![0.0; fs.len() - 1];
-    // (coarse stage, first fine stage, fine stages in it, time difference)
+    // Per coarse stage: (first fine stage, fine stages in it, time difference).
     let mut spans = Vec::with_capacity(cs.len() - 1);
     let mut k = 0;
     for j in 0..cs.len() - 1 {
@@ -240,16 +243,16 @@ fn shares(coarse: &Solved, fine: &Solved, previous: &[f64]) -> Vec<f64> {
             k += 1;
         }
         let delta = (coarse.t[j + 1] - coarse.t[j]) - (fine.t[k] - fine.t[start]);
-        spans.push((j, start, k - start, delta));
+        spans.push((start, k - start, delta));
     }
-    let split: f64 = spans.iter().filter(|s| s.2 > 1).map(|s| s.3.abs()).sum();
+    let split: f64 = spans.iter().filter(|s| s.1 > 1).map(|s| s.2.abs()).sum();
     let moved: f64 = spans
         .iter()
-        .filter(|s| s.2 <= 1)
-        .map(|s| s.3)
+        .filter(|s| s.1 <= 1)
+        .map(|s| s.2)
         .sum::<f64>()
         .abs();
-    for &(j, start, count, delta) in &spans {
+    for (j, &(start, count, delta)) in spans.iter().enumerate() {
         if count > 1 {
             let share = delta.abs()
                 + if split > 0.0 {
