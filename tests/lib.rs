@@ -398,3 +398,38 @@ impl SoloStance {
         }
     }
 }
+
+/// A time-optimal problem as the TOPP reference files store it (`topp.json`,
+/// `topp_sweep.json`; the format `gendyn topp --problem` reads): waypoints at knots, not-a-knot
+/// spline, symmetric velocity and torque limits.
+#[derive(Deserialize)]
+pub struct ToppProblem {
+    /// Waypoints, one per knot, in the robot's coordinate order.
+    pub waypoints: Vec<Vec<f64>>,
+    /// The knots.
+    pub ss_waypoints: Vec<f64>,
+    /// Velocity limit per joint.
+    pub velocity_limit: Vec<f64>,
+    /// Torque limit per joint.
+    pub torque_limit: Vec<f64>,
+}
+
+impl ToppProblem {
+    /// The not-a-knot spline through the waypoints (scipy's and toppra's).
+    pub fn spline(&self) -> gendyn_planning::path::CubicSpline {
+        use gendyn_planning::path::{CubicSpline, SplineEnd};
+        CubicSpline::new(&self.ss_waypoints, &self.waypoints, SplineEnd::NotAKnot).unwrap()
+    }
+
+    /// The limits, symmetric.
+    pub fn limits(&self) -> gendyn_planning::topp::ToppLimits {
+        use gendyn_planning::topp::{Bounds, ToppLimits};
+        ToppLimits::new(
+            self.torque_limit.len(),
+            Bounds::symmetric(&self.torque_limit),
+            Bounds::symmetric(&self.velocity_limit),
+            None,
+        )
+        .unwrap()
+    }
+}

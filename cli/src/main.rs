@@ -98,18 +98,19 @@ pub(crate) fn load_model(urdf: &str, floating_base: bool) -> Result<Model, Strin
                 .map_err(|e| e.to_string());
         }
     }
-    let model = Model::from_urdf_file_with_options(urdf, root, urdf_options())
-        .map_err(|e| e.to_string())?;
-    print_warnings(urdf, &model);
-    Ok(model)
+    load_urdf_file(Path::new(urdf), root)
 }
 
-/// Print a loaded file's warnings on stderr (`warning: FILE: …`), so no command uses a
-/// model whose loader had something to say without saying it.
-fn print_warnings(file: impl std::fmt::Display, model: &Model) {
+/// Load a URDF file with the global loader options and print its warnings on stderr
+/// (`warning: FILE: …`), so no command uses a model whose loader had something to say
+/// without saying it.
+fn load_urdf_file(path: &Path, root: Root) -> Result<Model, String> {
+    let model = Model::from_urdf_file_with_options(path, root, urdf_options())
+        .map_err(|e| e.to_string())?;
     for w in model.warnings() {
-        eprintln!("warning: {file}: {w}");
+        eprintln!("warning: {}: {w}", path.display());
     }
+    Ok(model)
 }
 
 /// `--robot NAME` (a shipped robot, default panda) or `--urdf FILE` (the generic model).
@@ -118,10 +119,7 @@ pub(crate) fn select_robot(
     urdf: Option<&Path>,
 ) -> Result<(Option<&'static gendyn_robots::ShippedRobot>, Model), String> {
     if let Some(path) = urdf {
-        let model = Model::from_urdf_file_with_options(path, Root::Fixed, urdf_options())
-            .map_err(|e| e.to_string())?;
-        print_warnings(path.display(), &model);
-        return Ok((None, model));
+        return Ok((None, load_urdf_file(path, Root::Fixed)?));
     }
     let name = robot.unwrap_or("panda");
     let shipped = gendyn_robots::by_name(name).ok_or_else(|| {

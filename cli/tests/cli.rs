@@ -1090,20 +1090,31 @@ fn libc_sigpipe() -> i32 {
     13
 }
 
+/// planar2.urdf with the first empty element starting with `element` after `after` replaced by
+/// `replacement`, written to a temporary file named by `tag`.
+fn planar2_variant(tag: &str, after: &str, element: &str, replacement: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(urdf_path("planar2.urdf")).unwrap();
+    let start = text.find(after).unwrap();
+    let at = start + text[start..].find(element).unwrap();
+    let end = at + text[at..].find("/>").unwrap() + 2;
+    let file = std::env::temp_dir().join(format!("gendyn-{tag}-{}.urdf", std::process::id()));
+    std::fs::write(
+        &file,
+        format!("{}{replacement}{}", &text[..at], &text[end..]),
+    )
+    .unwrap();
+    file
+}
+
 #[test]
 fn every_command_that_loads_a_urdf_prints_its_warnings() {
-    let text = std::fs::read_to_string(urdf_path("planar2.urdf")).unwrap();
     // Reverse joint2's limits: the loader warns (lower > upper).
-    let start = text.find("name=\"joint2\"").unwrap();
-    let at = start + text[start..].find("<limit").unwrap();
-    let end = at + text[at..].find("/>").unwrap() + 2;
-    let reversed = format!(
-        "{}<limit lower=\"1\" upper=\"-1\" effort=\"10\" velocity=\"1\"/>{}",
-        &text[..at],
-        &text[end..]
+    let file = planar2_variant(
+        "warn",
+        "name=\"joint2\"",
+        "<limit",
+        "<limit lower=\"1\" upper=\"-1\" effort=\"10\" velocity=\"1\"/>",
     );
-    let file = std::env::temp_dir().join(format!("gendyn-warn-{}.urdf", std::process::id()));
-    std::fs::write(&file, reversed).unwrap();
     let f = file.to_str().unwrap();
     for args in [
         vec!["eval", f, "--q", "0.1,0.2"],
@@ -1124,16 +1135,12 @@ fn every_command_that_loads_a_urdf_prints_its_warnings() {
 
 #[test]
 fn repair_inertia_is_a_global_option() {
-    let text = std::fs::read_to_string(urdf_path("planar2.urdf")).unwrap();
-    let at = text.find("<inertia ").unwrap();
-    let end = at + text[at..].find("/>").unwrap() + 2;
-    let indefinite = format!(
-        "{}<inertia ixx=\"0.01\" ixy=\"0.05\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/>{}",
-        &text[..at],
-        &text[end..]
+    let file = planar2_variant(
+        "indefinite",
+        "",
+        "<inertia ",
+        "<inertia ixx=\"0.01\" ixy=\"0.05\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/>",
     );
-    let file = std::env::temp_dir().join(format!("gendyn-indefinite-{}.urdf", std::process::id()));
-    std::fs::write(&file, indefinite).unwrap();
     let f = file.to_str().unwrap();
     let (code, _, err) = gendyn(&["eval", f, "--q", "0.1,0.2"]);
     assert_eq!(code, 1);

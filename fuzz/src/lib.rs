@@ -177,6 +177,23 @@ pub struct Finding {
     pub detail: String,
 }
 
+impl Finding {
+    /// What happened, with the command that reproduces it from the run's `seed`, then the
+    /// input.
+    pub fn describe(&self, seed: u64) -> String {
+        format!(
+            "{} {} at index {} (gendyn-fuzz --target {} --seed {seed} --only {}): {}\ninput:\n{}",
+            self.target.name(),
+            self.class.name(),
+            self.index,
+            self.target.name(),
+            self.index,
+            self.detail,
+            self.input
+        )
+    }
+}
+
 /// Counts per target and class, and the first findings of each bug class.
 #[derive(Clone, Debug, Default)]
 pub struct Report {

@@ -214,17 +214,7 @@ fn print_to(out: &mut impl Write, report: &Report, seed: u64) -> std::io::Result
         )?;
     }
     for f in &report.findings {
-        writeln!(
-            out,
-            "\n{} {} at index {} (--target {} --seed {seed} --only {}): {}",
-            f.target.name(),
-            f.class.name(),
-            f.index,
-            f.target.name(),
-            f.index,
-            f.detail
-        )?;
-        writeln!(out, "input:\n{}", f.input)?;
+        writeln!(out, "\n{}", f.describe(seed))?;
     }
     writeln!(
         out,

@@ -6,6 +6,7 @@ use crate::mutate::{
 };
 use crate::{finite_or_bug, judged, Class};
 use gendyn_core::configuration::random_configuration;
+use gendyn_core::model::urdf::URDF_JOINT_TYPES;
 use gendyn_core::random::SplitMix64;
 use gendyn_core::{Dynamics, Model, ModelDynamics, Root};
 
@@ -276,20 +277,8 @@ fn generic_mutation(rng: &mut SplitMix64, text: &str) -> String {
                 return text.to_string();
             }
             let r = pick(rng, &types).clone();
-            let t = *pick(
-                rng,
-                &[
-                    "revolute",
-                    "continuous",
-                    "prismatic",
-                    "fixed",
-                    "floating",
-                    "planar",
-                    "spherical",
-                    "bogus",
-                    "",
-                ],
-            );
+            let types: Vec<&str> = URDF_JOINT_TYPES.into_iter().chain(["bogus", ""]).collect();
+            let t = *pick(rng, &types);
             replaced(text, r, t)
         }
         7 => {

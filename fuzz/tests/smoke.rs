@@ -9,16 +9,7 @@ fn ten_thousand_inputs_end_in_an_answer_or_a_clear_error() {
     let report = run(&Target::ALL, 1, 0..10_000, 3, |_, _| {});
     let mut message = String::new();
     for f in &report.findings {
-        message += &format!(
-            "\n{} {} at index {} (gendyn-fuzz --target {} --seed 1 --only {}): {}\n{}\n",
-            f.target.name(),
-            f.class.name(),
-            f.index,
-            f.target.name(),
-            f.index,
-            f.detail,
-            f.input
-        );
+        message += &format!("\n{}\n", f.describe(1));
     }
     assert_eq!(report.bugs(), 0, "{message}");
     assert_eq!(report.total(), 10_000);

@@ -12,15 +12,8 @@ use gendyn_planning::topp::{
     solve, Bounds, Discretisation, Method, SwitchingKind, ToppError, ToppLimits, ToppOptions,
     ToppSolution,
 };
+use gendyn_tests::ToppProblem;
 use serde::Deserialize;
-
-#[derive(Deserialize)]
-struct Problem {
-    waypoints: Vec<Vec<f64>>,
-    ss_waypoints: Vec<f64>,
-    velocity_limit: Vec<f64>,
-    torque_limit: Vec<f64>,
-}
 
 #[derive(Deserialize)]
 struct Refinement {
@@ -32,7 +25,7 @@ struct Refinement {
 struct Entry {
     index: usize,
     variant: String,
-    problem: Problem,
+    problem: ToppProblem,
     stages: usize,
     duration_collocation: f64,
     duration_interpolation: f64,
@@ -52,20 +45,6 @@ fn reference() -> Reference {
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reference/topp.json"))
         .expect("tests/reference/topp.json");
     serde_json::from_str(&text).unwrap()
-}
-
-fn spline(p: &Problem) -> CubicSpline {
-    CubicSpline::new(&p.ss_waypoints, &p.waypoints, SplineEnd::NotAKnot).unwrap()
-}
-
-fn limits(p: &Problem) -> ToppLimits {
-    ToppLimits::new(
-        p.torque_limit.len(),
-        Bounds::symmetric(&p.torque_limit),
-        Bounds::symmetric(&p.velocity_limit),
-        None,
-    )
-    .unwrap()
 }
 
 /// The uniform grid of `stages` alone: like with like against toppra.
@@ -99,7 +78,7 @@ fn durations_agree_with_toppra_and_between_methods() {
     let mut robot = gendyn_robots::Panda;
     let (mut worst_toppra, mut worst_methods, mut like_with_like) = (0.0f64, 0.0f64, 0.0f64);
     for e in &r.problems {
-        let (path, lim) = (spline(&e.problem), limits(&e.problem));
+        let (path, lim) = (e.problem.spline(), e.problem.limits());
         let solve_with = |robot: &mut gendyn_robots::Panda, m, d| {
             solve(robot, &path, &lim, &options(m, d, e.stages)).unwrap()
         };
@@ -159,7 +138,7 @@ fn the_profile_follows_toppras_and_converges_with_the_grid() {
     let r = reference();
     let mut robot = gendyn_robots::Panda;
     for e in r.problems.iter().filter(|e| !e.refinement.is_empty()) {
-        let (path, lim) = (spline(&e.problem), limits(&e.problem));
+        let (path, lim) = (e.problem.spline(), e.problem.limits());
         // ṡ(s) point by point against toppra's, same grid and discretisation.
         let col = solve(
             &mut robot,
@@ -244,7 +223,7 @@ fn replayed_through_inverse_dynamics_the_bounds_hold() {
     let mut robot = gendyn_robots::Panda;
     let (mut worst_grid, mut worst_10k) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
     for e in r.problems.iter().filter(|e| e.index < 5) {
-        let (path, lim) = (spline(&e.problem), limits(&e.problem));
+        let (path, lim) = (e.problem.spline(), e.problem.limits());
         for m in [Method::Reach, Method::Integrate] {
             let sol = solve(
                 &mut robot,
@@ -308,7 +287,7 @@ fn collocation_is_exact_at_its_own_grid_points() {
     let r = reference();
     let mut robot = gendyn_robots::Panda;
     let e = &r.problems[1];
-    let (path, lim) = (spline(&e.problem), limits(&e.problem));
+    let (path, lim) = (e.problem.spline(), e.problem.limits());
     let sol = solve(
         &mut robot,
         &path,
@@ -377,7 +356,7 @@ fn the_integration_uses_switching_points_on_torque_limited_problems() {
     let mut with_switches = 0;
     let mut kinds = std::collections::BTreeMap::new();
     for e in r.problems.iter().filter(|e| e.variant == "vel_x5") {
-        let (path, lim) = (spline(&e.problem), limits(&e.problem));
+        let (path, lim) = (e.problem.spline(), e.problem.limits());
         let sol = solve(
             &mut robot,
             &path,

@@ -10,25 +10,16 @@
 //! `GENDYN_TOPP_SWEEP=all cargo test --release -p gendyn-tests --test topp_sweep -- --nocapture`.
 
 use gendyn_core::Dynamics;
-use gendyn_planning::path::{CubicSpline, SplineEnd};
-use gendyn_planning::topp::{
-    solve, Bounds, Discretisation, Method, Refinement, ToppLimits, ToppOptions,
-};
+use gendyn_planning::path::CubicSpline;
+use gendyn_planning::topp::{solve, Discretisation, Method, Refinement, ToppLimits, ToppOptions};
+use gendyn_tests::ToppProblem;
 use serde::Deserialize;
-
-#[derive(Deserialize)]
-struct Problem {
-    waypoints: Vec<Vec<f64>>,
-    ss_waypoints: Vec<f64>,
-    velocity_limit: Vec<f64>,
-    torque_limit: Vec<f64>,
-}
 
 #[derive(Deserialize)]
 struct Entry {
     index: usize,
     robot: String,
-    problem: Problem,
+    problem: ToppProblem,
     feasible: bool,
     #[serde(default)]
     duration: f64,
@@ -116,16 +107,7 @@ fn setup(e: &Entry) -> (Box<dyn Dynamics>, CubicSpline, ToppLimits) {
         "ur5" => Box::new(gendyn_robots::Ur5),
         other => panic!("unknown robot {other}"),
     };
-    let p = &e.problem;
-    let path = CubicSpline::new(&p.ss_waypoints, &p.waypoints, SplineEnd::NotAKnot).unwrap();
-    let limits = ToppLimits::new(
-        robot.nv(),
-        Bounds::symmetric(&p.torque_limit),
-        Bounds::symmetric(&p.velocity_limit),
-        None,
-    )
-    .unwrap();
-    (robot, path, limits)
+    (robot, e.problem.spline(), e.problem.limits())
 }
 
 /// The problems whose fixed coarse grids stalled (4.3·10⁷ s for a 11.9 s motion: the largest
@@ -249,8 +231,7 @@ fn every_feasible_problem_is_solved_and_converged_at_any_grid() {
 fn refinement_options_are_checked() {
     let r = reference();
     let e = r.problems.iter().find(|e| e.feasible).unwrap();
-    let p = &e.problem;
-    let path = CubicSpline::new(&p.ss_waypoints, &p.waypoints, SplineEnd::NotAKnot).unwrap();
+    let path = e.problem.spline();
     let mut robot = gendyn_robots::Panda;
     let limits = ToppLimits::from_robot(&robot).unwrap();
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {

@@ -51,7 +51,11 @@ fn solo_case(seed: u64) -> Case {
     case_of(SoloStance::new(&q, &v, 0.6), b_t)
 }
 
-fn run(c: &Case, w: Option<&DMatrix<f64>>, tau0: Option<&[f64]>) -> (UnderactuatedLaw, Vec<f64>) {
+fn run(
+    c: &Case,
+    w: Option<&DMatrix<f64>>,
+    secondary: Secondary<'_>,
+) -> (UnderactuatedLaw, Vec<f64>) {
     let options = UnderactuatedOptions {
         torque_weight: w.map(|w| w.as_slice().to_vec()),
         ..UnderactuatedOptions::default()
@@ -66,7 +70,7 @@ fn run(c: &Case, w: Option<&DMatrix<f64>>, tau0: Option<&[f64]>) -> (Underactuat
         c.b_c.as_slice(),
         c.a_t.as_slice(),
         c.b_t.as_slice(),
-        tau0.map_or(Secondary::None, Secondary::Torque),
+        secondary,
         &mut tau,
     )
     .unwrap();
@@ -100,7 +104,7 @@ fn the_law_is_the_solution_of_the_whole_kkt_system() {
         } else {
             random_spd(&mut rng, p)
         };
-        let (law, tau) = run(&c, Some(&w), None);
+        let (law, tau) = run(&c, Some(&w), Secondary::None);
         // Unknowns x = (q̈, λ, τ); minimise ½ τᵀWτ subject to
         // M q̈ − A_cᵀλ − Bτ = −h, A_c q̈ = b_c, A_t q̈ = b_t.
         let nx = n + mc + p;
@@ -147,7 +151,7 @@ fn each_part_is_its_dense_pseudo_inverse_evaluation() {
     let p = c.p;
     let w = random_spd(&mut rng, p);
     let tau0 = rng.vector(p, 5.0);
-    let (law, tau) = run(&c, Some(&w), Some(&tau0));
+    let (law, tau) = run(&c, Some(&w), Secondary::Torque(&tau0));
     // q̈ = q̈₀ + K τ from the explicit equation with the contacts as constraints.
     let m_inv = c.m.clone().try_inverse().unwrap();
     let g_c = &c.a_c * &m_inv * c.a_c.transpose();
@@ -244,7 +248,7 @@ fn an_unrealisable_task_is_reported_not_hidden() {
     b_t[6] = c.b_c[0] + 1.0;
     c.a_t = a_t;
     c.b_t = b_t;
-    let (law, tau) = run(&c, None, None);
+    let (law, tau) = run(&c, None, Secondary::None);
     assert!(tau.iter().all(|x| x.is_finite()));
     assert!(law.consistency() > 0.1, "{}", law.consistency());
     // The contacts still hold; the task misses by the reported amount at least on the row.
@@ -263,10 +267,10 @@ fn redundant_contact_rows_are_normal_input() {
     let mut b_c = DVector::zeros(15);
     b_c.rows_mut(0, 12).copy_from(&c.b_c);
     b_c.rows_mut(12, 3).copy_from(&c.b_c.rows(0, 3));
-    let single = run(&c, None, None).1;
+    let single = run(&c, None, Secondary::None).1;
     c.a_c = a_c;
     c.b_c = b_c;
-    let (law, tau) = run(&c, None, None);
+    let (law, tau) = run(&c, None, Secondary::None);
     close("τ", &tau, &single, 1e-8);
     assert!(law.contact_residual().iter().all(|r| r.abs() < 1e-8));
     assert!(law.task_residual().iter().all(|r| r.abs() < 1e-8));
@@ -358,7 +362,7 @@ fn the_friction_margin_objective_keeps_the_task_and_maximises_the_margin() {
         ([0.0, 9.0, 0.0, 0.0, 0.0, 0.0], false),
     ] {
         let (c, stance) = standing_case(base_acc, 0.6);
-        let (law, mut tau) = run(&c, None, None);
+        let (law, mut tau) = run(&c, None, Secondary::None);
         let mut cone = vec![0.0; stance.cone_rows() * 12];
         stance.cone_matrix(&mut cone).unwrap();
         let mut objective = FrictionMargin::new(c.n, c.p, 12, &cone, 1e4).unwrap();
@@ -381,7 +385,7 @@ fn the_friction_margin_objective_keeps_the_task_and_maximises_the_margin() {
         );
         // The new torque is still exact: the law keeps it when asked for the exact torque
         // nearest to it, and its forces have the margin reported.
-        let (again, kept) = run(&c, None, Some(&tau));
+        let (again, kept) = run(&c, None, Secondary::Torque(&tau));
         close("τ kept", &kept, &tau, 1e-7);
         assert!(again.task_residual().iter().all(|r| r.abs() < 1e-7));
         assert!(again.contact_residual().iter().all(|r| r.abs() < 1e-7));
@@ -399,7 +403,7 @@ fn the_friction_margin_objective_keeps_the_task_and_maximises_the_margin() {
 fn torque_limits_that_cannot_realise_the_task_are_an_error() {
     use gendyn_control::tracking::FrictionMargin;
     let (c, stance) = standing_case([0.0; 6], 0.6);
-    let (law, mut tau) = run(&c, None, None);
+    let (law, mut tau) = run(&c, None, Secondary::None);
     let mut cone = vec![0.0; stance.cone_rows() * 12];
     stance.cone_matrix(&mut cone).unwrap();
     let mut objective = FrictionMargin::new(c.n, c.p, 12, &cone, 1e4).unwrap();
@@ -450,21 +454,7 @@ fn an_acceleration_objective_gives_the_m_closest_exact_motion() {
     c.a_t = c.a_t.rows(2, 4).into_owned();
     c.b_t = c.b_t.rows(2, 4).into_owned();
     let w = rng.vector(c.n, 3.0);
-    let options = UnderactuatedOptions::default();
-    let mut law = UnderactuatedLaw::new(c.n, c.p, 12, 4, options).unwrap();
-    let mut tau = vec![0.0; c.p];
-    law.run(
-        c.m.as_slice(),
-        c.h.as_slice(),
-        c.b.as_slice(),
-        c.a_c.as_slice(),
-        c.b_c.as_slice(),
-        c.a_t.as_slice(),
-        c.b_t.as_slice(),
-        Secondary::Acceleration(&w),
-        &mut tau,
-    )
-    .unwrap();
+    let (law, tau) = run(&c, None, Secondary::Acceleration(&w));
     assert!(law.task_residual().iter().all(|r| r.abs() < 1e-9));
     assert!(law.contact_residual().iter().all(|r| r.abs() < 1e-9));
     // Dense: K = ∂q̈/∂τ, E = A_t K; every δ ∈ ker E is a direction of exact torques.
@@ -492,7 +482,7 @@ fn an_acceleration_objective_gives_the_m_closest_exact_motion() {
     }
     assert_eq!(checked, c.p - 4, "ker E has p − 4 dimensions");
     // And it is not the W-minimum torque: the objective moved the null-space part.
-    let (_, plain) = run(&c, None, None);
+    let (_, plain) = run(&c, None, Secondary::None);
     assert!(tau.iter().zip(&plain).any(|(a, b)| (a - b).abs() > 1e-6));
 }
 
@@ -506,21 +496,7 @@ fn an_acceleration_objective_adds_nothing_when_the_rows_fix_the_motion() {
         let mut rng = TestRng::new(100 + seed);
         let c = solo_case(seed);
         let w = rng.vector(c.n, 3.0);
-        let mut law =
-            UnderactuatedLaw::new(c.n, c.p, 12, 6, UnderactuatedOptions::default()).unwrap();
-        let mut tau = vec![0.0; c.p];
-        law.run(
-            c.m.as_slice(),
-            c.h.as_slice(),
-            c.b.as_slice(),
-            c.a_c.as_slice(),
-            c.b_c.as_slice(),
-            c.a_t.as_slice(),
-            c.b_t.as_slice(),
-            Secondary::Acceleration(&w),
-            &mut tau,
-        )
-        .unwrap();
+        let (law, _) = run(&c, None, Secondary::Acceleration(&w));
         let scale = 1.0 + c.b_t.amax() + c.b_c.amax();
         assert!(
             law.consistency() < 1e-8 * scale,
@@ -538,7 +514,7 @@ fn an_acceleration_objective_adds_nothing_when_the_rows_fix_the_motion() {
             "seed {seed}"
         );
         // The motion is the one the rows fix: the plain law's.
-        let (plain, _) = run(&c, None, None);
+        let (plain, _) = run(&c, None, Secondary::None);
         close("q̈", law.acceleration(), plain.acceleration(), 1e-7);
     }
 }

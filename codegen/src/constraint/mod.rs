@@ -228,32 +228,26 @@ impl ConstraintSet {
     /// Derive a constraint set from expression text (the Builder's and the CLI's path).
     /// Errors name the set and the line and column in the text.
     pub fn from_text(model: &Model, name: &str, text: &str) -> Result<ConstraintSet, String> {
-        let located = |e: &syn::Error| {
-            let start = e.span().start();
+        // Where the error starts (line 0: no position known) and what it says.
+        let located = |start: proc_macro2::LineColumn, message: &dyn std::fmt::Display| {
             if start.line == 0 {
-                format!("constraint `{name}`: {e}")
+                format!("constraint `{name}`: {message}")
             } else {
                 format!(
-                    "constraint `{name}`, line {} column {}: {e}",
+                    "constraint `{name}`, line {} column {}: {message}",
                     start.line,
                     start.column + 1
                 )
             }
         };
         let tokens: TokenStream = text.parse().map_err(|e: proc_macro2::LexError| {
-            let start = e.span().start();
             let what = "cannot tokenize (an unclosed bracket or string, or a character Rust does not allow)";
-            if start.line == 0 {
-                format!("constraint `{name}`: {what}: {e}")
-            } else {
-                format!(
-                    "constraint `{name}`, line {} column {}: {what}",
-                    start.line,
-                    start.column + 1
-                )
+            match e.span().start() {
+                start if start.line == 0 => located(start, &format!("{what}: {e}")),
+                start => located(start, &what),
             }
         })?;
-        ConstraintSet::new(model, name, tokens).map_err(|e| located(&e))
+        ConstraintSet::new(model, name, tokens).map_err(|e| located(e.span().start(), &e))
     }
 
     /// Number of rows.

@@ -96,7 +96,8 @@ impl Model {
 /// Remove what dynamics does not read — `<visual>`, `<collision>` and `<material>` — so
 /// that malformed geometry (a `<texture/>` without a file, a mesh we never load) cannot
 /// reject a model whose kinematics and inertias are fine; check the numbers dynamics does
-/// read ([`check_numbers`]) so their errors name the element and attribute.
+/// read and the structure around them ([`check_elements`]) so their errors name the element
+/// and attribute.
 fn strip_geometry(text: &str, file: &Path) -> Result<String, ModelError> {
     let parse_error = |reason: String| ModelError::Parse {
         file: file.to_path_buf(),
@@ -119,7 +120,7 @@ fn strip_geometry(text: &str, file: &Path) -> Result<String, ModelError> {
             root.name
         )));
     }
-    check_numbers(&root).map_err(|(element, reason)| ModelError::Invalid {
+    check_elements(&root).map_err(|(element, reason)| ModelError::Invalid {
         file: file.to_path_buf(),
         element,
         reason,
@@ -172,6 +173,18 @@ const JOINT_NUMBERS: &NumericAttributes = &[
     ("mimic", &[("multiplier", 1, false), ("offset", 1, false)]),
 ];
 
+/// The joint `type` values the URDF parser reads (`spherical` is refused later, with the way
+/// to a ball joint: `Model::set_spherical`).
+pub const URDF_JOINT_TYPES: [&str; 7] = [
+    "revolute",
+    "continuous",
+    "prismatic",
+    "fixed",
+    "floating",
+    "planar",
+    "spherical",
+];
+
 /// `Err` naming the first of `children` that `parent` has more than once (the URDF parser
 /// said only "duplicate field").
 fn at_most_once(
@@ -193,7 +206,7 @@ fn at_most_once(
 /// "invalid float literal" without saying where, and reads `xyz="0 abc 0 0"` as three
 /// numbers), before the parser does. `Err` is `(element, reason)`, e.g. `link "l2"
 /// <inertial> <mass value="abc">` and ``"`abc` is not a number"``.
-fn check_numbers(root: &xml::Element) -> Result<(), (String, String)> {
+fn check_elements(root: &xml::Element) -> Result<(), (String, String)> {
     let named = |e: &xml::Element| {
         format!(
             "{} \"{}\"",
@@ -257,27 +270,17 @@ fn check_numbers(root: &xml::Element) -> Result<(), (String, String)> {
             return Err((format!("<joint> number {}", k + 1), "missing `name`".into()));
         }
         let owner = named(joint);
-        const TYPES: [&str; 7] = [
-            "revolute",
-            "continuous",
-            "prismatic",
-            "fixed",
-            "floating",
-            "planar",
-            "spherical",
-        ];
         match joint.get_attribute("type", None) {
             None => {
                 return Err((
                     owner,
-                    "missing `type` (revolute, continuous, prismatic, fixed, floating or planar)"
-                        .into(),
+                    format!("missing `type` (one of {})", URDF_JOINT_TYPES.join(", ")),
                 ))
             }
-            Some(t) if !TYPES.contains(&t) => {
+            Some(t) if !URDF_JOINT_TYPES.contains(&t) => {
                 return Err((
                     owner,
-                    format!("type \"{t}\" is not one of {}", TYPES.join(", ")),
+                    format!("type \"{t}\" is not one of {}", URDF_JOINT_TYPES.join(", ")),
                 ))
             }
             Some(_) => {}

@@ -187,6 +187,19 @@ impl<'a> GeneralSystem<'a> {
     }
 }
 
+/// `a` and `b` agree within `rel` of the larger (or of 1): the rule for "the profile takes
+/// this extreme `s̈`" in the saturation reports.
+pub(crate) fn near(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs()).max(1.0)
+}
+
+/// `v` sits at its finite lower or upper bound within `rel` of the bound's size (or of 1):
+/// the saturation reports' rule for an active bound.
+pub(crate) fn at_bound(v: f64, lo: f64, hi: f64, rel: f64) -> bool {
+    (lo.is_finite() && (v - lo).abs() <= rel * lo.abs().max(1.0))
+        || (hi.is_finite() && (v - hi).abs() <= rel * hi.abs().max(1.0))
+}
+
 /// How far the motion `(q, q̇, q̈)` of `robot` is from what `system` can produce within
 /// `limits`: the smallest `t ≥ 0` such that some actuator torques and internal forces with
 /// `B τ + Aᵀ λ = M q̈ + h` (the robot's inverse dynamics) keep every torque, internal-force
@@ -646,9 +659,7 @@ impl<'a> LpStages<'a> {
     pub fn saturation(&mut self, i: usize, u: Option<f64>, x: f64, rel: f64) -> Option<Saturation> {
         let d = self.discretisation;
         self.discretisation = Discretisation::Collocation;
-        let near = |a: f64, b: Option<f64>| {
-            b.is_none_or(|b| (a - b).abs() <= rel * a.abs().max(b.abs()).max(1.0))
-        };
+        let near = |a: f64, b: Option<f64>| b.is_none_or(|b| near(a, b, rel));
         let mut arc = Arc::Interior;
         let mut found = false;
         let goals = [
@@ -677,11 +688,7 @@ impl<'a> LpStages<'a> {
         let (p, m) = (self.table.p, self.table.m);
         let r_ineq = self.limits.inequalities.as_ref().map_or(0, |g| g.rows());
         let y = self.lp[self.last].solution();
-        let at = |j: usize| {
-            let (v, lo, hi) = (y[j], self.lo[j], self.hi[j]);
-            (lo.is_finite() && (v - lo).abs() <= rel * lo.abs().max(1.0))
-                || (hi.is_finite() && (v - hi).abs() <= rel * hi.abs().max(1.0))
-        };
+        let at = |j: usize| at_bound(y[j], self.lo[j], self.hi[j], rel);
         if let Some(fc) = &self.table.faces {
             return Some(Saturation {
                 tau: y[..p].to_vec(),

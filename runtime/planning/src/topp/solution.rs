@@ -279,7 +279,7 @@ impl ToppSolution {
     /// interval of the point's stage. (The LP costs O(n³) a point: a 1000-joint chain's
     /// 100-stage report took minutes.)
     fn saturation_closed_form(&self, i: usize, rel: f64) -> Option<super::general::Saturation> {
-        use super::general::{Arc, Saturation};
+        use super::general::{at_bound, near, Arc, Saturation};
         let x = self.sd[i] * self.sd[i];
         let mut stage = Stage::default();
         point_stage(&mut stage, &self.table.point(i), &self.limits);
@@ -288,10 +288,10 @@ impl ToppSolution {
             return None;
         }
         let (lo, hi) = view.u_interval(x, None);
-        if !(lo.is_finite() || hi.is_finite()) || lo > hi + rel * lo.abs().max(hi.abs()).max(1.0) {
+        if !(lo.is_finite() || hi.is_finite()) || (lo > hi && !near(lo, hi, rel)) {
             return None;
         }
-        let near = |a: f64, b: f64| (a - b).abs() <= rel * a.abs().max(b.abs()).max(1.0);
+        let near = |a: f64, b: f64| near(a, b, rel);
         // As the LP rule: the maximum s̈ when the profile takes it, else the minimum, else
         // the profile's own s̈; the last point (no stage starts there) takes the minimum.
         let (u, arc) = match (i < self.stages()).then(|| self.sdd[i]) {
@@ -305,11 +305,8 @@ impl ToppSolution {
             .map(|j| p.a[j] * u + p.b[j] * x + p.c[j])
             .collect();
         let torque = &self.limits.torque;
-        let at = |v: f64, bound: f64| {
-            bound.is_finite() && (v - bound).abs() <= rel * bound.abs().max(1.0)
-        };
         let actuators = (0..self.table.n)
-            .filter(|&j| at(tau[j], torque.lower[j]) || at(tau[j], torque.upper[j]))
+            .filter(|&j| at_bound(tau[j], torque.lower[j], torque.upper[j], rel))
             .collect();
         Some(Saturation {
             tau,
