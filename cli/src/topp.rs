@@ -5,8 +5,8 @@
 use gendyn_core::{Dynamics, Model};
 use gendyn_planning::path::{CubicSpline, Path as GeometricPath, SplineEnd};
 use gendyn_planning::topp::{
-    solve, solve_general, ActiveBound, Actuation, Bounds, Discretisation, GeneralSystem, Method,
-    Refinement, ToppLimits, ToppOptions, ToppSolution,
+    solve, solve_general, ActiveBound, Actuation, Discretisation, GeneralSystem, Method,
+    Refinement, ToppLimits, ToppOptions, ToppSolution, WaypointProblem,
 };
 use serde::Deserialize;
 use serde_json::json;
@@ -155,71 +155,16 @@ pub fn read_problem(file: &Path, robot: &dyn Dynamics) -> Result<Problem, String
         ));
     }
     let p: ProblemFile = serde_json::from_value(value).map_err(|e| at(&e.to_string()))?;
-    let n = robot.nv();
-    let k = p.waypoints.len();
-    if k < 2 {
-        return Err(at(&format!("\"waypoints\": need at least 2, got {k}")));
+    let (path, limits) = WaypointProblem {
+        waypoints: p.waypoints,
+        ss_waypoints: p.ss_waypoints,
+        spline: p.spline,
+        velocity_limit: p.velocity_limit,
+        torque_limit: p.torque_limit,
+        acceleration_limit: p.acceleration_limit,
     }
-    if let Some(i) = p.waypoints.iter().position(|w| w.len() != n) {
-        return Err(at(&format!(
-            "\"waypoints\"[{i}] has {} values, the robot has {n} coordinates ({})",
-            p.waypoints[i].len(),
-            (0..n)
-                .map(|j| robot.joint_name(j))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )));
-    }
-    let ss = p
-        .ss_waypoints
-        .unwrap_or_else(|| (0..k).map(|i| i as f64 / (k - 1) as f64).collect());
-    let end = match p.spline.as_deref().unwrap_or("not-a-knot") {
-        "not-a-knot" => SplineEnd::NotAKnot,
-        "natural" => SplineEnd::Natural,
-        "clamped" => SplineEnd::Clamped {
-            start: vec![0.0; n],
-            end: vec![0.0; n],
-        },
-        other => {
-            return Err(at(&format!(
-                "\"spline\": `{other}` is not one of not-a-knot, natural, clamped (zero end slopes)"
-            )))
-        }
-    };
-    let path = CubicSpline::new(&ss, &p.waypoints, end).map_err(|e| at(&e.to_string()))?;
-    let urdf = ToppLimits::from_robot(robot);
-    let limit = |what: &str, given: Option<Vec<f64>>, default: Option<&Bounds>| match given {
-        Some(v) if v.len() != n => Err(at(&format!(
-            "\"{what}\" has {} values for {n} joints",
-            v.len()
-        ))),
-        Some(v) if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) => Err(at(&format!(
-            "\"{what}\": every value must be finite and > 0"
-        ))),
-        Some(v) => Ok(Bounds::symmetric(&v)),
-        None => default.cloned().ok_or_else(|| {
-            at(&format!(
-                "no \"{what}\" given and the URDF's are missing: {}",
-                urdf.as_ref()
-                    .err()
-                    .map(|e| e.to_string())
-                    .unwrap_or_default()
-            ))
-        }),
-    };
-    let defaults = urdf.as_ref().ok();
-    let torque = limit("torque_limit", p.torque_limit, defaults.map(|l| &l.torque))?;
-    let velocity = limit(
-        "velocity_limit",
-        p.velocity_limit,
-        defaults.map(|l| &l.velocity),
-    )?;
-    let acceleration = match p.acceleration_limit {
-        Some(v) => Some(limit("acceleration_limit", Some(v), None)?),
-        None => None,
-    };
-    let limits =
-        ToppLimits::new(n, torque, velocity, acceleration).map_err(|e| at(&e.to_string()))?;
+    .build(robot)
+    .map_err(|e| at(&e.to_string()))?;
     Ok(Problem {
         path: Box::new(path),
         limits,
@@ -244,21 +189,10 @@ pub struct ToppRun {
 }
 
 fn parse_method(method: &str, discretisation: &str) -> Result<(Method, Discretisation), String> {
-    let m = match method {
-        "reach" => Method::Reach,
-        "integrate" => Method::Integrate,
-        other => return Err(format!("--method: `{other}` is not reach or integrate")),
-    };
-    let d = match discretisation {
-        "interpolation" => Discretisation::Interpolation,
-        "collocation" => Discretisation::Collocation,
-        other => {
-            return Err(format!(
-                "--discretisation: `{other}` is not interpolation or collocation"
-            ))
-        }
-    };
-    Ok((m, d))
+    Ok((
+        Method::from_name(method).map_err(|e| format!("--method: {e}"))?,
+        Discretisation::from_name(discretisation).map_err(|e| format!("--discretisation: {e}"))?,
+    ))
 }
 
 /// Solve the problem described by `args`.

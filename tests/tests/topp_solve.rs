@@ -643,3 +643,94 @@ fn a_path_beyond_the_position_limits_is_timed_with_a_warning_naming_the_joint() 
         "{w}"
     );
 }
+
+#[test]
+fn waypoint_problems_build_the_spline_and_limits_or_name_the_field() {
+    use gendyn_planning::path::Path;
+    use gendyn_planning::topp::WaypointProblem;
+    let robot = gendyn_robots::PANDA.generated;
+    let robot = robot();
+    let entry = &reference().problems[0];
+    let p = &entry.problem;
+    let problem = WaypointProblem {
+        waypoints: p.waypoints.clone(),
+        ss_waypoints: Some(p.ss_waypoints.clone()),
+        spline: None,
+        velocity_limit: Some(p.velocity_limit.clone()),
+        torque_limit: Some(p.torque_limit.clone()),
+        acceleration_limit: None,
+    };
+    let (path, limits) = problem.build(robot.as_ref()).unwrap();
+    assert_eq!(limits, p.limits());
+    let expected = p.spline();
+    let n = robot.nv();
+    let (mut a, mut b) = (vec![0.0; 3 * n], vec![0.0; 3 * n]);
+    for s in [0.0, 0.13, 0.5, 0.77, 1.0] {
+        let (q, rest) = a.split_at_mut(n);
+        let (dq, ddq) = rest.split_at_mut(n);
+        path.eval(s, q, dq, ddq).unwrap();
+        let (q, rest) = b.split_at_mut(n);
+        let (dq, ddq) = rest.split_at_mut(n);
+        expected.eval(s, q, dq, ddq).unwrap();
+        assert_eq!(a, b);
+    }
+    // Default limits are the URDF's; default knots evenly spaced.
+    let defaults = WaypointProblem {
+        waypoints: p.waypoints.clone(),
+        ..Default::default()
+    };
+    let (path, limits) = defaults.build(robot.as_ref()).unwrap();
+    assert_eq!(limits, ToppLimits::from_robot(robot.as_ref()).unwrap());
+    assert_eq!(path.knots(), &[0.0, 0.25, 0.5, 0.75, 1.0]);
+
+    let fails = |edit: &dyn Fn(&mut WaypointProblem), field: &str, words: &str| {
+        let mut bad = problem.clone();
+        edit(&mut bad);
+        let e = bad.build(robot.as_ref()).unwrap_err();
+        assert_eq!(e.field, field, "{e}");
+        assert!(e.to_string().contains(words), "{e}");
+    };
+    fails(
+        &|b| b.waypoints.truncate(1),
+        "waypoints",
+        "need at least 2, got 1",
+    );
+    fails(
+        &|b| b.waypoints[2].pop().map(|_| ()).unwrap(),
+        "waypoints",
+        "[2] has 6 values, the robot has 7 coordinates (panda_joint1",
+    );
+    fails(
+        &|b| b.ss_waypoints = Some(vec![0.0, 1.0]),
+        "ss_waypoints",
+        "has 2 values for 5 waypoints",
+    );
+    fails(
+        &|b| b.ss_waypoints = Some(vec![0.0, 0.5, 0.4, 0.8, 1.0]),
+        "waypoints",
+        "increasing",
+    );
+    fails(
+        &|b| b.spline = Some("cubic".into()),
+        "spline",
+        "`cubic` is not one of not-a-knot",
+    );
+    fails(
+        &|b| b.torque_limit = Some(vec![1.0; 3]),
+        "torque_limit",
+        "has 3 values for 7 joints",
+    );
+    fails(
+        &|b| b.velocity_limit.as_mut().unwrap()[4] = f64::NAN,
+        "velocity_limit",
+        "[4] (panda_joint5) is NaN",
+    );
+    fails(
+        &|b| b.acceleration_limit = Some(vec![-1.0; 7]),
+        "acceleration_limit",
+        "[0] (panda_joint1) is -1",
+    );
+    let floating = gendyn_robots::SOLO12.generated;
+    let e = problem.build(floating().as_ref()).unwrap_err();
+    assert!(e.to_string().contains("vector-space robot"), "{e}");
+}

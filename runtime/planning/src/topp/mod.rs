@@ -34,6 +34,7 @@ mod refine;
 mod solution;
 mod stage;
 mod stages;
+mod waypoints;
 
 pub use general::{
     bound_violation, kutzbach_grubler, saturation_bound, Actuation, Arc, GeneralSystem,
@@ -44,6 +45,7 @@ pub use solution::{
     ActiveBound, GridReport, SaturationSummary, SwitchingKind, SwitchingPoint, TimedPath,
     ToppSolution,
 };
+pub use waypoints::{WaypointProblem, WaypointProblemError};
 
 use crate::path::{Path, PathError};
 use gendyn_core::dynamics::Dynamics;
@@ -594,6 +596,25 @@ pub enum Discretisation {
     Interpolation,
 }
 
+impl Discretisation {
+    /// The name the CLI and the Python package use (`interpolation`, `collocation`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Discretisation::Collocation => "collocation",
+            Discretisation::Interpolation => "interpolation",
+        }
+    }
+    /// The discretisation called `name` ([`Discretisation::name`]); `Err` says what the
+    /// names are.
+    pub fn from_name(name: &str) -> Result<Self, String> {
+        match name {
+            "interpolation" => Ok(Discretisation::Interpolation),
+            "collocation" => Ok(Discretisation::Collocation),
+            other => Err(format!("`{other}` is not interpolation or collocation")),
+        }
+    }
+}
+
 /// The algorithm of [`solve`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Method {
@@ -603,6 +624,24 @@ pub enum Method {
     /// Bang-bang numerical integration with the maximum velocity curve and its switching
     /// points (McCarthy & Bobrow).
     Integrate,
+}
+
+impl Method {
+    /// The name the CLI and the Python package use (`reach`, `integrate`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Reach => "reach",
+            Method::Integrate => "integrate",
+        }
+    }
+    /// The method called `name` ([`Method::name`]); `Err` says what the names are.
+    pub fn from_name(name: &str) -> Result<Self, String> {
+        match name {
+            "reach" => Ok(Method::Reach),
+            "integrate" => Ok(Method::Integrate),
+            other => Err(format!("`{other}` is not reach or integrate")),
+        }
+    }
 }
 
 /// Grid refinement of [`solve`] (docs/theory.md §5, "Grid refinement"): the duration on a
