@@ -6,17 +6,31 @@ the ``gendyn`` command-line tool accepts (the generic model). Method names follo
 Pinocchio's (``mass_matrix``, ``rnea``, ``aba``, ``nonlinear_effects``, ``gravity``,
 ``coriolis``, ``frame_placement``, ``jacobian``, ``rnea_derivatives``); arrays are NumPy
 float64, matrices C-ordered. ``gendyn.topp.solve`` is the time-optimal path
-parameterisation with a toppra-like call.
+parameterisation with a toppra-like call. ``gendyn.Constraint(model, text)`` derives
+constraint rows ``A q̈ = b`` from text at run time, and ``gendyn.Tracker(model, constraint)``
+is one step of the exact tracking law on them.
 
 Bad input (wrong shape or dtype, NaN, an unknown link) raises ``ValueError`` or
 ``TypeError`` with the message the command-line tool gives.
 """
 
-from ._gendyn import SHIPPED_ROBOTS, InfeasibleError, Model, ToppResult, __version__
+from ._gendyn import (
+    SHIPPED_ROBOTS,
+    Constraint,
+    ConstraintTerms,
+    InfeasibleError,
+    Model,
+    ToppResult,
+    Tracker,
+    __version__,
+)
 from . import robots, topp
 
 __all__ = [
     "Model",
+    "Constraint",
+    "ConstraintTerms",
+    "Tracker",
     "ToppResult",
     "InfeasibleError",
     "SHIPPED_ROBOTS",

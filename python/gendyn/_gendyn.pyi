@@ -1,7 +1,7 @@
 """Type stubs of the compiled module ``gendyn._gendyn`` (re-exported by ``gendyn``)."""
 
 from os import PathLike
-from typing import List, Optional, Sequence, Tuple, Union
+from typing import List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -121,3 +121,75 @@ def solve_waypoints(
     tolerance: float = 0.005,
     spline: str = "not-a-knot",
 ) -> ToppResult: ...
+
+class ConstraintTerms:
+    """``A, b, Φ, Φ̇, Ψ`` of a constraint at one state."""
+
+    @property
+    def A(self) -> Array: ...
+    @property
+    def b(self) -> Array: ...
+    @property
+    def phi(self) -> Array: ...
+    @property
+    def phi_dot(self) -> Array: ...
+    @property
+    def psi(self) -> Array: ...
+
+Params = Union[Mapping[str, float], ArrayLike, None]
+
+class Constraint:
+    """Constraint rows ``A(q, q̇, t) q̈ = b`` derived from text, interpreted at run time."""
+
+    def __init__(self, model: Model, text: str, name: str = "constraint") -> None: ...
+    @property
+    def rows(self) -> int: ...
+    @property
+    def holonomic_rows(self) -> int: ...
+    @property
+    def row_sources(self) -> List[str]: ...
+    @property
+    def parameters(self) -> List[str]: ...
+    @property
+    def references(self) -> List[str]: ...
+    def evaluate(
+        self,
+        q: ArrayLike,
+        v: ArrayLike,
+        t: float = 0.0,
+        params: Params = None,
+        reference: Optional[ArrayLike] = None,
+        reference_d: Optional[ArrayLike] = None,
+        reference_dd: Optional[ArrayLike] = None,
+    ) -> ConstraintTerms: ...
+
+class Tracker:
+    """One step of the exact tracking law on a model and a constraint."""
+
+    def __init__(
+        self,
+        model: Model,
+        constraint: Constraint,
+        baumgarte: float = 0.0,
+        posture: Union[str, ArrayLike, None] = "damping",
+        compensate_null_space: bool = False,
+    ) -> None: ...
+    def control(
+        self,
+        q: ArrayLike,
+        v: ArrayLike,
+        t: float = 0.0,
+        params: Params = None,
+        reference: Optional[ArrayLike] = None,
+        reference_d: Optional[ArrayLike] = None,
+        reference_dd: Optional[ArrayLike] = None,
+        out: Optional[Array] = None,
+    ) -> Array: ...
+    @property
+    def residual(self) -> Array: ...
+    @property
+    def rank(self) -> int: ...
+    @property
+    def acceleration(self) -> Array: ...
+    @property
+    def terms(self) -> ConstraintTerms: ...

@@ -2,12 +2,14 @@
 //!
 //! The compiled part of the `gendyn` Python package (`gendyn._gendyn`): [`model::Model`]
 //! (a robot's dynamics, NumPy in and out, batches over the cores), the shipped robots with
-//! their generated kernels, and [`topp`] (time-optimal motion through joint waypoints).
+//! their generated kernels, [`constraint`] (constraint text interpreted at run time, the
+//! exact tracking step) and [`topp`] (time-optimal motion through joint waypoints).
 //! The Python package `python/gendyn/` re-exports it with documentation and type stubs.
 //! Every argument is checked at the boundary ([`arrays`]); a library error becomes a
 //! `ValueError` carrying the CLI's message.
 
 mod arrays;
+mod constraint;
 mod model;
 mod topp;
 
@@ -19,6 +21,9 @@ use pyo3::prelude::*;
 fn _gendyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::Model>()?;
     m.add_class::<topp::ToppResult>()?;
+    m.add_class::<constraint::Constraint>()?;
+    m.add_class::<constraint::ConstraintTerms>()?;
+    m.add_class::<constraint::Tracker>()?;
     m.add_function(wrap_pyfunction!(topp::solve_waypoints, m)?)?;
     m.add(
         "InfeasibleError",
