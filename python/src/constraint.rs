@@ -296,7 +296,7 @@ impl Tracker {
     #[pyo3(signature = (
         model, constraint, baumgarte = 0.0,
         posture = Some(PostureArg::Name("damping".into())), compensate_null_space = false
-    ))]
+    ), text_signature = "(model, constraint, baumgarte=0.0, posture='damping', compensate_null_space=False)")]
     fn new(
         py: Python<'_>,
         model: Py<Model>,
