@@ -571,6 +571,30 @@ impl Model {
         )
     }
 
+    /// The partial derivatives of forward dynamics at `(q, v, tau)`: `(ddq_dq, ddq_dv,
+    /// ddq_dtau)`, each nv×nv, `ddq_dq` in the tangent space, `ddq_dtau = M(q)⁻¹`
+    /// (Pinocchio's `computeABADerivatives`).
+    fn aba_derivatives<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let nv = self.nv;
+        let k = self.arguments(q, Some(("v", v)), Some(("tau", tau)))?;
+        let parts = k
+            .eval
+            .generic
+            .forward_dynamics_derivatives_owned(&k.q, &k.v, &k.a)
+            .map_err(dynamics_error)?;
+        let arrays = parts
+            .iter()
+            .map(|m| Ok(matrix_out(py, m.transpose().as_slice().to_vec(), nv, nv)?.into_any()))
+            .collect::<PyResult<Vec<_>>>()?;
+        tuple(py, arrays)
+    }
+
     /// The centre of mass at `q` (root frame; the world-fixed root body left out, as in
     /// Pinocchio).
     fn center_of_mass<'py>(

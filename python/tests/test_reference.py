@@ -37,6 +37,10 @@ def test_dynamics_match_reference(name):
             assert deviation(dq, perm.matrix(s["dtau_dq"])) <= 1e-9, where
             assert deviation(dv, perm.matrix(s["dtau_dqd"])) <= 1e-9, where
             assert deviation(da, perm.matrix(s["M"])) <= TOL, where
+            ddq_dq, ddq_dv, ddq_dtau = model.aba_derivatives(q, qd, tau_in)
+            assert deviation(ddq_dq, perm.matrix(s["daba_dq"])) <= 1e-8, where
+            assert deviation(ddq_dv, perm.matrix(s["daba_dqd"])) <= 1e-8, where
+            assert deviation(ddq_dtau, perm.matrix(s["daba_dtau"])) <= 1e-8, where
             if "C" in s:
                 assert deviation(model.coriolis(q, qd), perm.matrix(s["C"])) <= TOL, where
 

@@ -103,6 +103,22 @@ macro_rules! derivative_checks {
                     &matrix_to_ours(&perm, &s.daba_dtau),
                     TOL,
                 );
+                // The generic path's: −M⁻¹ ∂RNEA at q̈ = ABA, numerically.
+                let [gq_aba, gv_aba, minv] = analytical
+                    .forward_dynamics_derivatives_owned(&q, &qd, &tau)
+                    .unwrap();
+                for (what, ours, theirs) in [
+                    ("generic dqdd/dq", &gq_aba, &s.daba_dq),
+                    ("generic dqdd/dqd", &gv_aba, &s.daba_dqd),
+                    ("generic dqdd/dtau", &minv, &s.daba_dtau),
+                ] {
+                    assert_close(
+                        &at(what),
+                        ours.as_slice(),
+                        &matrix_to_ours(&perm, theirs),
+                        TOL,
+                    );
+                }
                 let dm = <$ty>::mass_matrix_derivative(&v(&q), &v(&qd));
                 assert_close(
                     &at("dM/dq . qd"),

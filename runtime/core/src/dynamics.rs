@@ -337,6 +337,43 @@ impl ModelDynamics {
         check_result("dtau_dq", dtau_dq)?;
         check_result("dtau_dqd", dtau_dqd)
     }
+    /// `∂q̈/∂q`, `∂q̈/∂q̇` and `∂q̈/∂τ = M⁻¹` of forward dynamics at `(q, q̇, τ)`, each
+    /// nv×nv column-major, `∂q̈/∂q` in the tangent space (Pinocchio's
+    /// `computeABADerivatives`): with `τ` fixed, differentiating `M q̈ + h = τ` gives
+    /// `∂q̈/∂x = −M⁻¹ ∂RNEA/∂x` at `q̈ = ABA(q, q̇, τ)`, `x ∈ {q, q̇}` (as the generated ABA
+    /// derivatives kernels do). Allocates (for tools, not control loops).
+    pub fn forward_dynamics_derivatives_owned(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Result<[DMatrix<f64>; 3], DynamicsError> {
+        let n = self.model.nv();
+        let mut qdd = vec![0.0; n];
+        self.forward_dynamics(q, qd, tau, &mut qdd)?;
+        let mut dq = DMatrix::zeros(n, n);
+        let mut dv = DMatrix::zeros(n, n);
+        self.inverse_dynamics_derivatives(q, qd, &qdd, dq.as_mut_slice(), dv.as_mut_slice())?;
+        // ABA succeeded, so M is positive definite up to rounding.
+        let cholesky =
+            self.mass_matrix_owned(q)?
+                .cholesky()
+                .ok_or(DynamicsError::NotPositiveDefinite {
+                    name: "M",
+                    column: 0,
+                })?;
+        let minv = cholesky.inverse();
+        let dqdd_dq = -(&minv * dq);
+        let dqdd_dv = -(&minv * dv);
+        for (name, m) in [
+            ("dqdd_dq", &dqdd_dq),
+            ("dqdd_dqd", &dqdd_dv),
+            ("Minv", &minv),
+        ] {
+            check_result(name, m.as_slice())?;
+        }
+        Ok([dqdd_dq, dqdd_dv, minv])
+    }
     /// Kinetic energy at `(q, q̇)`.
     pub fn kinetic_energy(&mut self, q: &[f64], qd: &[f64]) -> Result<f64, DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
