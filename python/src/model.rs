@@ -390,6 +390,74 @@ impl Model {
         )
     }
 
+    /// `q` with every quaternion scaled to unit norm (Pinocchio's `normalize`); the
+    /// methods refuse configurations whose quaternions are not unit.
+    fn normalize<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let nq = self.nq;
+        let k = self.arguments(q, None, None)?;
+        check_input("q", &k.q, nq).map_err(dynamics_error)?;
+        gendyn_core::configuration::normalize(k.eval.generic.model(), &mut k.q)
+            .map_err(dynamics_error)?;
+        Ok(vector_out(py, &k.q))
+    }
+
+    /// `q ⊕ v`: the configuration reached from `q` by moving along the tangent vector `v`
+    /// for unit time (Pinocchio's `integrate`; on a free-flyer, `v` in the base frame).
+    fn integrate<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let nq = self.nq;
+        let k = self.arguments(q, Some(("v", v)), None)?;
+        let nv = k.v.len();
+        check_input("q", &k.q, nq)
+            .and_then(|()| check_input("v", &k.v, nv))
+            .and_then(|()| {
+                gendyn_core::configuration::integrate(
+                    k.eval.generic.model(),
+                    &k.q,
+                    &k.v,
+                    &mut k.out[..nq],
+                )
+            })
+            .and_then(|()| gendyn_core::constraint::check_result("q", &k.out[..nq]))
+            .map_err(dynamics_error)?;
+        Ok(vector_out(py, &k.out[..nq]))
+    }
+
+    /// `q1 ⊖ q0`: the tangent vector `v` with `q0 ⊕ v = q1` (Pinocchio's `difference`).
+    fn difference<'py>(
+        &mut self,
+        py: Python<'py>,
+        q0: &Bound<'py, PyAny>,
+        q1: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (nq, nv) = (self.nq, self.nv);
+        let k = self.kernels();
+        copy_vector("q0", q0, nq, &mut k.q)?;
+        let mut second = vec![0.0; nq];
+        copy_vector("q1", q1, nq, &mut second)?;
+        check_input("q0", &k.q, nq)
+            .and_then(|()| check_input("q1", &second, nq))
+            .and_then(|()| {
+                gendyn_core::configuration::difference(
+                    k.eval.generic.model(),
+                    &k.q,
+                    &second,
+                    &mut k.out[..nv],
+                )
+            })
+            .and_then(|()| gendyn_core::constraint::check_result("v", &k.out[..nv]))
+            .map_err(dynamics_error)?;
+        Ok(vector_out(py, &k.out[..nv]))
+    }
+
     /// The joint-space inertia matrix `M(q)` (full, symmetric; Pinocchio's `crba` fills only
     /// the upper triangle).
     #[pyo3(signature = (q, out = None))]

@@ -75,3 +75,23 @@ def test_coriolis_is_the_christoffel_form():
     m_dot = (model.mass_matrix(q + e * v) - model.mass_matrix(q - e * v)) / (2 * e)
     np.testing.assert_allclose(c + c.T, m_dot, atol=1e-7)
     np.testing.assert_allclose(c @ v + model.gravity(q), model.nonlinear_effects(q, v), atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["solo12", "talos"])
+def test_configuration_space_matches_reference(name):
+    """integrate against Pinocchio's; difference inverts it; normalize gives unit
+    quaternions that the dynamics then accept."""
+    reference, both = models(name)
+    for model in both:
+        perm = Permutation(model, reference)
+        for k, s in enumerate(reference["states"]):
+            q, step = perm.vector_q(s["q"]), perm.vector(s["step"])
+            q1 = model.integrate(q, step)
+            assert deviation(q1, perm.vector_q(s["integrated"])) <= 1e-12, f"{model!r} state {k}"
+            assert deviation(model.difference(q, q1), step) <= 1e-10, f"{model!r} state {k}"
+        q = model.neutral()
+        q[3:7] = [0.0, 0.0, 3.0, 4.0]
+        with pytest.raises(ValueError, match="norm 5, not 1"):
+            model.gravity(q)
+        np.testing.assert_allclose(model.normalize(q)[3:7], [0, 0, 0.6, 0.8])
+        model.gravity(model.normalize(q))
