@@ -184,7 +184,7 @@ impl Constraint {
     #[pyo3(signature = (model, text, name = "constraint"))]
     fn new(mut model: PyRefMut<'_, Model>, text: &str, name: &str) -> PyResult<Self> {
         let (nq, nv) = (model.nq(), model.nv());
-        let generic = model.kernels().eval.generic.model();
+        let generic = model.kernels().eval.model();
         let set = ConstraintSet::from_text(generic, name, text).map_err(value_error)?;
         let interpreted = Interpreted::new(&set);
         let buffers = ConstraintBuffers::new(&interpreted);

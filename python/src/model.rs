@@ -23,20 +23,31 @@ pub fn dynamics_error(e: DynamicsError) -> PyErr {
 }
 
 /// The evaluators of one robot.
-pub struct Evaluators {
+pub struct Evaluators<'a> {
     /// The generated kernels of a shipped robot.
     generated: Option<Box<dyn Dynamics + Send>>,
-    /// The generic model (every robot: what generated robots do not have kernels for).
-    pub generic: ModelDynamics,
+    /// The generic model (every robot: what generated robots do not have kernels for);
+    /// borrowed by a batch's per-thread evaluators and cloned only if a row needs it.
+    generic: Cow<'a, ModelDynamics>,
 }
 
-impl Evaluators {
+impl Evaluators<'_> {
     /// The fastest evaluator: the generated kernels, else the generic model.
     pub fn dynamics(&mut self) -> &mut (dyn Dynamics + Send) {
         match self.generated.as_mut() {
             Some(g) => g.as_mut(),
-            None => &mut self.generic,
+            None => self.generic.to_mut(),
         }
+    }
+
+    /// The generic model.
+    pub fn generic(&mut self) -> &mut ModelDynamics {
+        self.generic.to_mut()
+    }
+
+    /// The generic model's `Model`.
+    pub fn model(&self) -> &gendyn_core::Model {
+        self.generic.model()
     }
 
     /// `f` on the generated kernels, or on the generic model when there are none or the
@@ -51,14 +62,14 @@ impl Evaluators {
                 result => return result,
             }
         }
-        f(&mut self.generic)
+        f(self.generic.to_mut())
     }
 }
 
 /// The evaluators and the per-call argument buffers (Pinocchio's `Data`).
 pub struct Kernels {
     /// The evaluators.
-    pub eval: Evaluators,
+    pub eval: Evaluators<'static>,
     q: Vec<f64>,
     v: Vec<f64>,
     a: Vec<f64>,
@@ -93,7 +104,7 @@ impl Model {
             kernels: Mutex::new(Kernels {
                 eval: Evaluators {
                     generated: shipped.map(|s| (s.generated)()),
-                    generic: ModelDynamics::new(model),
+                    generic: Cow::Owned(ModelDynamics::new(model)),
                 },
                 q: vec![0.0; nq],
                 v: vec![0.0; nv],
@@ -193,14 +204,14 @@ impl Model {
         }
         let placement = k
             .eval
-            .generic
+            .generic()
             .link_placement(&k.q, link)
             .map_err(dynamics_error)?;
         k.out[..12].copy_from_slice(&placement.to_array());
         if let Some(frame) = jacobian {
             let tail = &mut k.out[12..];
             k.eval
-                .generic
+                .generic()
                 .link_jacobian(&k.q, link, [0.0; 3], frame, &mut tail[..6 * nv])
                 .map_err(dynamics_error)?;
         }
@@ -312,7 +323,7 @@ impl Model {
     fn joint_names(&mut self) -> Vec<String> {
         let k = self.kernels();
         k.eval
-            .generic
+            .generic()
             .model()
             .joints()
             .iter()
@@ -368,10 +379,7 @@ impl Model {
     /// The neutral configuration (zeros; identity quaternions).
     fn neutral<'py>(&mut self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let k = self.kernels();
-        vector_out(
-            py,
-            &gendyn_core::configuration::neutral(k.eval.generic.model()),
-        )
+        vector_out(py, &gendyn_core::configuration::neutral(k.eval.model()))
     }
 
     /// A random configuration within the position limits (uniform; ±π where a joint has
@@ -386,7 +394,7 @@ impl Model {
         let mut rng = gendyn_core::random::SplitMix64::new(seed);
         vector_out(
             py,
-            &gendyn_core::configuration::random_configuration(k.eval.generic.model(), &mut rng),
+            &gendyn_core::configuration::random_configuration(k.eval.model(), &mut rng),
         )
     }
 
@@ -400,8 +408,7 @@ impl Model {
         let nq = self.nq;
         let k = self.arguments(q, None, None)?;
         check_input("q", &k.q, nq).map_err(dynamics_error)?;
-        gendyn_core::configuration::normalize(k.eval.generic.model(), &mut k.q)
-            .map_err(dynamics_error)?;
+        gendyn_core::configuration::normalize(k.eval.model(), &mut k.q).map_err(dynamics_error)?;
         Ok(vector_out(py, &k.q))
     }
 
@@ -419,12 +426,7 @@ impl Model {
         check_input("q", &k.q, nq)
             .and_then(|()| check_input("v", &k.v, nv))
             .and_then(|()| {
-                gendyn_core::configuration::integrate(
-                    k.eval.generic.model(),
-                    &k.q,
-                    &k.v,
-                    &mut k.out[..nq],
-                )
+                gendyn_core::configuration::integrate(k.eval.model(), &k.q, &k.v, &mut k.out[..nq])
             })
             .and_then(|()| gendyn_core::constraint::check_result("q", &k.out[..nq]))
             .map_err(dynamics_error)?;
@@ -447,7 +449,7 @@ impl Model {
             .and_then(|()| check_input("q1", &second, nq))
             .and_then(|()| {
                 gendyn_core::configuration::difference(
-                    k.eval.generic.model(),
+                    k.eval.model(),
                     &k.q,
                     &second,
                     &mut k.out[..nv],
@@ -614,7 +616,7 @@ impl Model {
         let k = self.arguments(q, Some(("v", v)), Some(("a", a)))?;
         let n2 = nv * nv;
         k.eval
-            .generic
+            .generic()
             .inverse_dynamics_derivatives(&k.q, &k.v, &k.a, &mut k.out[..n2], &mut k.out2[..n2])
             .map_err(dynamics_error)?;
         let transpose = |x: &[f64]| -> Vec<f64> {
@@ -625,7 +627,7 @@ impl Model {
         let dtau_dq = transpose(&k.out[..n2]);
         let dtau_dv = transpose(&k.out2[..n2]);
         k.eval
-            .generic
+            .generic()
             .mass_matrix(&k.q, &mut k.out[..n2])
             .map_err(dynamics_error)?;
         let m = transpose(&k.out[..n2]);
@@ -653,7 +655,7 @@ impl Model {
         let k = self.arguments(q, Some(("v", v)), Some(("tau", tau)))?;
         let parts = k
             .eval
-            .generic
+            .generic()
             .forward_dynamics_derivatives_owned(&k.q, &k.v, &k.a)
             .map_err(dynamics_error)?;
         let arrays = parts
@@ -682,7 +684,7 @@ impl Model {
     fn kinetic_energy(&mut self, q: &Bound<'_, PyAny>, v: &Bound<'_, PyAny>) -> PyResult<f64> {
         let k = self.arguments(q, Some(("v", v)), None)?;
         k.eval
-            .generic
+            .generic()
             .kinetic_energy(&k.q, &k.v)
             .map_err(dynamics_error)
     }
@@ -691,7 +693,7 @@ impl Model {
     fn potential_energy(&mut self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
         let k = self.arguments(q, None, None)?;
         k.eval
-            .generic
+            .generic()
             .potential_energy(&k.q)
             .map_err(dynamics_error)
     }
@@ -765,7 +767,7 @@ impl Model {
         let k = self.kernels();
         let mut lower = vec![f64::NEG_INFINITY; nq];
         let mut upper = vec![f64::INFINITY; nq];
-        for j in k.eval.generic.model().joints() {
+        for j in k.eval.model().joints() {
             if j.nq() == 1 {
                 lower[j.idx_q] = j.limits.lower;
                 upper[j.idx_q] = j.limits.upper;
@@ -810,22 +812,30 @@ impl Model {
             BatchKernel::MassMatrix => nv * nv,
             _ => nv,
         };
-        for r in 0..rows {
-            check_input("Q", &qs[r * nq..(r + 1) * nq], nq)
-                .and_then(|()| check_input("V", row(vs, r, nv), row(vs, r, nv).len()))
-                .and_then(|()| {
-                    let name = if matches!(kernel, BatchKernel::Aba) {
-                        "TAU"
-                    } else {
-                        "A"
-                    };
-                    check_input(name, row(as_, r, nv), row(as_, r, nv).len())
-                })
-                .map_err(|e| value_error(format!("row {r}: {e}")))?;
+        // One vectorisable pass over everything; the row-by-row check that names the first
+        // bad row only when it fails.
+        let all_finite = [Some(qs), vs, as_]
+            .iter()
+            .flatten()
+            .all(|x| x.iter().all(|v| v.is_finite()));
+        if !all_finite {
+            for r in 0..rows {
+                check_input("Q", &qs[r * nq..(r + 1) * nq], nq)
+                    .and_then(|()| check_input("V", row(vs, r, nv), row(vs, r, nv).len()))
+                    .and_then(|()| {
+                        let name = if matches!(kernel, BatchKernel::Aba) {
+                            "TAU"
+                        } else {
+                            "A"
+                        };
+                        check_input(name, row(as_, r, nv), row(as_, r, nv).len())
+                    })
+                    .map_err(|e| value_error(format!("row {r}: {e}")))?;
+            }
         }
         let mut results = vec![0.0; rows * width];
         let shipped = self.shipped;
-        let generic = &self.kernels().eval.generic;
+        let generic: &ModelDynamics = &self.kernels().eval.generic;
         // A few blocks of rows per thread, each with its own evaluators (cloning the generic
         // model per block, not per row).
         let block = rows.div_ceil(4 * rayon::current_num_threads()).max(1);
@@ -836,7 +846,7 @@ impl Model {
                 .try_for_each(|(b, outputs)| {
                     let mut d = Evaluators {
                         generated: shipped.map(|r| (r.generated)()),
-                        generic: generic.clone(),
+                        generic: Cow::Borrowed(generic),
                     };
                     let mut m = vec![0.0; nv * nv];
                     for (i, out) in outputs.chunks_mut(width).enumerate() {
