@@ -156,3 +156,11 @@ def test_the_readme_example_runs():
     assert out.startswith("gendyn: "), out
     duration = float(out.split()[1])
     assert abs(duration / TOPP["problems"][0]["duration_collocation"] - 1) <= 1e-4, out
+
+
+def test_a_path_ending_where_gravity_beats_the_torques_names_the_joint():
+    panda = gendyn.robots.panda()
+    w = [[0, 0, 0, -1, 0, 1, 0], [0.5, -0.3, 0.2, -1.5, 0.1, 1.2, 0.3], [1, 0.2, -0.2, -2, 0.3, 1.8, -0.4]]
+    with pytest.raises(gendyn.InfeasibleError, match=r'the path ends at rest, but holding the robot at rest there needs .* at joint "panda_joint2"') as e:
+        gendyn.topp.solve(panda, w, torque_limit=panda.effort_limit / 3)
+    assert e.value.s == 1.0

@@ -734,3 +734,39 @@ fn waypoint_problems_build_the_spline_and_limits_or_name_the_field() {
     let e = problem.build(floating().as_ref()).unwrap_err();
     assert!(e.to_string().contains("vector-space robot"), "{e}");
 }
+
+#[test]
+fn a_path_that_starts_or_ends_where_gravity_beats_the_torques_names_the_joint() {
+    use gendyn_planning::topp::WaypointProblem;
+    let mut robot = (gendyn_robots::PANDA.generated)();
+    let effort: Vec<f64> = (0..7).map(|j| robot.joint_limits(j).effort / 3.0).collect();
+    // Held at rest, the shoulder needs 0.80× a third of its effort limit at the first
+    // waypoint and 1.18× at the last.
+    let mut waypoints = vec![
+        vec![0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0],
+        vec![0.5, -0.3, 0.2, -1.5, 0.1, 1.2, 0.3],
+        vec![1.0, 0.2, -0.2, -2.0, 0.3, 1.8, -0.4],
+    ];
+    for (end, s) in [("ends", 1.0), ("starts", 0.0)] {
+        let (path, limits) = WaypointProblem {
+            waypoints: waypoints.clone(),
+            torque_limit: Some(effort.clone()),
+            ..Default::default()
+        }
+        .build(robot.as_ref())
+        .unwrap();
+        match solve(robot.as_mut(), &path, &limits, &ToppOptions::default()) {
+            Err(ToppError::Infeasible { s: at, reason }) => {
+                assert_eq!(at, s, "{reason}");
+                assert!(
+                    reason.starts_with(&format!(
+                        "the path {end} at rest, but holding the robot at rest there needs"
+                    )) && reason.contains("at joint \"panda_joint2\""),
+                    "{reason}"
+                );
+            }
+            other => panic!("{end}: expected infeasible, got {other:?}"),
+        }
+        waypoints.reverse();
+    }
+}

@@ -50,6 +50,21 @@ fn controllable_sets(
         match (stages.min_x(i, next), stages.max_x(i, next)) {
             (Some(lo), Some(hi)) => k[i] = (lo, hi.max(lo)),
             _ => {
+                // A path from or to rest through a point that cannot hold the robot at
+                // rest: say that, at that end.
+                for (end, point, speed) in [
+                    ("ends", n_stages, options.sd_end),
+                    ("starts", 0, options.sd_start),
+                ] {
+                    if speed == 0.0 && (i + 1 == point || i == point) {
+                        if let Some(why) = stages.rest_conflict(point) {
+                            return Err(ToppError::Infeasible {
+                                s: table.s[point],
+                                reason: format!("the path {end} at rest, but {why}"),
+                            });
+                        }
+                    }
+                }
                 return Err(ToppError::Infeasible {
                     s: table.s[i],
                     reason: if stages.max_x(i, None).is_none() {
@@ -63,7 +78,7 @@ fn controllable_sets(
                             table.s[i + 1]
                         )
                     },
-                })
+                });
             }
         }
     }
@@ -80,6 +95,14 @@ pub(crate) fn solve(
     let k = controllable_sets(table, stages, options)?;
     let x0 = options.sd_start * options.sd_start;
     if x0 < k[0].0 * (1.0 - 1e-9) || x0 > k[0].1 * (1.0 + 1e-9) {
+        if x0 == 0.0 {
+            if let Some(why) = stages.rest_conflict(0) {
+                return Err(ToppError::Infeasible {
+                    s: table.s[0],
+                    reason: format!("the path starts at rest, but {why}"),
+                });
+            }
+        }
         return Err(ToppError::Infeasible {
             s: table.s[0],
             reason: format!(

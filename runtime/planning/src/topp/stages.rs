@@ -26,6 +26,13 @@ pub(crate) trait Stages {
     fn why_infeasible(&mut self, i: usize) -> String;
     /// Which bounds pin `s̈` at `x` on stage `i` (for errors).
     fn binding(&mut self, i: usize, x: f64, next: Option<(f64, f64)>) -> String;
+    /// Why the robot cannot be held at rest at point `i` (`ṡ = s̈ = 0`), if that is so and
+    /// the system can say (for errors where the path starts or ends at rest). The default
+    /// (general systems, where the torques are not the joint forces) says nothing.
+    fn rest_conflict(&mut self, i: usize) -> Option<String> {
+        let _ = i;
+        None
+    }
 }
 
 /// The closed form: every stage's lines, built once.
@@ -87,6 +94,17 @@ impl Stages for LineStages<'_> {
     }
     fn why_infeasible(&mut self, i: usize) -> String {
         diagnose_point(self.table, self.limits, i)
+    }
+    fn rest_conflict(&mut self, i: usize) -> Option<String> {
+        // At rest on the path the torque is `c` (gravity along it).
+        let c = self.table.point(i).c;
+        let torque = &self.limits.torque;
+        let j = (0..c.len()).find(|&j| c[j] < torque.lower[j] || c[j] > torque.upper[j])?;
+        Some(format!(
+            "holding the robot at rest there needs {:.6} at joint \"{}\", beyond its torque \
+             bound [{}, {}] (gravity beyond the torque bounds)",
+            c[j], self.table.names[j], torque.lower[j], torque.upper[j]
+        ))
     }
     fn binding(&mut self, i: usize, x: f64, next: Option<(f64, f64)>) -> String {
         let mut st = Stage::default();
