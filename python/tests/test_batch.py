@@ -2,6 +2,7 @@
 run with the GIL released, and refuse bad rows naming the row."""
 
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -69,24 +70,21 @@ def test_batch_inputs_are_checked():
 
 
 def test_batches_release_the_gil():
-    """Two threads running batches on their own models finish with the right numbers; a
-    batch that held the GIL would still be correct, so this checks the results and that
-    the threads overlap with Python work (a counter advances while they run)."""
-    models = [gendyn.robots.panda(), gendyn.robots.panda()]
-    q = np.tile(np.linspace(-1, 1, 7), (20000, 1))
-    results = [None, None]
+    """While one long batch runs in another thread, this thread keeps running Python: the
+    longest pause between its ticks stays well below the batch's duration (a batch holding
+    the GIL would stall it for all of it). And the batch's numbers are right."""
+    model = gendyn.robots.panda()
+    q = np.tile(np.linspace(-1, 1, 7), (400_000, 1))
+    result = []
+    worker = threading.Thread(target=lambda: result.append(model.rnea_batch(q, q, q)))
     ticks = []
-
-    def work(i):
-        results[i] = models[i].rnea_batch(q, q, q)
-
-    threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
-    for t in threads:
-        t.start()
-    while any(t.is_alive() for t in threads):
-        ticks.append(1)
-    for t in threads:
-        t.join()
-    expected = models[0].rnea(q[0], q[0], q[0])
-    for r in results:
-        np.testing.assert_array_equal(r[-1], expected)
+    start = time.perf_counter()
+    worker.start()
+    while worker.is_alive():
+        ticks.append(time.perf_counter())
+    worker.join()
+    duration = time.perf_counter() - start
+    gaps = np.diff([start] + ticks)
+    assert duration > 0.01, duration  # long enough for a stall to show
+    assert gaps.max() < 0.5 * duration, (gaps.max(), duration)
+    np.testing.assert_array_equal(result[0][-1], model.rnea(q[0], q[0], q[0]))
