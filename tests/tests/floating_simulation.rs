@@ -187,6 +187,7 @@ fn the_adaptive_integrator_refuses_a_floating_base_and_lengths_are_nq_and_nv() {
             atol: 1e-10,
             max_step: 0.01,
             mode: ControlMode::Continuous,
+            velocity_limit: None,
         },
     )
     .unwrap_err()

@@ -327,6 +327,7 @@ fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
         atol: 1e-12,
         max_step: 0.05,
         mode: ControlMode::Continuous,
+        velocity_limit: None,
     };
     let tr = simulate_adaptive(&mut plant, &mut gravity, &Q0, &qd0, &options).unwrap();
     let mut generic = ModelDynamics::new(gendyn_robots::PANDA.model().unwrap());
@@ -376,6 +377,7 @@ fn adaptive_integrator_conserves_energy_and_holds_the_circle() {
         atol: 1e-12,
         max_step: 0.01,
         mode: ControlMode::Continuous,
+        velocity_limit: None,
     };
     let tr = simulate_adaptive(&mut plant, &mut controller, &q, &qd, &options).unwrap();
     let worst = max_phi(&tr, &params);
@@ -425,6 +427,7 @@ fn sampled_adaptive_run() {
         atol: 1e-12,
         max_step: 0.01,
         mode: ControlMode::Sampled { period: 1e-3 },
+        velocity_limit: None,
     };
     let tr = simulate_adaptive(&mut plant, &mut controller, &q, &qd, &options).unwrap();
     assert_eq!(tr.control_calls, 1001);
@@ -615,4 +618,44 @@ fn pd_with_gravity_compensation_holds_a_pose_and_rejects_bad_gains() {
     assert!(err.to_string().contains("K_p"), "{err}");
     assert!(PdGravityLaw::<2>::diagonal(&nominal, -1.0, 1.0).is_err());
     assert!(PdGravityLaw::<2>::diagonal(&nominal, 0.0, 0.0).is_err());
+}
+
+#[test]
+fn an_adaptive_run_past_its_velocity_limit_stops_and_says_when() {
+    // Positive velocity feedback τ = 50 q̇ on the Panda from a small push: the speed grows
+    // without bound; with a 10 rad/s limit the run ends at the first step beyond it (no
+    // error, the last logged speed is past the limit, the one before is not), without a
+    // limit it runs to the end or fails, and a limit ≤ 0 is refused.
+    use gendyn_control::simulate::{simulate_adaptive, AdaptiveOptions};
+    let mut robot = gendyn_robots::Panda;
+    let mut plant = Plant::new(&mut robot);
+    plant.clamp_torque = false;
+    let mut controller = |_t: f64, _q: &[f64], qd: &[f64], tau: &mut [f64]| {
+        tau.iter_mut().zip(qd).for_each(|(t, v)| *t = 50.0 * v);
+        Ok(())
+    };
+    let q0 = gendyn_robots::PANDA_READY;
+    let qd0 = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1];
+    let options = AdaptiveOptions {
+        duration: 10.0,
+        rtol: 1e-8,
+        atol: 1e-10,
+        max_step: 1e-3,
+        mode: ControlMode::Continuous,
+        velocity_limit: Some(10.0),
+    };
+    let run = simulate_adaptive(&mut plant, &mut controller, &q0, &qd0, &options).unwrap();
+    let stopped = run.stopped_at.expect("stopped");
+    let last = run.len() - 1;
+    assert_eq!(run.times()[last], stopped);
+    assert!(stopped < 10.0, "{stopped}");
+    let fastest = |k: usize| run.motion.qd(k).iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(fastest(last) > 10.0 && fastest(last - 1) <= 10.0);
+    for bad in [0.0, -1.0, f64::NAN] {
+        let options = AdaptiveOptions {
+            velocity_limit: Some(bad),
+            ..options
+        };
+        assert!(simulate_adaptive(&mut plant, &mut controller, &q0, &qd0, &options).is_err());
+    }
 }

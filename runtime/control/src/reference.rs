@@ -7,7 +7,7 @@
 //! velocity and acceleration of that end).
 
 use gendyn_core::error::DynamicsError;
-pub use gendyn_core::trajectory::{reference_bounds, JointReference};
+pub use gendyn_core::trajectory::{reference_bounds, weighted_reference_bounds, JointReference};
 
 /// Piecewise quintic polynomials: on each segment `[t_k, t_{k+1}]` the quintic that meets
 /// the knots' positions, velocities and accelerations — C² in time, with `q̇_d`, `q̈_d` as

@@ -321,6 +321,9 @@ pub struct Trajectory {
     torques: Vec<f64>,
     /// Controller evaluations.
     pub control_calls: usize,
+    /// When the run ended early because a joint velocity passed
+    /// [`AdaptiveOptions::velocity_limit`] (the time of the last logged step), if it did.
+    pub stopped_at: Option<f64>,
 }
 
 impl Trajectory {
@@ -550,6 +553,10 @@ pub struct AdaptiveOptions {
     pub max_step: f64,
     /// Controller timing.
     pub mode: ControlMode,
+    /// End the run early (not an error: [`Trajectory::stopped_at`] says when) once some
+    /// `|q̇_i|` exceeds this (rad/s or m/s) — a diverging loop is then reported instead of
+    /// integrated until its state overflows. `None`: run to the end.
+    pub velocity_limit: Option<f64>,
 }
 
 // Dormand–Prince 5(4) tableau.
@@ -632,11 +639,13 @@ pub fn simulate_adaptive(
         ("rtol", options.rtol),
         ("atol", options.atol),
         ("max_step", options.max_step),
+        ("velocity_limit", options.velocity_limit.unwrap_or(1.0)),
     ] {
         if !(v.is_finite() && v > 0.0) {
             return Err(bad(name, v));
         }
     }
+    let velocity_limit = options.velocity_limit.unwrap_or(f64::INFINITY);
     let period = match options.mode {
         ControlMode::Continuous => None,
         ControlMode::Sampled { period } if period > 0.0 && period.is_finite() => Some(period),
@@ -749,6 +758,10 @@ pub fn simulate_adaptive(
                 &mut log,
             )?;
             log.push(t, &y[..n], &y[n..], &k[0][n..], &tau)?;
+            if y[n..].iter().any(|v| v.abs() > velocity_limit) {
+                log.stopped_at = Some(t);
+                break;
+            }
         }
         h = (step * factor).min(options.max_step);
     }

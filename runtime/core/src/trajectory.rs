@@ -34,14 +34,47 @@ pub fn reference_bounds(
     dt: f64,
 ) -> Result<(f64, f64), DynamicsError> {
     let n = reference.nv();
+    let identity: Vec<f64> = (0..n * n)
+        .map(|k| if k % (n + 1) == 0 { 1.0 } else { 0.0 })
+        .collect();
+    weighted_reference_bounds(reference, dt, &identity)
+}
+
+/// `(sup ‖S q̇_d‖₂, sup ‖S q̈_d‖₂)` for an `nv × nv` matrix `S` (column-major), sampled like
+/// [`reference_bounds`]. Errs where the reference cannot be sampled or `weight` has the
+/// wrong size.
+pub fn weighted_reference_bounds(
+    reference: &dyn JointReference,
+    dt: f64,
+    weight: &[f64],
+) -> Result<(f64, f64), DynamicsError> {
+    let n = reference.nv();
+    if weight.len() != n * n {
+        return Err(DynamicsError::Dimension {
+            name: "weight entries",
+            got: weight.len(),
+            expected: n * n,
+        });
+    }
     let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut v, mut a) = (0.0f64, 0.0f64);
+    let weighted = |x: &[f64]| {
+        (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| weight[j * n + i] * x[j])
+                    .sum::<f64>()
+                    .powi(2)
+            })
+            .sum::<f64>()
+            .sqrt()
+    };
     let steps = (reference.duration() / dt.max(1e-6)).ceil() as usize;
     for k in 0..=steps {
         let t = (k as f64 * dt).min(reference.duration());
         reference.sample(t, &mut q, &mut qd, &mut qdd)?;
-        v = v.max(qd.iter().map(|x| x * x).sum::<f64>().sqrt());
-        a = a.max(qdd.iter().map(|x| x * x).sum::<f64>().sqrt());
+        v = v.max(weighted(&qd));
+        a = a.max(weighted(&qdd));
     }
     Ok((v, a))
 }
