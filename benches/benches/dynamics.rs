@@ -2,7 +2,7 @@
 //! same inputs, side by side. Run: `cargo bench -p gendyn-benches` (HTML in
 //! target/criterion); the table and the peer comparison are in benches/README.md.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use gendyn_core::nalgebra::SVector;
+use gendyn_core::nalgebra::{SMatrix, SVector};
 use gendyn_core::{configuration, Dynamics, ModelDynamics};
 use std::hint::black_box;
 
@@ -636,6 +636,23 @@ fn bench_dcal(c: &mut Criterion) {
             k = (k + 1) % q.len();
             let j = (k + 1) % q.len();
             law.control_with_compensation(&comp, &v(&q[k]), &v(&qd[k]), &v(&q[j]), &v(&qd[j]))
+                .tau[0]
+        })
+    });
+    // Shaped gains: the nonlinear and robust terms in a full metric W (two more 7×7
+    // products per step).
+    let metric = SMatrix::<f64, 7, 7>::from_fn(|i, j| if i == j { 1.0 } else { 0.1 });
+    let shaped = DcalLaw::new(
+        &robot,
+        DcalGains::<7>::shaped(10.0, &metric, 2.0, 1.0, 100.0, 5.0, 1.0).unwrap(),
+    )
+    .unwrap();
+    g.bench_function("law alone, shaped gains (metric W)", |b| {
+        b.iter(|| {
+            k = (k + 1) % q.len();
+            let j = (k + 1) % q.len();
+            shaped
+                .control_with_compensation(&comp, &v(&q[k]), &v(&qd[k]), &v(&q[j]), &v(&qd[j]))
                 .tau[0]
         })
     });

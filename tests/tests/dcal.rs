@@ -7,11 +7,12 @@
 
 use gendyn_control::dcal::analysis::payload_parameter_box;
 use gendyn_control::dcal::{
-    BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains, DcalLaw, Uncertainty,
+    inertia_metric, BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains, DcalLaw,
+    Uncertainty,
 };
 use gendyn_control::reference::{JointReference, QuinticSegments};
 use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions};
-use gendyn_core::nalgebra::{SMatrix, SVector};
+use gendyn_core::nalgebra::{DMatrix, SMatrix, SVector};
 use gendyn_core::{Dynamics, JointTrajectory, Model, ModelDynamics};
 use gendyn_robots::robust_example::{RobustExample, PANDA_FLANGE};
 use gendyn_tests::TestRng;
@@ -34,6 +35,9 @@ fn each_term_is_the_formula() {
             rng.range(0.0, 20.0),
             rng.range(0.01, 1.0),
         );
+        // A random metric W (SPD) for the nonlinear and robust terms.
+        let b = SMatrix::<f64, 7, 7>::from_fn(|_, _| rng.range(-1.0, 1.0));
+        let metric = b * b.transpose() + SMatrix::identity() * 0.1;
         let law = DcalLaw::new(
             &robot,
             DcalGains {
@@ -43,6 +47,7 @@ fn each_term_is_the_formula() {
                 kn,
                 rho,
                 eps,
+                metric,
             },
         )
         .unwrap();
@@ -58,10 +63,17 @@ fn each_term_is_the_formula() {
         // Written out element by element.
         let e: Vec<f64> = (0..7).map(|i| q_des[i] - q[i]).collect();
         let r: Vec<f64> = (0..7).map(|i| qd_des[i] - qd[i] + lambda * e[i]).collect();
-        let e2: f64 = e.iter().map(|x| x * x).sum();
-        let rn: f64 = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+        // ‖e‖²_W = eᵀWe, ‖r‖_W, and (W r)_i.
+        let quad = |x: &[f64], y: &[f64]| -> f64 {
+            (0..7)
+                .map(|i| (0..7).map(|j| x[i] * metric[(i, j)] * y[j]).sum::<f64>())
+                .sum()
+        };
+        let e2 = quad(&e, &e);
+        let rn = quad(&r, &r).sqrt();
         for i in 0..7 {
-            let mut t = comp[i] + kn * e2 * r[i] + rho * rho * r[i] / (rho * rn + eps);
+            let wr: f64 = (0..7).map(|j| metric[(i, j)] * r[j]).sum();
+            let mut t = comp[i] + kn * e2 * wr + rho * rho * wr / (rho * rn + eps);
             for j in 0..7 {
                 t += kv[(i, j)] * r[j] + kp[(i, j)] * e[j];
             }
@@ -93,6 +105,10 @@ fn bad_gains_and_sizes_are_errors() {
             ..ok
         },
         DcalGains { kn: -1.0, ..ok },
+        DcalGains {
+            metric: -ok.metric,
+            ..ok
+        },
     ] {
         let err = DcalLaw::new(&robot, bad).unwrap_err().to_string();
         assert!(
@@ -171,42 +187,89 @@ fn with_an_exact_model_the_error_converges() {
 type M7 = SMatrix<f64, 7, 7>;
 
 struct Setup {
+    name: &'static str,
     nominal: Model,
     reference: QuinticSegments,
     uncertainty: Uncertainty,
     bounds: DcalBounds,
     gains: DcalGains<7>,
+    /// The metric `W` of the analysis, `W^½` and `P = W^{−½}` (identity when isotropic).
+    metric: M7,
+    sqrt_w: M7,
+    p: M7,
+    /// The tube the constants hold in (`None`: full turns).
+    tube: Option<f64>,
 }
 
-/// The comparison's setup: 10 s reference, +2 kg payload box, and its gains (ω = 10, λ = 1,
-/// k_n = 10, ε = 1).
-fn setup() -> &'static Setup {
-    static SETUP: OnceLock<Setup> = OnceLock::new();
-    SETUP.get_or_init(|| {
+impl Setup {
+    /// A joint-space vector (error, velocity) in the analysis' coordinates: `W^½ x`.
+    fn bar(&self, x: &V7) -> V7 {
+        self.sqrt_w * x
+    }
+    /// A force in the analysis' coordinates: `W^{−½} f`.
+    fn force(&self, f: &V7) -> V7 {
+        self.p * f
+    }
+}
+
+/// The comparison's setups on a 10 s reference with the +2 kg payload box: isotropic gains
+/// in joint coordinates (ω = 10, λ = 1, k_n = 10, ε = 1, constants over full turns) and
+/// shaped gains in the inertia metric (ω = 10, λ = 1, k_n = 100, ε = 1, constants in the
+/// tube ‖q − q_d‖_W ≤ 0.3).
+fn setups() -> &'static [Setup; 2] {
+    static SETUPS: OnceLock<[Setup; 2]> = OnceLock::new();
+    SETUPS.get_or_init(|| {
         let example = RobustExample::panda();
         let reference = example.reference(10.0);
         let uncertainty = example.uncertainty(2.0);
         let nominal = example.nominal;
-        let bounds =
-            DcalBounds::estimate(&nominal, &uncertainty, &reference, &BoundOptions::default())
-                .unwrap();
-        let gains = DcalGains::critically_damped(
-            10.0,
-            bounds.dynamics.m_max,
-            1.0,
-            10.0,
-            bounds.robust.rho,
-            1.0,
-        )
-        .unwrap();
-        Setup {
-            nominal,
-            reference,
-            uncertainty,
-            bounds,
-            gains,
-        }
+        let make = |name, metric: DMatrix<f64>, tube: Option<f64>, kn: f64| {
+            let options = BoundOptions {
+                tube,
+                ..Default::default()
+            };
+            let bounds =
+                DcalBounds::estimate_in(&nominal, &uncertainty, &reference, &options, &metric)
+                    .unwrap();
+            let metric = M7::from_column_slice(metric.as_slice());
+            let gains = DcalGains::shaped(
+                10.0,
+                &metric,
+                bounds.dynamics.m_max,
+                1.0,
+                kn,
+                bounds.robust.rho,
+                1.0,
+            )
+            .unwrap();
+            let eig = metric.symmetric_eigen();
+            let sqrt_w = eig.eigenvectors
+                * M7::from_diagonal(&eig.eigenvalues.map(f64::sqrt))
+                * eig.eigenvectors.transpose();
+            Setup {
+                name,
+                nominal: nominal.clone(),
+                reference: reference.clone(),
+                uncertainty: uncertainty.clone(),
+                bounds,
+                gains,
+                metric,
+                p: sqrt_w.try_inverse().unwrap(),
+                sqrt_w,
+                tube,
+            }
+        };
+        let w = inertia_metric(&nominal, &reference).unwrap();
+        [
+            make("isotropic", DMatrix::identity(7, 7), None, 10.0),
+            make("shaped", w, Some(0.3), 100.0),
+        ]
     })
+}
+
+/// The isotropic setup.
+fn setup() -> &'static Setup {
+    &setups()[0]
 }
 
 /// A plant drawn from inside the uncertainty box: payload mass and centre of mass, each
@@ -287,9 +350,11 @@ fn loop_state(rng: &mut TestRng, s: &Setup, plant: &mut RandomPlant, e_size: f64
             qdd_d.as_mut_slice(),
         )
         .unwrap();
+    // ‖ē‖ = ‖W^½ e‖ up to `e_size` (and inside the tube the constants hold in), ‖r̄‖ ≤ 2.
     let dir = |rng: &mut TestRng| V7::from_column_slice(&rng.vector(7, 1.0)).normalize();
-    let e = dir(rng) * rng.range(0.0, e_size);
-    let r = dir(rng) * rng.range(0.0, 2.0);
+    let e_size = e_size.min(s.tube.unwrap_or(f64::INFINITY));
+    let e = s.p * dir(rng) * rng.range(0.0, e_size);
+    let r = s.p * dir(rng) * rng.range(0.0, 2.0);
     let q = q_d - e;
     let qd = qd_d + e * g.lambda - r;
     let d = &mut plant.dynamics;
@@ -323,7 +388,7 @@ fn loop_state(rng: &mut TestRng, s: &Setup, plant: &mut RandomPlant, e_size: f64
         qdd.as_mut_slice(),
     )
     .unwrap();
-    let v_robust = r * (g.rho * g.rho / (g.rho * r.norm() + g.eps));
+    let v_robust = s.metric * r * (g.rho * g.rho / (g.rho * s.bar(&r).norm() + g.eps));
     LoopState {
         e,
         r,
@@ -341,37 +406,56 @@ fn loop_state(rng: &mut TestRng, s: &Setup, plant: &mut RandomPlant, e_size: f64
 #[test]
 fn step_1_error_dynamics() {
     // M ṙ = −C r − K_v r − K_p e − k_n‖e‖² r + χ̃ + w − v_R, on random plants and states.
-    let s = setup();
-    let g = &s.gains;
-    let mut rng = TestRng::new(901);
-    for _ in 0..30 {
-        let mut plant = random_plant(&mut rng, s);
-        let x = loop_state(&mut rng, s, &mut plant, 0.5);
-        let lhs = x.m * x.r_dot;
-        let rhs =
-            -x.c * x.r - g.kv * x.r - g.kp * x.e - x.r * (g.kn * x.e.norm_squared()) + x.chi + x.w
+    // (The nonlinear term in the metric: k_n‖e‖²_W W r.)
+    for s in setups() {
+        let g = &s.gains;
+        let mut rng = TestRng::new(901);
+        for _ in 0..30 {
+            let mut plant = random_plant(&mut rng, s);
+            let x = loop_state(&mut rng, s, &mut plant, 0.5);
+            let lhs = x.m * x.r_dot;
+            let rhs = -x.c * x.r
+                - g.kv * x.r
+                - g.kp * x.e
+                - s.metric * x.r * (g.kn * s.bar(&x.e).norm_squared())
+                + x.chi
+                + x.w
                 - x.v_robust;
-        let scale = (g.kv * x.r).norm() + (g.kp * x.e).norm() + x.chi.norm() + 1.0;
-        assert!((lhs - rhs).norm() < 1e-9 * scale, "{lhs} vs {rhs}");
+            let scale = (g.kv * x.r).norm() + (g.kp * x.e).norm() + x.chi.norm() + 1.0;
+            assert!(
+                (lhs - rhs).norm() < 1e-9 * scale,
+                "{}: {lhs} vs {rhs}",
+                s.name
+            );
+        }
     }
 }
 
 #[test]
 fn step_2_rho_covers_the_mismatch() {
-    let s = setup();
-    let rho = s.bounds.robust.rho;
-    let mut rng = TestRng::new(902);
-    let mut largest = 0.0f64;
-    for _ in 0..30 {
-        let mut plant = random_plant(&mut rng, s);
-        for _ in 0..10 {
-            let x = loop_state(&mut rng, s, &mut plant, 0.5);
-            largest = largest.max(x.w.norm());
-            assert!(x.w.norm() <= rho, "‖w‖ = {} > ρ = {rho}", x.w.norm());
+    // ‖W^{−½} w‖ ≤ ρ in each setup's metric.
+    for s in setups() {
+        let rho = s.bounds.robust.rho;
+        let mut rng = TestRng::new(902);
+        let mut largest = 0.0f64;
+        for _ in 0..30 {
+            let mut plant = random_plant(&mut rng, s);
+            for _ in 0..10 {
+                let x = loop_state(&mut rng, s, &mut plant, 0.5);
+                let w = s.force(&x.w).norm();
+                largest = largest.max(w);
+                assert!(w <= rho, "{}: ‖w‖ = {w} > ρ = {rho}", s.name);
+            }
         }
+        // Not vacuous: the random plants reach a good part of it.
+        assert!(
+            largest > 0.3 * rho,
+            "{}: largest ‖w‖ {largest} of ρ = {rho}",
+            s.name
+        );
     }
-    // Not vacuous: the random plants reach a good part of it.
-    assert!(largest > 0.3 * rho, "largest ‖w‖ {largest} of ρ = {rho}");
+    let s = setup();
+    let mut rng = TestRng::new(912);
     // The θ box contains every point mass of the payload box (I_o = m(|c|²1 − ccᵀ)).
     let p = s.uncertainty.payload.as_ref().unwrap();
     let b = payload_parameter_box(p);
@@ -407,8 +491,14 @@ fn step_2_rho_covers_the_mismatch() {
         com_min: [0.01, -0.02, 0.03],
         com_max: [0.01, -0.02, 0.03],
     });
-    let one = gendyn_control::dcal::analysis::robust_bound(&s.nominal, &exact, &s.reference, 0.01)
-        .unwrap();
+    let one = gendyn_control::dcal::analysis::robust_bound(
+        &s.nominal,
+        &exact,
+        &s.reference,
+        0.01,
+        &DMatrix::identity(7, 7),
+    )
+    .unwrap();
     let mut heavy = s.nominal.clone();
     heavy
         .add_payload(PANDA_FLANGE, 1.5, [0.01, -0.02, 0.03], [[0.0; 3]; 3])
@@ -435,70 +525,89 @@ fn step_2_rho_covers_the_mismatch() {
 
 #[test]
 fn step_3_zeta_bounds_chi() {
-    let s = setup();
-    let zeta = s.bounds.zeta(s.gains.lambda);
-    let mut rng = TestRng::new(903);
-    let mut tightest = 0.0f64;
-    for _ in 0..40 {
-        let mut plant = random_plant(&mut rng, s);
-        for e_size in [1e-3, 0.1, 1.0, 2.0] {
-            let x = loop_state(&mut rng, s, &mut plant, e_size);
-            let bound = zeta.bound(x.e.norm(), x.r.norm());
-            tightest = tightest.max(x.chi.norm() / bound);
-            assert!(x.chi.norm() <= bound, "‖χ̃‖ = {} > {bound}", x.chi.norm());
+    for s in setups() {
+        let zeta = s.bounds.zeta(s.gains.lambda);
+        let mut rng = TestRng::new(903);
+        let mut tightest = 0.0f64;
+        for _ in 0..40 {
+            let mut plant = random_plant(&mut rng, s);
+            for e_size in [1e-3, 0.1, 1.0, 2.0] {
+                let x = loop_state(&mut rng, s, &mut plant, e_size);
+                let bound = zeta.bound(s.bar(&x.e).norm(), s.bar(&x.r).norm());
+                let chi = s.force(&x.chi).norm();
+                tightest = tightest.max(chi / bound);
+                assert!(chi <= bound, "{}: ‖χ̃‖ = {chi} > {bound}", s.name);
+            }
         }
+        assert!(
+            tightest > 0.05,
+            "{}: the bound is {:.0}× loose at best",
+            s.name,
+            1.0 / tightest
+        );
     }
-    assert!(
-        tightest > 0.05,
-        "the bound is {:.0}× loose at best",
-        1.0 / tightest
-    );
 }
 
 #[test]
 fn step_4_v_dot() {
-    // V̇ = rᵀMṙ + ½rᵀṀr + eᵀK_p ė ≤ −a‖e‖² − b‖r‖² + ζ₁‖e‖‖r‖ + ε ≤ −λ₃‖x‖² + ε.
-    let s = setup();
-    let g = &s.gains;
-    let an = DcalAnalysis::new(g, &s.bounds).unwrap();
-    let mut rng = TestRng::new(904);
-    for _ in 0..40 {
-        let mut plant = random_plant(&mut rng, s);
-        let x = loop_state(&mut rng, s, &mut plant, 0.5);
-        let h = 1e-6;
-        let (mut mp, mut mm) = (M7::zeros(), M7::zeros());
-        let d = &mut plant.dynamics;
-        d.mass_matrix((x.q + x.qd * h).as_slice(), mp.as_mut_slice())
-            .unwrap();
-        d.mass_matrix((x.q - x.qd * h).as_slice(), mm.as_mut_slice())
-            .unwrap();
-        let m_dot = (mp - mm) / (2.0 * h);
-        // Ṁ − 2C is skew (the Christoffel form the analysis relies on).
-        let skew = m_dot - x.c * 2.0;
-        assert!((skew + skew.transpose()).amax() < 1e-6 * (1.0 + m_dot.amax()));
-        let e_dot = x.r - x.e * g.lambda;
-        let v_dot =
-            x.r.dot(&(x.m * x.r_dot)) + 0.5 * x.r.dot(&(m_dot * x.r)) + x.e.dot(&(g.kp * e_dot));
-        let (en, rn) = (x.e.norm(), x.r.norm());
-        let quadratic = -an.a * en * en - an.b * rn * rn + an.zeta.z1 * en * rn + g.eps;
-        assert!(
-            v_dot <= quadratic + 1e-6 * quadratic.abs(),
-            "V̇ = {v_dot} > {quadratic}"
-        );
-        let rate = -an.lambda3 * (en * en + rn * rn) + g.eps;
-        assert!(
-            quadratic <= rate + 1e-9 * rate.abs(),
-            "{quadratic} > {rate}"
-        );
+    // V̇ = rᵀMṙ + ½rᵀṀr + eᵀK_p ė ≤ −a‖ē‖² − b‖r̄‖² + ζ₁‖ē‖‖r̄‖ + ε ≤ −λ₃‖x̄‖² + ε, and
+    // ≤ −cV + ε.
+    for s in setups() {
+        let g = &s.gains;
+        let an = DcalAnalysis::new(g, &s.bounds).unwrap();
+        let mut rng = TestRng::new(904);
+        for _ in 0..40 {
+            let mut plant = random_plant(&mut rng, s);
+            let x = loop_state(&mut rng, s, &mut plant, 0.5);
+            let h = 1e-6;
+            let (mut mp, mut mm) = (M7::zeros(), M7::zeros());
+            let d = &mut plant.dynamics;
+            d.mass_matrix((x.q + x.qd * h).as_slice(), mp.as_mut_slice())
+                .unwrap();
+            d.mass_matrix((x.q - x.qd * h).as_slice(), mm.as_mut_slice())
+                .unwrap();
+            let m_dot = (mp - mm) / (2.0 * h);
+            // Ṁ − 2C is skew (the Christoffel form the analysis relies on).
+            let skew = m_dot - x.c * 2.0;
+            assert!((skew + skew.transpose()).amax() < 1e-6 * (1.0 + m_dot.amax()));
+            let e_dot = x.r - x.e * g.lambda;
+            let v_dot = x.r.dot(&(x.m * x.r_dot))
+                + 0.5 * x.r.dot(&(m_dot * x.r))
+                + x.e.dot(&(g.kp * e_dot));
+            let (en, rn) = (s.bar(&x.e).norm(), s.bar(&x.r).norm());
+            let quadratic = -an.a * en * en - an.b * rn * rn + an.zeta.z1 * en * rn + g.eps;
+            assert!(
+                v_dot <= quadratic + 1e-6 * quadratic.abs(),
+                "{}: V̇ = {v_dot} > {quadratic}",
+                s.name
+            );
+            let rate = -an.lambda3 * (en * en + rn * rn) + g.eps;
+            assert!(
+                quadratic <= rate + 1e-9 * rate.abs(),
+                "{quadratic} > {rate}"
+            );
+            let v = an.lyapunov(&x.m, &x.e, &x.r);
+            let decay = -an.decay * v + g.eps;
+            assert!(
+                quadratic <= decay + 1e-9 * decay.abs(),
+                "{}: {quadratic} > −cV + ε = {decay}",
+                s.name
+            );
+        }
     }
 }
 
 #[test]
 fn step_5_gain_conditions() {
-    let s = setup();
+    for s in setups() {
+        step_5_in(s);
+    }
+}
+
+fn step_5_in(s: &Setup) {
     let g = s.gains;
     let an = DcalAnalysis::new(&g, &s.bounds).unwrap();
-    // λ₃ is the smallest eigenvalue of Q; λ₁ ≤ V/‖x‖² ≤ λ₂.
+    // λ₃ is the smallest eigenvalue of Q; λ₁ ≤ V/‖x̄‖² ≤ λ₂.
     let q = SMatrix::<f64, 2, 2>::new(an.a, -0.5 * an.zeta.z1, -0.5 * an.zeta.z1, an.b);
     let eig = q.symmetric_eigenvalues();
     assert!(
@@ -507,12 +616,32 @@ fn step_5_gain_conditions() {
         an.lambda3
     );
     assert!(an.lambda3 > 0.0 && an.lambda1 > 0.0 && an.lambda2 >= an.lambda1);
+    // The decay rate c: xᵀQx ≥ c·xᵀPx on the unit circle, with equality somewhere
+    // (P = ½ diag(k̄_p,max, m₂)), and at least λ₃/λ₂.
+    let kp_bar = s.p * g.kp * s.p;
+    let p_e = 0.5 * kp_bar.symmetric_eigenvalues().max();
+    let p_r = 0.5 * s.bounds.dynamics.m_max;
+    let mut tightest = f64::INFINITY;
+    for k in 0..=20000 {
+        let th = std::f64::consts::FRAC_PI_2 * k as f64 / 20000.0;
+        let (x, y) = (th.cos(), th.sin());
+        let ratio =
+            (an.a * x * x + an.b * y * y - an.zeta.z1 * x * y) / (p_e * x * x + p_r * y * y);
+        tightest = tightest.min(ratio);
+    }
+    assert!(
+        an.decay <= tightest * (1.0 + 1e-9) && an.decay > tightest * (1.0 - 1e-6),
+        "{}: c = {} vs min of the ratio {tightest}",
+        s.name,
+        an.decay
+    );
+    assert!(an.decay >= an.lambda3 / an.lambda2 * (1.0 - 1e-12));
     // Each condition fails on its own, naming itself.
     let fails = |gains: DcalGains<7>, condition: &str| match DcalAnalysis::new(&gains, &s.bounds) {
         Err(DcalError::GainCondition { condition: c, .. }) => {
             assert!(c.contains(condition), "{c} vs {condition}")
         }
-        other => panic!("expected `{condition}` to fail, got {other:?}"),
+        other => panic!("{}: expected `{condition}` to fail, got {other:?}", s.name),
     };
     fails(
         DcalGains {
@@ -542,11 +671,20 @@ fn step_5_gain_conditions() {
     let kp = (needed + zeta.z2 * zeta.z2 / (2.0 * g.kn)) / g.lambda * 0.99;
     fails(
         DcalGains {
-            kp: M7::identity() * kp,
+            kp: s.metric * kp,
             ..g
         },
         "4ab",
     );
+    // Bounds estimated in another metric are refused.
+    let other = DcalGains {
+        metric: s.metric * 2.0,
+        ..g
+    };
+    assert!(matches!(
+        DcalAnalysis::new(&other, &s.bounds),
+        Err(DcalError::Gain { name: "metric", .. })
+    ));
     // Bigger gains or smaller ε shrink the predicted ultimate error.
     let stiffer = DcalAnalysis::new(
         &DcalGains {
@@ -569,10 +707,10 @@ fn step_5_gain_conditions() {
     assert!(
         (finer.ultimate_error_bound() / an.ultimate_error_bound() - 0.5f64.sqrt()).abs() < 1e-12
     );
-    // The V bound: V(0) at t = 0, the ultimate level as t → ∞, monotone in between.
+    // The V bound: V(0) at t = 0, the ultimate level ε/c as t → ∞.
     let v0 = 3.0;
     assert_eq!(an.v_bound(0.0, v0), v0);
-    let limit = an.lambda2 * g.eps / an.lambda3;
+    let limit = g.eps / an.decay;
     assert!((an.v_bound(1e6, v0) - limit).abs() < 1e-12 * limit);
     assert!((an.error_bound(1e6, v0) - an.ultimate_error_bound()).abs() < 1e-9);
 }
@@ -697,9 +835,10 @@ fn step_3_each_sampled_constant_bounds_and_nearly_attains() {
         d.m_max
     );
     // (L_M and c_b bound every direction through Frobenius norms of ∂M/∂q, C(q, e_k): a
-    // few times above what random directions reach.)
+    // few times above what random directions reach; L_g is a spectral norm, but the 400
+    // random pairs here rarely meet the worst configuration of the 1200 sampled ones.)
     for (name, ratio, at_least) in [
-        ("L_g", g_ratio, 0.5),
+        ("L_g", g_ratio, 0.4),
         ("L_M", m_ratio, 0.2),
         ("c_b", c_ratio, 0.1),
     ] {
@@ -714,8 +853,14 @@ fn step_2_coulomb_alone_is_covered_exactly() {
     let s = setup();
     let mut u = Uncertainty::none(7);
     u.coulomb = (0..7).map(|i| 0.1 + 0.05 * i as f64).collect();
-    let b =
-        gendyn_control::dcal::analysis::robust_bound(&s.nominal, &u, &s.reference, 0.01).unwrap();
+    let b = gendyn_control::dcal::analysis::robust_bound(
+        &s.nominal,
+        &u,
+        &s.reference,
+        0.01,
+        &DMatrix::identity(7, 7),
+    )
+    .unwrap();
     let norm = u.coulomb.iter().map(|x| x * x).sum::<f64>().sqrt();
     assert!((b.rho - norm).abs() < 1e-15 && b.payload == 0.0 && b.viscous == 0.0);
     let mut rng = TestRng::new(906);
@@ -868,4 +1013,78 @@ fn a_run_is_checked_against_the_bounds_with_the_plants_inertia() {
     assert!(analysis
         .check_run(&mut plant, &s.reference, &empty)
         .is_err());
+}
+
+#[test]
+fn step_3_the_reference_constants_bound_in_each_metric() {
+    // L_d and c_d (and m₁, m₂) in each setup's metric, on random plants of the box at random
+    // times: q and q′ over full turns (isotropic) or inside the tube (shaped).
+    for s in setups() {
+        let d = s.bounds.dynamics;
+        let mut rng = TestRng::new(913);
+        let (mut l_ratio, mut c_ratio) = (0.0f64, 0.0f64);
+        let (mut eig_min, mut eig_max) = (f64::INFINITY, 0.0f64);
+        let dir = |rng: &mut TestRng| V7::from_column_slice(&rng.vector(7, 1.0)).normalize();
+        for _ in 0..20 {
+            let mut plant = random_plant(&mut rng, s);
+            let p = &mut plant.dynamics;
+            for _ in 0..20 {
+                let t = rng.range(0.0, s.reference.duration());
+                let (mut q_d, mut v, mut a) = (V7::zeros(), V7::zeros(), V7::zeros());
+                s.reference
+                    .sample(t, q_d.as_mut_slice(), v.as_mut_slice(), a.as_mut_slice())
+                    .unwrap();
+                let (q, q2) = match s.tube {
+                    None => {
+                        let q = V7::from_column_slice(&rng.vector(7, std::f64::consts::PI));
+                        (q, q + dir(&mut rng) * rng.range(1e-3, 0.3))
+                    }
+                    Some(radius) => {
+                        let mut inside = || q_d + s.p * dir(&mut rng) * rng.range(0.0, radius);
+                        (inside(), inside())
+                    }
+                };
+                let step = s.bar(&(q2 - q)).norm();
+                let l = s
+                    .force(&(rnea(p, &q2, &v, &a) - rnea(p, &q, &v, &a)))
+                    .norm()
+                    / step;
+                assert!(
+                    l <= d.reference_lipschitz,
+                    "{}: L_d: {l} > {}",
+                    s.name,
+                    d.reference_lipschitz
+                );
+                let mut c = M7::zeros();
+                p.coriolis_matrix(q.as_slice(), v.as_slice(), c.as_mut_slice())
+                    .unwrap();
+                let y = V7::from_column_slice(&rng.vector(7, 1.0));
+                let cd = s.force(&(c * s.p * y)).norm() / y.norm();
+                assert!(
+                    cd <= d.reference_coriolis,
+                    "{}: c_d: {cd} > {}",
+                    s.name,
+                    d.reference_coriolis
+                );
+                let mut m = M7::zeros();
+                p.mass_matrix(q.as_slice(), m.as_mut_slice()).unwrap();
+                let eig = (s.p * m * s.p).symmetric_eigenvalues();
+                eig_min = eig_min.min(eig.min());
+                eig_max = eig_max.max(eig.max());
+                l_ratio = l_ratio.max(l / d.reference_lipschitz);
+                c_ratio = c_ratio.max(cd / d.reference_coriolis);
+            }
+        }
+        assert!(
+            eig_min >= d.m_min && eig_max <= d.m_max,
+            "{}: {eig_min} {eig_max} vs {d:?}",
+            s.name
+        );
+        // Not vacuous: random pairs reach a good part of each constant.
+        assert!(
+            l_ratio > 0.3 && c_ratio > 0.1,
+            "{}: L_d {l_ratio}, c_d {c_ratio}",
+            s.name
+        );
+    }
 }

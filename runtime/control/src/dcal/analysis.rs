@@ -6,14 +6,14 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::DcalGains;
-use crate::reference::{reference_bounds, JointReference};
+use crate::reference::{weighted_reference_bounds, JointReference};
 use gendyn_core::dynamics::{Dynamics, ModelDynamics};
 use gendyn_core::error::DynamicsError;
 use gendyn_core::model::Model;
 use gendyn_core::random::SplitMix64;
 use gendyn_core::spatial::Inertia;
 use gendyn_core::JointKind;
-use nalgebra::{DMatrix, SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
 /// What went wrong in the DCAL analysis.
 #[derive(Debug, thiserror::Error)]
@@ -75,6 +75,64 @@ pub struct Uncertainty {
     pub coulomb: Vec<f64>,
     /// Bound on the disturbance torque norm `‖T_d‖` (N·m).
     pub disturbance: f64,
+}
+
+/// `W^{−½}` of a metric `W` (the symmetric inverse square root), checking that `W` is
+/// square, finite, symmetric and positive definite.
+pub fn metric_inverse_sqrt(metric: &DMatrix<f64>) -> Result<DMatrix<f64>, DcalError> {
+    let fail = |reason: String| {
+        Err(DcalError::Gain {
+            name: "metric",
+            reason,
+        })
+    };
+    let n = metric.nrows();
+    if metric.ncols() != n || n == 0 {
+        return fail(format!("must be square, got {}×{}", n, metric.ncols()));
+    }
+    if !metric.iter().all(|x| x.is_finite()) {
+        return fail("has a non-finite entry".into());
+    }
+    if (metric - metric.transpose()).amax() > 1e-12 * metric.amax() {
+        return fail("must be symmetric".into());
+    }
+    let eig = metric.clone().symmetric_eigen();
+    let (lo, hi) = (eig.eigenvalues.min(), eig.eigenvalues.max());
+    if lo.is_nan() || lo <= 1e-12 * hi {
+        return fail(format!(
+            "must be positive definite, its eigenvalues span [{lo:.3e}, {hi:.3e}]"
+        ));
+    }
+    let inv_sqrt = eig.eigenvalues.map(|l| 1.0 / l.sqrt());
+    Ok(&eig.eigenvectors * DMatrix::from_diagonal(&inv_sqrt) * eig.eigenvectors.transpose())
+}
+
+/// [`metric_inverse_sqrt`] of a metric that must be `n × n`.
+fn checked_metric(metric: &DMatrix<f64>, n: usize) -> Result<DMatrix<f64>, DcalError> {
+    if metric.nrows() != n || metric.ncols() != n {
+        return Err(DcalError::Gain {
+            name: "metric",
+            reason: format!(
+                "is {}×{} for {n} coordinates",
+                metric.nrows(),
+                metric.ncols()
+            ),
+        });
+    }
+    metric_inverse_sqrt(metric)
+}
+
+/// A reference must have the model's `n` coordinates.
+fn check_reference_size(reference: &dyn JointReference, n: usize) -> Result<(), DcalError> {
+    if reference.nv() != n {
+        return Err(DynamicsError::Dimension {
+            name: "reference coordinates",
+            got: reference.nv(),
+            expected: n,
+        }
+        .into());
+    }
+    Ok(())
 }
 
 fn bad(what: &str, reason: impl Into<String>) -> DcalError {
@@ -326,26 +384,23 @@ fn vertex_max(columns: &[Vec<f64>], ranges: &[[f64; 2]], scratch: &mut [f64]) ->
     best
 }
 
-/// `ρ` for `uncertainty` along `reference` (sampled every `dt` s): the dynamics are linear in
-/// the inertial parameters, `τ(θ) − τ(θ₀) = Y(q_d, q̇_d, q̈_d)(θ − θ₀)`, so the regressor
-/// columns are inverse dynamics of models that carry one unit parameter and nothing else,
-/// and the largest mismatch over the box is at one of its vertices.
+/// `ρ` for `uncertainty` along `reference` (sampled every `dt` s), as a bound on
+/// `‖W^{−½} w‖` in the coordinates `q̄ = W^½ q` of `metric` (identity: joint coordinates;
+/// module docs, "Shaped gains"): the dynamics are linear in the inertial parameters,
+/// `τ(θ) − τ(θ₀) = Y(q_d, q̇_d, q̈_d)(θ − θ₀)`, so the regressor columns are inverse dynamics
+/// of models that carry one unit parameter and nothing else, and the largest mismatch over
+/// the box is at one of its vertices.
 pub fn robust_bound(
     nominal: &Model,
     uncertainty: &Uncertainty,
     reference: &dyn JointReference,
     dt: f64,
+    metric: &DMatrix<f64>,
 ) -> Result<RobustBound, DcalError> {
     uncertainty.check(nominal)?;
     let n = nominal.nv();
-    if reference.nv() != n {
-        return Err(DynamicsError::Dimension {
-            name: "reference coordinates",
-            got: reference.nv(),
-            expected: n,
-        }
-        .into());
-    }
+    let p = checked_metric(metric, n)?;
+    check_reference_size(reference, n)?;
     if !(dt.is_finite() && dt > 0.0) {
         return Err(bad("dt", "the sampling step must be finite and > 0"));
     }
@@ -381,18 +436,28 @@ pub fn robust_bound(
     let mut payload_cols = vec![vec![0.0; n]; payload_models.len()];
     let mut link_cols = vec![vec![0.0; n]; link_models.len()];
     let mut scratch = vec![0.0; n];
+    let p_columns: Vec<Vec<f64>> = (0..n)
+        .map(|k| p.column(k).iter().copied().collect())
+        .collect();
+    let mut viscous_cols = vec![vec![0.0; n]; n];
+    let viscous_box: Vec<[f64; 2]> = uncertainty.viscous.iter().map(|f| [0.0, *f]).collect();
     let mut out = RobustBound {
         rho: 0.0,
         payload: 0.0,
         link_masses: 0.0,
         viscous: 0.0,
-        coulomb: uncertainty
-            .coulomb
-            .iter()
-            .map(|x| x * x)
-            .sum::<f64>()
-            .sqrt(),
-        disturbance: uncertainty.disturbance,
+        // max ‖P F_c σ‖ over |σ_i| ≤ 1 (convex: at a vertex), P = W^{−½}.
+        coulomb: vertex_max(
+            &p_columns,
+            &uncertainty
+                .coulomb
+                .iter()
+                .map(|f| [-f, *f])
+                .collect::<Vec<_>>(),
+            &mut vec![0.0; n],
+        ),
+        // ‖P T_d‖ ≤ ‖P‖₂ ‖T_d‖.
+        disturbance: uncertainty.disturbance * p.singular_values().max(),
         at_time: 0.0,
     };
     let mut worst = -1.0;
@@ -400,11 +465,14 @@ pub fn robust_bound(
     for s in 0..=steps {
         let t = (s as f64 * dt).min(reference.duration());
         reference.sample(t, &mut q, &mut qd, &mut qdd)?;
-        for (m, col) in payload_models.iter_mut().zip(&mut payload_cols) {
+        for (m, col) in payload_models
+            .iter_mut()
+            .zip(&mut payload_cols)
+            .chain(link_models.iter_mut().zip(&mut link_cols))
+        {
             m.inverse_dynamics(&q, &qd, &qdd, col)?;
-        }
-        for (m, col) in link_models.iter_mut().zip(&mut link_cols) {
-            m.inverse_dynamics(&q, &qd, &qdd, col)?;
+            let scaled = &p * DVector::from_column_slice(col);
+            col.copy_from_slice(scaled.as_slice());
         }
         let payload = if payload_cols.is_empty() {
             0.0
@@ -416,10 +484,13 @@ pub fn robust_bound(
         } else {
             vertex_max(&link_cols, &link_box, &mut scratch)
         };
-        let viscous = (0..n)
-            .map(|i| (uncertainty.viscous[i] * qd[i]).powi(2))
-            .sum::<f64>()
-            .sqrt();
+        // max ‖P F_v q̇_d‖ over the diagonal 0 ≤ F_v ≤ F_v,max (convex: at a vertex).
+        for (k, col) in viscous_cols.iter_mut().enumerate() {
+            col.iter_mut()
+                .zip(&p_columns[k])
+                .for_each(|(c, p)| *c = p * qd[k]);
+        }
+        let viscous = vertex_max(&viscous_cols, &viscous_box, &mut scratch);
         out.payload = out.payload.max(payload);
         out.link_masses = out.link_masses.max(links);
         out.viscous = out.viscous.max(viscous);
@@ -450,6 +521,13 @@ pub struct DynamicsBounds {
     pub coriolis_lipschitz: f64,
     /// `L_g = sup ‖∂g/∂q‖₂`.
     pub gravity_lipschitz: f64,
+    /// `L_d = sup ‖∂RNEA/∂q (q, q̇_d(t), q̈_d(t))‖₂` over the sampled `(t, q)`: the Lipschitz
+    /// constant of the inverse dynamics in `q` on the reference's own velocity and
+    /// acceleration (bounds `M(q)q̈_d + C(q, q̇_d)q̇_d + g(q)` minus its value at `q_d`).
+    pub reference_lipschitz: f64,
+    /// `c_d = sup ‖C(q, q̇_d(t))‖₂` over the sampled `(t, q)` (`C(q, x)y = C(q, y)x`, so it
+    /// bounds `C(q, r) q̇_d` too).
+    pub reference_coriolis: f64,
 }
 
 /// Settings of [`DcalBounds::estimate`].
@@ -464,6 +542,11 @@ pub struct BoundOptions {
     pub dt: f64,
     /// Seed of the configuration sampler.
     pub seed: u64,
+    /// Sample the configurations within this distance (Euclidean, joint coordinates) of the
+    /// reference instead of over full turns (`None`): the constants then hold in that tube
+    /// only, and an analysis built on them checks that its own error bound keeps the motion
+    /// inside ([`DcalAnalysis::check_tube`]).
+    pub tube: Option<f64>,
 }
 
 impl Default for BoundOptions {
@@ -473,17 +556,22 @@ impl Default for BoundOptions {
             margin: 1.2,
             dt: 1e-3,
             seed: 1,
+            tube: None,
         }
     }
 }
 
-fn frobenius(a: &[f64]) -> f64 {
-    a.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
 impl DynamicsBounds {
-    /// Sample the constants of one plant at the configurations `qs`.
-    fn sample(plant: &mut ModelDynamics, qs: &[Vec<f64>]) -> Result<Self, DcalError> {
+    /// Sample the constants of one plant at the configurations `qs`, in the coordinates
+    /// `q̄ = W^½ q` with `p = W^{−½}`: `M̄ = PMP`, `C̄(q, x̄) = P C(q, P x̄) P`, `ḡ = P g`, and
+    /// `∂/∂q̄_l` the derivative along column `l` of `P` (so the unit velocities and the
+    /// finite-difference directions are `P`'s columns, each matrix is then `P · P`).
+    fn sample(
+        plant: &mut ModelDynamics,
+        samples: &[(f64, Vec<f64>)],
+        reference: &dyn JointReference,
+        p: &DMatrix<f64>,
+    ) -> Result<Self, DcalError> {
         let n = plant.nv();
         let h = 1e-6;
         let mut out = DynamicsBounds {
@@ -493,58 +581,71 @@ impl DynamicsBounds {
             mass_lipschitz: 0.0,
             coriolis_lipschitz: 0.0,
             gravity_lipschitz: 0.0,
+            reference_lipschitz: 0.0,
+            reference_coriolis: 0.0,
         };
-        let (mut m, mut mp, mut mm) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n * n]);
+        let (mut q_d, mut qd_d, mut qdd_d) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut dtau_dq, mut dtau_dqd) = (vec![0.0; n * n], vec![0.0; n * n]);
+        let mut buf = vec![0.0; n * n];
         let (mut gp, mut gm) = (vec![0.0; n], vec![0.0; n]);
-        let mut dg = vec![0.0; n * n];
-        let (mut cp, mut cm) = (vec![0.0; n * n], vec![0.0; n * n]);
-        let mut unit = vec![0.0; n];
-        let mut qs_pert = vec![0.0; n];
-        for q in qs {
-            plant.mass_matrix(q, &mut m)?;
-            let eig = DMatrix::from_column_slice(n, n, &m).symmetric_eigenvalues();
+        let mut dg = DMatrix::<f64>::zeros(n, n);
+        let mut q_step = vec![0.0; n];
+        let congruent = |a: &DMatrix<f64>| p * a * p;
+        let directions: Vec<Vec<f64>> = (0..n)
+            .map(|k| p.column(k).iter().copied().collect())
+            .collect();
+        // M and C(q, p_k) at one configuration, as matrices.
+        let mut mass = |plant: &mut ModelDynamics, q: &[f64]| -> Result<DMatrix<f64>, DcalError> {
+            plant.mass_matrix(q, &mut buf)?;
+            Ok(DMatrix::from_column_slice(n, n, &buf))
+        };
+        let coriolis =
+            |plant: &mut ModelDynamics, q: &[f64], v: &[f64]| -> Result<DMatrix<f64>, DcalError> {
+                let mut c = vec![0.0; n * n];
+                plant.coriolis_matrix(q, v, &mut c)?;
+                Ok(DMatrix::from_column_slice(n, n, &c))
+            };
+        for (t, q) in samples {
+            reference.sample(*t, &mut q_d, &mut qd_d, &mut qdd_d)?;
+            plant.inverse_dynamics_derivatives(q, &qd_d, &qdd_d, &mut dtau_dq, &mut dtau_dqd)?;
+            let l_d = congruent(&DMatrix::from_column_slice(n, n, &dtau_dq))
+                .singular_values()
+                .max();
+            out.reference_lipschitz = out.reference_lipschitz.max(l_d);
+            let c_d = congruent(&coriolis(plant, q, &qd_d)?)
+                .singular_values()
+                .max();
+            out.reference_coriolis = out.reference_coriolis.max(c_d);
+            let eig = congruent(&mass(plant, q)?).symmetric_eigenvalues();
             out.m_min = out.m_min.min(eig.min());
             out.m_max = out.m_max.max(eig.max());
             let (mut dm2, mut c2, mut dc2) = (0.0, 0.0, 0.0);
-            for k in 0..n {
-                unit.iter_mut().for_each(|x| *x = 0.0);
-                unit[k] = 1.0;
-                plant.coriolis_matrix(q, &unit, &mut cp)?;
-                c2 += frobenius(&cp).powi(2);
+            for v in &directions {
+                c2 += congruent(&coriolis(plant, q, v)?).norm_squared();
             }
-            for l in 0..n {
-                qs_pert.copy_from_slice(q);
-                qs_pert[l] = q[l] + h;
-                plant.mass_matrix(&qs_pert, &mut mp)?;
-                plant.gravity_torque(&qs_pert, &mut gp)?;
-                qs_pert[l] = q[l] - h;
-                plant.mass_matrix(&qs_pert, &mut mm)?;
-                plant.gravity_torque(&qs_pert, &mut gm)?;
-                dm2 += mp
-                    .iter()
-                    .zip(&mm)
-                    .map(|(a, b)| ((a - b) / (2.0 * h)).powi(2))
-                    .sum::<f64>();
+            for (l, dir) in directions.iter().enumerate() {
+                let mut at = |sign: f64| {
+                    q_step
+                        .iter_mut()
+                        .zip(q.iter().zip(dir))
+                        .for_each(|(x, (q, d))| *x = q + sign * h * d);
+                    q_step.clone()
+                };
+                let (qp, qm) = (at(1.0), at(-1.0));
+                let dm = (mass(plant, &qp)? - mass(plant, &qm)?) / (2.0 * h);
+                dm2 += congruent(&dm).norm_squared();
+                plant.gravity_torque(&qp, &mut gp)?;
+                plant.gravity_torque(&qm, &mut gm)?;
                 for i in 0..n {
-                    dg[l * n + i] = (gp[i] - gm[i]) / (2.0 * h);
+                    dg[(i, l)] = (gp[i] - gm[i]) / (2.0 * h);
                 }
-                for k in 0..n {
-                    unit.iter_mut().for_each(|x| *x = 0.0);
-                    unit[k] = 1.0;
-                    qs_pert[l] = q[l] + h;
-                    plant.coriolis_matrix(&qs_pert, &unit, &mut cp)?;
-                    qs_pert[l] = q[l] - h;
-                    plant.coriolis_matrix(&qs_pert, &unit, &mut cm)?;
-                    dc2 += cp
-                        .iter()
-                        .zip(&cm)
-                        .map(|(a, b)| ((a - b) / (2.0 * h)).powi(2))
-                        .sum::<f64>();
+                for v in &directions {
+                    let dc = (coriolis(plant, &qp, v)? - coriolis(plant, &qm, v)?) / (2.0 * h);
+                    dc2 += congruent(&dc).norm_squared();
                 }
             }
-            let lg = DMatrix::from_column_slice(n, n, &dg)
-                .singular_values()
-                .max();
+            // dg holds (∂g/∂q) P column by column; ∂ḡ/∂q̄ = P (∂g/∂q) P.
+            let lg = (p * &dg).singular_values().max();
             out.coriolis = out.coriolis.max(c2.sqrt());
             out.mass_lipschitz = out.mass_lipschitz.max(dm2.sqrt());
             out.coriolis_lipschitz = out.coriolis_lipschitz.max(dc2.sqrt());
@@ -561,6 +662,8 @@ impl DynamicsBounds {
             mass_lipschitz: self.mass_lipschitz.max(o.mass_lipschitz),
             coriolis_lipschitz: self.coriolis_lipschitz.max(o.coriolis_lipschitz),
             gravity_lipschitz: self.gravity_lipschitz.max(o.gravity_lipschitz),
+            reference_lipschitz: self.reference_lipschitz.max(o.reference_lipschitz),
+            reference_coriolis: self.reference_coriolis.max(o.reference_coriolis),
         }
     }
 
@@ -572,6 +675,8 @@ impl DynamicsBounds {
             mass_lipschitz: self.mass_lipschitz * f,
             coriolis_lipschitz: self.coriolis_lipschitz * f,
             gravity_lipschitz: self.gravity_lipschitz * f,
+            reference_lipschitz: self.reference_lipschitz * f,
+            reference_coriolis: self.reference_coriolis * f,
         }
     }
 }
@@ -597,49 +702,120 @@ impl Zeta {
     }
 }
 
-/// Everything the gain conditions need, for one nominal model, uncertainty and reference.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Everything the gain conditions need, for one nominal model, uncertainty and reference,
+/// in the coordinates `q̄ = W^½ q` of a metric `W` (identity: joint coordinates).
+#[derive(Clone, Debug, PartialEq)]
 pub struct DcalBounds {
-    /// `ρ` and its parts.
+    /// `ρ` and its parts (bounds on `‖W^{−½} w‖`).
     pub robust: RobustBound,
-    /// The sampled constants (with the margin applied).
+    /// The sampled constants of the dynamics in `q̄` (with the margin applied).
     pub dynamics: DynamicsBounds,
-    /// `v_d = sup ‖q̇_d‖`.
+    /// `v_d = sup ‖q̇_d‖_W`.
     pub velocity: f64,
-    /// `a_d = sup ‖q̈_d‖`.
+    /// `a_d = sup ‖q̈_d‖_W`.
     pub acceleration: f64,
-    /// `f_v = max_i F_v,i` (`‖F_v‖₂` of the diagonal friction matrix).
+    /// `f_v = ‖W^{−½} F_v W^{−½}‖₂` at the largest viscous friction.
     pub viscous: f64,
+    /// The metric `W`.
+    pub metric: DMatrix<f64>,
+    /// The tube `‖q − q_d(t)‖_W ≤ radius` the constants were sampled in (`None`: full turns).
+    pub tube: Option<f64>,
+}
+
+/// The metric of the shaped gains (module docs, "Shaped gains"): the nominal inertia along
+/// the motion, `W = mean M₀(q_d(t))` over 33 evenly spaced times of `reference` —
+/// symmetric positive definite, and `W^{−½} M₀ W^{−½}` is near the identity along the
+/// reference. Errs where the reference or `M₀` cannot be evaluated.
+pub fn inertia_metric(
+    nominal: &Model,
+    reference: &dyn JointReference,
+) -> Result<DMatrix<f64>, DcalError> {
+    let n = nominal.nv();
+    check_reference_size(reference, n)?;
+    let mut dynamics = ModelDynamics::new(nominal.clone());
+    let (mut q, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut m = vec![0.0; n * n];
+    let mut mean = DMatrix::<f64>::zeros(n, n);
+    const SAMPLES: usize = 33;
+    for k in 0..SAMPLES {
+        let t = reference.duration() * k as f64 / (SAMPLES - 1) as f64;
+        reference.sample(t, &mut q, &mut v, &mut a)?;
+        dynamics.mass_matrix(&q, &mut m)?;
+        mean += DMatrix::from_column_slice(n, n, &m) / SAMPLES as f64;
+    }
+    let mean = 0.5 * (&mean + mean.transpose());
+    metric_inverse_sqrt(&mean)?;
+    Ok(mean)
 }
 
 impl DcalBounds {
-    /// Estimate `ρ`, the constants and the reference's bounds.
+    /// Estimate `ρ`, the constants and the reference's bounds in joint coordinates.
     pub fn estimate(
         nominal: &Model,
         uncertainty: &Uncertainty,
         reference: &dyn JointReference,
         options: &BoundOptions,
     ) -> Result<Self, DcalError> {
+        let n = nominal.nv();
+        Self::estimate_in(
+            nominal,
+            uncertainty,
+            reference,
+            options,
+            &DMatrix::identity(n, n),
+        )
+    }
+
+    /// Estimate `ρ`, the constants and the reference's bounds in the coordinates
+    /// `q̄ = W^½ q` of `metric` (for [`DcalGains::shaped`] with the same metric).
+    pub fn estimate_in(
+        nominal: &Model,
+        uncertainty: &Uncertainty,
+        reference: &dyn JointReference,
+        options: &BoundOptions,
+        metric: &DMatrix<f64>,
+    ) -> Result<Self, DcalError> {
         if options.samples == 0 || !(options.margin.is_finite() && options.margin >= 1.0) {
             return Err(bad("options", "need samples ≥ 1 and a finite margin ≥ 1"));
         }
-        let robust = robust_bound(nominal, uncertainty, reference, options.dt)?;
-        let (velocity, acceleration) = reference_bounds(reference, options.dt)?;
+        if let Some(radius) = options.tube {
+            if !(radius.is_finite() && radius > 0.0) {
+                return Err(bad(
+                    "options.tube",
+                    format!("the tube radius must be finite and > 0, got {radius}"),
+                ));
+            }
+        }
         let n = nominal.nv();
+        let p = checked_metric(metric, n)?;
+        let robust = robust_bound(nominal, uncertainty, reference, options.dt, metric)?;
+        let sqrt_w = p.clone().try_inverse().expect("positive definite");
+        let (velocity, acceleration) =
+            weighted_reference_bounds(reference, options.dt, sqrt_w.as_slice())?;
         let mut rng = SplitMix64::new(options.seed);
-        let mut qs: Vec<Vec<f64>> = (0..32)
+        // (t, q) pairs: 32 points on the reference, then `samples` random configurations
+        // paired with random times (in a tube: within `radius` of the reference there).
+        let mut samples: Vec<(f64, Vec<f64>)> = (0..32)
             .map(|k| {
+                let t = reference.duration() * k as f64 / 31.0;
                 let (mut q, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-                reference.sample(
-                    reference.duration() * k as f64 / 31.0,
-                    &mut q,
-                    &mut v,
-                    &mut a,
-                )?;
-                Ok(q)
+                reference.sample(t, &mut q, &mut v, &mut a)?;
+                Ok((t, q))
             })
             .collect::<Result<_, DynamicsError>>()?;
         for _ in 0..options.samples {
+            let t = reference.duration() * rng.uniform();
+            if let Some(radius) = options.tube {
+                // A point of the ball ‖q − q_d(t)‖_W ≤ radius: q = q_d + W^{−½} u, ‖u‖ ≤ radius.
+                let (mut q, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                reference.sample(t, &mut q, &mut v, &mut a)?;
+                let dir = DVector::from_vec(rng.vector(n, 1.0));
+                let length = radius * rng.uniform().powf(1.0 / n as f64);
+                let step = &p * dir.normalize() * length;
+                q.iter_mut().zip(step.iter()).for_each(|(q, d)| *q += d);
+                samples.push((t, q));
+                continue;
+            }
             let q = nominal
                 .joints()
                 .iter()
@@ -655,11 +831,12 @@ impl DcalBounds {
                     }
                 })
                 .collect();
-            qs.push(q);
+            samples.push((t, q));
         }
         let mut dynamics: Option<DynamicsBounds> = None;
         for model in uncertainty.corner_models(nominal)? {
-            let b = DynamicsBounds::sample(&mut ModelDynamics::new(model), &qs)?;
+            let b =
+                DynamicsBounds::sample(&mut ModelDynamics::new(model), &samples, reference, &p)?;
             dynamics = Some(dynamics.map_or(b, |d| d.join(b)));
         }
         let dynamics = dynamics
@@ -670,47 +847,62 @@ impl DcalBounds {
             dynamics,
             velocity,
             acceleration,
-            viscous: uncertainty.viscous.iter().copied().fold(0.0, f64::max),
+            viscous: (&p
+                * DMatrix::from_diagonal(&DVector::from_column_slice(&uncertainty.viscous))
+                * &p)
+                .symmetric_eigenvalues()
+                .max(),
+            metric: metric.clone(),
+            tube: options.tube,
         })
     }
 
-    /// `ζ₁…ζ₄` for the filter gain `λ`.
+    /// `ζ₁…ζ₄` for the filter gain `λ`, each term with the smaller of its two bounds: the
+    /// on-reference part `L_M a_d + L_C v_d² + L_g` or `L_d`, and `c_b v_d` or `c_d` (module
+    /// docs, step 3).
     pub fn zeta(&self, lambda: f64) -> Zeta {
         let d = &self.dynamics;
         let (v, a, f) = (self.velocity, self.acceleration, self.viscous);
+        let on_reference =
+            (d.mass_lipschitz * a + d.coriolis_lipschitz * v * v + d.gravity_lipschitz)
+                .min(d.reference_lipschitz);
+        let coriolis = (d.coriolis * v).min(d.reference_coriolis);
         Zeta {
-            z1: d.mass_lipschitz * a
-                + lambda * lambda * d.m_max
-                + d.coriolis_lipschitz * v * v
-                + 2.0 * lambda * d.coriolis * v
-                + d.gravity_lipschitz
-                + lambda * f,
+            z1: on_reference + lambda * lambda * d.m_max + 2.0 * lambda * coriolis + lambda * f,
             z2: lambda * lambda * d.coriolis,
-            z3: lambda * d.m_max + d.coriolis * v + f,
+            z3: lambda * d.m_max + coriolis + f,
             z4: lambda * d.coriolis,
         }
     }
 }
 
-/// The result of the Lyapunov analysis for one set of gains (module docs, steps 4–6).
+/// The result of the Lyapunov analysis for one set of gains (module docs, steps 4–6), in the
+/// coordinates `q̄ = W^½ q` of the gains' metric (`K̄ = W^{−½}KW^{−½}`; identity: joint
+/// coordinates).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DcalAnalysis<const N: usize> {
     /// The gains analysed.
     pub gains: DcalGains<N>,
     /// `ζ₁…ζ₄` at the gains' `λ`.
     pub zeta: Zeta,
-    /// `a = λ k_p,min − ζ₂²/(2k_n)`.
+    /// `a = λ k̄_p,min − ζ₂²/(2k_n)`.
     pub a: f64,
-    /// `b = k_v,min − ζ₃ − ζ₄²/(2k_n)`.
+    /// `b = k̄_v,min − ζ₃ − ζ₄²/(2k_n)`.
     pub b: f64,
-    /// `λ₁ = ½ min(m₁, k_p,min)`: `V ≥ λ₁‖x‖²`.
+    /// `λ₁ = ½ min(m₁, k̄_p,min)`: `V ≥ λ₁‖x̄‖²`.
     pub lambda1: f64,
-    /// `λ₂ = ½ max(m₂, k_p,max)`: `V ≤ λ₂‖x‖²`.
+    /// `λ₂ = ½ max(m₂, k̄_p,max)`: `V ≤ λ₂‖x̄‖²`.
     pub lambda2: f64,
-    /// `λ₃`, the smallest eigenvalue of `[[a, −ζ₁/2], [−ζ₁/2, b]]`: `V̇ ≤ −λ₃‖x‖² + ε`.
+    /// `λ₃`, the smallest eigenvalue of `Q = [[a, −ζ₁/2], [−ζ₁/2, b]]`: `V̇ ≤ −λ₃‖x̄‖² + ε`.
     pub lambda3: f64,
-    /// `k_p,min`, the smallest eigenvalue of `K_p`.
+    /// `c`, the decay rate of the bound: `V̇ ≤ −cV + ε` (step 6; `c ≥ λ₃/λ₂`).
+    pub decay: f64,
+    /// `k_p,min`, the smallest eigenvalue of `K_p` in joint coordinates: `‖e‖ ≤ √(2V/k_p,min)`.
     pub kp_min: f64,
+    /// `k̄_p,min`, the smallest eigenvalue of `K̄_p = W^{−½}K_pW^{−½}`: `‖ē‖ ≤ √(2V/k̄_p,min)`.
+    pub scaled_kp_min: f64,
+    /// The tube the constants hold in (from the bounds; `None`: full turns).
+    pub tube: Option<f64>,
 }
 
 fn symmetric_extremes<const N: usize>(m: &SMatrix<f64, N, N>) -> (f64, f64) {
@@ -718,10 +910,28 @@ fn symmetric_extremes<const N: usize>(m: &SMatrix<f64, N, N>) -> (f64, f64) {
     (e.min(), e.max())
 }
 
+/// The smallest `c` with `xᵀQx ≥ c·xᵀPx` for all `x`: the smallest eigenvalue of `P⁻¹Q`, for
+/// `Q = [[a, −z/2], [−z/2, b]]` and `P = diag(p_e, p_r)` (both positive definite).
+fn generalized_min_eigenvalue(a: f64, b: f64, z: f64, p_e: f64, p_r: f64) -> f64 {
+    // P^{-1/2} Q P^{-1/2} = [[a/p_e, −z/(2√(p_e p_r))], [·, b/p_r]].
+    let (x, y, off) = (a / p_e, b / p_r, -0.5 * z / (p_e * p_r).sqrt());
+    0.5 * (x + y) - (0.25 * (x - y) * (x - y) + off * off).sqrt()
+}
+
 impl<const N: usize> DcalAnalysis<N> {
     /// Check the gain conditions `ρ_gain ≥ ρ`, `a > 0`, `b > 0`, `4ab > ζ₁²` and compute
-    /// `λ₁, λ₂, λ₃`. Errs naming the condition that fails.
+    /// `λ₁, λ₂, λ₃` and the decay rate. Errs naming the condition that fails, or when the
+    /// bounds were estimated in other coordinates than the gains' scale.
     pub fn new(gains: &DcalGains<N>, bounds: &DcalBounds) -> Result<Self, DcalError> {
+        let metric = DMatrix::from_column_slice(N, N, gains.metric.as_slice());
+        let same_metric = bounds.metric.shape() == (N, N)
+            && (&bounds.metric - &metric).amax() <= 1e-12 * metric.amax();
+        if !same_metric {
+            return Err(DcalError::Gain {
+                name: "metric",
+                reason: "the gains' metric is not the one the bounds were estimated in".into(),
+            });
+        }
         let zeta = bounds.zeta(gains.lambda);
         let fail = |condition: &'static str, detail: String| {
             Err(DcalError::GainCondition { condition, detail })
@@ -738,8 +948,9 @@ impl<const N: usize> DcalAnalysis<N> {
                 "the ‖e‖²r term must dominate the ζ₂ and ζ₄ terms".into(),
             );
         }
-        let (kp_min, kp_max) = symmetric_extremes(&gains.kp);
-        let (kv_min, _) = symmetric_extremes(&gains.kv);
+        let p = SMatrix::<f64, N, N>::from_column_slice(metric_inverse_sqrt(&metric)?.as_slice());
+        let (kp_min, kp_max) = symmetric_extremes(&(p * gains.kp * p));
+        let (kv_min, _) = symmetric_extremes(&(p * gains.kv * p));
         let a = gains.lambda * kp_min - zeta.z2 * zeta.z2 / (2.0 * gains.kn);
         let b = kv_min - zeta.z3 - zeta.z4 * zeta.z4 / (2.0 * gains.kn);
         if a <= 0.0 {
@@ -777,11 +988,38 @@ impl<const N: usize> DcalAnalysis<N> {
             lambda1: 0.5 * d.m_min.min(kp_min),
             lambda2: 0.5 * d.m_max.max(kp_max),
             lambda3,
-            kp_min,
+            decay: generalized_min_eigenvalue(a, b, zeta.z1, 0.5 * kp_max, 0.5 * d.m_max),
+            kp_min: symmetric_extremes(&gains.kp).0,
+            scaled_kp_min: kp_min,
+            tube: bounds.tube,
         })
     }
 
-    /// The Lyapunov function `V = ½ rᵀ M(q) r + ½ eᵀ K_p e` (`M` of the plant at `q`).
+    /// The largest `‖ē(t)‖ = ‖q_d − q‖_W` the bound allows from `V(0) = v0`:
+    /// `√(2 max(V(0), ε/c) / k̄_p,min)` (the V bound lies between its start and its limit).
+    pub fn largest_error(&self, v0: f64) -> f64 {
+        (2.0 * v0.max(self.gains.eps / self.decay) / self.scaled_kp_min).sqrt()
+    }
+
+    /// With constants sampled in a tube `‖q − q_d(t)‖_W ≤ R`: check that the bound keeps the
+    /// motion from `V(0) = v0` inside it ([`Self::largest_error`] `≤ R`), so the constants
+    /// hold wherever the motion can go and the argument closes (while the state is in the
+    /// tube, `V` obeys the bound, which keeps it in the tube). Full turns need no check.
+    pub fn check_tube(&self, v0: f64) -> Result<(), DcalError> {
+        match self.tube {
+            Some(radius) if self.largest_error(v0).is_nan() || self.largest_error(v0) > radius => Err(DcalError::GainCondition {
+                condition: "the error bound stays in the tube",
+                detail: format!(
+                    "from V(0) = {v0:.4e} the bound allows ‖q_d − q‖_W up to {:.4}, beyond the tube radius {radius} the constants were sampled in",
+                    self.largest_error(v0)
+                ),
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    /// The Lyapunov function `V = ½ rᵀ M(q) r + ½ eᵀ K_p e` (`M` of the plant at `q`; the same
+    /// in every scaled coordinates).
     pub fn lyapunov(
         &self,
         m: &SMatrix<f64, N, N>,
@@ -791,31 +1029,31 @@ impl<const N: usize> DcalAnalysis<N> {
         0.5 * (r.dot(&(m * r)) + e.dot(&(self.gains.kp * e)))
     }
 
-    /// The rate `λ₃/λ₂` of the exponential part.
+    /// The decay rate `c` of the bound (step 6).
     pub fn rate(&self) -> f64 {
-        self.lambda3 / self.lambda2
+        self.decay
     }
 
-    /// `V(t) ≤ V(0) e^{−(λ₃/λ₂)t} + (λ₂ε/λ₃)(1 − e^{−(λ₃/λ₂)t})`.
+    /// `V(t) ≤ V(0) e^{−ct} + (ε/c)(1 − e^{−ct})`.
     pub fn v_bound(&self, t: f64, v0: f64) -> f64 {
-        let decay = (-self.rate() * t).exp();
-        v0 * decay + self.lambda2 * self.gains.eps / self.lambda3 * (1.0 - decay)
+        let decay = (-self.decay * t).exp();
+        v0 * decay + self.gains.eps / self.decay * (1.0 - decay)
     }
 
-    /// The asymptotic bound on `‖x‖ = ‖[e; r]‖`: `√(λ₂ε/(λ₁λ₃))` (it bounds `‖e‖` too).
+    /// The asymptotic bound on `‖x̄‖ = ‖[ē; r̄]‖`: `√(ε/(c λ₁))` (it bounds `‖ē‖` too).
     pub fn ultimate_state_bound(&self) -> f64 {
-        (self.lambda2 * self.gains.eps / (self.lambda1 * self.lambda3)).sqrt()
+        (self.gains.eps / (self.decay * self.lambda1)).sqrt()
     }
 
-    /// The bound on `‖e(t)‖` from the level of `V`: `V ≥ ½ k_p,min ‖e‖²`, so
-    /// `‖e(t)‖ ≤ √(2 V_bound(t) / k_p,min)` — much sharper than the bound on `‖x‖` when
+    /// The bound on `‖e(t)‖` (joint coordinates) from the level of `V`: `V ≥ ½ k_p,min ‖e‖²`,
+    /// so `‖e(t)‖ ≤ √(2 V_bound(t) / k_p,min)` — much sharper than the bound on `‖x̄‖` when
     /// `M` has a small eigenvalue.
     pub fn error_bound(&self, t: f64, v0: f64) -> f64 {
         (2.0 * self.v_bound(t, v0) / self.kp_min).sqrt()
     }
 
-    /// The asymptotic error bound `√(2λ₂ε/(λ₃ k_p,min))`.
+    /// The asymptotic error bound `√(2ε/(c k_p,min))`.
     pub fn ultimate_error_bound(&self) -> f64 {
-        (2.0 * self.lambda2 * self.gains.eps / (self.lambda3 * self.kp_min)).sqrt()
+        (2.0 * self.gains.eps / (self.decay * self.kp_min)).sqrt()
     }
 }

@@ -26,7 +26,7 @@ pub struct BoundCheck {
     /// `‖e(t_k)‖ ≤ error_bound[k]` at every logged time.
     pub error_bound_held: bool,
     /// The first logged time from which `‖e‖` stays inside the ultimate error bound
-    /// `√(2λ₂ε/(λ₃k_p,min))` (`None`: it is outside at the last logged time).
+    /// `√(2ε/(c·k_p,min))` (`None`: it is outside at the last logged time).
     pub entered_at: Option<f64>,
     /// `max V/V_bound` over the second half of the run: how much of the bound the ultimate
     /// motion uses.

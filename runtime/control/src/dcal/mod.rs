@@ -5,9 +5,13 @@
 //!
 //! ```text
 //! e = q_d − q,  ė = q̇_d − q̇,  r = ė + λ e,
-//! τ = Y_d θ₀ + K_v r + K_p e + k_n ‖e‖² r + ρ² r / (ρ ‖r‖ + ε),
-//! Y_d θ₀ = M₀(q_d) q̈_d + C₀(q_d, q̇_d) q̇_d + g₀(q_d)  (= RNEA₀(q_d, q̇_d, q̈_d)).
+//! τ = Y_d θ₀ + K_v r + K_p e + k_n ‖e‖_W² W r + ρ² W r / (ρ ‖r‖_W + ε),
+//! Y_d θ₀ = M₀(q_d) q̈_d + C₀(q_d, q̇_d) q̇_d + g₀(q_d)  (= RNEA₀(q_d, q̇_d, q̈_d)),
 //! ```
+//!
+//! `‖x‖_W = √(xᵀWx)` for a constant metric `W` (SPD; [`DcalGains::metric`]). With `W = I`
+//! it is the paper's law; in general it is the paper's law written in the coordinates
+//! `q̄ = W^½ q` (see "Shaped gains").
 //!
 //! `Y_d θ₀` depends on the reference only, so it can be precomputed along it
 //! ([`DcalLaw::control_with_compensation`]) or evaluated on line through any [`Dynamics`]
@@ -58,7 +62,15 @@
 //! g(q) − g(q_d) + F_v(λe − r)                          ≤ (L_g + λ f_v)‖e‖ + f_v ‖r‖
 //! ```
 //! so `‖χ̃‖ ≤ ζ₁‖e‖ + ζ₂‖e‖² + ζ₃‖r‖ + ζ₄‖r‖‖e‖` with the [`analysis::Zeta`] of
-//! [`analysis::DcalBounds::zeta`] (`v_d, a_d = sup ‖q̇_d‖, ‖q̈_d‖`). (test `step_3_zeta_bounds_chi`)
+//! [`analysis::DcalBounds::zeta`] (`v_d, a_d = sup ‖q̇_d‖, ‖q̈_d‖`). Two of these bounds have
+//! sharper forms on the reference's own velocity and acceleration, and each ζ takes the
+//! smaller: the first two rows and `g(q) − g(q_d)` together are
+//! `RNEA(q, q̇_d, q̈_d) − RNEA(q_d, q̇_d, q̈_d) ≤ L_d‖e‖` with
+//! `L_d = sup ‖∂RNEA/∂q (q, q̇_d(t), q̈_d(t))‖` (replacing `L_M a_d + L_C v_d² + L_g`), and
+//! since `C(q, x)y = C(q, y)x` (Christoffel symbols are symmetric) every `C(q, ·)q̇_d` and
+//! `C(q, q̇_d)·` is bounded by `c_d = sup ‖C(q, q̇_d(t))‖` (replacing `c_b v_d`); both are
+//! sampled at configurations paired with their reference time.
+//! (tests `step_3_zeta_bounds_chi`, `step_3_the_reference_constants_bound_in_each_metric`)
 //!
 //! **Step 4 — V̇.** `V = ½ rᵀM r + ½ eᵀK_p e`. By skew symmetry and `K_p = K_pᵀ` the
 //! cross terms cancel:
@@ -76,15 +88,51 @@
 //! (test `step_5_gain_conditions`)
 //!
 //! **Step 6 — bounds.** `λ₁‖x‖² ≤ V ≤ λ₂‖x‖²` with `λ₁ = ½min(m₁, k_p,min)`,
-//! `λ₂ = ½max(m₂, k_p,max)`, so `V̇ ≤ −(λ₃/λ₂)V + ε` and
-//! `V(t) ≤ V(0)e^{−(λ₃/λ₂)t} + (λ₂ε/λ₃)(1 − e^{−(λ₃/λ₂)t})` (comparison lemma), giving
-//! `‖x‖ → √(λ₂ε/(λ₁λ₃))` and, sharper since `m₁` is small, `‖e‖ ≤ √(2V/k_p,min) →
-//! √(2λ₂ε/(λ₃k_p,min))`. Both shrink with `ε` and with the gains.
-//! (test `compare_dcal_stays_under_its_bounds_and_epsilon_shrinks_the_error`)
+//! `λ₂ = ½max(m₂, k_p,max)`. Sharper than `V̇ ≤ −(λ₃/λ₂)V + ε`: with `x = [‖e‖, ‖r‖]`,
+//! `V ≤ xᵀPx`, `P = ½diag(k_p,max, m₂)`, and `V̇ ≤ −xᵀQx + ε ≤ −c·xᵀPx + ε ≤ −cV + ε` for
+//! `c = λ_min(P^{−½}QP^{−½}) ≥ λ₃/λ₂` ([`analysis::DcalAnalysis::decay`]), so
+//! `V(t) ≤ V(0)e^{−ct} + (ε/c)(1 − e^{−ct})` (comparison lemma), giving `‖x‖ → √(ε/(cλ₁))`
+//! and, sharper since `m₁` is small, `‖e‖ ≤ √(2V/k_p,min) → √(2ε/(c·k_p,min))` (`k_p,min` of
+//! `K_p` in joint coordinates, so the bound is in radians). Both shrink with `ε` and with the
+//! gains. (test `step_5_gain_conditions` for `c`;
+//! `compare_dcal_stays_under_its_bounds_and_epsilon_shrinks_the_error` for the run)
+//!
+//! # Shaped gains
+//!
+//! Isotropic gains (`K_v = k_v I`) must satisfy `k_v > ζ₃` on every joint, the light wrist
+//! included: on the Panda `K_v/m` of the wrist is then ~10⁴ /s, and a controller sampled at
+//! period `T` needs `K_v T/m < 2` — at 1 kHz that loop diverges within milliseconds
+//! (measured: `gendyn compare --gains isotropic --rate 1000`). The remedy is to run the whole
+//! law and analysis in coordinates where the inertia is balanced. Any constant invertible
+//! `S` gives coordinates `q̄ = S q` in which the plant is again a rigid-body plant,
+//! `M̄ = S^{−ᵀ}MS^{−1}`, `C̄(q, x̄) = S^{−ᵀ}C(q, S^{−1}x̄)S^{−1}`, `ḡ = S^{−ᵀ}g`, `τ̄ = S^{−ᵀ}τ`
+//! (kinetic energy and power are invariant), with `Ṁ̄ − 2C̄` still skew and the dynamics
+//! still linear in the parameters — so steps 1–6 hold verbatim in `q̄`, every norm and
+//! constant taken there. We take `S = W^½` for the metric `W = mean_t M₀(q_d(t))`
+//! ([`analysis::inertia_metric`]): the nominal inertia along the motion, so `M̄ ≈ I` near the
+//! reference, and every direction of motion — not every joint, since the Panda's inertia
+//! couples joints 1 and 3, 2 and 4 strongly — gets a gain for its own inertia. (A diagonal
+//! `S = diag(√M₀,ii)` was tried first: it leaves the scaled `M̄` with eigenvalues spread
+//! over ~10³, as badly conditioned as before.) The isotropic recipe in `q̄`,
+//! [`DcalGains::shaped`], maps back to `K_v = 2ω m̄₂ W`, `K_p = (ω² − 2λω) m̄₂ W` and the law at
+//! the top of this page (`‖ē‖ = ‖e‖_W`, `τ = W^½ τ̄`); [`DcalAnalysis`] takes `K̄ = W^{−½}KW^{−½}`;
+//! [`analysis::DcalBounds::estimate_in`] samples every constant in `q̄` (`ρ` bounds
+//! `‖W^{−½}w‖`; the V function itself is the same in every coordinates).
+//!
+//! Over full turns of every joint the scaled constants are poor (the wrist passes its
+//! singular posture, where `M̄` is nearly singular). Sampled instead in a *tube*
+//! `‖q − q_d(t)‖_W ≤ R` around the reference ([`analysis::BoundOptions::tube`]), they hold
+//! only there, and the argument closes when the bound itself keeps the motion inside:
+//! `V(t) ≤ max(V(0), ε/c)` and `‖ē‖ ≤ √(2V/k̄_p,min)`, so
+//! `√(2 max(V(0), ε/c)/k̄_p,min) ≤ R` ([`analysis::DcalAnalysis::check_tube`]) — while the state
+//! is in the tube the constants hold and `V` obeys its bound, which keeps the state in the
+//! tube. (tests `step_1…` to `step_5…` run on both the isotropic and the shaped setup)
 //!
 //! The sampled constants are estimates (a sampled supremum is a lower bound of the true
 //! one; the margin of [`analysis::BoundOptions`] covers the gap seen in the tests), and the
-//! analysis assumes the torque is not saturated.
+//! analysis assumes the torque is not saturated and the law continuous in time: a sampled
+//! (zero-order hold) controller is simulated by `gendyn compare --rate`, but this analysis
+//! does not yet bound it — the bounds are then evaluated on the run, not claimed.
 //!
 //! [`Uncertainty`]: analysis::Uncertainty
 
@@ -94,8 +142,8 @@ pub mod check;
 pub use check::BoundCheck;
 
 pub use analysis::{
-    BoundOptions, DcalAnalysis, DcalBounds, DcalError, DynamicsBounds, PayloadBox, RobustBound,
-    Uncertainty, Zeta,
+    inertia_metric, BoundOptions, DcalAnalysis, DcalBounds, DcalError, DynamicsBounds, PayloadBox,
+    RobustBound, Uncertainty, Zeta,
 };
 
 use crate::reference::JointReference;
@@ -119,6 +167,11 @@ pub struct DcalGains<const N: usize> {
     pub rho: f64,
     /// `ε > 0`, the boundary layer of the robust term.
     pub eps: f64,
+    /// The metric `W` (symmetric positive definite) the law's nonlinear and robust terms, and
+    /// the analysis, measure errors in: `‖e‖_W = √(eᵀWe)`, the Euclidean norm in the
+    /// coordinates `q̄ = W^½ q` (identity: joint coordinates). See "Shaped gains" in the
+    /// module docs; `ρ` then bounds `‖W^{−½} w‖`.
+    pub metric: SMatrix<f64, N, N>,
 }
 
 impl<const N: usize> DcalGains<N> {
@@ -134,11 +187,31 @@ impl<const N: usize> DcalGains<N> {
         rho: f64,
         eps: f64,
     ) -> Result<Self, DcalError> {
+        Self::shaped(omega, &SMatrix::identity(), inertia, lambda, kn, rho, eps)
+    }
+
+    /// Gains shaped by the inertia (module docs, "Shaped gains"): [`Self::critically_damped`]
+    /// in the coordinates `q̄ = W^½ q` — `K_v = 2ω·inertia·W`, `K_p = (ω² − 2λω)·inertia·W` —
+    /// with `inertia` the largest eigenvalue of `W^{−½} M W^{−½}` (e.g.
+    /// [`DynamicsBounds::m_max`] of bounds estimated in that metric). With `W` the nominal
+    /// inertia along the motion ([`analysis::inertia_metric`]) every direction of motion
+    /// gets the bandwidth `ω` for its own inertia, so the light wrist is not driven at the
+    /// gains the heavy shoulder needs.
+    pub fn shaped(
+        omega: f64,
+        metric: &SMatrix<f64, N, N>,
+        inertia: f64,
+        lambda: f64,
+        kn: f64,
+        rho: f64,
+        eps: f64,
+    ) -> Result<Self, DcalError> {
         for (name, v) in [("omega", omega), ("inertia", inertia)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad_gain(name, format!("must be finite and > 0, got {v}")));
             }
         }
+        check_metric(metric)?;
         if !(lambda > 0.0 && lambda < 0.5 * omega) {
             return Err(bad_gain(
                 "lambda",
@@ -150,10 +223,18 @@ impl<const N: usize> DcalGains<N> {
         }
         let kv = 2.0 * omega * inertia;
         let kp = omega * omega * inertia - lambda * kv;
-        Ok(DcalGains::diagonal(kp, kv, lambda, kn, rho, eps))
+        Ok(DcalGains {
+            kp: metric * kp,
+            kv: metric * kv,
+            lambda,
+            kn,
+            rho,
+            eps,
+            metric: *metric,
+        })
     }
 
-    /// Diagonal gains: `K_p = kp I`, `K_v = kv I`.
+    /// Diagonal gains in joint coordinates: `K_p = kp I`, `K_v = kv I`, `W = I`.
     pub fn diagonal(kp: f64, kv: f64, lambda: f64, kn: f64, rho: f64, eps: f64) -> Self {
         DcalGains {
             kp: SMatrix::identity() * kp,
@@ -162,8 +243,18 @@ impl<const N: usize> DcalGains<N> {
             kn,
             rho,
             eps,
+            metric: SMatrix::identity(),
         }
     }
+}
+
+fn check_metric<const N: usize>(metric: &SMatrix<f64, N, N>) -> Result<(), DcalError> {
+    analysis::metric_inverse_sqrt(&nalgebra::DMatrix::from_column_slice(
+        N,
+        N,
+        metric.as_slice(),
+    ))
+    .map(|_| ())
 }
 
 /// The parts of one control step, for analysis and plots.
@@ -231,6 +322,8 @@ pub fn compensation_table<const N: usize>(
 #[derive(Clone, Debug)]
 pub struct DcalLaw<const N: usize> {
     gains: DcalGains<N>,
+    /// `W = I` (joint coordinates): the law skips the two products with `W`.
+    identity_metric: bool,
 }
 
 fn bad_gain(name: &'static str, reason: String) -> DcalError {
@@ -261,6 +354,7 @@ impl<const N: usize> DcalLaw<N> {
                 ));
             }
         }
+        check_metric(&gains.metric)?;
         let scalars = [
             ("lambda", gains.lambda, gains.lambda > 0.0, "> 0"),
             ("k_n", gains.kn, gains.kn >= 0.0, "≥ 0"),
@@ -275,7 +369,11 @@ impl<const N: usize> DcalLaw<N> {
                 ));
             }
         }
-        Ok(DcalLaw { gains })
+        let identity_metric = gains.metric == SMatrix::<f64, N, N>::identity();
+        Ok(DcalLaw {
+            gains,
+            identity_metric,
+        })
     }
 
     /// The gains.
@@ -296,12 +394,20 @@ impl<const N: usize> DcalLaw<N> {
         let g = &self.gains;
         let e = q_des - q;
         let r = (qd_des - qd) + e * g.lambda;
+        // ‖ē‖², ‖r̄‖ and W r: the nonlinear and robust terms in the coordinates q̄ = W^½ q,
+        // mapped back to joint torques (τ = W^½ τ̄).
+        let (w_r, e_w2) = if self.identity_metric {
+            (r, e.norm_squared())
+        } else {
+            (g.metric * r, e.dot(&(g.metric * e)))
+        };
+        let r_w = r.dot(&w_r).max(0.0).sqrt();
         let robust = if g.rho > 0.0 {
-            r * (g.rho * g.rho / (g.rho * r.norm() + g.eps))
+            w_r * (g.rho * g.rho / (g.rho * r_w + g.eps))
         } else {
             SVector::zeros()
         };
-        let tau = compensation + g.kv * r + g.kp * e + r * (g.kn * e.norm_squared()) + robust;
+        let tau = compensation + g.kv * r + g.kp * e + w_r * (g.kn * e_w2) + robust;
         DcalStep { e, r, tau }
     }
 
