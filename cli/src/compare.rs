@@ -11,28 +11,37 @@
 //!   exactly `ω` on the nominal model;
 //! - tracking: rows `q_i − qd_i(t)` with Baumgarte `α = β = ω` (`Φ̈ + 2ωΦ̇ + ω²Φ = 0`); with
 //!   `A = I` the law is computed torque, so the two columns agree (a check);
-//! - DCAL: [`DcalGains::critically_damped`] at `ω` for the largest inertia `m₂` (every mode
-//!   at least as fast), `λ = 1`, `k_n = 10`, `ρ` from the uncertainty, `ε` given;
+//! - DCAL: [`DcalGains::shaped`] (`--gains shaped`, the default): critically damped at `ω`
+//!   in the inertia metric `W = mean M₀(q_d)` for the largest inertia `m₂` there, `λ = 1`,
+//!   `k_n = 100`, the constants sampled in a tube around the reference that the bound keeps
+//!   the motion in; or `--gains isotropic`: [`DcalGains::critically_damped`] in joint
+//!   coordinates for the largest inertia, `k_n = 10`, constants over full turns; `ρ` from
+//!   the uncertainty, `ε` given (the DCAL module docs, "Shaped gains");
 //! - PD ([`PdGravityLaw`]): the DCAL's linear part, `τ = (K_p + λK_v) e + K_v ė + g₀(q)`.
 //!
+//! With `--rate HZ` every controller runs behind a zero-order hold at that rate while the
+//! plant is integrated finely (steps end on the sample times); a loop that diverges (a joint
+//! speed past [`DIVERGED_VELOCITY`]) is stopped and reported, not an error.
 //! The plant's Coulomb friction is regularised (`tanh(q̇/0.01)`, the same bound) and its
-//! torques are not clamped (the analysis assumes no saturation; peak torques are reported).
-//! Integration: adaptive Dormand–Prince 5(4), `rtol = 1e-8`, `atol = 1e-10`, steps ≤ 1 ms —
-//! the stiff DCAL and PD gains (`K_v/m₁` ≈ 4·10⁴ /s on the Panda) need steps of ~15 µs,
-//! which a fixed 1 ms RK4 step cannot take (docs/theory.md §6).
+//! torques are not clamped unless `--saturate` (the analysis assumes no saturation; peak
+//! torques are reported). Integration: adaptive Dormand–Prince 5(4), `rtol = 1e-8`,
+//! `atol = 1e-10`, steps ≤ 1 ms — the stiff isotropic DCAL and PD gains (`K_v/m₁` ≈ 4·10⁴ /s
+//! on the Panda) need steps of ~15 µs, which a fixed 1 ms RK4 step cannot take
+//! (docs/theory.md §6).
 
 use gendyn_codegen::{ConstraintSet, Interpreted};
 use gendyn_control::baseline::{ComputedTorqueLaw, PdGravityLaw};
 use gendyn_control::dcal::{
-    BoundCheck, BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains, DcalLaw, Zeta,
+    inertia_metric, BoundCheck, BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains,
+    DcalLaw, Zeta,
 };
 use gendyn_control::reference::JointReference;
 use gendyn_control::simulate::{
     simulate_adaptive, AdaptiveOptions, ControlMode, Plant, Trajectory,
 };
 use gendyn_control::tracking::{Baumgarte, Tracker, TrackerOptions};
-use gendyn_core::nalgebra::SVector;
-use gendyn_core::{ConstraintState, DynamicsError, Model, ModelDynamics};
+use gendyn_core::nalgebra::{DMatrix, SMatrix, SVector};
+use gendyn_core::{ConstraintState, Dynamics, DynamicsError, Model, ModelDynamics};
 use gendyn_planning::path::{CubicSpline, SplineEnd};
 use gendyn_planning::topp::ToppReference;
 use gendyn_planning::topp::{solve, ToppLimits, ToppOptions, ToppSolution};
@@ -83,6 +92,19 @@ pub struct CompareArgs {
     /// assumes no saturation and is then not claimed to hold).
     #[arg(long)]
     pub saturate: bool,
+    /// Run every controller sampled at this rate (Hz) with a zero-order hold, the plant
+    /// integrated finely in between (default: the continuous-time laws).
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// With `--rate`: apply each computed torque this many samples late (a computation or
+    /// communication delay; 0–10).
+    #[arg(long, default_value_t = 0)]
+    pub delay: usize,
+    /// The DCAL (and PD) gains: `shaped` (critically damped at ω for each joint's own
+    /// inertia, in the coordinates scaled by √M₀,ii) or `isotropic` (the same gain on every
+    /// joint, critically damped at ω for the largest inertia).
+    #[arg(long, default_value = "shaped")]
+    pub gains: String,
     /// Write an SVG of the error norms over time with the predicted DCAL bound.
     #[arg(long)]
     pub plot: Option<PathBuf>,
@@ -116,7 +138,14 @@ pub struct ControllerRun {
     pub saturated_time: f64,
     /// Accepted integrator steps.
     pub steps: usize,
+    /// When the loop diverged (some joint speed passed [`DIVERGED_VELOCITY`]; the run and
+    /// its statistics end there), if it did.
+    pub diverged_at: Option<f64>,
 }
+
+/// A joint speed (rad/s or m/s) beyond every shipped robot's limits by far: a run that
+/// reaches it has diverged and is stopped there.
+pub const DIVERGED_VELOCITY: f64 = 100.0;
 
 /// The DCAL-specific results.
 pub struct DcalReport {
@@ -134,9 +163,11 @@ pub struct DcalReport {
     pub ultimate_state_bound: f64,
     /// The asymptotic bound on `‖e‖`.
     pub ultimate_error_bound: f64,
-    /// Whether the analysis' assumptions hold for the run (false with `--saturate`: the
-    /// bounds are still evaluated, not claimed).
+    /// Whether the analysis' assumptions hold for the run (false with `--saturate` or
+    /// `--rate`: the continuous-time bounds are still evaluated, not claimed).
     pub analysis_applies: bool,
+    /// The decay rate `c` of the V bound.
+    pub decay: f64,
 }
 
 /// Everything `gendyn compare` computed.
@@ -149,6 +180,8 @@ pub struct CompareReport {
     pub dcal: DcalReport,
     /// Reference duration (s).
     pub duration: f64,
+    /// The controllers' sample rate (Hz; `None`: continuous).
+    pub rate: Option<f64>,
     /// Wall time of the DCAL bounds (`ρ`, the sampled constants) and of the four simulations (s).
     pub wall_time: (f64, f64),
 }
@@ -207,6 +240,7 @@ fn summarise<const N: usize>(
         peak_torque: run.torques().iter().fold(0.0f64, |a, b| a.max(b.abs())),
         saturated_time: time_beyond_limits(run, effort),
         steps: run.len().saturating_sub(1),
+        diverged_at: run.stopped_at,
         t: run.times().to_vec(),
         error,
     })
@@ -244,6 +278,30 @@ fn check_args(args: &CompareArgs) -> Result<(), String> {
     }
     if !(args.epsilon.is_finite() && args.epsilon > 0.0) {
         return Err(format!("--epsilon must be > 0, got {}", args.epsilon));
+    }
+    if let Some(rate) = args.rate {
+        if !(rate.is_finite() && (1.0..=1e6).contains(&rate)) {
+            return Err(format!(
+                "--rate must be a sample rate in [1, 1e6] Hz, got {rate}"
+            ));
+        }
+    }
+    if args.delay > 10 || (args.delay > 0 && args.rate.is_none()) {
+        return Err(format!(
+            "--delay must be 0–10 samples, with --rate; got {}{}",
+            args.delay,
+            if args.rate.is_none() {
+                " without --rate"
+            } else {
+                ""
+            }
+        ));
+    }
+    if !matches!(args.gains.as_str(), "shaped" | "isotropic") {
+        return Err(format!(
+            "--gains must be `shaped` or `isotropic`, got `{}`",
+            args.gains
+        ));
     }
     if !(args.offset.is_finite() && args.offset.abs() <= 0.5) {
         return Err(format!(
@@ -303,50 +361,87 @@ fn time_optimal_reference(
     Ok((spline, solution))
 }
 
-/// `λ` and `k_n` of the comparison's DCAL gains.
+/// `λ` of the comparison's DCAL gains.
 const DCAL_LAMBDA: f64 = 1.0;
-const DCAL_KN: f64 = 10.0;
+/// `k_n` of the isotropic and of the shaped gains (the shaped analysis' `ζ₄ = λc_b` is
+/// larger in the inertia metric, and `b` spends `ζ₄²/(2k_n)` of `k̄_v`).
+const DCAL_KN: [f64; 2] = [10.0, 100.0];
 
-/// The DCAL bounds for the uncertainty along the reference, the critically damped gains at
-/// `--omega` for the largest inertia, and their analysis (an error names the failed gain
-/// condition and suggests a higher `--omega`).
+/// The DCAL bounds for the uncertainty along the reference, the gains critically damped at
+/// `--omega` (shaped: in the inertia metric `W = mean M₀(q_d)`, for the largest inertia in
+/// it, the constants sampled in a tube around the reference that the bound from the start
+/// state `V(0)` must stay in; isotropic: in joint coordinates for the largest inertia, over
+/// full turns), and their analysis. `start` gives the start state's `(e(0), r(0), M(q(0)))`
+/// for `V(0)`. An error names the failed gain condition and suggests a higher `--omega`.
 fn dcal_design<const N: usize>(
     nominal: &Model,
     uncertainty: &gendyn_control::dcal::Uncertainty,
     reference: &dyn JointReference,
     args: &CompareArgs,
+    start: &(SVector<f64, N>, SVector<f64, N>, SMatrix<f64, N, N>),
 ) -> Result<(DcalBounds, DcalGains<N>, DcalAnalysis<N>), String> {
-    let bounds = DcalBounds::estimate(nominal, uncertainty, reference, &BoundOptions::default())
+    let shaped = args.gains == "shaped";
+    let metric = if shaped {
+        inertia_metric(nominal, reference).map_err(|e| e.to_string())?
+    } else {
+        DMatrix::identity(N, N)
+    };
+    let metric_n = SMatrix::<f64, N, N>::from_column_slice(metric.as_slice());
+    let (e0, r0, m0) = start;
+    // The tube: twice the start error in the metric (at least 0.1), widened twice if the
+    // bound from V(0) leaves it.
+    let start_error = e0.dot(&(metric_n * e0)).sqrt();
+    let mut tube = (2.0 * start_error).max(0.1);
+    let mut attempt = 0;
+    loop {
+        let options = BoundOptions {
+            tube: shaped.then_some(tube),
+            ..Default::default()
+        };
+        let bounds = DcalBounds::estimate_in(nominal, uncertainty, reference, &options, &metric)
+            .map_err(|e| e.to_string())?;
+        let gains = DcalGains::<N>::shaped(
+            args.omega,
+            &metric_n,
+            bounds.dynamics.m_max,
+            DCAL_LAMBDA,
+            DCAL_KN[shaped as usize],
+            bounds.robust.rho,
+            args.epsilon,
+        )
         .map_err(|e| e.to_string())?;
-    let gains = DcalGains::<N>::critically_damped(
-        args.omega,
-        bounds.dynamics.m_max,
-        DCAL_LAMBDA,
-        DCAL_KN,
-        bounds.robust.rho,
-        args.epsilon,
-    )
-    .map_err(|e| e.to_string())?;
-    let analysis = DcalAnalysis::new(&gains, &bounds).map_err(|e| match e {
-        DcalError::GainCondition { .. } => format!(
-            "{e}: the analysis predicts no bound for this reference at ω = {} rad/s (raise --omega)",
-            args.omega
-        ),
-        e => e.to_string(),
-    })?;
-    Ok((bounds, gains, analysis))
+        let analysis = DcalAnalysis::new(&gains, &bounds).map_err(|e| match e {
+            DcalError::GainCondition { .. } => format!(
+                "{e}: the analysis predicts no bound for this reference at ω = {} rad/s (raise --omega)",
+                args.omega
+            ),
+            e => e.to_string(),
+        })?;
+        match analysis.check_tube(analysis.lyapunov(m0, e0, r0)) {
+            Ok(()) => return Ok((bounds, gains, analysis)),
+            Err(_) if attempt < 2 => {
+                attempt += 1;
+                tube *= 2.0;
+            }
+            Err(e) => return Err(format!("{e} (lower --offset)")),
+        }
+    }
 }
 
 /// The plant integrator: adaptive Dormand–Prince on the plant model, the controller on
-/// fixed-size vectors, from `q0` at rest.
+/// fixed-size vectors, from `q0` at rest; with `delay > 0` (sampled runs) each torque is
+/// applied `delay` samples after it was computed (the first one until then).
+#[allow(clippy::too_many_arguments)]
 fn simulate_plant<const N: usize>(
     plant_model: &Model,
     exact: bool,
     saturate: bool,
+    delay: usize,
     q0: &SVector<f64, N>,
     options: &AdaptiveOptions,
     control: &mut JointController<'_, N>,
 ) -> Result<Trajectory, DynamicsError> {
+    let mut pending: std::collections::VecDeque<SVector<f64, N>> = Default::default();
     let mut dynamics = ModelDynamics::new(plant_model.clone());
     // The exact plant is the controllers' model: no friction (the URDF's `<dynamics>`
     // would add some); the mismatched one has the example plant's.
@@ -365,6 +460,14 @@ fn simulate_plant<const N: usize>(
             &SVector::from_column_slice(qd),
             &mut out,
         )?;
+        if delay > 0 {
+            // The controller runs once per sample: apply the torque of `delay` samples ago.
+            pending.push_back(out);
+            if pending.len() > delay + 1 {
+                pending.pop_front();
+            }
+            out = pending[0];
+        }
         tau.copy_from_slice(out.as_slice());
         Ok(())
     };
@@ -402,29 +505,47 @@ fn compare_on<const N: usize>(
             example.uncertainty(args.payload),
         )
     };
+    // The start state (at rest, `--offset` from the reference) for V(0).
+    let (mut q0, qd_d0, _) = sample::<N>(reference, 0.0).map_err(e)?;
+    let e0 = SVector::<f64, N>::repeat(-args.offset);
+    q0.add_scalar_mut(args.offset);
+    let mut m0 = SMatrix::<f64, N, N>::zeros();
+    ModelDynamics::new(plant_model.clone())
+        .mass_matrix(q0.as_slice(), m0.as_mut_slice())
+        .map_err(e)?;
     // DCAL bounds and gains.
     let start = std::time::Instant::now();
-    let (bounds, gains, analysis) = dcal_design::<N>(nominal, &uncertainty, reference, args)?;
+    let (bounds, gains, analysis) = dcal_design::<N>(
+        nominal,
+        &uncertainty,
+        reference,
+        args,
+        &(e0, qd_d0 + e0 * DCAL_LAMBDA, m0),
+    )?;
     let lambda = gains.lambda;
     let mut nom = (robot.generated)();
     let dcal_law = DcalLaw::new(nom.as_ref(), gains).map_err(|e| e.to_string())?;
     let pd_law =
         PdGravityLaw::new(nom.as_ref(), gains.kp + gains.kv * lambda, gains.kv).map_err(e)?;
     let ct_law = ComputedTorqueLaw::<N>::new(nom.as_ref(), args.omega).map_err(e)?;
-    let (mut q0, _, _) = sample::<N>(reference, 0.0).map_err(e)?;
-    q0.add_scalar_mut(args.offset);
     let options = AdaptiveOptions {
         duration,
         rtol: 1e-8,
         atol: 1e-10,
         max_step: 1e-3,
-        mode: ControlMode::Continuous,
+        mode: args
+            .rate
+            .map_or(ControlMode::Continuous, |rate| ControlMode::Sampled {
+                period: 1.0 / rate,
+            }),
+        velocity_limit: Some(DIVERGED_VELOCITY),
     };
     let simulate = |control: &mut JointController<'_, N>| {
         simulate_plant::<N>(
             &plant_model,
             args.exact,
             args.saturate,
+            args.delay,
             &q0,
             &options,
             control,
@@ -495,9 +616,11 @@ fn compare_on<const N: usize>(
             zeta: analysis.zeta,
             ultimate_state_bound: analysis.ultimate_state_bound(),
             ultimate_error_bound: analysis.ultimate_error_bound(),
-            analysis_applies: !args.saturate,
+            analysis_applies: !args.saturate && args.rate.is_none(),
+            decay: analysis.decay,
         },
         duration,
+        rate: args.rate,
         wall_time: (bounds_time, simulation_time),
     })
 }
@@ -635,6 +758,7 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
                     "rms_error": c.rms_error, "max_error": c.max_error,
                     "ultimate_error": c.ultimate_error, "peak_torque": c.peak_torque,
                     "saturated_seconds": c.saturated_time, "steps": c.steps,
+                    "diverged_at": c.diverged_at,
                 }),
             );
         }
@@ -650,6 +774,7 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
             "lambda1": d.lambda[0], "lambda2": d.lambda[1], "lambda3": d.lambda[2],
             "zeta": [d.zeta.z1, d.zeta.z2, d.zeta.z3, d.zeta.z4],
             "analysis_applies": d.analysis_applies,
+            "gains": args.gains, "tube": d.bounds.tube, "decay_rate": d.decay,
         });
         if let (Some(obj), Some(extra)) = (
             out.get_mut("dcal").and_then(|v| v.as_object_mut()),
@@ -657,11 +782,13 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
         ) {
             obj.extend(extra.clone());
         }
+        out.insert("rate".into(), json!(r.rate));
+        out.insert("delay_samples".into(), json!(args.delay));
         println!("{}", serde_json::Value::Object(out));
         return Ok(());
     }
     println!(
-        "{}, {:.2} s {} reference, plant: {}; ω = {} rad/s critically damped",
+        "{}, {:.2} s {} reference, plant: {}; ω = {} rad/s critically damped ({} gains), {}",
         display_name(r.robot),
         r.duration,
         if args.reference == "topp" {
@@ -677,7 +804,16 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
                 args.payload
             )
         },
-        args.omega
+        args.omega,
+        args.gains,
+        match r.rate {
+            Some(rate) if args.delay > 0 => format!(
+                "every controller sampled at {rate} Hz (zero-order hold), its torque applied {} sample(s) late",
+                args.delay
+            ),
+            Some(rate) => format!("every controller sampled at {rate} Hz (zero-order hold)"),
+            None => "continuous-time controllers".into(),
+        }
     );
     println!(
         "{:<16} {:>11} {:>11} {:>14} {:>12} {:>8}",
@@ -685,8 +821,16 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
     );
     for c in &r.runs {
         println!(
-            "{:<16} {:>11.3e} {:>11.3e} {:>14.3e} {:>12.2} {:>8}",
-            c.name, c.rms_error, c.max_error, c.ultimate_error, c.peak_torque, c.steps
+            "{:<16} {:>11.3e} {:>11.3e} {:>14.3e} {:>12.2} {:>8}{}",
+            c.name,
+            c.rms_error,
+            c.max_error,
+            c.ultimate_error,
+            c.peak_torque,
+            c.steps,
+            c.diverged_at.map_or(String::new(), |t| format!(
+                "  diverged at t = {t:.3} s (a joint speed passed {DIVERGED_VELOCITY} rad/s; statistics up to there)"
+            ))
         );
     }
     if args.saturate {
@@ -698,6 +842,11 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
         println!(
             "--saturate: torques clipped at the URDF effort limits in the plant, for {}; the DCAL analysis assumes no saturation, so its bounds below are evaluated, not claimed",
             times.join(", ")
+        );
+    }
+    if let Some(rate) = r.rate {
+        println!(
+            "--rate {rate}: the DCAL bounds below are the continuous-time analysis' — evaluated on the sampled run, not claimed for it"
         );
     }
     println!(

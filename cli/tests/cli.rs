@@ -681,47 +681,114 @@ fn compare_json(args: &[&str]) -> serde_json::Value {
 
 #[test]
 fn compare_dcal_stays_under_its_bounds_and_epsilon_shrinks_the_error() {
-    // Step 6 of the DCAL derivation (runtime/control/src/dcal/mod.rs): with the +2 kg payload,
+    // Step 6 of the DCAL derivation (runtime/control/src/dcal/mod.rs), for the shaped gains
+    // (the default, in the inertia metric) and the isotropic ones: with the +2 kg payload,
     // heavier links and friction, over 10 s from a 0.05 rad offset, V(t) stays under
-    // V(0)e^{−(λ₃/λ₂)t} + (λ₂ε/λ₃)(1 − e^{…}) at every step, ‖e‖ under √(2V_bound/k_p,min),
-    // the ultimate error (last half) inside both asymptotic bounds; halving ε shrinks it.
-    let full = compare_json(&[]);
-    let half = compare_json(&["--epsilon", "0.5"]);
-    for (j, eps) in [(&full, 1.0), (&half, 0.5)] {
-        let d = &j["dcal"];
-        assert_eq!(d["epsilon"].as_f64().unwrap(), eps);
-        assert_eq!(d["v_bound_held"], true, "{d}");
-        assert_eq!(d["error_bound_held"], true, "{d}");
-        let ult = d["ultimate_error"].as_f64().unwrap();
-        let bound = d["predicted_error_bound"].as_f64().unwrap();
-        assert!(
-            ult < bound && bound < d["predicted_bound"].as_f64().unwrap(),
-            "{d}"
-        );
-        // The 0.13 rad start is outside; the error enters the bound and stays (well before
-        // the last half).
-        let entered = d["entered_bound_at"].as_f64().expect("entered the bound");
-        assert!(entered > 0.0 && entered < 0.5 * 10.0, "{d}");
-        for key in ["pd", "computed_torque", "tracking", "dcal"] {
-            for field in ["rms_error", "max_error", "ultimate_error", "peak_torque"] {
-                let v = j[key][field].as_f64().unwrap_or(f64::NAN);
-                assert!(v.is_finite() && v >= 0.0, "{key}.{field} = {v}");
+    // V(0)e^{−ct} + (ε/c)(1 − e^{−ct}) at every step, ‖e‖ under √(2V_bound/k_p,min), the
+    // ultimate error (last half) inside both asymptotic bounds; halving ε shrinks it.
+    for gains in ["shaped", "isotropic"] {
+        let full = compare_json(&["--gains", gains]);
+        let half = compare_json(&["--gains", gains, "--epsilon", "0.5"]);
+        for (j, eps) in [(&full, 1.0), (&half, 0.5)] {
+            let d = &j["dcal"];
+            assert_eq!(d["gains"], gains);
+            assert_eq!(d["epsilon"].as_f64().unwrap(), eps);
+            assert_eq!(d["v_bound_held"], true, "{gains}: {d}");
+            assert_eq!(d["error_bound_held"], true, "{gains}: {d}");
+            assert_eq!(j["rate"], serde_json::Value::Null);
+            let ult = d["ultimate_error"].as_f64().unwrap();
+            let bound = d["predicted_error_bound"].as_f64().unwrap();
+            assert!(ult < bound, "{gains}: {d}");
+            let entered = d["entered_bound_at"].as_f64().expect("entered the bound");
+            assert!((0.0..0.5 * 10.0).contains(&entered), "{gains}: {d}");
+            if gains == "isotropic" {
+                // The 0.13 rad start is outside the isotropic bound: the error enters it and
+                // stays, well before the last half. (The shaped bound on ‖e‖ in radians is
+                // loose: V weighs the light wrist's error by its small inertia.)
+                assert!(
+                    bound < d["predicted_bound"].as_f64().unwrap() && entered > 0.0,
+                    "{d}"
+                );
+            } else {
+                assert!(d["tube"].as_f64().unwrap() > 0.0, "{d}");
+            }
+            for key in ["pd", "computed_torque", "tracking", "dcal"] {
+                assert_eq!(j[key]["diverged_at"], serde_json::Value::Null, "{key}");
+                for field in ["rms_error", "max_error", "ultimate_error", "peak_torque"] {
+                    let v = j[key][field].as_f64().unwrap_or(f64::NAN);
+                    assert!(v.is_finite() && v >= 0.0, "{key}.{field} = {v}");
+                }
             }
         }
+        let (u1, u2) = (
+            full["dcal"]["ultimate_error"].as_f64().unwrap(),
+            half["dcal"]["ultimate_error"].as_f64().unwrap(),
+        );
+        assert!(u2 < 0.9 * u1, "{gains}: ε = 0.5: {u2}, ε = 1: {u1}");
+        // The trade-off: under the unknown payload the robust law beats computed torque at
+        // the same nominal bandwidth; the tracking law on joint rows is computed torque (A = I).
+        let ct = full["computed_torque"]["ultimate_error"].as_f64().unwrap();
+        assert!(u1 < ct, "{gains}: dcal {u1} vs computed torque {ct}");
+        let tr = full["tracking"]["ultimate_error"].as_f64().unwrap();
+        assert!(
+            (tr - ct).abs() < 1e-6 * ct,
+            "tracking {tr} vs computed torque {ct}"
+        );
     }
-    let (u1, u2) = (
-        full["dcal"]["ultimate_error"].as_f64().unwrap(),
-        half["dcal"]["ultimate_error"].as_f64().unwrap(),
+}
+
+#[test]
+fn compare_sampled_at_1khz_shaped_gains_hold_and_isotropic_ones_diverge() {
+    // Every controller behind a zero-order hold at 1 kHz, the plant integrated finely: the
+    // shaped DCAL gains stay stable with an ultimate error within 2× the continuous one; the
+    // isotropic gains (the wrist driven at the shoulder's gains, K_v T/m ≫ 2) diverge within
+    // milliseconds, reported per controller, exit 0.
+    let continuous = compare_json(&["--duration", "5"]);
+    let sampled = compare_json(&["--duration", "5", "--rate", "1000"]);
+    assert_eq!(sampled["rate"].as_f64(), Some(1000.0));
+    assert_eq!(sampled["dcal"]["analysis_applies"], false);
+    for key in ["pd", "computed_torque", "tracking", "dcal"] {
+        assert_eq!(
+            sampled[key]["diverged_at"],
+            serde_json::Value::Null,
+            "{key}"
+        );
+        // A sampled run has at least one step per sample.
+        assert!(sampled[key]["steps"].as_u64().unwrap() >= 5000, "{key}");
+    }
+    let (c, s) = (
+        continuous["dcal"]["ultimate_error"].as_f64().unwrap(),
+        sampled["dcal"]["ultimate_error"].as_f64().unwrap(),
     );
-    assert!(u2 < 0.9 * u1, "ε = 0.5: {u2}, ε = 1: {u1}");
-    // The trade-off: under the unknown payload the robust law beats computed torque at the
-    // same nominal bandwidth; the tracking law on joint rows is computed torque (A = I).
-    let ct = full["computed_torque"]["ultimate_error"].as_f64().unwrap();
-    assert!(u1 < ct, "dcal {u1} vs computed torque {ct}");
-    let tr = full["tracking"]["ultimate_error"].as_f64().unwrap();
+    assert!(s <= 2.0 * c, "1 kHz {s} vs continuous {c}");
+    // One sample of computation delay (the torque of t_k applied at t_{k+1}): the shaped
+    // loop stays bounded (measured; no bound is claimed for it).
+    let late = compare_json(&["--duration", "2.5", "--rate", "1000", "--delay", "1"]);
+    assert_eq!(late["delay_samples"].as_u64(), Some(1));
+    assert_eq!(late["dcal"]["diverged_at"], serde_json::Value::Null);
+    assert!(late["dcal"]["max_error"].as_f64().unwrap() < 0.2);
+    let isotropic = compare_json(&["--duration", "5", "--rate", "1000", "--gains", "isotropic"]);
+    for key in ["pd", "dcal"] {
+        let t = isotropic[key]["diverged_at"].as_f64().expect("diverged");
+        assert!(t < 0.1, "{key}: {t}");
+    }
+    assert_eq!(
+        isotropic["computed_torque"]["diverged_at"],
+        serde_json::Value::Null
+    );
+    let (code, out, _) = gendyn(&[
+        "compare",
+        "--duration",
+        "1",
+        "--rate",
+        "1000",
+        "--gains",
+        "isotropic",
+    ]);
+    assert_eq!(code, 0);
     assert!(
-        (tr - ct).abs() < 1e-6 * ct,
-        "tracking {tr} vs computed torque {ct}"
+        out.contains("diverged at t = ") && out.contains("not claimed"),
+        "{out}"
     );
 }
 
@@ -743,15 +810,23 @@ fn compare_with_an_exact_model_tracks_exactly() {
 #[test]
 fn compare_follows_a_time_optimal_reference() {
     // The TOPP motion along a spline through the same waypoints (half the URDF limits): at
-    // ω = 10 the reference is too fast for the analysis (the error says which condition
-    // fails); at ω = 20 the bounds hold.
-    let (code, _, err) = gendyn(&["compare", "--reference", "topp", "--duration", "5"]);
+    // ω = 5 the reference is too fast for the analysis (the error says which condition
+    // fails); at ω = 10 the bounds hold.
+    let (code, _, err) = gendyn(&[
+        "compare",
+        "--reference",
+        "topp",
+        "--duration",
+        "5",
+        "--omega",
+        "5",
+    ]);
     assert_ne!(code, 0);
     assert!(
         err.contains("4ab > ζ₁²") && err.contains("--omega"),
         "{err}"
     );
-    let j = compare_json(&["--reference", "topp", "--duration", "5", "--omega", "20"]);
+    let j = compare_json(&["--reference", "topp", "--duration", "5"]);
     let d = &j["dcal"];
     assert_eq!(d["v_bound_held"], true, "{d}");
     assert_eq!(d["error_bound_held"], true, "{d}");
@@ -766,6 +841,13 @@ fn compare_rejects_bad_options() {
         &["compare", "--duration", "nan"],
         &["compare", "--omega", "1"],
         &["compare", "--reference", "spline"],
+        &["compare", "--rate", "0"],
+        &["compare", "--rate", "nan"],
+        &["compare", "--rate", "-1000"],
+        &["compare", "--rate", "1e7"],
+        &["compare", "--gains", "diagonal"],
+        &["compare", "--delay", "1"],
+        &["compare", "--rate", "1000", "--delay", "11"],
     ] {
         let (code, _, err) = gendyn(args);
         assert_ne!(code, 0, "{args:?}");
@@ -919,7 +1001,17 @@ fn every_plot_reads_well_short_tick_labels_legends_and_no_hidden_curves() {
     let (track, compare, topp) = (path("track"), path("compare"), path("topp"));
     for (args, file) in [
         (vec!["track", "--plot"], &track),
-        (vec!["compare", "--duration", "3", "--plot"], &compare),
+        (
+            vec![
+                "compare",
+                "--duration",
+                "3",
+                "--gains",
+                "isotropic",
+                "--plot",
+            ],
+            &compare,
+        ),
         (vec!["topp", "--plot"], &topp),
     ] {
         let mut args = args.clone();
