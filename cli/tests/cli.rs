@@ -766,7 +766,9 @@ fn compare_sampled_at_1khz_shaped_gains_hold_and_isotropic_ones_diverge() {
     let late = compare_json(&["--duration", "2.5", "--rate", "1000", "--delay", "1"]);
     assert_eq!(late["delay_samples"].as_u64(), Some(1));
     assert_eq!(late["dcal"]["diverged_at"], serde_json::Value::Null);
-    assert!(late["dcal"]["max_error"].as_f64().unwrap() < 0.2);
+    // (The largest error is the 0.13 rad start; the last half shows whether it settled.)
+    let settled = late["dcal"]["ultimate_error"].as_f64().unwrap();
+    assert!(settled < 0.1, "one-sample delay: ultimate ‖e‖ {settled}");
     let isotropic = compare_json(&["--duration", "5", "--rate", "1000", "--gains", "isotropic"]);
     for key in ["pd", "dcal"] {
         let t = isotropic[key]["diverged_at"].as_f64().expect("diverged");

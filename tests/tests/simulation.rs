@@ -624,8 +624,8 @@ fn pd_with_gravity_compensation_holds_a_pose_and_rejects_bad_gains() {
 fn an_adaptive_run_past_its_velocity_limit_stops_and_says_when() {
     // Positive velocity feedback τ = 50 q̇ on the Panda from a small push: the speed grows
     // without bound; with a 10 rad/s limit the run ends at the first step beyond it (no
-    // error, the last logged speed is past the limit, the one before is not), without a
-    // limit it runs to the end or fails, and a limit ≤ 0 is refused.
+    // error, the last logged speed is past the limit, the one before is not), and a limit
+    // that is not finite and > 0 is refused.
     use gendyn_control::simulate::{simulate_adaptive, AdaptiveOptions};
     let mut robot = gendyn_robots::Panda;
     let mut plant = Plant::new(&mut robot);

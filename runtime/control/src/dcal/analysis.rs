@@ -589,7 +589,6 @@ impl DynamicsBounds {
         let mut buf = vec![0.0; n * n];
         let (mut gp, mut gm) = (vec![0.0; n], vec![0.0; n]);
         let mut dg = DMatrix::<f64>::zeros(n, n);
-        let mut q_step = vec![0.0; n];
         let congruent = |a: &DMatrix<f64>| p * a * p;
         let directions: Vec<Vec<f64>> = (0..n)
             .map(|k| p.column(k).iter().copied().collect())
@@ -624,12 +623,8 @@ impl DynamicsBounds {
                 c2 += congruent(&coriolis(plant, q, v)?).norm_squared();
             }
             for (l, dir) in directions.iter().enumerate() {
-                let mut at = |sign: f64| {
-                    q_step
-                        .iter_mut()
-                        .zip(q.iter().zip(dir))
-                        .for_each(|(x, (q, d))| *x = q + sign * h * d);
-                    q_step.clone()
+                let at = |sign: f64| -> Vec<f64> {
+                    q.iter().zip(dir).map(|(q, d)| q + sign * h * d).collect()
                 };
                 let (qp, qm) = (at(1.0), at(-1.0));
                 let dm = (mass(plant, &qp)? - mass(plant, &qm)?) / (2.0 * h);
@@ -1006,12 +1001,13 @@ impl<const N: usize> DcalAnalysis<N> {
     /// hold wherever the motion can go and the argument closes (while the state is in the
     /// tube, `V` obeys the bound, which keeps it in the tube). Full turns need no check.
     pub fn check_tube(&self, v0: f64) -> Result<(), DcalError> {
+        let largest = self.largest_error(v0);
         match self.tube {
-            Some(radius) if self.largest_error(v0).is_nan() || self.largest_error(v0) > radius => Err(DcalError::GainCondition {
+            Some(radius) if largest.is_nan() || largest > radius => Err(DcalError::GainCondition {
                 condition: "the error bound stays in the tube",
                 detail: format!(
                     "from V(0) = {v0:.4e} the bound allows ‖q_d − q‖_W up to {:.4}, beyond the tube radius {radius} the constants were sampled in",
-                    self.largest_error(v0)
+                    largest
                 ),
             }),
             _ => Ok(()),
