@@ -21,7 +21,10 @@
 //!
 //! With `--rate HZ` every controller runs behind a zero-order hold at that rate while the
 //! plant is integrated finely (steps end on the sample times); a loop that diverges (a joint
-//! speed past [`DIVERGED_VELOCITY`]) is stopped and reported, not an error.
+//! speed past [`DIVERGED_VELOCITY`]) is stopped and reported, not an error. The DCAL run is
+//! then checked against the sampled-data bound of [`DcalAnalysis::sampled`] (the DCAL module
+//! docs, step 7); a period longer than [`DcalAnalysis::largest_period`] is an error naming it,
+//! unless `--unverified-rate` (the continuous-time bounds are then evaluated, not claimed).
 //! The plant's Coulomb friction is regularised (`tanh(q̇/0.01)`, the same bound) and its
 //! torques are not clamped unless `--saturate` (the analysis assumes no saturation; peak
 //! torques are reported). Integration: adaptive Dormand–Prince 5(4), `rtol = 1e-8`,
@@ -33,7 +36,7 @@ use gendyn_codegen::{ConstraintSet, Interpreted};
 use gendyn_control::baseline::{ComputedTorqueLaw, PdGravityLaw};
 use gendyn_control::dcal::{
     inertia_metric, BoundCheck, BoundOptions, DcalAnalysis, DcalBounds, DcalError, DcalGains,
-    DcalLaw, Zeta,
+    DcalLaw, SampledBound, Zeta,
 };
 use gendyn_control::reference::JointReference;
 use gendyn_control::simulate::{
@@ -100,9 +103,15 @@ pub struct CompareArgs {
     /// communication delay; 0–10).
     #[arg(long, default_value_t = 0)]
     pub delay: usize,
-    /// The DCAL (and PD) gains: `shaped` (critically damped at ω for each joint's own
-    /// inertia, in the coordinates scaled by √M₀,ii) or `isotropic` (the same gain on every
-    /// joint, critically damped at ω for the largest inertia).
+    /// With `--rate`: run at a period longer than the largest the DCAL sampled-data analysis
+    /// admits (its bounds are then evaluated on the run, not claimed; without this flag such
+    /// a rate is an error naming the largest admitted period).
+    #[arg(long)]
+    pub unverified_rate: bool,
+    /// The DCAL (and PD) gains: `shaped` (critically damped at ω for the inertia of each
+    /// direction of motion, in the coordinates of the nominal inertia along the reference)
+    /// or `isotropic` (the same gain on every joint, critically damped at ω for the largest
+    /// inertia).
     #[arg(long, default_value = "shaped")]
     pub gains: String,
     /// Write an SVG of the error norms over time with the predicted DCAL bound.
@@ -163,11 +172,18 @@ pub struct DcalReport {
     pub ultimate_state_bound: f64,
     /// The asymptotic bound on `‖e‖`.
     pub ultimate_error_bound: f64,
-    /// Whether the analysis' assumptions hold for the run (false with `--saturate` or
-    /// `--rate`: the continuous-time bounds are still evaluated, not claimed).
+    /// Whether the analysis' assumptions hold for the run (false with `--saturate`, with
+    /// `--delay`, or with `--rate` beyond the largest admitted period: the bounds are still
+    /// evaluated, not claimed).
     pub analysis_applies: bool,
-    /// The decay rate `c` of the V bound.
+    /// The decay rate `c` of the continuous-time V bound.
     pub decay: f64,
+    /// The largest sample period the sampled-data bound holds for from this start (`None`:
+    /// not even 1 ns).
+    pub max_period: Option<f64>,
+    /// With `--rate` at an admitted period: the sampled-data bound the run is checked
+    /// against (`check` then refers to it).
+    pub sampled: Option<SampledBound>,
 }
 
 /// Everything `gendyn compare` computed.
@@ -285,6 +301,9 @@ fn check_args(args: &CompareArgs) -> Result<(), String> {
                 "--rate must be a sample rate in [1, 1e6] Hz, got {rate}"
             ));
         }
+    }
+    if args.unverified_rate && args.rate.is_none() {
+        return Err("--unverified-rate needs --rate".into());
     }
     if args.delay > 10 || (args.delay > 0 && args.rate.is_none()) {
         return Err(format!(
@@ -522,6 +541,25 @@ fn compare_on<const N: usize>(
         args,
         &(e0, qd_d0 + e0 * DCAL_LAMBDA, m0),
     )?;
+    let v0 = analysis.lyapunov(&m0, &e0, &(qd_d0 + e0 * DCAL_LAMBDA));
+    let max_period = analysis.largest_period(v0).ok();
+    let sampled = match args.rate {
+        None => None,
+        Some(rate) => match analysis.sampled(1.0 / rate, v0) {
+            Ok(bound) => Some(bound),
+            Err(_) if args.unverified_rate => None,
+            Err(e) => {
+                return Err(format!(
+                    "--rate {rate} Hz: the DCAL sampled-data analysis does not hold at T = {:.3e} s ({e}); {}; pass --unverified-rate to run it anyway, the bounds evaluated on the run, not claimed",
+                    1.0 / rate,
+                    match max_period {
+                        Some(t) => format!("it admits periods up to {t:.3e} s (rates from {:.0} Hz)", (1.0 / t).ceil()),
+                        None => "it admits no period".into(),
+                    }
+                ))
+            }
+        },
+    };
     let lambda = gains.lambda;
     let mut nom = (robot.generated)();
     let dcal_law = DcalLaw::new(nom.as_ref(), gains).map_err(|e| e.to_string())?;
@@ -596,9 +634,13 @@ fn compare_on<const N: usize>(
     let simulation_time = start.elapsed().as_secs_f64();
     // V along the DCAL run, with the plant's M.
     let mut plant_dynamics = ModelDynamics::new(plant_model.clone());
-    let check = analysis
-        .check_run(&mut plant_dynamics, reference, &dcal.motion)
-        .map_err(e)?;
+    let check = match &sampled {
+        Some(bound) => {
+            analysis.check_sampled_run(bound, &mut plant_dynamics, reference, &dcal.motion)
+        }
+        None => analysis.check_run(&mut plant_dynamics, reference, &dcal.motion),
+    }
+    .map_err(e)?;
     let effort: Vec<f64> = nominal.joints().iter().map(|j| j.limits.effort).collect();
     Ok(CompareReport {
         robot: robot.name,
@@ -614,10 +656,18 @@ fn compare_on<const N: usize>(
             epsilon: gains.eps,
             lambda: [analysis.lambda1, analysis.lambda2, analysis.lambda3],
             zeta: analysis.zeta,
-            ultimate_state_bound: analysis.ultimate_state_bound(),
-            ultimate_error_bound: analysis.ultimate_error_bound(),
-            analysis_applies: !args.saturate && args.rate.is_none(),
+            ultimate_state_bound: sampled.map_or(analysis.ultimate_state_bound(), |b| {
+                b.ultimate_state_bound()
+            }),
+            ultimate_error_bound: sampled.map_or(analysis.ultimate_error_bound(), |b| {
+                b.ultimate_error_bound()
+            }),
+            analysis_applies: !args.saturate
+                && args.delay == 0
+                && (args.rate.is_none() || sampled.is_some()),
             decay: analysis.decay,
+            max_period,
+            sampled,
         },
         duration,
         rate: args.rate,
@@ -775,6 +825,12 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
             "zeta": [d.zeta.z1, d.zeta.z2, d.zeta.z3, d.zeta.z4],
             "analysis_applies": d.analysis_applies,
             "gains": args.gains, "tube": d.bounds.tube, "decay_rate": d.decay,
+            "max_period": d.max_period,
+            "sampled": d.sampled.map(|b| json!({
+                "period": b.period, "level": b.level, "decay_rate": b.decay,
+                "epsilon": b.epsilon, "ultimate_error_bound": b.ultimate_error_bound(),
+                "robust_tangent": b.robust_tangent,
+            })),
         });
         if let (Some(obj), Some(extra)) = (
             out.get_mut("dcal").and_then(|v| v.as_object_mut()),
@@ -844,10 +900,28 @@ pub fn run(args: &CompareArgs) -> Result<(), String> {
             times.join(", ")
         );
     }
-    if let Some(rate) = r.rate {
-        println!(
-            "--rate {rate}: the DCAL bounds below are the continuous-time analysis' — evaluated on the sampled run, not claimed for it"
-        );
+    let admitted = d.max_period.map_or("no period".to_string(), |t| {
+        format!(
+            "periods up to T_max = {t:.3e} s (rates from {:.0} Hz)",
+            (1.0 / t).ceil()
+        )
+    });
+    match (r.rate, &d.sampled) {
+        (Some(rate), Some(b)) => println!(
+            "--rate {rate}: the DCAL bounds below are the sampled-data analysis' at T = {:.3e} s (V̇ ≤ −c_T V + ε_T, c_T = {:.3}, ε_T = {:.3}; it admits {admitted}){}",
+            b.period,
+            b.decay,
+            b.epsilon,
+            if args.delay > 0 {
+                "; it assumes no delay, so with --delay they are evaluated, not claimed"
+            } else {
+                ""
+            }
+        ),
+        (Some(rate), None) => println!(
+            "--rate {rate} --unverified-rate: the DCAL sampled-data analysis admits {admitted}, so the bounds below are the continuous-time analysis' — evaluated on the sampled run, not claimed for it"
+        ),
+        (None, _) => println!("dcal: the sampled-data analysis admits {admitted}"),
     }
     println!(
         "dcal: ρ = {:.3} N·m (payload {:.3}, links {:.3}, viscous {:.3}, Coulomb {:.3}), ε = {}, ζ = ({:.1}, {:.1}, {:.1}, {:.1})",

@@ -61,13 +61,16 @@ fn track_circle() -> Result<(), String> {
 }
 
 /// Robust tracking under model error: the `gendyn compare` defaults (Panda, +2 kg unknown
-/// payload, friction; PD, computed torque, tracking, DCAL), plot to the temporary directory,
-/// and the DCAL's Lyapunov bound checked.
+/// payload, friction; PD, computed torque, tracking, DCAL) with every controller sampled at
+/// 1 kHz, as a real loop runs — a period beyond what the DCAL sampled-data analysis admits,
+/// so its bounds are evaluated on the run (and checked), not claimed; plot to the temporary
+/// directory.
 fn robust_comparison() -> Result<(), String> {
-    let args: crate::compare::CompareArgs = parse_args("compare", &[])?;
+    let args: crate::compare::CompareArgs =
+        parse_args("compare", &["--rate", "1000", "--unverified-rate"])?;
     let r = crate::compare::run_compare(&args)?;
     println!(
-        "\nrobust tracking (`gendyn compare`): Panda with an unknown +{} kg payload and joint friction, {:.0} s, ω = {} rad/s for every controller",
+        "\nrobust tracking (`gendyn compare --rate 1000 --unverified-rate`): Panda with an unknown +{} kg payload and joint friction, {:.0} s, ω = {} rad/s for every controller, each sampled at 1 kHz (zero-order hold)",
         args.payload, r.duration, args.omega
     );
     for c in &r.runs {
@@ -78,11 +81,12 @@ fn robust_comparison() -> Result<(), String> {
     }
     let d = &r.dcal;
     println!(
-        "  dcal: ρ = {:.2} N·m, predicted ultimate ‖e‖ ≤ {:.2e} rad (‖x‖ ≤ {:.1}), V(t) under its bound: {}",
+        "  dcal: ρ = {:.2} N·m, continuous-time ultimate ‖e‖ ≤ {:.2e} rad (‖x‖ ≤ {:.1}), V(t) of the 1 kHz run under that bound: {} — evaluated, not claimed: the sampled-data analysis admits periods up to {} only",
         d.bounds.robust.rho,
         d.ultimate_error_bound,
         d.ultimate_state_bound,
-        d.check.v_bound_held
+        d.check.v_bound_held,
+        d.max_period.map_or("none".into(), |t| format!("{:.1} µs", t * 1e6)),
     );
     let plot = std::env::temp_dir().join("gendyn-demo-compare.svg");
     crate::compare::write_plot(&plot, &r)?;

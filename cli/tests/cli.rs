@@ -742,11 +742,14 @@ fn compare_sampled_at_1khz_shaped_gains_hold_and_isotropic_ones_diverge() {
     // Every controller behind a zero-order hold at 1 kHz, the plant integrated finely: the
     // shaped DCAL gains stay stable with an ultimate error within 2× the continuous one; the
     // isotropic gains (the wrist driven at the shoulder's gains, K_v T/m ≫ 2) diverge within
-    // milliseconds, reported per controller, exit 0.
+    // milliseconds, reported per controller, exit 0. 1 kHz is beyond the period the
+    // sampled-data analysis admits (`--unverified-rate`: the bounds evaluated, not claimed).
     let continuous = compare_json(&["--duration", "5"]);
-    let sampled = compare_json(&["--duration", "5", "--rate", "1000"]);
+    let sampled = compare_json(&["--duration", "5", "--rate", "1000", "--unverified-rate"]);
     assert_eq!(sampled["rate"].as_f64(), Some(1000.0));
     assert_eq!(sampled["dcal"]["analysis_applies"], false);
+    assert_eq!(sampled["dcal"]["sampled"], serde_json::Value::Null);
+    assert!(sampled["dcal"]["max_period"].as_f64().unwrap() < 1e-3);
     for key in ["pd", "computed_torque", "tracking", "dcal"] {
         assert_eq!(
             sampled[key]["diverged_at"],
@@ -763,13 +766,29 @@ fn compare_sampled_at_1khz_shaped_gains_hold_and_isotropic_ones_diverge() {
     assert!(s <= 2.0 * c, "1 kHz {s} vs continuous {c}");
     // One sample of computation delay (the torque of t_k applied at t_{k+1}): the shaped
     // loop stays bounded (measured; no bound is claimed for it).
-    let late = compare_json(&["--duration", "2.5", "--rate", "1000", "--delay", "1"]);
+    let late = compare_json(&[
+        "--duration",
+        "2.5",
+        "--rate",
+        "1000",
+        "--unverified-rate",
+        "--delay",
+        "1",
+    ]);
     assert_eq!(late["delay_samples"].as_u64(), Some(1));
     assert_eq!(late["dcal"]["diverged_at"], serde_json::Value::Null);
     // (The largest error is the 0.13 rad start; the last half shows whether it settled.)
     let settled = late["dcal"]["ultimate_error"].as_f64().unwrap();
     assert!(settled < 0.1, "one-sample delay: ultimate ‖e‖ {settled}");
-    let isotropic = compare_json(&["--duration", "5", "--rate", "1000", "--gains", "isotropic"]);
+    let isotropic = compare_json(&[
+        "--duration",
+        "5",
+        "--rate",
+        "1000",
+        "--unverified-rate",
+        "--gains",
+        "isotropic",
+    ]);
     for key in ["pd", "dcal"] {
         let t = isotropic[key]["diverged_at"].as_f64().expect("diverged");
         assert!(t < 0.1, "{key}: {t}");
@@ -784,6 +803,7 @@ fn compare_sampled_at_1khz_shaped_gains_hold_and_isotropic_ones_diverge() {
         "1",
         "--rate",
         "1000",
+        "--unverified-rate",
         "--gains",
         "isotropic",
     ]);
@@ -792,6 +812,44 @@ fn compare_sampled_at_1khz_shaped_gains_hold_and_isotropic_ones_diverge() {
         out.contains("diverged at t = ") && out.contains("not claimed"),
         "{out}"
     );
+}
+
+#[test]
+fn compare_sampled_within_the_largest_period_stays_under_the_sampled_bound() {
+    // Step 7 on the closed loop: at a rate the sampled-data analysis admits, V(t) of the
+    // sampled DCAL run stays under the sampled bound and ‖e‖ enters its ultimate bound; at
+    // twice the largest period the rate is refused unless `--unverified-rate`, and then the
+    // run is reported (here: stable, as the analysis is conservative).
+    let continuous = compare_json(&["--duration", "1.25"]);
+    let t_max = continuous["dcal"]["max_period"].as_f64().unwrap();
+    assert!(t_max > 1e-6 && t_max < 1e-3, "T_max = {t_max}");
+    let rate = (1.0 / t_max).ceil() * 1.001;
+    let rate_text = format!("{rate}");
+    let j = compare_json(&["--duration", "1.25", "--rate", &rate_text]);
+    let d = &j["dcal"];
+    assert_eq!(d["analysis_applies"], true, "{d}");
+    assert!(d["sampled"]["period"].as_f64().unwrap() <= t_max);
+    assert_eq!(d["v_bound_held"], true, "{d}");
+    assert_eq!(d["error_bound_held"], true, "{d}");
+    assert!(d["entered_bound_at"].as_f64().is_some(), "{d}");
+    let sampled_bound = d["sampled"]["ultimate_error_bound"].as_f64().unwrap();
+    assert!(
+        sampled_bound
+            >= continuous["dcal"]["predicted_error_bound"]
+                .as_f64()
+                .unwrap()
+    );
+    assert!(d["ultimate_error"].as_f64().unwrap() <= sampled_bound);
+    let half = format!("{}", 0.5 * rate);
+    let (code, _, err) = gendyn(&["compare", "--duration", "1.25", "--rate", &half]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("admits periods up to") && err.contains("--unverified-rate"),
+        "{err}"
+    );
+    let twice = compare_json(&["--duration", "1.25", "--rate", &half, "--unverified-rate"]);
+    assert_eq!(twice["dcal"]["analysis_applies"], false);
+    assert_eq!(twice["dcal"]["diverged_at"], serde_json::Value::Null);
 }
 
 #[test]
@@ -849,7 +907,17 @@ fn compare_rejects_bad_options() {
         &["compare", "--rate", "1e7"],
         &["compare", "--gains", "diagonal"],
         &["compare", "--delay", "1"],
-        &["compare", "--rate", "1000", "--delay", "11"],
+        &[
+            "compare",
+            "--rate",
+            "1000",
+            "--unverified-rate",
+            "--delay",
+            "11",
+        ],
+        &["compare", "--unverified-rate"],
+        // A period beyond what the sampled-data analysis admits.
+        &["compare", "--duration", "1.25", "--rate", "1000"],
     ] {
         let (code, _, err) = gendyn(args);
         assert_ne!(code, 0, "{args:?}");

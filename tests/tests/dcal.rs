@@ -210,6 +210,19 @@ impl Setup {
     fn force(&self, f: &V7) -> V7 {
         self.p * f
     }
+    /// `(q_d, q̇_d, q̈_d)` of the reference at `t`.
+    fn desired(&self, t: f64) -> (V7, V7, V7) {
+        let (mut q_d, mut qd_d, mut qdd_d) = (V7::zeros(), V7::zeros(), V7::zeros());
+        self.reference
+            .sample(
+                t,
+                q_d.as_mut_slice(),
+                qd_d.as_mut_slice(),
+                qdd_d.as_mut_slice(),
+            )
+            .unwrap();
+        (q_d, qd_d, qdd_d)
+    }
 }
 
 /// The comparison's setups on a 10 s reference with the +2 kg payload box: isotropic gains
@@ -341,15 +354,7 @@ fn rnea(d: &mut dyn Dynamics, q: &V7, qd: &V7, qdd: &V7) -> V7 {
 fn loop_state(rng: &mut TestRng, s: &Setup, plant: &mut RandomPlant, e_size: f64) -> LoopState {
     let g = &s.gains;
     let t = rng.range(0.0, s.reference.duration());
-    let (mut q_d, mut qd_d, mut qdd_d) = (V7::zeros(), V7::zeros(), V7::zeros());
-    s.reference
-        .sample(
-            t,
-            q_d.as_mut_slice(),
-            qd_d.as_mut_slice(),
-            qdd_d.as_mut_slice(),
-        )
-        .unwrap();
+    let (q_d, qd_d, qdd_d) = s.desired(t);
     // ‖ē‖ = ‖W^½ e‖ up to `e_size` (and inside the tube the constants hold in), ‖r̄‖ ≤ 2.
     let dir = |rng: &mut TestRng| V7::from_column_slice(&rng.vector(7, 1.0)).normalize();
     let e_size = e_size.min(s.tube.unwrap_or(f64::INFINITY));
@@ -1086,5 +1091,206 @@ fn step_3_the_reference_constants_bound_in_each_metric() {
             "{}: L_d {l_ratio}, c_d {c_ratio}",
             s.name
         );
+    }
+}
+
+/// The state `(ē, r̄)` of the DCAL loop on `plant` against the reference at `t`, from the
+/// joint state `(q, q̇)`, and `ṙ` under the torque `tau` (plant friction included).
+fn held_rates(
+    s: &Setup,
+    plant: &mut RandomPlant,
+    t: f64,
+    q: &V7,
+    qd: &V7,
+    tau: &V7,
+) -> (V7, V7, V7, V7) {
+    let g = &s.gains;
+    let (q_d, qd_d, qdd_d) = s.desired(t);
+    let friction = M7::from_diagonal(&plant.viscous) * qd + plant.coulomb.component_mul(&sign(qd));
+    let mut qdd = V7::zeros();
+    plant
+        .dynamics
+        .forward_dynamics(
+            q.as_slice(),
+            qd.as_slice(),
+            (tau - friction).as_slice(),
+            qdd.as_mut_slice(),
+        )
+        .unwrap();
+    let e = q_d - q;
+    let e_dot = qd_d - qd;
+    let r = e_dot + e * g.lambda;
+    (e, r, qdd_d - qdd + e_dot * g.lambda, qdd)
+}
+
+#[test]
+fn step_7_a_held_torque_moves_the_state_within_the_rate_bounds() {
+    // From random states x_k of a level set, on random plants of the box, the law's torque
+    // held over one period (the plant integrated by RK4 in 40 steps): at every point t of
+    // the interval, sup_{s ≤ t} ‖r̄̇(s)‖ ≤ α_r‖r̄(t)‖ + α_e‖ē(t)‖ + α₀ and the same for ‖ē̇‖
+    // ((iv)), and V̇(t) under the held torque ≤ −xᵀQ_T x + lᵀx + ε + 2ρTα₀ ((v)).
+    for s in setups() {
+        let g = &s.gains;
+        let an = DcalAnalysis::new(g, &s.bounds).unwrap();
+        // A level set inside the tube (isotropic: ‖ē‖ ≤ 0.3), the longest period on it
+        // (halving from 1 ms) whose increments are bounded.
+        let e_max = 0.5 * s.tube.unwrap_or(0.6);
+        let level = 0.5 * an.scaled_kp_min * e_max * e_max;
+        let mut period = 1e-3;
+        let bound = loop {
+            match an.sampled_on_level(period, level, 0.0) {
+                Ok(b) => break b,
+                Err(_) => period *= 0.5,
+            }
+        };
+        assert!(period > 1e-7, "{}: no period on the level", s.name);
+        let [a, b_t, z_t] = bound.q;
+        let [alpha_r, alpha_e, alpha_0] = bound.r_rate;
+        let [beta_r, beta_e, beta_0] = bound.e_rate;
+        let [l_e, l_r] = bound.linear;
+        let law = DcalLaw::new(&gendyn_robots::Panda, *g).unwrap();
+        let mut rng = TestRng::new(907);
+        let mut checked = 0;
+        let mut largest_use = 0.0f64;
+        while checked < 12 {
+            let mut plant = random_plant(&mut rng, s);
+            let x = loop_state(&mut rng, s, &mut plant, e_max);
+            let t0 = rng.range(0.0, s.reference.duration() - period);
+            // The state at t_k: the loop state's errors placed on the reference at t0.
+            let (q_d, qd_d, qdd_d) = s.desired(t0);
+            let (mut q, mut qd) = (q_d - x.e, qd_d + x.e * g.lambda - x.r);
+            let mut m = M7::zeros();
+            plant
+                .dynamics
+                .mass_matrix(q.as_slice(), m.as_mut_slice())
+                .unwrap();
+            if an.lyapunov(&m, &x.e, &x.r) > level {
+                continue;
+            }
+            checked += 1;
+            let tau = law
+                .control(&mut gendyn_robots::Panda, &q, &qd, &q_d, &qd_d, &qdd_d)
+                .unwrap()
+                .tau;
+            let steps = 40;
+            let h = period / steps as f64;
+            let (mut sup_r, mut sup_e) = (0.0f64, 0.0f64);
+            for k in 0..=steps {
+                let t = t0 + k as f64 * h;
+                let (e, r, r_dot, _) = held_rates(s, &mut plant, t, &q, &qd, &tau);
+                sup_r = sup_r.max(s.bar(&r_dot).norm());
+                sup_e = sup_e.max(s.bar(&(r - e * g.lambda)).norm());
+                let (en, rn) = (s.bar(&e).norm(), s.bar(&r).norm());
+                let r_bound = alpha_r * rn + alpha_e * en + alpha_0;
+                let e_bound = beta_r * rn + beta_e * en + beta_0;
+                assert!(
+                    sup_r <= r_bound,
+                    "{}: sup ‖r̄̇‖ = {sup_r} > {r_bound}",
+                    s.name
+                );
+                assert!(
+                    sup_e <= e_bound,
+                    "{}: sup ‖ē̇‖ = {sup_e} > {e_bound}",
+                    s.name
+                );
+                largest_use = largest_use.max(sup_r / r_bound);
+                // V̇ under the held torque: rᵀMṙ + ½rᵀṀr + eᵀK_p ė.
+                let (mut mp, mut mm) = (M7::zeros(), M7::zeros());
+                let d = &mut plant.dynamics;
+                d.mass_matrix((q + qd * 1e-6).as_slice(), mp.as_mut_slice())
+                    .unwrap();
+                d.mass_matrix((q - qd * 1e-6).as_slice(), mm.as_mut_slice())
+                    .unwrap();
+                d.mass_matrix(q.as_slice(), m.as_mut_slice()).unwrap();
+                let m_dot = (mp - mm) / 2e-6;
+                let v_dot = r.dot(&(m * r_dot))
+                    + 0.5 * r.dot(&(m_dot * r))
+                    + e.dot(&(g.kp * (r - e * g.lambda)));
+                let bound_v = -a * en * en - b_t * rn * rn
+                    + z_t * en * rn
+                    + l_e * en
+                    + l_r * rn
+                    + g.eps
+                    + 2.0 * g.rho * period * alpha_0;
+                assert!(
+                    v_dot <= bound_v + 1e-6 * bound_v.abs(),
+                    "{}: V̇ = {v_dot} > {bound_v} at s = {}",
+                    s.name,
+                    k as f64 * h
+                );
+                if k < steps {
+                    // One RK4 step of the plant under the held torque: stage `(q̇, q̈)` at
+                    // `t + dt` from the state moved by `dt` along the previous stage.
+                    let mut stage = |dt: f64, (dq, dqd): (V7, V7)| {
+                        let (qs, qds) = (q + dq * dt, qd + dqd * dt);
+                        (qds, held_rates(s, &mut plant, t + dt, &qs, &qds, &tau).3)
+                    };
+                    let k1 = stage(0.0, (V7::zeros(), V7::zeros()));
+                    let k2 = stage(0.5 * h, k1);
+                    let k3 = stage(0.5 * h, k2);
+                    let k4 = stage(h, k3);
+                    q += (k1.0 + k2.0 * 2.0 + k3.0 * 2.0 + k4.0) * (h / 6.0);
+                    qd += (k1.1 + k2.1 * 2.0 + k3.1 * 2.0 + k4.1) * (h / 6.0);
+                }
+            }
+        }
+        // Not vacuous: the rate bound is used by a fair fraction somewhere.
+        assert!(largest_use > 5e-3, "{}: {largest_use}", s.name);
+    }
+}
+
+#[test]
+fn step_7_the_sampled_bound_tends_to_the_continuous_one_and_has_a_largest_period() {
+    for s in setups() {
+        let g = &s.gains;
+        let an = DcalAnalysis::new(g, &s.bounds).unwrap();
+        // V(0) of a 0.05 rad offset on every joint, at rest on the reference.
+        let e0 = V7::repeat(0.05);
+        let v0 = 0.5 * e0.dot(&(g.kp * e0));
+        // T → 0: step 6's bound.
+        let tiny = an.sampled(1e-12, v0).unwrap();
+        assert!(
+            (tiny.decay / an.decay - 1.0).abs() < 1e-6,
+            "{}: c_T = {} vs c = {}",
+            s.name,
+            tiny.decay,
+            an.decay
+        );
+        assert!((tiny.epsilon / g.eps - 1.0).abs() < 1e-6);
+        // The largest period: the bound holds there, not at twice it; its ultimate level
+        // grows with T and is never below the continuous one.
+        let t_max = an.largest_period(v0).unwrap();
+        assert!(t_max > 1e-7 && t_max < 1e-2, "{}: T_max = {t_max}", s.name);
+        assert!(an.sampled(2.0 * t_max, v0).is_err());
+        let mut last = g.eps / an.decay;
+        for k in 1..=10 {
+            let b = an.sampled(t_max * k as f64 / 10.0, v0).unwrap();
+            let ultimate = b.epsilon / b.decay;
+            assert!(
+                ultimate >= last * (1.0 - 1e-9),
+                "{}: {ultimate} < {last}",
+                s.name
+            );
+            assert!(b.level >= v0.max(ultimate) * (1.0 - 1e-9));
+            assert!((b.v_bound(0.0, v0) - v0).abs() < 1e-12 * v0);
+            last = ultimate;
+        }
+        // Bad periods are errors naming the period.
+        for bad in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
+            assert!(matches!(
+                an.sampled(bad, v0),
+                Err(DcalError::Gain { name: "period", .. })
+            ));
+        }
+        // A failure names its condition.
+        match an.sampled(1e-2, v0) {
+            Err(DcalError::GainCondition { condition, detail }) => {
+                assert!(
+                    !condition.is_empty() && detail.contains("T = 1.000e-2"),
+                    "{detail}"
+                )
+            }
+            other => panic!("{}: expected a failed condition, got {other:?}", s.name),
+        }
     }
 }

@@ -711,6 +711,10 @@ pub struct DcalBounds {
     pub acceleration: f64,
     /// `f_v = ‖W^{−½} F_v W^{−½}‖₂` at the largest viscous friction.
     pub viscous: f64,
+    /// `j_d = sup ‖W^{−½} d/dt Y_dθ₀‖`: how fast the compensation `RNEA₀(q_d, q̇_d, q̈_d)`
+    /// changes along the reference (secant slopes over the sampling step, with the margin;
+    /// module docs, step 7).
+    pub torque_rate: f64,
     /// The metric `W`.
     pub metric: DMatrix<f64>,
     /// The tube `‖q − q_d(t)‖_W ≤ radius` the constants were sampled in (`None`: full turns).
@@ -741,6 +745,36 @@ pub fn inertia_metric(
     let mean = 0.5 * (&mean + mean.transpose());
     metric_inverse_sqrt(&mean)?;
     Ok(mean)
+}
+
+/// `sup ‖P (Y_dθ₀(t + dt) − Y_dθ₀(t))‖ / dt` over the reference, `Y_dθ₀ = RNEA₀(q_d, q̇_d,
+/// q̈_d)` of the nominal model and `P = W^{−½}`: the rate the compensation changes at (a jump
+/// of `q̈_d` shows as its size over `dt`).
+fn compensation_rate(
+    nominal: &Model,
+    reference: &dyn JointReference,
+    dt: f64,
+    p: &DMatrix<f64>,
+) -> Result<f64, DcalError> {
+    let n = nominal.nv();
+    let mut dynamics = ModelDynamics::new(nominal.clone());
+    let (mut q, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut tau = vec![0.0; n];
+    let mut compensation = |t: f64| -> Result<DVector<f64>, DcalError> {
+        reference.sample(t, &mut q, &mut v, &mut a)?;
+        dynamics.inverse_dynamics(&q, &v, &a, &mut tau)?;
+        Ok(p * DVector::from_column_slice(&tau))
+    };
+    let steps = (reference.duration() / dt).ceil().max(1.0) as usize;
+    let mut previous = compensation(0.0)?;
+    let mut rate = 0.0f64;
+    for k in 1..=steps {
+        let t = (k as f64 * dt).min(reference.duration());
+        let next = compensation(t)?;
+        rate = rate.max((&next - &previous).norm() / dt);
+        previous = next;
+    }
+    Ok(rate)
 }
 
 impl DcalBounds {
@@ -837,11 +871,13 @@ impl DcalBounds {
         let dynamics = dynamics
             .expect("at least one corner model")
             .with_margin(options.margin);
+        let torque_rate = compensation_rate(nominal, reference, options.dt, &p)? * options.margin;
         Ok(DcalBounds {
             robust,
             dynamics,
             velocity,
             acceleration,
+            torque_rate,
             viscous: (&p
                 * DMatrix::from_diagonal(&DVector::from_column_slice(&uncertainty.viscous))
                 * &p)
@@ -898,6 +934,31 @@ pub struct DcalAnalysis<const N: usize> {
     pub scaled_kp_min: f64,
     /// The tube the constants hold in (from the bounds; `None`: full turns).
     pub tube: Option<f64>,
+    /// The constants the sampled-data bound needs besides these (step 7).
+    pub sampling: SamplingConstants,
+}
+
+/// The constants of the sampled-data bound (module docs, step 7), in the coordinates
+/// `q̄ = W^½ q` of the gains' metric, copied from the [`DcalBounds`] and the gains an
+/// analysis was built from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SamplingConstants {
+    /// `m₁`, the smallest eigenvalue of `M̄`.
+    pub m_min: f64,
+    /// `m₂`, the largest eigenvalue of `M̄`.
+    pub m_max: f64,
+    /// `c_b`: `‖C̄(q, x)y‖ ≤ c_b‖x‖‖y‖`.
+    pub coriolis: f64,
+    /// `min(c_b v_d, c_d)`: bounds `‖C̄(q, q̇_d)‖`.
+    pub reference_coriolis: f64,
+    /// `ρ_w`, the bound on the mismatch `‖w̄‖` (step 2).
+    pub mismatch: f64,
+    /// `j_d`, the rate of the compensation ([`DcalBounds::torque_rate`]).
+    pub torque_rate: f64,
+    /// `k̄_v,max`, the largest eigenvalue of `K̄_v`.
+    pub kv_max: f64,
+    /// `k̄_p,max`, the largest eigenvalue of `K̄_p`.
+    pub kp_max: f64,
 }
 
 fn symmetric_extremes<const N: usize>(m: &SMatrix<f64, N, N>) -> (f64, f64) {
@@ -907,7 +968,7 @@ fn symmetric_extremes<const N: usize>(m: &SMatrix<f64, N, N>) -> (f64, f64) {
 
 /// The smallest `c` with `xᵀQx ≥ c·xᵀPx` for all `x`: the smallest eigenvalue of `P⁻¹Q`, for
 /// `Q = [[a, −z/2], [−z/2, b]]` and `P = diag(p_e, p_r)` (both positive definite).
-fn generalized_min_eigenvalue(a: f64, b: f64, z: f64, p_e: f64, p_r: f64) -> f64 {
+pub(super) fn generalized_min_eigenvalue(a: f64, b: f64, z: f64, p_e: f64, p_r: f64) -> f64 {
     // P^{-1/2} Q P^{-1/2} = [[a/p_e, −z/(2√(p_e p_r))], [·, b/p_r]].
     let (x, y, off) = (a / p_e, b / p_r, -0.5 * z / (p_e * p_r).sqrt());
     0.5 * (x + y) - (0.25 * (x - y) * (x - y) + off * off).sqrt()
@@ -945,7 +1006,7 @@ impl<const N: usize> DcalAnalysis<N> {
         }
         let p = SMatrix::<f64, N, N>::from_column_slice(metric_inverse_sqrt(&metric)?.as_slice());
         let (kp_min, kp_max) = symmetric_extremes(&(p * gains.kp * p));
-        let (kv_min, _) = symmetric_extremes(&(p * gains.kv * p));
+        let (kv_min, kv_max) = symmetric_extremes(&(p * gains.kv * p));
         let a = gains.lambda * kp_min - zeta.z2 * zeta.z2 / (2.0 * gains.kn);
         let b = kv_min - zeta.z3 - zeta.z4 * zeta.z4 / (2.0 * gains.kn);
         if a <= 0.0 {
@@ -987,6 +1048,16 @@ impl<const N: usize> DcalAnalysis<N> {
             kp_min: symmetric_extremes(&gains.kp).0,
             scaled_kp_min: kp_min,
             tube: bounds.tube,
+            sampling: SamplingConstants {
+                m_min: d.m_min,
+                m_max: d.m_max,
+                coriolis: d.coriolis,
+                reference_coriolis: (d.coriolis * bounds.velocity).min(d.reference_coriolis),
+                mismatch: bounds.robust.rho,
+                torque_rate: bounds.torque_rate,
+                kv_max,
+                kp_max,
+            },
         })
     }
 

@@ -2,7 +2,7 @@
 //! [module docs](super)): `V(t)` along the run under `V_bound(t)`, `‖e(t)‖` under
 //! `√(2 V_bound(t)/k_p,min)`, and when `‖e‖` entered its ultimate bound for good.
 
-use super::DcalAnalysis;
+use super::{DcalAnalysis, SampledBound};
 use crate::reference::JointReference;
 use gendyn_core::dynamics::Dynamics;
 use gendyn_core::error::DynamicsError;
@@ -39,6 +39,30 @@ impl<const N: usize> DcalAnalysis<N> {
     /// size or without samples, or when the plant's `M` cannot be evaluated.
     pub fn check_run(
         &self,
+        plant: &mut dyn Dynamics,
+        reference: &dyn JointReference,
+        run: &JointTrajectory,
+    ) -> Result<BoundCheck, DynamicsError> {
+        self.check_against((self.decay, self.gains.eps), plant, reference, run)
+    }
+
+    /// [`Self::check_run`] against the sampled-data bound of a loop run behind a zero-order
+    /// hold (step 7): `V` under [`SampledBound::v_bound`], `‖e‖` under its error bound, the
+    /// ultimate bound [`SampledBound::ultimate_error_bound`].
+    pub fn check_sampled_run(
+        &self,
+        sampled: &SampledBound,
+        plant: &mut dyn Dynamics,
+        reference: &dyn JointReference,
+        run: &JointTrajectory,
+    ) -> Result<BoundCheck, DynamicsError> {
+        self.check_against((sampled.decay, sampled.epsilon), plant, reference, run)
+    }
+
+    /// The run against `V(t) ≤ V(0)e^{−ct} + (ε/c)(1 − e^{−ct})` for `(c, ε) = bound`.
+    fn check_against(
+        &self,
+        (decay, eps): (f64, f64),
         plant: &mut dyn Dynamics,
         reference: &dyn JointReference,
         run: &JointTrajectory,
@@ -88,17 +112,25 @@ impl<const N: usize> DcalAnalysis<N> {
         let within = |x: f64, bound: f64| x <= bound * (1.0 + SLACK) + 1e-15;
         let mut v_bound_held = true;
         let mut v_ratio = 0.0f64;
+        let v_bound = |t: f64| {
+            let fading = (-decay * t).exp();
+            v0 * fading + eps / decay * (1.0 - fading)
+        };
         for (&v_k, &t) in v.iter().zip(times) {
-            let bound = self.v_bound(t, v0);
+            let bound = v_bound(t);
             v_bound_held &= within(v_k, bound);
             if t >= 0.5 * t_end && bound > 0.0 {
                 v_ratio = v_ratio.max(v_k / bound);
             }
         }
-        let error_bound: Vec<f64> = times.iter().map(|&t| self.error_bound(t, v0)).collect();
+        let error_bound: Vec<f64> = times
+            .iter()
+            .map(|&t| (2.0 * v_bound(t) / self.kp_min).sqrt())
+            .collect();
+        let ultimate = (2.0 * eps / (decay * self.kp_min)).sqrt();
         let error_bound_held = error.iter().zip(&error_bound).all(|(e, b)| within(*e, *b));
         Ok(BoundCheck {
-            entered_at: entered_for_good(times, &error, self.ultimate_error_bound()),
+            entered_at: entered_for_good(times, &error, ultimate),
             v,
             error,
             error_bound,

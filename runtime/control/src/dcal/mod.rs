@@ -20,9 +20,9 @@
 //!
 //! # Why the error is ultimately bounded, and by how much
 //!
-//! The derivation behind [`analysis`]; every step is checked numerically by the test named
-//! after it, in `tests/tests/dcal.rs` (steps 1–5, on random plants of the box) and
-//! `cli/tests/cli.rs` (step 6, the closed loop of `gendyn compare`).
+//! The derivation behind [`analysis`] and [`sampled`]; every step is checked numerically by
+//! the test named after it, in `tests/tests/dcal.rs` (steps 1–5 and 7, on random plants of
+//! the box) and `cli/tests/cli.rs` (steps 6 and 7, the closed loop of `gendyn compare`).
 //!
 //! **Plant.** `M(q) q̈ + C(q, q̇) q̇ + g(q) + F_v q̇ + F_c sign(q̇) + T_d = τ`, with `C` in
 //! Christoffel form (so `Ṁ − 2C` is skew), parameters `θ` in a box around the nominal `θ₀`
@@ -102,8 +102,8 @@
 //! Isotropic gains (`K_v = k_v I`) must satisfy `k_v > ζ₃` on every joint, the light wrist
 //! included: on the Panda `K_v/m` of the wrist is then ~10⁴ /s, and a controller sampled at
 //! period `T` needs `K_v T/m < 2` — at 1 kHz that loop diverges within milliseconds
-//! (measured: `gendyn compare --gains isotropic --rate 1000`). The remedy is to run the whole
-//! law and analysis in coordinates where the inertia is balanced. Any constant invertible
+//! (measured: `gendyn compare --gains isotropic --rate 1000 --unverified-rate`). The remedy
+//! is to run the whole law and analysis in coordinates where the inertia is balanced. Any constant invertible
 //! `S` gives coordinates `q̄ = S q` in which the plant is again a rigid-body plant,
 //! `M̄ = S^{−ᵀ}MS^{−1}`, `C̄(q, x̄) = S^{−ᵀ}C(q, S^{−1}x̄)S^{−1}`, `ḡ = S^{−ᵀ}g`, `τ̄ = S^{−ᵀ}τ`
 //! (kinetic energy and power are invariant), with `Ṁ̄ − 2C̄` still skew and the dynamics
@@ -128,22 +128,71 @@
 //! is in the tube the constants hold and `V` obeys its bound, which keeps the state in the
 //! tube. (tests `step_1…` to `step_5…` run on both the isotropic and the shaped setup)
 //!
+//! **Step 7 — a sampled loop.** A real controller computes the law at `t_k = kT` and holds
+//! it (zero-order hold): `τ(t) = Y_dθ₀(t_k) + u(x_k)` on `[t_k, t_k + T)`, `u` the feedback
+//! part, `x_k` the state at `t_k` ([`sampled`]). In step 1 this replaces `−u(t)` by `−u(x_k)`
+//! and adds `Y_dθ₀(t) − Y_dθ₀(t_k)`. On a level set `V ≤ V̄` (so `‖ē‖ ≤ E = √(2V̄/k̄_p,min)`,
+//! `‖r̄‖ ≤ R = √(2V̄/m₁)`, used only to bound the nonlinear factors), in `q̄`, for `t` in the
+//! interval and `σ_r, σ_e` the largest `‖ṙ‖, ‖ė‖` on `[t_k, t]`:
+//!
+//! ```text
+//! (i)   ‖Mṙ‖ ≤ A_r‖r(s)‖ + A_e‖e(s)‖ + K_r‖r_k‖ + k_p‖e_k‖ + B₀,
+//!       A_r = c_d + c_b(R + λE) + ζ₃ + ζ₄E,  A_e = ζ₁ + ζ₂E,  K_r = k_v + k_nE² + f′(x*),
+//!       B₀ = ρ_w + f(x*) − x*f′(x*) + T j_d
+//! (ii)  ‖r(s)‖, ‖r_k‖ ≤ ‖r‖ + Tσ_r;  ‖e(s)‖, ‖e_k‖ ≤ ‖e‖ + Tσ_e
+//! (iii) σ_e ≤ μ(‖r‖ + λ‖e‖ + Tσ_r),  μ = 1/(1 − λT)
+//! (iv)  σ_r ≤ α_r‖r‖ + α_e‖e‖ + α₀ with D = m₁ − T(A_r + K_r) − T²μ(A_e + k_p) > 0,
+//!       α_r = (A_r + K_r + Tμ(A_e + k_p))/D,  α_e = (A_e + k_p)(1 + μλT)/D,  α₀ = B₀/D;
+//!       σ_e ≤ β_r‖r‖ + β_e‖e‖ + β₀ = μ[(1 + Tα_r)‖r‖ + (λ + Tα_e)‖e‖ + Tα₀]
+//! ```
+//! (`‖Cr‖ ≤ ‖C(q, q̇_d)r‖ + ‖C(q, ė)r‖`; `ζ` from step 3; `‖w‖ ≤ ρ_w`; the held feedback
+//! `‖u(x_k)‖ ≤ (k_v + k_nE²)‖r_k‖ + k_p‖e_k‖ + ‖v_R(r_k)‖`, the robust term's size bounded by
+//! a tangent of the concave `f(x) = ρ²x/(ρx + ε)` at some `x* ≥ 0`; `j_d` bounds the rate of
+//! `Y_dθ₀`, [`analysis::DcalBounds::torque_rate`]; `k_v, k_p` the largest eigenvalues of
+//! `K̄_v, K̄_p`.) Then step 4 with the held torque gains three terms: the robust term now uses
+//! `r_k`, and `rᵀw − rᵀv_R(r_k) ≤ ε + 2ρ‖r − r_k‖` (since `rᵀw ≤ ρ‖r_k‖ + ρ‖r − r_k‖` and
+//! `‖v_R‖ ≤ ρ`); the linear feedback moved by at most
+//! `(k_v + k_nE²)‖r − r_k‖ + (k_p + 2k_nER)‖e − e_k‖`; the compensation by `Tj_d`. With
+//! `‖r − r_k‖ ≤ Tσ_r`, `‖e − e_k‖ ≤ Tσ_e` and (iv):
+//!
+//! ```text
+//! (v)   V̇ ≤ −xᵀQ_T x + l_e‖e‖ + l_r‖r‖ + ε + 2ρTα₀,
+//!       Q_T = [[a, −z_T/2], [−z_T/2, b_T]],  b_T = b − T(k₁α_r + k₂β_r),  z_T = ζ₁ + T(k₁α_e + k₂β_e),
+//!       l_e = 2ρTα_e,  l_r = T(2ρα_r + j_d + k₁α₀ + k₂β₀),  k₁ = k_v + k_nE²,  k₂ = k_p + 2k_nER
+//! (vi)  lᵀx ≤ θλ_min(Q_T)‖x‖² + ‖l‖²/(4θλ_min(Q_T)), so V̇ ≤ −c_T V + ε_T with
+//!       c_T = (1 − θ)c(Q_T), ε_T = ε + 2ρTα₀ + ‖l‖²/(4θλ_min(Q_T)), θ minimising ε_T/c_T
+//! ```
+//! and `V(t) ≤ V(0)e^{−c_T t} + (ε_T/c_T)(1 − e^{−c_T t})`, provided the motion stays in the
+//! level set: `V̄ ≥ max(V(0), ε_T/c_T)` — the least such `V̄` is found by iterating (`ε_T/c_T`
+//! grows with `V̄`), over a few tangents `x*` — and, with a tube, `E ≤ R_tube`. Every
+//! condition is a requirement on `T`: [`DcalAnalysis::sampled`] errs naming the first that
+//! fails, [`DcalAnalysis::largest_period`] is the largest `T` for which all hold. At `T → 0`
+//! it is step 6 again. The bound assumes the torque is not saturated and is applied at `t_k`
+//! (no computation delay); `gendyn compare --rate` measures what a one-sample delay does.
+//!
+//! This is an emulation bound, and on the comparison's Panda it is far from the loop's real
+//! limit: with the +2 kg payload box the scaled inertia spans `m̄₁ = 0.11` to `m̄₂ = 12` in
+//! the tube, so the smallest stiffness the continuous conditions accept, over the lightest
+//! inertia, is already ~600 /s; the robust term's slope `ρ²/ε` and the level set's `R` add
+//! to `A_r + K_r`. It admits `T ≤ 15 µs` there, while the loop is stable and within 1.34× of
+//! its continuous error at 1 kHz (measured, `gendyn compare --rate 1000 --unverified-rate`).
+//! (tests `step_7_…`)
+//!
 //! The sampled constants are estimates (a sampled supremum is a lower bound of the true
-//! one; the margin of [`analysis::BoundOptions`] covers the gap seen in the tests), and the
-//! analysis assumes the torque is not saturated and the law continuous in time: a sampled
-//! (zero-order hold) controller is simulated by `gendyn compare --rate`, but this analysis
-//! does not yet bound it — the bounds are then evaluated on the run, not claimed.
+//! one; the margin of [`analysis::BoundOptions`] covers the gap seen in the tests).
 //!
 //! [`Uncertainty`]: analysis::Uncertainty
 
 pub mod analysis;
 pub mod check;
+pub mod sampled;
 
 pub use check::BoundCheck;
+pub use sampled::SampledBound;
 
 pub use analysis::{
     inertia_metric, BoundOptions, DcalAnalysis, DcalBounds, DcalError, DynamicsBounds, PayloadBox,
-    RobustBound, Uncertainty, Zeta,
+    RobustBound, SamplingConstants, Uncertainty, Zeta,
 };
 
 use crate::reference::JointReference;
