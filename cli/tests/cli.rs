@@ -863,6 +863,9 @@ fn compare_with_an_exact_model_tracks_exactly() {
     }
     let d = &j["dcal"];
     assert_eq!(d["rho"].as_f64().unwrap(), 0.0);
+    // Without a robust term the sampled-data bound still admits a (finite) period.
+    let t_max = d["max_period"].as_f64().unwrap();
+    assert!(t_max > 1e-6 && t_max < 1.0, "T_max = {t_max}");
     assert!(d["max_error"].as_f64().unwrap() <= d["predicted_error_bound"].as_f64().unwrap());
     assert_eq!(d["v_bound_held"], true);
 }

@@ -198,8 +198,18 @@ impl<const N: usize> DcalAnalysis<N> {
         }
         let mut best: Option<SampledBound> = None;
         let mut failure: Option<Failure> = None;
-        for x in TANGENTS {
-            let tangent = x * self.gains.eps / self.gains.rho.max(f64::MIN_POSITIVE);
+        // Without a robust term (ρ = 0) every tangent is the zero line: try one.
+        let tangents = if self.gains.rho > 0.0 {
+            &TANGENTS[..]
+        } else {
+            &TANGENTS[..1]
+        };
+        for &x in tangents {
+            let tangent = if x > 0.0 {
+                x * self.gains.eps / self.gains.rho
+            } else {
+                0.0
+            };
             match self.closed_level(period, v0, tangent) {
                 Ok(bound)
                     if best.is_none_or(|b| bound.epsilon / bound.decay < b.epsilon / b.decay) =>

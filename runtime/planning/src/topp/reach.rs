@@ -57,11 +57,8 @@ fn controllable_sets(
                     ("starts", 0, options.sd_start),
                 ] {
                     if speed == 0.0 && (i + 1 == point || i == point) {
-                        if let Some(why) = stages.rest_conflict(point) {
-                            return Err(ToppError::Infeasible {
-                                s: table.s[point],
-                                reason: format!("the path {end} at rest, but {why}"),
-                            });
+                        if let Some(error) = rest_error(table, stages, point, end) {
+                            return Err(error);
                         }
                     }
                 }
@@ -85,6 +82,22 @@ fn controllable_sets(
     Ok(k)
 }
 
+/// The error for a path that `end`s ("starts" or "ends") at rest at `point`, where the robot
+/// cannot be held at rest, if the stages can say why.
+fn rest_error(
+    table: &PathTable,
+    stages: &mut dyn Stages,
+    point: usize,
+    end: &str,
+) -> Option<ToppError> {
+    stages
+        .rest_conflict(point)
+        .map(|why| ToppError::Infeasible {
+            s: table.s[point],
+            reason: format!("the path {end} at rest, but {why}"),
+        })
+}
+
 /// Solve by reachability.
 pub(crate) fn solve(
     table: &PathTable,
@@ -96,11 +109,8 @@ pub(crate) fn solve(
     let x0 = options.sd_start * options.sd_start;
     if x0 < k[0].0 * (1.0 - 1e-9) || x0 > k[0].1 * (1.0 + 1e-9) {
         if x0 == 0.0 {
-            if let Some(why) = stages.rest_conflict(0) {
-                return Err(ToppError::Infeasible {
-                    s: table.s[0],
-                    reason: format!("the path starts at rest, but {why}"),
-                });
+            if let Some(error) = rest_error(table, stages, 0, "starts") {
+                return Err(error);
             }
         }
         return Err(ToppError::Infeasible {
