@@ -888,6 +888,12 @@ impl DcalBounds {
         })
     }
 
+    /// The bound on `‖C̄(q, q̇_d)‖` step 3 uses: the smaller of `c_b v_d` and `c_d`.
+    pub fn reference_coriolis(&self) -> f64 {
+        let d = &self.dynamics;
+        (d.coriolis * self.velocity).min(d.reference_coriolis)
+    }
+
     /// `ζ₁…ζ₄` for the filter gain `λ`, each term with the smaller of its two bounds: the
     /// on-reference part `L_M a_d + L_C v_d² + L_g` or `L_d`, and `c_b v_d` or `c_d` (module
     /// docs, step 3).
@@ -897,7 +903,7 @@ impl DcalBounds {
         let on_reference =
             (d.mass_lipschitz * a + d.coriolis_lipschitz * v * v + d.gravity_lipschitz)
                 .min(d.reference_lipschitz);
-        let coriolis = (d.coriolis * v).min(d.reference_coriolis);
+        let coriolis = self.reference_coriolis();
         Zeta {
             z1: on_reference + lambda * lambda * d.m_max + 2.0 * lambda * coriolis + lambda * f,
             z2: lambda * lambda * d.coriolis,
@@ -964,6 +970,13 @@ pub struct SamplingConstants {
 fn symmetric_extremes<const N: usize>(m: &SMatrix<f64, N, N>) -> (f64, f64) {
     let e = DMatrix::from_column_slice(N, N, m.as_slice()).symmetric_eigenvalues();
     (e.min(), e.max())
+}
+
+/// The comparison lemma's bound for `V̇ ≤ −cV + ε`: `V(t) ≤ V(0)e^{−ct} + (ε/c)(1 − e^{−ct})`
+/// (steps 6 and 7).
+pub(super) fn comparison_bound(c: f64, eps: f64, t: f64, v0: f64) -> f64 {
+    let fading = (-c * t).exp();
+    v0 * fading + eps / c * (1.0 - fading)
 }
 
 /// The smallest `c` with `xᵀQx ≥ c·xᵀPx` for all `x`: the smallest eigenvalue of `P⁻¹Q`, for
@@ -1052,7 +1065,7 @@ impl<const N: usize> DcalAnalysis<N> {
                 m_min: d.m_min,
                 m_max: d.m_max,
                 coriolis: d.coriolis,
-                reference_coriolis: (d.coriolis * bounds.velocity).min(d.reference_coriolis),
+                reference_coriolis: bounds.reference_coriolis(),
                 mismatch: bounds.robust.rho,
                 torque_rate: bounds.torque_rate,
                 kv_max,
@@ -1103,8 +1116,7 @@ impl<const N: usize> DcalAnalysis<N> {
 
     /// `V(t) ≤ V(0) e^{−ct} + (ε/c)(1 − e^{−ct})`.
     pub fn v_bound(&self, t: f64, v0: f64) -> f64 {
-        let decay = (-self.decay * t).exp();
-        v0 * decay + self.gains.eps / self.decay * (1.0 - decay)
+        comparison_bound(self.decay, self.gains.eps, t, v0)
     }
 
     /// The asymptotic bound on `‖x̄‖ = ‖[ē; r̄]‖`: `√(ε/(c λ₁))` (it bounds `‖ē‖` too).

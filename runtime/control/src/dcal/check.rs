@@ -2,6 +2,7 @@
 //! [module docs](super)): `V(t)` along the run under `V_bound(t)`, `‖e(t)‖` under
 //! `√(2 V_bound(t)/k_p,min)`, and when `‖e‖` entered its ultimate bound for good.
 
+use super::analysis::comparison_bound;
 use super::{DcalAnalysis, SampledBound};
 use crate::reference::JointReference;
 use gendyn_core::dynamics::Dynamics;
@@ -112,10 +113,7 @@ impl<const N: usize> DcalAnalysis<N> {
         let within = |x: f64, bound: f64| x <= bound * (1.0 + SLACK) + 1e-15;
         let mut v_bound_held = true;
         let mut v_ratio = 0.0f64;
-        let v_bound = |t: f64| {
-            let fading = (-decay * t).exp();
-            v0 * fading + eps / decay * (1.0 - fading)
-        };
+        let v_bound = |t: f64| comparison_bound(decay, eps, t, v0);
         for (&v_k, &t) in v.iter().zip(times) {
             let bound = v_bound(t);
             v_bound_held &= within(v_k, bound);

@@ -3,7 +3,7 @@
 //! from the continuous law bounded along the motion and folded into `V̇`, giving a bound on
 //! `V` and on `‖e‖` that holds for the period `T` — or the condition that fails.
 
-use super::analysis::{generalized_min_eigenvalue, DcalAnalysis, DcalError};
+use super::analysis::{comparison_bound, generalized_min_eigenvalue, DcalAnalysis, DcalError};
 
 /// The V bound of a sampled loop for one period (module docs, step 7):
 /// `V(t) ≤ V(0)e^{−c_T t} + (ε_T/c_T)(1 − e^{−c_T t})` while `V(0) ≤ level`.
@@ -40,8 +40,7 @@ pub struct SampledBound {
 impl SampledBound {
     /// `V(t) ≤ V(0)e^{−c_T t} + (ε_T/c_T)(1 − e^{−c_T t})`.
     pub fn v_bound(&self, t: f64, v0: f64) -> f64 {
-        let decay = (-self.decay * t).exp();
-        v0 * decay + self.epsilon / self.decay * (1.0 - decay)
+        comparison_bound(self.decay, self.epsilon, t, v0)
     }
 
     /// `‖e(t)‖ ≤ √(2 V_bound(t)/k_p,min)` (joint coordinates, rad).
