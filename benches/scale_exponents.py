@@ -12,7 +12,7 @@ import json, math, os, sys
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "target", "criterion")
 FAMILIES = {"chain": [50, 200, 1000], "tree": [500, 2000]}
-KERNELS = ["rnea", "aba", "mass_matrix", "topp 100 stages"]
+KERNELS = ["rnea", "aba", "mass_matrix", "zero fill nv²", "topp 100 stages"]
 
 
 def mean_seconds(robot, kernel, baselines):

@@ -2,6 +2,9 @@
 //! (O(n²) entries; O(n·depth) work by CRBA) and a 100-stage fixed-grid TOPP (O(n) per point)
 //! on synthetic serial chains of 50, 200 and 1000 revolute joints and random trees of 500 and
 //! 2000 links, built in memory as URDF text. One state per kernel, evaluated repeatedly.
+//! Beside them, `zero fill nv²`: writing the nv² zeros of an output the mass matrix's size,
+//! no algorithm at all — the floor of any O(n²) output on this machine (on a 2000-link tree
+//! the 32 MB matrix leaves the cache, so that floor grows faster than n² between the sizes).
 //!
 //! `cargo bench -p gendyn-benches --bench scale`; then
 //! `python3 benches/scale_exponents.py` prints the measured exponents (slope of log time
@@ -112,7 +115,13 @@ fn bench(c: &mut Criterion) {
         refinement: None,
         ..Default::default()
     };
-    for kernel in ["rnea", "aba", "mass_matrix", "topp 100 stages"] {
+    for kernel in [
+        "rnea",
+        "aba",
+        "mass_matrix",
+        "zero fill nv²",
+        "topp 100 stages",
+    ] {
         let mut g = c.benchmark_group(format!("scale {kernel}"));
         g.sample_size(10);
         for case in &mut cases {
@@ -139,6 +148,7 @@ fn bench(c: &mut Criterion) {
                         .unwrap()
                 }),
                 "mass_matrix" => b.iter(|| robot.mass_matrix(black_box(q), &mut m).unwrap()),
+                "zero fill nv²" => b.iter(|| black_box(&mut m).fill(0.0)),
                 _ => b.iter(|| solve(robot, path, limits, &options).unwrap().duration),
             });
         }

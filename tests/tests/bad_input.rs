@@ -577,6 +577,38 @@ fn results_that_overflow_are_errors_naming_the_result() {
     );
 }
 
+/// The generic mass matrix is checked through its tree pattern (only the entries the tree
+/// can make non-zero are read): on a branched tree (Solo-12), a non-finite value at any
+/// non-zero entry of `M` (in both triangles, as an overflow writes it) is still an error
+/// naming `M`, and every entry outside the pattern is the zero the algorithm wrote.
+#[test]
+fn the_mass_matrix_check_reads_every_entry_the_tree_can_make_non_zero() {
+    let model = gendyn_robots::SOLO12.model().unwrap();
+    let n = model.nv();
+    let mut d = ModelDynamics::new(model.clone());
+    let mut rng = gendyn_core::random::SplitMix64::new(5);
+    let q = gendyn_core::configuration::random_configuration(&model, &mut rng);
+    let mut m = vec![0.0; n * n];
+    d.mass_matrix(&q, &mut m).unwrap();
+    let nonzero = (0..n * n).filter(|&k| m[k] != 0.0).count();
+    assert!(
+        nonzero > n && nonzero < n * n,
+        "a branched pattern: {nonzero}"
+    );
+    for k in (0..n * n).filter(|&k| m[k] != 0.0) {
+        let (r, c) = (k % n, k / n);
+        let mut bad = m.clone();
+        bad[r + n * c] = f64::INFINITY;
+        bad[c + n * r] = f64::INFINITY;
+        let e = gendyn_core::algo::check_mass_matrix(&model, "M", &bad).unwrap_err();
+        assert!(
+            matches!(e, DynamicsError::NonFiniteResult { name: "M", .. }),
+            "{e:?}"
+        );
+    }
+    gendyn_core::algo::check_mass_matrix(&model, "M", &m).unwrap();
+}
+
 /// The generated robots check their results too: finite inputs whose products overflow are
 /// errors naming the result, through every `Dynamics` method.
 #[test]
@@ -725,6 +757,14 @@ fn limits_that_are_probably_mistakes_are_warned() {
 }
 
 #[test]
+fn what_dynamics_does_not_read_cannot_reject_a_model() {
+    // Geometry, a joint's calibration and safety controller: malformed, but never used.
+    let text = r#"<robot name="r"><link name="a"><visual><geometry><box size="a b"/></geometry></visual><collision><geometry><mesh/></geometry></collision></link><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><calibration rising="x"/><safety_controller/><axis xyz="0 0 1"/><limit effort="1" velocity="1"/></joint><material name="m"><color rgba="1"/></material></robot>"#;
+    let m = Model::from_urdf_str(text, "unread.urdf").unwrap();
+    assert_eq!(m.nv(), 1);
+}
+
+#[test]
 fn structure_errors_name_the_element() {
     let cases = [
         ("", "the file is empty"),
@@ -759,6 +799,14 @@ fn structure_errors_name_the_element() {
         (
             r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><axis xyz="1 0 0"/><limit effort="1" velocity="1"/></joint></robot>"#,
             r#"joint "j": <axis> given more than once"#,
+        ),
+        (
+            r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis/><limit effort="1" velocity="1"/></joint></robot>"#,
+            r#"joint "j" <axis>: missing `xyz`"#,
+        ),
+        (
+            r#"<robot name="r"><link name="a"/><link name="b"/><link name="c"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><limit effort="1" velocity="1"/></joint><joint name="k" type="revolute"><parent link="b"/><child link="c"/><mimic multiplier="2"/><limit effort="1" velocity="1"/></joint></robot>"#,
+            r#"joint "k" <mimic>: missing `joint`"#,
         ),
     ];
     for (text, expect) in cases {

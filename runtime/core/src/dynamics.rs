@@ -446,7 +446,7 @@ impl Dynamics for ModelDynamics {
     fn mass_matrix(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         algo::crba(&self.model, &mut self.work, q, m)?;
-        check_result("M", m)
+        algo::check_mass_matrix(&self.model, "M", m)
     }
     fn nonlinear_effects(
         &mut self,

@@ -55,3 +55,41 @@ pub fn crba<S: Scalar>(
     }
     Ok(())
 }
+
+/// Check a [`crba`] result for non-finite entries by reading only the ones the tree can make
+/// non-zero — column `c`'s rows in its own joint and its ancestors', each non-zero pair once
+/// (the other triangle holds the same value) — O(nv·depth) reads instead of nv²: the rest
+/// are the zeros `crba` wrote, and on a large tree a full scan of the matrix costs more than
+/// the algorithm. `Err` names `name` and the first bad entry found.
+pub fn check_mass_matrix(
+    model: &Model,
+    name: &'static str,
+    m: &[f64],
+) -> Result<(), DynamicsError> {
+    let n = model.nv();
+    check_len(name, m, n * n)?;
+    let bad = |r: usize, c: usize| {
+        (!m[r + n * c].is_finite()).then_some(DynamicsError::NonFiniteResult {
+            name,
+            index: r + n * c,
+        })
+    };
+    for c in 0..n {
+        let joint = model.velocity_joint(c);
+        for r in model.joints()[joint].idx_v..=c {
+            if let Some(e) = bad(r, c) {
+                return Err(e);
+            }
+        }
+        let mut body = joint + 1;
+        while model.parent_body(body) != 0 {
+            body = model.parent_body(body);
+            for r in model.joints()[body - 1].v_range() {
+                if let Some(e) = bad(r, c) {
+                    return Err(e);
+                }
+            }
+        }
+    }
+    Ok(())
+}

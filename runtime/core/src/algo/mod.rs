@@ -31,7 +31,7 @@ pub use centroidal::{
     centroidal_momentum, centroidal_momentum_matrix,
 };
 pub use coriolis::coriolis_matrix;
-pub use crba::crba;
+pub use crba::{check_mass_matrix, crba};
 pub use energy::{kinetic_energy, potential_energy};
 pub use kinematics::{
     forward_kinematics, frame_classical_acceleration, frame_jacobian, frame_placement,

@@ -93,8 +93,9 @@ impl Model {
     }
 }
 
-/// Remove what dynamics does not read — `<visual>`, `<collision>` and `<material>` — so
-/// that malformed geometry (a `<texture/>` without a file, a mesh we never load) cannot
+/// Remove what dynamics does not read — `<visual>`, `<collision>` and `<material>`, and a
+/// joint's `<calibration>` and `<safety_controller>` — so that malformed geometry (a
+/// `<texture/>` without a file, a mesh we never load) or a calibration we never use cannot
 /// reject a model whose kinematics and inertias are fine; check the numbers dynamics does
 /// read and the structure around them ([`check_elements`]) so their errors name the element
 /// and attribute.
@@ -128,10 +129,15 @@ fn strip_geometry(text: &str, file: &Path) -> Result<String, ModelError> {
     root.children
         .retain(|c| !matches!(c, xml::Xml::ElementNode(e) if e.name == "material"));
     for child in &mut root.children {
-        if let xml::Xml::ElementNode(link) = child {
-            if link.name == "link" {
-                link.children.retain(|c| !matches!(c, xml::Xml::ElementNode(e) if e.name == "visual" || e.name == "collision"));
-            }
+        if let xml::Xml::ElementNode(element) = child {
+            let unread: &[&str] = match element.name.as_str() {
+                "link" => &["visual", "collision"],
+                "joint" => &["calibration", "safety_controller"],
+                _ => &[],
+            };
+            element.children.retain(
+                |c| !matches!(c, xml::Xml::ElementNode(e) if unread.contains(&e.name.as_str())),
+            );
         }
     }
     Ok(root.to_string())
@@ -159,7 +165,9 @@ const INERTIAL_NUMBERS: &NumericAttributes = &[
 
 const JOINT_NUMBERS: &NumericAttributes = &[
     ("origin", &[("xyz", 3, false), ("rpy", 3, false)]),
-    ("axis", &[("xyz", 3, false)]),
+    // An `<axis>` element without `xyz` has no axis (the URDF default applies only when
+    // the element is absent).
+    ("axis", &[("xyz", 3, true)]),
     (
         "limit",
         &[
@@ -299,6 +307,14 @@ fn check_elements(root: &xml::Element) -> Result<(), (String, String)> {
                     return Err((format!("{owner} <{required}>"), "missing `link`".into()))
                 }
                 Some(_) => {}
+            }
+        }
+        if let Some(mimic) = joint.get_child("mimic", None) {
+            if mimic.get_attribute("joint", None).is_none() {
+                return Err((
+                    format!("{owner} <mimic>"),
+                    "missing `joint` (the joint it follows)".into(),
+                ));
             }
         }
         check(owner, joint, JOINT_NUMBERS)?;
