@@ -433,3 +433,36 @@ impl ToppProblem {
         .unwrap()
     }
 }
+
+/// The derivatives a [`gendyn_core::Dynamics`] implementation gives through the trait at one
+/// state, as expected (our coordinate order, column-major): `∂τ/∂q`, `∂τ/∂q̇` at
+/// `(q, q̇, q̈)`; `∂q̈/∂q`, `∂q̈/∂q̇`, `M⁻¹` at `(q, q̇, τ)`; `Σ ∂M/∂qₖ q̇ₖ` at `(q, q̇)`.
+pub struct TraitDerivatives<'a> {
+    /// `(q, q̇, q̈, τ)`.
+    pub state: [&'a [f64]; 4],
+    /// `∂τ/∂q`, `∂τ/∂q̇`, `∂q̈/∂q`, `∂q̈/∂q̇`, `M⁻¹`, `Σ ∂M/∂qₖ q̇ₖ`.
+    pub expect: [&'a [f64]; 6],
+}
+
+impl TraitDerivatives<'_> {
+    /// The largest deviation of each of the trait's three derivative methods on `robot`
+    /// from the expected values, in the order of `expect`; panics if a method errs.
+    pub fn deviations(&self, robot: &mut dyn gendyn_core::Dynamics) -> [f64; 6] {
+        let n = robot.nv();
+        let [q, qd, qdd, tau] = self.state;
+        let mut out = [(); 6].map(|()| vec![0.0; n * n]);
+        let [a, b, c, d, e, f] = &mut out;
+        robot
+            .inverse_dynamics_derivatives(q, qd, qdd, a, b)
+            .unwrap();
+        robot
+            .forward_dynamics_derivatives(q, qd, tau, c, d, e)
+            .unwrap();
+        robot.mass_matrix_derivative(q, qd, f).unwrap();
+        let mut worst = [0.0; 6];
+        for (w, (ours, theirs)) in worst.iter_mut().zip(out.iter().zip(self.expect)) {
+            *w = deviation(ours, theirs);
+        }
+        worst
+    }
+}

@@ -1,5 +1,7 @@
 //! `gendyn bench`: median ns per call of every kernel, generated and generic, on
-//! precomputed random states.
+//! precomputed random states — dynamics, the Coriolis matrix and the derivatives
+//! (`∂τ/∂(q, q̇)`, the ABA derivatives, `Σ ∂M/∂qₖ vₖ` along `q̇`), all through the `Dynamics`
+//! trait; a kernel a robot was generated without shows `-`.
 
 use gendyn_core::{Dynamics, ModelDynamics};
 use serde_json::json;
@@ -21,7 +23,9 @@ pub struct BenchArgs {
     /// Timing rounds per kernel (the median over rounds is reported).
     #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(1..=100_000))]
     rounds: u32,
-    /// Print JSON: {"robot", "kernels": {"M": {"generated_ns", "generic_ns"}, …}}.
+    /// Print JSON: {"robot", "kernels": {"M": {"generated_ns", "generic_ns"}, …}} (kernels M,
+    /// h, g, rnea, aba, coriolis, rnea_derivatives, aba_derivatives, mass_matrix_derivative;
+    /// null where a robot has no such kernel).
     #[arg(long)]
     json: bool,
 }
@@ -96,6 +100,27 @@ fn time_all(d: &mut dyn Dynamics, s: &States, rounds: usize) -> Vec<(&'static st
             d.coriolis_matrix(&s.q[k], &s.qd[k], &mut m).is_ok()
         }),
     ));
+    let (mut m2, mut m3) = (vec![0.0; n * n], vec![0.0; n * n]);
+    out.push((
+        "rnea_derivatives",
+        time(rounds, |k| {
+            d.inverse_dynamics_derivatives(&s.q[k], &s.qd[k], &s.qdd[k], &mut m, &mut m2)
+                .is_ok()
+        }),
+    ));
+    out.push((
+        "aba_derivatives",
+        time(rounds, |k| {
+            d.forward_dynamics_derivatives(&s.q[k], &s.qd[k], &s.qdd[k], &mut m, &mut m2, &mut m3)
+                .is_ok()
+        }),
+    ));
+    out.push((
+        "mass_matrix_derivative",
+        time(rounds, |k| {
+            d.mass_matrix_derivative(&s.q[k], &s.qd[k], &mut m).is_ok()
+        }),
+    ));
     out
 }
 
@@ -165,7 +190,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     println!("robot \"{name}\" ({n} coordinates): median ns per call over {} rounds of {STATES} random states", args.rounds);
     println!("(through the slice-based Dynamics trait, input checks included)\n");
     println!(
-        "{:<10} {:>14} {:>12} {:>8}",
+        "{:<22} {:>14} {:>12} {:>8}",
         "kernel", "generated ns", "generic ns", "ratio"
     );
     let cell = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.0}"));
@@ -174,7 +199,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             (Some(g), Some(c)) => format!("{:.2}", g / c),
             _ => "-".into(),
         };
-        println!("{k:<10} {:>14} {:>12} {:>8}", cell(*g), cell(*c), ratio);
+        println!("{k:<22} {:>14} {:>12} {:>8}", cell(*g), cell(*c), ratio);
     }
     Ok(())
 }

@@ -168,7 +168,15 @@ fn generate_writes_exactly_what_the_builder_writes() {
 fn bench_json_has_the_documented_shape() {
     let v = gendyn_json(&["bench", "--robot", "planar2", "--rounds", "3", "--json"]);
     assert_eq!(v["robot"], "planar2");
-    for k in ["M", "h", "rnea", "aba"] {
+    for k in [
+        "M",
+        "h",
+        "rnea",
+        "aba",
+        "rnea_derivatives",
+        "aba_derivatives",
+        "mass_matrix_derivative",
+    ] {
         let g = v["kernels"][k]["generated_ns"]
             .as_f64()
             .unwrap_or_else(|| panic!("{k}: {v}"));

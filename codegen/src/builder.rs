@@ -957,6 +957,47 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
     } else {
         quote!()
     };
+    let rnea_derivatives_impl = has(OptionalKernel::InverseDynamicsDerivatives).then(|| {
+        quote! {
+            fn inverse_dynamics_derivatives(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], dtau_dq: &mut [f64], dtau_dqd: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #qcheck
+                let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
+                let qdd = #rt::dynamics::checked_vector::<#n>("qdd", qdd)?;
+                let dtau_dq = #rt::dynamics::checked_output::<#nn>("dtau_dq", dtau_dq)?;
+                let dtau_dqd = #rt::dynamics::checked_output::<#nn>("dtau_dqd", dtau_dqd)?;
+                Self::inverse_dynamics_derivatives_into(q, qd, qdd, dtau_dq, dtau_dqd);
+                #rt::constraint::check_result("dtau_dq", &dtau_dq[..])?;
+                #rt::constraint::check_result("dtau_dqd", &dtau_dqd[..])
+            }
+        }
+    });
+    let aba_derivatives_impl = has(OptionalKernel::ForwardDynamicsDerivatives).then(|| {
+        quote! {
+            fn forward_dynamics_derivatives(&mut self, q: &[f64], qd: &[f64], tau: &[f64], dqdd_dq: &mut [f64], dqdd_dqd: &mut [f64], minv: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #qcheck
+                let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
+                let tau = #rt::dynamics::checked_vector::<#n>("tau", tau)?;
+                let dqdd_dq = #rt::dynamics::checked_output::<#nn>("dqdd_dq", dqdd_dq)?;
+                let dqdd_dqd = #rt::dynamics::checked_output::<#nn>("dqdd_dqd", dqdd_dqd)?;
+                let minv = #rt::dynamics::checked_output::<#nn>("Minv", minv)?;
+                Self::forward_dynamics_derivatives_into(q, qd, tau, dqdd_dq, dqdd_dqd, minv);
+                #rt::constraint::check_result("dqdd_dq", &dqdd_dq[..])?;
+                #rt::constraint::check_result("dqdd_dqd", &dqdd_dqd[..])?;
+                #rt::constraint::check_result("Minv", &minv[..])
+            }
+        }
+    });
+    let mass_derivative_impl = has(OptionalKernel::MassMatrixDerivative).then(|| {
+        quote! {
+            fn mass_matrix_derivative(&mut self, q: &[f64], v: &[f64], dm: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #qcheck
+                let v = #rt::dynamics::checked_vector::<#n>("v", v)?;
+                let dm = #rt::dynamics::checked_output::<#nn>("dM", dm)?;
+                Self::mass_matrix_derivative_into(q, v, dm);
+                #rt::constraint::check_result("dM", &dm[..])
+            }
+        }
+    });
     quote! {
         impl #rt::Dynamics for #ty {
             fn nv(&self) -> usize {
@@ -1013,6 +1054,9 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
             }
             #fused_impl
             #path_impl
+            #rnea_derivatives_impl
+            #aba_derivatives_impl
+            #mass_derivative_impl
         }
     }
 }

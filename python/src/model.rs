@@ -1,7 +1,8 @@
 //! `gendyn.Model`: one robot's dynamics behind Pinocchio-like method names, NumPy in and
 //! out. A shipped robot answers from its generated kernels (`mass_matrix`, `rnea`, `aba`,
-//! …, and the WORLD kinematics of its generated links); a URDF loaded at run time from the
-//! generic model (`gendyn_core::ModelDynamics`). Both check their inputs the same way.
+//! the RNEA and ABA derivatives, …, and the WORLD kinematics of its generated links); a URDF
+//! loaded at run time from the generic model (`gendyn_core::ModelDynamics`). Both check their
+//! inputs the same way.
 
 use crate::arrays::{
     copy_vector, matrix_out, readonly, store, tensor_out, transpose_into, tuple, value_error,
@@ -616,8 +617,15 @@ impl Model {
         let k = self.arguments(q, Some(("v", v)), Some(("a", a)))?;
         let n2 = nv * nv;
         k.eval
-            .generic()
-            .inverse_dynamics_derivatives(&k.q, &k.v, &k.a, &mut k.out[..n2], &mut k.out2[..n2])
+            .run(|d| {
+                d.inverse_dynamics_derivatives(
+                    &k.q,
+                    &k.v,
+                    &k.a,
+                    &mut k.out[..n2],
+                    &mut k.out2[..n2],
+                )
+            })
             .map_err(dynamics_error)?;
         let transpose = |x: &[f64]| -> Vec<f64> {
             let mut t = vec![0.0; n2];
@@ -653,14 +661,27 @@ impl Model {
     ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let nv = self.nv;
         let k = self.arguments(q, Some(("v", v)), Some(("tau", tau)))?;
-        let parts = k
-            .eval
-            .generic()
-            .forward_dynamics_derivatives_owned(&k.q, &k.v, &k.a)
+        let n2 = nv * nv;
+        let mut minv = vec![0.0; n2];
+        k.eval
+            .run(|d| {
+                d.forward_dynamics_derivatives(
+                    &k.q,
+                    &k.v,
+                    &k.a,
+                    &mut k.out[..n2],
+                    &mut k.out2[..n2],
+                    &mut minv,
+                )
+            })
             .map_err(dynamics_error)?;
-        let arrays = parts
+        let arrays = [&k.out[..n2], &k.out2[..n2], &minv[..]]
             .iter()
-            .map(|m| Ok(matrix_out(py, m.transpose().as_slice().to_vec(), nv, nv)?.into_any()))
+            .map(|m| {
+                let mut t = vec![0.0; n2];
+                transpose_into(&mut t, m, nv, nv);
+                Ok(matrix_out(py, t, nv, nv)?.into_any())
+            })
             .collect::<PyResult<Vec<_>>>()?;
         tuple(py, arrays)
     }

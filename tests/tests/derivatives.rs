@@ -126,6 +126,34 @@ macro_rules! derivative_checks {
                     &matrix_to_ours(&perm, &s.dm_v),
                     TOL,
                 );
+                // The same through the Dynamics trait: the generated kernels and the generic
+                // model's (its Ṁ as C + Cᵀ, its ABA derivatives by a Cholesky of M).
+                let expect = [
+                    &s.dtau_dq,
+                    &s.dtau_dqd,
+                    &s.daba_dq,
+                    &s.daba_dqd,
+                    &s.daba_dtau,
+                    &s.dm_v,
+                ]
+                .map(|m| matrix_to_ours(&perm, m));
+                let through_trait = gendyn_tests::TraitDerivatives {
+                    state: [&q, &qd, &qdd, &tau],
+                    expect: [0, 1, 2, 3, 4, 5].map(|i| expect[i].as_slice()),
+                };
+                for (which, d) in [
+                    (
+                        "generated",
+                        through_trait.deviations((robot.generated)().as_mut()),
+                    ),
+                    ("generic", through_trait.deviations(&mut analytical)),
+                ] {
+                    assert!(
+                        d.iter().all(|&x| x <= TOL),
+                        "{}: {which} through the trait deviates {d:?}",
+                        at("")
+                    );
+                }
                 for link in $links {
                     let f = <$ty>::link_jdot_qd(link, &v(&q), &v(&qd)).unwrap();
                     assert_close(

@@ -248,6 +248,35 @@ fn check_generated(name: &str) {
             let c = gendyn_core::nalgebra::DMatrix::from_column_slice(n, n, c.as_slice());
             let expect = &c + c.transpose();
             check("dM/dq · v", 1e-9, dm.as_slice(), expect.as_slice());
+            // Through the Dynamics trait: the generated kernels and the generic model's.
+            let (dtau_dq, dtau_dv) = (square(&pv, &s.dtau_dq), square(&pv, &s.dtau_dqd));
+            let (daba_dq, daba_dv) = (square(&pv, &s.daba_dq), square(&pv, &s.daba_dqd));
+            let minv_ref =
+                gendyn_core::nalgebra::DMatrix::from_column_slice(n, n, &square(&pv, &s.m))
+                    .try_inverse()
+                    .unwrap();
+            let minv_ref = minv_ref.as_slice();
+            let through_trait = gendyn_tests::TraitDerivatives {
+                state: [&q, &qd, &qdd, &tau_in],
+                expect: [
+                    &dtau_dq,
+                    &dtau_dv,
+                    &daba_dq,
+                    &daba_dv,
+                    minv_ref,
+                    expect.as_slice(),
+                ],
+            };
+            let mut generic = gendyn_core::ModelDynamics::new(model.clone());
+            for (which, d) in [
+                ("generated", through_trait.deviations(robot.as_mut())),
+                ("generic", through_trait.deviations(&mut generic)),
+            ] {
+                assert!(
+                    d.iter().all(|&x| x <= 1e-9),
+                    "state {k}: {which} through the trait deviates {d:?}"
+                );
+            }
         }
     }
     let summary: Vec<String> = worst.iter().map(|(w, d)| format!("{w} {d:.1e}")).collect();

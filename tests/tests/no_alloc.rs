@@ -27,6 +27,10 @@ fn generic_dynamics_calls_do_not_allocate() {
         let (mut v, mut w) = (vec![0.0; n], vec![0.0; n]);
         let mut jac = vec![0.0; 6 * n];
         let link = d.model().frames().last().unwrap().name.clone();
+        // The forward-dynamics derivatives size their scratch on their first call.
+        let mut minv = vec![0.0; n * n];
+        d.forward_dynamics_derivatives(&q, &qd, &qd, &mut m, &mut c, &mut minv)
+            .unwrap();
         let before = allocations_on_this_thread();
         for _ in 0..100 {
             d.mass_matrix(&q, &mut m).unwrap();
@@ -37,6 +41,9 @@ fn generic_dynamics_calls_do_not_allocate() {
             d.coriolis_matrix(&q, &qd, &mut c).unwrap();
             d.inverse_dynamics_derivatives(&q, &qd, &qd, &mut m, &mut c)
                 .unwrap();
+            d.forward_dynamics_derivatives(&q, &qd, &qd, &mut m, &mut c, &mut minv)
+                .unwrap();
+            d.mass_matrix_derivative(&q, &qd, &mut m).unwrap();
             d.link_placement(&q, &link).unwrap();
             d.link_jacobian(&q, &link, [0.1, 0.0, 0.0], JacobianFrame::Local, &mut jac)
                 .unwrap();
@@ -85,6 +92,22 @@ fn generated_kernel_calls_do_not_allocate() {
             .unwrap();
         robot
             .coriolis_matrix(q.as_slice(), qd.as_slice(), &mut c)
+            .unwrap();
+        let (mut d1, mut d2) = ([0.0; 49], [0.0; 49]);
+        robot
+            .inverse_dynamics_derivatives(
+                q.as_slice(),
+                qd.as_slice(),
+                qd.as_slice(),
+                &mut d1,
+                &mut d2,
+            )
+            .unwrap();
+        robot
+            .forward_dynamics_derivatives(q.as_slice(), qd.as_slice(), &v, &mut d1, &mut d2, &mut m)
+            .unwrap();
+        robot
+            .mass_matrix_derivative(q.as_slice(), qd.as_slice(), &mut c)
             .unwrap();
     }
     let during = allocations_on_this_thread() - before;

@@ -93,6 +93,59 @@ pub trait Dynamics {
             kernel: "center_of_mass",
         })
     }
+    /// `∂τ/∂q` and `∂τ/∂q̇` of inverse dynamics at `(q, q̇, q̈)`, each nv×nv column-major,
+    /// `∂/∂q` along the tangent directions (Pinocchio's `computeRNEADerivatives`;
+    /// `∂τ/∂q̈ = M`). The generic model and generated robots with the `rnea-derivatives`
+    /// kernel have it; the default errs.
+    fn inverse_dynamics_derivatives(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        dtau_dq: &mut [f64],
+        dtau_dqd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let _ = (q, qd, qdd, dtau_dq, dtau_dqd);
+        Err(DynamicsError::KernelNotGenerated {
+            robot: "this Dynamics implementation",
+            kernel: "inverse_dynamics_derivatives",
+        })
+    }
+    /// `∂q̈/∂q`, `∂q̈/∂q̇` and `∂q̈/∂τ = M⁻¹` of forward dynamics at `(q, q̇, τ)`, each
+    /// nv×nv column-major, `∂/∂q` along the tangent directions (Pinocchio's
+    /// `computeABADerivatives`). The generic model and generated robots with the
+    /// `aba-derivatives` kernel have it; the default errs.
+    fn forward_dynamics_derivatives(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        dqdd_dq: &mut [f64],
+        dqdd_dqd: &mut [f64],
+        minv: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let _ = (q, qd, tau, dqdd_dq, dqdd_dqd, minv);
+        Err(DynamicsError::KernelNotGenerated {
+            robot: "this Dynamics implementation",
+            kernel: "forward_dynamics_derivatives",
+        })
+    }
+    /// The directional derivative of the mass matrix `Σₖ ∂M/∂qₖ vₖ` at `q` along the tangent
+    /// vector `v` (`Ṁ` for `v = q̇`), nv×nv column-major. The generic model (as `C + Cᵀ`,
+    /// the Christoffel-form Coriolis matrix at `(q, v)`) and generated robots with the
+    /// `mass-matrix-derivative` kernel have it; the default errs.
+    fn mass_matrix_derivative(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        dm: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let _ = (q, v, dm);
+        Err(DynamicsError::KernelNotGenerated {
+            robot: "this Dynamics implementation",
+            kernel: "mass_matrix_derivative",
+        })
+    }
     /// The [`Model::dynamics_fingerprint`] of the model these dynamics compute, if known
     /// (the generic model computes it on each call — a hash over its parameters; generated
     /// robots return a constant).
@@ -135,6 +188,10 @@ pub struct ModelDynamics {
     /// The checked configuration with its quaternions normalised (models with quaternion
     /// joints only).
     q_unit: Vec<f64>,
+    /// `q̈` and `M` (then its Cholesky factor) of the forward-dynamics derivatives, sized on
+    /// their first call.
+    qdd_scratch: Vec<f64>,
+    mass_scratch: DMatrix<f64>,
 }
 
 /// Check an input slice: length `n` and every entry finite. Used by every implementation
@@ -237,6 +294,8 @@ impl ModelDynamics {
             model,
             work,
             q_unit,
+            qdd_scratch: Vec::new(),
+            mass_scratch: DMatrix::zeros(0, 0),
         }
     }
     /// The model.
@@ -337,11 +396,9 @@ impl ModelDynamics {
         check_result("dtau_dq", dtau_dq)?;
         check_result("dtau_dqd", dtau_dqd)
     }
-    /// `∂q̈/∂q`, `∂q̈/∂q̇` and `∂q̈/∂τ = M⁻¹` of forward dynamics at `(q, q̇, τ)`, each
-    /// nv×nv column-major, `∂q̈/∂q` in the tangent space (Pinocchio's
-    /// `computeABADerivatives`): with `τ` fixed, differentiating `M q̈ + h = τ` gives
-    /// `∂q̈/∂x = −M⁻¹ ∂RNEA/∂x` at `q̈ = ABA(q, q̇, τ)`, `x ∈ {q, q̇}` (as the generated ABA
-    /// derivatives kernels do). Allocates (for tools, not control loops).
+    /// `∂q̈/∂q`, `∂q̈/∂q̇` and `∂q̈/∂τ = M⁻¹` of forward dynamics at `(q, q̇, τ)` as owned
+    /// matrices ([`Dynamics::forward_dynamics_derivatives`] into new buffers). Allocates (for
+    /// tools, not control loops).
     pub fn forward_dynamics_derivatives_owned(
         &mut self,
         q: &[f64],
@@ -349,30 +406,17 @@ impl ModelDynamics {
         tau: &[f64],
     ) -> Result<[DMatrix<f64>; 3], DynamicsError> {
         let n = self.model.nv();
-        let mut qdd = vec![0.0; n];
-        self.forward_dynamics(q, qd, tau, &mut qdd)?;
-        let mut dq = DMatrix::zeros(n, n);
-        let mut dv = DMatrix::zeros(n, n);
-        self.inverse_dynamics_derivatives(q, qd, &qdd, dq.as_mut_slice(), dv.as_mut_slice())?;
-        // ABA succeeded, so M is positive definite up to rounding.
-        let cholesky =
-            self.mass_matrix_owned(q)?
-                .cholesky()
-                .ok_or(DynamicsError::NotPositiveDefinite {
-                    name: "M",
-                    column: 0,
-                })?;
-        let minv = cholesky.inverse();
-        let dqdd_dq = -(&minv * dq);
-        let dqdd_dv = -(&minv * dv);
-        for (name, m) in [
-            ("dqdd_dq", &dqdd_dq),
-            ("dqdd_dqd", &dqdd_dv),
-            ("Minv", &minv),
-        ] {
-            check_result(name, m.as_slice())?;
-        }
-        Ok([dqdd_dq, dqdd_dv, minv])
+        let [mut dq, mut dv, mut minv] = [(); 3].map(|()| DMatrix::zeros(n, n));
+        Dynamics::forward_dynamics_derivatives(
+            self,
+            q,
+            qd,
+            tau,
+            dq.as_mut_slice(),
+            dv.as_mut_slice(),
+            minv.as_mut_slice(),
+        )?;
+        Ok([dq, dv, minv])
     }
     /// Kinetic energy at `(q, q̇)`.
     pub fn kinetic_energy(&mut self, q: &[f64], qd: &[f64]) -> Result<f64, DynamicsError> {
@@ -506,5 +550,88 @@ impl Dynamics for ModelDynamics {
         check_velocities(&self.model, &[("qd", qd)])?;
         algo::coriolis_matrix(&self.model, &mut self.work, q, qd, c)?;
         check_result("C", c)
+    }
+    fn inverse_dynamics_derivatives(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        dtau_dq: &mut [f64],
+        dtau_dqd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        ModelDynamics::inverse_dynamics_derivatives(self, q, qd, qdd, dtau_dq, dtau_dqd)
+    }
+    /// `∂q̈/∂x = −M⁻¹ ∂RNEA/∂x` at `q̈ = ABA(q, q̇, τ)` (differentiating `M q̈ + h = τ` with `τ`
+    /// fixed), `M⁻¹` from a Cholesky factor of `M` kept between calls (no allocation after
+    /// the first call).
+    fn forward_dynamics_derivatives(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        dqdd_dq: &mut [f64],
+        dqdd_dqd: &mut [f64],
+        minv: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let n = self.model.nv();
+        for (name, out) in [
+            ("dqdd_dq", &*dqdd_dq),
+            ("dqdd_dqd", &*dqdd_dqd),
+            ("Minv", &*minv),
+        ] {
+            check_output(name, out, n * n)?;
+        }
+        let mut qdd = std::mem::take(&mut self.qdd_scratch);
+        qdd.resize(n, 0.0);
+        let solved = self.forward_dynamics(q, qd, tau, &mut qdd).and_then(|()| {
+            ModelDynamics::inverse_dynamics_derivatives(self, q, qd, &qdd, dqdd_dq, dqdd_dqd)
+        });
+        self.qdd_scratch = qdd;
+        solved?;
+        let mut m = std::mem::take(&mut self.mass_scratch);
+        if m.nrows() != n {
+            m = DMatrix::zeros(n, n);
+        }
+        self.mass_matrix(q, m.as_mut_slice())?;
+        // ABA succeeded, so M is positive definite up to rounding.
+        let factor = m.cholesky().ok_or(DynamicsError::NotPositiveDefinite {
+            name: "M",
+            column: 0,
+        })?;
+        for x in minv.iter_mut() {
+            *x = 0.0;
+        }
+        for i in 0..n {
+            minv[i + n * i] = 1.0;
+        }
+        for out in [&mut *dqdd_dq, &mut *dqdd_dqd] {
+            for x in out.iter_mut() {
+                *x = -*x;
+            }
+        }
+        for out in [&mut *dqdd_dq, &mut *dqdd_dqd, &mut *minv] {
+            factor.solve_mut(&mut nalgebra::DMatrixViewMut::from_slice(out, n, n));
+        }
+        self.mass_scratch = factor.unpack();
+        check_result("dqdd_dq", dqdd_dq)?;
+        check_result("dqdd_dqd", dqdd_dqd)?;
+        check_result("Minv", minv)
+    }
+    fn mass_matrix_derivative(
+        &mut self,
+        q: &[f64],
+        v: &[f64],
+        dm: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let n = self.model.nv();
+        self.coriolis_matrix(q, v, dm)?;
+        for c in 0..n {
+            for r in 0..=c {
+                let s = dm[r + n * c] + dm[c + n * r];
+                dm[r + n * c] = s;
+                dm[c + n * r] = s;
+            }
+        }
+        check_result("dM", dm)
     }
 }
