@@ -201,6 +201,97 @@ fn bench_dynibo(c: &mut Criterion, name: &str, robot: &gendyn_robots::ShippedRob
     g.finish();
 }
 
+/// The Panda's batch kernels (SIMD lanes) against the scalar kernel in a loop, over 1024
+/// random states: criterion reports the time of the whole batch (divide by 1024 for the
+/// per-state cost).
+fn bench_batch(c: &mut Criterion) {
+    use gendyn_robots::Panda;
+    const BATCH: usize = 1024;
+    let arrays = |scale: f64, seed: u64| -> Vec<[f64; 7]> {
+        states(7, scale, seed)
+            .iter()
+            .cycle()
+            .take(BATCH)
+            .enumerate()
+            .map(|(k, v)| std::array::from_fn(|i| v[i] + 1e-3 * k as f64))
+            .collect()
+    };
+    let (q, qd, qdd) = (arrays(2.0, 11), arrays(1.0, 12), arrays(2.0, 13));
+    let v = |x: &[f64; 7]| SVector::<f64, 7>::from(*x);
+    let mut g = c.benchmark_group("panda/batch of 1024");
+    let mut m = vec![[0.0; 49]; BATCH];
+    g.bench_function("M batch", |b| {
+        b.iter(|| Panda::mass_matrix_batch(black_box(&q), &mut m))
+    });
+    g.bench_function("M scalar loop", |b| {
+        b.iter(|| {
+            for (qi, mi) in black_box(&q).iter().zip(m.iter_mut()) {
+                Panda::mass_matrix_into(&v(qi), mi);
+            }
+        })
+    });
+    let mut tau = vec![[0.0; 7]; BATCH];
+    g.bench_function("rnea batch", |b| {
+        b.iter(|| Panda::inverse_dynamics_batch(black_box(&q), &qd, &qdd, &mut tau))
+    });
+    g.bench_function("rnea scalar loop", |b| {
+        b.iter(|| {
+            for i in 0..BATCH {
+                Panda::inverse_dynamics_into(
+                    &v(&black_box(&q)[i]),
+                    &v(&qd[i]),
+                    &v(&qdd[i]),
+                    &mut tau[i],
+                );
+            }
+        })
+    });
+    let (mut acc, mut piv) = (vec![[0.0; 7]; BATCH], vec![[0.0; 7]; BATCH]);
+    g.bench_function("aba batch", |b| {
+        b.iter(|| {
+            Panda::forward_dynamics_with_pivots_batch(black_box(&q), &qd, &qdd, &mut acc, &mut piv)
+        })
+    });
+    g.bench_function("aba scalar loop", |b| {
+        b.iter(|| {
+            for i in 0..BATCH {
+                Panda::forward_dynamics_with_pivots_into(
+                    &v(&black_box(&q)[i]),
+                    &v(&qd[i]),
+                    &v(&qdd[i]),
+                    &mut acc[i],
+                    &mut piv[i],
+                );
+            }
+        })
+    });
+    let (mut pa, mut pb, mut pc) = (
+        vec![[0.0; 7]; BATCH],
+        vec![[0.0; 7]; BATCH],
+        vec![[0.0; 7]; BATCH],
+    );
+    g.bench_function("path coefficients batch", |b| {
+        b.iter(|| {
+            Panda::path_coefficients_batch(black_box(&q), &qd, &qdd, &mut pa, &mut pb, &mut pc)
+        })
+    });
+    g.bench_function("path coefficients scalar loop", |b| {
+        b.iter(|| {
+            for i in 0..BATCH {
+                Panda::path_coefficients_into(
+                    &v(&black_box(&q)[i]),
+                    &v(&qd[i]),
+                    &v(&qdd[i]),
+                    &mut pa[i],
+                    &mut pb[i],
+                    &mut pc[i],
+                );
+            }
+        })
+    });
+    g.finish();
+}
+
 fn bench_fused(c: &mut Criterion) {
     use gendyn_robots::Panda;
     let (q, qd) = (states(7, 2.0, 1), states(7, 1.0, 2));
@@ -834,6 +925,7 @@ fn bench_contact(c: &mut Criterion) {
 }
 
 fn bench(c: &mut Criterion) {
+    bench_batch(c);
     bench_contact(c);
     bench_dcal(c);
     bench_topp_dual_arm(c);

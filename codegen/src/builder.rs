@@ -163,8 +163,41 @@ pub struct Robot {
     type_name: String,
     links: Vec<String>,
     optional: Vec<OptionalKernel>,
+    batch: Vec<BatchKernel>,
     runtime_crate: String,
     constraints: Vec<(String, ConstraintSource)>,
+}
+
+/// A kernel that can also be emitted in batch form (`{kernel}_batch`: many states per call,
+/// several per pass over SIMD lanes; [`Robot::batch`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BatchKernel {
+    /// `M(q)`.
+    MassMatrix,
+    /// `h(q, q̇)`.
+    NonlinearEffects,
+    /// `g(q)`.
+    GravityTorque,
+    /// RNEA.
+    InverseDynamics,
+    /// ABA (needs [`OptionalKernel::ForwardDynamics`]).
+    ForwardDynamics,
+    /// The path-dynamics coefficients (needs [`OptionalKernel::PathCoefficients`]).
+    PathCoefficients,
+}
+
+impl BatchKernel {
+    /// The generated kernel it batches.
+    pub fn kernel_name(self) -> &'static str {
+        match self {
+            BatchKernel::MassMatrix => "mass_matrix",
+            BatchKernel::NonlinearEffects => "nonlinear_effects",
+            BatchKernel::GravityTorque => "gravity_torque",
+            BatchKernel::InverseDynamics => "inverse_dynamics",
+            BatchKernel::ForwardDynamics => "forward_dynamics_with_pivots",
+            BatchKernel::PathCoefficients => "path_coefficients",
+        }
+    }
 }
 
 /// The companion types of each generated constraint type `T`: `TParams`, `TTerms`,
@@ -254,6 +287,7 @@ impl Robot {
             links: Vec::new(),
             // Every simulation needs forward dynamics: on unless removed.
             optional: vec![OptionalKernel::ForwardDynamics],
+            batch: Vec::new(),
             runtime_crate: "gendyn_core".into(),
             constraints: Vec::new(),
         }
@@ -293,6 +327,18 @@ impl Robot {
     /// only ever controlled, never simulated).
     pub fn without_kernel(mut self, k: OptionalKernel) -> Self {
         self.optional.retain(|&x| x != k);
+        self
+    }
+
+    /// Also emit a kernel in batch form, `{kernel}_batch` (e.g. `mass_matrix_batch(q: &[[f64;
+    /// nq]], out: &mut [[f64; nv²]])`): the kernel at many states per call, written a second
+    /// time over SIMD lanes (8 states per pass with AVX-512, 4 with AVX2 + FMA, chosen at
+    /// run time), each result bit-identical to the scalar kernel's. Doubles that kernel's
+    /// compile time; the `Dynamics` batch methods use it.
+    pub fn batch(mut self, k: BatchKernel) -> Self {
+        if !self.batch.contains(&k) {
+            self.batch.push(k);
+        }
         self
     }
 
@@ -511,6 +557,17 @@ impl Robot {
             }
         }
         let kernels = self.kernels()?;
+        for b in &self.batch {
+            if !kernels.iter().any(|k| k.name == b.kernel_name()) {
+                return Err(CodegenError::Unsupported {
+                    file: self.file.clone(),
+                    reason: format!(
+                        "the batch form of `{}` needs that kernel: enable it first ({b:?})",
+                        b.kernel_name()
+                    ),
+                });
+            }
+        }
         let sets = self.constraint_sets()?;
         let mut tokens = module_tokens(self, &kernels, &rt);
         for set in &sets {
@@ -623,7 +680,15 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
         model.name,
         coordinate_summary(model)
     );
-    let fns = kernels.iter().map(|k| emit::kernel_fn(k, &doc_suffix, rt));
+    let fns = kernels.iter().map(|k| {
+        let scalar = emit::kernel_fn(k, &doc_suffix, rt);
+        let batched = robot
+            .batch
+            .iter()
+            .any(|b| b.kernel_name() == k.name)
+            .then(|| emit::kernel_batch_fn(k, rt).expect("the batch kernels take vectors"));
+        quote!(#scalar #batched)
+    });
     let counts = kernels.iter().map(|k| {
         let (name, c) = (&k.name, emit::lit_usize(k.operation_count()));
         quote!((#name, #c))

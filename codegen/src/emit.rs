@@ -207,10 +207,103 @@ impl Fusion {
     }
 }
 
+/// What differs between a kernel's scalar body and its batch body over [`Lanes`]: the
+/// paths of `a·b + c` and of `sin_cos` / `sin_cos_array`, the types of arguments, outputs and
+/// the chunks' carry, how an output is stored, and the chunk functions' names and generics.
+///
+/// [`Lanes`]: ../../gendyn_core/lanes/struct.Lanes.html
+struct Flavor {
+    /// The `a·b + c` function.
+    ma: TokenStream,
+    /// `sin_cos` and `sin_cos_array`.
+    sin_cos: TokenStream,
+    sin_cos_array: TokenStream,
+    /// The generic parameters of a chunk function and the turbofish that calls it.
+    generic: TokenStream,
+    turbofish: TokenStream,
+    /// Prefix of the chunk functions (`{kernel}` or `{kernel}_lanes`).
+    prefix: String,
+    /// The value type (`f64` or `Lanes<W>`): `None` for `f64`.
+    lane: Option<TokenStream>,
+}
+
+impl Flavor {
+    /// The scalar body, with `ma` (`F::mul_add` or the portable `scalar::mul_add`) and the
+    /// chunks' generics.
+    fn scalar(
+        k: &Kernel,
+        rt: &TokenStream,
+        ma: TokenStream,
+        generic: TokenStream,
+        turbofish: TokenStream,
+    ) -> Flavor {
+        Flavor {
+            ma,
+            sin_cos: quote!(#rt::scalar::sin_cos),
+            sin_cos_array: quote!(#rt::scalar::sin_cos_array),
+            generic,
+            turbofish,
+            prefix: k.name.clone(),
+            lane: None,
+        }
+    }
+
+    /// The batch body over `Lanes<W>` (`W` a const generic of the body and its chunks):
+    /// fused `mul_add` for large kernels (their scalar bodies run fused on the paths the
+    /// batch uses), the portable one for the small inlined kernels.
+    fn lanes(k: &Kernel, rt: &TokenStream) -> Flavor {
+        let ma = if k.operation_count() <= INLINE_LIMIT {
+            quote!(#rt::lanes::Lanes::<W>::mul_add_portable)
+        } else {
+            quote!(#rt::lanes::Lanes::<W>::mul_add)
+        };
+        Flavor {
+            ma,
+            sin_cos: quote!(#rt::lanes::sin_cos),
+            sin_cos_array: quote!(#rt::lanes::sin_cos_array),
+            generic: quote!(<const W: usize>),
+            turbofish: quote!(::<W>),
+            prefix: format!("{}_lanes", k.name),
+            lane: Some(quote!(#rt::lanes::Lanes<W>)),
+        }
+    }
+
+    /// The type of one argument (`&SVector<f64, n>` or `&[Lanes<W>; n]`; a scalar
+    /// argument `f64` or `Lanes<W>`).
+    fn argument_type(&self, arg: &crate::kernels::Arg, rt: &TokenStream) -> TokenStream {
+        let n = lit_usize(arg.len);
+        match (&self.lane, arg.scalar) {
+            (None, true) => quote!(f64),
+            (None, false) => quote!(&#rt::nalgebra::SVector<f64, #n>),
+            (Some(l), true) => quote!(#l),
+            (Some(l), false) => quote!(&[#l; #n]),
+        }
+    }
+
+    /// The chunks' carry array: its type and its initial value.
+    fn carry(&self, slots: usize) -> (TokenStream, TokenStream) {
+        let n = lit_usize(slots);
+        match &self.lane {
+            None => (quote!([f64; #n]), quote!([0.0f64; #n])),
+            Some(l) => (quote!([#l; #n]), quote!([<#l>::ZERO; #n])),
+        }
+    }
+
+    /// Store `v` in output slot `o[i]` (the scalar body writes uninitialised slots; the
+    /// batch body plain lane arrays, a constant broadcast).
+    fn store(&self, o: &proc_macro2::Ident, i: Literal, v: &TokenStream) -> TokenStream {
+        match &self.lane {
+            None => quote!(#o[#i].write(#v);),
+            Some(l) => quote!(#o[#i] = <#l>::from(#v);),
+        }
+    }
+}
+
 /// The statements of a kernel: a `let` per live node (inputs first, then one
 /// vectorisable `sin_cos_array` over the joint angles, then the rest in graph order), and
-/// the output operands. `ma` is the path of the `a·b + c` function.
-fn statements(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (Vec<Statement>, Vec<NodeId>) {
+/// the output operands, in the given flavor.
+fn statements(k: &Kernel, flavor: &Flavor) -> (Vec<Statement>, Vec<NodeId>) {
+    let ma = &flavor.ma;
     let g = &k.graph;
     let live = g.live(&k.outputs);
     let (sin_of, cos_of) = sin_cos_of(g, &live);
@@ -274,9 +367,10 @@ fn statements(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (Vec<Statement>
                 }
             }
         }
+        let sin_cos_array = &flavor.sin_cos_array;
         push(
             &mut out,
-            quote!(let ([#(#sins),*], [#(#coss),*]) = #rt::scalar::sin_cos_array([#(#args),*]);),
+            quote!(let ([#(#sins),*], [#(#coss),*]) = #sin_cos_array([#(#args),*]);),
             defines,
             &angles,
         );
@@ -301,9 +395,10 @@ fn statements(k: &Kernel, rt: &TokenStream, ma: &TokenStream) -> (Vec<Statement>
                 paired[sn as usize] = true;
                 paired[cn as usize] = true;
                 let (sx, cx, o) = (ident(sn), ident(cn), operand(g, a));
+                let sin_cos = &flavor.sin_cos;
                 push(
                     &mut out,
-                    quote!(let (#sx, #cx) = #rt::scalar::sin_cos(#o);),
+                    quote!(let (#sx, #cx) = #sin_cos(#o);),
                     vec![sn, cn],
                     &[a],
                 );
@@ -447,8 +542,17 @@ fn part_storage(
 /// plain `let` chain), so a chunk stays well under that.
 const CHUNK_STATEMENTS: usize = 1000;
 
-/// The argument list `name: type` of a kernel, and the argument names.
+/// The argument list `name: type` of a kernel's scalar entry points, and the argument names.
 fn arguments(k: &Kernel, rt: &TokenStream) -> (Vec<TokenStream>, Vec<proc_macro2::Ident>) {
+    flavored_arguments(k, rt, &Flavor::scalar(k, rt, quote!(), quote!(), quote!()))
+}
+
+/// The argument list `name: type` of a kernel in a flavor, and the argument names.
+fn flavored_arguments(
+    k: &Kernel,
+    rt: &TokenStream,
+    flavor: &Flavor,
+) -> (Vec<TokenStream>, Vec<proc_macro2::Ident>) {
     let names: Vec<proc_macro2::Ident> =
         k.args.iter().map(|a| format_ident!("{}", a.name)).collect();
     let typed = k
@@ -456,26 +560,21 @@ fn arguments(k: &Kernel, rt: &TokenStream) -> (Vec<TokenStream>, Vec<proc_macro2
         .iter()
         .zip(&names)
         .map(|(arg, a)| {
-            let n = lit_usize(arg.len);
-            if arg.scalar {
-                quote!(#a: f64)
-            } else {
-                quote!(#a: &#rt::nalgebra::SVector<f64, #n>)
-            }
+            let t = flavor.argument_type(arg, rt);
+            quote!(#a: #t)
         })
         .collect();
     (typed, names)
 }
 
 /// `out_p[i] = value;` for every output of every part.
-fn write_outputs(k: &Kernel, outs: &[TokenStream]) -> TokenStream {
+fn write_outputs(k: &Kernel, flavor: &Flavor, outs: &[TokenStream]) -> TokenStream {
     let mut at = 0;
     let mut writes = TokenStream::new();
     for (p, (_, shape)) in k.parts.iter().enumerate() {
         let o = out_ident(p);
         for (i, v) in outs[at..at + shape.len()].iter().enumerate() {
-            let i = lit_usize(i);
-            writes.extend(quote!(#o[#i].write(#v);));
+            writes.extend(flavor.store(&o, lit_usize(i), v));
         }
         at += shape.len();
     }
@@ -511,19 +610,14 @@ fn output_parameters(k: &Kernel, slots: Option<&TokenStream>) -> Vec<TokenStream
 /// last reader has run. Optimised builds inline the chunks back into one function (the
 /// loads of a slot forward from its store); debug builds get one lexical scope chain per
 /// chunk.
-fn chunked_body(
-    k: &Kernel,
-    rt: &TokenStream,
-    ma: &TokenStream,
-    generic: &TokenStream,
-    turbofish: &TokenStream,
-) -> (TokenStream, TokenStream) {
+fn chunked_body(k: &Kernel, rt: &TokenStream, flavor: &Flavor) -> (TokenStream, TokenStream) {
     let g = &k.graph;
-    let (stmts, outs) = statements(k, rt, ma);
+    let (generic, turbofish) = (&flavor.generic, &flavor.turbofish);
+    let (stmts, outs) = statements(k, flavor);
     if stmts.len() <= CHUNK_STATEMENTS {
         let lets = stmts.iter().map(|s| &s.tokens);
         let outs: Vec<TokenStream> = outs.iter().map(|&o| operand(g, o)).collect();
-        let writes = write_outputs(k, &outs);
+        let writes = write_outputs(k, flavor, &outs);
         return (quote!(#(#lets)* #writes), quote!());
     }
     let chunks = stmts.len().div_ceil(CHUNK_STATEMENTS);
@@ -585,7 +679,7 @@ fn chunked_body(
             }
         }
     }
-    let carry = lit_usize(slots);
+    let (carry_type, carry_init) = flavor.carry(slots);
     let mut chunk_fns = TokenStream::new();
     let mut calls = TokenStream::new();
     for c in 0..chunks {
@@ -596,7 +690,7 @@ fn chunked_body(
             .collect();
         used_args.sort_unstable();
         used_args.dedup();
-        let (typed, names) = arguments(k, rt);
+        let (typed, names) = flavored_arguments(k, rt, flavor);
         let params = used_args.iter().map(|&a| &typed[a]);
         let passed = used_args.iter().map(|&a| &names[a]);
         let loads = reads[c].iter().map(|&n| {
@@ -608,10 +702,10 @@ fn chunked_body(
             let (x, s) = (ident(n), lit_usize(slot[&n]));
             quote!(c[#s] = #x;)
         });
-        let f = format_ident!("{}_chunk{}", k.name, c);
+        let f = format_ident!("{}_chunk{}", flavor.prefix, c);
         chunk_fns.extend(quote! {
             #[inline(always)]
-            fn #f #generic(#(#params,)* c: &mut [f64; #carry]) {
+            fn #f #generic(#(#params,)* c: &mut #carry_type) {
                 #(#loads)*
                 #(#lets)*
                 #(#saves)*
@@ -629,10 +723,10 @@ fn chunked_body(
             }
         })
         .collect();
-    let writes = write_outputs(k, &outs);
+    let writes = write_outputs(k, flavor, &outs);
     (
         quote! {
-            let mut c = [0.0f64; #carry];
+            let mut c = #carry_init;
             #calls
             #writes
         },
@@ -709,7 +803,8 @@ pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream 
         }
     };
     if ops <= INLINE_LIMIT {
-        let (b, chunks) = chunked_body(k, rt, &quote!(#rt::scalar::mul_add), &quote!(), &quote!());
+        let flavor = Flavor::scalar(k, rt, quote!(#rt::scalar::mul_add), quote!(), quote!());
+        let (b, chunks) = chunked_body(k, rt, &flavor);
         return quote! {
             #entry_points
 
@@ -723,13 +818,14 @@ pub fn kernel_fn(k: &Kernel, doc_suffix: &str, rt: &TokenStream) -> TokenStream 
     let body = format_ident!("{}_body", k.name);
     let avx2 = format_ident!("{}_avx2_fma", k.name);
     let avx512 = format_ident!("{}_avx512", k.name);
-    let (b, chunks) = chunked_body(
+    let flavor = Flavor::scalar(
         k,
         rt,
-        &quote!(F::mul_add),
-        &quote!(<F: #rt::scalar::MulAdd>),
-        &quote!(::<F>),
+        quote!(F::mul_add),
+        quote!(<F: #rt::scalar::MulAdd>),
+        quote!(::<F>),
     );
+    let (b, chunks) = chunked_body(k, rt, &flavor);
     quote! {
         #entry_points
 
@@ -777,4 +873,140 @@ pub fn format_file(header: &str, tokens: TokenStream) -> Result<String, String> 
     out.push('\n');
     out.push_str(&prettyplease::unparse(&file));
     Ok(out)
+}
+
+/// The batch form of a kernel over SIMD lanes (opt-in per kernel in the Builder): a public
+/// `{name}_batch` that evaluates the kernel at every state of its slices (structure of
+/// arrays inside: each scalar of the straight-line code becomes a `Lanes<W>`, `W` states
+/// per pass), dispatching once on `scalar::x86_level()` to an AVX-512 (`W = 8`) or AVX2 +
+/// FMA (`W = 4`) body, or on FMA targets to `W = 4`; elsewhere, and for the states left
+/// over, the scalar `_into`. Each state's result is bit-identical to the scalar kernel's
+/// (every lane operation is the scalar body's, fused where it is fused). `Err` if the kernel
+/// has a scalar argument (constraint kernels' time, parameters): batches are over states.
+pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, String> {
+    if let Some(a) = k.args.iter().find(|a| a.scalar) {
+        return Err(format!(
+            "kernel `{}` takes the scalar argument `{}`: only kernels of vector arguments \
+             have a batch form",
+            k.name, a.name
+        ));
+    }
+    let flavor = Flavor::lanes(k, rt);
+    let (body, chunks) = chunked_body(k, rt, &flavor);
+    let (lane_args, names) = flavored_arguments(k, rt, &flavor);
+    let lane = flavor.lane.as_ref().expect("lane flavor");
+    let outs: Vec<proc_macro2::Ident> = (0..k.parts.len()).map(out_ident).collect();
+    let out_lens: Vec<Literal> = k.parts.iter().map(|(_, s)| lit_usize(s.len())).collect();
+    let arg_lens: Vec<Literal> = k.args.iter().map(|a| lit_usize(a.len)).collect();
+    let lane_outs = outs
+        .iter()
+        .zip(&out_lens)
+        .map(|(o, n)| quote!(#o: &mut [#lane; #n]));
+    let batch_args: Vec<TokenStream> = names
+        .iter()
+        .zip(&arg_lens)
+        .map(|(a, n)| quote!(#a: &[[f64; #n]]))
+        .collect();
+    let batch_outs: Vec<TokenStream> = outs
+        .iter()
+        .zip(&out_lens)
+        .map(|(o, n)| quote!(#o: &mut [[f64; #n]]))
+        .collect();
+    let name = &k.name;
+    let (batch, lanes_body, run) = (
+        format_ident!("{}_batch", name),
+        format_ident!("{}_lanes", name),
+        format_ident!("{}_batch_lanes", name),
+    );
+    let (avx2, avx512, into) = (
+        format_ident!("{}_batch_avx2_fma", name),
+        format_ident!("{}_batch_avx512", name),
+        format_ident!("{}_into", name),
+    );
+    let first = &names[0];
+    let doc = format!(
+        " [`Self::{name}`] at every state: entry `i` of each output slice from entry `i` \
+         of each argument slice (outputs column-major, as `_into` writes them), several \
+         states per pass over SIMD lanes (8 with AVX-512, 4 with AVX2 + FMA), each result \
+         bit-identical to the scalar kernel's.\n\n # Panics\n If the slices' lengths differ."
+    );
+    let gathers = names.iter().map(|a| {
+        let l = format_ident!("{}_lanes", a);
+        quote!(let #l = #rt::lanes::Lanes::<W>::gather(&#a[s..s + W]);)
+    });
+    let lane_arg_refs = names.iter().map(|a| {
+        let l = format_ident!("{}_lanes", a);
+        quote!(&#l)
+    });
+    let lane_out_inits = outs.iter().zip(&out_lens).map(|(o, n)| {
+        let l = format_ident!("{}_lanes", o);
+        quote!(let mut #l = [#rt::lanes::Lanes::<W>::ZERO; #n];)
+    });
+    let lane_out_refs = outs.iter().map(|o| {
+        let l = format_ident!("{}_lanes", o);
+        quote!(&mut #l)
+    });
+    let scatters = outs.iter().map(|o| {
+        let l = format_ident!("{}_lanes", o);
+        quote!(#rt::lanes::Lanes::<W>::scatter(&#l, &mut #o[s..s + W]);)
+    });
+    Ok(quote! {
+        #[doc = #doc]
+        pub fn #batch(#(#batch_args,)* #(#batch_outs),*) {
+            let count = #first.len();
+            assert!(
+                #(#names.len() == count &&)* #(#outs.len() == count &&)* true,
+                concat!(#name, "_batch: every slice needs one entry per state")
+            );
+            #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+            match #rt::scalar::x86_level() {
+                // SAFETY: the CPU has these features (detected at run time, cached).
+                #rt::scalar::X86Level::Avx512 => return unsafe { Self::#avx512(#(#names,)* #(#outs),*) },
+                #rt::scalar::X86Level::Avx2Fma => return unsafe { Self::#avx2(#(#names,)* #(#outs),*) },
+                #rt::scalar::X86Level::Baseline => {}
+            }
+            #[cfg(target_feature = "fma")]
+            return Self::#run::<4>(#(#names,)* #(#outs),*);
+            #[allow(unreachable_code)]
+            for i in 0..count {
+                Self::#into(#(&#rt::nalgebra::SVector::from(#names[i]),)* #(&mut #outs[i]),*);
+            }
+        }
+
+        #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn #avx2(#(#batch_args,)* #(#batch_outs),*) {
+            Self::#run::<4>(#(#names,)* #(#outs),*)
+        }
+
+        #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
+        #[target_feature(enable = "avx2,fma,avx512f,avx512vl")]
+        unsafe fn #avx512(#(#batch_args,)* #(#batch_outs),*) {
+            Self::#run::<8>(#(#names,)* #(#outs),*)
+        }
+
+        /// Whole passes of `W` states over the lanes, the rest through the scalar kernel.
+        #[inline(always)]
+        fn #run<const W: usize>(#(#batch_args,)* #(#batch_outs),*) {
+            let count = #first.len();
+            let full = count - count % W;
+            let mut s = 0;
+            while s < full {
+                #(#gathers)*
+                #(#lane_out_inits)*
+                Self::#lanes_body::<W>(#(#lane_arg_refs,)* #(#lane_out_refs),*);
+                #(#scatters)*
+                s += W;
+            }
+            for i in full..count {
+                Self::#into(#(&#rt::nalgebra::SVector::from(#names[i]),)* #(&mut #outs[i]),*);
+            }
+        }
+
+        #[inline(always)]
+        fn #lanes_body<const W: usize>(#(#lane_args,)* #(#lane_outs),*) {
+            #body
+        }
+        #chunks
+    })
 }

@@ -18,7 +18,7 @@ pub mod graph;
 pub mod kernels;
 pub mod suggest;
 
-pub use builder::{CodegenError, Generated, OptionalKernel, Robot};
+pub use builder::{BatchKernel, CodegenError, Generated, OptionalKernel, Robot};
 pub use constraint::{ConstraintSet, Interpreted};
 /// The core this generator instantiates symbolically.
 pub use gendyn_core as core;

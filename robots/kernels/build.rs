@@ -1,6 +1,6 @@
 //! Generates the kernels of every shipped robot into `$OUT_DIR` (see `src/lib.rs`).
 
-use gendyn_codegen::{OptionalKernel, Robot, Root};
+use gendyn_codegen::{BatchKernel, OptionalKernel, Robot, Root};
 use std::path::PathBuf;
 
 /// The shipped constraint sets (the same file is the crate's `constraint_sets` module).
@@ -11,6 +11,14 @@ mod constraint_sets {
 use constraint_sets::ALL_CONSTRAINTS;
 
 const ALL: &[OptionalKernel] = &OptionalKernel::ALL;
+/// The kernels the Panda also has in batch form (SIMD lanes): what TOPP's grid table and
+/// the batch APIs evaluate at many states.
+const PANDA_BATCH: [BatchKernel; 4] = [
+    BatchKernel::MassMatrix,
+    BatchKernel::InverseDynamics,
+    BatchKernel::ForwardDynamics,
+    BatchKernel::PathCoefficients,
+];
 /// (URDF file, type name, links with kinematics kernels, optional kernels)
 const ROBOTS: &[(&str, &str, &[&str], &[OptionalKernel])] = &[
     ("planar2.urdf", "Planar2", &["tip"], ALL),
@@ -55,6 +63,11 @@ fn main() {
                 .fold(r.name(name).links(links.iter().copied()), |r, k| {
                     r.kernel(*k)
                 });
+            let r = if *name == "Panda" {
+                PANDA_BATCH.into_iter().fold(r, Robot::batch)
+            } else {
+                r
+            };
             let robot = file.trim_end_matches(".urdf");
             let r = ALL_CONSTRAINTS
                 .iter()

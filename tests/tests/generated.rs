@@ -2,7 +2,7 @@
 //! JSON and against the generic path, for every shipped robot; operation counts against
 //! CasADi's; deterministic generation.
 
-use gendyn_codegen::Robot;
+use gendyn_codegen::{BatchKernel, Robot};
 use gendyn_core::algo::{jacobian_from_world, JacobianFrame};
 use gendyn_core::{Dynamics, ModelDynamics};
 use gendyn_tests::{
@@ -235,11 +235,21 @@ fn generation_is_deterministic() {
             .iter()
             .filter(|c| c.robot == "panda")
             .fold(
-                Robot::from_urdf(&path)
-                    .unwrap()
-                    .name("Panda")
-                    .links(["panda_hand", "panda_link8"])
-                    .all_kernels(),
+                [
+                    BatchKernel::MassMatrix,
+                    BatchKernel::InverseDynamics,
+                    BatchKernel::ForwardDynamics,
+                    BatchKernel::PathCoefficients,
+                ]
+                .into_iter()
+                .fold(
+                    Robot::from_urdf(&path)
+                        .unwrap()
+                        .name("Panda")
+                        .links(["panda_hand", "panda_link8"])
+                        .all_kernels(),
+                    Robot::batch,
+                ),
                 |r, c| r.constraint(c.name, c.expression),
             )
             .generate()

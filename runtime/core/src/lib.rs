@@ -18,6 +18,7 @@ pub mod contact;
 pub mod dynamics;
 pub mod error;
 pub mod kernel;
+pub mod lanes;
 pub mod lp;
 pub mod model;
 pub mod random;
