@@ -207,23 +207,25 @@ impl Fusion {
     }
 }
 
-/// What differs between a kernel's scalar body and its batch body over [`Lanes`]: the
+/// What differs between a kernel's scalar body and its batch body over a [`Lane`] type: the
 /// paths of `a·b + c` and of `sin_cos` / `sin_cos_array`, the types of arguments, outputs and
 /// the chunks' carry, how an output is stored, and the chunk functions' names and generics.
 ///
-/// [`Lanes`]: ../../gendyn_core/lanes/struct.Lanes.html
+/// [`Lane`]: ../../gendyn_core/lanes/trait.Lane.html
 struct Flavor {
     /// The `a·b + c` function.
     ma: TokenStream,
     /// `sin_cos` and `sin_cos_array`.
     sin_cos: TokenStream,
     sin_cos_array: TokenStream,
-    /// The generic parameters of a chunk function and the turbofish that calls it.
+    /// The generic parameters of a chunk function, their `where` clause and the turbofish
+    /// that calls it.
     generic: TokenStream,
+    bounds: TokenStream,
     turbofish: TokenStream,
     /// Prefix of the chunk functions (`{kernel}` or `{kernel}_lanes`).
     prefix: String,
-    /// The value type (`f64` or `Lanes<W>`): `None` for `f64`.
+    /// The value type (`f64` or the lane type `L`): `None` for `f64`.
     lane: Option<TokenStream>,
 }
 
@@ -242,34 +244,37 @@ impl Flavor {
             sin_cos: quote!(#rt::scalar::sin_cos),
             sin_cos_array: quote!(#rt::scalar::sin_cos_array),
             generic,
+            bounds: quote!(),
             turbofish,
             prefix: k.name.clone(),
             lane: None,
         }
     }
 
-    /// The batch body over `Lanes<W>` (`W` a const generic of the body and its chunks):
-    /// fused `mul_add` for large kernels (their scalar bodies run fused on the paths the
-    /// batch uses), the portable one for the small inlined kernels.
+    /// The batch body over a lane type `L: Lane` (a generic of the body and its chunks,
+    /// with the bounds of constants on the left of an operator): fused `mul_add` for large
+    /// kernels (their scalar bodies run fused on the paths the batch uses), the portable one
+    /// for the small inlined kernels.
     fn lanes(k: &Kernel, rt: &TokenStream) -> Flavor {
         let ma = if k.operation_count() <= INLINE_LIMIT {
-            quote!(#rt::lanes::Lanes::<W>::mul_add_portable)
+            quote!(L::mul_add_portable)
         } else {
-            quote!(#rt::lanes::Lanes::<W>::mul_add)
+            quote!(L::mul_add)
         };
         Flavor {
             ma,
-            sin_cos: quote!(#rt::lanes::sin_cos),
+            sin_cos: quote!(#rt::lanes::Lane::sin_cos),
             sin_cos_array: quote!(#rt::lanes::sin_cos_array),
-            generic: quote!(<const W: usize>),
-            turbofish: quote!(::<W>),
+            generic: quote!(<L: #rt::lanes::Lane>),
+            bounds: lane_bounds(),
+            turbofish: quote!(::<L>),
             prefix: format!("{}_lanes", k.name),
-            lane: Some(quote!(#rt::lanes::Lanes<W>)),
+            lane: Some(quote!(L)),
         }
     }
 
-    /// The type of one argument (`&SVector<f64, n>` or `&[Lanes<W>; n]`; a scalar
-    /// argument `f64` or `Lanes<W>`).
+    /// The type of one argument (`&SVector<f64, n>` or `&[L; n]`; a scalar argument `f64`
+    /// or `L`).
     fn argument_type(&self, arg: &crate::kernels::Arg, rt: &TokenStream) -> TokenStream {
         let n = lit_usize(arg.len);
         match (&self.lane, arg.scalar) {
@@ -294,8 +299,20 @@ impl Flavor {
     fn store(&self, o: &proc_macro2::Ident, i: Literal, v: &TokenStream) -> TokenStream {
         match &self.lane {
             None => quote!(#o[#i].write(#v);),
-            Some(l) => quote!(#o[#i] = <#l>::from(#v);),
+            Some(l) => quote!(#o[#i] = ::core::convert::Into::<#l>::into(#v);),
         }
+    }
+}
+
+/// The `where` clause of a function generic over the lane type `L`: `f64` with `L` on
+/// either side of the four operators (constants on the left).
+fn lane_bounds() -> TokenStream {
+    quote! {
+        where
+            f64: ::core::ops::Add<L, Output = L>
+                + ::core::ops::Sub<L, Output = L>
+                + ::core::ops::Mul<L, Output = L>
+                + ::core::ops::Div<L, Output = L>
     }
 }
 
@@ -612,7 +629,7 @@ fn output_parameters(k: &Kernel, slots: Option<&TokenStream>) -> Vec<TokenStream
 /// chunk.
 fn chunked_body(k: &Kernel, rt: &TokenStream, flavor: &Flavor) -> (TokenStream, TokenStream) {
     let g = &k.graph;
-    let (generic, turbofish) = (&flavor.generic, &flavor.turbofish);
+    let (generic, bounds, turbofish) = (&flavor.generic, &flavor.bounds, &flavor.turbofish);
     let (stmts, outs) = statements(k, flavor);
     if stmts.len() <= CHUNK_STATEMENTS {
         let lets = stmts.iter().map(|s| &s.tokens);
@@ -705,7 +722,7 @@ fn chunked_body(k: &Kernel, rt: &TokenStream, flavor: &Flavor) -> (TokenStream, 
         let f = format_ident!("{}_chunk{}", flavor.prefix, c);
         chunk_fns.extend(quote! {
             #[inline(always)]
-            fn #f #generic(#(#params,)* c: &mut #carry_type) {
+            fn #f #generic(#(#params,)* c: &mut #carry_type) #bounds {
                 #(#loads)*
                 #(#lets)*
                 #(#saves)*
@@ -877,9 +894,10 @@ pub fn format_file(header: &str, tokens: TokenStream) -> Result<String, String> 
 
 /// The batch form of a kernel over SIMD lanes (opt-in per kernel in the Builder): a public
 /// `{name}_batch` that evaluates the kernel at every state of its slices (structure of
-/// arrays inside: each scalar of the straight-line code becomes a `Lanes<W>`, `W` states
-/// per pass), dispatching once on `scalar::x86_level()` to an AVX-512 (`W = 8`) or AVX2 +
-/// FMA (`W = 4`) body, or on FMA targets to `W = 4`; elsewhere, and for the states left
+/// arrays inside: each scalar of the straight-line code becomes one value of a `Lane` type,
+/// its `WIDTH` states per pass), dispatching once on `scalar::x86_level()` to an AVX-512
+/// (`F64x8`) or AVX2 + FMA (`F64x4`) body, or on FMA targets to `TargetLanes`; elsewhere,
+/// and for the states left
 /// over, the scalar `_into`. Each state's result is bit-identical to the scalar kernel's
 /// (every lane operation is the scalar body's, fused where it is fused). `Err` if the kernel
 /// has a scalar argument (constraint kernels' time, parameters): batches are over states.
@@ -894,7 +912,7 @@ pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, Stri
     let flavor = Flavor::lanes(k, rt);
     let (body, chunks) = chunked_body(k, rt, &flavor);
     let (lane_args, names) = flavored_arguments(k, rt, &flavor);
-    let lane = flavor.lane.as_ref().expect("lane flavor");
+    let (lane, bounds) = (flavor.lane.as_ref().expect("lane flavor"), &flavor.bounds);
     let outs: Vec<proc_macro2::Ident> = (0..k.parts.len()).map(out_ident).collect();
     let out_lens: Vec<Literal> = k.parts.iter().map(|(_, s)| lit_usize(s.len())).collect();
     let arg_lens: Vec<Literal> = k.args.iter().map(|a| lit_usize(a.len)).collect();
@@ -924,6 +942,11 @@ pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, Stri
         format_ident!("{}_into", name),
     );
     let first = &names[0];
+    let lengths_agree = names
+        .iter()
+        .skip(1)
+        .chain(&outs)
+        .map(|a| quote!(#a.len() == count));
     let doc = format!(
         " [`Self::{name}`] at every state: entry `i` of each output slice from entry `i` \
          of each argument slice (outputs column-major, as `_into` writes them), several \
@@ -932,7 +955,7 @@ pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, Stri
     );
     let gathers = names.iter().map(|a| {
         let l = format_ident!("{}_lanes", a);
-        quote!(let #l = #rt::lanes::Lanes::<W>::gather(&#a[s..s + W]);)
+        quote!(let #l = L::gather(&#a[s..s + L::WIDTH]);)
     });
     let lane_arg_refs = names.iter().map(|a| {
         let l = format_ident!("{}_lanes", a);
@@ -940,7 +963,7 @@ pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, Stri
     });
     let lane_out_inits = outs.iter().zip(&out_lens).map(|(o, n)| {
         let l = format_ident!("{}_lanes", o);
-        quote!(let mut #l = [#rt::lanes::Lanes::<W>::ZERO; #n];)
+        quote!(let mut #l = [L::ZERO; #n];)
     });
     let lane_out_refs = outs.iter().map(|o| {
         let l = format_ident!("{}_lanes", o);
@@ -948,14 +971,14 @@ pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, Stri
     });
     let scatters = outs.iter().map(|o| {
         let l = format_ident!("{}_lanes", o);
-        quote!(#rt::lanes::Lanes::<W>::scatter(&#l, &mut #o[s..s + W]);)
+        quote!(L::scatter(&#l, &mut #o[s..s + L::WIDTH]);)
     });
     Ok(quote! {
         #[doc = #doc]
         pub fn #batch(#(#batch_args,)* #(#batch_outs),*) {
             let count = #first.len();
             assert!(
-                #(#names.len() == count &&)* #(#outs.len() == count &&)* true,
+                #(#lengths_agree)&&*,
                 concat!(#name, "_batch: every slice needs one entry per state")
             );
             #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
@@ -966,7 +989,7 @@ pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, Stri
                 #rt::scalar::X86Level::Baseline => {}
             }
             #[cfg(target_feature = "fma")]
-            return Self::#run::<4>(#(#names,)* #(#outs),*);
+            return Self::#run::<#rt::lanes::TargetLanes>(#(#names,)* #(#outs),*);
             #[allow(unreachable_code)]
             for i in 0..count {
                 Self::#into(#(&#rt::nalgebra::SVector::from(#names[i]),)* #(&mut #outs[i]),*);
@@ -976,27 +999,28 @@ pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, Stri
         #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
         #[target_feature(enable = "avx2,fma")]
         unsafe fn #avx2(#(#batch_args,)* #(#batch_outs),*) {
-            Self::#run::<4>(#(#names,)* #(#outs),*)
+            Self::#run::<#rt::lanes::F64x4>(#(#names,)* #(#outs),*)
         }
 
         #[cfg(all(target_arch = "x86_64", not(target_feature = "fma")))]
         #[target_feature(enable = "avx2,fma,avx512f,avx512vl")]
         unsafe fn #avx512(#(#batch_args,)* #(#batch_outs),*) {
-            Self::#run::<8>(#(#names,)* #(#outs),*)
+            Self::#run::<#rt::lanes::F64x8>(#(#names,)* #(#outs),*)
         }
 
-        /// Whole passes of `W` states over the lanes, the rest through the scalar kernel.
+        /// Whole passes of `L::WIDTH` states over the lanes, the rest through the scalar
+        /// kernel.
         #[inline(always)]
-        fn #run<const W: usize>(#(#batch_args,)* #(#batch_outs),*) {
+        fn #run<L: #rt::lanes::Lane>(#(#batch_args,)* #(#batch_outs),*) #bounds {
             let count = #first.len();
-            let full = count - count % W;
+            let full = count - count % L::WIDTH;
             let mut s = 0;
             while s < full {
                 #(#gathers)*
                 #(#lane_out_inits)*
-                Self::#lanes_body::<W>(#(#lane_arg_refs,)* #(#lane_out_refs),*);
+                Self::#lanes_body::<L>(#(#lane_arg_refs,)* #(#lane_out_refs),*);
                 #(#scatters)*
-                s += W;
+                s += L::WIDTH;
             }
             for i in full..count {
                 Self::#into(#(&#rt::nalgebra::SVector::from(#names[i]),)* #(&mut #outs[i]),*);
@@ -1004,7 +1028,7 @@ pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, Stri
         }
 
         #[inline(always)]
-        fn #lanes_body<const W: usize>(#(#lane_args,)* #(#lane_outs),*) {
+        fn #lanes_body<L: #rt::lanes::Lane>(#(#lane_args,)* #(#lane_outs),*) #bounds {
             #body
         }
         #chunks

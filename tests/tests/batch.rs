@@ -1,8 +1,8 @@
 //! The batch kernels (the same straight-line code over SIMD lanes, several states per pass)
 //! against the scalar kernels, state by state: bit-identical (every lane operation is the
 //! scalar body's at the same dispatch level), over batch sizes that leave every remainder
-//! of 4 and 8 lanes, and against the generic model (so an equal wrong answer would still
-//! fail).
+//! of 4 and 8 lanes (and a pass with an angle beyond the vector sine's range), and against
+//! the generic model (so an equal wrong answer would still fail).
 
 use gendyn_core::nalgebra::SVector;
 use gendyn_core::{Dynamics, ModelDynamics};
@@ -25,11 +25,16 @@ fn panda_batches_equal_the_scalar_kernels_bit_for_bit() {
     let mut rng = TestRng::new(41);
     let mut generic = ModelDynamics::new(gendyn_robots::PANDA.model().unwrap());
     for count in [0, 1, 3, 4, 5, 7, 8, 9, 17, 64] {
-        let (q, qd, qdd) = (
+        let (mut q, qd, qdd) = (
             states(&mut rng, count, 2.0),
             states(&mut rng, count, 1.0),
             states(&mut rng, count, 2.0),
         );
+        // One angle beyond the trigonometric reduction's range: its pass of lanes takes
+        // the lane-by-lane fallback.
+        if count >= 5 {
+            q[count - 3][2] = 3.0e5;
+        }
         let mut m = vec![[0.0; 49]; count];
         Panda::mass_matrix_batch(&q, &mut m);
         let mut tau = vec![[0.0; 7]; count];

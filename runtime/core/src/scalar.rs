@@ -91,7 +91,7 @@ pub fn sin_cos_array<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
 }
 
 /// Beyond this the three-part reduction loses accuracy; [`sin_cos`] defers to libm.
-const TRIG_REDUCTION_LIMIT: f64 = 1e5;
+pub(crate) const TRIG_REDUCTION_LIMIT: f64 = 1e5;
 
 /// Finite and within the reduction's accurate range (false for NaN).
 #[inline(always)]
@@ -101,14 +101,14 @@ fn in_reduction_range(x: f64) -> bool {
 
 // Reduction by π/2 = P1 + P2 + P3 (fdlibm's pio2_1, pio2_2, pio2_3: 33 + 33 + 53 bits), and
 // fdlibm's minimax coefficients of sin and cos on [−π/4, π/4], as published.
-const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
-const P1: f64 = 1.570_796_326_734_125_6;
-const P2: f64 = 6.077_100_506_506_192e-11;
-const P3: f64 = 2.022_266_248_795_950_6e-21;
+pub(crate) const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
+pub(crate) const P1: f64 = 1.570_796_326_734_125_6;
+pub(crate) const P2: f64 = 6.077_100_506_506_192e-11;
+pub(crate) const P3: f64 = 2.022_266_248_795_950_6e-21;
 /// 1.5·2⁵²: adding it rounds to an integer, which then sits in the low mantissa bits.
-const MAGIC: f64 = 6_755_399_441_055_744.0;
+pub(crate) const MAGIC: f64 = 6_755_399_441_055_744.0;
 #[allow(clippy::excessive_precision)]
-const SIN: [f64; 6] = [
+pub(crate) const SIN: [f64; 6] = [
     -1.666_666_666_666_663_2e-1,
     8.333_333_333_322_49e-3,
     -1.984_126_982_985_795e-4,
@@ -117,7 +117,7 @@ const SIN: [f64; 6] = [
     1.589_690_995_211_550_1e-10,
 ];
 #[allow(clippy::excessive_precision)]
-const COS: [f64; 6] = [
+pub(crate) const COS: [f64; 6] = [
     4.166_666_666_666_66e-2,
     -1.388_888_888_887_411e-3,
     2.480_158_728_947_673e-5,

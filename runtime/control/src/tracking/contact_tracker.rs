@@ -81,7 +81,7 @@ impl ContactTracker {
         options: ContactTrackerOptions,
     ) -> Result<Self, DynamicsError> {
         let n = robot.nv();
-        if actuation.is_empty() || actuation.len() % n != 0 {
+        if actuation.is_empty() || !actuation.len().is_multiple_of(n) {
             return Err(DynamicsError::InvalidArgument {
                 name: "actuation",
                 reason: format!("must be n×p with n = {n}, got {} entries", actuation.len()),

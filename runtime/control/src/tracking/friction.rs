@@ -73,7 +73,7 @@ impl FrictionMargin {
         cone: &[f64],
         cap: f64,
     ) -> Result<Self, DynamicsError> {
-        if mc == 0 || cone.len() % mc != 0 || cone.is_empty() {
+        if mc == 0 || !cone.len().is_multiple_of(mc) || cone.is_empty() {
             return Err(DynamicsError::InvalidArgument {
                 name: "cone",
                 reason: format!(

@@ -118,7 +118,7 @@ pub fn jacobian_from_world(
     world: &[f64],
     jac: &mut [f64],
 ) -> Result<(), DynamicsError> {
-    if world.len() % 6 != 0 {
+    if !world.len().is_multiple_of(6) {
         // 6 rows per column: report the next whole number of columns.
         let expected = 6 * (world.len() / 6 + 1);
         return Err(DynamicsError::Dimension {
