@@ -201,6 +201,59 @@ fn bench_dynibo(c: &mut Criterion, name: &str, robot: &gendyn_robots::ShippedRob
     g.finish();
 }
 
+/// 10⁴ states through the Panda's batch kernels on one thread (`_batch`) and split
+/// across the machine's threads (`_batch_parallel`): criterion reports the whole batch.
+fn bench_batch_parallel(c: &mut Criterion) {
+    use gendyn_robots::Panda;
+    const BATCH: usize = 10_000;
+    let arrays = |scale: f64, seed: u64| -> Vec<[f64; 7]> {
+        states(7, scale, seed)
+            .iter()
+            .cycle()
+            .take(BATCH)
+            .enumerate()
+            .map(|(k, v)| std::array::from_fn(|i| v[i] + 1e-4 * k as f64))
+            .collect()
+    };
+    let (q, qd, qdd) = (arrays(2.0, 21), arrays(1.0, 22), arrays(2.0, 23));
+    let mut g = c.benchmark_group(format!(
+        "panda/batch of 10000, {} threads",
+        rayon::current_num_threads()
+    ));
+    let mut m = vec![[0.0; 49]; BATCH];
+    g.bench_function("M batch", |b| {
+        b.iter(|| Panda::mass_matrix_batch(black_box(&q), &mut m))
+    });
+    g.bench_function("M batch parallel", |b| {
+        b.iter(|| Panda::mass_matrix_batch_parallel(black_box(&q), &mut m))
+    });
+    let mut tau = vec![[0.0; 7]; BATCH];
+    g.bench_function("rnea batch", |b| {
+        b.iter(|| Panda::inverse_dynamics_batch(black_box(&q), &qd, &qdd, &mut tau))
+    });
+    g.bench_function("rnea batch parallel", |b| {
+        b.iter(|| Panda::inverse_dynamics_batch_parallel(black_box(&q), &qd, &qdd, &mut tau))
+    });
+    let (mut acc, mut piv) = (vec![[0.0; 7]; BATCH], vec![[0.0; 7]; BATCH]);
+    g.bench_function("aba batch", |b| {
+        b.iter(|| {
+            Panda::forward_dynamics_with_pivots_batch(black_box(&q), &qd, &qdd, &mut acc, &mut piv)
+        })
+    });
+    g.bench_function("aba batch parallel", |b| {
+        b.iter(|| {
+            Panda::forward_dynamics_with_pivots_batch_parallel(
+                black_box(&q),
+                &qd,
+                &qdd,
+                &mut acc,
+                &mut piv,
+            )
+        })
+    });
+    g.finish();
+}
+
 /// The Panda's batch kernels (SIMD lanes) against the scalar kernel in a loop, over 1024
 /// random states: criterion reports the time of the whole batch (divide by 1024 for the
 /// per-state cost).
@@ -926,6 +979,7 @@ fn bench_contact(c: &mut Criterion) {
 
 fn bench(c: &mut Criterion) {
     bench_batch(c);
+    bench_batch_parallel(c);
     bench_contact(c);
     bench_dcal(c);
     bench_topp_dual_arm(c);

@@ -1,7 +1,9 @@
 //! `gendyn bench`: median ns per call of every kernel, generated and generic, on
 //! precomputed random states — dynamics, the Coriolis matrix and the derivatives
-//! (`∂τ/∂(q, q̇)`, the ABA derivatives, `Σ ∂M/∂qₖ vₖ` along `q̇`), all through the `Dynamics`
-//! trait; a kernel a robot was generated without shows `-`.
+//! (`∂τ/∂(q, q̇)`, the ABA derivatives, `Σ ∂M/∂qₖ vₖ` along `q̇`), the path coefficients,
+//! and the batch methods over all the states at once (per state; SIMD lanes where the robot
+//! has the batch kernel), all through the `Dynamics` trait; a kernel a robot was generated
+//! without shows `-`.
 
 use gendyn_core::{Dynamics, ModelDynamics};
 use serde_json::json;
@@ -24,8 +26,10 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(1..=100_000))]
     rounds: u32,
     /// Print JSON: {"robot", "kernels": {"M": {"generated_ns", "generic_ns"}, …}} (kernels M,
-    /// h, g, rnea, aba, coriolis, rnea_derivatives, aba_derivatives, mass_matrix_derivative;
-    /// null where a robot has no such kernel).
+    /// h, g, rnea, aba, coriolis, rnea_derivatives, aba_derivatives, mass_matrix_derivative,
+    /// path_coefficients, and per state over one call for all the states M_batch, h_batch,
+    /// g_batch, rnea_batch, aba_batch, path_coefficients_batch; null where a robot has no
+    /// such kernel).
     #[arg(long)]
     json: bool,
 }
@@ -121,7 +125,75 @@ fn time_all(d: &mut dyn Dynamics, s: &States, rounds: usize) -> Vec<(&'static st
             d.mass_matrix_derivative(&s.q[k], &s.qd[k], &mut m).is_ok()
         }),
     ));
+    let mut abc = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    out.push((
+        "path_coefficients",
+        time(rounds, |k| {
+            let [a, b, c] = &mut abc;
+            d.path_coefficients(&s.q[k], &s.qd[k], &s.qdd[k], a, b, c)
+                .is_ok()
+        }),
+    ));
+    out.extend(time_batches(d, s, rounds));
     out
+}
+
+/// The batch methods over all the states in one call, ns per state (`{kernel}_batch`):
+/// the lanes where the robot has the batch kernel, the per-state default otherwise.
+fn time_batches(
+    d: &mut dyn Dynamics,
+    s: &States,
+    rounds: usize,
+) -> Vec<(&'static str, Option<f64>)> {
+    let n = d.nv();
+    let flat = |v: &[Vec<f64>]| v.concat();
+    let (q, qd, qdd) = (flat(&s.q), flat(&s.qd), flat(&s.qdd));
+    let mut m = vec![0.0; STATES * n * n];
+    let [mut v, mut b, mut c] = std::array::from_fn(|_| vec![0.0; STATES * n]);
+    // Median over rounds of one call for all the states, per state.
+    let batch = |call: &mut dyn FnMut() -> bool| -> Option<f64> {
+        if !call() {
+            return None;
+        }
+        let mut per_state: Vec<f64> = (0..rounds)
+            .map(|_| {
+                let t0 = Instant::now();
+                black_box(call());
+                t0.elapsed().as_nanos() as f64 / STATES as f64
+            })
+            .collect();
+        per_state.sort_by(|a, b| a.total_cmp(b));
+        Some(per_state[per_state.len() / 2])
+    };
+    vec![
+        (
+            "M_batch",
+            batch(&mut || d.mass_matrix_batch(&q, &mut m).is_ok()),
+        ),
+        (
+            "h_batch",
+            batch(&mut || d.nonlinear_effects_batch(&q, &qd, &mut v).is_ok()),
+        ),
+        (
+            "g_batch",
+            batch(&mut || d.gravity_torque_batch(&q, &mut v).is_ok()),
+        ),
+        (
+            "rnea_batch",
+            batch(&mut || d.inverse_dynamics_batch(&q, &qd, &qdd, &mut v).is_ok()),
+        ),
+        (
+            "aba_batch",
+            batch(&mut || d.forward_dynamics_batch(&q, &qd, &qdd, &mut v).is_ok()),
+        ),
+        (
+            "path_coefficients_batch",
+            batch(&mut || {
+                d.path_coefficients_batch(&q, &qd, &qdd, &mut v, &mut b, &mut c)
+                    .is_ok()
+            }),
+        ),
+    ]
 }
 
 pub fn run(args: &BenchArgs) -> Result<(), String> {
@@ -188,7 +260,10 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         return Ok(());
     }
     println!("robot \"{name}\" ({n} coordinates): median ns per call over {} rounds of {STATES} random states", args.rounds);
-    println!("(through the slice-based Dynamics trait, input checks included)\n");
+    println!(
+        "(through the slice-based Dynamics trait, input checks included; a `_batch` row is one"
+    );
+    println!("call for all {STATES} states, per state)\n");
     println!(
         "{:<22} {:>14} {:>12} {:>8}",
         "kernel", "generated ns", "generic ns", "ratio"

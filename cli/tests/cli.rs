@@ -176,6 +176,13 @@ fn bench_json_has_the_documented_shape() {
         "rnea_derivatives",
         "aba_derivatives",
         "mass_matrix_derivative",
+        "path_coefficients",
+        "M_batch",
+        "h_batch",
+        "g_batch",
+        "rnea_batch",
+        "aba_batch",
+        "path_coefficients_batch",
     ] {
         let g = v["kernels"][k]["generated_ns"]
             .as_f64()

@@ -22,7 +22,7 @@ use crate::emit;
 use crate::kernels::{self, Kernel};
 use crate::suggest::suggestion;
 use gendyn_core::{Model, ModelError, Root};
-use proc_macro2::TokenStream;
+use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 use std::path::{Path, PathBuf};
 
@@ -1063,6 +1063,7 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
             }
         }
     });
+    let batch_impls = batch_method_tokens(robot, rt);
     quote! {
         impl #rt::Dynamics for #ty {
             fn nv(&self) -> usize {
@@ -1122,8 +1123,128 @@ fn dynamics_impl_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
             #rnea_derivatives_impl
             #aba_derivatives_impl
             #mass_derivative_impl
+            #batch_impls
         }
     }
+}
+
+/// A slice of a `Dynamics` batch method: its name in errors, its parameter, its width.
+type BatchSlice<'a> = (&'static str, &'static str, &'a Literal);
+
+/// The `Dynamics` batch methods of the kernels the robot has in batch form: the flat
+/// slices checked and viewed as arrays of states, the batch kernel, the results checked
+/// (forward dynamics also for singular pivots, in blocks of states with stack scratch, so
+/// nothing allocates). Robots with quaternion joints keep the defaults (per state), which
+/// normalise each configuration first.
+fn batch_method_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
+    if has_quaternions(&robot.model) {
+        return quote!();
+    }
+    let (n, nq) = (robot.model.nv(), robot.model.nq());
+    let (nl, nql, nnl) = (
+        emit::lit_usize(n),
+        emit::lit_usize(nq),
+        emit::lit_usize(n * n),
+    );
+    let mut out = TokenStream::new();
+    for b in &robot.batch {
+        // The trait method, its inputs and its outputs.
+        let (method, inputs, outputs): (&str, Vec<BatchSlice>, Vec<BatchSlice>) = match b {
+            BatchKernel::MassMatrix => (
+                "mass_matrix_batch",
+                vec![("q", "q", &nql)],
+                vec![("M", "m", &nnl)],
+            ),
+            BatchKernel::NonlinearEffects => (
+                "nonlinear_effects_batch",
+                vec![("q", "q", &nql), ("qd", "qd", &nl)],
+                vec![("h", "h", &nl)],
+            ),
+            BatchKernel::GravityTorque => (
+                "gravity_torque_batch",
+                vec![("q", "q", &nql)],
+                vec![("g", "g", &nl)],
+            ),
+            BatchKernel::InverseDynamics => (
+                "inverse_dynamics_batch",
+                vec![("q", "q", &nql), ("qd", "qd", &nl), ("qdd", "qdd", &nl)],
+                vec![("tau", "tau", &nl)],
+            ),
+            BatchKernel::ForwardDynamics => (
+                "forward_dynamics_batch",
+                vec![("q", "q", &nql), ("qd", "qd", &nl), ("tau", "tau", &nl)],
+                vec![("qdd", "qdd", &nl)],
+            ),
+            BatchKernel::PathCoefficients => (
+                "path_coefficients_batch",
+                vec![
+                    ("path", "q", &nql),
+                    ("path_d", "dq", &nl),
+                    ("path_dd", "ddq", &nl),
+                ],
+                vec![("a", "a", &nl), ("b", "b", &nl), ("c", "c", &nl)],
+            ),
+        };
+        let method = format_ident!("{method}");
+        let kernel = format_ident!("{}_batch", b.kernel_name());
+        let ident = |x: &str| format_ident!("{x}");
+        let params = inputs
+            .iter()
+            .map(|(_, a, _)| {
+                let a = ident(a);
+                quote!(#a: &[f64])
+            })
+            .chain(outputs.iter().map(|(_, o, _)| {
+                let o = ident(o);
+                quote!(#o: &mut [f64])
+            }));
+        let (first_name, first, first_width) = (inputs[0].0, ident(inputs[0].1), inputs[0].2);
+        let checks = inputs.iter().map(|(name, a, w)| {
+            let a = ident(a);
+            quote!(let #a = #rt::dynamics::checked_states::<#w>(#name, #a, count)?;)
+        });
+        let output_checks = outputs.iter().map(|(name, o, w)| {
+            let o = ident(o);
+            quote!(let #o = #rt::dynamics::checked_state_outputs::<#w>(#name, #o, count)?;)
+        });
+        let result_checks = outputs.iter().map(|(name, o, _)| {
+            let o = ident(o);
+            quote!(#rt::constraint::check_result(#name, #o.as_flattened())?;)
+        });
+        let args: Vec<proc_macro2::Ident> = inputs.iter().map(|(_, a, _)| ident(a)).collect();
+        let outs: Vec<proc_macro2::Ident> = outputs.iter().map(|(_, o, _)| ident(o)).collect();
+        let call = if *b == BatchKernel::ForwardDynamics {
+            // Blocks of states, each with its pivots on the stack.
+            quote! {
+                const BLOCK: usize = 64;
+                let mut pivots = [[0.0f64; #nl]; BLOCK];
+                for start in (0..count).step_by(BLOCK) {
+                    let end = (start + BLOCK).min(count);
+                    let pivots = &mut pivots[..end - start];
+                    Self::#kernel(#(&#args[start..end],)* #(&mut #outs[start..end],)* pivots);
+                    for (k, p) in pivots.iter().enumerate() {
+                        if let Some(i) = #rt::dynamics::singular_pivot(p) {
+                            #(#outs[start + k].fill(0.0);)*
+                            return Err(#rt::DynamicsError::SingularInertia { joint: Self::JOINT_NAMES[Self::VELOCITY_JOINTS[i]].to_string() });
+                        }
+                    }
+                }
+            }
+        } else {
+            quote!(Self::#kernel(#(#args,)* #(#outs),*);)
+        };
+        out.extend(quote! {
+            fn #method(&mut self, #(#params),*) -> Result<(), #rt::DynamicsError> {
+                let count = #rt::dynamics::batch_count(#first_name, #first.len(), #first_width)?;
+                #(#checks)*
+                #(#output_checks)*
+                #call
+                #(#result_checks)*
+                Ok(())
+            }
+        });
+    }
+    out
 }
 
 /// The named face of a generated constraint type: `{Ty}Params` (one field per parameter),

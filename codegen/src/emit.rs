@@ -920,15 +920,17 @@ pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, Stri
         .iter()
         .zip(&out_lens)
         .map(|(o, n)| quote!(#o: &mut [#lane; #n]));
+    let arg_types: Vec<TokenStream> = arg_lens.iter().map(|n| quote!(&[[f64; #n]])).collect();
+    let out_types: Vec<TokenStream> = out_lens.iter().map(|n| quote!(&mut [[f64; #n]])).collect();
     let batch_args: Vec<TokenStream> = names
         .iter()
-        .zip(&arg_lens)
-        .map(|(a, n)| quote!(#a: &[[f64; #n]]))
+        .zip(&arg_types)
+        .map(|(a, t)| quote!(#a: #t))
         .collect();
     let batch_outs: Vec<TokenStream> = outs
         .iter()
-        .zip(&out_lens)
-        .map(|(o, n)| quote!(#o: &mut [[f64; #n]]))
+        .zip(&out_types)
+        .map(|(o, t)| quote!(#o: #t))
         .collect();
     let name = &k.name;
     let (batch, lanes_body, run) = (
@@ -946,7 +948,8 @@ pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, Stri
         .iter()
         .skip(1)
         .chain(&outs)
-        .map(|a| quote!(#a.len() == count));
+        .map(|a| quote!(#a.len() == count))
+        .collect::<Vec<_>>();
     let doc = format!(
         " [`Self::{name}`] at every state: entry `i` of each output slice from entry `i` \
          of each argument slice (outputs column-major, as `_into` writes them), several \
@@ -973,7 +976,33 @@ pub fn kernel_batch_fn(k: &Kernel, rt: &TokenStream) -> Result<TokenStream, Stri
         let l = format_ident!("{}_lanes", o);
         quote!(L::scatter(&#l, &mut #o[s..s + L::WIDTH]);)
     });
+    if names.len() + outs.len() > 6 {
+        return Err(format!(
+            "kernel `{name}` has more than six arguments and outputs: no batch form"
+        ));
+    }
+    let parallel = format_ident!("{}_batch_parallel", name);
+    let parallel_doc = format!(
+        " [`Self::{name}_batch`] split across threads (rayon's pool) for large batches: \
+         parts of at most `gendyn_core::parallel::MIN_STATES_PER_THREAD` states, each a \
+         batch over SIMD lanes on its thread; results identical to `{name}_batch`.\n\n \
+         # Panics\n If the slices' lengths differ."
+    );
+    let part_types = arg_types.iter().chain(&out_types);
     Ok(quote! {
+        #[doc = #parallel_doc]
+        pub fn #parallel(#(#batch_args,)* #(#batch_outs),*) {
+            let count = #first.len();
+            assert!(
+                #(#lengths_agree)&&*,
+                concat!(#name, "_batch_parallel: every slice needs one entry per state")
+            );
+            #rt::parallel::split_across_threads(
+                (#(#names,)* #(#outs,)*),
+                &|(#(#names,)* #(#outs,)*): (#(#part_types,)*)| Self::#batch(#(#names,)* #(#outs),*),
+            );
+        }
+
         #[doc = #doc]
         pub fn #batch(#(#batch_args,)* #(#batch_outs),*) {
             let count = #first.len();

@@ -869,21 +869,41 @@ impl Model {
                         generated: shipped.map(|r| (r.generated)()),
                         generic: Cow::Borrowed(generic),
                     };
-                    let mut m = vec![0.0; nv * nv];
+                    // The block through the trait's batch methods (SIMD lanes where the
+                    // robot has batch kernels); if it errs, row by row to name the row.
+                    let (r0, here) = (b * block, outputs.len() / width);
+                    let q = &qs[r0 * nq..(r0 + here) * nq];
+                    let v = vs.map_or(&[][..], |x| &x[r0 * nv..(r0 + here) * nv]);
+                    let a = as_.map_or(&[][..], |x| &x[r0 * nv..(r0 + here) * nv]);
+                    let mut m = vec![0.0; here * nv * nv];
+                    let batch = match kernel {
+                        BatchKernel::Rnea => d.run(|d| d.inverse_dynamics_batch(q, v, a, outputs)),
+                        BatchKernel::Aba => d.run(|d| d.forward_dynamics_batch(q, v, a, outputs)),
+                        BatchKernel::MassMatrix => d.run(|d| d.mass_matrix_batch(q, &mut m)),
+                    };
+                    if batch.is_ok() {
+                        if matches!(kernel, BatchKernel::MassMatrix) {
+                            for (out, m) in outputs.chunks_mut(width).zip(m.chunks(width)) {
+                                transpose_into(out, m, nv, nv);
+                            }
+                        }
+                        return Ok(());
+                    }
+                    let m = &mut m[..nv * nv];
                     for (i, out) in outputs.chunks_mut(width).enumerate() {
-                        let r = b * block + i;
+                        let r = r0 + i;
                         let q = &qs[r * nq..(r + 1) * nq];
                         let (v, a) = (row(vs, r, nv), row(as_, r, nv));
                         let result = match kernel {
                             BatchKernel::Rnea => d.run(|d| d.inverse_dynamics(q, v, a, out)),
                             BatchKernel::Aba => d.run(|d| d.forward_dynamics(q, v, a, out)),
                             BatchKernel::MassMatrix => d
-                                .run(|d| d.mass_matrix(q, &mut m))
-                                .map(|()| transpose_into(out, &m, nv, nv)),
+                                .run(|d| d.mass_matrix(q, m))
+                                .map(|()| transpose_into(out, m, nv, nv)),
                         };
                         result.map_err(|e| (r, e))?;
                     }
-                    Ok(())
+                    batch.map_err(|e| (r0, e))
                 })
         });
         outcome.map_err(|(r, e)| value_error(format!("row {r}: {e}")))?;

@@ -98,3 +98,135 @@ fn panda_batches_equal_the_scalar_kernels_bit_for_bit() {
 fn a_batch_with_slices_of_different_lengths_panics_naming_the_kernel() {
     Panda::mass_matrix_batch(&[[0.0; 7]; 3], &mut [[0.0; 49]; 2]);
 }
+
+/// Each batch method of `Dynamics` at every state of a batch, against its one-state
+/// method: the Panda's generated batch kernels (lanes), the generic model and a robot with
+/// no batch kernels (the defaults, per state), bit for bit.
+#[test]
+fn the_trait_batch_methods_equal_the_one_state_methods() {
+    let mut rng = TestRng::new(43);
+    let robots: [(&str, Box<dyn Dynamics>); 3] = [
+        ("panda generated", Box::new(Panda)),
+        (
+            "panda generic",
+            Box::new(ModelDynamics::new(gendyn_robots::PANDA.model().unwrap())),
+        ),
+        (
+            "ur5 generated",
+            (gendyn_robots::by_name("ur5").unwrap().generated)(),
+        ),
+    ];
+    for (name, mut d) in robots {
+        let (nq, n) = (d.nq(), d.nv());
+        for count in [0, 1, 9, 70] {
+            let mut flat =
+                |width: usize, scale: f64| rng.vector(count * width, scale).as_slice().to_vec();
+            let (q, qd, qdd) = (flat(nq, 2.0), flat(n, 1.0), flat(n, 2.0));
+            let zeros = |width: usize| vec![0.0; count * width];
+            let mut m = zeros(n * n);
+            let [mut h, mut g, mut tau, mut acc, mut a, mut b, mut c] =
+                std::array::from_fn(|_| zeros(n));
+            d.mass_matrix_batch(&q, &mut m).unwrap();
+            d.nonlinear_effects_batch(&q, &qd, &mut h).unwrap();
+            d.gravity_torque_batch(&q, &mut g).unwrap();
+            d.inverse_dynamics_batch(&q, &qd, &qdd, &mut tau).unwrap();
+            d.forward_dynamics_batch(&q, &qd, &qdd, &mut acc).unwrap();
+            d.path_coefficients_batch(&q, &qd, &qdd, &mut a, &mut b, &mut c)
+                .unwrap();
+            for k in 0..count {
+                let at = |w: usize| k * w..(k + 1) * w;
+                let (qk, qdk, qddk) = (&q[at(nq)], &qd[at(n)], &qdd[at(n)]);
+                let mut one_m = vec![0.0; n * n];
+                let [mut one_h, mut one_g, mut one_tau, mut one_acc, mut one_a, mut one_b, mut one_c] =
+                    std::array::from_fn(|_| vec![0.0; n]);
+                d.mass_matrix(qk, &mut one_m).unwrap();
+                d.nonlinear_effects(qk, qdk, &mut one_h).unwrap();
+                d.gravity_torque(qk, &mut one_g).unwrap();
+                d.inverse_dynamics(qk, qdk, qddk, &mut one_tau).unwrap();
+                d.forward_dynamics(qk, qdk, qddk, &mut one_acc).unwrap();
+                d.path_coefficients(qk, qdk, qddk, &mut one_a, &mut one_b, &mut one_c)
+                    .unwrap();
+                for (what, batch, one, w) in [
+                    ("M", &m, &one_m, n * n),
+                    ("h", &h, &one_h, n),
+                    ("g", &g, &one_g, n),
+                    ("tau", &tau, &one_tau, n),
+                    ("qdd", &acc, &one_acc, n),
+                    ("a", &a, &one_a, n),
+                    ("b", &b, &one_b, n),
+                    ("c", &c, &one_c, n),
+                ] {
+                    assert_eq!(
+                        batch[at(w)],
+                        one[..],
+                        "{name}: {what}, state {k} of {count}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The batch methods' errors name the argument and, for a non-finite entry, its index in
+/// the whole batch slice.
+#[test]
+fn batch_method_errors_name_the_argument_and_the_entry() {
+    let robots: [Box<dyn Dynamics>; 2] = [
+        Box::new(Panda),
+        Box::new(ModelDynamics::new(gendyn_robots::PANDA.model().unwrap())),
+    ];
+    for mut d in robots {
+        let mut m = vec![0.0; 3 * 49];
+        let e = d
+            .mass_matrix_batch(&[0.0; 20], &mut m)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`q`") && e.contains("20"), "{e}");
+        let e = d
+            .mass_matrix_batch(&[0.0; 14], &mut m)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`M`"), "{e}");
+        let mut q = vec![0.1; 21];
+        q[16] = f64::NAN;
+        let e = d.mass_matrix_batch(&q, &mut m).unwrap_err().to_string();
+        assert!(e.contains("`q`") && e.contains("index 16"), "{e}");
+        let mut tau = vec![0.0; 21];
+        let e = d
+            .inverse_dynamics_batch(&[0.0; 21], &[0.0; 21], &[0.0; 14], &mut tau)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`qdd`") && e.contains("14"), "{e}");
+    }
+}
+
+/// The batches split across threads equal the single-threaded batches bit for bit, at
+/// sizes below, at and above the split threshold (parts at multiples of 8 states).
+#[test]
+fn parallel_batches_equal_the_single_threaded_batches() {
+    let mut rng = TestRng::new(47);
+    for count in [0, 5, 256, 257, 1000, 3001] {
+        let (q, qd, qdd) = (
+            states(&mut rng, count, 2.0),
+            states(&mut rng, count, 1.0),
+            states(&mut rng, count, 2.0),
+        );
+        let (mut m, mut m_par) = (vec![[0.0; 49]; count], vec![[1.0; 49]; count]);
+        Panda::mass_matrix_batch(&q, &mut m);
+        Panda::mass_matrix_batch_parallel(&q, &mut m_par);
+        assert_eq!(m, m_par, "M, batch of {count}");
+        let (mut tau, mut tau_par) = (vec![[0.0; 7]; count], vec![[1.0; 7]; count]);
+        Panda::inverse_dynamics_batch(&q, &qd, &qdd, &mut tau);
+        Panda::inverse_dynamics_batch_parallel(&q, &qd, &qdd, &mut tau_par);
+        assert_eq!(tau, tau_par, "rnea, batch of {count}");
+        let [mut a, mut b, mut c, mut a_p, mut b_p, mut c_p] =
+            std::array::from_fn(|k| vec![[k as f64; 7]; count]);
+        Panda::path_coefficients_batch(&q, &qd, &qdd, &mut a, &mut b, &mut c);
+        Panda::path_coefficients_batch_parallel(&q, &qd, &qdd, &mut a_p, &mut b_p, &mut c_p);
+        assert_eq!(
+            (a, b, c),
+            (a_p, b_p, c_p),
+            "path coefficients, batch of {count}"
+        );
+    }
+}

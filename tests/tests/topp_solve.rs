@@ -455,6 +455,20 @@ fn infeasible_problems_say_where_and_why() {
     let mut lopsided = Bounds::symmetric(&[1.0; 7]);
     lopsided.lower[2] = 0.5;
     assert!(ToppLimits::new(n, Bounds::symmetric(&[1.0; 7]), lopsided, None).is_err());
+    // A path whose dynamics overflow past s = ½ (γ′ ~ 1e200 there): the first grid point
+    // where they do is named, whether the table is evaluated per point or in a batch.
+    let bend = LineThenBend {
+        q0: q0.clone(),
+        d: vec![0.1; 7],
+        e: vec![1e200; 7],
+    };
+    match solve(&mut robot, &bend, &lim, &ToppOptions::default()).unwrap_err() {
+        ToppError::Infeasible { s, reason } => {
+            assert!(s > 0.5 && s < 0.55, "s = {s}");
+            assert!(reason.contains("not finite there"), "{reason}");
+        }
+        e => panic!("{e}"),
+    }
     // A path for another robot.
     let short = StraightPath::new(&[0.0; 3], &[1.0; 3]).unwrap();
     assert!(matches!(

@@ -175,6 +175,173 @@ pub trait Dynamics {
         }
         Ok(())
     }
+
+    // Batch forms: the same quantity at `count` states stored one after another (`q` is
+    // `count·nq` long, `q̇` `count·nv`, each `M` `nv²`, …). The defaults call the one-state
+    // method per state; generated robots with the kernel's batch form (`Robot::batch`, no
+    // quaternion joints) evaluate several states per pass over SIMD lanes, each result
+    // bit-identical to the one-state call. Errors name the argument; a `NonFinite` or
+    // `NonFiniteResult` index is into the whole batch slice (state = index / its width).
+
+    /// [`Dynamics::mass_matrix`] at every state of the batch.
+    fn mass_matrix_batch(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError> {
+        let (nq, nv) = (self.nq(), self.nv());
+        for_each_state([("q", q, nq)], [("M", m, nv * nv)], |[q], [m]| {
+            self.mass_matrix(q, m)
+        })
+    }
+    /// [`Dynamics::nonlinear_effects`] at every state of the batch.
+    fn nonlinear_effects_batch(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        h: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (nq, nv) = (self.nq(), self.nv());
+        for_each_state(
+            [("q", q, nq), ("qd", qd, nv)],
+            [("h", h, nv)],
+            |[q, qd], [h]| self.nonlinear_effects(q, qd, h),
+        )
+    }
+    /// [`Dynamics::gravity_torque`] at every state of the batch.
+    fn gravity_torque_batch(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), DynamicsError> {
+        let (nq, nv) = (self.nq(), self.nv());
+        for_each_state([("q", q, nq)], [("g", g, nv)], |[q], [g]| {
+            self.gravity_torque(q, g)
+        })
+    }
+    /// [`Dynamics::inverse_dynamics`] at every state of the batch.
+    fn inverse_dynamics_batch(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (nq, nv) = (self.nq(), self.nv());
+        for_each_state(
+            [("q", q, nq), ("qd", qd, nv), ("qdd", qdd, nv)],
+            [("tau", tau, nv)],
+            |[q, qd, qdd], [tau]| self.inverse_dynamics(q, qd, qdd, tau),
+        )
+    }
+    /// [`Dynamics::forward_dynamics`] at every state of the batch.
+    fn forward_dynamics_batch(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (nq, nv) = (self.nq(), self.nv());
+        for_each_state(
+            [("q", q, nq), ("qd", qd, nv), ("tau", tau, nv)],
+            [("qdd", qdd, nv)],
+            |[q, qd, tau], [qdd]| self.forward_dynamics(q, qd, tau, qdd),
+        )
+    }
+    /// [`Dynamics::path_coefficients`] at every state of the batch.
+    fn path_coefficients_batch(
+        &mut self,
+        q: &[f64],
+        dq: &[f64],
+        ddq: &[f64],
+        a: &mut [f64],
+        b: &mut [f64],
+        c: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (nq, nv) = (self.nq(), self.nv());
+        for_each_state(
+            [("path", q, nq), ("path_d", dq, nv), ("path_dd", ddq, nv)],
+            [("a", a, nv), ("b", b, nv), ("c", c, nv)],
+            |[q, dq, ddq], [a, b, c]| self.path_coefficients(q, dq, ddq, a, b, c),
+        )
+    }
+}
+
+/// The number of states of a batch argument of `len` entries, `width` per state: errs
+/// unless `len` is a multiple of `width`.
+pub fn batch_count(name: &'static str, len: usize, width: usize) -> Result<usize, DynamicsError> {
+    if width == 0 || !len.is_multiple_of(width) {
+        return Err(DynamicsError::InvalidArgument {
+            name,
+            reason: format!(
+                "has length {len}, not a whole number of states of {width} entries each"
+            ),
+        });
+    }
+    Ok(len / width)
+}
+
+/// `f` at every state of a batch: the states of each input (`(name, slice, width)`) and
+/// output, one after another; the count from the first input, every other length checked
+/// against it. A per-state `NonFinite`/`NonFiniteResult` index is made an index into its
+/// whole batch slice.
+pub fn for_each_state<const I: usize, const O: usize>(
+    inputs: [(&'static str, &[f64], usize); I],
+    mut outputs: [(&'static str, &mut [f64], usize); O],
+    mut f: impl FnMut([&[f64]; I], [&mut [f64]; O]) -> Result<(), DynamicsError>,
+) -> Result<(), DynamicsError> {
+    let (first, len, width) = inputs.first().map_or(("", 0, 1), |i| (i.0, i.1.len(), i.2));
+    let count = batch_count(first, len, width)?;
+    for (name, x, w) in &inputs {
+        algo::check_len(name, x, count * w)?;
+    }
+    for (name, x, w) in &outputs {
+        algo::check_len(name, x, count * *w)?;
+    }
+    for k in 0..count {
+        let ins = inputs.map(|(_, x, w)| &x[k * w..(k + 1) * w]);
+        let outs = outputs
+            .each_mut()
+            .map(|(_, x, w)| &mut x[k * *w..(k + 1) * *w]);
+        f(ins, outs).map_err(|e| {
+            let offset = |name: &'static str, index: usize| {
+                let width = inputs.iter().map(|i| (i.0, i.2));
+                let w = width
+                    .chain(outputs.iter().map(|o| (o.0, o.2)))
+                    .find(|(n, _)| *n == name)
+                    .map_or(0, |(_, w)| w);
+                index + k * w
+            };
+            match e {
+                DynamicsError::NonFinite { name, index } => DynamicsError::NonFinite {
+                    name,
+                    index: offset(name, index),
+                },
+                DynamicsError::NonFiniteResult { name, index } => DynamicsError::NonFiniteResult {
+                    name,
+                    index: offset(name, index),
+                },
+                e => e,
+            }
+        })?;
+    }
+    Ok(())
+}
+
+/// The states of a batch input as fixed-size arrays: length `count·N`, every entry finite
+/// (what generated robots' batch methods call before their batch kernels).
+#[inline]
+pub fn checked_states<'a, const N: usize>(
+    name: &'static str,
+    x: &'a [f64],
+    count: usize,
+) -> Result<&'a [[f64; N]], DynamicsError> {
+    check_input(name, x, count * N)?;
+    Ok(x.as_chunks::<N>().0)
+}
+
+/// The states of a batch output as fixed-size arrays (length `count·N`).
+#[inline]
+pub fn checked_state_outputs<'a, const N: usize>(
+    name: &'static str,
+    x: &'a mut [f64],
+    count: usize,
+) -> Result<&'a mut [[f64; N]], DynamicsError> {
+    check_output(name, x, count * N)?;
+    Ok(x.as_chunks_mut::<N>().0)
 }
 
 /// The generic (model-driven) numeric path: a [`Model`] and its [`Work`] buffers.

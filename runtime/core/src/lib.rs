@@ -21,6 +21,7 @@ pub mod kernel;
 pub mod lanes;
 pub mod lp;
 pub mod model;
+pub mod parallel;
 pub mod random;
 pub mod scalar;
 pub mod spatial;

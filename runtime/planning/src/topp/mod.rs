@@ -864,6 +864,9 @@ impl PathTable {
             warnings: Vec::new(),
         };
         let mut old = 0;
+        // The points not in `reuse`: the path evaluated there now, the dynamics below in
+        // one batch (several grid points per pass where the robot has the batch kernel).
+        let mut fresh: Vec<usize> = Vec::with_capacity(points);
         for i in 0..points {
             let r = i * n..(i + 1) * n;
             let rq = i * nq..(i + 1) * nq;
@@ -886,34 +889,95 @@ impl PathTable {
                     continue;
                 }
             }
-            path.eval(
-                t.s[i],
-                &mut t.q[rq.clone()],
-                &mut t.dq[r.clone()],
-                &mut t.ddq[r.clone()],
-            )?;
-            robot
-                .path_coefficients(
-                    &t.q[rq],
-                    &t.dq[r.clone()],
-                    &t.ddq[r.clone()],
-                    &mut t.a[r.clone()],
-                    &mut t.b[r.clone()],
-                    &mut t.c[r.clone()],
-                )
-                .map_err(|e| match e {
-                    DynamicsError::NonFinite { .. } | DynamicsError::NonFiniteResult { .. } => {
-                        ToppError::Infeasible {
-                            s: t.s[i],
-                            reason: format!("the path is not finite there ({e})"),
-                        }
-                    }
-                    e => e.into(),
-                })?;
+            path.eval(t.s[i], &mut t.q[rq], &mut t.dq[r.clone()], &mut t.ddq[r])?;
+            fresh.push(i);
         }
+        t.tabulate_coefficients(robot, &fresh)?;
         t.check_moves()?;
         t.warnings = t.position_limit_warnings(robot);
         Ok(t)
+    }
+
+    /// `a, b, c` at the grid points `fresh` (increasing) from their `q, γ′, γ″`: one
+    /// [`Dynamics::path_coefficients_batch`] call, over the table's own rows when every
+    /// point is fresh, else over the fresh points gathered. Where the batch errs on a
+    /// non-finite path or result, the points are evaluated one by one to name the first
+    /// failing `s`.
+    fn tabulate_coefficients(
+        &mut self,
+        robot: &mut dyn Dynamics,
+        fresh: &[usize],
+    ) -> Result<(), ToppError> {
+        let (n, nq) = (self.n, self.nq);
+        let batch = if fresh.len() == self.s.len() {
+            robot.path_coefficients_batch(
+                &self.q,
+                &self.dq,
+                &self.ddq,
+                &mut self.a,
+                &mut self.b,
+                &mut self.c,
+            )
+        } else {
+            let gather = |v: &[f64], w: usize| -> Vec<f64> {
+                fresh
+                    .iter()
+                    .flat_map(|&i| v[i * w..(i + 1) * w].iter().copied())
+                    .collect()
+            };
+            let (q, dq, ddq) = (
+                gather(&self.q, nq),
+                gather(&self.dq, n),
+                gather(&self.ddq, n),
+            );
+            let mut abc = [
+                vec![0.0; fresh.len() * n],
+                vec![0.0; fresh.len() * n],
+                vec![0.0; fresh.len() * n],
+            ];
+            let [a, b, c] = &mut abc;
+            let r = robot.path_coefficients_batch(&q, &dq, &ddq, a, b, c);
+            if r.is_ok() {
+                for (k, &i) in fresh.iter().enumerate() {
+                    for (to, from) in [
+                        (&mut self.a, &abc[0]),
+                        (&mut self.b, &abc[1]),
+                        (&mut self.c, &abc[2]),
+                    ] {
+                        to[i * n..(i + 1) * n].copy_from_slice(&from[k * n..(k + 1) * n]);
+                    }
+                }
+            }
+            r
+        };
+        match batch {
+            Ok(()) => Ok(()),
+            Err(e @ (DynamicsError::NonFinite { .. } | DynamicsError::NonFiniteResult { .. })) => {
+                for &i in fresh {
+                    let (r, rq) = (i * n..(i + 1) * n, i * nq..(i + 1) * nq);
+                    robot
+                        .path_coefficients(
+                            &self.q[rq],
+                            &self.dq[r.clone()],
+                            &self.ddq[r.clone()],
+                            &mut self.a[r.clone()],
+                            &mut self.b[r.clone()],
+                            &mut self.c[r],
+                        )
+                        .map_err(|e| match e {
+                            DynamicsError::NonFinite { .. }
+                            | DynamicsError::NonFiniteResult { .. } => ToppError::Infeasible {
+                                s: self.s[i],
+                                reason: format!("the path is not finite there ({e})"),
+                            },
+                            e => e.into(),
+                        })?;
+                }
+                // (Not reached: each point finite alone, the batch is too.)
+                Err(e.into())
+            }
+            Err(e) => Err(e.into()),
+        }
     }
 
     /// The table on every other grid point (and the last): the coarser grid the refinement
