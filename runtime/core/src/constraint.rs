@@ -250,10 +250,12 @@ pub fn check_derivatives(
 /// Err with the first non-finite entry of a result (zeroing the outputs is the caller's
 /// choice; nothing half-valid is returned as `Ok`).
 pub fn check_result(name: &'static str, x: &[f64]) -> Result<(), DynamicsError> {
-    match x.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(index) => Err(DynamicsError::NonFiniteResult { name, index }),
+    // One pass without early exit (it vectorises); the position only when it fails.
+    if x.iter().fold(true, |ok, v| ok & v.is_finite()) {
+        return Ok(());
     }
+    let index = x.iter().position(|v| !v.is_finite()).unwrap_or(0);
+    Err(DynamicsError::NonFiniteResult { name, index })
 }
 
 /// Copy a result into its output and check it is finite (what every implementation does

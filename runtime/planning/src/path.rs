@@ -99,6 +99,10 @@ pub struct CubicSpline {
     values: Vec<Vec<f64>>,
     /// Second derivatives at the knots, same layout.
     moments: Vec<Vec<f64>>,
+    /// Per segment `i`, what [`Path::eval`] needs and does not depend on `s`, flat for
+    /// contiguous loops over the coordinates: `Mᵢ`, `Mᵢ₊₁`, `c₀ = yᵢ/h − Mᵢ h/6`,
+    /// `c₁ = yᵢ₊₁/h − Mᵢ₊₁ h/6` (`n` entries each), then `1/h`.
+    segments: Vec<f64>,
 }
 
 impl CubicSpline {
@@ -168,10 +172,22 @@ impl CubicSpline {
                 moments[i][j] = m[i];
             }
         }
+        let mut segments = Vec::with_capacity((k - 1) * (4 * n + 1));
+        for i in 0..k - 1 {
+            let h = knots[i + 1] - knots[i];
+            let (inv_h, h6) = (1.0 / h, h / 6.0);
+            let c = |y: &[f64], m: &[f64], j: usize| y[j] * inv_h - m[j] * h6;
+            segments.extend_from_slice(&moments[i]);
+            segments.extend_from_slice(&moments[i + 1]);
+            segments.extend((0..n).map(|j| c(&waypoints[i], &moments[i], j)));
+            segments.extend((0..n).map(|j| c(&waypoints[i + 1], &moments[i + 1], j)));
+            segments.push(inv_h);
+        }
         Ok(CubicSpline {
             knots: knots.to_vec(),
             values: waypoints.to_vec(),
             moments,
+            segments,
         })
     }
 
@@ -264,21 +280,19 @@ impl Path for CubicSpline {
             p => (p - 1).min(k - 2),
         };
         let (s0, s1) = (self.knots[i], self.knots[i + 1]);
-        let h = s1 - s0;
         let (a, b) = (s1 - s, s - s0);
-        // One division per call: TOPP evaluates the path at every grid point.
-        let inv_h = 1.0 / h;
-        let (h6, a_h, b_h) = (h / 6.0, a * inv_h, b * inv_h);
-        let (m0s, m1s, v0, v1) = (
-            &self.moments[i],
-            &self.moments[i + 1],
-            &self.values[i],
-            &self.values[i + 1],
-        );
-        for j in 0..self.dof() {
-            let (m0, m1) = (m0s[j], m1s[j]);
-            let c0 = v0[j] * inv_h - m0 * h6;
-            let c1 = v1[j] * inv_h - m1 * h6;
+        let n = self.dof();
+        let seg = &self.segments[i * (4 * n + 1)..(i + 1) * (4 * n + 1)];
+        let (m0s, rest) = seg.split_at(n);
+        let (m1s, rest) = rest.split_at(n);
+        let (c0s, rest) = rest.split_at(n);
+        let (c1s, rest) = rest.split_at(n);
+        // 1/h and the c's once per segment (TOPP evaluates the path at every grid point).
+        let inv_h = rest[0];
+        let (a_h, b_h) = (a * inv_h, b * inv_h);
+        let (q, dq, ddq) = (&mut q[..n], &mut dq[..n], &mut ddq[..n]);
+        for j in 0..n {
+            let (m0, m1, c0, c1) = (m0s[j], m1s[j], c0s[j], c1s[j]);
             q[j] = (m0 * a * a * a_h + m1 * b * b * b_h) * (1.0 / 6.0) + c0 * a + c1 * b;
             dq[j] = 0.5 * (m1 * b * b_h - m0 * a * a_h) - c0 + c1;
             ddq[j] = m0 * a_h + m1 * b_h;

@@ -274,26 +274,52 @@ pub(crate) fn add_point_rows(
 ) {
     let n = pt.a.len();
     let h = shift.unwrap_or(0.0);
-    let scale = (0..n).fold(0.0f64, |m, j| m.max((pt.a[j] + h * pt.b[j]).abs()));
-    for j in 0..n {
-        let row = Row {
-            p: pt.a[j] + h * pt.b[j],
-            r: pt.b[j],
-            lo: limits.torque.lower[j] - pt.c[j],
-            hi: limits.torque.upper[j] - pt.c[j],
-        };
-        stage.add_row(&row, first + j as u32, scale);
-    }
+    add_rows(stage, pt.a, pt.b, h, first, |j| {
+        (
+            limits.torque.lower[j] - pt.c[j],
+            limits.torque.upper[j] - pt.c[j],
+        )
+    });
     if let Some(acc) = &limits.acceleration {
-        let scale = (0..n).fold(0.0f64, |m, j| m.max((pt.dq[j] + h * pt.ddq[j]).abs()));
-        for j in 0..n {
+        add_rows(stage, pt.dq, pt.ddq, h, first + n as u32, |j| {
+            (acc.lower[j], acc.upper[j])
+        });
+    }
+}
+
+/// The rows `lo_j ≤ (p_j + h r_j) u + r_j x ≤ hi_j` of one kind (torques or accelerations)
+/// from index `first` on: the reciprocals `1/p` eight at a time (they vectorise; one at a
+/// time, the divisions' latency was the rows' cost).
+#[inline(always)]
+fn add_rows(
+    stage: &mut Stage,
+    p: &[f64],
+    r: &[f64],
+    h: f64,
+    first: u32,
+    bounds: impl Fn(usize) -> (f64, f64),
+) {
+    const BLOCK: usize = 8;
+    let n = p.len();
+    let r = &r[..n];
+    let scale = (0..n).fold(0.0f64, |m, j| m.max((p[j] + h * r[j]).abs()));
+    for start in (0..n).step_by(BLOCK) {
+        let count = (n - start).min(BLOCK);
+        let mut ps = [1.0f64; BLOCK];
+        for k in 0..count {
+            ps[k] = p[start + k] + h * r[start + k];
+        }
+        let inv = ps.map(|p| 1.0 / p);
+        for k in 0..count {
+            let j = start + k;
+            let (lo, hi) = bounds(j);
             let row = Row {
-                p: pt.dq[j] + h * pt.ddq[j],
-                r: pt.ddq[j],
-                lo: acc.lower[j],
-                hi: acc.upper[j],
+                p: ps[k],
+                r: r[j],
+                lo,
+                hi,
             };
-            stage.add_row(&row, first + (n + j) as u32, scale);
+            stage.add_row(&row, inv[k], first + j as u32, scale);
         }
     }
 }

@@ -65,9 +65,9 @@ impl Stage {
         self.violated = None;
     }
 
-    /// Add one row.
+    /// Add one row, given `1/p` (computed by the caller, several rows at once).
     #[inline(always)]
-    pub fn add_row(&mut self, row: &Row, index: u32, scale: f64) {
+    pub fn add_row(&mut self, row: &Row, inv_p: f64, index: u32, scale: f64) {
         let Row { p, r, lo, hi } = *row;
         if p.abs() <= ZERO_P * scale {
             // lo ≤ r x ≤ hi.
@@ -82,7 +82,7 @@ impl Stage {
             }
             return;
         }
-        let inv = 1.0 / p;
+        let inv = inv_p;
         let beta = -r * inv;
         let (l, h) = if p > 0.0 { (lo, hi) } else { (hi, lo) };
         if l.is_finite() {
