@@ -201,20 +201,25 @@ fn bench_dynibo(c: &mut Criterion, name: &str, robot: &gendyn_robots::ShippedRob
     g.finish();
 }
 
+/// `count` Panda states: the 64 random states of `seed` repeated, each shifted by a small
+/// multiple of its index (so no two are equal).
+fn batch_states(count: usize, scale: f64, seed: u64) -> Vec<[f64; 7]> {
+    let step = 1.0 / count as f64;
+    states(7, scale, seed)
+        .iter()
+        .cycle()
+        .take(count)
+        .enumerate()
+        .map(|(k, v)| std::array::from_fn(|i| v[i] + step * k as f64))
+        .collect()
+}
+
 /// 10⁴ states through the Panda's batch kernels on one thread (`_batch`) and split
 /// across the machine's threads (`_batch_parallel`): criterion reports the whole batch.
 fn bench_batch_parallel(c: &mut Criterion) {
     use gendyn_robots::Panda;
     const BATCH: usize = 10_000;
-    let arrays = |scale: f64, seed: u64| -> Vec<[f64; 7]> {
-        states(7, scale, seed)
-            .iter()
-            .cycle()
-            .take(BATCH)
-            .enumerate()
-            .map(|(k, v)| std::array::from_fn(|i| v[i] + 1e-4 * k as f64))
-            .collect()
-    };
+    let arrays = |scale: f64, seed: u64| batch_states(BATCH, scale, seed);
     let (q, qd, qdd) = (arrays(2.0, 21), arrays(1.0, 22), arrays(2.0, 23));
     let mut g = c.benchmark_group(format!(
         "panda/batch of 10000, {} threads",
@@ -260,15 +265,7 @@ fn bench_batch_parallel(c: &mut Criterion) {
 fn bench_batch(c: &mut Criterion) {
     use gendyn_robots::Panda;
     const BATCH: usize = 1024;
-    let arrays = |scale: f64, seed: u64| -> Vec<[f64; 7]> {
-        states(7, scale, seed)
-            .iter()
-            .cycle()
-            .take(BATCH)
-            .enumerate()
-            .map(|(k, v)| std::array::from_fn(|i| v[i] + 1e-3 * k as f64))
-            .collect()
-    };
+    let arrays = |scale: f64, seed: u64| batch_states(BATCH, scale, seed);
     let (q, qd, qdd) = (arrays(2.0, 11), arrays(1.0, 12), arrays(2.0, 13));
     let v = |x: &[f64; 7]| SVector::<f64, 7>::from(*x);
     let mut g = c.benchmark_group("panda/batch of 1024");

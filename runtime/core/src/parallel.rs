@@ -1,7 +1,7 @@
 //! Batches of many states split across threads: [`split_across_threads`] halves a batch
 //! (its argument and output slices together, at a multiple of [`SPLIT_ALIGNMENT`] states so
-//! every part keeps its SIMD lanes full) with `rayon::join` until the parts are at most
-//! [`MIN_STATES_PER_THREAD`] states, and runs a single-threaded batch on each part. What a
+//! every part keeps its SIMD lanes full) with `rayon::join` into about two parts per thread
+//! of at least [`MIN_STATES_PER_THREAD`] states, and runs a single-threaded batch on each. What a
 //! generated `{kernel}_batch_parallel` calls around its `{kernel}_batch`.
 
 /// Below this many states a part is not split further: a `rayon::join` costs about a
@@ -63,20 +63,30 @@ tuple_states!(A, B, C, D, E);
 tuple_states!(A, B, C, D, E, F);
 
 /// `batch` on parts of `states` in parallel (rayon's global pool): halved at multiples of
-/// [`SPLIT_ALIGNMENT`] states while a part has more than [`MIN_STATES_PER_THREAD`]. Every
+/// [`SPLIT_ALIGNMENT`] states while a part has more than `count / (2 · threads)` and more
+/// than [`MIN_STATES_PER_THREAD`] states. Every
 /// slice of the tuple must have the same number of states (the generated callers assert
 /// it). A batch of at most `MIN_STATES_PER_THREAD` states runs on the calling thread.
 pub fn split_across_threads<S: States>(states: S, batch: &(impl Fn(S) + Sync)) {
+    // Two parts per thread at most: enough to even out uneven threads, few joins.
+    let part = states
+        .states()
+        .div_ceil(2 * rayon::current_num_threads())
+        .max(MIN_STATES_PER_THREAD);
+    split_into_parts(states, part, batch);
+}
+
+fn split_into_parts<S: States>(states: S, part: usize, batch: &(impl Fn(S) + Sync)) {
     let count = states.states();
-    if count <= MIN_STATES_PER_THREAD {
+    if count <= part {
         batch(states);
         return;
     }
     let mid = (count / 2).next_multiple_of(SPLIT_ALIGNMENT).min(count);
     let (first, rest) = states.split_states(mid);
     rayon::join(
-        || split_across_threads(first, batch),
-        || split_across_threads(rest, batch),
+        || split_into_parts(first, part, batch),
+        || split_into_parts(rest, part, batch),
     );
 }
 
@@ -88,6 +98,7 @@ mod tests {
     fn every_state_is_computed_once_from_its_own_inputs() {
         for count in [0, 1, 255, 256, 257, 1000, 4099] {
             let x: Vec<[f64; 2]> = (0..count).map(|i| [i as f64, 1.0]).collect();
+            let base = x.as_ptr() as usize;
             let mut y = vec![[0.0; 1]; count];
             let mut z = vec![0.0; count];
             let parts = std::sync::atomic::AtomicUsize::new(0);
@@ -97,7 +108,8 @@ mod tests {
                 &mut [f64],
             )| {
                 assert!(x.len() == y.len() && y.len() == z.len());
-                assert!(x.len() <= MIN_STATES_PER_THREAD || count <= MIN_STATES_PER_THREAD);
+                let start = (x.as_ptr() as usize - base) / std::mem::size_of::<[f64; 2]>();
+                assert_eq!(start % SPLIT_ALIGNMENT, 0, "a part starts at state {start}");
                 parts.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 for i in 0..x.len() {
                     y[i][0] += x[i][0] + x[i][1];
@@ -110,10 +122,7 @@ mod tests {
             }
             let parts = parts.into_inner();
             if count > MIN_STATES_PER_THREAD {
-                assert!(
-                    parts >= count.div_ceil(MIN_STATES_PER_THREAD),
-                    "{parts} parts"
-                );
+                assert!(parts >= 2, "{count} states in {parts} parts");
             } else {
                 assert_eq!(parts, 1);
             }
