@@ -1214,9 +1214,11 @@ fn batch_method_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
         let args: Vec<proc_macro2::Ident> = inputs.iter().map(|(_, a, _)| ident(a)).collect();
         let outs: Vec<proc_macro2::Ident> = outputs.iter().map(|(_, o, _)| ident(o)).collect();
         let call = if *b == BatchKernel::ForwardDynamics {
-            // Blocks of states, each with its pivots on the stack.
+            // Blocks of states, each with its pivots on the stack (at most 32 KiB of them,
+            // 8 to 64 states).
+            let block = emit::lit_usize((32768 / (8 * n.max(1))).clamp(8, 64));
             quote! {
-                const BLOCK: usize = 64;
+                const BLOCK: usize = #block;
                 let mut pivots = [[0.0f64; #nl]; BLOCK];
                 for start in (0..count).step_by(BLOCK) {
                     let end = (start + BLOCK).min(count);

@@ -276,10 +276,8 @@ pub fn path_coefficients(model: &Model) -> Kernel {
         vec![("a".into(), PartShape::Vector(n)), ("b".into(), PartShape::Vector(n)), ("c".into(), PartShape::Vector(n))], |x| {
             let mut w = Work::new(model);
             let zero = vec![Sym::zero(); n];
-            let (mut a, mut b, mut c) = (zero.clone(), zero.clone(), zero.clone());
-            algo::rnea_with_gravity(model, &mut w, &x[0], &zero, &x[1], [0.0; 3], &mut a).expect(SYMBOLIC);
-            algo::rnea_with_gravity(model, &mut w, &x[0], &x[1], &x[2], [0.0; 3], &mut b).expect(SYMBOLIC);
-            algo::gravity_torque(model, &mut w, &x[0], &mut c).expect(SYMBOLIC);
+            let (mut a, mut b, mut c) = (zero.clone(), zero.clone(), zero);
+            algo::path_coefficients(model, &mut w, &x[0], &x[1], &x[2], &mut a, &mut b, &mut c).expect(SYMBOLIC);
             a.extend(b);
             a.extend(c);
             a

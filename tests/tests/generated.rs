@@ -168,6 +168,51 @@ fn path_coefficients_are_m_gamma_prime_and_friends() {
             (m * g2 + cm * g1).as_slice(),
         );
         assert_close("c = g(γ)", c.as_slice(), &g);
+        // The generic model's one-pass algorithm, against the same independent terms.
+        let (mut ga, mut gb, mut gc) = ([0.0; 7], [0.0; 7], [0.0; 7]);
+        generic
+            .path_coefficients(
+                g0.as_slice(),
+                g1.as_slice(),
+                g2.as_slice(),
+                &mut ga,
+                &mut gb,
+                &mut gc,
+            )
+            .unwrap();
+        assert_close("generic a = M γ′", &ga, (m * g1).as_slice());
+        assert_close("generic b", &gb, (m * g2 + cm * g1).as_slice());
+        assert_close("generic c = g(γ)", &gc, &g);
+    }
+}
+
+/// The generic one-pass path coefficients on a floating base (Solo-12, unit quaternion):
+/// `a = M γ′`, `b = RNEA(γ, γ′, γ″) − g`, `c = g` from CRBA and RNEA calls.
+#[test]
+fn generic_path_coefficients_hold_on_a_floating_base() {
+    let model = gendyn_robots::by_name("solo12").unwrap().model().unwrap();
+    let (nq, n) = (model.nq(), model.nv());
+    let mut rng = gendyn_core::random::SplitMix64::new(5);
+    let mut d = ModelDynamics::new(model);
+    for _ in 0..10 {
+        let q = gendyn_core::configuration::random_configuration(d.model(), &mut rng);
+        assert_eq!(q.len(), nq);
+        let (g1, g2) = (rng.vector(n, 1.0), rng.vector(n, 1.0));
+        let (mut a, mut b, mut c) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        d.path_coefficients(&q, &g1, &g2, &mut a, &mut b, &mut c)
+            .unwrap();
+        let mut m = vec![0.0; n * n];
+        d.mass_matrix(&q, &mut m).unwrap();
+        let m_g1: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|k| m[i + k * n] * g1[k]).sum())
+            .collect();
+        let (mut g, mut tau) = (vec![0.0; n], vec![0.0; n]);
+        d.gravity_torque(&q, &mut g).unwrap();
+        d.inverse_dynamics(&q, &g1, &g2, &mut tau).unwrap();
+        let tau_minus_g: Vec<f64> = tau.iter().zip(&g).map(|(t, g)| t - g).collect();
+        assert_close("a = M γ′", &a, &m_g1);
+        assert_close("b = RNEA − g", &b, &tau_minus_g);
+        assert_close("c = g", &c, &g);
     }
 }
 

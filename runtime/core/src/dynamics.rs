@@ -687,6 +687,22 @@ impl Dynamics for ModelDynamics {
         algo::rnea(&self.model, &mut self.work, q, qd, qdd, tau)?;
         check_result("tau", tau)
     }
+    fn path_coefficients(
+        &mut self,
+        q: &[f64],
+        dq: &[f64],
+        ddq: &[f64],
+        a: &mut [f64],
+        b: &mut [f64],
+        c: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
+        check_velocities(&self.model, &[("path_d", dq), ("path_dd", ddq)])?;
+        algo::path_coefficients(&self.model, &mut self.work, q, dq, ddq, a, b, c)?;
+        check_result("a", a)?;
+        check_result("b", b)?;
+        check_result("c", c)
+    }
     fn forward_dynamics(
         &mut self,
         q: &[f64],

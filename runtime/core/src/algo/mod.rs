@@ -37,7 +37,7 @@ pub use kinematics::{
     forward_kinematics, frame_classical_acceleration, frame_jacobian, frame_placement,
     jacobian_from_world, motion_kinematics, world_to_frame, JacobianFrame,
 };
-pub use rnea::{gravity_torque, nonlinear_effects, rnea, rnea_with_gravity};
+pub use rnea::{gravity_torque, nonlinear_effects, path_coefficients, rnea, rnea_with_gravity};
 pub use rnea_derivatives::rnea_derivatives;
 
 use crate::error::DynamicsError;
@@ -79,6 +79,9 @@ pub struct Work<S> {
     pub(crate) subspace: Vec<Motion<S>>,
     /// Scratch of [`rnea_derivatives`].
     pub(crate) derivatives: DerivativeWork<S>,
+    /// [`path_coefficients`]' accelerations and forces of `a` and `c`, per body.
+    pub(crate) motion_pair: Vec<[Motion<S>; 2]>,
+    pub(crate) force_pair: Vec<[Force<S>; 2]>,
 }
 
 /// Scratch of [`rnea_derivatives`]: per body the subtree sums, per velocity the column
@@ -161,6 +164,8 @@ impl<S: Scalar> Work<S> {
             world_subspace: vec![Motion::zero(); nv],
             subspace,
             derivatives: DerivativeWork::new(model),
+            motion_pair: vec![[Motion::zero(); 2]; nb],
+            force_pair: vec![[Force::zero(); 2]; nb],
         }
     }
 
