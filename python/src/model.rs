@@ -875,21 +875,23 @@ impl Model {
                     let q = &qs[r0 * nq..(r0 + here) * nq];
                     let v = vs.map_or(&[][..], |x| &x[r0 * nv..(r0 + here) * nv]);
                     let a = as_.map_or(&[][..], |x| &x[r0 * nv..(r0 + here) * nv]);
-                    let mut m = vec![0.0; here * nv * nv];
+                    // M's column-major results before the transpose (M only).
+                    let mass = matches!(kernel, BatchKernel::MassMatrix);
+                    let mut m = vec![0.0; if mass { here * nv * nv } else { 0 }];
                     let batch = match kernel {
                         BatchKernel::Rnea => d.run(|d| d.inverse_dynamics_batch(q, v, a, outputs)),
                         BatchKernel::Aba => d.run(|d| d.forward_dynamics_batch(q, v, a, outputs)),
                         BatchKernel::MassMatrix => d.run(|d| d.mass_matrix_batch(q, &mut m)),
                     };
                     if batch.is_ok() {
-                        if matches!(kernel, BatchKernel::MassMatrix) {
+                        if mass {
                             for (out, m) in outputs.chunks_mut(width).zip(m.chunks(width)) {
                                 transpose_into(out, m, nv, nv);
                             }
                         }
                         return Ok(());
                     }
-                    let m = &mut m[..nv * nv];
+                    let m = &mut vec![0.0; if mass { nv * nv } else { 0 }];
                     for (i, out) in outputs.chunks_mut(width).enumerate() {
                         let r = r0 + i;
                         let q = &qs[r * nq..(r + 1) * nq];

@@ -100,12 +100,7 @@ pub trait Lane:
     /// `(sin x, cos x)` per lane, bit-identical to [`crate::scalar::sin_cos`] per lane.
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        let (mut s, mut c) = ([0.0; 8], [0.0; 8]);
-        let x = self.to_array();
-        for l in 0..Self::WIDTH {
-            (s[l], c[l]) = crate::scalar::sin_cos(x[l]);
-        }
-        (Self::from_array(s), Self::from_array(c))
+        sin_cos_per_lane(self)
     }
     /// Sine per lane (`f64::sin`, as a scalar body's lone `.sin()`).
     #[inline(always)]
@@ -167,6 +162,18 @@ pub trait Lane:
             }
         }
     }
+}
+
+/// [`crate::scalar::sin_cos`] lane by lane (the default [`Lane::sin_cos`], and the vector
+/// types' fallback beyond the reduction's range).
+#[inline(always)]
+pub fn sin_cos_per_lane<L: Lane>(x: L) -> (L, L) {
+    let (mut s, mut c) = ([0.0; 8], [0.0; 8]);
+    let a = x.to_array();
+    for l in 0..L::WIDTH {
+        (s[l], c[l]) = crate::scalar::sin_cos(a[l]);
+    }
+    (L::from_array(s), L::from_array(c))
 }
 
 /// [`Lane::sin_cos`] of several lane values (what a kernel's one `sin_cos_array` over its
@@ -328,12 +335,7 @@ mod x86 {
         f64: Add<L, Output = L> + Sub<L, Output = L> + Mul<L, Output = L>,
     {
         if !x.all_in_reduction_range() {
-            let (mut s, mut c) = ([0.0; 8], [0.0; 8]);
-            let a = x.to_array();
-            for l in 0..L::WIDTH {
-                (s[l], c[l]) = crate::scalar::sin_cos(a[l]);
-            }
-            return (L::from_array(s), L::from_array(c));
+            return super::sin_cos_per_lane(x);
         }
         let shifted = x * FRAC_2_PI + MAGIC;
         let k = shifted - MAGIC;
