@@ -922,7 +922,17 @@ fn bench_contact(c: &mut Criterion) {
     robot
         .mass_matrix_and_nonlinear_effects(&q, &v, &mut m, &mut h)
         .unwrap();
-    let mut law = UnderactuatedLaw::new(n, p, 12, 6, UnderactuatedOptions::default()).unwrap();
+    let mut law = UnderactuatedLaw::new(
+        n,
+        p,
+        12,
+        6,
+        UnderactuatedOptions {
+            velocity_parents: Some(model.velocity_parents()),
+            ..UnderactuatedOptions::default()
+        },
+    )
+    .unwrap();
     let mut tau = vec![0.0; p];
     g.bench_function("law only", |b| {
         b.iter(|| {
@@ -958,6 +968,10 @@ fn bench_contact(c: &mut Criterion) {
     ] {
         let options = ContactTrackerOptions {
             friction_margin_cap: cap,
+            law: UnderactuatedOptions {
+                velocity_parents: Some(model.velocity_parents()),
+                ..UnderactuatedOptions::default()
+            },
             ..ContactTrackerOptions::default()
         };
         let mut tracker =

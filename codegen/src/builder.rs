@@ -113,11 +113,14 @@ pub enum OptionalKernel {
     ConstraintWithDynamics,
     /// The centre of mass and its Jacobian.
     CenterOfMass,
+    /// Placement, `LOCAL_WORLD_ALIGNED` Jacobian and `J̇ q̇` of every requested link in one
+    /// pass (`link_motions`, and `LINK_MOTION` for the contact and task rows).
+    LinkMotion,
 }
 
 impl OptionalKernel {
     /// Every optional kernel, in emission order.
-    pub const ALL: [OptionalKernel; 11] = [
+    pub const ALL: [OptionalKernel; 12] = [
         OptionalKernel::ForwardDynamics,
         OptionalKernel::Coriolis,
         OptionalKernel::PathCoefficients,
@@ -129,6 +132,7 @@ impl OptionalKernel {
         OptionalKernel::ConstraintDerivatives,
         OptionalKernel::ConstraintWithDynamics,
         OptionalKernel::CenterOfMass,
+        OptionalKernel::LinkMotion,
     ];
     /// The short name used by `gendyn generate --kernels`.
     pub fn short_name(self) -> &'static str {
@@ -144,6 +148,7 @@ impl OptionalKernel {
             OptionalKernel::ConstraintDerivatives => "constraint-derivatives",
             OptionalKernel::ConstraintWithDynamics => "constraint-with-dynamics",
             OptionalKernel::CenterOfMass => "com",
+            OptionalKernel::LinkMotion => "link-motion",
         }
     }
     /// By short name.
@@ -487,6 +492,7 @@ impl Robot {
                     ks.push(kernels::mass_matrix_and_nonlinear_effects(m))
                 }
                 OptionalKernel::CenterOfMass => ks.push(kernels::center_of_mass(m)),
+                OptionalKernel::LinkMotion => {} // over the links, below
             }
         }
         let mut link_fns: Vec<(String, &str)> = Vec::new();
@@ -516,6 +522,10 @@ impl Robot {
                     &format!("{}_jdot_qd", link_fn_name(link)),
                 ));
             }
+        }
+        if self.optional.contains(&OptionalKernel::LinkMotion) && !self.links.is_empty() {
+            let frames: Vec<usize> = self.links.iter().filter_map(|l| m.frame_index(l)).collect();
+            ks.push(kernels::link_motions(m, &frames));
         }
         Ok(ks)
     }
@@ -699,6 +709,10 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
     let n_links = emit::lit_usize(links.len());
     let (forward, _) = forward_dynamics_tokens(robot, rt);
     let link_fns = link_lookup_tokens(robot, rt);
+    let link_motion = kernels
+        .iter()
+        .any(|k| k.name == "link_motions")
+        .then(|| link_motion_tokens(robot, rt));
     let dynamics = dynamics_impl_tokens(robot, rt);
     let doc = format!(
         " Generated dynamics of robot `{}` ({}: {}), from `{}`.\n\n \
@@ -740,9 +754,42 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             #forward
 
             #link_fns
+
+            #link_motion
         }
 
         #dynamics
+    }
+}
+
+/// `LINK_MOTION`: the `link_motions` kernel behind checked slices, as the runtime's
+/// `contact::LinkMotionKernel` that contact sets and pose tasks evaluate their rows from.
+fn link_motion_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
+    let model = &robot.model;
+    let n = emit::lit_usize(model.nv());
+    let nq = emit::lit_usize(model.nq());
+    let len =
+        emit::lit_usize(robot.links.len() * gendyn_core::contact::link_motion_len(model.nv()));
+    let links = &robot.links;
+    let q_check = configuration_check(model, "q", rt);
+    quote! {
+        /// The `link_motions` kernel with checked slices (`q`: length, finiteness, unit
+        /// quaternions; `qd`; the output's length), for `ContactSet::with_link_motion` and
+        /// `FramePoseTask::with_link_motion`.
+        pub const LINK_MOTION: #rt::contact::LinkMotionKernel = #rt::contact::LinkMotionKernel {
+            links: &[#(#links),*],
+            nq: #nq,
+            nv: #n,
+            evaluate: Self::link_motions_checked,
+        };
+
+        fn link_motions_checked(q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+            #q_check
+            let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
+            let out = #rt::dynamics::checked_output::<#len>("link motions", out)?;
+            Self::link_motions_into(q, qd, out);
+            Ok(())
+        }
     }
 }
 

@@ -393,6 +393,49 @@ pub fn link_jacobian_dot_times_qd(model: &Model, frame: usize, fn_name: &str) ->
         })
 }
 
+/// For every frame of `frames`, at `(q, q̇)`: its placement in the root frame (rotation
+/// row-major, then translation), its origin's 6×nv `LOCAL_WORLD_ALIGNED` Jacobian
+/// (column-major, rows `[v; ω]`) and `J̇ q̇` (the origin's classical acceleration and the
+/// link's angular acceleration when `q̈ = 0`), one link after the other — what contact and
+/// task rows read, from one pass of the motion kinematics shared by all the links.
+pub fn link_motions(model: &Model, frames: &[usize]) -> Kernel {
+    let n = model.nv();
+    let names: Vec<String> = frames
+        .iter()
+        .map(|&f| format!("`{}`", model.frames()[f].name))
+        .collect();
+    build(
+        "link_motions",
+        format!(
+            "Placement, `LOCAL_WORLD_ALIGNED` Jacobian (6×{n}) and `J̇ q̇` of {} at `(q, q̇)`, {} scalars per link.",
+            names.join(", "),
+            gendyn_core::contact::link_motion_len(n)
+        ),
+        &[("q", model.nq()), ("qd", n)],
+        vec![(
+            "motions".into(),
+            PartShape::Vector(frames.len() * gendyn_core::contact::link_motion_len(n)),
+        )],
+        |x| {
+            let mut w = Work::new(model);
+            algo::motion_kinematics(model, &mut w, &x[0], &x[1]).expect(SYMBOLIC);
+            let mut out = Vec::with_capacity(frames.len() * gendyn_core::contact::link_motion_len(n));
+            for &f in frames {
+                let p = algo::frame_placement(model, &w, f).expect(SYMBOLIC);
+                out.extend(p.rot.0.iter().flatten().copied());
+                out.extend(p.trans.0);
+                let mut j = vec![Sym::zero(); 6 * n];
+                algo::frame_jacobian(model, &w, f, [0.0; 3], algo::JacobianFrame::LocalWorldAligned, &mut j)
+                    .expect(SYMBOLIC);
+                out.extend(j);
+                let a = algo::frame_classical_acceleration(model, &w, f, [0.0; 3]).expect(SYMBOLIC);
+                out.extend(a.to_array());
+            }
+            out
+        },
+    )
+}
+
 /// The centre of mass and its 3×nv Jacobian (root frame; body 0, fixed to the world, left
 /// out as in Pinocchio).
 pub fn center_of_mass(model: &Model) -> Kernel {

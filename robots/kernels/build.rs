@@ -125,7 +125,7 @@ const FLOATING: &[(&str, &str, &[&str], &[OptionalKernel])] = &[
     (
         "solo12.urdf",
         "Solo12",
-        &["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"],
+        &["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT", "base_link"],
         &[],
     ),
     (

@@ -17,7 +17,9 @@
 
 use crate::ShippedRobot;
 use gendyn_control::simulate::{simulate, ControlMode, Plant, SimOptions, Trajectory};
-use gendyn_control::tracking::{Baumgarte, ContactTracker, ContactTrackerOptions, Posture};
+use gendyn_control::tracking::{
+    Baumgarte, ContactTracker, ContactTrackerOptions, Posture, UnderactuatedOptions,
+};
 use gendyn_core::nalgebra::{DMatrix, DVector};
 use gendyn_core::{
     CenterOfMassTask, Constraint, ConstraintBuffers, ConstraintStack, ConstraintState, Contact,
@@ -207,12 +209,13 @@ impl ContactScenario {
     /// The task rows.
     pub fn task(&self) -> Result<Box<dyn Constraint + Send>, DynamicsError> {
         match &self.kind {
-            TaskKind::Pose { link, .. } => Ok(Box::new(FramePoseTask::new(
-                "base",
-                &self.model,
-                link,
-                [0.0; 3],
-            )?)),
+            TaskKind::Pose { link, .. } => {
+                let task = FramePoseTask::new("base", &self.model, link, [0.0; 3])?;
+                Ok(Box::new(match self.link_motion(&[link]) {
+                    Some(kernel) => task.with_link_motion(kernel)?,
+                    None => task,
+                }))
+            }
             TaskKind::ComCircle { link, .. } => Ok(Box::new(ConstraintStack::new(
                 "com_and_torso",
                 vec![
@@ -228,7 +231,20 @@ impl ContactScenario {
 
     /// The contact rows, anchored at the start.
     pub fn contact_set(&self) -> Result<ContactSet, DynamicsError> {
-        ContactSet::new("stance", &self.model, self.contacts.clone(), &self.q0)
+        let set = ContactSet::new("stance", &self.model, self.contacts.clone(), &self.q0)?;
+        let links: Vec<&str> = self.contacts.iter().map(|c| c.link.as_str()).collect();
+        match self.link_motion(&links) {
+            Some(kernel) => set.with_link_motion(kernel),
+            None => Ok(set),
+        }
+    }
+
+    /// The robot's generated link-motion kernel if it has every one of `links` (rows from
+    /// it are the generic rows, evaluated in a fraction of the time).
+    fn link_motion(&self, links: &[&str]) -> Option<gendyn_core::LinkMotionKernel> {
+        self.robot
+            .link_motion
+            .filter(|k| links.iter().all(|l| k.links.contains(l)))
     }
 
     /// The start velocity on the contacts and the task: `[A_c; A_t] v = [0; ṙ(0)]` (least
@@ -344,6 +360,10 @@ pub fn run_contact_tracking(
         task_baumgarte: options.baumgarte,
         contact_baumgarte: options.baumgarte,
         posture: scenario.posture.clone(),
+        law: UnderactuatedOptions {
+            velocity_parents: Some(model.velocity_parents()),
+            ..UnderactuatedOptions::default()
+        },
         ..ContactTrackerOptions::default()
     };
     let mut tracker = ContactTracker::new(

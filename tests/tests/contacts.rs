@@ -8,7 +8,8 @@
 use gendyn_core::configuration;
 use gendyn_core::nalgebra::{Matrix3, Rotation3, Vector3};
 use gendyn_core::{
-    Constraint, ConstraintBuffers, ConstraintState, Contact, ContactSet, FrictionCone,
+    Constraint, ConstraintBuffers, ConstraintState, Contact, ContactSet, FramePoseTask,
+    FrictionCone,
 };
 use gendyn_tests::TestRng;
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
@@ -351,7 +352,6 @@ fn bad_contacts_are_errors_naming_the_input() {
 #[test]
 fn the_pose_task_rows_are_the_frame_kinematics_minus_the_reference() {
     use gendyn_core::task::{rpy_angular_motion, rpy_rotation};
-    use gendyn_core::FramePoseTask;
     // ω and ω̇ of an RPY motion against central differences of R(t).
     let rpy = |t: f64| [0.3 * t.sin(), 0.2 + 0.5 * t, -0.4 * (2.0 * t).cos()];
     let rate = |t: f64| [0.3 * t.cos(), 0.5, 0.8 * (2.0 * t).sin()];
@@ -570,4 +570,91 @@ fn a_stack_is_its_members_rows_holonomic_first() {
         .unwrap()
         .to_string();
     assert!(e.contains("circle") && e.contains("four_bar"), "{e}");
+}
+
+/// Every row a contact set or a pose task writes, at `state`.
+fn rows_of(c: &mut dyn Constraint, state: &ConstraintState<'_>) -> Vec<f64> {
+    let mut b = ConstraintBuffers::new(c);
+    c.evaluate(state, &mut b.terms()).unwrap();
+    [b.a, b.b, b.phi, b.phi_dot].concat()
+}
+
+#[test]
+fn rows_from_the_generated_link_motion_are_the_generic_rows() {
+    // Solo-12: four feet (at their origins and at an offset, as point and flat contacts)
+    // and the base pose task (at the origin and at an offset) from `Solo12::LINK_MOTION`,
+    // against the same rows from the generic kinematics, at random states.
+    let solo = gendyn_robots::by_name("solo12").unwrap();
+    let model = solo.model().unwrap();
+    let kernel = solo
+        .link_motion
+        .expect("Solo-12 has the link-motion kernel");
+    let q0 = solo.named_configuration("standing").unwrap();
+    let feet = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
+    let mut rng = TestRng::new(31);
+    for offset in [[0.0; 3], [0.01, -0.02, 0.015]] {
+        let mut contacts: Vec<Contact> = feet
+            .iter()
+            .map(|f| Contact::point(f, offset, 0.6))
+            .collect();
+        contacts[2] = Contact::flat("HL_FOOT", offset, 0.02, 0.01, 0.6);
+        let generic = ContactSet::new("stance", &model, contacts, &q0).unwrap();
+        let mut generated = generic.clone().with_link_motion(kernel).unwrap();
+        let mut generic = generic;
+        let task = FramePoseTask::new("base", &model, "base_link", offset).unwrap();
+        let mut task_generated = task.clone().with_link_motion(kernel).unwrap();
+        let mut task = task;
+        for _ in 0..4 {
+            let q = configuration::random_configuration(&model, &mut rng);
+            let qd = rng.vector(18, 2.0);
+            let (r, rd, rdd) = (rng.vector(6, 0.5), rng.vector(6, 0.5), rng.vector(6, 0.5));
+            let state = ConstraintState::new(&q, &qd, 0.0, &[]);
+            let tracked = state.with_reference(&r, &rd, &rdd);
+            for (ours, theirs) in [
+                (
+                    rows_of(&mut generated, &state),
+                    rows_of(&mut generic, &state),
+                ),
+                (
+                    rows_of(&mut task_generated, &tracked),
+                    rows_of(&mut task, &tracked),
+                ),
+            ] {
+                let scale = theirs.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+                for (i, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+                    assert!((a - b).abs() < 1e-12 * scale, "entry {i}: {a} vs {b}");
+                }
+            }
+        }
+    }
+    // Refused: a link the kernel lacks, another robot's kernel, and a kernel generated
+    // from a different model of the same size (the Planar2 with a longer first link).
+    let set = ContactSet::new(
+        "knee",
+        &model,
+        vec![Contact::point("FL_LOWER_LEG", [0.0; 3], 0.6)],
+        &q0,
+    )
+    .unwrap();
+    let e = set.with_link_motion(kernel).unwrap_err().to_string();
+    assert!(e.contains("FL_LOWER_LEG") && e.contains("FL_FOOT"), "{e}");
+    let panda = gendyn_robots::by_name("panda")
+        .unwrap()
+        .link_motion
+        .unwrap();
+    let task = FramePoseTask::new("base", &model, "base_link", [0.0; 3]).unwrap();
+    let e = task.with_link_motion(panda).unwrap_err().to_string();
+    assert!(e.contains("nq = 7") && e.contains("nq = 19"), "{e}");
+    let planar = gendyn_robots::by_name("planar2").unwrap();
+    let longer = planar
+        .urdf
+        .replacen("xyz=\"0.8 0 0\"", "xyz=\"0.9 0 0\"", 1);
+    assert_ne!(longer, planar.urdf, "the edit applies");
+    let other = gendyn_core::Model::from_urdf_str(&longer, "planar2_long.urdf").unwrap();
+    let tip = FramePoseTask::new("tip", &other, "tip", [0.0; 3]).unwrap();
+    let e = tip
+        .with_link_motion(planar.link_motion.unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("differs") && e.contains("tip"), "{e}");
 }

@@ -207,20 +207,28 @@ fn dcal_control_step_does_not_allocate() {
 
 #[test]
 fn a_contact_control_step_does_not_allocate() {
-    // Solo-12 on four point feet: contact rows, M and h, the underactuated law and (after
-    // its first solve sized the simplex) the friction-margin LP.
+    // Solo-12 on four point feet: contact rows (from the generated link motion), M and h,
+    // the underactuated law (M factored along the velocity tree) and (after its first
+    // solve sized the simplex) the friction-margin LP.
     use gendyn_control::tracking::{FrictionMargin, UnderactuatedLaw, UnderactuatedOptions};
     use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState};
     let solo = gendyn_robots::by_name("solo12").unwrap();
     let q = solo.named_configuration("standing").unwrap();
     let fixture = gendyn_tests::SoloStance::new(&q, &[0.0; 18], 0.6);
     let (n, p, b, a_t) = (fixture.n, fixture.p, fixture.b, fixture.a_t);
-    let mut stance = fixture.stance;
+    let mut stance = fixture
+        .stance
+        .with_link_motion(solo.link_motion.unwrap())
+        .unwrap();
     let mut terms = ConstraintBuffers::new(&stance);
     let mut dynamics = ModelDynamics::new(solo.model().unwrap());
     let (mut m, mut h) = (vec![0.0; n * n], vec![0.0; n]);
     let b_t = [0.1, 0.0, -0.2, 0.0, 0.1, 0.0];
-    let mut law = UnderactuatedLaw::new(n, p, 12, 6, UnderactuatedOptions::default()).unwrap();
+    let options = UnderactuatedOptions {
+        velocity_parents: Some(solo.model().unwrap().velocity_parents()),
+        ..UnderactuatedOptions::default()
+    };
+    let mut law = UnderactuatedLaw::new(n, p, 12, 6, options).unwrap();
     let mut cone = vec![0.0; stance.cone_rows() * 12];
     stance.cone_matrix(&mut cone).unwrap();
     let mut margin = FrictionMargin::new(n, p, 12, &cone, 1e4).unwrap();

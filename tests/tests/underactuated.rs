@@ -51,30 +51,55 @@ fn solo_case(seed: u64) -> Case {
     case_of(SoloStance::new(&q, &v, 0.6), b_t)
 }
 
+/// Solo-12's velocity tree.
+fn solo_parents() -> Vec<Option<usize>> {
+    gendyn_robots::by_name("solo12")
+        .unwrap()
+        .model()
+        .unwrap()
+        .velocity_parents()
+}
+
+/// The law on `c`, factoring `M` along Solo-12's velocity tree when `c` is Solo-sized, and
+/// also dense: the two factorisations give the same law (to rounding), and the tree's
+/// result is what the callers check against their references.
 fn run(
     c: &Case,
     w: Option<&DMatrix<f64>>,
     secondary: Secondary<'_>,
 ) -> (UnderactuatedLaw, Vec<f64>) {
-    let options = UnderactuatedOptions {
-        torque_weight: w.map(|w| w.as_slice().to_vec()),
-        ..UnderactuatedOptions::default()
+    let solve = |parents: Option<Vec<Option<usize>>>| {
+        let options = UnderactuatedOptions {
+            torque_weight: w.map(|w| w.as_slice().to_vec()),
+            velocity_parents: parents,
+            ..UnderactuatedOptions::default()
+        };
+        let mut law =
+            UnderactuatedLaw::new(c.n, c.p, c.a_c.nrows(), c.a_t.nrows(), options).unwrap();
+        let mut tau = vec![0.0; c.p];
+        law.run(
+            c.m.as_slice(),
+            c.h.as_slice(),
+            c.b.as_slice(),
+            c.a_c.as_slice(),
+            c.b_c.as_slice(),
+            c.a_t.as_slice(),
+            c.b_t.as_slice(),
+            secondary,
+            &mut tau,
+        )
+        .unwrap();
+        (law, tau)
     };
-    let mut law = UnderactuatedLaw::new(c.n, c.p, c.a_c.nrows(), c.a_t.nrows(), options).unwrap();
-    let mut tau = vec![0.0; c.p];
-    law.run(
-        c.m.as_slice(),
-        c.h.as_slice(),
-        c.b.as_slice(),
-        c.a_c.as_slice(),
-        c.b_c.as_slice(),
-        c.a_t.as_slice(),
-        c.b_t.as_slice(),
-        secondary,
-        &mut tau,
-    )
-    .unwrap();
-    (law, tau)
+    let (dense, dense_tau) = solve(None);
+    if c.n != 18 {
+        return (dense, dense_tau);
+    }
+    let (tree, tree_tau) = solve(Some(solo_parents()));
+    close("tree τ", &tree_tau, &dense_tau, 1e-9);
+    close("tree q̈", tree.acceleration(), dense.acceleration(), 1e-9);
+    close("tree λ", tree.contact_force(), dense.contact_force(), 1e-9);
+    (tree, tree_tau)
 }
 
 fn pinv(a: &DMatrix<f64>) -> DMatrix<f64> {
@@ -307,6 +332,54 @@ fn bad_input_is_an_error() {
         .unwrap_err()
         .to_string();
     assert!(e.contains('h'), "{e}");
+    // The velocity tree: of the wrong length, numbered child first, and an M that is not
+    // zero outside it.
+    let tree = |parents: Vec<Option<usize>>| {
+        UnderactuatedLaw::new(
+            c.n,
+            c.p,
+            12,
+            6,
+            UnderactuatedOptions {
+                velocity_parents: Some(parents),
+                ..UnderactuatedOptions::default()
+            },
+        )
+    };
+    let e = tree(vec![None; 17]).unwrap_err().to_string();
+    assert!(e.contains("velocity_parents"), "{e}");
+    let mut backwards = solo_parents();
+    backwards[7] = Some(9);
+    let e = tree(backwards).unwrap_err().to_string();
+    assert!(
+        e.contains("velocity_parents") && e.contains("coordinate 7"),
+        "{e}"
+    );
+    let mut law = tree(solo_parents()).unwrap();
+    let mut m = c.m.clone();
+    // Velocities 6 and 9 are the first joints of two legs: M couples them only through
+    // the base, never directly.
+    assert_eq!(m[(9, 6)], 0.0);
+    m[(9, 6)] = 0.1;
+    m[(6, 9)] = 0.1;
+    let e = law
+        .run(
+            m.as_slice(),
+            c.h.as_slice(),
+            c.b.as_slice(),
+            c.a_c.as_slice(),
+            c.b_c.as_slice(),
+            c.a_t.as_slice(),
+            c.b_t.as_slice(),
+            Secondary::None,
+            &mut tau,
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("(9, 6)") && e.contains("velocity_parents"),
+        "{e}"
+    );
 }
 
 /// Solo-12 standing on flat ground (the SRDF pose), the base commanded to accelerate by

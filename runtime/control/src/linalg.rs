@@ -183,6 +183,170 @@ pub fn axpy(s: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// Why [`TreeFactor::factor`] failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TreeFactorError {
+    /// The pivot of this column is not positive and finite (not positive definite, or NaN).
+    NotPositiveDefinite(usize),
+    /// The entry `(row, column)` is non-zero although neither coordinate is an ancestor of
+    /// the other in the tree.
+    OutsideTree(usize, usize),
+}
+
+/// `M = U Uᵀ` with `U = Lᵀ` upper triangular, factored from the last coordinate to the
+/// first along a tree of the coordinates — Featherstone's `LᵀL` factorisation (Rigid Body
+/// Dynamics Algorithms, §6.5). When `M` is zero outside the pairs of a coordinate and its
+/// ancestors (a rigid-body tree's inertia matrix, parents numbered before children) the
+/// factor has no fill-in: `L_ki ≠ 0` only for `i` an ancestor of `k`, and every solve runs
+/// along the ancestors only. A chain (`parent(k) = k − 1`) is the dense case.
+///
+/// The solves act on blocks stored row by row (`x[k·c + j]`, `c` columns), so every
+/// update is a contiguous row operation across the block's columns.
+#[derive(Clone, Debug)]
+pub struct TreeFactor {
+    n: usize,
+    /// `ancestors[start[k]..start[k + 1]]`: the strict ancestors of `k`, nearest first.
+    ancestors: Vec<usize>,
+    start: Vec<usize>,
+    /// `related[i + n·j]`: `i` and `j` are equal or one is an ancestor of the other.
+    related: Vec<bool>,
+    /// Every pair is related (a chain): no pattern check.
+    dense: bool,
+    /// `L_ki` (i an ancestor of k or k itself) at `l[k + n·i]`.
+    l: Vec<f64>,
+    inv_diag: Vec<f64>,
+}
+
+impl TreeFactor {
+    /// For the tree `parents` (`parents[k]`: the coordinate `k` hangs from, `None` at a
+    /// root). Errs with the first `k` whose parent is not numbered before it.
+    pub fn new(parents: &[Option<usize>]) -> Result<Self, usize> {
+        let n = parents.len();
+        let (mut ancestors, mut start) = (Vec::new(), vec![0]);
+        let mut related = vec![false; n * n];
+        for k in 0..n {
+            related[k + n * k] = true;
+            let mut a = parents[k];
+            while let Some(i) = a {
+                if i >= k {
+                    return Err(k);
+                }
+                ancestors.push(i);
+                related[k + n * i] = true;
+                related[i + n * k] = true;
+                a = parents[i];
+            }
+            start.push(ancestors.len());
+        }
+        Ok(TreeFactor {
+            n,
+            dense: related.iter().all(|r| *r),
+            ancestors,
+            start,
+            related,
+            l: vec![0.0; n * n],
+            inv_diag: vec![0.0; n],
+        })
+    }
+
+    /// The chain `0 ← 1 ← … ← n−1`: a dense factorisation.
+    pub fn chain(n: usize) -> Self {
+        let parents: Vec<Option<usize>> = (0..n).map(|k| k.checked_sub(1)).collect();
+        TreeFactor::new(&parents).expect("a chain numbers parents first")
+    }
+
+    /// Number of coordinates.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    #[inline(always)]
+    fn ancestors_of(&self, k: usize) -> &[usize] {
+        &self.ancestors[self.start[k]..self.start[k + 1]]
+    }
+
+    /// Factor the symmetric n×n column-major `m` (its lower triangle is read). Errs on a
+    /// non-zero entry outside the tree or a pivot that is not positive and finite.
+    #[inline(always)]
+    pub fn factor(&mut self, m: &[f64]) -> Result<(), TreeFactorError> {
+        let n = self.n;
+        if !self.dense {
+            for j in 0..n {
+                for i in j + 1..n {
+                    if m[i + n * j] != 0.0 && !self.related[i + n * j] {
+                        return Err(TreeFactorError::OutsideTree(i, j));
+                    }
+                }
+            }
+        }
+        let l = &mut self.l;
+        l.copy_from_slice(&m[..n * n]);
+        for k in (0..n).rev() {
+            let d = l[k + n * k];
+            if !(d > 0.0 && d.is_finite()) {
+                return Err(TreeFactorError::NotPositiveDefinite(k));
+            }
+            let d = d.sqrt();
+            let r = 1.0 / d;
+            l[k + n * k] = d;
+            self.inv_diag[k] = r;
+            let anc = &self.ancestors[self.start[k]..self.start[k + 1]];
+            for &i in anc {
+                l[k + n * i] *= r;
+            }
+            for (a, &i) in anc.iter().enumerate() {
+                let lki = l[k + n * i];
+                l[i + n * i] -= lki * lki;
+                for &j in &anc[a + 1..] {
+                    l[i + n * j] -= lki * l[k + n * j];
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `x := U⁻¹ x` for the n×c block `x` stored row by row.
+    #[inline(always)]
+    pub fn solve_upper(&self, x: &mut [f64], c: usize) {
+        for k in (0..self.n).rev() {
+            let (head, tail) = x.split_at_mut(k * c);
+            let row = &mut tail[..c];
+            let r = self.inv_diag[k];
+            row.iter_mut().for_each(|v| *v *= r);
+            for &i in self.ancestors_of(k) {
+                axpy(-self.l[k + self.n * i], row, &mut head[i * c..(i + 1) * c]);
+            }
+        }
+    }
+
+    /// `x := U⁻ᵀ x` for the n×c block `x` stored row by row.
+    #[inline(always)]
+    pub fn solve_upper_transpose(&self, x: &mut [f64], c: usize) {
+        for k in 0..self.n {
+            let (head, tail) = x.split_at_mut(k * c);
+            let row = &mut tail[..c];
+            for &i in self.ancestors_of(k) {
+                axpy(-self.l[k + self.n * i], &head[i * c..(i + 1) * c], row);
+            }
+            let r = self.inv_diag[k];
+            row.iter_mut().for_each(|v| *v *= r);
+        }
+    }
+
+    /// `y = Uᵀ x` (vectors of n).
+    #[inline(always)]
+    pub fn upper_transpose_times(&self, x: &[f64], y: &mut [f64]) {
+        for k in 0..self.n {
+            y[k] = self.l[k + self.n * k] * x[k]
+                + self
+                    .ancestors_of(k)
+                    .iter()
+                    .map(|&i| self.l[k + self.n * i] * x[i])
+                    .sum::<f64>();
+        }
+    }
+}
+
 /// Symmetric eigendecomposition by cyclic Jacobi rotations: on return the diagonal of `a`
 /// (n×n, symmetric, overwritten) holds the eigenvalues and the columns of `v` the
 /// eigenvectors, `A = V diag(λ) Vᵀ`. Stops when the off-diagonal mass is below
@@ -320,6 +484,86 @@ mod tests {
         let mut bad = a;
         bad[0] = 0.0;
         assert_eq!(ldlt(&mut bad, n, &mut d), Err(0));
+    }
+
+    /// A tree-patterned SPD matrix: `Σ_k d_k e_k e_kᵀ + ` couplings only between a
+    /// coordinate and its ancestors (a product `Lᵀ L` with `L` on the tree).
+    fn tree_matrix(parents: &[Option<usize>]) -> Vec<f64> {
+        let n = parents.len();
+        let mut l = vec![0.0; n * n];
+        for k in 0..n {
+            l[k + n * k] = 1.0 + 0.3 * k as f64;
+            let mut a = parents[k];
+            while let Some(i) = a {
+                l[k + n * i] = 0.1 * (k as f64 - 1.7 * i as f64).sin();
+                a = parents[i];
+            }
+        }
+        let mut m = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                m[i + n * j] = (0..n).map(|k| l[k + n * i] * l[k + n * j]).sum();
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn the_tree_factor_reproduces_m_and_solves_with_it() {
+        // A floating base (a chain of 6) with two legs of 3, and the dense chain.
+        let mut parents: Vec<Option<usize>> = (0..6).map(|k: usize| k.checked_sub(1)).collect();
+        parents.extend([Some(5), Some(6), Some(7), Some(5), Some(9), Some(10)]);
+        let n = parents.len();
+        let m = tree_matrix(&parents);
+        for mut f in [TreeFactor::new(&parents).unwrap(), TreeFactor::chain(n)] {
+            f.factor(&m).unwrap();
+            // U Uᵀ = M, U = Lᵀ.
+            let u = |i: usize, k: usize| {
+                if i <= k && f.related[k + n * i] {
+                    f.l[k + n * i]
+                } else {
+                    0.0
+                }
+            };
+            for i in 0..n {
+                for j in 0..n {
+                    let r: f64 = (0..n).map(|k| u(i, k) * u(j, k)).sum();
+                    assert!((r - m[i + n * j]).abs() < 1e-12, "({i}, {j})");
+                }
+            }
+            // U Uᵀ y = b through both solves, on a 2-column block.
+            let b: Vec<f64> = (0..2 * n).map(|k| (k as f64 * 0.7).cos()).collect();
+            let mut y = b.clone();
+            f.solve_upper(&mut y, 2);
+            f.solve_upper_transpose(&mut y, 2);
+            for c in 0..2 {
+                for i in 0..n {
+                    let r: f64 = (0..n).map(|j| m[i + n * j] * y[j * 2 + c]).sum();
+                    assert!((r - b[i * 2 + c]).abs() < 1e-12);
+                }
+            }
+            // ‖Uᵀ x‖² = xᵀ M x.
+            let x: Vec<f64> = (0..n).map(|k| 1.0 - 0.2 * k as f64).collect();
+            let mut ux = vec![0.0; n];
+            f.upper_transpose_times(&x, &mut ux);
+            let xmx: f64 = (0..n)
+                .map(|i| (0..n).map(|j| x[i] * m[i + n * j] * x[j]).sum::<f64>())
+                .sum();
+            assert!((ux.iter().map(|v| v * v).sum::<f64>() - xmx).abs() < 1e-12);
+        }
+        // An entry outside the tree, a non-positive pivot, a parent after its child.
+        let mut bad = m.clone();
+        bad[7 + n * 10] = 1e-3;
+        bad[10 + n * 7] = 1e-3;
+        let mut f = TreeFactor::new(&parents).unwrap();
+        assert_eq!(f.factor(&bad), Err(TreeFactorError::OutsideTree(10, 7)));
+        let mut bad = m.clone();
+        bad[4 + n * 4] = -1.0;
+        assert!(matches!(
+            f.factor(&bad),
+            Err(TreeFactorError::NotPositiveDefinite(_))
+        ));
+        assert_eq!(TreeFactor::new(&[None, Some(2), Some(0)]).err(), Some(1));
     }
 
     #[test]

@@ -252,6 +252,47 @@ impl FrictionCone {
 
 /// The kinematics both contact and task rows read: a model's work buffers, evaluated once
 /// per state, then the Jacobian, `J̇q̇` and placement of any point.
+/// A generated kernel of several links' motion at `(q, q̇)` (the Builder's `link-motion`
+/// kernel; a generated robot's `LINK_MOTION`): for each of `links`, its placement
+/// (rotation row-major, then translation), its origin's 6×nv `LOCAL_WORLD_ALIGNED`
+/// Jacobian (column-major) and `J̇ q̇`, [`link_motion_len`] scalars per link, one link after
+/// the other. [`ContactSet::with_link_motion`] and [`FramePoseTask::with_link_motion`]
+/// evaluate their rows from it instead of the generic kinematics.
+///
+/// [`FramePoseTask::with_link_motion`]: crate::task::FramePoseTask::with_link_motion
+#[derive(Clone, Copy, Debug)]
+pub struct LinkMotionKernel {
+    /// The links, in output order.
+    pub links: &'static [&'static str],
+    /// The robot's configuration entries.
+    pub nq: usize,
+    /// The robot's velocity entries.
+    pub nv: usize,
+    /// `(q, q̇, out)`: checks `q` (length, finiteness, unit quaternions) and `q̇`, then
+    /// writes every link's motion into `out` (`links.len() · link_motion_len(nv)`).
+    pub evaluate: LinkMotionFn,
+}
+
+/// The signature of [`LinkMotionKernel::evaluate`]: `(q, q̇, out)`.
+pub type LinkMotionFn = fn(&[f64], &[f64], &mut [f64]) -> Result<(), DynamicsError>;
+
+/// Scalars per link in a [`LinkMotionKernel`]'s output: placement (12), Jacobian (6·nv),
+/// `J̇ q̇` (6).
+pub const fn link_motion_len(nv: usize) -> usize {
+    18 + 6 * nv
+}
+
+/// A [`LinkMotionKernel`] attached to a [`PointKinematics`]: its output and `q̇` of the last
+/// evaluation, and each model frame's link in it.
+#[derive(Clone, Debug)]
+struct GeneratedMotion {
+    kernel: LinkMotionKernel,
+    out: Vec<f64>,
+    qd: Vec<f64>,
+    /// `slot[frame]`: the frame's index in `kernel.links`.
+    slot: Vec<Option<usize>>,
+}
+
 #[derive(Clone, Debug)]
 pub(crate) struct PointKinematics {
     pub(crate) model: Model,
@@ -259,6 +300,7 @@ pub(crate) struct PointKinematics {
     q_unit: Vec<f64>,
     /// The last point's 6×nv `LOCAL_WORLD_ALIGNED` Jacobian.
     pub(crate) jacobian: Vec<f64>,
+    generated: Option<GeneratedMotion>,
 }
 
 /// What [`PointKinematics::point`] returns besides the Jacobian.
@@ -278,7 +320,72 @@ impl PointKinematics {
             q_unit: vec![0.0; model.nq()],
             jacobian: vec![0.0; 6 * model.nv()],
             model: model.clone(),
+            generated: None,
         }
+    }
+
+    /// Evaluate `frames` (model frame indices) from `kernel` from now on. Errs, naming the
+    /// input, on a kernel of another robot's size, a frame the kernel does not have, or a
+    /// kernel whose motion differs from this model's at a random state (generated from
+    /// another model).
+    pub(crate) fn attach(
+        &mut self,
+        kernel: LinkMotionKernel,
+        frames: &[usize],
+    ) -> Result<(), DynamicsError> {
+        self.generated = None;
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        if kernel.nq != nq || kernel.nv != nv {
+            return Err(DynamicsError::InvalidArgument {
+                name: "link motion kernel",
+                reason: format!(
+                    "generated for nq = {}, nv = {}; the model has nq = {nq}, nv = {nv}",
+                    kernel.nq, kernel.nv
+                ),
+            });
+        }
+        let mut slot = vec![None; self.model.frames().len()];
+        for &f in frames {
+            let name = &self.model.frames()[f].name;
+            let Some(k) = kernel.links.iter().position(|l| l == name) else {
+                return Err(DynamicsError::InvalidArgument {
+                    name: "link motion kernel",
+                    reason: format!(
+                        "has no link `{name}` (its links: {})",
+                        kernel.links.join(", ")
+                    ),
+                });
+            };
+            slot[f] = Some(k);
+        }
+        // The kernel must be this model's: compare it with the generic kinematics once.
+        let mut rng = crate::random::SplitMix64::new(0x6c69_6e6b);
+        let q = crate::configuration::random_configuration(&self.model, &mut rng);
+        let qd = rng.vector(nv, 1.0);
+        let generic = self.motions_of(frames, &q, &qd)?;
+        self.generated = Some(GeneratedMotion {
+            out: vec![0.0; kernel.links.len() * link_motion_len(nv)],
+            qd: vec![0.0; nv],
+            kernel,
+            slot,
+        });
+        let ours = self.motions_of(frames, &q, &qd)?;
+        let scale = generic.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+        if let Some(i) = (0..generic.len()).find(|&i| (generic[i] - ours[i]).abs() > 1e-9 * scale) {
+            self.generated = None;
+            return Err(DynamicsError::InvalidArgument {
+                name: "link motion kernel",
+                reason: format!(
+                    "its motion of `{}` differs from the model's (entry {}: {} against {}): \
+                     generated from another model",
+                    self.model.frames()[frames[i / link_motion_len(nv)]].name,
+                    i % link_motion_len(nv),
+                    ours[i],
+                    generic[i]
+                ),
+            });
+        }
+        Ok(())
     }
 
     /// The frame of `link`, or an error naming it and listing the links (`what`: the input).
@@ -297,14 +404,40 @@ impl PointKinematics {
         })
     }
 
+    /// Each frame's rotation (row-major), position, Jacobian and `J̇q̇` at `(q, q̇)`, one
+    /// after the other (the layout of a [`LinkMotionKernel`]'s output).
+    fn motions_of(
+        &mut self,
+        frames: &[usize],
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<Vec<f64>, DynamicsError> {
+        self.motion(q, qd)?;
+        let mut out = Vec::with_capacity(frames.len() * link_motion_len(self.model.nv()));
+        for &f in frames {
+            let point = self.point(f, [0.0; 3])?;
+            out.extend(point.rotation.transpose().iter());
+            out.extend(point.position.iter());
+            out.extend(&self.jacobian);
+            out.extend(point.bias);
+        }
+        Ok(out)
+    }
+
     /// Placements only (anchoring).
     pub(crate) fn placements(&mut self, q: &[f64]) -> Result<(), DynamicsError> {
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         algo::forward_kinematics(&self.model, &mut self.work, q)
     }
 
-    /// Placements, velocities and bias accelerations at `(q, q̇)`.
+    /// Placements, velocities and bias accelerations at `(q, q̇)` (from the attached
+    /// kernel, if any).
     pub(crate) fn motion(&mut self, q: &[f64], qd: &[f64]) -> Result<(), DynamicsError> {
+        if let Some(g) = &mut self.generated {
+            (g.kernel.evaluate)(q, qd, &mut g.out)?;
+            g.qd.copy_from_slice(qd);
+            return Ok(());
+        }
         let q = checked_configuration(&self.model, q, &mut self.q_unit)?;
         algo::motion_kinematics(&self.model, &mut self.work, q, qd)
     }
@@ -329,7 +462,8 @@ impl PointKinematics {
         Ok((com.0, bias.0))
     }
 
-    /// Position and rotation of the point `offset` of `frame` (after either pass).
+    /// Position and rotation of the point `offset` of `frame` (after
+    /// [`PointKinematics::placements`], or a generic [`PointKinematics::motion`]).
     pub(crate) fn placement(
         &self,
         frame: usize,
@@ -347,6 +481,9 @@ impl PointKinematics {
         frame: usize,
         offset: [f64; 3],
     ) -> Result<PointMotion, DynamicsError> {
+        if let Some(g) = &self.generated {
+            return Ok(generated_point(g, frame, offset, &mut self.jacobian));
+        }
         algo::frame_jacobian(
             &self.model,
             &self.work,
@@ -382,6 +519,52 @@ impl PointKinematics {
             rate += x * v;
         }
         rate
+    }
+}
+
+/// The point `offset` of an attached frame from the kernel's link origin (root-frame
+/// axes, `r = R·offset`): `p + r`; Jacobian columns `[v − r × ω; ω]`; `J̇q̇` `[a + α × r +
+/// ω × (ω × r); α]` with `ω = J_ω q̇` (a rigid body's classical acceleration).
+fn generated_point(
+    g: &GeneratedMotion,
+    frame: usize,
+    offset: [f64; 3],
+    jacobian: &mut [f64],
+) -> PointMotion {
+    let nv = g.kernel.nv;
+    let k = g.slot[frame].expect("frames are attached before they are evaluated");
+    let link = &g.out[k * link_motion_len(nv)..(k + 1) * link_motion_len(nv)];
+    let rotation = Matrix3::from_row_slice(&link[..9]);
+    let origin = Vector3::new(link[9], link[10], link[11]);
+    jacobian.copy_from_slice(&link[12..12 + 6 * nv]);
+    let mut bias = [0.0; 6];
+    bias.copy_from_slice(&link[12 + 6 * nv..]);
+    if offset == [0.0; 3] {
+        return PointMotion {
+            bias,
+            position: origin,
+            rotation,
+        };
+    }
+    let r = rotation * Vector3::from(offset);
+    let mut omega = Vector3::zeros();
+    for (col, v) in jacobian.chunks_exact_mut(6).zip(&g.qd) {
+        let w = Vector3::new(col[3], col[4], col[5]);
+        omega += w * *v;
+        let shift = r.cross(&w);
+        for i in 0..3 {
+            col[i] -= shift[i];
+        }
+    }
+    let alpha = Vector3::new(bias[3], bias[4], bias[5]);
+    let a = alpha.cross(&r) + omega.cross(&omega.cross(&r));
+    for i in 0..3 {
+        bias[i] += a[i];
+    }
+    PointMotion {
+        bias,
+        position: origin + r,
+        rotation,
     }
 }
 
@@ -455,6 +638,16 @@ impl ContactSet {
         };
         set.anchor_at(q)?;
         Ok(set)
+    }
+
+    /// Evaluate the rows from a generated [`LinkMotionKernel`] of this robot (e.g.
+    /// `Solo12::LINK_MOTION`) instead of the generic kinematics: the same rows, a fraction
+    /// of the time. Errs if the kernel lacks one of the contacts' links or is not this
+    /// model's (compared once with the generic kinematics).
+    pub fn with_link_motion(mut self, kernel: LinkMotionKernel) -> Result<Self, DynamicsError> {
+        let frames: Vec<usize> = self.contacts.iter().map(|c| c.frame).collect();
+        self.kinematics.attach(kernel, &frames)?;
+        Ok(self)
     }
 
     /// Move the anchors to where the contact points are at `q` (e.g. after a step).

@@ -33,7 +33,7 @@ pub use algo::JacobianFrame;
 pub use constraint::{
     Constraint, ConstraintBuffers, ConstraintState, ConstraintTerms, ReferenceSignals,
 };
-pub use contact::{Contact, ContactKind, ContactSet, FrictionCone};
+pub use contact::{Contact, ContactKind, ContactSet, FrictionCone, LinkMotionKernel};
 pub use dynamics::{Dynamics, ModelDynamics};
 pub use error::{DynamicsError, ModelError};
 pub use model::urdf::UrdfOptions;

@@ -98,6 +98,19 @@ impl FramePoseTask {
         })
     }
 
+    /// Evaluate the rows from a generated [`LinkMotionKernel`] of this robot that has the
+    /// task's link, instead of the generic kinematics. Errs if the kernel lacks the link or
+    /// is not this model's.
+    ///
+    /// [`LinkMotionKernel`]: crate::contact::LinkMotionKernel
+    pub fn with_link_motion(
+        mut self,
+        kernel: crate::contact::LinkMotionKernel,
+    ) -> Result<Self, DynamicsError> {
+        self.kinematics.attach(kernel, &[self.frame])?;
+        Ok(self)
+    }
+
     /// Keep only the rows `keep` (indices into `x, y, z, roll, pitch, yaw`'s rows, in
     /// order); errs on an index ≥ 6, a repeated one, or none.
     pub fn select_rows(mut self, keep: &[usize]) -> Result<Self, DynamicsError> {

@@ -17,6 +17,7 @@ pub(super) struct GramSolver<M: Dim> {
     inv_diag: Vec<f64>,
     vectors: Vec<f64>,
     tmp: Vec<f64>,
+    column: Vec<f64>,
     /// The factor is a Cholesky factor (full rank, well conditioned).
     cholesky: bool,
     pub(super) rank: usize,
@@ -31,6 +32,7 @@ impl<M: Dim> GramSolver<M> {
             inv_diag: vec![0.0; m],
             vectors: vec![0.0; m * m],
             tmp: vec![0.0; m],
+            column: vec![0.0; m],
             cholesky: false,
             rank: 0,
         }
@@ -92,5 +94,44 @@ impl<M: Dim> GramSolver<M> {
         for (i, yi) in y.iter_mut().enumerate().take(m) {
             *yi = (0..m).map(|k| self.vectors[i + m * k] * self.tmp[k]).sum();
         }
+    }
+
+    /// `Y := G⁺ Y` for the m×c block `Y` stored row by row (every right-hand side in one
+    /// pass: the Cholesky solves run as row operations across the block).
+    #[inline(always)]
+    pub(super) fn solve_rows(&mut self, y: &mut [f64], c: usize, tolerance: f64) {
+        let m = self.m.value();
+        if self.cholesky {
+            let (l, r) = (&self.factor, &self.inv_diag);
+            for k in 0..m {
+                let (head, tail) = y.split_at_mut(k * c);
+                let row = &mut tail[..c];
+                for i in 0..k {
+                    linalg::axpy(-l[k + m * i], &head[i * c..(i + 1) * c], row);
+                }
+                row.iter_mut().for_each(|v| *v *= r[k]);
+            }
+            for k in (0..m).rev() {
+                let (head, tail) = y.split_at_mut((k + 1) * c);
+                let row = &mut head[k * c..];
+                for i in k + 1..m {
+                    let other = &tail[(i - k - 1) * c..(i - k) * c];
+                    linalg::axpy(-l[i + m * k], other, row);
+                }
+                row.iter_mut().for_each(|v| *v *= r[k]);
+            }
+            return;
+        }
+        let mut column = std::mem::take(&mut self.column);
+        for j in 0..c {
+            for i in 0..m {
+                column[i] = y[i * c + j];
+            }
+            self.solve(&mut column, tolerance);
+            for i in 0..m {
+                y[i * c + j] = column[i];
+            }
+        }
+        self.column = column;
     }
 }

@@ -39,8 +39,12 @@
 //! actuated (`B = I`), no contact rows and `W = M⁻¹` it is [`TrackingLaw`](super::TrackingLaw)
 //! with `P = M`.
 //!
-//! Numerics (no allocation after [`UnderactuatedLaw::new`]): Cholesky of `M` and `W`;
-//! `G_c⁺` and `(E W⁻¹ Eᵀ)⁺` through the Gram solve of the tracking law (Cholesky when well
+//! Numerics (no allocation after [`UnderactuatedLaw::new`]): `M = U Uᵀ` factored along the
+//! tree of the velocities when [`UnderactuatedOptions::velocity_parents`] gives it
+//! (Featherstone's `LᵀL`: no fill-in, every solve runs along a coordinate's ancestors; the
+//! formulas above hold with `U` for `L`), dense otherwise; `[Y | V | u]` in one block
+//! solve; Cholesky of `W`; `G_c⁺` (all right-hand sides in one block solve) and
+//! `(E W⁻¹ Eᵀ)⁺` through the Gram solve of the tracking law (Cholesky when well
 //! conditioned, a Jacobi eigendecomposition with a relative rank cut otherwise), so
 //! redundant contact rows (four feet fixing a body) are normal input. Inputs are checked
 //! for NaN first; no output is NaN.
@@ -50,7 +54,7 @@
 
 use super::gram::GramSolver;
 use super::law::Secondary;
-use crate::linalg;
+use crate::linalg::{self, TreeFactor, TreeFactorError};
 use gendyn_core::dynamics::check_input;
 use gendyn_core::error::DynamicsError;
 use nalgebra::Dyn;
@@ -69,6 +73,11 @@ pub struct UnderactuatedOptions {
     pub torque_weight: Option<Vec<f64>>,
     /// Relative rank tolerance of the Gram solves (default 1e-10).
     pub rank_tolerance: f64,
+    /// The tree of the velocity coordinates (`Model::velocity_parents`): `M` then factors
+    /// along it without fill-in and every solve runs along the ancestors only (on Solo-12
+    /// a quarter of the dense work). `M` must be zero outside the tree — an entry that is
+    /// not is an error. `None` (default): `M` is factored dense.
+    pub velocity_parents: Option<Vec<Option<usize>>>,
 }
 
 impl Default for UnderactuatedOptions {
@@ -76,6 +85,7 @@ impl Default for UnderactuatedOptions {
         UnderactuatedOptions {
             torque_weight: None,
             rank_tolerance: 1e-10,
+            velocity_parents: None,
         }
     }
 }
@@ -91,15 +101,18 @@ pub struct UnderactuatedLaw {
     tolerance: f64,
     /// Cholesky factor of `W` (None: identity).
     weight: Option<(Vec<f64>, Vec<f64>)>,
-    l: Vec<f64>,
-    l_inv_diag: Vec<f64>,
-    y: Vec<f64>,
+    /// `M = U Uᵀ` along the velocity tree.
+    factor: TreeFactor,
+    /// `[Y | V | u] = U⁻¹ [A_cᵀ | A_tᵀ | h]`, n rows of `m_c + m_t + 1`, row by row.
+    x: Vec<f64>,
+    /// `XᵀX` (square of `m_c + m_t + 1`, row by row): `G_c = YᵀY`, `YᵀV`, `Yᵀu`, `Vᵀu`.
+    gram: Vec<f64>,
     actuation: Vec<f64>,
-    v: Vec<f64>,
-    u: Vec<f64>,
     gram_c: Vec<f64>,
     solver_c: GramSolver<Dyn>,
-    ytv: Vec<f64>,
+    /// `[λ₀ | W₁] = G_c⁺ [b_c + Yᵀu | YᵀV]` (m_c rows of `1 + m_t`).
+    w1: Vec<f64>,
+    /// `P V` (n rows of m_t), then `U⁻ᵀ P V`.
     pv: Vec<f64>,
     e: Vec<f64>,
     e_hat: Vec<f64>,
@@ -129,8 +142,9 @@ pub struct UnderactuatedLaw {
 
 impl UnderactuatedLaw {
     /// Buffers for `n` velocities, `p` actuators, `m_c` contact and `m_t` task rows. Errs on
-    /// `p = 0`, a torque weight of the wrong size, not symmetric positive definite, or a
-    /// rank tolerance outside `(0, 1)`.
+    /// `p = 0`, a torque weight of the wrong size, not symmetric positive definite, a rank
+    /// tolerance outside `(0, 1)`, or velocity parents of the wrong length or numbered
+    /// after their children.
     pub fn new(
         n: usize,
         p: usize,
@@ -171,6 +185,26 @@ impl UnderactuatedLaw {
                 Some((factor, inv))
             }
         };
+        let factor = match &options.velocity_parents {
+            None => TreeFactor::chain(n),
+            Some(parents) if parents.len() != n => {
+                return Err(DynamicsError::Dimension {
+                    name: "velocity_parents",
+                    got: parents.len(),
+                    expected: n,
+                })
+            }
+            Some(parents) => {
+                TreeFactor::new(parents).map_err(|k| DynamicsError::InvalidArgument {
+                    name: "velocity_parents",
+                    reason: format!(
+                        "coordinate {k}'s parent {:?} is not numbered before it",
+                        parents[k]
+                    ),
+                })?
+            }
+        };
+        let c = mc + mt + 1;
         Ok(UnderactuatedLaw {
             n,
             p,
@@ -178,15 +212,13 @@ impl UnderactuatedLaw {
             mt,
             tolerance: tol,
             weight,
-            l: vec![0.0; n * n],
-            l_inv_diag: vec![0.0; n],
-            y: vec![0.0; n * mc],
+            factor,
+            x: vec![0.0; n * c],
+            gram: vec![0.0; c * c],
             actuation: vec![0.0; n * p],
-            v: vec![0.0; n * mt],
-            u: vec![0.0; n],
             gram_c: vec![0.0; mc * mc],
             solver_c: GramSolver::new(Dyn(mc)),
-            ytv: vec![0.0; mc * mt],
+            w1: vec![0.0; mc * (mt + 1)],
             pv: vec![0.0; n * mt],
             e: vec![0.0; mt * p],
             e_hat: vec![0.0; mt * p],
@@ -220,10 +252,53 @@ impl UnderactuatedLaw {
     /// secondary acceleration (`Secondary::Acceleration(w)`: among the exact torques, the
     /// one with `‖q̈(τ) − w‖_M` least — a posture for the motion the task leaves free), or the
     /// `W`-minimum torque (`Secondary::None`). `m` (n×n), `b_mat` (`B`, n×p), `a_c` (m_c×n),
-    /// `a_t` (m_t×n) are column-major. Errs on wrong lengths, NaN, or `M` not positive
-    /// definite.
+    /// `a_t` (m_t×n) are column-major. Errs on wrong lengths, NaN, `M` not positive
+    /// definite, or `M` non-zero outside the velocity tree.
     #[allow(clippy::too_many_arguments)]
     pub fn run(
+        &mut self,
+        m: &[f64],
+        h: &[f64],
+        b_mat: &[f64],
+        a_c: &[f64],
+        b_c: &[f64],
+        a_t: &[f64],
+        b_t: &[f64],
+        secondary: Secondary<'_>,
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        // The same operations in the same order either way (no contraction into FMA, no
+        // reassociation): AVX2 only widens the row operations, the results are identical.
+        #[cfg(target_arch = "x86_64")]
+        if gendyn_core::scalar::x86_level() != gendyn_core::scalar::X86Level::Baseline {
+            // SAFETY: this CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.run_avx2(m, h, b_mat, a_c, b_c, a_t, b_t, secondary, tau) };
+        }
+        self.run_body(m, h, b_mat, a_c, b_c, a_t, b_t, secondary, tau)
+    }
+
+    /// [`UnderactuatedLaw::run`] compiled for AVX2 (its helpers are inlined into it).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn run_avx2(
+        &mut self,
+        m: &[f64],
+        h: &[f64],
+        b_mat: &[f64],
+        a_c: &[f64],
+        b_c: &[f64],
+        a_t: &[f64],
+        b_t: &[f64],
+        secondary: Secondary<'_>,
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.run_body(m, h, b_mat, a_c, b_c, a_t, b_t, secondary, tau)
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn run_body(
         &mut self,
         m: &[f64],
         h: &[f64],
@@ -250,86 +325,96 @@ impl UnderactuatedLaw {
         }
         gendyn_core::dynamics::check_output("tau", tau, p)?;
         let tol = self.tolerance;
+        let c = mc + mt + 1;
 
-        // M = L Lᵀ; Y = L⁻¹A_cᵀ, Z = L⁻¹B, V = L⁻¹A_tᵀ, u = L⁻¹h.
-        self.l.copy_from_slice(m);
-        linalg::cholesky(&mut self.l, n, &mut self.l_inv_diag)
-            .map_err(|column| DynamicsError::NotPositiveDefinite { name: "M", column })?;
-        let (l, li) = (&self.l, &self.l_inv_diag);
-        for i in 0..mc {
-            let col = &mut self.y[n * i..n * (i + 1)];
-            for j in 0..n {
-                col[j] = a_c[i + mc * j];
+        // M = U Uᵀ; [Y | V | u] = U⁻¹ [A_cᵀ | A_tᵀ | h]. Row k of the block is column k of
+        // A_c and of A_t (contiguous in their column-major storage) and h_k.
+        self.factor.factor(m).map_err(|e| match e {
+            TreeFactorError::NotPositiveDefinite(column) => {
+                DynamicsError::NotPositiveDefinite { name: "M", column }
             }
-            linalg::solve_lower(l, li, n, col);
+            TreeFactorError::OutsideTree(i, j) => DynamicsError::InvalidArgument {
+                name: "M",
+                reason: format!(
+                    "entry ({i}, {j}) = {} is non-zero, but neither velocity is an ancestor \
+                     of the other in velocity_parents",
+                    m[i + n * j]
+                ),
+            },
+        })?;
+        for k in 0..n {
+            let row = &mut self.x[c * k..c * (k + 1)];
+            row[..mc].copy_from_slice(&a_c[mc * k..mc * (k + 1)]);
+            row[mc..mc + mt].copy_from_slice(&a_t[mt * k..mt * (k + 1)]);
+            row[c - 1] = h[k];
         }
-        for i in 0..mt {
-            let col = &mut self.v[n * i..n * (i + 1)];
-            for j in 0..n {
-                col[j] = a_t[i + mt * j];
-            }
-            linalg::solve_lower(l, li, n, col);
-        }
-        // B itself, not Z = L⁻¹B: every product with Z is taken as L⁻¹(B x) or (L⁻ᵀX)ᵀB,
+        self.factor.solve_upper(&mut self.x, c);
+        // B itself, not Z = U⁻¹B: every product with Z is taken as U⁻¹(B x) or (U⁻ᵀX)ᵀB,
         // which skips B's zeros (a floating base's rows, the selection of the joints).
         self.actuation.copy_from_slice(b_mat);
-        self.u.copy_from_slice(h);
-        linalg::solve_lower(l, li, n, &mut self.u);
 
-        // G_c = YᵀY, factored; λ₀ = G_c⁺ (b_c + Yᵀu).
+        // The parts of XᵀX the law reads (YᵀY, YᵀV, Yᵀu and Vᵀu: rows below m_c, and the
+        // last column), as sums over the rows of X, skipping zeros (the rows of a leg are
+        // zero in the other feet's columns).
+        self.gram.iter_mut().for_each(|g| *g = 0.0);
+        for k in 0..n {
+            let row = &self.x[c * k..c * (k + 1)];
+            for (i, &xi) in row[..mc].iter().enumerate() {
+                if xi != 0.0 {
+                    linalg::axpy(xi, &row[i..], &mut self.gram[c * i + i..c * (i + 1)]);
+                }
+            }
+            for i in mc..mc + mt {
+                self.gram[c * i + c - 1] += row[i] * row[c - 1];
+            }
+        }
+        let g = |i: usize, j: usize| self.gram[c * i.min(j) + i.max(j)];
+
+        // G_c = YᵀY, factored; [λ₀ | W₁] = G_c⁺ [b_c + Yᵀu | YᵀV] in one block solve.
+        let w = mt + 1;
         for i in 0..mc {
-            for j in 0..=i {
-                let g = linalg::dot(&self.y[n * i..n * (i + 1)], &self.y[n * j..n * (j + 1)]);
-                self.gram_c[i + mc * j] = g;
-                self.gram_c[j + mc * i] = g;
+            for j in 0..mc {
+                self.gram_c[i + mc * j] = g(i, j);
+            }
+            self.w1[w * i] = b_c[i] + g(i, c - 1);
+            for k in 0..mt {
+                self.w1[w * i + 1 + k] = g(i, mc + k);
             }
         }
         if mc > 0 {
             self.solver_c.factor(&self.gram_c, 0.0, tol);
+            self.solver_c.solve_rows(&mut self.w1, w, tol);
         }
         for i in 0..mc {
-            self.lambda0[i] = b_c[i] + linalg::dot(&self.y[n * i..n * (i + 1)], &self.u);
-        }
-        if mc > 0 {
-            self.solver_c.solve(&mut self.lambda0, tol);
+            self.lambda0[i] = self.w1[w * i];
         }
 
-        // P V = V − Y G_c⁺ (YᵀV); r = b_t + Vᵀu − (YᵀV)ᵀ λ₀.
+        // r = b_t + Vᵀu − (YᵀV)ᵀ λ₀; P V = V − Y W₁.
         for k in 0..mt {
-            let vk = &self.v[n * k..n * (k + 1)];
-            for i in 0..mc {
-                self.ytv[i + mc * k] = linalg::dot(&self.y[n * i..n * (i + 1)], vk);
-            }
-            self.r[k] = b_t[k] + linalg::dot(vk, &self.u)
-                - linalg::dot(&self.ytv[mc * k..mc * (k + 1)], &self.lambda0);
-            self.work_mc
-                .copy_from_slice(&self.ytv[mc * k..mc * (k + 1)]);
-            if mc > 0 {
-                self.solver_c.solve(&mut self.work_mc, tol);
-            }
-            let pv = &mut self.pv[n * k..n * (k + 1)];
-            pv.copy_from_slice(vk);
-            for i in 0..mc {
-                linalg::axpy(-self.work_mc[i], &self.y[n * i..n * (i + 1)], pv);
+            self.r[k] = b_t[k] + g(mc + k, c - 1)
+                - (0..mc).map(|i| g(i, mc + k) * self.lambda0[i]).sum::<f64>();
+        }
+        for row in 0..n {
+            let xr = &self.x[c * row..c * (row + 1)];
+            let pv = &mut self.pv[mt * row..mt * (row + 1)];
+            pv.copy_from_slice(&xr[mc..mc + mt]);
+            for (i, &y) in xr[..mc].iter().enumerate() {
+                if y != 0.0 {
+                    linalg::axpy(-y, &self.w1[w * i + 1..w * (i + 1)], pv);
+                }
             }
         }
-        // E = (P V)ᵀ L⁻¹ B = (L⁻ᵀ P V)ᵀ B.
-        for k in 0..mt {
-            linalg::solve_lower_transpose(l, li, n, &mut self.pv[n * k..n * (k + 1)]);
-        }
+        // E = (P V)ᵀ U⁻¹ B = (U⁻ᵀ P V)ᵀ B.
+        self.factor.solve_upper_transpose(&mut self.pv, mt);
+        self.e.iter_mut().for_each(|v| *v = 0.0);
         for j in 0..p {
-            let bj = &self.actuation[n * j..n * (j + 1)];
-            for k in 0..mt {
-                let xk = &self.pv[n * k..n * (k + 1)];
-                self.e[k + mt * j] = bj
-                    .iter()
-                    .zip(xk)
-                    .filter(|(b, _)| **b != 0.0)
-                    .map(|(b, x)| b * x)
-                    .sum();
+            let ej = &mut self.e[mt * j..mt * (j + 1)];
+            for (row, &b) in self.actuation[n * j..n * (j + 1)].iter().enumerate() {
+                if b != 0.0 {
+                    linalg::axpy(b, &self.pv[mt * row..mt * (row + 1)], ej);
+                }
             }
         }
-
         // Ê = E R⁻ᵀ (row k: R⁻¹ applied to E's row); G_t = Ê Êᵀ.
         for k in 0..mt {
             for j in 0..p {
@@ -342,13 +427,10 @@ impl UnderactuatedLaw {
                 self.e_hat[k + mt * j] = self.work_p[j];
             }
         }
-        for i in 0..mt {
-            for k in 0..=i {
-                let g: f64 = (0..p)
-                    .map(|j| self.e_hat[i + mt * j] * self.e_hat[k + mt * j])
-                    .sum();
-                self.gram_t[i + mt * k] = g;
-                self.gram_t[k + mt * i] = g;
+        self.gram_t.iter_mut().for_each(|g| *g = 0.0);
+        for col in self.e_hat.chunks_exact(mt.max(1)).take(p) {
+            for (i, &x) in col.iter().enumerate() {
+                linalg::axpy(x, col, &mut self.gram_t[mt * i..mt * (i + 1)]);
             }
         }
         if mt > 0 {
@@ -381,55 +463,67 @@ impl UnderactuatedLaw {
             Secondary::None => tau.copy_from_slice(&self.tau_particular),
         }
 
-        // Consistency ‖E τ − r‖; λ = λ₀ − G_c⁺ YᵀZ τ; q̈ = L⁻ᵀ(Zτ − u + Yλ).
-        self.consistency = (0..mt)
-            .map(|k| {
-                let d = (0..p).map(|j| self.e[k + mt * j] * tau[j]).sum::<f64>() - self.r[k];
-                d * d
-            })
-            .sum::<f64>()
-            .sqrt();
-        self.motion_of(tau);
-        for i in 0..mc {
-            self.contact_residual[i] =
-                (0..n).map(|j| a_c[i + mc * j] * self.qdd[j]).sum::<f64>() - b_c[i];
+        // Consistency ‖E τ − r‖; λ = λ₀ − G_c⁺ YᵀZ τ; q̈ = U⁻ᵀ(Zτ − u + Yλ).
+        for (d, r) in self.work_mt.iter_mut().zip(&self.r) {
+            *d = -r;
         }
-        for k in 0..mt {
-            self.task_residual[k] =
-                (0..n).map(|j| a_t[k + mt * j] * self.qdd[j]).sum::<f64>() - b_t[k];
+        for (j, &t) in tau.iter().enumerate() {
+            linalg::axpy(t, &self.e[mt * j..mt * (j + 1)], &mut self.work_mt);
+        }
+        self.consistency = self.work_mt.iter().map(|d| d * d).sum::<f64>().sqrt();
+        self.motion_of(tau);
+        for (residual, a, b, m) in [
+            (&mut self.contact_residual, a_c, b_c, mc),
+            (&mut self.task_residual, a_t, b_t, mt),
+        ] {
+            for (r, b) in residual.iter_mut().zip(b) {
+                *r = -b;
+            }
+            for (j, &qdd) in self.qdd.iter().enumerate() {
+                linalg::axpy(qdd, &a[m * j..m * (j + 1)], residual);
+            }
         }
         gendyn_core::constraint::check_result("tau", tau)?;
         gendyn_core::constraint::check_result("lambda", &self.lambda)
     }
 
     /// `λ(τ)` into `lambda` and `q̈(τ)` into `qdd` (after the factorisations of `run`).
+    #[inline(always)]
     fn motion_of(&mut self, tau: &[f64]) {
         let (n, mc, tol) = (self.n, self.mc, self.tolerance);
+        let c = mc + self.mt + 1;
         self.actuate(tau);
-        for i in 0..mc {
-            self.work_mc[i] = linalg::dot(&self.y[n * i..n * (i + 1)], &self.work_n);
-        }
+        self.contact_columns_transpose_times();
         if mc > 0 {
             self.solver_c.solve(&mut self.work_mc, tol);
         }
         for i in 0..mc {
             self.lambda[i] = self.lambda0[i] - self.work_mc[i];
         }
-        linalg::axpy(-1.0, &self.u, &mut self.work_n);
-        for i in 0..mc {
-            linalg::axpy(
-                self.lambda[i],
-                &self.y[n * i..n * (i + 1)],
-                &mut self.work_n,
-            );
+        for k in 0..n {
+            let row = &self.x[c * k..c * (k + 1)];
+            self.work_n[k] += linalg::dot(&row[..mc], &self.lambda) - row[c - 1];
         }
-        linalg::solve_lower_transpose(&self.l, &self.l_inv_diag, n, &mut self.work_n);
+        self.factor.solve_upper_transpose(&mut self.work_n, 1);
         self.qdd.copy_from_slice(&self.work_n);
+    }
+
+    /// `work_mc := Yᵀ work_n`.
+    #[inline(always)]
+    fn contact_columns_transpose_times(&mut self) {
+        let (mc, c) = (self.mc, self.mc + self.mt + 1);
+        self.work_mc.iter_mut().for_each(|v| *v = 0.0);
+        for (k, &s) in self.work_n.iter().enumerate() {
+            if s != 0.0 {
+                linalg::axpy(s, &self.x[c * k..c * k + mc], &mut self.work_mc);
+            }
+        }
     }
 
     /// From `tau = τ_p` (with `qdd = q̈(τ_p)`): `τ = τ_p + N z` with `z` minimising
     /// `‖q̈(τ) − w‖_M`, i.e. `‖P Z N z − Lᵀ(w − q̈(τ_p))‖` (`N = I − W⁻¹EᵀG_t⁺E`, `P Z` the
     /// torque's effect off the contacts).
+    #[inline(always)]
     fn closest_acceleration(&mut self, w: &[f64], tau: &mut [f64]) {
         let (n, p, mt, tol) = (self.n, self.p, self.mt, self.tolerance);
         // N, column by column: e_j − W⁻¹Eᵀ G_t⁺ E e_j.
@@ -442,7 +536,7 @@ impl UnderactuatedLaw {
                 self.null_torque[i + p * j] = if i == j { 1.0 } else { 0.0 } - self.work_p[i];
             }
         }
-        // P Z, column by column: s = L⁻¹B e_j, then s − Y G_c⁺ Yᵀ s.
+        // P Z, column by column: s = U⁻¹B e_j, then s − Y G_c⁺ Yᵀ s.
         for j in 0..p {
             self.work_p.iter_mut().for_each(|x| *x = 0.0);
             self.work_p[j] = 1.0;
@@ -476,7 +570,8 @@ impl UnderactuatedLaw {
         for i in 0..n {
             self.work_n[i] = w[i] - self.qdd[i];
         }
-        linalg::lower_transpose_times(&self.l, n, &self.work_n, &mut self.d_vec);
+        self.factor
+            .upper_transpose_times(&self.work_n, &mut self.d_vec);
         // z = (FᵀF)⁺ Fᵀ d; τ += N z.
         for i in 0..p {
             for k in 0..=i {
@@ -499,25 +594,22 @@ impl UnderactuatedLaw {
     }
 
     /// `work_n := P work_n = work_n − Y G_c⁺ Yᵀ work_n`.
+    #[inline(always)]
     fn project_off_contacts(&mut self) {
         let (n, mc, tol) = (self.n, self.mc, self.tolerance);
+        let c = mc + self.mt + 1;
         if mc == 0 {
             return;
         }
-        for i in 0..mc {
-            self.work_mc[i] = linalg::dot(&self.y[n * i..n * (i + 1)], &self.work_n);
-        }
+        self.contact_columns_transpose_times();
         self.solver_c.solve(&mut self.work_mc, tol);
-        for i in 0..mc {
-            linalg::axpy(
-                -self.work_mc[i],
-                &self.y[n * i..n * (i + 1)],
-                &mut self.work_n,
-            );
+        for k in 0..n {
+            self.work_n[k] -= linalg::dot(&self.x[c * k..c * k + mc], &self.work_mc);
         }
     }
 
-    /// `work_n := Z x = L⁻¹ (B x)`, skipping `B`'s zeros.
+    /// `work_n := Z x = U⁻¹ (B x)`, skipping `B`'s zeros.
+    #[inline(always)]
     fn actuate(&mut self, x: &[f64]) {
         let n = self.n;
         self.work_n.iter_mut().for_each(|v| *v = 0.0);
@@ -532,10 +624,11 @@ impl UnderactuatedLaw {
                 }
             }
         }
-        linalg::solve_lower(&self.l, &self.l_inv_diag, n, &mut self.work_n);
+        self.factor.solve_upper(&mut self.work_n, 1);
     }
 
     /// `W⁻¹Eᵀ G_t⁺ y = R⁻ᵀ Êᵀ G_t⁺ y` for `y` in `work_mt` (overwritten), into `target`.
+    #[inline(always)]
     fn weighted_min_norm(&mut self, target: Target) {
         let (p, mt) = (self.p, self.mt);
         if mt > 0 {
@@ -602,14 +695,15 @@ impl UnderactuatedLaw {
     }
     /// `∂λ/∂τ = −G_c⁺ YᵀZ`, column `j` written to `out` (m_c), from the last call.
     pub fn contact_force_column(&mut self, j: usize, out: &mut [f64]) {
-        let (n, mc) = (self.n, self.mc);
+        let mc = self.mc;
         self.work_p.iter_mut().for_each(|x| *x = 0.0);
         self.work_p[j] = 1.0;
         let unit = std::mem::take(&mut self.work_p);
         self.actuate(&unit);
         self.work_p = unit;
+        self.contact_columns_transpose_times();
         for i in 0..mc {
-            out[i] = -linalg::dot(&self.y[n * i..n * (i + 1)], &self.work_n);
+            out[i] = -self.work_mc[i];
         }
         if mc > 0 {
             self.solver_c.solve(&mut out[..mc], self.tolerance);

@@ -299,6 +299,24 @@ impl Model {
         }
         Ok(b)
     }
+    /// The tree of the velocity entries: entry `k`'s parent is the entry before it in a
+    /// joint of several coordinates, else the last entry of the parent body's joint, `None`
+    /// at the root. Parents come before their children, and `M` is zero outside the pairs
+    /// of an entry and its ancestors — what lets `M` factor along the tree without fill-in
+    /// (Featherstone's `LᵀL`).
+    pub fn velocity_parents(&self) -> Vec<Option<usize>> {
+        let mut parents = vec![None; self.nv];
+        for j in &self.joints {
+            let first = match j.parent {
+                0 => None,
+                body => self.joints[body - 1].v_range().last(),
+            };
+            for (a, k) in j.v_range().enumerate() {
+                parents[k] = if a == 0 { first } else { Some(k - 1) };
+            }
+        }
+        parents
+    }
     /// The joint (index into [`Model::joints`]) owning velocity entry `v`.
     pub fn velocity_joint(&self, v: usize) -> usize {
         self.velocity_joint[v]
