@@ -99,8 +99,9 @@ fn main() {
         std::process::exit(1);
     }
     // Floating-base robots: Solo-12 with every kernel that applies (no path kernel: a path
-    // runs in a vector space); Talos (50 DoF) with the core kernels, ABA and the centre of
-    // mass, to keep its build time in check.
+    // runs in a vector space); Talos (50 DoF) with the core kernels, ABA, the centre of
+    // mass and the motion of its soles and torso (its contact scenario's rows), to keep
+    // its build time in check.
     for (file, name, links, kernels) in FLOATING {
         let result =
             Robot::from_urdf_with_root(urdf_dir.join(file), Root::FreeFlyer).and_then(|r| {
@@ -131,10 +132,11 @@ const FLOATING: &[(&str, &str, &[&str], &[OptionalKernel])] = &[
     (
         "talos.urdf",
         "Talos",
-        &["left_sole_link", "right_sole_link"],
+        &["left_sole_link", "right_sole_link", "torso_2_link"],
         &[
             OptionalKernel::ForwardDynamics,
             OptionalKernel::CenterOfMass,
+            OptionalKernel::LinkMotion,
         ],
     ),
 ];

@@ -209,21 +209,12 @@ impl ContactScenario {
     /// The task rows.
     pub fn task(&self) -> Result<Box<dyn Constraint + Send>, DynamicsError> {
         match &self.kind {
-            TaskKind::Pose { link, .. } => {
-                let task = FramePoseTask::new("base", &self.model, link, [0.0; 3])?;
-                Ok(Box::new(match self.link_motion(&[link]) {
-                    Some(kernel) => task.with_link_motion(kernel)?,
-                    None => task,
-                }))
-            }
+            TaskKind::Pose { link, .. } => Ok(Box::new(self.pose_task("base", link)?)),
             TaskKind::ComCircle { link, .. } => Ok(Box::new(ConstraintStack::new(
                 "com_and_torso",
                 vec![
                     Box::new(CenterOfMassTask::new("com", &self.model)?),
-                    Box::new(
-                        FramePoseTask::new("torso", &self.model, link, [0.0; 3])?
-                            .select_rows(&[3, 4, 5])?,
-                    ),
+                    Box::new(self.pose_task("torso", link)?.select_rows(&[3, 4, 5])?),
                 ],
             )?)),
         }
@@ -236,6 +227,16 @@ impl ContactScenario {
         match self.link_motion(&links) {
             Some(kernel) => set.with_link_motion(kernel),
             None => Ok(set),
+        }
+    }
+
+    /// The pose task `name` of `link`'s origin, its rows from the generated link motion
+    /// when the robot has it for that link.
+    fn pose_task(&self, name: &str, link: &str) -> Result<FramePoseTask, DynamicsError> {
+        let task = FramePoseTask::new(name, &self.model, link, [0.0; 3])?;
+        match self.link_motion(&[link]) {
+            Some(kernel) => task.with_link_motion(kernel),
+            None => Ok(task),
         }
     }
 

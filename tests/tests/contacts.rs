@@ -579,6 +579,19 @@ fn rows_of(c: &mut dyn Constraint, state: &ConstraintState<'_>) -> Vec<f64> {
     [b.a, b.b, b.phi, b.phi_dot].concat()
 }
 
+/// `ours` and `theirs` write the same rows at `state`, to 1e-12 of their largest entry.
+fn assert_same_rows(
+    ours: &mut dyn Constraint,
+    theirs: &mut dyn Constraint,
+    state: &ConstraintState<'_>,
+) {
+    let (ours, theirs) = (rows_of(ours, state), rows_of(theirs, state));
+    let scale = theirs.iter().fold(1.0f64, |s, x| s.max(x.abs()));
+    for (i, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+        assert!((a - b).abs() < 1e-12 * scale, "entry {i}: {a} vs {b}");
+    }
+}
+
 #[test]
 fn rows_from_the_generated_link_motion_are_the_generic_rows() {
     // Solo-12: four feet (at their origins and at an offset, as point and flat contacts)
@@ -610,25 +623,36 @@ fn rows_from_the_generated_link_motion_are_the_generic_rows() {
             let (r, rd, rdd) = (rng.vector(6, 0.5), rng.vector(6, 0.5), rng.vector(6, 0.5));
             let state = ConstraintState::new(&q, &qd, 0.0, &[]);
             let tracked = state.with_reference(&r, &rd, &rdd);
-            for (ours, theirs) in [
-                (
-                    rows_of(&mut generated, &state),
-                    rows_of(&mut generic, &state),
-                ),
-                (
-                    rows_of(&mut task_generated, &tracked),
-                    rows_of(&mut task, &tracked),
-                ),
-            ] {
-                let scale = theirs.iter().fold(1.0f64, |s, x| s.max(x.abs()));
-                for (i, (a, b)) in ours.iter().zip(&theirs).enumerate() {
-                    assert!((a - b).abs() < 1e-12 * scale, "entry {i}: {a} vs {b}");
-                }
-            }
+            assert_same_rows(&mut generated, &mut generic, &state);
+            assert_same_rows(&mut task_generated, &mut task, &tracked);
         }
     }
+    // Talos: two flat soles and the torso's attitude, at random states.
+    let talos = gendyn_robots::by_name("talos").unwrap();
+    let talos_model = talos.model().unwrap();
+    let talos_kernel = talos.link_motion.expect("Talos has the link-motion kernel");
+    let q0_talos = talos.named_configuration("half_sitting").unwrap();
+    let soles = ["left_sole_link", "right_sole_link"]
+        .map(|l| Contact::flat(l, [0.0; 3], 0.1, 0.05, 0.6))
+        .to_vec();
+    let mut generic = ContactSet::new("soles", &talos_model, soles, &q0_talos).unwrap();
+    let mut generated = generic.clone().with_link_motion(talos_kernel).unwrap();
+    let mut torso = FramePoseTask::new("torso", &talos_model, "torso_2_link", [0.0; 3])
+        .unwrap()
+        .select_rows(&[3, 4, 5])
+        .unwrap();
+    let mut torso_generated = torso.clone().with_link_motion(talos_kernel).unwrap();
+    for _ in 0..3 {
+        let q = configuration::random_configuration(&talos_model, &mut rng);
+        let qd = rng.vector(50, 1.0);
+        let (r, rd, rdd) = (rng.vector(6, 0.5), rng.vector(6, 0.5), rng.vector(6, 0.5));
+        let state = ConstraintState::new(&q, &qd, 0.0, &[]);
+        assert_same_rows(&mut generated, &mut generic, &state);
+        let tracked = state.with_reference(&r, &rd, &rdd);
+        assert_same_rows(&mut torso_generated, &mut torso, &tracked);
+    }
     // Refused: a link the kernel lacks, another robot's kernel, and a kernel generated
-    // from a different model of the same size (the Planar2 with a longer first link).
+    // from a different model of the same size (a Planar2 with its tip 10 cm further out).
     let set = ContactSet::new(
         "knee",
         &model,

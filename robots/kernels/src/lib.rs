@@ -280,7 +280,7 @@ pub const TALOS: ShippedRobot = ShippedRobot {
     about: "PAL Robotics Talos humanoid, free-flyer base, nq = 51, nv = 50 (example-robot-data talos_full_v2.urdf, Apache-2.0)",
     generated: || Box::new(Talos),
     generated_links: &Talos::LINKS,
-    link_motion: None,
+    link_motion: Some(Talos::LINK_MOTION),
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Talos::NQ }, { Talos::NV }>(link, q, out, Talos::link_kinematics)
     },

@@ -584,7 +584,14 @@ impl UnderactuatedLaw {
             }
             self.z_vec[i] = linalg::dot(&self.f_mat[n * i..n * (i + 1)], &self.d_vec);
         }
-        self.solver_p.factor(&self.gram_p, 0.0, tol);
+        // FᵀF is singular by construction (F = P Z N, N a projector): a damping of
+        // √(tol · mean pivot) makes it a Cholesky solve instead of an eigendecomposition (on
+        // Talos' 44 actuators the Jacobi sweeps were three quarters of a control step). Any
+        // z keeps the task and the contacts exact (τ moves by N z); the damping only moves
+        // the secondary objective's optimum, by a relative tol in the gradient.
+        let mean_pivot = (0..p).map(|i| self.gram_p[i + p * i]).sum::<f64>() / p as f64;
+        self.solver_p
+            .factor(&self.gram_p, (tol * mean_pivot).sqrt(), tol);
         self.solver_p.solve(&mut self.z_vec, tol);
         for i in 0..p {
             tau[i] += (0..p)
