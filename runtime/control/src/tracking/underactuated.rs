@@ -74,9 +74,9 @@ pub struct UnderactuatedOptions {
     /// Relative rank tolerance of the Gram solves (default 1e-10).
     pub rank_tolerance: f64,
     /// The tree of the velocity coordinates (`Model::velocity_parents`): `M` then factors
-    /// along it without fill-in and every solve runs along the ancestors only (on Solo-12
-    /// a quarter of the dense work). `M` must be zero outside the tree — an entry that is
-    /// not is an error. `None` (default): `M` is factored dense.
+    /// along it without fill-in and every solve runs along the ancestors only (a leg's
+    /// coordinates never touch another leg's). `M` must be zero outside the tree — an
+    /// entry that is not is an error. `None` (default): `M` is factored dense.
     pub velocity_parents: Option<Vec<Option<usize>>>,
 }
 
