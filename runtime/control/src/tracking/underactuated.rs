@@ -131,7 +131,11 @@ pub struct UnderactuatedLaw {
     task_residual: Vec<f64>,
     consistency: f64,
     task_rank: usize,
-    null_torque: Vec<f64>,
+    /// `I − N = Aᵀ C`: `Aᵀ = W⁻¹Êᵀ`-like (`R⁻ᵀÊᵀ`, p×m_t) and `C = G_t⁺ E` (m_t×p).
+    rank_left: Vec<f64>,
+    rank_right: Vec<f64>,
+    /// `P Z Aᵀ` (n×m_t).
+    pz_left: Vec<f64>,
     pz: Vec<f64>,
     f_mat: Vec<f64>,
     d_vec: Vec<f64>,
@@ -237,7 +241,9 @@ impl UnderactuatedLaw {
             task_residual: vec![0.0; mt],
             consistency: 0.0,
             task_rank: 0,
-            null_torque: vec![0.0; p * p],
+            rank_left: vec![0.0; p * mt],
+            rank_right: vec![0.0; mt * p],
+            pz_left: vec![0.0; n * mt],
             pz: vec![0.0; n * p],
             f_mat: vec![0.0; n * p],
             d_vec: vec![0.0; n],
@@ -526,14 +532,21 @@ impl UnderactuatedLaw {
     #[inline(always)]
     fn closest_acceleration(&mut self, w: &[f64], tau: &mut [f64]) {
         let (n, p, mt, tol) = (self.n, self.p, self.mt, self.tolerance);
-        // N, column by column: e_j − W⁻¹Eᵀ G_t⁺ E e_j.
-        for j in 0..p {
-            for k in 0..mt {
-                self.work_mt[k] = self.e[k + mt * j];
+        // N = I − Aᵀ C, a rank-m_t update of I: Aᵀ = R⁻ᵀÊᵀ (column k: R⁻ᵀ applied to Ê's
+        // row k), C = G_t⁺ E (column j: G_t⁺ applied to E's column j).
+        for k in 0..mt {
+            let col = &mut self.rank_left[p * k..p * (k + 1)];
+            for j in 0..p {
+                col[j] = self.e_hat[k + mt * j];
             }
-            self.weighted_min_norm(Target::Work);
-            for i in 0..p {
-                self.null_torque[i + p * j] = if i == j { 1.0 } else { 0.0 } - self.work_p[i];
+            if let Some((r, ri)) = &self.weight {
+                linalg::solve_lower_transpose(r, ri, p, col);
+            }
+        }
+        self.rank_right.copy_from_slice(&self.e);
+        if mt > 0 {
+            for cj in self.rank_right.chunks_exact_mut(mt) {
+                self.solver_t.solve(cj, tol);
             }
         }
         // P Z, column by column: s = U⁻¹B e_j, then s − Y G_c⁺ Yᵀ s.
@@ -546,15 +559,27 @@ impl UnderactuatedLaw {
             self.project_off_contacts();
             self.pz[n * j..n * (j + 1)].copy_from_slice(&self.work_n);
         }
-        // F = (P Z) N; d = Lᵀ(w − q̈_p).
+        // F = (P Z) N = P Z − (P Z Aᵀ) C: n·p·m_t operations twice, not n·p².
+        self.pz_left.iter_mut().for_each(|x| *x = 0.0);
+        for k in 0..mt {
+            let left = &mut self.pz_left[n * k..n * (k + 1)];
+            for j in 0..p {
+                linalg::axpy(
+                    self.rank_left[j + p * k],
+                    &self.pz[n * j..n * (j + 1)],
+                    left,
+                );
+            }
+        }
+        self.f_mat.copy_from_slice(&self.pz);
         for j in 0..p {
             let col = &mut self.f_mat[n * j..n * (j + 1)];
-            col.iter_mut().for_each(|x| *x = 0.0);
-            for k in 0..p {
-                let c = self.null_torque[k + p * j];
-                if c != 0.0 {
-                    linalg::axpy(c, &self.pz[n * k..n * (k + 1)], col);
-                }
+            for k in 0..mt {
+                linalg::axpy(
+                    -self.rank_right[k + mt * j],
+                    &self.pz_left[n * k..n * (k + 1)],
+                    col,
+                );
             }
         }
         // When the rows fix the motion (the torques that keep the task move nothing off the
@@ -584,7 +609,7 @@ impl UnderactuatedLaw {
             }
             self.z_vec[i] = linalg::dot(&self.f_mat[n * i..n * (i + 1)], &self.d_vec);
         }
-        // FᵀF is singular by construction (F = P Z N, N a projector): a damping of
+        // FᵀF is singular by construction (F = P Z N, N of rank p − rank E): a damping of
         // √(tol · mean pivot) makes it a Cholesky solve instead of an eigendecomposition (on
         // Talos' 44 actuators the Jacobi sweeps were three quarters of a control step). Any
         // z keeps the task and the contacts exact (τ moves by N z); the damping only moves
@@ -593,10 +618,16 @@ impl UnderactuatedLaw {
         self.solver_p
             .factor(&self.gram_p, (tol * mean_pivot).sqrt(), tol);
         self.solver_p.solve(&mut self.z_vec, tol);
-        for i in 0..p {
-            tau[i] += (0..p)
-                .map(|k| self.null_torque[i + p * k] * self.z_vec[k])
-                .sum::<f64>();
+        // τ += N z = z − Aᵀ (C z).
+        for k in 0..mt {
+            self.work_mt[k] = 0.0;
+        }
+        for (j, &z) in self.z_vec.iter().enumerate() {
+            linalg::axpy(z, &self.rank_right[mt * j..mt * (j + 1)], &mut self.work_mt);
+            tau[j] += z;
+        }
+        for k in 0..mt {
+            linalg::axpy(-self.work_mt[k], &self.rank_left[p * k..p * (k + 1)], tau);
         }
     }
 
