@@ -25,10 +25,10 @@ use super::{
 const TOL: f64 = 1e-12;
 
 /// Solve by numerical integration.
-pub(crate) fn solve(
+pub(crate) fn solve<S: Stages + ?Sized>(
     table: &PathTable,
     limits: &ToppLimits,
-    stages: &mut dyn Stages,
+    stages: &mut S,
     options: &ToppOptions,
 ) -> Result<Profile, ToppError> {
     let n_stages = table.stages();
@@ -44,7 +44,7 @@ pub(crate) fn solve(
     }
     let two_delta = |i: usize| 2.0 * (table.s[i + 1] - table.s[i]);
     // Can the profile leave the MVC forward at j without crossing it at j + 1?
-    let exitable = |stages: &mut dyn Stages, j: usize| -> bool {
+    let exitable = |stages: &mut S, j: usize| -> bool {
         let (lo, _) = stages.u_interval(j, cap[j], None);
         cap[j] + two_delta(j) * lo <= cap[j + 1] * (1.0 + TOL) + TOL
     };
@@ -143,9 +143,9 @@ pub(crate) fn solve(
 
 /// Integrate backward with the maximum deceleration from `x[from]` while the backward curve
 /// is below the profile already there (unset entries are `∞` or NaN), lowering it.
-fn integrate_backward(
+fn integrate_backward<S: Stages + ?Sized>(
     table: &PathTable,
-    stages: &mut dyn Stages,
+    stages: &mut S,
     x: &mut [f64],
     from: usize,
 ) -> Result<(), ToppError> {

@@ -50,7 +50,7 @@ pub use waypoints::{WaypointProblem, WaypointProblemError};
 use crate::path::{Path, PathError};
 use gendyn_core::dynamics::Dynamics;
 use gendyn_core::error::DynamicsError;
-use stage::{Row, Stage};
+use stage::StageStore;
 
 /// The path-dynamics coefficients at one `s`: `τ = a s̈ + b ṡ² + c`, with the path's
 /// `γ′`, `γ″` (for velocity and acceleration bounds).
@@ -203,18 +203,18 @@ pub fn velocity_limit(pd: &PathDynamics, velocity: &Bounds) -> f64 {
 /// hitting the cap.
 pub const X_MAX: f64 = 1e12;
 
-/// `(velocity_limit)²`, without the cap.
-fn velocity_cap_sq(dq: &[f64], velocity: &Bounds) -> f64 {
+/// `(velocity_limit)²`, without the cap. Branch-free over the joints (it vectorises).
+#[inline(always)]
+pub(crate) fn velocity_cap_sq(dq: &[f64], velocity: &Bounds) -> f64 {
+    let n = dq.len();
+    let (lower, upper) = (&velocity.lower[..n], &velocity.upper[..n]);
     let mut cap = f64::INFINITY;
-    for j in 0..dq.len() {
-        let v = if dq[j] > 0.0 {
-            velocity.upper[j] / dq[j]
-        } else if dq[j] < 0.0 {
-            velocity.lower[j] / dq[j]
-        } else {
-            continue;
-        };
-        cap = cap.min(v * v);
+    for j in 0..n {
+        let d = dq[j];
+        let v = if d > 0.0 { upper[j] } else { lower[j] } / d;
+        // A joint that does not move (d = 0: v is ±∞ or NaN) does not bound ṡ.
+        let v2 = if d != 0.0 { v * v } else { f64::INFINITY };
+        cap = if v2 < cap { v2 } else { cap };
     }
     cap
 }
@@ -225,9 +225,10 @@ fn velocity_cap_sq(dq: &[f64], velocity: &Bounds) -> f64 {
 /// `ṡ = 0` is infeasible (the torques cannot hold the robot on the path, e.g. gravity beyond
 /// the bounds). Where nothing limits `ṡ` it returns `√X_MAX` = 1e6.
 pub fn maximum_velocity(pd: &PathDynamics, limits: &ToppLimits) -> Option<f64> {
-    let mut stage = Stage::default();
-    point_stage(&mut stage, &pd.point(), limits);
-    stage.view().max_x(None).map(f64::sqrt)
+    StageStore::point(&pd.point(), limits)
+        .view(0)
+        .max_x(None)
+        .map(f64::sqrt)
 }
 
 /// The coefficients at one grid point, borrowed.
@@ -260,74 +261,6 @@ impl PathDynamics {
 pub(crate) fn row_kind(row: u32, n: usize) -> (usize, usize) {
     let row = row as usize;
     (row / n, row % n)
-}
-
-/// Add the bounds at one point to a stage. `shift = None`: the point's own `(u, x)`
-/// (collocation); `Some(2Δ)`: the next point reached with `x + 2Δ u` (interpolation), so
-/// `p = a + 2Δ b`. Row indices start at `first`.
-pub(crate) fn add_point_rows(
-    stage: &mut Stage,
-    pt: &Point<'_>,
-    limits: &ToppLimits,
-    shift: Option<f64>,
-    first: u32,
-) {
-    let n = pt.a.len();
-    let h = shift.unwrap_or(0.0);
-    add_rows(stage, pt.a, pt.b, h, first, |j| {
-        (
-            limits.torque.lower[j] - pt.c[j],
-            limits.torque.upper[j] - pt.c[j],
-        )
-    });
-    if let Some(acc) = &limits.acceleration {
-        add_rows(stage, pt.dq, pt.ddq, h, first + n as u32, |j| {
-            (acc.lower[j], acc.upper[j])
-        });
-    }
-}
-
-/// The rows `lo_j ≤ (p_j + h r_j) u + r_j x ≤ hi_j` of one kind (torques or accelerations)
-/// from index `first` on: the reciprocals `1/p` eight at a time (they vectorise; one at a
-/// time, the divisions' latency was the rows' cost).
-#[inline(always)]
-fn add_rows(
-    stage: &mut Stage,
-    p: &[f64],
-    r: &[f64],
-    h: f64,
-    first: u32,
-    bounds: impl Fn(usize) -> (f64, f64),
-) {
-    const BLOCK: usize = 8;
-    let n = p.len();
-    let r = &r[..n];
-    let scale = (0..n).fold(0.0f64, |m, j| m.max((p[j] + h * r[j]).abs()));
-    for start in (0..n).step_by(BLOCK) {
-        let count = (n - start).min(BLOCK);
-        let mut ps = [1.0f64; BLOCK];
-        for k in 0..count {
-            ps[k] = p[start + k] + h * r[start + k];
-        }
-        let inv = ps.map(|p| 1.0 / p);
-        for k in 0..count {
-            let j = start + k;
-            let (lo, hi) = bounds(j);
-            let row = Row {
-                p: ps[k],
-                r: r[j],
-                lo,
-                hi,
-            };
-            stage.add_row(&row, inv[k], first + j as u32, scale);
-        }
-    }
-}
-
-/// The stage problem of a single point: its own bounds, `0 ≤ x ≤ min(velocity cap², X_MAX)`.
-pub(crate) fn point_stage(stage: &mut Stage, pt: &Point<'_>, limits: &ToppLimits) {
-    stage.reset(0.0, velocity_cap_sq(pt.dq, &limits.velocity).min(pt.x_max));
-    add_point_rows(stage, pt, limits, None, 0);
 }
 
 /// The bounds of a TOPP problem, in the robot's coordinate order.
@@ -892,31 +825,39 @@ impl PathTable {
         let mut old = 0;
         // The points not in `reuse`: the path evaluated there now, the dynamics below in
         // one batch (several grid points per pass where the robot has the batch kernel).
+        // Reused points come in runs (a refinement bisects a few stages), each copied whole.
         let mut fresh: Vec<usize> = Vec::with_capacity(points);
-        for i in 0..points {
-            let r = i * n..(i + 1) * n;
-            let rq = i * nq..(i + 1) * nq;
+        let mut i = 0;
+        while i < points {
             if let Some(from) = reuse {
                 while old < from.s.len() && from.s[old] < t.s[i] {
                     old += 1;
                 }
-                if old < from.s.len() && from.s[old] == t.s[i] {
-                    let (ro, rqo) = (old * n..(old + 1) * n, old * nq..(old + 1) * nq);
-                    t.q[rq].copy_from_slice(&from.q[rqo]);
-                    for (to, src) in [
+                let run = (0..(points - i).min(from.s.len() - old))
+                    .take_while(|&k| from.s[old + k] == t.s[i + k])
+                    .count();
+                if run > 0 {
+                    let (to, src) = (i..i + run, old..old + run);
+                    t.q[to.start * nq..to.end * nq]
+                        .copy_from_slice(&from.q[src.start * nq..src.end * nq]);
+                    for (dst, from) in [
                         (&mut t.dq, &from.dq),
                         (&mut t.ddq, &from.ddq),
                         (&mut t.a, &from.a),
                         (&mut t.b, &from.b),
                         (&mut t.c, &from.c),
                     ] {
-                        to[r.clone()].copy_from_slice(&src[ro.clone()]);
+                        dst[to.start * n..to.end * n]
+                            .copy_from_slice(&from[src.start * n..src.end * n]);
                     }
+                    (i, old) = (i + run, old + run);
                     continue;
                 }
             }
+            let (r, rq) = (i * n..(i + 1) * n, i * nq..(i + 1) * nq);
             path.eval(t.s[i], &mut t.q[rq], &mut t.dq[r.clone()], &mut t.ddq[r])?;
             fresh.push(i);
+            i += 1;
         }
         t.tabulate_coefficients(robot, &fresh)?;
         t.check_moves()?;
@@ -1019,9 +960,11 @@ impl PathTable {
             keep.push(last);
         }
         let pick = |v: &[f64], width: usize| -> Vec<f64> {
-            keep.iter()
-                .flat_map(|&i| v[i * width..(i + 1) * width].iter().copied())
-                .collect()
+            let mut out = Vec::with_capacity(keep.len() * width);
+            for &i in &keep {
+                out.extend_from_slice(&v[i * width..(i + 1) * width]);
+            }
+            out
         };
         let (n, nq) = (self.n, self.nq);
         let mut sub = PathTable {
@@ -1110,21 +1053,6 @@ impl PathTable {
             x_max: self.x_max,
         }
     }
-
-    /// The stage problem of stage `i` under a discretisation (no move-to-next rows).
-    pub fn stage(&self, stage: &mut Stage, i: usize, limits: &ToppLimits, d: Discretisation) {
-        point_stage(stage, &self.point(i), limits);
-        if d == Discretisation::Interpolation && i < self.stages() {
-            let two_delta = 2.0 * (self.s[i + 1] - self.s[i]);
-            add_point_rows(
-                stage,
-                &self.point(i + 1),
-                limits,
-                Some(two_delta),
-                2 * self.n as u32,
-            );
-        }
-    }
 }
 
 /// The fastest motion along `path` within `limits`, from `ṡ = sd_start` to `ṡ = sd_end`.
@@ -1150,22 +1078,32 @@ pub fn solve(
         limits.velocity.clone(),
         limits.acceleration.clone(),
     )?;
+    // The stages' buffers, reused by every round of the refinement.
+    let mut store = StageStore::default();
     let (table, profile, grid) = refine::solve_on_grids(
         uniform_grid(path, options.stages),
         &limits,
         options,
         &mut |grid, reuse| PathTable::on_grid(robot, path, grid, reuse),
         &mut |table| {
-            let mut stages = stages::LineStages::new(table, &limits, options.discretisation);
-            match options.method {
+            let mut stages = stages::LineStages::new(
+                table,
+                &limits,
+                options.discretisation,
+                std::mem::take(&mut store),
+            );
+            let profile = match options.method {
                 Method::Reach => reach::solve(table, &mut stages, options),
                 Method::Integrate => integrate::solve(table, &limits, &mut stages, options),
-            }
+            };
+            store = stages.into_store();
+            profile
         },
         &mut |table, i| {
-            let mut stage = Stage::default();
-            point_stage(&mut stage, &table.point(i), &limits);
-            stage.view().max_x(None).is_some()
+            StageStore::point(&table.point(i), &limits)
+                .view(0)
+                .max_x(None)
+                .is_some()
         },
     )?;
     ToppSolution::new(table, limits, *options, profile, grid)
@@ -1318,9 +1256,8 @@ pub(crate) fn describe_row(row: u32, n: usize, names: &dyn Fn(usize) -> String) 
 pub(crate) fn diagnose_point(table: &PathTable, limits: &ToppLimits, i: usize) -> String {
     let n = table.n;
     let name = |j: usize| format!("\"{}\"", table.names[j]);
-    let mut stage = Stage::default();
-    point_stage(&mut stage, &table.point(i), limits);
-    let view = stage.view();
+    let store = StageStore::point(&table.point(i), limits);
+    let view = store.view(0);
     if let Some(row) = view.violated {
         return format!(
             "{} cannot hold the robot still on the path (the joint has no inertia along it there)",
@@ -1334,7 +1271,7 @@ pub(crate) fn diagnose_point(table: &PathTable, limits: &ToppLimits, i: usize) -
         );
     }
     let (u_lo, u_hi) = view.u_interval(view.x_lo, None);
-    match stage.binding_rows(view.x_lo, None) {
+    match view.binding_rows(view.x_lo, None) {
         (Some(lo), Some(hi)) if u_lo > u_hi => format!(
             "even at the slowest ṡ, {} needs s̈ ≥ {u_lo:.9} but {} allows s̈ ≤ {u_hi:.9}, \
              {:.3e} less (gravity beyond the torque bounds?)",

@@ -8,9 +8,9 @@ use super::stages::Stages;
 use super::{PathTable, Profile, ToppError, ToppOptions};
 
 /// Check `x_end = sd_end²` against the last point's own bounds.
-pub(crate) fn end_set(
+pub(crate) fn end_set<S: Stages + ?Sized>(
     table: &PathTable,
-    stages: &mut dyn Stages,
+    stages: &mut S,
     options: &ToppOptions,
 ) -> Result<(f64, f64), ToppError> {
     let last = table.stages();
@@ -37,9 +37,9 @@ pub(crate) fn end_set(
 }
 
 /// The backward pass: controllable sets `K_0 … K_N`.
-fn controllable_sets(
+fn controllable_sets<S: Stages + ?Sized>(
     table: &PathTable,
-    stages: &mut dyn Stages,
+    stages: &mut S,
     options: &ToppOptions,
 ) -> Result<Vec<(f64, f64)>, ToppError> {
     let n_stages = table.stages();
@@ -84,9 +84,9 @@ fn controllable_sets(
 
 /// The error for a path that `end`s ("starts" or "ends") at rest at `point`, where the robot
 /// cannot be held at rest, if the stages can say why.
-fn rest_error(
+fn rest_error<S: Stages + ?Sized>(
     table: &PathTable,
-    stages: &mut dyn Stages,
+    stages: &mut S,
     point: usize,
     end: &str,
 ) -> Option<ToppError> {
@@ -99,9 +99,9 @@ fn rest_error(
 }
 
 /// Solve by reachability.
-pub(crate) fn solve(
+pub(crate) fn solve<S: Stages + ?Sized>(
     table: &PathTable,
-    stages: &mut dyn Stages,
+    stages: &mut S,
     options: &ToppOptions,
 ) -> Result<Profile, ToppError> {
     let n_stages = table.stages();

@@ -1,11 +1,9 @@
 //! The result of [`super::solve`]: the optimal `ṡ(s)` on the grid, `s̈` per stage, time
 //! stamps, torques, the active bounds, and the joint trajectory resampled at a rate.
 
-use super::{
-    point_stage, Discretisation, Method, PathTable, Profile, ToppError, ToppLimits, ToppOptions,
-};
+use super::{Discretisation, Method, PathTable, Profile, ToppError, ToppLimits, ToppOptions};
 use crate::path::{Path, PathError};
-use crate::topp::stage::Stage;
+use crate::topp::stage::StageStore;
 use gendyn_core::trajectory::{sample_times, JointTrajectory};
 
 /// A bound that holds with equality (to 1e-6 of its size) at a grid point.
@@ -281,9 +279,8 @@ impl ToppSolution {
     fn saturation_closed_form(&self, i: usize, rel: f64) -> Option<super::general::Saturation> {
         use super::general::{at_bound, near, Arc, Saturation};
         let x = self.sd[i] * self.sd[i];
-        let mut stage = Stage::default();
-        point_stage(&mut stage, &self.table.point(i), &self.limits);
-        let view = stage.view();
+        let stage = StageStore::point(&self.table.point(i), &self.limits);
+        let view = stage.view(0);
         if view.violated.is_some() {
             return None;
         }
@@ -430,11 +427,11 @@ impl ToppSolution {
                 .map(|i| lp.max_x(i, None).map_or(0.0, f64::sqrt))
                 .collect();
         }
-        let mut st = Stage::default();
+        let mut st = StageStore::default();
         (0..self.s.len())
             .map(|i| {
-                point_stage(&mut st, &self.table.point(i), &self.limits);
-                st.view().max_x(None).map_or(0.0, f64::sqrt)
+                st.set_point(&self.table.point(i), &self.limits);
+                st.view(0).max_x(None).map_or(0.0, f64::sqrt)
             })
             .collect()
     }

@@ -1,11 +1,22 @@
 //! The per-stage problem of the reachability and integration passes, in `(u, x) = (s̈, ṡ²)`:
 //! rows `lo ≤ p u + r x ≤ hi` (torques, accelerations, the move to the next stage) and a box
-//! on `x`. Eliminating `u` (Fourier–Motzkin) leaves, for every row with `p ≠ 0`, a lower or
-//! an upper *line* `u ≥ α + β x`, `u ≤ α + β x`; `x` is feasible when the highest lower line
-//! is below the lowest upper line. That gap is concave and piecewise linear in `x`, so the
-//! largest (smallest) feasible `x` is found exactly by Newton steps from the top (bottom) of
-//! the box: each step lands on the root of an active pair of lines, never past the answer,
-//! and there are finitely many pairs — in practice one to three steps, O(n) each.
+//! on `x`. Eliminating `u` (Fourier–Motzkin) leaves, for every row with `p ≠ 0`, a lower and
+//! an upper *line* `u ≥ α_lo + β x`, `u ≤ α_hi + β x` (one slope per row); `x` is feasible
+//! when the highest lower line is below the lowest upper line. That gap is concave and
+//! piecewise linear in `x`, so the largest (smallest) feasible `x` is found exactly by Newton
+//! steps from the top (bottom) of the box: each step lands on the root of an active pair of
+//! lines, never past the answer, and there are finitely many pairs — in practice one to
+//! three steps, O(n) each.
+//!
+//! Storage is structure of arrays: per row *slot*, `β`, `α_lo` and `α_hi` in three flat
+//! arrays, every stage of a solve `width` slots long (its rows padded to a multiple of
+//! [`LANES`]). A bound that is absent or infinite is the neutral line `α = ∓∞`, a padding
+//! slot is neutral on both sides, so building and querying a stage are branch-free loops
+//! over whole slots that the compiler vectorises (compiled a second time for AVX2 and
+//! chosen at run time, with the same operations in the same order: results are bit for bit
+//! those of the portable build).
+
+use super::{velocity_cap_sq, Discretisation, PathTable, Point, ToppLimits};
 
 /// `u ≥ α + β x` (a lower line) or `u ≤ α + β x` (an upper line).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -14,105 +25,364 @@ pub(crate) struct Line {
     pub beta: f64,
 }
 
-impl Line {
-    #[inline(always)]
-    fn at(&self, x: f64) -> f64 {
-        self.alpha + self.beta * x
-    }
-}
+/// Slots a stage is padded to a multiple of: the lanes of the AVX envelope loop.
+pub(crate) const LANES: usize = 4;
 
-/// One row `lo ≤ p u + r x ≤ hi`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Row {
-    pub p: f64,
-    pub r: f64,
-    pub lo: f64,
-    pub hi: f64,
-}
-
-/// The lines and the `x` box of one stage, built once from its rows.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Stage {
-    pub lower: Vec<Line>,
-    pub upper: Vec<Line>,
-    /// The row index of each line (for reports of the binding bound).
-    pub lower_rows: Vec<u32>,
-    pub upper_rows: Vec<u32>,
-    /// `x` box: the velocity bounds, `x ≥ 0`, and rows without `u` (zero inertia).
-    pub x_lo: f64,
-    pub x_hi: f64,
-    /// A row without `u` and without `x` is violated (`lo ≤ 0 ≤ hi` fails): the stage is
-    /// infeasible at every `(u, x)`; the row's index.
-    pub violated: Option<u32>,
-}
-
-/// `|p|` at or below this fraction of the largest `|p|` of the stage counts as zero: the
+/// `|p|` at or below this fraction of the largest `|p|` of a row group counts as zero: the
 /// row bounds only `x` (a joint without inertia along the path).
 const ZERO_P: f64 = 1e-12;
 
 /// Relative tolerance on the line gap at which `x` counts as feasible.
 pub(crate) const GAP_TOL: f64 = 1e-12;
 
-impl Stage {
-    /// Clear, keeping capacity, with `x ∈ [x_lo, x_hi]`.
-    pub fn reset(&mut self, x_lo: f64, x_hi: f64) {
-        self.lower.clear();
-        self.upper.clear();
-        self.lower_rows.clear();
-        self.upper_rows.clear();
-        self.x_lo = x_lo;
-        self.x_hi = x_hi;
-        self.violated = None;
+/// Which row groups a stage holds, in slot order: the torques at its point, the
+/// accelerations there (if bounded), then (interpolation) the same at the next point.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Layout {
+    /// Joints: rows per group.
+    pub n: usize,
+    /// Acceleration bounds present.
+    pub acceleration: bool,
+    /// The next point's rows present (interpolation).
+    pub next: bool,
+}
+
+impl Layout {
+    fn of(n: usize, limits: &ToppLimits, d: Discretisation) -> Self {
+        Layout {
+            n,
+            acceleration: limits.acceleration.is_some(),
+            next: d == Discretisation::Interpolation,
+        }
     }
 
-    /// Add one row, given `1/p` (computed by the caller, several rows at once).
+    /// Slots per stage: the rows, padded to a multiple of [`LANES`].
+    fn width(&self) -> usize {
+        let groups = (1 + self.acceleration as usize) * (1 + self.next as usize);
+        (groups * self.n).div_ceil(LANES) * LANES
+    }
+
+    /// The row index of slot `k` (see [`super::row_kind`]: torques at the point, its
+    /// accelerations, torques at the next point, its accelerations).
+    fn row(&self, k: usize) -> u32 {
+        let (group, j) = (k / self.n, k % self.n);
+        let kind = if self.acceleration { group } else { 2 * group };
+        (kind * self.n + j) as u32
+    }
+}
+
+/// The `x` box of a stage: the velocity bounds, `x ≥ 0`, and rows without `u`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct XBox {
+    x_lo: f64,
+    x_hi: f64,
+    /// A row without `u` and without `x` is violated (`lo ≤ 0 ≤ hi` fails): the stage is
+    /// infeasible at every `(u, x)`; the row's index.
+    violated: Option<u32>,
+}
+
+/// The lines of any number of stages of one layout, flat.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct StageStore {
+    layout: Layout,
+    width: usize,
+    beta: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    boxes: Vec<XBox>,
+}
+
+impl StageStore {
+    /// The `N + 1` stages of a table under a discretisation (stage `N`: the last point
+    /// alone), reusing this store's buffers.
+    pub(crate) fn build(&mut self, table: &PathTable, limits: &ToppLimits, d: Discretisation) {
+        #[cfg(target_arch = "x86_64")]
+        if gendyn_core::scalar::x86_level() != gendyn_core::scalar::X86Level::Baseline {
+            // SAFETY: the CPU has AVX2 and FMA (checked above).
+            return unsafe { self.build_avx2(table, limits, d) };
+        }
+        self.build_body(table, limits, d)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn build_avx2(&mut self, table: &PathTable, limits: &ToppLimits, d: Discretisation) {
+        self.build_body(table, limits, d)
+    }
+
     #[inline(always)]
-    pub fn add_row(&mut self, row: &Row, inv_p: f64, index: u32, scale: f64) {
-        let Row { p, r, lo, hi } = *row;
-        if p.abs() <= ZERO_P * scale {
-            // lo ≤ r x ≤ hi.
-            if r > 0.0 {
-                self.x_lo = self.x_lo.max(lo / r);
-                self.x_hi = self.x_hi.min(hi / r);
-            } else if r < 0.0 {
-                self.x_lo = self.x_lo.max(hi / r);
-                self.x_hi = self.x_hi.min(lo / r);
-            } else if lo > 0.0 || hi < 0.0 {
-                self.violated = Some(index);
+    fn build_body(&mut self, table: &PathTable, limits: &ToppLimits, d: Discretisation) {
+        let stages = table.stages();
+        self.reset(Layout::of(table.n, limits, d), stages + 1);
+        for i in 0..=stages {
+            let next = (self.layout.next && i < stages)
+                .then(|| (table.point(i + 1), 2.0 * (table.s[i + 1] - table.s[i])));
+            self.write(i, &table.point(i), next.as_ref(), limits);
+        }
+    }
+
+    /// Stage `i` of a table alone (no move-to-next rows; stage `N` is the last point).
+    pub(crate) fn single(
+        &mut self,
+        table: &PathTable,
+        i: usize,
+        limits: &ToppLimits,
+        d: Discretisation,
+    ) {
+        let next = (d == Discretisation::Interpolation && i < table.stages())
+            .then(|| (table.point(i + 1), 2.0 * (table.s[i + 1] - table.s[i])));
+        self.reset(Layout::of(table.n, limits, d), 1);
+        self.write(0, &table.point(i), next.as_ref(), limits);
+    }
+
+    /// One point's own bounds, `0 ≤ x ≤ min(velocity cap², x_max)`, as a one-stage store.
+    pub(crate) fn point(pt: &Point<'_>, limits: &ToppLimits) -> Self {
+        let mut store = StageStore::default();
+        store.set_point(pt, limits);
+        store
+    }
+
+    /// [`StageStore::point`] into this store's buffers.
+    pub(crate) fn set_point(&mut self, pt: &Point<'_>, limits: &ToppLimits) {
+        self.reset(
+            Layout::of(pt.a.len(), limits, Discretisation::Collocation),
+            1,
+        );
+        self.write(0, pt, None, limits);
+    }
+
+    fn reset(&mut self, layout: Layout, stages: usize) {
+        self.layout = layout;
+        self.width = layout.width();
+        let len = stages * self.width;
+        // Every slot is written again by `write`: resizing only keeps the capacity.
+        for v in [&mut self.beta, &mut self.lower, &mut self.upper] {
+            v.resize(len, 0.0);
+        }
+        let empty = XBox {
+            x_lo: 0.0,
+            x_hi: 0.0,
+            violated: None,
+        };
+        self.boxes.resize(stages, empty);
+    }
+
+    /// Stage `k`: point `pt`'s rows, and `next = (point, 2Δ)`'s reached with `x + 2Δu`
+    /// (`p = a + 2Δ b`); slots past the rows are neutral.
+    #[inline(always)]
+    fn write(
+        &mut self,
+        k: usize,
+        pt: &Point<'_>,
+        next: Option<&(Point<'_>, f64)>,
+        limits: &ToppLimits,
+    ) {
+        let (n, w) = (self.layout.n, self.width);
+        let r = k * w..(k + 1) * w;
+        let (beta, lower, upper) = (
+            &mut self.beta[r.clone()],
+            &mut self.lower[r.clone()],
+            &mut self.upper[r],
+        );
+        let mut bx = XBox {
+            x_lo: 0.0,
+            x_hi: velocity_cap_sq(pt.dq, &limits.velocity).min(pt.x_max),
+            violated: None,
+        };
+        let mut slot = 0;
+        for (p, h, kind) in [Some((pt, 0.0, 0)), next.map(|(p, h)| (p, *h, 2))]
+            .into_iter()
+            .flatten()
+        {
+            let torque = &limits.torque;
+            let s = slot..slot + n;
+            write_rows(
+                (p.a, p.b, h),
+                (&torque.lower, &torque.upper, Some(p.c)),
+                (&mut beta[s.clone()], &mut lower[s.clone()], &mut upper[s]),
+                &mut bx,
+                (kind * n) as u32,
+            );
+            slot += n;
+            if let Some(acc) = &limits.acceleration {
+                let s = slot..slot + n;
+                write_rows(
+                    (p.dq, p.ddq, h),
+                    (&acc.lower, &acc.upper, None),
+                    (&mut beta[s.clone()], &mut lower[s.clone()], &mut upper[s]),
+                    &mut bx,
+                    ((kind + 1) * n) as u32,
+                );
+                slot += n;
             }
-            return;
         }
-        let inv = inv_p;
-        let beta = -r * inv;
-        let (l, h) = if p > 0.0 { (lo, hi) } else { (hi, lo) };
-        if l.is_finite() {
-            self.lower.push(Line {
-                alpha: l * inv,
-                beta,
-            });
-            self.lower_rows.push(index);
+        beta[slot..].fill(0.0);
+        lower[slot..].fill(f64::NEG_INFINITY);
+        upper[slot..].fill(f64::INFINITY);
+        self.boxes[k] = bx;
+    }
+
+    /// Stage `k`'s lines and box, for queries.
+    pub(crate) fn view(&self, k: usize) -> StageView<'_> {
+        let r = k * self.width..(k + 1) * self.width;
+        let bx = self.boxes[k];
+        StageView {
+            layout: self.layout,
+            beta: &self.beta[r.clone()],
+            lower: &self.lower[r.clone()],
+            upper: &self.upper[r],
+            x_lo: bx.x_lo,
+            x_hi: bx.x_hi,
+            violated: bx.violated,
         }
-        if h.is_finite() {
-            self.upper.push(Line {
-                alpha: h * inv,
-                beta,
-            });
-            self.upper_rows.push(index);
+    }
+}
+
+/// The lines of the rows `lo_j − c_j ≤ (p_j + h r_j) u + r_j x ≤ hi_j − c_j` of one group
+/// (torques: `c` the path's gravity term; accelerations: no `c`) into its slots; a row whose
+/// `p` counts as zero bounds `x` only and is folded into `bx` (its slot neutral). Row
+/// indices start at `first`. Every slice is cut to `p`'s length first, so the loop has no
+/// bounds checks and vectorises.
+#[inline(always)]
+fn write_rows(
+    (p, r, h): (&[f64], &[f64], f64),
+    (lo, hi, c): (&[f64], &[f64], Option<&[f64]>),
+    (beta, lower, upper): (&mut [f64], &mut [f64], &mut [f64]),
+    bx: &mut XBox,
+    first: u32,
+) {
+    let n = p.len();
+    let (r, lo, hi) = (&r[..n], &lo[..n], &hi[..n]);
+    let (beta, lower, upper) = (&mut beta[..n], &mut lower[..n], &mut upper[..n]);
+    let c = c.map(|c| &c[..n]);
+    let bounds = |j: usize| match c {
+        Some(c) => (lo[j] - c[j], hi[j] - c[j]),
+        None => (lo[j], hi[j]),
+    };
+    let mut scale = 0.0f64;
+    for j in 0..n {
+        let a = (p[j] + h * r[j]).abs();
+        scale = if a > scale { a } else { scale };
+    }
+    let zero = ZERO_P * scale;
+    let mut any_zero = false;
+    for j in 0..n {
+        let pj = p[j] + h * r[j];
+        let inv = 1.0 / pj;
+        let (lo, hi) = bounds(j);
+        let positive = pj > 0.0;
+        let (l, u) = (
+            if positive { lo } else { hi },
+            if positive { hi } else { lo },
+        );
+        beta[j] = -r[j] * inv;
+        lower[j] = if l.is_finite() {
+            l * inv
+        } else {
+            f64::NEG_INFINITY
+        };
+        upper[j] = if u.is_finite() {
+            u * inv
+        } else {
+            f64::INFINITY
+        };
+        any_zero |= pj.abs() <= zero;
+    }
+    if !any_zero {
+        return;
+    }
+    for j in 0..n {
+        let pj = p[j] + h * r[j];
+        if pj.abs() > zero {
+            continue;
         }
+        (beta[j], lower[j], upper[j]) = (0.0, f64::NEG_INFINITY, f64::INFINITY);
+        // lo ≤ r x ≤ hi.
+        let (lo, hi) = bounds(j);
+        let r = r[j];
+        if r > 0.0 {
+            bx.x_lo = bx.x_lo.max(lo / r);
+            bx.x_hi = bx.x_hi.min(hi / r);
+        } else if r < 0.0 {
+            bx.x_lo = bx.x_lo.max(hi / r);
+            bx.x_hi = bx.x_hi.min(lo / r);
+        } else if lo > 0.0 || hi < 0.0 {
+            bx.violated = Some(first + j as u32);
+        }
+    }
+}
+
+/// A stage's lines and box, borrowed from a [`StageStore`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StageView<'a> {
+    layout: Layout,
+    beta: &'a [f64],
+    lower: &'a [f64],
+    upper: &'a [f64],
+    pub x_lo: f64,
+    pub x_hi: f64,
+    pub violated: Option<u32>,
+}
+
+/// The highest lower line and the lowest upper line at `x`: `(lo, its line, hi, its line)`.
+type Envelope = (f64, Line, f64, Line);
+
+impl StageView<'_> {
+    /// The highest lower line and the lowest upper line at `x`, and their lines, with an
+    /// optional extra pair (the move to the next stage) compared after the slots. Ties go
+    /// to the first slot; a side without lines is `∓∞` with the zero line.
+    #[inline(always)]
+    fn envelope(&self, x: f64, extra: Option<(&Line, &Line)>) -> Envelope {
+        let (mut lo, lo_k, mut hi, hi_k) = self.slot_envelope(x);
+        let line = |alpha: &[f64], v: f64, k: usize| {
+            if v.is_finite() {
+                Line {
+                    alpha: alpha[k],
+                    beta: self.beta[k],
+                }
+            } else {
+                Line::default()
+            }
+        };
+        let (mut lo_line, mut hi_line) = (line(self.lower, lo, lo_k), line(self.upper, hi, hi_k));
+        if let Some((l, h)) = extra {
+            let v = l.alpha + l.beta * x;
+            if v > lo {
+                (lo, lo_line) = (v, *l);
+            }
+            let v = h.alpha + h.beta * x;
+            if v < hi {
+                (hi, hi_line) = (v, *h);
+            }
+        }
+        (lo, lo_line, hi, hi_line)
+    }
+
+    /// `(max_k α_lo,k + β_k x, its first slot, min_k α_hi,k + β_k x, its first slot)`.
+    #[inline(always)]
+    fn slot_envelope(&self, x: f64) -> (f64, usize, f64, usize) {
+        #[cfg(target_arch = "x86_64")]
+        if is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (checked above); the three slices have the same
+            // length, a multiple of LANES = 4 (`Layout::width`).
+            return unsafe { slot_envelope_avx(self.beta, self.lower, self.upper, x) };
+        }
+        slot_envelope_portable(self.beta, self.lower, self.upper, x)
     }
 
     /// The rows of the highest lower line and of the lowest upper line at `x` (for
-    /// messages; `extra` lines report as [`super::TRANSITION`]).
+    /// messages; `extra` lines report as [`super::TRANSITION`]); `None` where no line
+    /// bounds that side.
     pub fn binding_rows(
         &self,
         x: f64,
         extra: Option<(&Line, &Line)>,
     ) -> (Option<u32>, Option<u32>) {
-        let pick = |lines: &[Line], rows: &[u32], extra: Option<&Line>, lower: bool| {
+        let pick = |alpha: &[f64], extra: Option<&Line>, lower: bool| {
             let mut best: Option<(f64, u32)> = None;
-            let all = lines.iter().zip(rows.iter().copied());
-            for (l, row) in all.chain(extra.map(|e| (e, super::TRANSITION))) {
-                let v = l.at(x);
+            let slots = (0..alpha.len()).map(|k| (alpha[k] + self.beta[k] * x, self.layout.row(k)));
+            let extra = extra.map(|e| (e.alpha + e.beta * x, super::TRANSITION));
+            for (v, row) in slots.chain(extra).filter(|(v, _)| v.is_finite()) {
                 if best.is_none_or(|(b, _)| if lower { v > b } else { v < b }) {
                     best = Some((v, row));
                 }
@@ -120,72 +390,30 @@ impl Stage {
             best.map(|(_, r)| r)
         };
         (
-            pick(&self.lower, &self.lower_rows, extra.map(|e| e.0), true),
-            pick(&self.upper, &self.upper_rows, extra.map(|e| e.1), false),
+            pick(self.lower, extra.map(|e| e.0), true),
+            pick(self.upper, extra.map(|e| e.1), false),
         )
-    }
-
-    /// The stage's lines and box, for queries.
-    pub fn view(&self) -> StageView<'_> {
-        StageView {
-            lower: &self.lower,
-            upper: &self.upper,
-            x_lo: self.x_lo,
-            x_hi: self.x_hi,
-            violated: self.violated,
-        }
-    }
-}
-
-/// A stage's lines and box, borrowed (from a [`Stage`] or from the passes' flat storage).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct StageView<'a> {
-    pub lower: &'a [Line],
-    pub upper: &'a [Line],
-    pub x_lo: f64,
-    pub x_hi: f64,
-    pub violated: Option<u32>,
-}
-
-impl StageView<'_> {
-    /// The highest lower line and the lowest upper line at `x`, and their slopes.
-    #[inline(always)]
-    fn envelope(&self, x: f64, extra: Option<(&Line, &Line)>) -> (f64, Line, f64, Line) {
-        let (mut lo, mut lo_line) = (f64::NEG_INFINITY, Line::default());
-        let (mut hi, mut hi_line) = (f64::INFINITY, Line::default());
-        let mut low = |l: &Line| {
-            let v = l.at(x);
-            if v > lo {
-                lo = v;
-                lo_line = *l;
-            }
-        };
-        for l in self.lower {
-            low(l);
-        }
-        if let Some((l, _)) = extra {
-            low(l);
-        }
-        let mut high = |l: &Line| {
-            let v = l.at(x);
-            if v < hi {
-                hi = v;
-                hi_line = *l;
-            }
-        };
-        for l in self.upper {
-            high(l);
-        }
-        if let Some((_, h)) = extra {
-            high(h);
-        }
-        (lo, lo_line, hi, hi_line)
     }
 
     /// The interval of `u` at `x`, with an optional extra pair of lines (the move to the
     /// next stage), as `(lowest, highest)`; may be empty (`lowest > highest`).
-    #[inline(always)]
     pub fn u_interval(&self, x: f64, extra: Option<(&Line, &Line)>) -> (f64, f64) {
+        #[cfg(target_arch = "x86_64")]
+        if gendyn_core::scalar::x86_level() != gendyn_core::scalar::X86Level::Baseline {
+            // SAFETY: the CPU has AVX2 and FMA (checked above).
+            return unsafe { self.u_interval_avx2(x, extra) };
+        }
+        self.u_interval_body(x, extra)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn u_interval_avx2(&self, x: f64, extra: Option<(&Line, &Line)>) -> (f64, f64) {
+        self.u_interval_body(x, extra)
+    }
+
+    #[inline(always)]
+    fn u_interval_body(&self, x: f64, extra: Option<(&Line, &Line)>) -> (f64, f64) {
         let (lo, _, hi, _) = self.envelope(x, extra);
         (lo, hi)
     }
@@ -207,13 +435,29 @@ impl StageView<'_> {
     }
 
     fn extreme_x(&self, extra: Option<(&Line, &Line)>, from_top: bool) -> Option<f64> {
+        #[cfg(target_arch = "x86_64")]
+        if gendyn_core::scalar::x86_level() != gendyn_core::scalar::X86Level::Baseline {
+            // SAFETY: the CPU has AVX2 and FMA (checked above).
+            return unsafe { self.extreme_x_avx2(extra, from_top) };
+        }
+        self.extreme_x_body(extra, from_top)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn extreme_x_avx2(&self, extra: Option<(&Line, &Line)>, from_top: bool) -> Option<f64> {
+        self.extreme_x_body(extra, from_top)
+    }
+
+    #[inline(always)]
+    fn extreme_x_body(&self, extra: Option<(&Line, &Line)>, from_top: bool) -> Option<f64> {
         if self.violated.is_some() || self.x_lo > self.x_hi {
             return None;
         }
         let mut x = if from_top { self.x_hi } else { self.x_lo };
         // Each step moves to the root of an active pair; a pair is never chosen twice, so
         // 2 + (lines) steps bound the loop (the bound only guards against rounding cycles).
-        for _ in 0..(4 + self.lower.len() + self.upper.len()) {
+        for _ in 0..(5 + 2 * self.beta.len()) {
             let (lo, lo_line, hi, hi_line) = self.envelope(x, extra);
             if Self::feasible(lo, hi) {
                 return Some(x);
@@ -247,48 +491,83 @@ impl StageView<'_> {
     }
 }
 
-/// The lines of every stage, flat, with per-stage offsets.
-#[derive(Default)]
-pub(crate) struct StageStore {
-    lower: Vec<Line>,
-    upper: Vec<Line>,
-    /// `(lower end, upper end, x_lo, x_hi)` per stage.
-    ends: Vec<(usize, usize, f64, f64)>,
+/// [`StageView::slot_envelope`] one slot at a time.
+#[inline(always)]
+fn slot_envelope_portable(
+    beta: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    x: f64,
+) -> (f64, usize, f64, usize) {
+    let n = beta.len();
+    let (lower, upper) = (&lower[..n], &upper[..n]);
+    let (mut lo, mut lo_k, mut hi, mut hi_k) = (f64::NEG_INFINITY, 0, f64::INFINITY, 0);
+    for k in 0..n {
+        let bx = beta[k] * x;
+        let v = lower[k] + bx;
+        if v > lo {
+            (lo, lo_k) = (v, k);
+        }
+        let v = upper[k] + bx;
+        if v < hi {
+            (hi, hi_k) = (v, k);
+        }
+    }
+    (lo, lo_k, hi, hi_k)
 }
 
-impl StageStore {
-    pub(crate) fn with_capacity(stages: usize, lines: usize) -> Self {
-        StageStore {
-            lower: Vec::with_capacity(stages * lines),
-            upper: Vec::with_capacity(stages * lines),
-            ends: Vec::with_capacity(stages),
+/// [`StageView::slot_envelope`] four slots at a time: each lane keeps its own best (its
+/// first slot on ties), then the lanes are merged, ties to the lower slot — the portable
+/// loop's answer, with the same operations (`α + β x`, no FMA).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn slot_envelope_avx(
+    beta: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    x: f64,
+) -> (f64, usize, f64, usize) {
+    use core::arch::x86_64::*;
+    let n = beta.len();
+    assert!(lower.len() == n && upper.len() == n && n.is_multiple_of(LANES));
+    let xs = _mm256_set1_pd(x);
+    let (mut lo, mut hi) = (
+        _mm256_set1_pd(f64::NEG_INFINITY),
+        _mm256_set1_pd(f64::INFINITY),
+    );
+    let (mut lo_k, mut hi_k) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+    let mut k = _mm256_setr_pd(0.0, 1.0, 2.0, 3.0);
+    let step = _mm256_set1_pd(LANES as f64);
+    for s in (0..n).step_by(LANES) {
+        // SAFETY: s + 4 ≤ n for all three slices (asserted above).
+        let bx = _mm256_mul_pd(_mm256_loadu_pd(beta.as_ptr().add(s)), xs);
+        let v = _mm256_add_pd(_mm256_loadu_pd(lower.as_ptr().add(s)), bx);
+        let better = _mm256_cmp_pd::<_CMP_GT_OQ>(v, lo);
+        lo = _mm256_blendv_pd(lo, v, better);
+        lo_k = _mm256_blendv_pd(lo_k, k, better);
+        let v = _mm256_add_pd(_mm256_loadu_pd(upper.as_ptr().add(s)), bx);
+        let better = _mm256_cmp_pd::<_CMP_LT_OQ>(v, hi);
+        hi = _mm256_blendv_pd(hi, v, better);
+        hi_k = _mm256_blendv_pd(hi_k, k, better);
+        k = _mm256_add_pd(k, step);
+    }
+    let lanes = |v: __m256d| {
+        let mut a = [0.0; LANES];
+        // SAFETY: `a` holds four f64.
+        _mm256_storeu_pd(a.as_mut_ptr(), v);
+        a
+    };
+    let (lo, lo_k, hi, hi_k) = (lanes(lo), lanes(lo_k), lanes(hi), lanes(hi_k));
+    let (mut best_lo, mut best_lo_k, mut best_hi, mut best_hi_k) = (lo[0], lo_k[0], hi[0], hi_k[0]);
+    for l in 1..LANES {
+        if lo[l] > best_lo || (lo[l] == best_lo && lo_k[l] < best_lo_k) {
+            (best_lo, best_lo_k) = (lo[l], lo_k[l]);
+        }
+        if hi[l] < best_hi || (hi[l] == best_hi && hi_k[l] < best_hi_k) {
+            (best_hi, best_hi_k) = (hi[l], hi_k[l]);
         }
     }
-
-    /// Append a stage.
-    pub(crate) fn push(&mut self, st: &Stage) {
-        self.lower.extend_from_slice(&st.lower);
-        self.upper.extend_from_slice(&st.upper);
-        self.ends
-            .push((self.lower.len(), self.upper.len(), st.x_lo, st.x_hi));
-    }
-
-    /// The `k`-th pushed stage.
-    pub(crate) fn view(&self, k: usize) -> StageView<'_> {
-        let (l0, u0) = if k == 0 {
-            (0, 0)
-        } else {
-            (self.ends[k - 1].0, self.ends[k - 1].1)
-        };
-        let (l1, u1, x_lo, x_hi) = self.ends[k];
-        StageView {
-            lower: &self.lower[l0..l1],
-            upper: &self.upper[u0..u1],
-            x_lo,
-            x_hi,
-            violated: None,
-        }
-    }
+    (best_lo, best_lo_k as usize, best_hi, best_hi_k as usize)
 }
 
 /// The lines `K_lo ≤ x + 2Δu ≤ K_hi` as a lower and an upper line in `u`.
@@ -299,4 +578,200 @@ pub(crate) fn transition(two_delta: f64, k: (f64, f64)) -> (Line, Line) {
         beta: -inv,
     };
     (line(k.0), line(k.1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::topp::{Bounds, PathTable, X_MAX};
+    use gendyn_core::random::SplitMix64;
+
+    /// A table of `points` random points of `n` joints (some rows of zero inertia along the
+    /// path), unit velocity bounds and torque bounds of 5.
+    fn table(n: usize, points: usize, seed: u64) -> (PathTable, ToppLimits) {
+        let mut rng = SplitMix64::new(seed);
+        let mut v = |len: usize, zero_every: usize| -> Vec<f64> {
+            (0..len)
+                .map(|k| {
+                    let x = 2.0 * rng.uniform() - 1.0;
+                    if zero_every > 0 && k % zero_every == 3 {
+                        0.0
+                    } else {
+                        x
+                    }
+                })
+                .collect()
+        };
+        let len = n * points;
+        let table = PathTable {
+            n,
+            nq: n,
+            p: n,
+            m: 0,
+            actuation: Vec::new(),
+            forces: Vec::new(),
+            faces: None,
+            names: (0..n).map(|j| format!("j{j}")).collect(),
+            s: (0..points)
+                .map(|i| i as f64 / (points - 1) as f64)
+                .collect(),
+            q: vec![0.0; len],
+            dq: v(len, 0),
+            ddq: v(len, 0),
+            a: v(len, 11),
+            b: v(len, 0),
+            c: v(len, 0),
+            x_max: X_MAX,
+            warnings: Vec::new(),
+        };
+        let limits = ToppLimits::new(
+            n,
+            Bounds::symmetric(&vec![5.0; n]),
+            Bounds::symmetric(&vec![1.0; n]),
+            Some(Bounds::symmetric(&vec![3.0; n])),
+        )
+        .unwrap();
+        (table, limits)
+    }
+
+    /// The gap `min upper − max lower` at `x`, from the rows directly (no lines).
+    fn gap_from_rows(table: &PathTable, limits: &ToppLimits, i: usize, x: f64) -> (f64, f64) {
+        let pt = table.point(i);
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        let mut row = |p: f64, r: f64, l: f64, h: f64| {
+            if p.abs() < 1e-300 {
+                return;
+            }
+            let (a, b) = ((l - r * x) / p, (h - r * x) / p);
+            lo = lo.max(a.min(b));
+            hi = hi.min(a.max(b));
+        };
+        let acc = limits.acceleration.as_ref().unwrap();
+        for j in 0..table.n {
+            let t = &limits.torque;
+            row(pt.a[j], pt.b[j], t.lower[j] - pt.c[j], t.upper[j] - pt.c[j]);
+            row(pt.dq[j], pt.ddq[j], acc.lower[j], acc.upper[j]);
+        }
+        (lo, hi)
+    }
+
+    #[test]
+    fn the_vector_envelope_is_the_portable_loop_ties_and_neutral_slots_included() {
+        let mut rng = SplitMix64::new(7);
+        for trial in 0..2000 {
+            let n = 4 * (1 + trial % 5);
+            let mut draw = || (4.0 * rng.uniform()).floor() - 1.5;
+            // Few distinct values: many ties.
+            let beta: Vec<f64> = (0..n).map(|_| draw()).collect();
+            let mut lower: Vec<f64> = (0..n).map(|_| draw()).collect();
+            let mut upper: Vec<f64> = (0..n).map(|_| draw()).collect();
+            for k in (trial % 3..n).step_by(3) {
+                lower[k] = f64::NEG_INFINITY;
+                upper[(k + 1) % n] = f64::INFINITY;
+            }
+            let x = [0.0, 1.0, 0.5, 2.0][trial % 4];
+            let portable = slot_envelope_portable(&beta, &lower, &upper, x);
+            #[cfg(target_arch = "x86_64")]
+            if is_x86_feature_detected!("avx") {
+                // SAFETY: AVX checked; equal lengths, a multiple of 4.
+                let avx = unsafe { slot_envelope_avx(&beta, &lower, &upper, x) };
+                assert_eq!(avx, portable, "trial {trial}");
+            }
+            let lo = (0..n)
+                .map(|k| lower[k] + beta[k] * x)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let first = (0..n).find(|&k| lower[k] + beta[k] * x == lo && lo.is_finite());
+            assert_eq!(portable.0, lo);
+            assert_eq!(first.unwrap_or(0), portable.1);
+        }
+    }
+
+    #[test]
+    fn the_largest_and_smallest_feasible_speed_are_those_of_the_rows() {
+        for (seed, d) in [
+            (1, Discretisation::Collocation),
+            (2, Discretisation::Collocation),
+            (3, Discretisation::Interpolation),
+        ] {
+            let (table, limits) = table(7, 60, seed);
+            let mut store = StageStore::default();
+            store.build(&table, &limits, d);
+            let mut seen = 0;
+            for i in 0..table.s.len() {
+                let view = store.view(i);
+                let (Some(hi), Some(lo)) = (view.max_x(None), view.min_x(None)) else {
+                    // Infeasible: no x of the box passes the rows (checked on a sweep).
+                    if d == Discretisation::Collocation {
+                        for k in 0..=200 {
+                            let x = view.x_hi * k as f64 / 200.0;
+                            let (l, h) = gap_from_rows(&table, &limits, i, x);
+                            assert!(l > h - 1e-9, "point {i}: x = {x} is feasible");
+                        }
+                    }
+                    continue;
+                };
+                seen += 1;
+                assert!(lo <= hi && lo >= view.x_lo && hi <= view.x_hi);
+                if d == Discretisation::Collocation {
+                    for x in [lo, hi, 0.5 * (lo + hi)] {
+                        let (l, h) = gap_from_rows(&table, &limits, i, x);
+                        assert!(h - l >= -1e-9 * (1.0 + l.abs()), "point {i}: x = {x}");
+                    }
+                    // Past either end the rows conflict, unless that end is the box's.
+                    let step = 1e-7 * (1.0 + hi);
+                    if hi < view.x_hi - step {
+                        let (l, h) = gap_from_rows(&table, &limits, i, hi + step);
+                        assert!(l > h, "point {i}: max_x {hi} is not the largest");
+                    }
+                    if lo > view.x_lo + step {
+                        let (l, h) = gap_from_rows(&table, &limits, i, lo - step);
+                        assert!(l > h, "point {i}: min_x {lo} is not the smallest");
+                    }
+                }
+            }
+            assert!(seen > 5, "seed {seed}: only {seen} feasible stages");
+        }
+    }
+
+    #[test]
+    fn a_row_without_inertia_or_speed_that_fails_makes_the_stored_stage_infeasible() {
+        let (mut table, limits) = table(3, 4, 9);
+        // Point 2, joint 1: a = b = 0 and gravity beyond the torque bound.
+        let k = 2 * table.n + 1;
+        (table.a[k], table.b[k], table.c[k]) = (0.0, 0.0, 6.0);
+        let mut store = StageStore::default();
+        store.build(&table, &limits, Discretisation::Collocation);
+        let view = store.view(2);
+        assert_eq!(view.violated, Some(1));
+        assert_eq!(view.max_x(None), None);
+        assert_eq!(view.min_x(None), None);
+        // Within the bound, the row only drops out (its slot neutral).
+        table.c[k] = 4.0;
+        store.build(&table, &limits, Discretisation::Collocation);
+        assert_eq!(store.view(2).violated, None);
+        // A row with inertia but no speed term bounds x through the box.
+        (table.a[k], table.b[k], table.c[k]) = (0.0, 2.0, 1.0);
+        store.build(&table, &limits, Discretisation::Collocation);
+        let view = store.view(2);
+        assert!(view.x_hi <= (5.0 - 1.0) / 2.0);
+    }
+
+    #[test]
+    fn slot_rows_follow_the_groups() {
+        let with = Layout {
+            n: 3,
+            acceleration: true,
+            next: true,
+        };
+        let rows: Vec<u32> = (0..12).map(|k| with.row(k)).collect();
+        assert_eq!(rows, (0..12).collect::<Vec<u32>>());
+        let without = Layout {
+            acceleration: false,
+            ..with
+        };
+        let rows: Vec<u32> = (0..6).map(|k| without.row(k)).collect();
+        assert_eq!(rows, vec![0, 1, 2, 6, 7, 8]);
+        assert_eq!(with.width(), 12);
+        assert_eq!(without.width(), 8);
+    }
 }

@@ -6,8 +6,8 @@
 //! Stage `i < N` is `[sᵢ, sᵢ₊₁]` with the chosen discretisation; "stage" `N` is the last
 //! point alone. `next = Some((lo, hi))` adds the move `lo ≤ x + 2Δu ≤ hi` to stage `i`.
 
-use super::stage::{transition, Stage, StageStore, StageView};
-use super::{describe_row, diagnose_point, point_stage, Discretisation, PathTable, ToppLimits};
+use super::stage::{transition, Line, StageStore, StageView};
+use super::{describe_row, diagnose_point, Discretisation, PathTable, ToppLimits};
 
 /// What the algorithms ask of a stage.
 pub(crate) trait Stages {
@@ -44,19 +44,15 @@ pub(crate) struct LineStages<'a> {
 }
 
 impl<'a> LineStages<'a> {
-    /// Build the `N + 1` stages.
-    pub fn new(table: &'a PathTable, limits: &'a ToppLimits, d: Discretisation) -> Self {
-        let stages = table.stages();
-        let mut store = StageStore::with_capacity(stages + 1, 4 * table.n);
-        let mut st = Stage::default();
-        for i in 0..=stages {
-            if i < stages {
-                table.stage(&mut st, i, limits, d);
-            } else {
-                point_stage(&mut st, &table.point(i), limits);
-            }
-            store.push(&st);
-        }
+    /// Build the `N + 1` stages in `store`'s buffers (a refinement round reuses the last
+    /// round's: [`LineStages::into_store`]).
+    pub fn new(
+        table: &'a PathTable,
+        limits: &'a ToppLimits,
+        d: Discretisation,
+        mut store: StageStore,
+    ) -> Self {
+        store.build(table, limits, d);
         LineStages {
             table,
             limits,
@@ -65,11 +61,16 @@ impl<'a> LineStages<'a> {
         }
     }
 
+    /// The buffers, for the next build.
+    pub fn into_store(self) -> StageStore {
+        self.store
+    }
+
     fn with<R>(
         &self,
         i: usize,
         next: Option<(f64, f64)>,
-        f: impl FnOnce(StageView<'_>, Option<(&super::stage::Line, &super::stage::Line)>) -> R,
+        f: impl FnOnce(StageView<'_>, Option<(&Line, &Line)>) -> R,
     ) -> R {
         let v = self.store.view(i);
         match next {
@@ -107,16 +108,13 @@ impl Stages for LineStages<'_> {
         ))
     }
     fn binding(&mut self, i: usize, x: f64, next: Option<(f64, f64)>) -> String {
-        let mut st = Stage::default();
-        if i < self.table.stages() {
-            self.table
-                .stage(&mut st, i, self.limits, self.discretisation);
-        } else {
-            point_stage(&mut st, &self.table.point(i), self.limits);
-        }
+        let mut st = StageStore::default();
+        st.single(self.table, i, self.limits, self.discretisation);
         let names = |j: usize| format!("\"{}\"", self.table.names[j]);
         let lines = next.map(|k| transition(2.0 * (self.table.s[i + 1] - self.table.s[i]), k));
-        let (a, b) = st.binding_rows(x, lines.as_ref().map(|(l, h)| (l, h)));
+        let (a, b) = st
+            .view(0)
+            .binding_rows(x, lines.as_ref().map(|(l, h)| (l, h)));
         format!(
             "{} against {}",
             a.map_or("?".into(), |r| describe_row(r, self.table.n, &names)),
