@@ -203,20 +203,73 @@ pub fn velocity_limit(pd: &PathDynamics, velocity: &Bounds) -> f64 {
 /// hitting the cap.
 pub const X_MAX: f64 = 1e12;
 
-/// `(velocity_limit)²`, without the cap. Branch-free over the joints (it vectorises).
+/// `(velocity_limit)²`, without the cap (four joints at a time under AVX2, with the same
+/// answer).
 #[inline(always)]
 pub(crate) fn velocity_cap_sq(dq: &[f64], velocity: &Bounds) -> f64 {
     let n = dq.len();
     let (lower, upper) = (&velocity.lower[..n], &velocity.upper[..n]);
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked); the three slices are `n` long.
+        return unsafe { velocity_cap_sq_avx2(dq, lower, upper) };
+    }
+    velocity_cap_sq_portable(dq, lower, upper)
+}
+
+/// [`velocity_cap_sq`] one joint at a time: `min vᵢ² / γ′ᵢ²` over the joints with `γ′ᵢ ≠ 0`.
+#[inline(always)]
+pub(crate) fn velocity_cap_sq_portable(dq: &[f64], lower: &[f64], upper: &[f64]) -> f64 {
+    let n = dq.len();
+    let (lower, upper) = (&lower[..n], &upper[..n]);
     let mut cap = f64::INFINITY;
     for j in 0..n {
         let d = dq[j];
         let v = if d > 0.0 { upper[j] } else { lower[j] } / d;
-        // A joint that does not move (d = 0: v is ±∞ or NaN) does not bound ṡ.
+        // A joint that does not move does not bound ṡ.
         let v2 = if d != 0.0 { v * v } else { f64::INFINITY };
         cap = if v2 < cap { v2 } else { cap };
     }
     cap
+}
+
+/// [`velocity_cap_sq_portable`] four joints at a time (the last block masked); the minimum
+/// is exact in any order, so the answer is the same.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(crate) unsafe fn velocity_cap_sq_avx2(dq: &[f64], lower: &[f64], upper: &[f64]) -> f64 {
+    use std::arch::x86_64::*;
+    let n = dq.len();
+    assert!(lower.len() == n && upper.len() == n);
+    let lane = _mm256_setr_epi64x(0, 1, 2, 3);
+    let inf = _mm256_set1_pd(f64::INFINITY);
+    let mut cap = inf;
+    for j in (0..n).step_by(4) {
+        let m = _mm256_cmpgt_epi64(_mm256_set1_epi64x((n - j) as i64), lane);
+        // SAFETY: lanes at or past `n` are masked off.
+        let load = |v: &[f64]| _mm256_maskload_pd(v.as_ptr().add(j), m);
+        let d = load(dq);
+        let zero = _mm256_setzero_pd();
+        let v = _mm256_div_pd(
+            _mm256_blendv_pd(
+                load(lower),
+                load(upper),
+                _mm256_cmp_pd::<_CMP_GT_OQ>(d, zero),
+            ),
+            d,
+        );
+        let moving = _mm256_and_pd(
+            _mm256_cmp_pd::<_CMP_NEQ_UQ>(d, zero),
+            _mm256_castsi256_pd(m),
+        );
+        let v2 = _mm256_blendv_pd(inf, _mm256_mul_pd(v, v), moving);
+        cap = _mm256_min_pd(v2, cap);
+    }
+    let mut lanes = [0.0; 4];
+    _mm256_storeu_pd(lanes.as_mut_ptr(), cap);
+    lanes
+        .iter()
+        .fold(f64::INFINITY, |c, &v| if v < c { v } else { c })
 }
 
 /// The maximum velocity curve at one point: the largest `ṡ` for which an admissible `s̈`
@@ -1078,9 +1131,10 @@ pub fn solve(
         limits.velocity.clone(),
         limits.acceleration.clone(),
     )?;
-    // The stages' buffers, reused by every round of the refinement.
-    let mut store = StageStore::default();
-    let (table, profile, grid) = refine::solve_on_grids(
+    // The stages' buffers, reused by every round of the refinement and kept for the
+    // thread's next solve.
+    let mut store = StageStore::from_thread();
+    let solved = refine::solve_on_grids(
         uniform_grid(path, options.stages),
         &limits,
         options,
@@ -1105,7 +1159,9 @@ pub fn solve(
                 .max_x(None)
                 .is_some()
         },
-    )?;
+    );
+    store.keep_for_thread();
+    let (table, profile, grid) = solved?;
     ToppSolution::new(table, limits, *options, profile, grid)
 }
 

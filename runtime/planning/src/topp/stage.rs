@@ -92,7 +92,29 @@ pub(crate) struct StageStore {
     boxes: Vec<XBox>,
 }
 
+/// Buffers kept between solves: the store's slots are the largest arrays of a solve, and
+/// fresh pages cost a fault each (a third of a 1000-stage solve's time on a VM).
+const KEPT_SLOTS: usize = 1 << 18;
+
+thread_local! {
+    static KEPT: std::cell::Cell<Option<StageStore>> = const { std::cell::Cell::new(None) };
+}
+
 impl StageStore {
+    /// The buffers the thread's last solve left ([`StageStore::keep_for_thread`]), or new
+    /// ones.
+    pub(crate) fn from_thread() -> Self {
+        KEPT.take().unwrap_or_default()
+    }
+
+    /// Keep the buffers for the thread's next solve, unless they are large (over
+    /// `KEPT_SLOTS` slots, 6 MiB: a solve of ~16 000 interpolation stages).
+    pub(crate) fn keep_for_thread(self) {
+        if self.beta.capacity() <= KEPT_SLOTS {
+            KEPT.set(Some(self));
+        }
+    }
+
     /// The `N + 1` stages of a table under a discretisation (stage `N`: the last point
     /// alone), reusing this store's buffers.
     pub(crate) fn build(&mut self, table: &PathTable, limits: &ToppLimits, d: Discretisation) {
@@ -151,14 +173,21 @@ impl StageStore {
         self.write(0, pt, None, limits);
     }
 
+    /// Lay out `stages` stages. Invariant: every slot past a stage's rows (its padding)
+    /// holds the neutral line; `write` overwrites the rows only, so the padding is written
+    /// here, when the layout changes or the store grows.
     fn reset(&mut self, layout: Layout, stages: usize) {
+        if layout != self.layout {
+            self.beta.clear();
+            self.lower.clear();
+            self.upper.clear();
+        }
         self.layout = layout;
         self.width = layout.width();
         let len = stages * self.width;
-        // Every slot is written again by `write`: resizing only keeps the capacity.
-        for v in [&mut self.beta, &mut self.lower, &mut self.upper] {
-            v.resize(len, 0.0);
-        }
+        self.beta.resize(len, 0.0);
+        self.lower.resize(len, f64::NEG_INFINITY);
+        self.upper.resize(len, f64::INFINITY);
         let empty = XBox {
             x_lo: 0.0,
             x_hi: 0.0,
@@ -168,7 +197,7 @@ impl StageStore {
     }
 
     /// Stage `k`: point `pt`'s rows, and `next = (point, 2Δ)`'s reached with `x + 2Δu`
-    /// (`p = a + 2Δ b`); slots past the rows are neutral.
+    /// (`p = a + 2Δ b`); the next point's slots neutral where there is none.
     #[inline(always)]
     fn write(
         &mut self,
@@ -216,9 +245,13 @@ impl StageStore {
                 slot += n;
             }
         }
-        beta[slot..].fill(0.0);
-        lower[slot..].fill(f64::NEG_INFINITY);
-        upper[slot..].fill(f64::INFINITY);
+        if next.is_none() && self.layout.next {
+            // The last stage of an interpolation layout: no next point's rows.
+            let rows = slot..2 * slot;
+            beta[rows.clone()].fill(0.0);
+            lower[rows.clone()].fill(f64::NEG_INFINITY);
+            upper[rows].fill(f64::INFINITY);
+        }
         self.boxes[k] = bx;
     }
 
@@ -241,8 +274,7 @@ impl StageStore {
 /// The lines of the rows `lo_j − c_j ≤ (p_j + h r_j) u + r_j x ≤ hi_j − c_j` of one group
 /// (torques: `c` the path's gravity term; accelerations: no `c`) into its slots; a row whose
 /// `p` counts as zero bounds `x` only and is folded into `bx` (its slot neutral). Row
-/// indices start at `first`. Every slice is cut to `p`'s length first, so the loop has no
-/// bounds checks and vectorises.
+/// indices start at `first`.
 #[inline(always)]
 fn write_rows(
     (p, r, h): (&[f64], &[f64], f64),
@@ -252,45 +284,22 @@ fn write_rows(
     first: u32,
 ) {
     let n = p.len();
-    let (r, lo, hi) = (&r[..n], &lo[..n], &hi[..n]);
+    let (r, lo, hi, c) = (&r[..n], &lo[..n], &hi[..n], c.map(|c| &c[..n]));
     let (beta, lower, upper) = (&mut beta[..n], &mut lower[..n], &mut upper[..n]);
-    let c = c.map(|c| &c[..n]);
-    let bounds = |j: usize| match c {
-        Some(c) => (lo[j] - c[j], hi[j] - c[j]),
-        None => (lo[j], hi[j]),
+    let rows = RowGroup { p, r, h, lo, hi, c };
+    let lines = (&mut *beta, &mut *lower, &mut *upper);
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: the CPU has AVX2 (checked); every slice is `n` long (cut above).
+    let zero = if is_x86_feature_detected!("avx2") {
+        unsafe { rows.lines_avx2(lines) }
+    } else {
+        rows.lines(lines)
     };
-    let mut scale = 0.0f64;
-    for j in 0..n {
-        let a = (p[j] + h * r[j]).abs();
-        scale = if a > scale { a } else { scale };
-    }
-    let zero = ZERO_P * scale;
-    let mut any_zero = false;
-    for j in 0..n {
-        let pj = p[j] + h * r[j];
-        let inv = 1.0 / pj;
-        let (lo, hi) = bounds(j);
-        let positive = pj > 0.0;
-        let (l, u) = (
-            if positive { lo } else { hi },
-            if positive { hi } else { lo },
-        );
-        beta[j] = -r[j] * inv;
-        lower[j] = if l.is_finite() {
-            l * inv
-        } else {
-            f64::NEG_INFINITY
-        };
-        upper[j] = if u.is_finite() {
-            u * inv
-        } else {
-            f64::INFINITY
-        };
-        any_zero |= pj.abs() <= zero;
-    }
-    if !any_zero {
+    #[cfg(not(target_arch = "x86_64"))]
+    let zero = rows.lines(lines);
+    let Some(zero) = zero else {
         return;
-    }
+    };
     for j in 0..n {
         let pj = p[j] + h * r[j];
         if pj.abs() > zero {
@@ -298,7 +307,7 @@ fn write_rows(
         }
         (beta[j], lower[j], upper[j]) = (0.0, f64::NEG_INFINITY, f64::INFINITY);
         // lo ≤ r x ≤ hi.
-        let (lo, hi) = bounds(j);
+        let (lo, hi) = rows.bounds(j);
         let r = r[j];
         if r > 0.0 {
             bx.x_lo = bx.x_lo.max(lo / r);
@@ -309,6 +318,129 @@ fn write_rows(
         } else if lo > 0.0 || hi < 0.0 {
             bx.violated = Some(first + j as u32);
         }
+    }
+}
+
+/// One group's rows `lo_j − c_j ≤ (p_j + h r_j) u + r_j x ≤ hi_j − c_j`, every slice `n`
+/// long.
+#[derive(Clone, Copy)]
+struct RowGroup<'a> {
+    p: &'a [f64],
+    r: &'a [f64],
+    h: f64,
+    lo: &'a [f64],
+    hi: &'a [f64],
+    c: Option<&'a [f64]>,
+}
+
+/// A group's three line arrays.
+type LinesMut<'a> = (&'a mut [f64], &'a mut [f64], &'a mut [f64]);
+
+impl RowGroup<'_> {
+    #[inline(always)]
+    fn bounds(&self, j: usize) -> (f64, f64) {
+        match self.c {
+            Some(c) => (self.lo[j] - c[j], self.hi[j] - c[j]),
+            None => (self.lo[j], self.hi[j]),
+        }
+    }
+
+    /// Every row's lines (`β = −r/p`, `α = bound/p`, the bounds swapped where `p < 0`, an
+    /// infinite bound the neutral `∓∞`), and `Some(ZERO_P · max |p|)` if some row's `|p|`
+    /// is at or below it (those slots are then overwritten by the caller).
+    #[inline(always)]
+    fn lines(&self, (beta, lower, upper): LinesMut<'_>) -> Option<f64> {
+        let (p, r, h, n) = (self.p, self.r, self.h, self.p.len());
+        let mut scale = 0.0f64;
+        for j in 0..n {
+            let a = (p[j] + h * r[j]).abs();
+            scale = if a > scale { a } else { scale };
+        }
+        let zero = ZERO_P * scale;
+        let mut any_zero = false;
+        for j in 0..n {
+            let pj = p[j] + h * r[j];
+            let inv = 1.0 / pj;
+            let (lo, hi) = self.bounds(j);
+            let positive = pj > 0.0;
+            let (l, u) = (
+                if positive { lo } else { hi },
+                if positive { hi } else { lo },
+            );
+            beta[j] = -r[j] * inv;
+            lower[j] = if l.is_finite() {
+                l * inv
+            } else {
+                f64::NEG_INFINITY
+            };
+            upper[j] = if u.is_finite() {
+                u * inv
+            } else {
+                f64::INFINITY
+            };
+            any_zero |= pj.abs() <= zero;
+        }
+        any_zero.then_some(zero)
+    }
+
+    /// [`RowGroup::lines`] four rows at a time (the last block masked), the same
+    /// operations in the same order: bit for bit its answer.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn lines_avx2(&self, (beta, lower, upper): LinesMut<'_>) -> Option<f64> {
+        use core::arch::x86_64::*;
+        let (p, r, n) = (self.p, self.r, self.p.len());
+        assert!(r.len() == n && self.lo.len() == n && self.hi.len() == n);
+        assert!(beta.len() == n && lower.len() == n && upper.len() == n);
+        let h = _mm256_set1_pd(self.h);
+        let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+        let (inf, neg_inf) = (
+            _mm256_set1_pd(f64::INFINITY),
+            _mm256_set1_pd(f64::NEG_INFINITY),
+        );
+        let lane = _mm256_setr_epi64x(0, 1, 2, 3);
+        let mask = |j: usize| _mm256_cmpgt_epi64(_mm256_set1_epi64x((n - j) as i64), lane);
+        // SAFETY (every load and store below): lanes at or past `n` are masked off.
+        let load = |v: &[f64], j: usize, m: __m256i| _mm256_maskload_pd(v.as_ptr().add(j), m);
+        let p_at =
+            |j: usize, m: __m256i| _mm256_add_pd(load(p, j, m), _mm256_mul_pd(h, load(r, j, m)));
+        let mut scale_v = _mm256_setzero_pd();
+        for j in (0..n).step_by(4) {
+            let a = _mm256_and_pd(p_at(j, mask(j)), abs);
+            scale_v = _mm256_max_pd(a, scale_v);
+        }
+        let mut lanes = [0.0; 4];
+        _mm256_storeu_pd(lanes.as_mut_ptr(), scale_v);
+        let scale = lanes.iter().fold(0.0f64, |s, &a| if a > s { a } else { s });
+        let zero = ZERO_P * scale;
+        let (zero_v, one) = (_mm256_set1_pd(zero), _mm256_set1_pd(1.0));
+        let sign = _mm256_set1_pd(-0.0);
+        let finite = |x: __m256d| _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(x, abs), inf);
+        let mut any_zero = 0;
+        for j in (0..n).step_by(4) {
+            let m = mask(j);
+            let pj = p_at(j, m);
+            let inv = _mm256_div_pd(one, pj);
+            let (mut lo, mut hi) = (load(self.lo, j, m), load(self.hi, j, m));
+            if let Some(c) = self.c {
+                let c = load(c, j, m);
+                (lo, hi) = (_mm256_sub_pd(lo, c), _mm256_sub_pd(hi, c));
+            }
+            let positive = _mm256_cmp_pd::<_CMP_GT_OQ>(pj, _mm256_setzero_pd());
+            let (l, u) = (
+                _mm256_blendv_pd(hi, lo, positive),
+                _mm256_blendv_pd(lo, hi, positive),
+            );
+            let b = _mm256_mul_pd(_mm256_xor_pd(load(r, j, m), sign), inv);
+            let l = _mm256_blendv_pd(neg_inf, _mm256_mul_pd(l, inv), finite(l));
+            let u = _mm256_blendv_pd(inf, _mm256_mul_pd(u, inv), finite(u));
+            _mm256_maskstore_pd(beta.as_mut_ptr().add(j), m, b);
+            _mm256_maskstore_pd(lower.as_mut_ptr().add(j), m, l);
+            _mm256_maskstore_pd(upper.as_mut_ptr().add(j), m, u);
+            let small = _mm256_cmp_pd::<_CMP_LE_OQ>(_mm256_and_pd(pj, abs), zero_v);
+            any_zero |= _mm256_movemask_pd(_mm256_and_pd(small, _mm256_castsi256_pd(m)));
+        }
+        (any_zero != 0).then_some(zero)
     }
 }
 
@@ -397,23 +529,8 @@ impl StageView<'_> {
 
     /// The interval of `u` at `x`, with an optional extra pair of lines (the move to the
     /// next stage), as `(lowest, highest)`; may be empty (`lowest > highest`).
+    #[inline]
     pub fn u_interval(&self, x: f64, extra: Option<(&Line, &Line)>) -> (f64, f64) {
-        #[cfg(target_arch = "x86_64")]
-        if gendyn_core::scalar::x86_level() != gendyn_core::scalar::X86Level::Baseline {
-            // SAFETY: the CPU has AVX2 and FMA (checked above).
-            return unsafe { self.u_interval_avx2(x, extra) };
-        }
-        self.u_interval_body(x, extra)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn u_interval_avx2(&self, x: f64, extra: Option<(&Line, &Line)>) -> (f64, f64) {
-        self.u_interval_body(x, extra)
-    }
-
-    #[inline(always)]
-    fn u_interval_body(&self, x: f64, extra: Option<(&Line, &Line)>) -> (f64, f64) {
         let (lo, _, hi, _) = self.envelope(x, extra);
         (lo, hi)
     }
@@ -425,32 +542,19 @@ impl StageView<'_> {
     }
 
     /// The largest `x` in the box at which some `u` satisfies every line (and `extra`).
+    #[inline]
     pub fn max_x(&self, extra: Option<(&Line, &Line)>) -> Option<f64> {
         self.extreme_x(extra, true)
     }
 
     /// The smallest such `x`.
+    #[inline]
     pub fn min_x(&self, extra: Option<(&Line, &Line)>) -> Option<f64> {
         self.extreme_x(extra, false)
     }
 
+    #[inline]
     fn extreme_x(&self, extra: Option<(&Line, &Line)>, from_top: bool) -> Option<f64> {
-        #[cfg(target_arch = "x86_64")]
-        if gendyn_core::scalar::x86_level() != gendyn_core::scalar::X86Level::Baseline {
-            // SAFETY: the CPU has AVX2 and FMA (checked above).
-            return unsafe { self.extreme_x_avx2(extra, from_top) };
-        }
-        self.extreme_x_body(extra, from_top)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn extreme_x_avx2(&self, extra: Option<(&Line, &Line)>, from_top: bool) -> Option<f64> {
-        self.extreme_x_body(extra, from_top)
-    }
-
-    #[inline(always)]
-    fn extreme_x_body(&self, extra: Option<(&Line, &Line)>, from_top: bool) -> Option<f64> {
         if self.violated.is_some() || self.x_lo > self.x_hi {
             return None;
         }
@@ -754,6 +858,109 @@ mod tests {
         store.build(&table, &limits, Discretisation::Collocation);
         let view = store.view(2);
         assert!(view.x_hi <= (5.0 - 1.0) / 2.0);
+    }
+
+    #[test]
+    fn the_vector_rows_and_velocity_cap_are_the_portable_loops() {
+        let mut rng = SplitMix64::new(11);
+        for trial in 0..3000 {
+            let n = 1 + trial % 13;
+            let mut v = |scale: f64| -> Vec<f64> {
+                (0..n)
+                    .map(|k| match (trial + 3 * k) % 17 {
+                        0 => 0.0,
+                        1 => -0.0,
+                        2 => 1e-14 * scale,
+                        _ => scale * (2.0 * rng.uniform() - 1.0),
+                    })
+                    .collect()
+            };
+            let (p, r, c) = (v(3.0), v(2.0), v(1.0));
+            let mut lo: Vec<f64> = v(4.0).iter().map(|x| -x.abs() - 0.5).collect();
+            let mut hi: Vec<f64> = v(4.0).iter().map(|x| x.abs() + 0.5).collect();
+            if trial % 5 == 0 {
+                lo[trial % n] = f64::NEG_INFINITY;
+                hi[(trial + 1) % n] = f64::INFINITY;
+            }
+            let h = [0.0, 0.02, -0.3][trial % 3];
+            let rows = RowGroup {
+                p: &p,
+                r: &r,
+                h,
+                lo: &lo,
+                hi: &hi,
+                c: (trial % 2 == 0).then_some(&c[..]),
+            };
+            let (mut b, mut l, mut u) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let zero = rows.lines((&mut b, &mut l, &mut u));
+            let cap = crate::topp::velocity_cap_sq_portable(&p, &lo, &hi);
+            #[cfg(target_arch = "x86_64")]
+            if is_x86_feature_detected!("avx2") {
+                let (mut bv, mut lv, mut uv) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                // SAFETY: AVX2 checked; every slice is n long.
+                let zero_avx = unsafe { rows.lines_avx2((&mut bv, &mut lv, &mut uv)) };
+                assert_eq!(zero_avx.map(f64::to_bits), zero.map(f64::to_bits));
+                let all = |x: &[f64], y: &[f64], z: &[f64]| [x, y, z].concat();
+                for (a, c) in all(&bv, &lv, &uv).iter().zip(&all(&b, &l, &u)) {
+                    assert!(
+                        a.to_bits() == c.to_bits() || (a.is_nan() && c.is_nan()),
+                        "trial {trial}: {a} against {c}"
+                    );
+                }
+                // SAFETY: as above.
+                let cap_avx = unsafe { crate::topp::velocity_cap_sq_avx2(&p, &lo, &hi) };
+                assert_eq!(cap_avx.to_bits(), cap.to_bits(), "trial {trial}");
+            }
+            // The lines are the rows: α_lo + β x ≤ u ≤ α_hi + β x ⇔ lo ≤ p u + r x ≤ hi.
+            for j in 0..n {
+                let pj = p[j] + h * r[j];
+                if zero.is_some_and(|z| pj.abs() <= z) {
+                    continue;
+                }
+                let (x, bound) = (0.7, if trial % 2 == 0 { c[j] } else { 0.0 });
+                let (ul, uu) = (l[j] + b[j] * x, u[j] + b[j] * x);
+                for (uv, side) in [(ul, lo[j]), (uu, hi[j])] {
+                    if uv.is_finite() && side.is_finite() {
+                        let t = pj * uv + r[j] * x;
+                        let want = [lo[j] - bound, hi[j] - bound];
+                        let near = want.iter().any(|w| (t - w).abs() <= 1e-9 * (1.0 + w.abs()));
+                        assert!(near, "trial {trial} row {j}: {t} not at {want:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_reused_store_is_a_fresh_one() {
+        let (big, limits) = table(7, 60, 4);
+        let (small, _) = table(7, 9, 5);
+        let no_acc = ToppLimits {
+            acceleration: None,
+            ..limits.clone()
+        };
+        let mut reused = StageStore::default();
+        for (t, l, d) in [
+            (&big, &limits, Discretisation::Interpolation),
+            (&small, &limits, Discretisation::Collocation),
+            (&big, &no_acc, Discretisation::Interpolation),
+            (&small, &no_acc, Discretisation::Interpolation),
+            (&big, &no_acc, Discretisation::Interpolation),
+        ] {
+            reused.build(t, l, d);
+            let mut fresh = StageStore::default();
+            fresh.build(t, l, d);
+            assert_eq!(reused.width, fresh.width);
+            for i in 0..t.s.len() {
+                let (a, b) = (reused.view(i), fresh.view(i));
+                assert_eq!(
+                    (a.beta, a.lower, a.upper),
+                    (b.beta, b.lower, b.upper),
+                    "stage {i}"
+                );
+                assert_eq!((a.x_lo, a.x_hi, a.violated), (b.x_lo, b.x_hi, b.violated));
+            }
+        }
     }
 
     #[test]

@@ -66,6 +66,7 @@ impl<'a> LineStages<'a> {
         self.store
     }
 
+    #[inline]
     fn with<R>(
         &self,
         i: usize,
@@ -84,12 +85,15 @@ impl<'a> LineStages<'a> {
 }
 
 impl Stages for LineStages<'_> {
+    #[inline]
     fn max_x(&mut self, i: usize, next: Option<(f64, f64)>) -> Option<f64> {
         self.with(i, next, |v, e| v.max_x(e))
     }
+    #[inline]
     fn min_x(&mut self, i: usize, next: Option<(f64, f64)>) -> Option<f64> {
         self.with(i, next, |v, e| v.min_x(e))
     }
+    #[inline]
     fn u_interval(&mut self, i: usize, x: f64, next: Option<(f64, f64)>) -> (f64, f64) {
         self.with(i, next, |v, e| v.u_interval(x, e))
     }
