@@ -359,6 +359,9 @@ pub struct ModelDynamics {
     /// their first call.
     qdd_scratch: Vec<f64>,
     mass_scratch: DMatrix<f64>,
+    /// The lane form of the algorithms, for the batch methods (made on the first batch
+    /// call; `None` inside where the CPU has no lane form).
+    lanes: Option<Option<algo::lanes::LaneWork>>,
 }
 
 /// Check an input slice: length `n` and every entry finite. Used by every implementation
@@ -463,6 +466,7 @@ impl ModelDynamics {
             q_unit,
             qdd_scratch: Vec::new(),
             mass_scratch: DMatrix::zeros(0, 0),
+            lanes: None,
         }
     }
     /// The model.
@@ -702,6 +706,45 @@ impl Dynamics for ModelDynamics {
         check_result("a", a)?;
         check_result("b", b)?;
         check_result("c", c)
+    }
+    /// Over SIMD lanes (several states per pass, bit for bit the one-state results) where
+    /// the CPU has a lane form and every joint has one coordinate; state by state otherwise,
+    /// and on any bad input or non-finite result (so the error is the one-state call's).
+    fn path_coefficients_batch(
+        &mut self,
+        q: &[f64],
+        dq: &[f64],
+        ddq: &[f64],
+        a: &mut [f64],
+        b: &mut [f64],
+        c: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (nq, nv) = (self.model.nq(), self.model.nv());
+        let count = q.len() / nq.max(1);
+        let sizes_fit = nq > 0
+            && q.len() == count * nq
+            && [dq.len(), ddq.len(), a.len(), b.len(), c.len()]
+                .iter()
+                .all(|&l| l == count * nv);
+        let lanes = self
+            .lanes
+            .get_or_insert_with(|| algo::lanes::LaneWork::for_this_cpu(&self.model));
+        if let Some(lanes) = lanes.as_mut().filter(|_| {
+            sizes_fit
+                && count > 0
+                && self.model.is_one_coordinate_per_joint()
+                && [q, dq, ddq].iter().all(|x| all_finite(x))
+        }) {
+            lanes.path_coefficients(&self.model, [q, dq, ddq], [a, b, c], count);
+            if [&*a, &*b, &*c].iter().all(|x| all_finite(x)) {
+                return Ok(());
+            }
+        }
+        for_each_state(
+            [("path", q, nq), ("path_d", dq, nv), ("path_dd", ddq, nv)],
+            [("a", a, nv), ("b", b, nv), ("c", c, nv)],
+            |[q, dq, ddq], [a, b, c]| self.path_coefficients(q, dq, ddq, a, b, c),
+        )
     }
     fn forward_dynamics(
         &mut self,

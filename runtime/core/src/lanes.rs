@@ -8,6 +8,9 @@
 //! - [`F64x8`] (x86-64): one AVX-512 `__m512d`, eight states; used inside AVX-512 functions;
 //! - [`Lanes<W>`]: a plain `[f64; W]`, operation by operation per lane, for every other target.
 //!
+//! Each lane type is also a [`crate::Scalar`], so the generic algorithms run over lanes as
+//! well (`algo::lanes`: the generic model's batch methods).
+//!
 //! The vector types hold a vector register's value, so their arithmetic is one vector
 //! instruction per operation from the start: the compiler has nothing to re-vectorise (the
 //! plain arrays of an earlier design were split into scalars and, in bodies of thousands of
@@ -281,6 +284,53 @@ lane_operators!(
     (Div, div, |a: Lanes<W>, b| a.zip(b, |x, y| x / y))
 );
 
+/// A lane type as a [`crate::Scalar`], so the generic (model-driven) algorithms run over
+/// `WIDTH` states at once (the generic model's batch methods): the same `+ − × ÷`, `√` and
+/// [`Lane::sin_cos`] per lane as the `f64` scalar, so each lane's result is the one-state
+/// call's, bit for bit.
+macro_rules! lane_scalar {
+    ([$($generic:tt)*] $lane:ty) => {
+        impl<$($generic)*> core::ops::AddAssign for $lane {
+            #[inline(always)]
+            fn add_assign(&mut self, o: Self) {
+                *self = *self + o;
+            }
+        }
+        impl<$($generic)*> core::ops::SubAssign for $lane {
+            #[inline(always)]
+            fn sub_assign(&mut self, o: Self) {
+                *self = *self - o;
+            }
+        }
+        impl<$($generic)*> core::ops::MulAssign for $lane {
+            #[inline(always)]
+            fn mul_assign(&mut self, o: Self) {
+                *self = *self * o;
+            }
+        }
+        impl<$($generic)*> crate::Scalar for $lane {
+            #[inline(always)]
+            fn from_f64(x: f64) -> Self {
+                <$lane>::from(x)
+            }
+            #[inline(always)]
+            fn sin_cos(self) -> (Self, Self) {
+                Lane::sin_cos(self)
+            }
+            #[inline(always)]
+            fn sqrt(self) -> Self {
+                Lane::sqrt(self)
+            }
+        }
+    };
+}
+
+lane_scalar!([const W: usize] Lanes<W>);
+#[cfg(target_arch = "x86_64")]
+lane_scalar!([] F64x4);
+#[cfg(target_arch = "x86_64")]
+lane_scalar!([] F64x8);
+
 #[cfg(target_arch = "x86_64")]
 pub use x86::{F64x4, F64x8};
 
@@ -341,18 +391,27 @@ mod x86 {
         let k = shifted - MAGIC;
         let r = ((x - k * P1) - k * P2) - k * P3;
         let z = r * r;
-        let horner = |c: &[f64; 6]| {
-            let mut p = L::splat(c[5]);
-            for &ci in c[..5].iter().rev() {
-                p = ci + z * p;
-            }
-            p
-        };
+        let horner = |c: &[f64; 6]| horner(c, z);
         let sin_r = r + r * z * horner(&crate::scalar::SIN);
         let hz = 0.5 * z;
         let w = 1.0 - hz;
         let cos_r = w + (((1.0 - w) - hz) + z * z * horner(&crate::scalar::COS));
         L::apply_quadrant(shifted, sin_r, cos_r)
+    }
+
+    /// `c₀ + z(c₁ + z(… + z c₅))`, the scalar polynomials' order. A function, not a
+    /// closure, so that it is always inlined (a closure left out of line in a large body
+    /// would call each intrinsic).
+    #[inline(always)]
+    fn horner<L: Lane>(c: &[f64; 6], z: L) -> L
+    where
+        f64: Add<L, Output = L>,
+    {
+        let mut p = L::splat(c[5]);
+        for &ci in c[..5].iter().rev() {
+            p = ci + z * p;
+        }
+        p
     }
 
     /// Four `f64` lanes in one AVX register (see the module docs of `lanes`).

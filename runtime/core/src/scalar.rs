@@ -35,17 +35,17 @@ pub trait Scalar:
     fn sqrt(self) -> Self;
 
     /// Additive identity.
-    #[inline]
+    #[inline(always)]
     fn zero() -> Self {
         Self::from_f64(0.0)
     }
     /// Multiplicative identity.
-    #[inline]
+    #[inline(always)]
     fn one() -> Self {
         Self::from_f64(1.0)
     }
     /// `self · c` for a numeric constant `c`.
-    #[inline]
+    #[inline(always)]
     fn scale(self, c: f64) -> Self {
         self * Self::from_f64(c)
     }

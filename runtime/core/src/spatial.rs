@@ -71,32 +71,32 @@ pub struct Mat6<S>(pub [[S; 6]; 6]);
 
 impl<S: Scalar> Vec3<S> {
     /// The vector `(x, y, z)`.
-    #[inline]
+    #[inline(always)]
     pub fn new(x: S, y: S, z: S) -> Self {
         Vec3([x, y, z])
     }
     /// The zero vector.
-    #[inline]
+    #[inline(always)]
     pub fn zero() -> Self {
         Vec3([S::zero(); 3])
     }
     /// Lift a numeric vector.
-    #[inline]
+    #[inline(always)]
     pub fn from_f64(v: [f64; 3]) -> Self {
         Vec3([S::from_f64(v[0]), S::from_f64(v[1]), S::from_f64(v[2])])
     }
     /// `self · s`.
-    #[inline]
+    #[inline(always)]
     pub fn scale(self, s: S) -> Self {
         Vec3([self.0[0] * s, self.0[1] * s, self.0[2] * s])
     }
     /// Dot product.
-    #[inline]
+    #[inline(always)]
     pub fn dot(self, o: Self) -> S {
         self.0[0] * o.0[0] + self.0[1] * o.0[1] + self.0[2] * o.0[2]
     }
     /// Cross product `self × o`.
-    #[inline]
+    #[inline(always)]
     pub fn cross(self, o: Self) -> Self {
         let [a0, a1, a2] = self.0;
         let [b0, b1, b2] = o.0;
@@ -106,27 +106,27 @@ impl<S: Scalar> Vec3<S> {
 
 impl<S: Scalar> Add for Vec3<S> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn add(self, o: Self) -> Self {
         Vec3([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
     }
 }
 impl<S: Scalar> Sub for Vec3<S> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn sub(self, o: Self) -> Self {
         Vec3([self.0[0] - o.0[0], self.0[1] - o.0[1], self.0[2] - o.0[2]])
     }
 }
 impl<S: Scalar> Neg for Vec3<S> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn neg(self) -> Self {
         Vec3([-self.0[0], -self.0[1], -self.0[2]])
     }
 }
 impl<S: Scalar> AddAssign for Vec3<S> {
-    #[inline]
+    #[inline(always)]
     fn add_assign(&mut self, o: Self) {
         *self = *self + o;
     }
@@ -136,40 +136,41 @@ impl<S: Scalar> AddAssign for Vec3<S> {
 
 impl<S: Scalar> Mat3<S> {
     /// The identity.
-    #[inline]
+    #[inline(always)]
     pub fn identity() -> Self {
         let (o, z) = (S::one(), S::zero());
         Mat3([[o, z, z], [z, o, z], [z, z, o]])
     }
     /// The zero matrix.
-    #[inline]
+    #[inline(always)]
     pub fn zero() -> Self {
         Mat3([[S::zero(); 3]; 3])
     }
     /// Lift a numeric matrix (row-major).
-    #[inline]
+    #[inline(always)]
     pub fn from_f64(m: [[f64; 3]; 3]) -> Self {
-        Mat3(m.map(|r| r.map(S::from_f64)))
+        let row = |r: [f64; 3]| [S::from_f64(r[0]), S::from_f64(r[1]), S::from_f64(r[2])];
+        Mat3([row(m[0]), row(m[1]), row(m[2])])
     }
     /// The cross-product matrix `[v]ₓ` (`[v]ₓ w = v × w`).
-    #[inline]
+    #[inline(always)]
     pub fn skew(v: Vec3<S>) -> Self {
         let [x, y, z] = v.0;
         let o = S::zero();
         Mat3([[o, -z, y], [z, o, -x], [-y, x, o]])
     }
     /// Row `i`.
-    #[inline]
+    #[inline(always)]
     pub fn row(&self, i: usize) -> Vec3<S> {
         Vec3(self.0[i])
     }
     /// Column `j`.
-    #[inline]
+    #[inline(always)]
     pub fn col(&self, j: usize) -> Vec3<S> {
         Vec3([self.0[0][j], self.0[1][j], self.0[2][j]])
     }
     /// Transpose.
-    #[inline]
+    #[inline(always)]
     pub fn transpose(&self) -> Self {
         let m = &self.0;
         Mat3([
@@ -179,17 +180,17 @@ impl<S: Scalar> Mat3<S> {
         ])
     }
     /// `self · v`.
-    #[inline]
+    #[inline(always)]
     pub fn mul_vec(&self, v: Vec3<S>) -> Vec3<S> {
         Vec3([self.row(0).dot(v), self.row(1).dot(v), self.row(2).dot(v)])
     }
     /// `selfᵀ · v`.
-    #[inline]
+    #[inline(always)]
     pub fn tr_mul_vec(&self, v: Vec3<S>) -> Vec3<S> {
         Vec3([self.col(0).dot(v), self.col(1).dot(v), self.col(2).dot(v)])
     }
     /// `self · o`.
-    #[inline]
+    #[inline(always)]
     pub fn mul_mat(&self, o: &Self) -> Self {
         let c = [o.col(0), o.col(1), o.col(2)];
         Mat3(core::array::from_fn(|i| {
@@ -198,7 +199,7 @@ impl<S: Scalar> Mat3<S> {
         }))
     }
     /// `self · oᵀ`.
-    #[inline]
+    #[inline(always)]
     pub fn mul_tr(&self, o: &Self) -> Self {
         Mat3(core::array::from_fn(|i| {
             let r = self.row(i);
@@ -206,7 +207,7 @@ impl<S: Scalar> Mat3<S> {
         }))
     }
     /// `selfᵀ · o`.
-    #[inline]
+    #[inline(always)]
     pub fn tr_mul(&self, o: &Self) -> Self {
         Mat3(core::array::from_fn(|i| {
             let c = self.col(i);
@@ -215,7 +216,7 @@ impl<S: Scalar> Mat3<S> {
     }
     /// `R · self · Rᵀ` for a symmetric `self`: computes the upper triangle and mirrors it,
     /// so each distinct entry is one expression.
-    #[inline]
+    #[inline(always)]
     pub fn congruence_sym(&self, r: &Mat3<S>) -> Self {
         let rs = r.mul_mat(self);
         let mut out = Mat3::zero();
@@ -229,19 +230,20 @@ impl<S: Scalar> Mat3<S> {
         out
     }
     /// `self · s`.
-    #[inline]
+    #[inline(always)]
     pub fn scale(&self, s: S) -> Self {
-        Mat3(self.0.map(|r| r.map(|x| x * s)))
+        let row = |r: [S; 3]| [r[0] * s, r[1] * s, r[2] * s];
+        Mat3([row(self.0[0]), row(self.0[1]), row(self.0[2])])
     }
     /// Outer product `a bᵀ`.
-    #[inline]
+    #[inline(always)]
     pub fn outer(a: Vec3<S>, b: Vec3<S>) -> Self {
         Mat3(core::array::from_fn(|i| {
             core::array::from_fn(|j| a.0[i] * b.0[j])
         }))
     }
     /// `self + s·I`.
-    #[inline]
+    #[inline(always)]
     pub fn add_diag(&self, s: S) -> Self {
         let mut m = *self;
         for i in 0..3 {
@@ -251,7 +253,7 @@ impl<S: Scalar> Mat3<S> {
     }
     /// Rotation by `angle` (given by its sine and cosine) about a constant unit `axis`
     /// (Rodrigues: `cos·I + (1 − cos)·a aᵀ + sin·[a]ₓ`).
-    #[inline]
+    #[inline(always)]
     pub fn axis_angle(axis: [f64; 3], sin: S, cos: S) -> Self {
         let a = Vec3::<S>::from_f64(axis);
         let one_minus_cos = S::one() - cos;
@@ -261,7 +263,7 @@ impl<S: Scalar> Mat3<S> {
             .add(&Mat3::skew(a).scale(sin))
     }
     /// Entry-wise sum.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::should_implement_trait)]
     pub fn add(&self, o: &Self) -> Self {
         Mat3(core::array::from_fn(|i| {
@@ -269,7 +271,7 @@ impl<S: Scalar> Mat3<S> {
         }))
     }
     /// Entry-wise difference.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::should_implement_trait)]
     pub fn sub(&self, o: &Self) -> Self {
         Mat3(core::array::from_fn(|i| {
@@ -282,7 +284,7 @@ impl<S: Scalar> Mat3<S> {
 
 impl<S: Scalar> Transform<S> {
     /// The identity placement.
-    #[inline]
+    #[inline(always)]
     pub fn identity() -> Self {
         Transform {
             rot: Mat3::identity(),
@@ -290,7 +292,7 @@ impl<S: Scalar> Transform<S> {
         }
     }
     /// Lift a numeric transform.
-    #[inline]
+    #[inline(always)]
     pub fn from_f64(t: &Transform<f64>) -> Self {
         Transform {
             rot: Mat3::from_f64(t.rot.0),
@@ -298,7 +300,7 @@ impl<S: Scalar> Transform<S> {
         }
     }
     /// A pure translation.
-    #[inline]
+    #[inline(always)]
     pub fn from_translation(t: Vec3<S>) -> Self {
         Transform {
             rot: Mat3::identity(),
@@ -306,7 +308,7 @@ impl<S: Scalar> Transform<S> {
         }
     }
     /// `self ∘ o`: with `self = a_m_b` and `o = b_m_c`, returns `a_m_c`.
-    #[inline]
+    #[inline(always)]
     pub fn compose(&self, o: &Self) -> Self {
         Transform {
             rot: self.rot.mul_mat(&o.rot),
@@ -314,7 +316,7 @@ impl<S: Scalar> Transform<S> {
         }
     }
     /// The inverse placement `b_m_a`.
-    #[inline]
+    #[inline(always)]
     pub fn inverse(&self) -> Self {
         let rt = self.rot.transpose();
         Transform {
@@ -323,12 +325,12 @@ impl<S: Scalar> Transform<S> {
         }
     }
     /// A point given in `b`, expressed in `a`.
-    #[inline]
+    #[inline(always)]
     pub fn act_point(&self, p: Vec3<S>) -> Vec3<S> {
         self.rot.mul_vec(p) + self.trans
     }
     /// A motion given in `b`, expressed in `a`.
-    #[inline]
+    #[inline(always)]
     pub fn act_motion(&self, m: &Motion<S>) -> Motion<S> {
         let ang = self.rot.mul_vec(m.ang);
         Motion {
@@ -337,7 +339,7 @@ impl<S: Scalar> Transform<S> {
         }
     }
     /// A motion given in `a`, expressed in `b`.
-    #[inline]
+    #[inline(always)]
     pub fn inv_act_motion(&self, m: &Motion<S>) -> Motion<S> {
         Motion {
             lin: self.rot.tr_mul_vec(m.lin - self.trans.cross(m.ang)),
@@ -345,7 +347,7 @@ impl<S: Scalar> Transform<S> {
         }
     }
     /// A force given in `b`, expressed in `a`.
-    #[inline]
+    #[inline(always)]
     pub fn act_force(&self, f: &Force<S>) -> Force<S> {
         let lin = self.rot.mul_vec(f.lin);
         Force {
@@ -354,7 +356,7 @@ impl<S: Scalar> Transform<S> {
         }
     }
     /// A force given in `a`, expressed in `b`.
-    #[inline]
+    #[inline(always)]
     pub fn inv_act_force(&self, f: &Force<S>) -> Force<S> {
         Force {
             lin: self.rot.tr_mul_vec(f.lin),
@@ -362,7 +364,7 @@ impl<S: Scalar> Transform<S> {
         }
     }
     /// A rigid-body inertia given in `b`, expressed in `a`.
-    #[inline]
+    #[inline(always)]
     pub fn act_inertia(&self, i: &Inertia<S>) -> Inertia<S> {
         let t = self.trans;
         let rh = self.rot.mul_vec(i.first_moment);
@@ -478,7 +480,7 @@ impl Transform<f64> {
 
 impl<S: Scalar> Motion<S> {
     /// The zero motion.
-    #[inline]
+    #[inline(always)]
     pub fn zero() -> Self {
         Motion {
             lin: Vec3::zero(),
@@ -486,7 +488,7 @@ impl<S: Scalar> Motion<S> {
         }
     }
     /// `self · s`.
-    #[inline]
+    #[inline(always)]
     pub fn scale(&self, s: S) -> Self {
         Motion {
             lin: self.lin.scale(s),
@@ -494,7 +496,7 @@ impl<S: Scalar> Motion<S> {
         }
     }
     /// Motion cross product `self × m` (derivative of `m` in a frame moving with `self`).
-    #[inline]
+    #[inline(always)]
     pub fn cross_motion(&self, m: &Motion<S>) -> Motion<S> {
         Motion {
             lin: self.ang.cross(m.lin) + self.lin.cross(m.ang),
@@ -502,7 +504,7 @@ impl<S: Scalar> Motion<S> {
         }
     }
     /// Force cross product `self ×* f`.
-    #[inline]
+    #[inline(always)]
     pub fn cross_force(&self, f: &Force<S>) -> Force<S> {
         Force {
             lin: self.ang.cross(f.lin),
@@ -510,12 +512,12 @@ impl<S: Scalar> Motion<S> {
         }
     }
     /// Power pairing `self · f = v·f + ω·n`.
-    #[inline]
+    #[inline(always)]
     pub fn dot(&self, f: &Force<S>) -> S {
         self.lin.dot(f.lin) + self.ang.dot(f.ang)
     }
     /// Entries `[v; ω]`.
-    #[inline]
+    #[inline(always)]
     pub fn to_array(&self) -> [S; 6] {
         let (l, a) = (self.lin.0, self.ang.0);
         [l[0], l[1], l[2], a[0], a[1], a[2]]
@@ -524,7 +526,7 @@ impl<S: Scalar> Motion<S> {
 
 impl<S: Scalar> Add for Motion<S> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn add(self, o: Self) -> Self {
         Motion {
             lin: self.lin + o.lin,
@@ -534,7 +536,7 @@ impl<S: Scalar> Add for Motion<S> {
 }
 impl<S: Scalar> Sub for Motion<S> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn sub(self, o: Self) -> Self {
         Motion {
             lin: self.lin - o.lin,
@@ -545,7 +547,7 @@ impl<S: Scalar> Sub for Motion<S> {
 
 impl<S: Scalar> Force<S> {
     /// The zero force.
-    #[inline]
+    #[inline(always)]
     pub fn zero() -> Self {
         Force {
             lin: Vec3::zero(),
@@ -553,7 +555,7 @@ impl<S: Scalar> Force<S> {
         }
     }
     /// `self · s`.
-    #[inline]
+    #[inline(always)]
     pub fn scale(&self, s: S) -> Self {
         Force {
             lin: self.lin.scale(s),
@@ -561,13 +563,13 @@ impl<S: Scalar> Force<S> {
         }
     }
     /// Entries `[f; n]`.
-    #[inline]
+    #[inline(always)]
     pub fn to_array(&self) -> [S; 6] {
         let (l, a) = (self.lin.0, self.ang.0);
         [l[0], l[1], l[2], a[0], a[1], a[2]]
     }
     /// From entries `[f; n]`.
-    #[inline]
+    #[inline(always)]
     pub fn from_array(x: [S; 6]) -> Self {
         Force {
             lin: Vec3([x[0], x[1], x[2]]),
@@ -578,7 +580,7 @@ impl<S: Scalar> Force<S> {
 
 impl<S: Scalar> Add for Force<S> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn add(self, o: Self) -> Self {
         Force {
             lin: self.lin + o.lin,
@@ -588,7 +590,7 @@ impl<S: Scalar> Add for Force<S> {
 }
 impl<S: Scalar> Sub for Force<S> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn sub(self, o: Self) -> Self {
         Force {
             lin: self.lin - o.lin,
@@ -597,7 +599,7 @@ impl<S: Scalar> Sub for Force<S> {
     }
 }
 impl<S: Scalar> AddAssign for Force<S> {
-    #[inline]
+    #[inline(always)]
     fn add_assign(&mut self, o: Self) {
         *self = *self + o;
     }
@@ -607,7 +609,7 @@ impl<S: Scalar> AddAssign for Force<S> {
 
 impl<S: Scalar> Inertia<S> {
     /// The zero inertia (a massless body).
-    #[inline]
+    #[inline(always)]
     pub fn zero() -> Self {
         Inertia {
             mass: S::zero(),
@@ -616,7 +618,7 @@ impl<S: Scalar> Inertia<S> {
         }
     }
     /// Lift a numeric inertia.
-    #[inline]
+    #[inline(always)]
     pub fn from_f64(i: &Inertia<f64>) -> Self {
         Inertia {
             mass: S::from_f64(i.mass),
@@ -635,7 +637,7 @@ impl<S: Scalar> Inertia<S> {
         }
     }
     /// Spatial momentum `I · v`.
-    #[inline]
+    #[inline(always)]
     pub fn mul_motion(&self, v: &Motion<S>) -> Force<S> {
         let h = self.first_moment;
         Force {
@@ -644,7 +646,7 @@ impl<S: Scalar> Inertia<S> {
         }
     }
     /// Sum of two inertias in the same frame.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::should_implement_trait)]
     pub fn add(&self, o: &Self) -> Self {
         Inertia {
@@ -657,7 +659,7 @@ impl<S: Scalar> Inertia<S> {
     /// body moving with twist `v` (same frame). It has the inertia form with zero mass:
     /// `ḣ = m v_lin + ω × h`, `İ_o = [ω]ₓ I_o − I_o [ω]ₓ + 2 (h·v_lin) 1 − v_lin hᵀ − h v_linᵀ`
     /// (the second moment of mass points moving at `v_lin + ω × r`).
-    #[inline]
+    #[inline(always)]
     pub fn rate(&self, v: &Motion<S>) -> Inertia<S> {
         let (w, u, h) = (v.ang, v.lin, self.first_moment);
         // [ω]ₓ I_o − I_o [ω]ₓ = K + Kᵀ with K = [ω]ₓ I_o (I_o symmetric), column by column
@@ -703,7 +705,7 @@ impl Inertia<f64> {
 
 impl<S: Scalar> Mat6<S> {
     /// The zero matrix.
-    #[inline]
+    #[inline(always)]
     pub fn zero() -> Self {
         Mat6([[S::zero(); 6]; 6])
     }
@@ -731,7 +733,7 @@ impl<S: Scalar> Mat6<S> {
         (self.block(0, 0), self.block(0, 1), self.block(1, 1))
     }
     /// `self · v`.
-    #[inline]
+    #[inline(always)]
     pub fn mul_motion(&self, v: &Motion<S>) -> Force<S> {
         let x = v.to_array();
         Force::from_array(core::array::from_fn(|i| {
@@ -796,7 +798,7 @@ impl<S: Scalar> Mat6<S> {
 
 impl<S: Scalar> Mul<S> for Motion<S> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn mul(self, s: S) -> Self {
         self.scale(s)
     }

@@ -22,6 +22,7 @@ mod coriolis;
 mod crba;
 mod energy;
 mod kinematics;
+pub(crate) mod lanes;
 mod rnea;
 mod rnea_derivatives;
 
@@ -299,7 +300,7 @@ pub(crate) fn check_work<S>(model: &Model, work: &Work<S>) -> Result<(), Dynamic
 
 /// Joint placements for coordinates `q`: fills `work.parent_m_body` (what the dynamics
 /// recursions need).
-#[inline]
+#[inline(always)]
 pub(crate) fn update_local_placements<S: Scalar>(model: &Model, work: &mut Work<S>, q: &[S]) {
     for (i, joint) in model.joints().iter().enumerate() {
         work.parent_m_body[i + 1] = crate::model::joint_placement(joint, &q[joint.q_range()]);

@@ -60,6 +60,7 @@ pub fn gravity_torque<S: Scalar>(
 /// and both sweeps (each carries three accelerations and three forces), so it costs about
 /// half of three separate calls.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn path_coefficients<S: Scalar>(
     model: &Model,
     work: &mut Work<S>,

@@ -652,7 +652,7 @@ impl Model {
 /// rotate (12 products instead of a 3×3 product), a prismatic joint only moves the origin;
 /// a quaternion becomes a rotation by the polynomial formula (no trigonometry; exact for a
 /// unit quaternion). Used by every algorithm.
-#[inline]
+#[inline(always)]
 pub(crate) fn joint_placement<S: crate::Scalar>(joint: &Joint, q: &[S]) -> Transform<S> {
     let p = Transform::<S>::from_f64(&joint.placement);
     match joint.kind {
@@ -697,7 +697,7 @@ pub(crate) fn joint_placement<S: crate::Scalar>(joint: &Joint, q: &[S]) -> Trans
 
 /// `R0 · R(axis, θ)` from `sin θ`, `cos θ`: for a coordinate axis only two columns of `R0`
 /// rotate in their plane (12 products), otherwise a 3×3 product.
-#[inline]
+#[inline(always)]
 fn rotate_about_axis<S: crate::Scalar>(r0: &Mat3<S>, a: [f64; 3], s: S, c: S) -> Mat3<S> {
     let coordinate_axis = (0..3)
         .find(|&k| (a[k] == 1.0 || a[k] == -1.0) && a[(k + 1) % 3] == 0.0 && a[(k + 2) % 3] == 0.0);

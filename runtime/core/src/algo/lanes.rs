@@ -1,0 +1,276 @@
+//! The generic algorithms over SIMD lanes: the model-driven code, generic over
+//! [`Scalar`], instantiated with a [`Lane`] type evaluates `WIDTH` states per pass (the
+//! generic model's batch methods). Each lane performs the one-state call's operations in
+//! its order (the lane types' `+ − × ÷`, `√` and `sin_cos` are the `f64` ones per lane), so
+//! a batch result is bit-identical to the one-state result.
+//!
+//! The states are gathered into lane values (structure of arrays), the algorithm runs, the
+//! results are scattered back; a last, partial block repeats its last state in the unused
+//! lanes and writes only its own. The body is compiled once per vector width inside a
+//! `#[target_feature]` function chosen at run time ([`crate::scalar::x86_level`]); on other
+//! targets (or without AVX2) there is no lane form and callers go state by state.
+
+use super::{path_coefficients, Work};
+use crate::lanes::Lane;
+use crate::model::Model;
+use crate::scalar::Scalar;
+
+/// Lane-form scratch of one model: the algorithms' [`Work`] over lanes and the gathered
+/// inputs and outputs of one block of states.
+#[derive(Clone, Debug)]
+pub(crate) struct LaneScratch<L> {
+    work: Work<L>,
+    inputs: [Vec<L>; 3],
+    outputs: [Vec<L>; 3],
+}
+
+impl<L: Lane + Scalar> LaneScratch<L> {
+    fn new(model: &Model) -> Self {
+        let (nq, nv) = (model.nq(), model.nv());
+        LaneScratch {
+            work: Work::new(model),
+            inputs: [vec![L::ZERO; nq], vec![L::ZERO; nv], vec![L::ZERO; nv]],
+            outputs: std::array::from_fn(|_| vec![L::ZERO; nv]),
+        }
+    }
+
+    /// Gather `WIDTH` states (from `start`, of `count`) of three inputs into the lanes.
+    #[inline(always)]
+    fn gather(&mut self, inputs: [&[f64]; 3], start: usize, count: usize) {
+        let last = count - 1;
+        for (lanes, x) in self.inputs.iter_mut().zip(inputs) {
+            let width = lanes.len();
+            for (k, lane) in lanes.iter_mut().enumerate() {
+                let mut v = [0.0; 8];
+                for (l, v) in v.iter_mut().enumerate().take(L::WIDTH) {
+                    *v = x[(start + l).min(last) * width + k];
+                }
+                *lane = L::from_array(v);
+            }
+        }
+    }
+
+    /// Scatter the lanes of the three outputs to the block's states (those before `count`).
+    #[inline(always)]
+    fn scatter(&self, outputs: [&mut [f64]; 3], start: usize, count: usize) {
+        let states = (count - start).min(L::WIDTH);
+        for (lanes, y) in self.outputs.iter().zip(outputs) {
+            let width = lanes.len();
+            for (k, lane) in lanes.iter().enumerate() {
+                let v = lane.to_array();
+                for (l, v) in v.iter().enumerate().take(states) {
+                    y[(start + l) * width + k] = *v;
+                }
+            }
+        }
+    }
+
+    /// [`path_coefficients`] at `count` states (one-coordinate joints only: the
+    /// configuration is used as given), inputs checked by the caller.
+    #[inline(always)]
+    fn path_coefficients(
+        &mut self,
+        model: &Model,
+        [q, dq, ddq]: [&[f64]; 3],
+        [a, b, c]: [&mut [f64]; 3],
+        count: usize,
+    ) {
+        for start in (0..count).step_by(L::WIDTH) {
+            self.gather([q, dq, ddq], start, count);
+            let [ql, dql, ddql] = &self.inputs;
+            let [al, bl, cl] = &mut self.outputs;
+            // Sizes are the model's (made for it in `new`): it cannot fail.
+            let sized = path_coefficients(model, &mut self.work, ql, dql, ddql, al, bl, cl);
+            debug_assert!(sized.is_ok());
+            self.scatter([&mut *a, &mut *b, &mut *c], start, count);
+        }
+    }
+}
+
+/// The lane scratch of the widest vector type this CPU runs.
+#[derive(Clone, Debug)]
+pub(crate) enum LaneWork {
+    /// AVX-512: eight states per pass.
+    #[cfg(target_arch = "x86_64")]
+    Eight(Box<LaneScratch<crate::lanes::F64x8>>),
+    /// AVX2: four states per pass.
+    #[cfg(target_arch = "x86_64")]
+    Four(Box<LaneScratch<crate::lanes::F64x4>>),
+}
+
+impl LaneWork {
+    /// Scratch for `model` at this CPU's width; `None` where there is no lane form (then
+    /// go state by state).
+    pub(crate) fn for_this_cpu(model: &Model) -> Option<Self> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use crate::scalar::{x86_level, X86Level};
+            match x86_level() {
+                X86Level::Avx512 => Some(LaneWork::Eight(Box::new(LaneScratch::new(model)))),
+                X86Level::Avx2Fma => Some(LaneWork::Four(Box::new(LaneScratch::new(model)))),
+                X86Level::Baseline => None,
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = model;
+            None
+        }
+    }
+
+    /// `a, b, c` of [`path_coefficients`] at `count` states stored one after another
+    /// (`q`: `count·nq`, the rest `count·nv`; lengths and finiteness checked by the
+    /// caller, one-coordinate joints only).
+    pub(crate) fn path_coefficients(
+        &mut self,
+        model: &Model,
+        inputs: [&[f64]; 3],
+        outputs: [&mut [f64]; 3],
+        count: usize,
+    ) {
+        match self {
+            // SAFETY: the variant was chosen for this CPU's features (`for_this_cpu`).
+            #[cfg(target_arch = "x86_64")]
+            LaneWork::Eight(s) => unsafe {
+                path_coefficients_avx512(s, model, inputs, outputs, count)
+            },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            LaneWork::Four(s) => unsafe {
+                path_coefficients_avx2(s, model, inputs, outputs, count)
+            },
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f,avx512vl")]
+fn path_coefficients_avx512(
+    s: &mut LaneScratch<crate::lanes::F64x8>,
+    model: &Model,
+    inputs: [&[f64]; 3],
+    outputs: [&mut [f64]; 3],
+    count: usize,
+) {
+    s.path_coefficients(model, inputs, outputs, count)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn path_coefficients_avx2(
+    s: &mut LaneScratch<crate::lanes::F64x4>,
+    model: &Model,
+    inputs: [&[f64]; 3],
+    outputs: [&mut [f64]; 3],
+    count: usize,
+) {
+    s.path_coefficients(model, inputs, outputs, count)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::random::SplitMix64;
+
+    /// A chain with every one-coordinate joint kind and axes along and off the frame axes.
+    fn chain() -> Model {
+        let joints = [
+            ("revolute", "0 0 1", "0 0 0.1", "0 0 0"),
+            ("revolute", "1 0 0", "0.1 0 0.2", "0.3 0 0"),
+            ("prismatic", "0 1 0", "0 0.2 0", "0 0.2 0"),
+            ("revolute", "0.6 0 0.8", "0 0 0.3", "0 0 0.5"),
+            ("continuous", "0 1 0", "0.2 0 0", "0.1 0.2 0.3"),
+            ("revolute", "0 0 -1", "0 0.1 0.1", "0 0 0"),
+        ];
+        let mut xml = String::from(r#"<robot name="lanes"><link name="l0"/>"#);
+        for (i, (kind, axis, xyz, rpy)) in joints.iter().enumerate() {
+            let m = 1.0 + i as f64 * 0.3;
+            xml += &format!(
+                r#"<link name="l{c}"><inertial><origin xyz="0.02 0.01 {z}" rpy="0.1 0 0.2"/>
+                <mass value="{m}"/><inertia ixx="0.03" ixy="0.002" ixz="0.001" iyy="0.02"
+                iyz="0.003" izz="0.025"/></inertial></link>
+                <joint name="j{i}" type="{kind}"><parent link="l{i}"/><child link="l{c}"/>
+                <origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>
+                <limit lower="-3" upper="3" effort="10" velocity="2"/></joint>"#,
+                c = i + 1,
+                z = 0.05 * i as f64,
+            );
+        }
+        xml += "</robot>";
+        Model::from_urdf_str(&xml, "lanes.urdf").unwrap()
+    }
+
+    /// The lane form at `count` states against the one-state algorithm, bit for bit; one
+    /// state has an angle beyond the sine's reduction range (that lane goes through libm).
+    fn lanes_equal_the_one_state_algorithm(
+        run: impl Fn(&Model, [&[f64]; 3], [&mut [f64]; 3], usize),
+    ) {
+        let model = chain();
+        let n = model.nv();
+        let mut rng = SplitMix64::new(5);
+        for count in [1, 3, 4, 8, 13] {
+            let mut draw = |scale: f64| -> Vec<f64> {
+                (0..count * n)
+                    .map(|_| scale * (2.0 * rng.uniform() - 1.0))
+                    .collect()
+            };
+            let (mut q, dq, ddq) = (draw(2.0), draw(1.0), draw(3.0));
+            q[(count - 1) * n] = 3e5;
+            let mut out = [
+                vec![0.0; count * n],
+                vec![0.0; count * n],
+                vec![0.0; count * n],
+            ];
+            let [a, b, c] = &mut out;
+            run(&model, [&q, &dq, &ddq], [a, b, c], count);
+            let mut work = Work::<f64>::new(&model);
+            for k in 0..count {
+                let at = k * n..(k + 1) * n;
+                let mut one = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+                let [oa, ob, oc] = &mut one;
+                path_coefficients(
+                    &model,
+                    &mut work,
+                    &q[at.clone()],
+                    &dq[at.clone()],
+                    &ddq[at.clone()],
+                    oa,
+                    ob,
+                    oc,
+                )
+                .unwrap();
+                for (lane, one) in out.iter().zip(&one) {
+                    let lane = &lane[at.clone()];
+                    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(lane), bits(one), "{count} states, state {k}");
+                }
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn four_lanes_equal_the_one_state_algorithm() {
+        if crate::scalar::x86_level() == crate::scalar::X86Level::Baseline {
+            return;
+        }
+        lanes_equal_the_one_state_algorithm(|model, inputs, outputs, count| {
+            let mut s = LaneScratch::<crate::lanes::F64x4>::new(model);
+            // SAFETY: AVX2 and FMA checked above.
+            unsafe { path_coefficients_avx2(&mut s, model, inputs, outputs, count) }
+        });
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn eight_lanes_equal_the_one_state_algorithm() {
+        if crate::scalar::x86_level() != crate::scalar::X86Level::Avx512 {
+            return;
+        }
+        lanes_equal_the_one_state_algorithm(|model, inputs, outputs, count| {
+            let mut s = LaneScratch::<crate::lanes::F64x8>::new(model);
+            // SAFETY: AVX-512 checked above.
+            unsafe { path_coefficients_avx512(&mut s, model, inputs, outputs, count) }
+        });
+    }
+}
