@@ -197,6 +197,26 @@ fn batch_method_errors_name_the_argument_and_the_entry() {
             .unwrap_err()
             .to_string();
         assert!(e.contains("`qdd`") && e.contains("14"), "{e}");
+        // A finite input that overflows at state 2: the result's error, its index in the
+        // whole batch (the generic model's lane form hands such a batch to the one-state
+        // calls).
+        let mut qd = vec![0.1; 21];
+        qd[15] = 1e200;
+        let e = d
+            .inverse_dynamics_batch(&[0.1; 21], &qd, &[0.0; 21], &mut tau)
+            .unwrap_err();
+        assert!(
+            matches!(e, gendyn_core::DynamicsError::NonFiniteResult { name: "tau", index } if (14..21).contains(&index)),
+            "{e}"
+        );
+        let (mut a, mut b, mut c) = (vec![0.0; 21], vec![0.0; 21], vec![0.0; 21]);
+        let e = d
+            .path_coefficients_batch(&[0.1; 21], &qd, &[0.0; 21], &mut a, &mut b, &mut c)
+            .unwrap_err();
+        assert!(
+            matches!(e, gendyn_core::DynamicsError::NonFiniteResult { name: "b", index } if (14..21).contains(&index)),
+            "{e}"
+        );
     }
 }
 

@@ -185,10 +185,7 @@ pub trait Dynamics {
 
     /// [`Dynamics::mass_matrix`] at every state of the batch.
     fn mass_matrix_batch(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError> {
-        let (nq, nv) = (self.nq(), self.nv());
-        for_each_state([("q", q, nq)], [("M", m, nv * nv)], |[q], [m]| {
-            self.mass_matrix(q, m)
-        })
+        each_state::mass_matrix(self, q, m)
     }
     /// [`Dynamics::nonlinear_effects`] at every state of the batch.
     fn nonlinear_effects_batch(
@@ -197,19 +194,11 @@ pub trait Dynamics {
         qd: &[f64],
         h: &mut [f64],
     ) -> Result<(), DynamicsError> {
-        let (nq, nv) = (self.nq(), self.nv());
-        for_each_state(
-            [("q", q, nq), ("qd", qd, nv)],
-            [("h", h, nv)],
-            |[q, qd], [h]| self.nonlinear_effects(q, qd, h),
-        )
+        each_state::nonlinear_effects(self, q, qd, h)
     }
     /// [`Dynamics::gravity_torque`] at every state of the batch.
     fn gravity_torque_batch(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), DynamicsError> {
-        let (nq, nv) = (self.nq(), self.nv());
-        for_each_state([("q", q, nq)], [("g", g, nv)], |[q], [g]| {
-            self.gravity_torque(q, g)
-        })
+        each_state::gravity_torque(self, q, g)
     }
     /// [`Dynamics::inverse_dynamics`] at every state of the batch.
     fn inverse_dynamics_batch(
@@ -219,12 +208,7 @@ pub trait Dynamics {
         qdd: &[f64],
         tau: &mut [f64],
     ) -> Result<(), DynamicsError> {
-        let (nq, nv) = (self.nq(), self.nv());
-        for_each_state(
-            [("q", q, nq), ("qd", qd, nv), ("qdd", qdd, nv)],
-            [("tau", tau, nv)],
-            |[q, qd, qdd], [tau]| self.inverse_dynamics(q, qd, qdd, tau),
-        )
+        each_state::inverse_dynamics(self, q, qd, qdd, tau)
     }
     /// [`Dynamics::forward_dynamics`] at every state of the batch.
     fn forward_dynamics_batch(
@@ -251,11 +235,80 @@ pub trait Dynamics {
         b: &mut [f64],
         c: &mut [f64],
     ) -> Result<(), DynamicsError> {
-        let (nq, nv) = (self.nq(), self.nv());
+        each_state::path_coefficients(self, q, dq, ddq, a, b, c)
+    }
+}
+
+/// The batch methods' defaults, one state at a time (also what [`ModelDynamics`] falls
+/// back to where its lane form does not apply).
+mod each_state {
+    use super::{for_each_state, Dynamics, DynamicsError};
+
+    pub(super) fn mass_matrix<D: Dynamics + ?Sized>(
+        d: &mut D,
+        q: &[f64],
+        m: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (nq, nv) = (d.nq(), d.nv());
+        for_each_state([("q", q, nq)], [("M", m, nv * nv)], |[q], [m]| {
+            d.mass_matrix(q, m)
+        })
+    }
+
+    pub(super) fn nonlinear_effects<D: Dynamics + ?Sized>(
+        d: &mut D,
+        q: &[f64],
+        qd: &[f64],
+        h: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (nq, nv) = (d.nq(), d.nv());
+        for_each_state(
+            [("q", q, nq), ("qd", qd, nv)],
+            [("h", h, nv)],
+            |[q, qd], [h]| d.nonlinear_effects(q, qd, h),
+        )
+    }
+
+    pub(super) fn gravity_torque<D: Dynamics + ?Sized>(
+        d: &mut D,
+        q: &[f64],
+        g: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (nq, nv) = (d.nq(), d.nv());
+        for_each_state([("q", q, nq)], [("g", g, nv)], |[q], [g]| {
+            d.gravity_torque(q, g)
+        })
+    }
+
+    pub(super) fn inverse_dynamics<D: Dynamics + ?Sized>(
+        d: &mut D,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (nq, nv) = (d.nq(), d.nv());
+        for_each_state(
+            [("q", q, nq), ("qd", qd, nv), ("qdd", qdd, nv)],
+            [("tau", tau, nv)],
+            |[q, qd, qdd], [tau]| d.inverse_dynamics(q, qd, qdd, tau),
+        )
+    }
+
+    pub(super) fn path_coefficients<D: Dynamics + ?Sized>(
+        d: &mut D,
+        q: &[f64],
+        dq: &[f64],
+        ddq: &[f64],
+        a: &mut [f64],
+        b: &mut [f64],
+        c: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let (nq, nv) = (d.nq(), d.nv());
         for_each_state(
             [("path", q, nq), ("path_d", dq, nv), ("path_dd", ddq, nv)],
             [("a", a, nv), ("b", b, nv), ("c", c, nv)],
-            |[q, dq, ddq], [a, b, c]| self.path_coefficients(q, dq, ddq, a, b, c),
+            |[q, dq, ddq], [a, b, c]| d.path_coefficients(q, dq, ddq, a, b, c),
         )
     }
 }
@@ -472,6 +525,53 @@ impl ModelDynamics {
     /// The model.
     pub fn model(&self) -> &Model {
         &self.model
+    }
+
+    /// `kernel` at every state of a batch over SIMD lanes, if that applies: the CPU has a
+    /// lane form, every joint has one coordinate, the lengths fit, the inputs are finite.
+    /// `true` when it ran and every result is finite (the mass matrix: the entries
+    /// [`algo::check_mass_matrix`] reads); `false` leaves the caller to go state by state.
+    fn lane_batch(
+        &mut self,
+        kernel: algo::lanes::LaneKernel,
+        inputs: [&[f64]; 3],
+        outputs: [&mut [f64]; 3],
+    ) -> bool {
+        let (win, wout) = (
+            kernel.input_widths(&self.model),
+            kernel.output_widths(&self.model),
+        );
+        let count = inputs[0].len() / win[0].max(1);
+        let fits = |len: usize, width: usize| len == count * width;
+        if win[0] == 0
+            || count == 0
+            || !self.model.is_one_coordinate_per_joint()
+            || !(0..3).all(|k| fits(inputs[k].len(), win[k]) && fits(outputs[k].len(), wout[k]))
+            || !inputs.iter().all(|x| all_finite(x))
+        {
+            return false;
+        }
+        let lanes = self
+            .lanes
+            .get_or_insert_with(|| algo::lanes::LaneWork::for_this_cpu(&self.model));
+        let Some(lanes) = lanes else {
+            return false;
+        };
+        let [y0, y1, y2] = outputs;
+        lanes.run(
+            &self.model,
+            kernel,
+            inputs,
+            [&mut *y0, &mut *y1, &mut *y2],
+            count,
+        );
+        if kernel == algo::lanes::LaneKernel::MassMatrix {
+            let nn = wout[0];
+            y0.chunks(nn.max(1))
+                .all(|m| algo::check_mass_matrix(&self.model, "M", m).is_ok())
+        } else {
+            [&*y0, &*y1, &*y2].iter().all(|x| all_finite(x))
+        }
     }
     /// Change the model's parameters (e.g. add a payload). Its structure (joints and their
     /// kinds) must stay as it is: the buffers are sized for it.
@@ -707,9 +807,49 @@ impl Dynamics for ModelDynamics {
         check_result("b", b)?;
         check_result("c", c)
     }
-    /// Over SIMD lanes (several states per pass, bit for bit the one-state results) where
-    /// the CPU has a lane form and every joint has one coordinate; state by state otherwise,
-    /// and on any bad input or non-finite result (so the error is the one-state call's).
+    // The batch methods below run over SIMD lanes (several states per pass, bit for bit
+    // the one-state results) where the CPU has a lane form and every joint has one
+    // coordinate; state by state otherwise, and on any bad input or non-finite result (so
+    // that the error is the one-state call's).
+    fn mass_matrix_batch(&mut self, q: &[f64], m: &mut [f64]) -> Result<(), DynamicsError> {
+        let kernel = algo::lanes::LaneKernel::MassMatrix;
+        if self.lane_batch(kernel, [q, &[], &[]], [m, &mut [], &mut []]) {
+            return Ok(());
+        }
+        each_state::mass_matrix(self, q, m)
+    }
+    fn nonlinear_effects_batch(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        h: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let kernel = algo::lanes::LaneKernel::NonlinearEffects;
+        if self.lane_batch(kernel, [q, qd, &[]], [h, &mut [], &mut []]) {
+            return Ok(());
+        }
+        each_state::nonlinear_effects(self, q, qd, h)
+    }
+    fn gravity_torque_batch(&mut self, q: &[f64], g: &mut [f64]) -> Result<(), DynamicsError> {
+        let kernel = algo::lanes::LaneKernel::GravityTorque;
+        if self.lane_batch(kernel, [q, &[], &[]], [g, &mut [], &mut []]) {
+            return Ok(());
+        }
+        each_state::gravity_torque(self, q, g)
+    }
+    fn inverse_dynamics_batch(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let kernel = algo::lanes::LaneKernel::InverseDynamics;
+        if self.lane_batch(kernel, [q, qd, qdd], [tau, &mut [], &mut []]) {
+            return Ok(());
+        }
+        each_state::inverse_dynamics(self, q, qd, qdd, tau)
+    }
     fn path_coefficients_batch(
         &mut self,
         q: &[f64],
@@ -719,32 +859,11 @@ impl Dynamics for ModelDynamics {
         b: &mut [f64],
         c: &mut [f64],
     ) -> Result<(), DynamicsError> {
-        let (nq, nv) = (self.model.nq(), self.model.nv());
-        let count = q.len() / nq.max(1);
-        let sizes_fit = nq > 0
-            && q.len() == count * nq
-            && [dq.len(), ddq.len(), a.len(), b.len(), c.len()]
-                .iter()
-                .all(|&l| l == count * nv);
-        let lanes = self
-            .lanes
-            .get_or_insert_with(|| algo::lanes::LaneWork::for_this_cpu(&self.model));
-        if let Some(lanes) = lanes.as_mut().filter(|_| {
-            sizes_fit
-                && count > 0
-                && self.model.is_one_coordinate_per_joint()
-                && [q, dq, ddq].iter().all(|x| all_finite(x))
-        }) {
-            lanes.path_coefficients(&self.model, [q, dq, ddq], [a, b, c], count);
-            if [&*a, &*b, &*c].iter().all(|x| all_finite(x)) {
-                return Ok(());
-            }
+        let kernel = algo::lanes::LaneKernel::PathCoefficients;
+        if self.lane_batch(kernel, [q, dq, ddq], [a, b, c]) {
+            return Ok(());
         }
-        for_each_state(
-            [("path", q, nq), ("path_d", dq, nv), ("path_dd", ddq, nv)],
-            [("a", a, nv), ("b", b, nv), ("c", c, nv)],
-            |[q, dq, ddq], [a, b, c]| self.path_coefficients(q, dq, ddq, a, b, c),
-        )
+        each_state::path_coefficients(self, q, dq, ddq, a, b, c)
     }
     fn forward_dynamics(
         &mut self,

@@ -8,6 +8,7 @@ use crate::spatial::Inertia;
 
 /// `M(q)`, nv×nv column-major. Each distinct entry is computed once and written to both
 /// triangles, so symbolically the matrix is symmetric by construction.
+#[inline(always)]
 pub fn crba<S: Scalar>(
     model: &Model,
     work: &mut Work<S>,

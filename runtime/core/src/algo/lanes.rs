@@ -10,10 +10,47 @@
 //! `#[target_feature]` function chosen at run time ([`crate::scalar::x86_level`]); on other
 //! targets (or without AVX2) there is no lane form and callers go state by state.
 
-use super::{path_coefficients, Work};
+use super::{crba, gravity_torque, nonlinear_effects, path_coefficients, rnea, Work};
 use crate::lanes::Lane;
 use crate::model::Model;
 use crate::scalar::Scalar;
+
+/// The algorithms the generic model's batch methods run over lanes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum LaneKernel {
+    /// [`crba`]: `q` → `M` (`nv²`).
+    MassMatrix,
+    /// [`nonlinear_effects`]: `q, q̇` → `h`.
+    NonlinearEffects,
+    /// [`gravity_torque`]: `q` → `g`.
+    GravityTorque,
+    /// [`rnea`]: `q, q̇, q̈` → `τ`.
+    InverseDynamics,
+    /// [`path_coefficients`]: `γ, γ′, γ″` → `a, b, c`.
+    PathCoefficients,
+}
+
+impl LaneKernel {
+    /// Entries per state of each input (`q` first; unused inputs 0).
+    pub(crate) fn input_widths(self, model: &Model) -> [usize; 3] {
+        let (nq, nv) = (model.nq(), model.nv());
+        match self {
+            LaneKernel::MassMatrix | LaneKernel::GravityTorque => [nq, 0, 0],
+            LaneKernel::NonlinearEffects => [nq, nv, 0],
+            LaneKernel::InverseDynamics | LaneKernel::PathCoefficients => [nq, nv, nv],
+        }
+    }
+
+    /// Entries per state of each output (unused outputs 0).
+    pub(crate) fn output_widths(self, model: &Model) -> [usize; 3] {
+        let nv = model.nv();
+        match self {
+            LaneKernel::MassMatrix => [nv * nv, 0, 0],
+            LaneKernel::PathCoefficients => [nv, nv, nv],
+            _ => [nv, 0, 0],
+        }
+    }
+}
 
 /// Lane-form scratch of one model: the algorithms' [`Work`] over lanes and the gathered
 /// inputs and outputs of one block of states.
@@ -30,17 +67,17 @@ impl<L: Lane + Scalar> LaneScratch<L> {
         LaneScratch {
             work: Work::new(model),
             inputs: [vec![L::ZERO; nq], vec![L::ZERO; nv], vec![L::ZERO; nv]],
-            outputs: std::array::from_fn(|_| vec![L::ZERO; nv]),
+            outputs: [vec![L::ZERO; nv * nv], vec![L::ZERO; nv], vec![L::ZERO; nv]],
         }
     }
 
-    /// Gather `WIDTH` states (from `start`, of `count`) of three inputs into the lanes.
+    /// Gather the block of `WIDTH` states from `start` (of `count`) of each input whose
+    /// width is not 0 into the lanes.
     #[inline(always)]
-    fn gather(&mut self, inputs: [&[f64]; 3], start: usize, count: usize) {
+    fn gather(&mut self, inputs: [&[f64]; 3], widths: [usize; 3], start: usize, count: usize) {
         let last = count - 1;
-        for (lanes, x) in self.inputs.iter_mut().zip(inputs) {
-            let width = lanes.len();
-            for (k, lane) in lanes.iter_mut().enumerate() {
+        for ((lanes, x), width) in self.inputs.iter_mut().zip(inputs).zip(widths) {
+            for (k, lane) in lanes.iter_mut().enumerate().take(width) {
                 let mut v = [0.0; 8];
                 for (l, v) in v.iter_mut().enumerate().take(L::WIDTH) {
                     *v = x[(start + l).min(last) * width + k];
@@ -50,13 +87,13 @@ impl<L: Lane + Scalar> LaneScratch<L> {
         }
     }
 
-    /// Scatter the lanes of the three outputs to the block's states (those before `count`).
+    /// Scatter the lanes of each output whose width is not 0 to the block's states (those
+    /// before `count`).
     #[inline(always)]
-    fn scatter(&self, outputs: [&mut [f64]; 3], start: usize, count: usize) {
+    fn scatter(&self, outputs: [&mut [f64]; 3], widths: [usize; 3], start: usize, count: usize) {
         let states = (count - start).min(L::WIDTH);
-        for (lanes, y) in self.outputs.iter().zip(outputs) {
-            let width = lanes.len();
-            for (k, lane) in lanes.iter().enumerate() {
+        for ((lanes, y), width) in self.outputs.iter().zip(outputs).zip(widths) {
+            for (k, lane) in lanes.iter().enumerate().take(width) {
                 let v = lane.to_array();
                 for (l, v) in v.iter().enumerate().take(states) {
                     y[(start + l) * width + k] = *v;
@@ -65,24 +102,33 @@ impl<L: Lane + Scalar> LaneScratch<L> {
         }
     }
 
-    /// [`path_coefficients`] at `count` states (one-coordinate joints only: the
-    /// configuration is used as given), inputs checked by the caller.
+    /// `kernel` at `count` states (one-coordinate joints only: the configuration is used
+    /// as given), inputs checked by the caller.
     #[inline(always)]
-    fn path_coefficients(
+    fn run(
         &mut self,
         model: &Model,
-        [q, dq, ddq]: [&[f64]; 3],
-        [a, b, c]: [&mut [f64]; 3],
+        kernel: LaneKernel,
+        inputs: [&[f64]; 3],
+        [y0, y1, y2]: [&mut [f64]; 3],
         count: usize,
     ) {
+        let (win, wout) = (kernel.input_widths(model), kernel.output_widths(model));
         for start in (0..count).step_by(L::WIDTH) {
-            self.gather([q, dq, ddq], start, count);
-            let [ql, dql, ddql] = &self.inputs;
-            let [al, bl, cl] = &mut self.outputs;
-            // Sizes are the model's (made for it in `new`): it cannot fail.
-            let sized = path_coefficients(model, &mut self.work, ql, dql, ddql, al, bl, cl);
+            self.gather(inputs, win, start, count);
+            let [q, v, a] = &self.inputs;
+            let [o0, o1, o2] = &mut self.outputs;
+            let (o0, w) = (&mut o0[..wout[0]], &mut self.work);
+            // Sizes are the model's (made for it in `new`): none of these can fail.
+            let sized = match kernel {
+                LaneKernel::MassMatrix => crba(model, w, q, o0),
+                LaneKernel::NonlinearEffects => nonlinear_effects(model, w, q, v, o0),
+                LaneKernel::GravityTorque => gravity_torque(model, w, q, o0),
+                LaneKernel::InverseDynamics => rnea(model, w, q, v, a, o0),
+                LaneKernel::PathCoefficients => path_coefficients(model, w, q, v, a, o0, o1, o2),
+            };
             debug_assert!(sized.is_ok());
-            self.scatter([&mut *a, &mut *b, &mut *c], start, count);
+            self.scatter([&mut *y0, &mut *y1, &mut *y2], wout, start, count);
         }
     }
 }
@@ -118,12 +164,13 @@ impl LaneWork {
         }
     }
 
-    /// `a, b, c` of [`path_coefficients`] at `count` states stored one after another
-    /// (`q`: `count·nq`, the rest `count·nv`; lengths and finiteness checked by the
-    /// caller, one-coordinate joints only).
-    pub(crate) fn path_coefficients(
+    /// `kernel` at `count` states stored one after another (widths
+    /// [`LaneKernel::input_widths`], [`LaneKernel::output_widths`]; lengths and finiteness
+    /// checked by the caller, one-coordinate joints only).
+    pub(crate) fn run(
         &mut self,
         model: &Model,
+        kernel: LaneKernel,
         inputs: [&[f64]; 3],
         outputs: [&mut [f64]; 3],
         count: usize,
@@ -131,40 +178,38 @@ impl LaneWork {
         match self {
             // SAFETY: the variant was chosen for this CPU's features (`for_this_cpu`).
             #[cfg(target_arch = "x86_64")]
-            LaneWork::Eight(s) => unsafe {
-                path_coefficients_avx512(s, model, inputs, outputs, count)
-            },
+            LaneWork::Eight(s) => unsafe { run_avx512(s, model, kernel, inputs, outputs, count) },
             // SAFETY: as above.
             #[cfg(target_arch = "x86_64")]
-            LaneWork::Four(s) => unsafe {
-                path_coefficients_avx2(s, model, inputs, outputs, count)
-            },
+            LaneWork::Four(s) => unsafe { run_avx2(s, model, kernel, inputs, outputs, count) },
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma,avx512f,avx512vl")]
-fn path_coefficients_avx512(
+fn run_avx512(
     s: &mut LaneScratch<crate::lanes::F64x8>,
     model: &Model,
+    kernel: LaneKernel,
     inputs: [&[f64]; 3],
     outputs: [&mut [f64]; 3],
     count: usize,
 ) {
-    s.path_coefficients(model, inputs, outputs, count)
+    s.run(model, kernel, inputs, outputs, count)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn path_coefficients_avx2(
+fn run_avx2(
     s: &mut LaneScratch<crate::lanes::F64x4>,
     model: &Model,
+    kernel: LaneKernel,
     inputs: [&[f64]; 3],
     outputs: [&mut [f64]; 3],
     count: usize,
 ) {
-    s.path_coefficients(model, inputs, outputs, count)
+    s.run(model, kernel, inputs, outputs, count)
 }
 
 #[cfg(test)]
@@ -200,8 +245,10 @@ mod tests {
         Model::from_urdf_str(&xml, "lanes.urdf").unwrap()
     }
 
-    /// The lane form at `count` states against the one-state algorithm, bit for bit; one
-    /// state has an angle beyond the sine's reduction range (that lane goes through libm).
+    /// The lane form of the path coefficients at `count` states against the one-state
+    /// algorithm, bit for bit; one state has an angle beyond the sine's reduction range
+    /// (that lane goes through libm). (The other kernels: `tests/tests/batch.rs`, through
+    /// `ModelDynamics` at this CPU's width.)
     fn lanes_equal_the_one_state_algorithm(
         run: impl Fn(&Model, [&[f64]; 3], [&mut [f64]; 3], usize),
     ) {
@@ -257,7 +304,16 @@ mod tests {
         lanes_equal_the_one_state_algorithm(|model, inputs, outputs, count| {
             let mut s = LaneScratch::<crate::lanes::F64x4>::new(model);
             // SAFETY: AVX2 and FMA checked above.
-            unsafe { path_coefficients_avx2(&mut s, model, inputs, outputs, count) }
+            unsafe {
+                run_avx2(
+                    &mut s,
+                    model,
+                    LaneKernel::PathCoefficients,
+                    inputs,
+                    outputs,
+                    count,
+                )
+            }
         });
     }
 
@@ -270,7 +326,16 @@ mod tests {
         lanes_equal_the_one_state_algorithm(|model, inputs, outputs, count| {
             let mut s = LaneScratch::<crate::lanes::F64x8>::new(model);
             // SAFETY: AVX-512 checked above.
-            unsafe { path_coefficients_avx512(&mut s, model, inputs, outputs, count) }
+            unsafe {
+                run_avx512(
+                    &mut s,
+                    model,
+                    LaneKernel::PathCoefficients,
+                    inputs,
+                    outputs,
+                    count,
+                )
+            }
         });
     }
 }

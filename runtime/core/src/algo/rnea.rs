@@ -8,6 +8,7 @@ use crate::scalar::Scalar;
 use crate::spatial::{Inertia, Motion, Transform, Vec3};
 
 /// `τ = RNEA(q, q̇, q̈)` with the model's gravity.
+#[inline(always)]
 pub fn rnea<S: Scalar>(
     model: &Model,
     work: &mut Work<S>,
@@ -34,6 +35,7 @@ pub fn rnea_with_gravity<S: Scalar>(
 }
 
 /// `h(q, q̇) = C(q, q̇) q̇ + g(q)` (RNEA with `q̈ = 0`).
+#[inline(always)]
 pub fn nonlinear_effects<S: Scalar>(
     model: &Model,
     work: &mut Work<S>,
@@ -45,6 +47,7 @@ pub fn nonlinear_effects<S: Scalar>(
 }
 
 /// `g(q)`, the generalized gravity (RNEA with `q̇ = q̈ = 0`).
+#[inline(always)]
 pub fn gravity_torque<S: Scalar>(
     model: &Model,
     work: &mut Work<S>,
@@ -171,6 +174,7 @@ pub(crate) fn propagate_motion<S: Scalar>(
 }
 
 /// The one RNEA: `None` for `qd`/`qdd` means zero (and skips its terms).
+#[inline(always)]
 fn rnea_general<S: Scalar>(
     model: &Model,
     work: &mut Work<S>,
