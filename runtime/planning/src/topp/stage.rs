@@ -93,7 +93,8 @@ pub(crate) struct StageStore {
 }
 
 /// Buffers kept between solves: the store's slots are the largest arrays of a solve, and
-/// fresh pages cost a fault each (a third of a 1000-stage solve's time on a VM).
+/// fresh pages cost a fault each (a fifth of a 1000-stage interpolation solve's time on a
+/// VM).
 const KEPT_SLOTS: usize = 1 << 18;
 
 thread_local! {
@@ -137,9 +138,7 @@ impl StageStore {
         let stages = table.stages();
         self.reset(Layout::of(table.n, limits, d), stages + 1);
         for i in 0..=stages {
-            let next = (self.layout.next && i < stages)
-                .then(|| (table.point(i + 1), 2.0 * (table.s[i + 1] - table.s[i])));
-            self.write(i, &table.point(i), next.as_ref(), limits);
+            self.write(i, &table.point(i), next_point(table, i, d).as_ref(), limits);
         }
     }
 
@@ -151,10 +150,8 @@ impl StageStore {
         limits: &ToppLimits,
         d: Discretisation,
     ) {
-        let next = (d == Discretisation::Interpolation && i < table.stages())
-            .then(|| (table.point(i + 1), 2.0 * (table.s[i + 1] - table.s[i])));
         self.reset(Layout::of(table.n, limits, d), 1);
-        self.write(0, &table.point(i), next.as_ref(), limits);
+        self.write(0, &table.point(i), next_point(table, i, d).as_ref(), limits);
     }
 
     /// One point's own bounds, `0 ≤ x ≤ min(velocity cap², x_max)`, as a one-stage store.
@@ -269,6 +266,14 @@ impl StageStore {
             violated: bx.violated,
         }
     }
+}
+
+/// The next point of stage `i` and the stage's `2Δ`, where the discretisation takes its
+/// rows (interpolation, `i < N`).
+#[inline(always)]
+fn next_point(table: &PathTable, i: usize, d: Discretisation) -> Option<(Point<'_>, f64)> {
+    (d == Discretisation::Interpolation && i < table.stages())
+        .then(|| (table.point(i + 1), 2.0 * (table.s[i + 1] - table.s[i])))
 }
 
 /// The lines of the rows `lo_j − c_j ≤ (p_j + h r_j) u + r_j x ≤ hi_j − c_j` of one group
@@ -504,26 +509,23 @@ impl StageView<'_> {
 
     /// The rows of the highest lower line and of the lowest upper line at `x` (for
     /// messages; `extra` lines report as [`super::TRANSITION`]); `None` where no line
-    /// bounds that side.
+    /// bounds that side. The same choice as [`StageView::envelope`]'s.
     pub fn binding_rows(
         &self,
         x: f64,
         extra: Option<(&Line, &Line)>,
     ) -> (Option<u32>, Option<u32>) {
-        let pick = |alpha: &[f64], extra: Option<&Line>, lower: bool| {
-            let mut best: Option<(f64, u32)> = None;
-            let slots = (0..alpha.len()).map(|k| (alpha[k] + self.beta[k] * x, self.layout.row(k)));
-            let extra = extra.map(|e| (e.alpha + e.beta * x, super::TRANSITION));
-            for (v, row) in slots.chain(extra).filter(|(v, _)| v.is_finite()) {
-                if best.is_none_or(|(b, _)| if lower { v > b } else { v < b }) {
-                    best = Some((v, row));
-                }
+        let (lo, lo_k, hi, hi_k) = self.slot_envelope(x);
+        let pick = |v: f64, k: usize, extra: Option<&Line>, lower: bool| {
+            let slot = v.is_finite().then(|| self.layout.row(k));
+            match extra.map(|e| e.alpha + e.beta * x) {
+                Some(e) if (lower && e > v) || (!lower && e < v) => Some(super::TRANSITION),
+                _ => slot,
             }
-            best.map(|(_, r)| r)
         };
         (
-            pick(self.lower, extra.map(|e| e.0), true),
-            pick(self.upper, extra.map(|e| e.1), false),
+            pick(lo, lo_k, extra.map(|e| e.0), true),
+            pick(hi, hi_k, extra.map(|e| e.1), false),
         )
     }
 
@@ -927,6 +929,37 @@ mod tests {
                         assert!(near, "trial {trial} row {j}: {t} not at {want:?}");
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn the_binding_rows_are_those_of_the_highest_and_lowest_lines() {
+        let (table, limits) = table(5, 12, 8);
+        let mut store = StageStore::default();
+        store.build(&table, &limits, Discretisation::Interpolation);
+        let extra = transition(0.1, (0.2, 0.9));
+        for i in 0..table.stages() {
+            let view = store.view(i);
+            for (x, e) in [(0.0, None), (0.3, Some((&extra.0, &extra.1))), (0.8, None)] {
+                // Every finite line with its row, the move's last; the first best wins.
+                let best = |alpha: &[f64], e: Option<&Line>, lower: bool| {
+                    let lines = (0..alpha.len())
+                        .map(|k| (alpha[k] + view.beta[k] * x, view.layout.row(k)))
+                        .chain(e.map(|e| (e.alpha + e.beta * x, crate::topp::TRANSITION)));
+                    let mut out: Option<(f64, u32)> = None;
+                    for (v, row) in lines.filter(|(v, _)| v.is_finite()) {
+                        if out.is_none_or(|(b, _)| if lower { v > b } else { v < b }) {
+                            out = Some((v, row));
+                        }
+                    }
+                    out.map(|(_, row)| row)
+                };
+                let want = (
+                    best(view.lower, e.map(|e| e.0), true),
+                    best(view.upper, e.map(|e| e.1), false),
+                );
+                assert_eq!(view.binding_rows(x, e), want, "stage {i}, x = {x}");
             }
         }
     }
