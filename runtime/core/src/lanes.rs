@@ -8,8 +8,8 @@
 //! - [`F64x8`] (x86-64): one AVX-512 `__m512d`, eight states; used inside AVX-512 functions;
 //! - [`Lanes<W>`]: a plain `[f64; W]`, operation by operation per lane, for every other target.
 //!
-//! Each lane type is also a [`crate::Scalar`], so the generic algorithms run over lanes as
-//! well (`algo::lanes`: the generic model's batch methods).
+//! The two vector types are also [`crate::Scalar`]s, so the generic algorithms run over
+//! lanes as well (`algo::lanes`: the generic model's batch methods).
 //!
 //! The vector types hold a vector register's value, so their arithmetic is one vector
 //! instruction per operation from the start: the compiler has nothing to re-vectorise (the
@@ -284,31 +284,32 @@ lane_operators!(
     (Div, div, |a: Lanes<W>, b| a.zip(b, |x, y| x / y))
 );
 
-/// A lane type as a [`crate::Scalar`], so the generic (model-driven) algorithms run over
-/// `WIDTH` states at once (the generic model's batch methods): the same `+ − × ÷`, `√` and
-/// [`Lane::sin_cos`] per lane as the `f64` scalar, so each lane's result is the one-state
-/// call's, bit for bit.
+/// A vector lane type as a [`crate::Scalar`], so the generic (model-driven) algorithms run
+/// over `WIDTH` states at once (the generic model's batch methods): the same `+ − × ÷`, `√`
+/// and [`Lane::sin_cos`] per lane as the `f64` scalar, so each lane's result is the
+/// one-state call's, bit for bit.
+#[cfg(target_arch = "x86_64")]
 macro_rules! lane_scalar {
-    ([$($generic:tt)*] $lane:ty) => {
-        impl<$($generic)*> core::ops::AddAssign for $lane {
+    ($lane:ty) => {
+        impl core::ops::AddAssign for $lane {
             #[inline(always)]
             fn add_assign(&mut self, o: Self) {
                 *self = *self + o;
             }
         }
-        impl<$($generic)*> core::ops::SubAssign for $lane {
+        impl core::ops::SubAssign for $lane {
             #[inline(always)]
             fn sub_assign(&mut self, o: Self) {
                 *self = *self - o;
             }
         }
-        impl<$($generic)*> core::ops::MulAssign for $lane {
+        impl core::ops::MulAssign for $lane {
             #[inline(always)]
             fn mul_assign(&mut self, o: Self) {
                 *self = *self * o;
             }
         }
-        impl<$($generic)*> crate::Scalar for $lane {
+        impl crate::Scalar for $lane {
             #[inline(always)]
             fn from_f64(x: f64) -> Self {
                 <$lane>::from(x)
@@ -325,11 +326,10 @@ macro_rules! lane_scalar {
     };
 }
 
-lane_scalar!([const W: usize] Lanes<W>);
 #[cfg(target_arch = "x86_64")]
-lane_scalar!([] F64x4);
+lane_scalar!(F64x4);
 #[cfg(target_arch = "x86_64")]
-lane_scalar!([] F64x8);
+lane_scalar!(F64x8);
 
 #[cfg(target_arch = "x86_64")]
 pub use x86::{F64x4, F64x8};
@@ -391,11 +391,10 @@ mod x86 {
         let k = shifted - MAGIC;
         let r = ((x - k * P1) - k * P2) - k * P3;
         let z = r * r;
-        let horner = |c: &[f64; 6]| horner(c, z);
-        let sin_r = r + r * z * horner(&crate::scalar::SIN);
+        let sin_r = r + r * z * horner(&crate::scalar::SIN, z);
         let hz = 0.5 * z;
         let w = 1.0 - hz;
-        let cos_r = w + (((1.0 - w) - hz) + z * z * horner(&crate::scalar::COS));
+        let cos_r = w + (((1.0 - w) - hz) + z * z * horner(&crate::scalar::COS, z));
         L::apply_quadrant(shifted, sin_r, cos_r)
     }
 

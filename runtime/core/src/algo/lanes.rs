@@ -245,51 +245,61 @@ mod tests {
         Model::from_urdf_str(&xml, "lanes.urdf").unwrap()
     }
 
-    /// The lane form of the path coefficients at `count` states against the one-state
-    /// algorithm, bit for bit; one state has an angle beyond the sine's reduction range
-    /// (that lane goes through libm). (The other kernels: `tests/tests/batch.rs`, through
-    /// `ModelDynamics` at this CPU's width.)
+    /// Every lane kernel at `count` states against the one-state algorithm, bit for bit;
+    /// one state has an angle beyond the sine's reduction range (that lane goes through
+    /// libm).
     fn lanes_equal_the_one_state_algorithm(
-        run: impl Fn(&Model, [&[f64]; 3], [&mut [f64]; 3], usize),
+        run: impl Fn(&Model, LaneKernel, [&[f64]; 3], [&mut [f64]; 3], usize),
     ) {
+        use super::super::{crba, gravity_torque, nonlinear_effects, rnea};
         let model = chain();
-        let n = model.nv();
         let mut rng = SplitMix64::new(5);
-        for count in [1, 3, 4, 8, 13] {
-            let mut draw = |scale: f64| -> Vec<f64> {
-                (0..count * n)
-                    .map(|_| scale * (2.0 * rng.uniform() - 1.0))
-                    .collect()
-            };
-            let (mut q, dq, ddq) = (draw(2.0), draw(1.0), draw(3.0));
-            q[(count - 1) * n] = 3e5;
-            let mut out = [
-                vec![0.0; count * n],
-                vec![0.0; count * n],
-                vec![0.0; count * n],
-            ];
-            let [a, b, c] = &mut out;
-            run(&model, [&q, &dq, &ddq], [a, b, c], count);
-            let mut work = Work::<f64>::new(&model);
-            for k in 0..count {
-                let at = k * n..(k + 1) * n;
-                let mut one = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
-                let [oa, ob, oc] = &mut one;
-                path_coefficients(
-                    &model,
-                    &mut work,
-                    &q[at.clone()],
-                    &dq[at.clone()],
-                    &ddq[at.clone()],
-                    oa,
-                    ob,
-                    oc,
-                )
-                .unwrap();
-                for (lane, one) in out.iter().zip(&one) {
-                    let lane = &lane[at.clone()];
-                    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                    assert_eq!(bits(lane), bits(one), "{count} states, state {k}");
+        let kernels = [
+            LaneKernel::MassMatrix,
+            LaneKernel::NonlinearEffects,
+            LaneKernel::GravityTorque,
+            LaneKernel::InverseDynamics,
+            LaneKernel::PathCoefficients,
+        ];
+        for kernel in kernels {
+            let (win, wout) = (kernel.input_widths(&model), kernel.output_widths(&model));
+            for count in [1, 3, 4, 8, 13] {
+                let mut x: [Vec<f64>; 3] = std::array::from_fn(|k| {
+                    (0..count * win[k])
+                        .map(|_| (1.0 + k as f64) * (2.0 * rng.uniform() - 1.0))
+                        .collect()
+                });
+                x[0][(count - 1) * win[0]] = 3e5;
+                let mut out: [Vec<f64>; 3] = std::array::from_fn(|k| vec![0.0; count * wout[k]]);
+                let [y0, y1, y2] = &mut out;
+                run(&model, kernel, [&x[0], &x[1], &x[2]], [y0, y1, y2], count);
+                let mut work = Work::<f64>::new(&model);
+                for s in 0..count {
+                    let at = |k: usize| &x[k][s * win[k]..(s + 1) * win[k]];
+                    let mut one: [Vec<f64>; 3] = std::array::from_fn(|k| vec![0.0; wout[k]]);
+                    let [o0, o1, o2] = &mut one;
+                    let w = &mut work;
+                    match kernel {
+                        LaneKernel::MassMatrix => crba(&model, w, at(0), o0),
+                        LaneKernel::NonlinearEffects => {
+                            nonlinear_effects(&model, w, at(0), at(1), o0)
+                        }
+                        LaneKernel::GravityTorque => gravity_torque(&model, w, at(0), o0),
+                        LaneKernel::InverseDynamics => rnea(&model, w, at(0), at(1), at(2), o0),
+                        LaneKernel::PathCoefficients => {
+                            path_coefficients(&model, w, at(0), at(1), at(2), o0, o1, o2)
+                        }
+                    }
+                    .unwrap();
+                    for k in 0..3 {
+                        let lane = &out[k][s * wout[k]..(s + 1) * wout[k]];
+                        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(
+                            bits(lane),
+                            bits(&one[k]),
+                            "{kernel:?}, {count} states, state {s}, output {k}"
+                        );
+                    }
                 }
             }
         }
@@ -301,19 +311,10 @@ mod tests {
         if crate::scalar::x86_level() == crate::scalar::X86Level::Baseline {
             return;
         }
-        lanes_equal_the_one_state_algorithm(|model, inputs, outputs, count| {
+        lanes_equal_the_one_state_algorithm(|model, kernel, inputs, outputs, count| {
             let mut s = LaneScratch::<crate::lanes::F64x4>::new(model);
             // SAFETY: AVX2 and FMA checked above.
-            unsafe {
-                run_avx2(
-                    &mut s,
-                    model,
-                    LaneKernel::PathCoefficients,
-                    inputs,
-                    outputs,
-                    count,
-                )
-            }
+            unsafe { run_avx2(&mut s, model, kernel, inputs, outputs, count) }
         });
     }
 
@@ -323,19 +324,10 @@ mod tests {
         if crate::scalar::x86_level() != crate::scalar::X86Level::Avx512 {
             return;
         }
-        lanes_equal_the_one_state_algorithm(|model, inputs, outputs, count| {
+        lanes_equal_the_one_state_algorithm(|model, kernel, inputs, outputs, count| {
             let mut s = LaneScratch::<crate::lanes::F64x8>::new(model);
             // SAFETY: AVX-512 checked above.
-            unsafe {
-                run_avx512(
-                    &mut s,
-                    model,
-                    LaneKernel::PathCoefficients,
-                    inputs,
-                    outputs,
-                    count,
-                )
-            }
+            unsafe { run_avx512(&mut s, model, kernel, inputs, outputs, count) }
         });
     }
 }
