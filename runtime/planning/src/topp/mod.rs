@@ -1131,26 +1131,28 @@ pub fn solve(
         limits.velocity.clone(),
         limits.acceleration.clone(),
     )?;
-    // The stages' buffers, reused by every round of the refinement and kept for the
+    // The stages' buffers: `last` holds the last solve's stages (a refinement round copies
+    // those it kept), `next` is built. Both are reused by every round and kept for the
     // thread's next solve.
-    let mut store = StageStore::from_thread();
+    let (mut next, mut last) = (StageStore::from_thread(), StageStore::from_thread());
     let solved = refine::solve_on_grids(
         uniform_grid(path, options.stages),
         &limits,
         options,
         &mut |grid, reuse| PathTable::on_grid(robot, path, grid, reuse),
-        &mut |table| {
+        &mut |table, prior| {
             let mut stages = stages::LineStages::new(
                 table,
                 &limits,
                 options.discretisation,
-                std::mem::take(&mut store),
+                std::mem::take(&mut next),
+                prior.map(|p| (&last, &p.kept[..])),
             );
             let profile = match options.method {
-                Method::Reach => reach::solve(table, &mut stages, options),
+                Method::Reach => reach::solve(table, &mut stages, options, prior),
                 Method::Integrate => integrate::solve(table, &limits, &mut stages, options),
             };
-            store = stages.into_store();
+            next = std::mem::replace(&mut last, stages.into_store());
             profile
         },
         &mut |table, i| {
@@ -1160,7 +1162,8 @@ pub fn solve(
                 .is_some()
         },
     );
-    store.keep_for_thread();
+    next.keep_for_thread();
+    last.keep_for_thread();
     let (table, profile, grid) = solved?;
     ToppSolution::new(table, limits, *options, profile, grid)
 }
@@ -1208,10 +1211,12 @@ pub fn solve_general(
             table.faces = general::FaceCoordinates::new(&table, &limits);
             Ok(table)
         },
-        &mut |table| {
+        &mut |table, _| {
+            // No answers carried over: the stage LPs warm-start from the last stage's
+            // basis, so a stage's answer may differ in its last bits between grids.
             let mut stages = general::LpStages::new(table, &limits, options.discretisation);
             let profile = match options.method {
-                Method::Reach => reach::solve(table, &mut stages, options),
+                Method::Reach => reach::solve(table, &mut stages, options, None),
                 Method::Integrate => integrate::solve(table, &limits, &mut stages, options),
             };
             lp_solves += stages.solves;

@@ -3,7 +3,14 @@
 //! `K_N = {sd_end²}`, then a forward greedy pass from `x₀ = sd_start²` taking at every stage
 //! the largest admissible `u` that keeps `x_{i+1}` in `K_{i+1}`. Both passes solve each stage
 //! exactly through [`Stages`] (the closed-form lines or the general LP).
+//!
+//! In a refinement round ([`Prior`]) a stage the last grid had is not solved again where its
+//! input is the last round's, bit for bit: `K_i` is copied where `K_{i+1}` is, and the
+//! forward step where `x_i` and `K_{i+1}` are. Only the bisected stages and the stages
+//! whose neighbours' answers changed are solved; the profile is the one a solve from
+//! scratch gives on the same grid.
 
+use super::refine::Prior;
 use super::stages::Stages;
 use super::{PathTable, Profile, ToppError, ToppOptions};
 
@@ -36,16 +43,31 @@ pub(crate) fn end_set<S: Stages + ?Sized>(
     }
 }
 
-/// The backward pass: controllable sets `K_0 … K_N`.
+/// Whether two answers are the same bits.
+fn same(a: (f64, f64), b: (f64, f64)) -> bool {
+    a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits()
+}
+
+/// The backward pass: controllable sets `K_0 … K_N` (copied from `prior` where its stage and
+/// `K_{i+1}` are the same).
 fn controllable_sets<S: Stages + ?Sized>(
     table: &PathTable,
     stages: &mut S,
     options: &ToppOptions,
+    prior: Option<&Prior<'_>>,
 ) -> Result<Vec<(f64, f64)>, ToppError> {
     let n_stages = table.stages();
     let mut k = vec![(0.0, 0.0); n_stages + 1];
     k[n_stages] = end_set(table, stages, options)?;
     for i in (0..n_stages).rev() {
+        if let Some(p) = prior {
+            if let Some(j) = p.kept[i] {
+                if same(k[i + 1], p.profile.envelope[j + 1]) {
+                    k[i] = p.profile.envelope[j];
+                    continue;
+                }
+            }
+        }
         let next = Some(k[i + 1]);
         match (stages.min_x(i, next), stages.max_x(i, next)) {
             (Some(lo), Some(hi)) => k[i] = (lo, hi.max(lo)),
@@ -98,14 +120,16 @@ fn rest_error<S: Stages + ?Sized>(
         })
 }
 
-/// Solve by reachability.
+/// Solve by reachability; `prior`: a refinement round's link to the last (its answers are
+/// reused where they are this grid's).
 pub(crate) fn solve<S: Stages + ?Sized>(
     table: &PathTable,
     stages: &mut S,
     options: &ToppOptions,
+    prior: Option<&Prior<'_>>,
 ) -> Result<Profile, ToppError> {
     let n_stages = table.stages();
-    let k = controllable_sets(table, stages, options)?;
+    let k = controllable_sets(table, stages, options, prior)?;
     let x0 = options.sd_start * options.sd_start;
     if x0 < k[0].0 * (1.0 - 1e-9) || x0 > k[0].1 * (1.0 + 1e-9) {
         if x0 == 0.0 {
@@ -127,6 +151,16 @@ pub(crate) fn solve<S: Stages + ?Sized>(
     let mut u = vec![0.0; n_stages];
     x[0] = x0.clamp(k[0].0, k[0].1);
     for i in 0..n_stages {
+        if let Some(p) = prior {
+            if let Some(j) = p.kept[i] {
+                let last = p.profile;
+                if x[i].to_bits() == last.x[j].to_bits() && same(k[i + 1], last.envelope[j + 1]) {
+                    x[i + 1] = last.x[j + 1];
+                    u[i] = last.u[j];
+                    continue;
+                }
+            }
+        }
         let two_delta = 2.0 * (table.s[i + 1] - table.s[i]);
         let next = Some(k[i + 1]);
         let Some(u_hi) = stages.u_max(i, x[i], next) else {

@@ -97,48 +97,101 @@ pub(crate) struct StageStore {
 /// VM).
 const KEPT_SLOTS: usize = 1 << 18;
 
+/// Stores kept per thread: a refinement round's and the last round's.
+const KEPT_STORES: usize = 2;
+
 thread_local! {
-    static KEPT: std::cell::Cell<Option<StageStore>> = const { std::cell::Cell::new(None) };
+    static KEPT: std::cell::RefCell<Vec<StageStore>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 impl StageStore {
     /// The buffers the thread's last solve left ([`StageStore::keep_for_thread`]), or new
     /// ones.
     pub(crate) fn from_thread() -> Self {
-        KEPT.take().unwrap_or_default()
+        KEPT.with_borrow_mut(|kept| kept.pop()).unwrap_or_default()
     }
 
     /// Keep the buffers for the thread's next solve, unless they are large (over
     /// `KEPT_SLOTS` slots, 6 MiB: a solve of ~16 000 interpolation stages).
     pub(crate) fn keep_for_thread(self) {
         if self.beta.capacity() <= KEPT_SLOTS {
-            KEPT.set(Some(self));
+            KEPT.with_borrow_mut(|kept| {
+                if kept.len() < KEPT_STORES {
+                    kept.push(self);
+                }
+            });
         }
     }
 
     /// The `N + 1` stages of a table under a discretisation (stage `N`: the last point
-    /// alone), reusing this store's buffers.
-    pub(crate) fn build(&mut self, table: &PathTable, limits: &ToppLimits, d: Discretisation) {
+    /// alone), reusing this store's buffers. With `kept`, `(last, kept)`: `last` holds the
+    /// previous round's stages and `kept[i] = Some(j)` says stage `i` is its stage `j` (the
+    /// same points and length, [`crate::topp::refine`]), whose lines are copied, not built.
+    pub(crate) fn build(
+        &mut self,
+        table: &PathTable,
+        limits: &ToppLimits,
+        d: Discretisation,
+        kept: Option<(&StageStore, &[Option<usize>])>,
+    ) {
         #[cfg(target_arch = "x86_64")]
         if gendyn_core::scalar::x86_level() != gendyn_core::scalar::X86Level::Baseline {
             // SAFETY: the CPU has AVX2 and FMA (checked above).
-            return unsafe { self.build_avx2(table, limits, d) };
+            return unsafe { self.build_avx2(table, limits, d, kept) };
         }
-        self.build_body(table, limits, d)
+        self.build_body(table, limits, d, kept)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn build_avx2(&mut self, table: &PathTable, limits: &ToppLimits, d: Discretisation) {
-        self.build_body(table, limits, d)
+    fn build_avx2(
+        &mut self,
+        table: &PathTable,
+        limits: &ToppLimits,
+        d: Discretisation,
+        kept: Option<(&StageStore, &[Option<usize>])>,
+    ) {
+        self.build_body(table, limits, d, kept)
     }
 
     #[inline(always)]
-    fn build_body(&mut self, table: &PathTable, limits: &ToppLimits, d: Discretisation) {
+    fn build_body(
+        &mut self,
+        table: &PathTable,
+        limits: &ToppLimits,
+        d: Discretisation,
+        kept: Option<(&StageStore, &[Option<usize>])>,
+    ) {
         let stages = table.stages();
-        self.reset(Layout::of(table.n, limits, d), stages + 1);
-        for i in 0..=stages {
-            self.write(i, &table.point(i), next_point(table, i, d).as_ref(), limits);
+        let layout = Layout::of(table.n, limits, d);
+        self.reset(layout, stages + 1);
+        // Stages built from the table: all of them unless the last round's store has this
+        // layout.
+        let kept = kept.filter(|(last, kept)| last.layout == layout && kept.len() == stages + 1);
+        let Some((last, kept)) = kept else {
+            for i in 0..=stages {
+                self.write(i, &table.point(i), next_point(table, i, d).as_ref(), limits);
+            }
+            return;
+        };
+        let w = self.width;
+        let mut i = 0;
+        while i <= stages {
+            let Some(j) = kept[i] else {
+                self.write(i, &table.point(i), next_point(table, i, d).as_ref(), limits);
+                i += 1;
+                continue;
+            };
+            // A run of kept stages that were consecutive in the last round: one copy each.
+            let run = (i..=stages)
+                .take_while(|&k| kept[k] == Some(j + (k - i)))
+                .count();
+            let (to, from) = (i * w..(i + run) * w, j * w..(j + run) * w);
+            self.beta[to.clone()].copy_from_slice(&last.beta[from.clone()]);
+            self.lower[to.clone()].copy_from_slice(&last.lower[from.clone()]);
+            self.upper[to].copy_from_slice(&last.upper[from]);
+            self.boxes[i..i + run].copy_from_slice(&last.boxes[j..j + run]);
+            i += run;
         }
     }
 
@@ -801,7 +854,7 @@ mod tests {
         ] {
             let (table, limits) = table(7, 60, seed);
             let mut store = StageStore::default();
-            store.build(&table, &limits, d);
+            store.build(&table, &limits, d, None);
             let mut seen = 0;
             for i in 0..table.s.len() {
                 let view = store.view(i);
@@ -846,18 +899,18 @@ mod tests {
         let k = 2 * table.n + 1;
         (table.a[k], table.b[k], table.c[k]) = (0.0, 0.0, 6.0);
         let mut store = StageStore::default();
-        store.build(&table, &limits, Discretisation::Collocation);
+        store.build(&table, &limits, Discretisation::Collocation, None);
         let view = store.view(2);
         assert_eq!(view.violated, Some(1));
         assert_eq!(view.max_x(None), None);
         assert_eq!(view.min_x(None), None);
         // Within the bound, the row only drops out (its slot neutral).
         table.c[k] = 4.0;
-        store.build(&table, &limits, Discretisation::Collocation);
+        store.build(&table, &limits, Discretisation::Collocation, None);
         assert_eq!(store.view(2).violated, None);
         // A row with inertia but no speed term bounds x through the box.
         (table.a[k], table.b[k], table.c[k]) = (0.0, 2.0, 1.0);
-        store.build(&table, &limits, Discretisation::Collocation);
+        store.build(&table, &limits, Discretisation::Collocation, None);
         let view = store.view(2);
         assert!(view.x_hi <= (5.0 - 1.0) / 2.0);
     }
@@ -937,7 +990,7 @@ mod tests {
     fn the_binding_rows_are_those_of_the_highest_and_lowest_lines() {
         let (table, limits) = table(5, 12, 8);
         let mut store = StageStore::default();
-        store.build(&table, &limits, Discretisation::Interpolation);
+        store.build(&table, &limits, Discretisation::Interpolation, None);
         let extra = transition(0.1, (0.2, 0.9));
         for i in 0..table.stages() {
             let view = store.view(i);
@@ -980,9 +1033,9 @@ mod tests {
             (&small, &no_acc, Discretisation::Interpolation),
             (&big, &no_acc, Discretisation::Interpolation),
         ] {
-            reused.build(t, l, d);
+            reused.build(t, l, d, None);
             let mut fresh = StageStore::default();
-            fresh.build(t, l, d);
+            fresh.build(t, l, d, None);
             assert_eq!(reused.width, fresh.width);
             for i in 0..t.s.len() {
                 let (a, b) = (reused.view(i), fresh.view(i));

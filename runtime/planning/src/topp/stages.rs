@@ -45,14 +45,16 @@ pub(crate) struct LineStages<'a> {
 
 impl<'a> LineStages<'a> {
     /// Build the `N + 1` stages in `store`'s buffers (a refinement round reuses the last
-    /// round's: [`LineStages::into_store`]).
+    /// round's buffers, [`LineStages::into_store`], and with `kept` copies the lines of the
+    /// stages it kept from the last round's store: [`StageStore::build`]).
     pub fn new(
         table: &'a PathTable,
         limits: &'a ToppLimits,
         d: Discretisation,
         mut store: StageStore,
+        kept: Option<(&StageStore, &[Option<usize>])>,
     ) -> Self {
-        store.build(table, limits, d);
+        store.build(table, limits, d, kept);
         LineStages {
             table,
             limits,
