@@ -8,6 +8,7 @@
 use crate::diff;
 use crate::graph::{Graph, Sym};
 use gendyn_core::algo::{self, Work};
+use gendyn_core::tree_factor::TreeFactor;
 use gendyn_core::{configuration, Model, Scalar};
 
 /// The shape of one returned value of a kernel.
@@ -323,11 +324,14 @@ pub fn inverse_dynamics_derivatives(model: &Model) -> Kernel {
         })
 }
 
-/// `∂q̈/∂q`, `∂q̈/∂q̇` and `∂q̈/∂τ = M⁻¹` of ABA at `(q, q̇, τ)` (Pinocchio's
+/// `∂q̈/∂q`, `∂q̈/∂q̇` and `∂q̈/∂τ = M⁻¹` of forward dynamics at `(q, q̇, τ)` (Pinocchio's
 /// `computeABADerivatives`). As Pinocchio does, through the implicit relation
 /// `τ = RNEA(q, q̇, q̈(q, q̇, τ))`: `∂q̈/∂q = −M⁻¹ ∂RNEA/∂q`, `∂q̈/∂q̇ = −M⁻¹ ∂RNEA/∂q̇` at
-/// `q̈ = ABA(q, q̇, τ)`, with `M⁻¹ = ∂ABA/∂τ` by forward sweeps (ABA is affine in τ).
-/// Half the operations of differentiating ABA itself.
+/// `q̈ = M⁻¹(τ − h)`. `M` is factored along the velocity tree ([`TreeFactor`]: no fill-in,
+/// each solve along a coordinate's ancestors), and the `3n` right-hand sides
+/// (`−∂RNEA/∂q`, `−∂RNEA/∂q̇`, `I`) go through its solves as one block: a sixth to a fifth
+/// fewer operations than `M⁻¹ = ∂ABA/∂τ` by forward sweeps of ABA and an explicit product
+/// (Panda 10 695 → 8 815, Solo-12 34 157 → 27 315).
 pub fn forward_dynamics_derivatives(model: &Model) -> Kernel {
     let n = model.nv();
     build("forward_dynamics_derivatives",
@@ -338,25 +342,39 @@ pub fn forward_dynamics_derivatives(model: &Model) -> Kernel {
             ("dqdd_dqd".into(), PartShape::Matrix(n, n)),
             ("dqdd_dtau".into(), PartShape::Matrix(n, n)),
         ], |x| {
+            let (q, qd, tau) = (&x[0], &x[1], &x[2]);
             let mut w = Work::new(model);
-            let mut a = vec![Sym::zero(); n];
-            algo::aba(model, &mut w, &x[0], &x[1], &x[2], &mut a).expect(SYMBOLIC);
-            let minv = diff::jacobian(&a, &x[2]);
-            let mut partials = vec![Sym::zero(); 2 * n * n];
-            let (dq, dv) = partials.split_at_mut(n * n);
-            algo::rnea_derivatives(model, &mut w, &x[0], &x[1], &a, dq, dv).expect(SYMBOLIC);
-            let mut out = Vec::with_capacity(3 * n * n);
-            for block in 0..2 {
-                let d = &partials[block * n * n..(block + 1) * n * n];
-                for j in 0..n {
-                    for i in 0..n {
-                        let s = (0..n).fold(Sym::zero(), |s, k| s + minv[i + n * k] * d[k + n * j]);
-                        out.push(-s);
-                    }
+            let mut m = vec![Sym::zero(); n * n];
+            algo::crba(model, &mut w, q, &mut m).expect(SYMBOLIC);
+            let mut h = vec![Sym::zero(); n];
+            algo::nonlinear_effects(model, &mut w, q, qd, &mut h).expect(SYMBOLIC);
+            let mut factor = TreeFactor::<Sym>::new(&model.velocity_parents())
+                .expect("a model numbers parent joints first");
+            for j in 0..n {
+                for i in 0..n {
+                    assert!(
+                        factor.related(i, j) || m[i + n * j].constant_value() == Some(0.0),
+                        "M({i}, {j}) is not zero outside the velocity tree"
+                    );
                 }
             }
-            out.extend(minv);
-            out
+            factor.factor_unchecked(&m);
+            let mut qdd: Vec<Sym> = tau.iter().zip(&h).map(|(t, h)| *t - *h).collect();
+            factor.solve(&mut qdd, 1);
+            let mut partials = vec![Sym::zero(); 2 * n * n];
+            let (dq, dv) = partials.split_at_mut(n * n);
+            algo::rnea_derivatives(model, &mut w, q, qd, &qdd, dq, dv).expect(SYMBOLIC);
+            // Row i of the block: [−∂τ/∂q | −∂τ/∂q̇ | e_i]ᵢ; then M⁻¹ times it.
+            let c = 3 * n;
+            let mut block = vec![Sym::zero(); n * c];
+            for i in 0..n {
+                for j in 0..2 * n {
+                    block[i * c + j] = -partials[i + n * j];
+                }
+                block[i * c + 2 * n + i] = Sym::one();
+            }
+            factor.solve(&mut block, c);
+            (0..c).flat_map(|j| (0..n).map(move |i| (i, j))).map(|(i, j)| block[i * c + j]).collect()
         })
 }
 

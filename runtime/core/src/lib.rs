@@ -28,6 +28,7 @@ pub mod spatial;
 pub mod task;
 pub mod text_file;
 pub mod trajectory;
+pub mod tree_factor;
 
 pub use algo::JacobianFrame;
 pub use constraint::{

@@ -41,8 +41,8 @@
 //!
 //! Numerics (no allocation after [`UnderactuatedLaw::new`]): `M = U Uᵀ` factored along the
 //! tree of the velocities when [`UnderactuatedOptions::velocity_parents`] gives it
-//! (Featherstone's `LᵀL`: no fill-in, every solve runs along a coordinate's ancestors; the
-//! formulas above hold with `U` for `L`), dense otherwise; `[Y | V | u]` in one block
+//! (`U = Ū D^½` from Featherstone's `LᵀDL`: no fill-in, every solve runs along a
+//! coordinate's ancestors; the formulas above hold with `U` for `L`), dense otherwise; `[Y | V | u]` in one block
 //! solve; Cholesky of `W`; `G_c⁺` (all right-hand sides in one block solve) and
 //! `(E W⁻¹ Eᵀ)⁺` through the Gram solve of the tracking law (Cholesky when well
 //! conditioned, a Jacobi eigendecomposition with a relative rank cut otherwise), so

@@ -303,7 +303,7 @@ impl Model {
     /// joint of several coordinates, else the last entry of the parent body's joint, `None`
     /// at the root. Parents come before their children, and `M` is zero outside the pairs
     /// of an entry and its ancestors — what lets `M` factor along the tree without fill-in
-    /// (Featherstone's `LᵀL`).
+    /// (Featherstone's `LᵀDL`, [`crate::tree_factor::TreeFactor`]).
     pub fn velocity_parents(&self) -> Vec<Option<usize>> {
         let mut parents = vec![None; self.nv];
         for j in &self.joints {
