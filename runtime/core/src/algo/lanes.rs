@@ -41,6 +41,25 @@ impl LaneKernel {
         }
     }
 
+    /// The algorithm on one state (or one block of lanes): `[q, q̇ or γ′, q̈ or γ″]` →
+    /// outputs of [`LaneKernel::output_widths`] (unused inputs and outputs ignored).
+    #[inline(always)]
+    pub(crate) fn apply<S: Scalar>(
+        self,
+        model: &Model,
+        work: &mut Work<S>,
+        [q, v, a]: [&[S]; 3],
+        [o0, o1, o2]: [&mut [S]; 3],
+    ) -> Result<(), crate::error::DynamicsError> {
+        match self {
+            LaneKernel::MassMatrix => crba(model, work, q, o0),
+            LaneKernel::NonlinearEffects => nonlinear_effects(model, work, q, v, o0),
+            LaneKernel::GravityTorque => gravity_torque(model, work, q, o0),
+            LaneKernel::InverseDynamics => rnea(model, work, q, v, a, o0),
+            LaneKernel::PathCoefficients => path_coefficients(model, work, q, v, a, o0, o1, o2),
+        }
+    }
+
     /// Entries per state of each output (unused outputs 0).
     pub(crate) fn output_widths(self, model: &Model) -> [usize; 3] {
         let nv = model.nv();
@@ -118,15 +137,9 @@ impl<L: Lane + Scalar> LaneScratch<L> {
             self.gather(inputs, win, start, count);
             let [q, v, a] = &self.inputs;
             let [o0, o1, o2] = &mut self.outputs;
-            let (o0, w) = (&mut o0[..wout[0]], &mut self.work);
-            // Sizes are the model's (made for it in `new`): none of these can fail.
-            let sized = match kernel {
-                LaneKernel::MassMatrix => crba(model, w, q, o0),
-                LaneKernel::NonlinearEffects => nonlinear_effects(model, w, q, v, o0),
-                LaneKernel::GravityTorque => gravity_torque(model, w, q, o0),
-                LaneKernel::InverseDynamics => rnea(model, w, q, v, a, o0),
-                LaneKernel::PathCoefficients => path_coefficients(model, w, q, v, a, o0, o1, o2),
-            };
+            let outputs = [&mut o0[..wout[0]], &mut o1[..wout[1]], &mut o2[..wout[2]]];
+            // Sizes are the model's (made for it in `new`): it cannot fail.
+            let sized = kernel.apply(model, &mut self.work, [q, v, a], outputs);
             debug_assert!(sized.is_ok());
             self.scatter([&mut *y0, &mut *y1, &mut *y2], wout, start, count);
         }
@@ -251,7 +264,6 @@ mod tests {
     fn lanes_equal_the_one_state_algorithm(
         run: impl Fn(&Model, LaneKernel, [&[f64]; 3], [&mut [f64]; 3], usize),
     ) {
-        use super::super::{crba, gravity_torque, nonlinear_effects, rnea};
         let model = chain();
         let mut rng = SplitMix64::new(5);
         let kernels = [
@@ -278,19 +290,11 @@ mod tests {
                     let at = |k: usize| &x[k][s * win[k]..(s + 1) * win[k]];
                     let mut one: [Vec<f64>; 3] = std::array::from_fn(|k| vec![0.0; wout[k]]);
                     let [o0, o1, o2] = &mut one;
-                    let w = &mut work;
-                    match kernel {
-                        LaneKernel::MassMatrix => crba(&model, w, at(0), o0),
-                        LaneKernel::NonlinearEffects => {
-                            nonlinear_effects(&model, w, at(0), at(1), o0)
-                        }
-                        LaneKernel::GravityTorque => gravity_torque(&model, w, at(0), o0),
-                        LaneKernel::InverseDynamics => rnea(&model, w, at(0), at(1), at(2), o0),
-                        LaneKernel::PathCoefficients => {
-                            path_coefficients(&model, w, at(0), at(1), at(2), o0, o1, o2)
-                        }
-                    }
-                    .unwrap();
+                    // The one-state algorithm (which one each kernel is: `tests/batch.rs`,
+                    // against the one-state trait methods).
+                    kernel
+                        .apply(&model, &mut work, [at(0), at(1), at(2)], [o0, o1, o2])
+                        .unwrap();
                     for k in 0..3 {
                         let lane = &out[k][s * wout[k]..(s + 1) * wout[k]];
                         let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();

@@ -60,12 +60,10 @@ fn controllable_sets<S: Stages + ?Sized>(
     let mut k = vec![(0.0, 0.0); n_stages + 1];
     k[n_stages] = end_set(table, stages, options)?;
     for i in (0..n_stages).rev() {
-        if let Some(p) = prior {
-            if let Some(j) = p.kept[i] {
-                if same(k[i + 1], p.profile.envelope[j + 1]) {
-                    k[i] = p.profile.envelope[j];
-                    continue;
-                }
+        if let Some((last, j)) = prior.and_then(|p| p.last_stage(i)) {
+            if same(k[i + 1], last.envelope[j + 1]) {
+                k[i] = last.envelope[j];
+                continue;
             }
         }
         let next = Some(k[i + 1]);
@@ -151,14 +149,11 @@ pub(crate) fn solve<S: Stages + ?Sized>(
     let mut u = vec![0.0; n_stages];
     x[0] = x0.clamp(k[0].0, k[0].1);
     for i in 0..n_stages {
-        if let Some(p) = prior {
-            if let Some(j) = p.kept[i] {
-                let last = p.profile;
-                if x[i].to_bits() == last.x[j].to_bits() && same(k[i + 1], last.envelope[j + 1]) {
-                    x[i + 1] = last.x[j + 1];
-                    u[i] = last.u[j];
-                    continue;
-                }
+        if let Some((last, j)) = prior.and_then(|p| p.last_stage(i)) {
+            if x[i].to_bits() == last.x[j].to_bits() && same(k[i + 1], last.envelope[j + 1]) {
+                x[i + 1] = last.x[j + 1];
+                u[i] = last.u[j];
+                continue;
             }
         }
         let two_delta = 2.0 * (table.s[i + 1] - table.s[i]);

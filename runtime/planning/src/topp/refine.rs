@@ -59,6 +59,11 @@ impl<'a> Prior<'a> {
             kept: kept_stages(&last.table.s, grid),
         }
     }
+
+    /// The last round's profile and its stage equal to stage `i`, if it kept one.
+    pub fn last_stage(&self, i: usize) -> Option<(&'a Profile, usize)> {
+        self.kept[i].map(|j| (self.profile, j))
+    }
 }
 
 /// Per stage of the grid `new`, the stage of `old` with the same two points (stage `N`: the
