@@ -344,10 +344,12 @@ pub fn forward_dynamics_derivatives(model: &Model) -> Kernel {
         ], |x| {
             let (q, qd, tau) = (&x[0], &x[1], &x[2]);
             let mut w = Work::new(model);
+            // M by CRBA (the shortest path to the factor); h in the derivative recursion's
+            // frame, sharing its placements, twists, inertias and momenta.
             let mut m = vec![Sym::zero(); n * n];
             algo::crba(model, &mut w, q, &mut m).expect(SYMBOLIC);
             let mut h = vec![Sym::zero(); n];
-            algo::nonlinear_effects(model, &mut w, q, qd, &mut h).expect(SYMBOLIC);
+            algo::nonlinear_effects_in_fixed_frame(model, &mut w, q, qd, &mut h).expect(SYMBOLIC);
             let mut factor = TreeFactor::<Sym>::new(&model.velocity_parents())
                 .expect("a model numbers parent joints first");
             for j in 0..n {

@@ -466,3 +466,35 @@ fn centre_of_mass_classical_acceleration_is_the_rate_of_its_velocity() {
         }
     }
 }
+
+#[test]
+fn nonlinear_effects_in_the_derivative_frame_are_rnea() {
+    // The forward-dynamics derivatives take h from the derivative recursion's fixed frame (a
+    // free-flyer's base frame, else the root); it must be RNEA's h (computed in the bodies'
+    // frames) on fixed arms, trees, spherical joints and free-flyers.
+    use gendyn_core::algo::{self, Work};
+    let mut models: Vec<_> = CASES
+        .iter()
+        .map(|c| FloatingReference::load(c).model())
+        .collect();
+    models.extend(
+        [gendyn_robots::PANDA, gendyn_robots::TESTBOT]
+            .iter()
+            .map(|r| r.model().unwrap()),
+    );
+    for model in &models {
+        let n = model.nv();
+        let mut rng = gendyn_core::random::SplitMix64::new(11);
+        for _ in 0..5 {
+            let q = configuration::random_configuration(model, &mut rng);
+            let qd = rng.vector(n, 1.0);
+            let mut work = Work::new(model);
+            let mut h = vec![f64::NAN; n];
+            algo::nonlinear_effects_in_fixed_frame(model, &mut work, &q, &qd, &mut h).unwrap();
+            let mut h_ref = vec![0.0; n];
+            algo::nonlinear_effects(model, &mut work, &q, &qd, &mut h_ref).unwrap();
+            let d = deviation(&h, &h_ref);
+            assert!(d <= 1e-12, "nv = {n}: h differs from RNEA's by {d:e}");
+        }
+    }
+}

@@ -39,7 +39,7 @@ pub use kinematics::{
     jacobian_from_world, motion_kinematics, world_to_frame, JacobianFrame,
 };
 pub use rnea::{gravity_torque, nonlinear_effects, path_coefficients, rnea, rnea_with_gravity};
-pub use rnea_derivatives::rnea_derivatives;
+pub use rnea_derivatives::{nonlinear_effects_in_fixed_frame, rnea_derivatives};
 
 use crate::error::DynamicsError;
 use crate::model::{Joint, JointKind, Model};

@@ -58,65 +58,7 @@ pub fn rnea_derivatives<S: Scalar>(
     check_len("dtau_dq", dtau_dq, n * n)?;
     check_len("dtau_dqd", dtau_dqd, n * n)?;
     update_local_placements(model, work, q);
-    let base_frame = hangs_from_one_free_flyer(model);
-    let g = Vec3::<S>::from_f64(model.gravity());
-    let g = if base_frame {
-        work.parent_m_body[1].rot.tr_mul_vec(g)
-    } else {
-        g
-    };
-    let base_acc = Motion {
-        lin: -g,
-        ang: Vec3::zero(),
-    };
-    // Forward: placements, twists, accelerations in `o`; body forces; column vectors.
-    for (i, joint) in model.joints().iter().enumerate() {
-        let b = i + 1;
-        let p = joint.parent;
-        let d = &mut work.derivatives;
-        let x = if base_frame && i == 0 {
-            Transform::identity()
-        } else if p == 0 {
-            work.parent_m_body[b]
-        } else {
-            d.placement[p].compose(&work.parent_m_body[b])
-        };
-        d.placement[b] = x;
-        let (vp, ap) = if p == 0 {
-            (Motion::zero(), base_acc)
-        } else {
-            (work.vel[p], work.acc[p])
-        };
-        // v = v_λ + v_J and a = a_λ + S q̈ + v × v_J, where v × v_J = v_λ × v_J = Σ q̇ (v_λ × S).
-        let (mut vj, mut a) = (Motion::zero(), ap);
-        for k in joint.v_range() {
-            let s = x.act_motion(&work.subspace[k]);
-            let dv = vp.cross_motion(&s);
-            work.world_subspace[k] = s;
-            d.dv_dq[k] = dv;
-            vj = vj + s.scale(qd[k]);
-            a = a + s.scale(qdd[k]) + dv.scale(qd[k]);
-        }
-        let v = vp + vj;
-        let inertia = x.act_inertia(&Inertia::from_f64(&model.bodies()[b].inertia));
-        let h = inertia.mul_motion(&v);
-        work.force[b] = inertia.mul_motion(&a) + v.cross_force(&h);
-        work.composite[b] = inertia;
-        d.inertia_rate[b] = inertia.rate(&v);
-        d.momentum[b] = h;
-        work.vel[b] = v;
-        work.acc[b] = a;
-        for k in joint.v_range() {
-            let (s, dv) = (work.world_subspace[k], d.dv_dq[k]);
-            d.da_dq[k] = ap.cross_motion(&s) + vp.cross_motion(&dv);
-            // v × S + v_λ × S = 2 v_λ × S + v_J × S, and v_J × S = 0 for one column.
-            d.da_dv[k] = if joint.nv() == 1 {
-                dv + dv
-            } else {
-                dv + dv + vj.cross_motion(&s)
-            };
-        }
-    }
+    forward_in_fixed_frame(model, work, qd, Some(qdd));
     dtau_dq.iter_mut().for_each(|x| *x = S::zero());
     dtau_dqd.iter_mut().for_each(|x| *x = S::zero());
     // Backward: subtree sums, then the entries of each joint's rows and columns.
@@ -166,6 +108,37 @@ pub fn rnea_derivatives<S: Scalar>(
     Ok(())
 }
 
+/// `h = RNEA(q, q̇, 0)` (model gravity) from the quantities of the recursion of
+/// [`rnea_derivatives`] in its fixed frame `o`: `h_r = S_r · F` with `F` the subtree
+/// forces at `q̈ = 0`. The same values as [`nonlinear_effects`](super::nonlinear_effects)
+/// (which works in the bodies' own frames); this form is for the forward-dynamics
+/// derivatives, whose `q̈ = M⁻¹(τ − h)` then shares the placements, subspace columns,
+/// twists, inertias and momenta with the derivative recursion that follows at that `q̈`.
+pub fn nonlinear_effects_in_fixed_frame<S: Scalar>(
+    model: &Model,
+    work: &mut Work<S>,
+    q: &[S],
+    qd: &[S],
+    h: &mut [S],
+) -> Result<(), DynamicsError> {
+    check_work(model, work)?;
+    check_len("q", q, model.nq())?;
+    check_len("qd", qd, model.nv())?;
+    check_len("h", h, model.nv())?;
+    update_local_placements(model, work, q);
+    forward_in_fixed_frame(model, work, qd, None);
+    for (i, joint) in model.joints().iter().enumerate().rev() {
+        let f = work.force[i + 1];
+        for c in joint.v_range() {
+            h[c] = work.world_subspace[c].dot(&f);
+        }
+        if joint.parent != 0 {
+            work.force[joint.parent] += f;
+        }
+    }
+    Ok(())
+}
+
 /// Whether the tree hangs from one free-flyer joint on the root body (then its body frame
 /// is the frame the derivatives are computed in).
 fn hangs_from_one_free_flyer(model: &Model) -> bool {
@@ -174,4 +147,82 @@ fn hangs_from_one_free_flyer(model: &Model) -> bool {
         .first()
         .is_some_and(|j| j.kind == JointKind::FreeFlyer && j.parent == 0)
         && joints.iter().filter(|j| j.parent == 0).count() == 1
+}
+
+/// The forward pass of the recursion in the fixed frame `o` (see the module docs):
+/// placements, subspace columns, twists, accelerations (at `q̈ = qdd`, or at `q̈ = 0` for
+/// `None`), body inertias (also the start of the subtree sums), momenta and forces; with
+/// `q̈` given also the inertia rates and the columns `∂a/∂q`, `∂a/∂q̇`. Reads the local
+/// placements of `work`.
+#[inline(always)]
+fn forward_in_fixed_frame<S: Scalar>(
+    model: &Model,
+    work: &mut Work<S>,
+    qd: &[S],
+    qdd: Option<&[S]>,
+) {
+    let base_frame = hangs_from_one_free_flyer(model);
+    let g = Vec3::<S>::from_f64(model.gravity());
+    let g = if base_frame {
+        work.parent_m_body[1].rot.tr_mul_vec(g)
+    } else {
+        g
+    };
+    let base_acc = Motion {
+        lin: -g,
+        ang: Vec3::zero(),
+    };
+    for (i, joint) in model.joints().iter().enumerate() {
+        let b = i + 1;
+        let p = joint.parent;
+        let d = &mut work.derivatives;
+        let x = if base_frame && i == 0 {
+            Transform::identity()
+        } else if p == 0 {
+            work.parent_m_body[b]
+        } else {
+            d.placement[p].compose(&work.parent_m_body[b])
+        };
+        d.placement[b] = x;
+        let (vp, ap) = if p == 0 {
+            (Motion::zero(), base_acc)
+        } else {
+            (work.vel[p], work.acc[p])
+        };
+        // v = v_λ + v_J and a = a_λ + S q̈ + v × v_J, where v × v_J = v_λ × v_J = Σ q̇ (v_λ × S).
+        let (mut vj, mut a) = (Motion::zero(), ap);
+        for k in joint.v_range() {
+            let s = x.act_motion(&work.subspace[k]);
+            let dv = vp.cross_motion(&s);
+            work.world_subspace[k] = s;
+            d.dv_dq[k] = dv;
+            vj = vj + s.scale(qd[k]);
+            a = match qdd {
+                Some(qdd) => a + s.scale(qdd[k]) + dv.scale(qd[k]),
+                None => a + dv.scale(qd[k]),
+            };
+        }
+        let v = vp + vj;
+        let inertia = x.act_inertia(&Inertia::from_f64(&model.bodies()[b].inertia));
+        let h = inertia.mul_motion(&v);
+        work.force[b] = inertia.mul_motion(&a) + v.cross_force(&h);
+        work.composite[b] = inertia;
+        d.momentum[b] = h;
+        work.vel[b] = v;
+        work.acc[b] = a;
+        if qdd.is_none() {
+            continue;
+        }
+        d.inertia_rate[b] = inertia.rate(&v);
+        for k in joint.v_range() {
+            let (s, dv) = (work.world_subspace[k], d.dv_dq[k]);
+            d.da_dq[k] = ap.cross_motion(&s) + vp.cross_motion(&dv);
+            // v × S + v_λ × S = 2 v_λ × S + v_J × S, and v_J × S = 0 for one column.
+            d.da_dv[k] = if joint.nv() == 1 {
+                dv + dv
+            } else {
+                dv + dv + vj.cross_motion(&s)
+            };
+        }
+    }
 }
