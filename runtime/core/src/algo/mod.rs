@@ -89,9 +89,6 @@ pub struct Work<S> {
 /// vectors of the recursion (named as in that module's documentation).
 #[derive(Clone, Debug)]
 pub(crate) struct DerivativeWork<S> {
-    /// One past the last velocity entry of each body's subtree (bodies are numbered
-    /// depth-first, so a subtree's velocities are contiguous: its joint's `idx_v` up to this).
-    pub(crate) subtree_v_end: Vec<usize>,
     /// Each body's placement in the frame the derivatives are computed in (the root frame, or
     /// a free-flyer base's own frame), kept apart from `root_m_body`.
     pub(crate) placement: Vec<Transform<S>>,
@@ -119,7 +116,6 @@ impl<S: Scalar> DerivativeWork<S> {
     fn new(model: &Model) -> Self {
         let (nb, nv) = (model.njoints() + 1, model.nv());
         DerivativeWork {
-            subtree_v_end: subtree_velocity_ends(model),
             placement: vec![Transform::identity(); nb],
             inertia_rate: vec![Inertia::zero(); nb],
             momentum: vec![Force::zero(); nb],
@@ -181,19 +177,6 @@ impl<S: Scalar> Work<S> {
     pub fn aba_pivots(&self) -> &[S] {
         &self.pivot
     }
-}
-
-/// One past the last velocity entry of each body's subtree (depth-first numbering: a body's
-/// descendants follow it, so the largest end among them is the subtree's).
-fn subtree_velocity_ends(model: &Model) -> Vec<usize> {
-    let mut end: Vec<usize> = std::iter::once(model.nv())
-        .chain(model.joints().iter().map(|j| j.v_range().end))
-        .collect();
-    for b in (1..=model.njoints()).rev() {
-        let p = model.parent_body(b);
-        end[p] = end[p].max(end[b]);
-    }
-    end
 }
 
 /// A joint's motion-subspace columns in its body frame (the first `nv` are used): the axis

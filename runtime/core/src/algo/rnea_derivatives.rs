@@ -61,11 +61,12 @@ pub fn rnea_derivatives<S: Scalar>(
     forward_in_fixed_frame(model, work, qd, Some(qdd));
     dtau_dq.iter_mut().for_each(|x| *x = S::zero());
     dtau_dqd.iter_mut().for_each(|x| *x = S::zero());
-    // Backward: subtree sums, then the entries of each joint's rows and columns.
+    // Backward: subtree sums, and every entry that pairs this joint with itself or an
+    // ancestor — written here, where this joint's column vectors are made, so that they are
+    // not kept for the ancestors' turns (generated code keeps fewer values alive).
     for (i, joint) in model.joints().iter().enumerate().rev() {
         let b = i + 1;
         let own = joint.v_range();
-        let below = own.end..work.derivatives.subtree_v_end[b];
         let (ic, f) = (work.composite[b], work.force[b]);
         let d = &mut work.derivatives;
         let (rate, h) = (d.inertia_rate[b], d.momentum[b]);
@@ -79,23 +80,38 @@ pub fn rnea_derivatives<S: Scalar>(
             let dv = d.dv_dq[c];
             d.df_dq[c] = rate.mul_motion(&dv) + dv.cross_force(&h) + ic.mul_motion(&d.da_dq[c]);
         }
-        for c in own.clone() {
-            let s = work.world_subspace[c];
-            for r in below.clone() {
-                let (is, bs) = (&d.inertia_s[r], &d.bias_t_s[r]);
-                dtau_dq[r + n * c] = d.da_dq[c].dot(is) + d.dv_dq[c].dot(bs);
-                dtau_dqd[r + n * c] = d.da_dv[c].dot(is) + s.dot(bs);
-            }
-        }
+        // Rows and columns of this joint (k = j).
         for r in own.clone() {
             let s = work.world_subspace[r];
-            for c in own.start..below.end {
+            for c in own.clone() {
                 dtau_dq[r + n * c] = s.dot(&d.df_dq[c]);
                 dtau_dqd[r + n * c] = s.dot(&d.df_dv[c]);
             }
         }
-        for c in own {
+        for c in own.clone() {
             d.df_dq[c] += work.world_subspace[c].cross_force(&f);
+        }
+        // This joint's rows against an ancestor's columns (k below j), and the ancestor's
+        // rows against this joint's columns (k above j).
+        let mut a = joint.parent;
+        while a != 0 {
+            let ancestor = &model.joints()[a - 1];
+            for c in ancestor.v_range() {
+                let s = work.world_subspace[c];
+                for r in own.clone() {
+                    let (is, bs) = (&d.inertia_s[r], &d.bias_t_s[r]);
+                    dtau_dq[r + n * c] = d.da_dq[c].dot(is) + d.dv_dq[c].dot(bs);
+                    dtau_dqd[r + n * c] = d.da_dv[c].dot(is) + s.dot(bs);
+                }
+            }
+            for r in ancestor.v_range() {
+                let s = work.world_subspace[r];
+                for c in own.clone() {
+                    dtau_dq[r + n * c] = s.dot(&d.df_dq[c]);
+                    dtau_dqd[r + n * c] = s.dot(&d.df_dv[c]);
+                }
+            }
+            a = ancestor.parent;
         }
         let p = joint.parent;
         if p != 0 {
