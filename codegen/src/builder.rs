@@ -167,6 +167,7 @@ pub struct Robot {
     urdf_path: Option<PathBuf>,
     type_name: String,
     links: Vec<String>,
+    motion_groups: Vec<Vec<String>>,
     optional: Vec<OptionalKernel>,
     batch: Vec<BatchKernel>,
     runtime_crate: String,
@@ -246,6 +247,15 @@ fn type_name_from(robot: &str) -> String {
 }
 
 /// A Rust identifier for a link's kernel: `link_<name>` with non-identifier characters `_`.
+/// The name of link-motion kernel `k`: `link_motions` over every link (`k = 0`), then
+/// `link_motions_{k}` for the [`Robot::link_motion_group`]s.
+fn link_motions_fn_name(k: usize) -> String {
+    match k {
+        0 => "link_motions".into(),
+        k => format!("link_motions_{k}"),
+    }
+}
+
 pub fn link_fn_name(link: &str) -> String {
     let body: String = link
         .chars()
@@ -290,6 +300,7 @@ impl Robot {
             urdf_path: None,
             type_name,
             links: Vec::new(),
+            motion_groups: Vec::new(),
             // Every simulation needs forward dynamics: on unless removed.
             optional: vec![OptionalKernel::ForwardDynamics],
             batch: Vec::new(),
@@ -317,6 +328,27 @@ impl Robot {
                 self.links.push(link);
             }
         }
+        self
+    }
+
+    /// A set of the [`Robot::links`] whose motions one consumer evaluates together (a
+    /// contact set's feet, a pose task's link). With [`OptionalKernel::LinkMotion`] it gets
+    /// its own kernel `link_motions_{k}` (`k` = 1, 2, … in call order) beside `link_motions`
+    /// over every link, and an entry of `LINK_MOTIONS`: evaluating it costs only its links'
+    /// branches of the tree.
+    pub fn link_motion_group<I, S>(mut self, links: I) -> Self
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<String>,
+    {
+        let mut group: Vec<String> = Vec::new();
+        for link in links {
+            let link = link.into();
+            if !group.contains(&link) {
+                group.push(link);
+            }
+        }
+        self.motion_groups.push(group);
         self
     }
 
@@ -462,6 +494,29 @@ impl Robot {
         format!("{}{}", self.type_name, type_name_from(set))
     }
 
+    /// The link sets of the link-motion kernels: every link, then each group. Errs on an
+    /// empty group or a group link that is not among the links.
+    fn link_motion_sets(&self) -> Result<Vec<&[String]>, CodegenError> {
+        let mut sets = vec![&self.links[..]];
+        for (k, group) in self.motion_groups.iter().enumerate() {
+            let bad = |reason: String| CodegenError::Unsupported {
+                file: self.file.clone(),
+                reason: format!("link motion group {}: {reason}", k + 1),
+            };
+            if group.is_empty() {
+                return Err(bad("has no links".into()));
+            }
+            if let Some(link) = group.iter().find(|l| !self.links.contains(l)) {
+                return Err(bad(format!(
+                    "`{link}` is not among the robot's links ({}); add it with `links`",
+                    self.links.join(", ")
+                )));
+            }
+            sets.push(group);
+        }
+        Ok(sets)
+    }
+
     /// Build every requested kernel (symbolic runs of the generic algorithms).
     pub fn kernels(&self) -> Result<Vec<Kernel>, CodegenError> {
         let m = &self.model;
@@ -524,8 +579,10 @@ impl Robot {
             }
         }
         if self.optional.contains(&OptionalKernel::LinkMotion) && !self.links.is_empty() {
-            let frames: Vec<usize> = self.links.iter().filter_map(|l| m.frame_index(l)).collect();
-            ks.push(kernels::link_motions(m, &frames));
+            for (k, group) in self.link_motion_sets()?.into_iter().enumerate() {
+                let frames: Vec<usize> = group.iter().filter_map(|l| m.frame_index(l)).collect();
+                ks.push(kernels::link_motions(m, &frames, &link_motions_fn_name(k)));
+            }
         }
         Ok(ks)
     }
@@ -762,34 +819,54 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
     }
 }
 
-/// `LINK_MOTION`: the `link_motions` kernel behind checked slices, as the runtime's
-/// `contact::LinkMotionKernel` that contact sets and pose tasks evaluate their rows from.
+/// `LINK_MOTION` and `LINK_MOTIONS`: the link-motion kernels behind checked slices, as the
+/// runtime's `contact::LinkMotionKernel` that contact sets and pose tasks evaluate their rows
+/// from (the one over every link, then one per [`Robot::link_motion_group`]).
 fn link_motion_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
     let model = &robot.model;
     let n = emit::lit_usize(model.nv());
     let nq = emit::lit_usize(model.nq());
-    let len =
-        emit::lit_usize(robot.links.len() * gendyn_core::contact::link_motion_len(model.nv()));
-    let links = &robot.links;
     let q_check = configuration_check(model, "q", rt);
+    let sets = robot
+        .link_motion_sets()
+        .expect("checked when the kernels were built");
+    let count = emit::lit_usize(sets.len());
+    let (mut consts, mut checked) = (Vec::new(), Vec::new());
+    for (k, links) in sets.iter().enumerate() {
+        let kernel = link_motions_fn_name(k);
+        let into = format_ident!("{kernel}_into");
+        let checked_fn = format_ident!("{kernel}_checked");
+        let len = emit::lit_usize(links.len() * gendyn_core::contact::link_motion_len(model.nv()));
+        consts.push(quote! {
+            #rt::contact::LinkMotionKernel {
+                links: &[#(#links),*],
+                nq: #nq,
+                nv: #n,
+                evaluate: Self::#checked_fn,
+            }
+        });
+        checked.push(quote! {
+            fn #checked_fn(q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                #q_check
+                let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
+                let out = #rt::dynamics::checked_output::<#len>("link motions", out)?;
+                Self::#into(q, qd, out);
+                Ok(())
+            }
+        });
+    }
+    let all = &consts[0];
     quote! {
-        /// The `link_motions` kernel with checked slices (`q`: length, finiteness, unit
-        /// quaternions; `qd`; the output's length), for `ContactSet::with_link_motion` and
-        /// `FramePoseTask::with_link_motion`.
-        pub const LINK_MOTION: #rt::contact::LinkMotionKernel = #rt::contact::LinkMotionKernel {
-            links: &[#(#links),*],
-            nq: #nq,
-            nv: #n,
-            evaluate: Self::link_motions_checked,
-        };
+        /// The `link_motions` kernel (every link) with checked slices (`q`: length,
+        /// finiteness, unit quaternions; `qd`; the output's length), for
+        /// `ContactSet::with_link_motion` and `FramePoseTask::with_link_motion`.
+        pub const LINK_MOTION: #rt::contact::LinkMotionKernel = #all;
 
-        fn link_motions_checked(q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), #rt::DynamicsError> {
-            #q_check
-            let qd = #rt::dynamics::checked_vector::<#n>("qd", qd)?;
-            let out = #rt::dynamics::checked_output::<#len>("link motions", out)?;
-            Self::link_motions_into(q, qd, out);
-            Ok(())
-        }
+        /// Every link-motion kernel: [`Self::LINK_MOTION`], then one per group of links
+        /// evaluated together (its links' branches only).
+        pub const LINK_MOTIONS: [#rt::contact::LinkMotionKernel; #count] = [#(#consts),*];
+
+        #(#checked)*
     }
 }
 

@@ -418,14 +418,14 @@ pub fn link_jacobian_dot_times_qd(model: &Model, frame: usize, fn_name: &str) ->
 /// (column-major, rows `[v; ω]`) and `J̇ q̇` (the origin's classical acceleration and the
 /// link's angular acceleration when `q̈ = 0`), one link after the other — what contact and
 /// task rows read, from one pass of the motion kinematics shared by all the links.
-pub fn link_motions(model: &Model, frames: &[usize]) -> Kernel {
+pub fn link_motions(model: &Model, frames: &[usize], fn_name: &str) -> Kernel {
     let n = model.nv();
     let names: Vec<String> = frames
         .iter()
         .map(|&f| format!("`{}`", model.frames()[f].name))
         .collect();
     build(
-        "link_motions",
+        fn_name,
         format!(
             "Placement, `LOCAL_WORLD_ALIGNED` Jacobian (6×{n}) and `J̇ q̇` of {} at `(q, q̇)`, {} scalars per link.",
             names.join(", "),

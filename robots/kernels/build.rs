@@ -102,10 +102,13 @@ fn main() {
     // runs in a vector space); Talos (50 DoF) with the core kernels, ABA, the centre of
     // mass and the motion of its soles and torso (its contact scenario's rows), to keep
     // its build time in check.
-    for (file, name, links, kernels) in FLOATING {
+    for (file, name, links, groups, kernels) in FLOATING {
         let result =
             Robot::from_urdf_with_root(urdf_dir.join(file), Root::FreeFlyer).and_then(|r| {
                 let r = r.name(name).links(links.iter().copied());
+                let r = groups
+                    .iter()
+                    .fold(r, |r, g| r.link_motion_group(g.iter().copied()));
                 let r = if kernels.is_empty() {
                     r.all_kernels()
                 } else {
@@ -120,19 +123,32 @@ fn main() {
     }
 }
 
-/// (URDF file, type name, links, optional kernels; empty = all that apply) of the
-/// floating-base robots, generated with a free-flyer root.
-const FLOATING: &[(&str, &str, &[&str], &[OptionalKernel])] = &[
+/// (URDF file, type name, links, groups of links whose motions are evaluated together —
+/// its contact scenario's feet, and its task's link —, optional kernels; empty = all that
+/// apply) of the floating-base robots, generated with a free-flyer root.
+type Floating = (
+    &'static str,
+    &'static str,
+    &'static [&'static str],
+    &'static [&'static [&'static str]],
+    &'static [OptionalKernel],
+);
+const FLOATING: &[Floating] = &[
     (
         "solo12.urdf",
         "Solo12",
         &["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT", "base_link"],
+        &[
+            &["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"],
+            &["base_link"],
+        ],
         &[],
     ),
     (
         "talos.urdf",
         "Talos",
         &["left_sole_link", "right_sole_link", "torso_2_link"],
+        &[&["left_sole_link", "right_sole_link"], &["torso_2_link"]],
         &[
             OptionalKernel::ForwardDynamics,
             OptionalKernel::CenterOfMass,

@@ -243,9 +243,7 @@ impl ContactScenario {
     /// The robot's generated link-motion kernel if it has every one of `links` (rows from
     /// it are the generic rows, evaluated in a fraction of the time).
     fn link_motion(&self, links: &[&str]) -> Option<gendyn_core::LinkMotionKernel> {
-        self.robot
-            .link_motion
-            .filter(|k| links.iter().all(|l| k.links.contains(l)))
+        self.robot.link_motion(links)
     }
 
     /// The start velocity on the contacts and the task: `[A_c; A_t] v = [0; ṙ(0)]` (least

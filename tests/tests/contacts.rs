@@ -9,7 +9,7 @@ use gendyn_core::configuration;
 use gendyn_core::nalgebra::{Matrix3, Rotation3, Vector3};
 use gendyn_core::{
     Constraint, ConstraintBuffers, ConstraintState, Contact, ContactSet, FramePoseTask,
-    FrictionCone,
+    FrictionCone, LinkMotionKernel,
 };
 use gendyn_tests::TestRng;
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
@@ -595,15 +595,29 @@ fn assert_same_rows(
 #[test]
 fn rows_from_the_generated_link_motion_are_the_generic_rows() {
     // Solo-12: four feet (at their origins and at an offset, as point and flat contacts)
-    // and the base pose task (at the origin and at an offset) from `Solo12::LINK_MOTION`,
-    // against the same rows from the generic kinematics, at random states.
+    // and the base pose task (at the origin and at an offset) from every generated
+    // link-motion kernel that has their links (`Solo12::LINK_MOTIONS`: every link, the feet,
+    // the base), against the same rows from the generic kinematics, at random states.
     let solo = gendyn_robots::by_name("solo12").unwrap();
     let model = solo.model().unwrap();
-    let kernel = solo
-        .link_motion
-        .expect("Solo-12 has the link-motion kernel");
-    let q0 = solo.named_configuration("standing").unwrap();
     let feet = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"];
+    let having = |robot: &gendyn_robots::ShippedRobot, links: &[&str]| -> Vec<LinkMotionKernel> {
+        robot
+            .link_motions
+            .iter()
+            .filter(|k| links.iter().all(|l| k.links.contains(l)))
+            .copied()
+            .collect()
+    };
+    let (feet_kernels, base_kernels) = (having(solo, &feet), having(solo, &["base_link"]));
+    assert_eq!((feet_kernels.len(), base_kernels.len()), (2, 2));
+    assert_eq!(solo.link_motion(&feet).unwrap().links, feet);
+    assert_eq!(
+        solo.link_motion(&["base_link"]).unwrap().links,
+        ["base_link"]
+    );
+    let kernel = solo.link_motions[0];
+    let q0 = solo.named_configuration("standing").unwrap();
     let mut rng = TestRng::new(31);
     for offset in [[0.0; 3], [0.01, -0.02, 0.015]] {
         let mut contacts: Vec<Contact> = feet
@@ -611,45 +625,67 @@ fn rows_from_the_generated_link_motion_are_the_generic_rows() {
             .map(|f| Contact::point(f, offset, 0.6))
             .collect();
         contacts[2] = Contact::flat("HL_FOOT", offset, 0.02, 0.01, 0.6);
-        let generic = ContactSet::new("stance", &model, contacts, &q0).unwrap();
-        let mut generated = generic.clone().with_link_motion(kernel).unwrap();
-        let mut generic = generic;
-        let task = FramePoseTask::new("base", &model, "base_link", offset).unwrap();
-        let mut task_generated = task.clone().with_link_motion(kernel).unwrap();
-        let mut task = task;
+        let mut generic = ContactSet::new("stance", &model, contacts, &q0).unwrap();
+        let mut generated: Vec<ContactSet> = feet_kernels
+            .iter()
+            .map(|k| generic.clone().with_link_motion(*k).unwrap())
+            .collect();
+        let mut task = FramePoseTask::new("base", &model, "base_link", offset).unwrap();
+        let mut task_generated: Vec<FramePoseTask> = base_kernels
+            .iter()
+            .map(|k| task.clone().with_link_motion(*k).unwrap())
+            .collect();
         for _ in 0..4 {
             let q = configuration::random_configuration(&model, &mut rng);
             let qd = rng.vector(18, 2.0);
             let (r, rd, rdd) = (rng.vector(6, 0.5), rng.vector(6, 0.5), rng.vector(6, 0.5));
             let state = ConstraintState::new(&q, &qd, 0.0, &[]);
             let tracked = state.with_reference(&r, &rd, &rdd);
-            assert_same_rows(&mut generated, &mut generic, &state);
-            assert_same_rows(&mut task_generated, &mut task, &tracked);
+            for g in &mut generated {
+                assert_same_rows(g, &mut generic, &state);
+            }
+            for t in &mut task_generated {
+                assert_same_rows(t, &mut task, &tracked);
+            }
         }
     }
-    // Talos: two flat soles and the torso's attitude, at random states.
+    // Talos: two flat soles and the torso's attitude, at random states, from the kernel
+    // over every link and from the soles' and the torso's own.
     let talos = gendyn_robots::by_name("talos").unwrap();
     let talos_model = talos.model().unwrap();
-    let talos_kernel = talos.link_motion.expect("Talos has the link-motion kernel");
+    let sole_links = ["left_sole_link", "right_sole_link"];
+    let (sole_kernels, torso_kernels) =
+        (having(talos, &sole_links), having(talos, &["torso_2_link"]));
+    assert_eq!((sole_kernels.len(), torso_kernels.len()), (2, 2));
     let q0_talos = talos.named_configuration("half_sitting").unwrap();
-    let soles = ["left_sole_link", "right_sole_link"]
+    let soles = sole_links
         .map(|l| Contact::flat(l, [0.0; 3], 0.1, 0.05, 0.6))
         .to_vec();
     let mut generic = ContactSet::new("soles", &talos_model, soles, &q0_talos).unwrap();
-    let mut generated = generic.clone().with_link_motion(talos_kernel).unwrap();
+    let mut generated: Vec<ContactSet> = sole_kernels
+        .iter()
+        .map(|k| generic.clone().with_link_motion(*k).unwrap())
+        .collect();
     let mut torso = FramePoseTask::new("torso", &talos_model, "torso_2_link", [0.0; 3])
         .unwrap()
         .select_rows(&[3, 4, 5])
         .unwrap();
-    let mut torso_generated = torso.clone().with_link_motion(talos_kernel).unwrap();
+    let mut torso_generated: Vec<FramePoseTask> = torso_kernels
+        .iter()
+        .map(|k| torso.clone().with_link_motion(*k).unwrap())
+        .collect();
     for _ in 0..3 {
         let q = configuration::random_configuration(&talos_model, &mut rng);
         let qd = rng.vector(50, 1.0);
         let (r, rd, rdd) = (rng.vector(6, 0.5), rng.vector(6, 0.5), rng.vector(6, 0.5));
         let state = ConstraintState::new(&q, &qd, 0.0, &[]);
-        assert_same_rows(&mut generated, &mut generic, &state);
+        for g in &mut generated {
+            assert_same_rows(g, &mut generic, &state);
+        }
         let tracked = state.with_reference(&r, &rd, &rdd);
-        assert_same_rows(&mut torso_generated, &mut torso, &tracked);
+        for t in &mut torso_generated {
+            assert_same_rows(t, &mut torso, &tracked);
+        }
     }
     // Refused: a link the kernel lacks, another robot's kernel, and a kernel generated
     // from a different model of the same size (a Planar2 with its tip 10 cm further out).
@@ -662,10 +698,13 @@ fn rows_from_the_generated_link_motion_are_the_generic_rows() {
     .unwrap();
     let e = set.with_link_motion(kernel).unwrap_err().to_string();
     assert!(e.contains("FL_LOWER_LEG") && e.contains("FL_FOOT"), "{e}");
-    let panda = gendyn_robots::by_name("panda")
+    let e = FramePoseTask::new("base", &model, "base_link", [0.0; 3])
         .unwrap()
-        .link_motion
-        .unwrap();
+        .with_link_motion(solo.link_motion(&feet).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("base_link"), "{e}");
+    let panda = gendyn_robots::by_name("panda").unwrap().link_motions[0];
     let task = FramePoseTask::new("base", &model, "base_link", [0.0; 3]).unwrap();
     let e = task.with_link_motion(panda).unwrap_err().to_string();
     assert!(e.contains("nq = 7") && e.contains("nq = 19"), "{e}");
@@ -677,7 +716,7 @@ fn rows_from_the_generated_link_motion_are_the_generic_rows() {
     let other = gendyn_core::Model::from_urdf_str(&longer, "planar2_long.urdf").unwrap();
     let tip = FramePoseTask::new("tip", &other, "tip", [0.0; 3]).unwrap();
     let e = tip
-        .with_link_motion(planar.link_motion.unwrap())
+        .with_link_motion(planar.link_motions[0])
         .unwrap_err()
         .to_string();
     assert!(e.contains("differs") && e.contains("tip"), "{e}");

@@ -403,3 +403,49 @@ fn links_that_would_share_a_kernel_name_are_refused_and_repeats_are_one_kernel()
         .source;
     assert_eq!(source.matches("pub fn link_a_b(").count(), 1);
 }
+
+#[test]
+fn link_motion_groups_get_their_own_kernels_and_bad_groups_are_refused() {
+    // A group is a subset of the links with its own link-motion kernel (the output of
+    // those links alone); a group naming a link the robot was not given, or no link, is an
+    // error naming the group.
+    let path = format!("{}/../robots/urdf/panda.urdf", env!("CARGO_MANIFEST_DIR"));
+    let robot = || {
+        Robot::from_urdf(&path)
+            .unwrap()
+            .links(["panda_hand", "panda_link4"])
+            .kernel(gendyn_codegen::OptionalKernel::LinkMotion)
+    };
+    let source = robot()
+        .link_motion_group(["panda_link4"])
+        .generate()
+        .unwrap()
+        .source;
+    assert!(source.contains("pub const LINK_MOTIONS"), "no LINK_MOTIONS");
+    assert!(
+        source.contains("fn link_motions_1_checked("),
+        "no group kernel"
+    );
+    let len = 18 + 6 * 7;
+    assert!(
+        source.contains(&format!("checked_output::<{len}>")),
+        "the group kernel writes one link's {len} values"
+    );
+    for (group, needle) in [
+        (
+            vec!["panda_link5"],
+            "`panda_link5` is not among the robot's links",
+        ),
+        (vec![], "has no links"),
+    ] {
+        let e = robot()
+            .link_motion_group(group)
+            .generate()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("link motion group 1") && e.contains(needle),
+            "{e}"
+        );
+    }
+}

@@ -218,7 +218,10 @@ fn a_contact_control_step_does_not_allocate() {
     let (n, p, b, a_t) = (fixture.n, fixture.p, fixture.b, fixture.a_t);
     let mut stance = fixture
         .stance
-        .with_link_motion(solo.link_motion.unwrap())
+        .with_link_motion(
+            solo.link_motion(&["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"])
+                .unwrap(),
+        )
         .unwrap();
     let mut terms = ConstraintBuffers::new(&stance);
     let mut dynamics = ModelDynamics::new(solo.model().unwrap());

@@ -111,12 +111,23 @@ pub struct ShippedRobot {
     /// The generated placement + WORLD Jacobian kernel, by link name (slices: 12 values
     /// rotation row-major + translation, then the 6×nv column-major Jacobian).
     pub link_kinematics: fn(&str, &[f64], &mut [f64]) -> bool,
-    /// The generated motion of its links in one pass (`LINK_MOTION`), for contact sets and
-    /// pose tasks on them (`ContactSet::with_link_motion`); `None` without that kernel.
-    pub link_motion: Option<gendyn_core::contact::LinkMotionKernel>,
+    /// The generated motions of its links (`LINK_MOTIONS`: every link in one pass, then
+    /// the groups of links evaluated together), for contact sets and pose tasks on them
+    /// (`ContactSet::with_link_motion`); empty without that kernel. See
+    /// [`ShippedRobot::link_motion`].
+    pub link_motions: &'static [gendyn_core::contact::LinkMotionKernel],
 }
 
 impl ShippedRobot {
+    /// The generated link-motion kernel over the fewest links that include `links` (a pose
+    /// task's link alone, a contact set's feet), if it has one.
+    pub fn link_motion(&self, links: &[&str]) -> Option<gendyn_core::contact::LinkMotionKernel> {
+        self.link_motions
+            .iter()
+            .filter(|k| links.iter().all(|l| k.links.contains(l)))
+            .min_by_key(|k| k.links.len())
+            .copied()
+    }
     /// Load the model (with its root attachment).
     pub fn model(&self) -> Result<Model, ModelError> {
         Model::from_urdf_str_with_root(self.urdf, self.file, self.root)
@@ -159,7 +170,7 @@ pub const PLANAR2: ShippedRobot = ShippedRobot {
     about: "planar 2-link arm, uniform rods 1 m / 1 kg and 0.8 m / 0.5 kg (written for gendyn)",
     generated: || Box::new(Planar2),
     generated_links: &Planar2::LINKS,
-    link_motion: Some(Planar2::LINK_MOTION),
+    link_motions: &Planar2::LINK_MOTIONS,
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Planar2::NQ }, { Planar2::NV }>(
             link,
@@ -180,7 +191,7 @@ pub const PLANAR3: ShippedRobot = ShippedRobot {
     about: "planar 3-link arm in the horizontal plane, uniform rods 1 m / 2 kg, 0.8 m / 1.5 kg, 0.6 m / 1 kg (written for gendyn)",
     generated: || Box::new(Planar3),
     generated_links: &Planar3::LINKS,
-    link_motion: Some(Planar3::LINK_MOTION),
+    link_motions: &Planar3::LINK_MOTIONS,
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Planar3::NQ }, { Planar3::NV }>(link, q, out, Planar3::link_kinematics)
     },
@@ -196,7 +207,7 @@ pub const PANDA: ShippedRobot = ShippedRobot {
     about: "Franka Emika Panda, 7-DoF, fingers fixed (example-robot-data panda.urdf, Apache-2.0)",
     generated: || Box::new(Panda),
     generated_links: &Panda::LINKS,
-    link_motion: Some(Panda::LINK_MOTION),
+    link_motions: &Panda::LINK_MOTIONS,
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Panda::NQ }, { Panda::NV }>(link, q, out, Panda::link_kinematics)
     },
@@ -212,7 +223,7 @@ pub const UR5: ShippedRobot = ShippedRobot {
     about: "Universal Robots UR5, 6-DoF (example-robot-data ur5_robot.urdf, BSD-3-Clause)",
     generated: || Box::new(Ur5),
     generated_links: &Ur5::LINKS,
-    link_motion: None,
+    link_motions: &[],
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Ur5::NQ }, { Ur5::NV }>(link, q, out, Ur5::link_kinematics)
     },
@@ -228,7 +239,7 @@ pub const IIWA14: ShippedRobot = ShippedRobot {
     about: "KUKA LBR iiwa 14, 7-DoF (Drake iiwa14_no_collision.urdf, BSD-3-Clause)",
     generated: || Box::new(Iiwa14),
     generated_links: &Iiwa14::LINKS,
-    link_motion: None,
+    link_motions: &[],
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Iiwa14::NQ }, { Iiwa14::NV }>(
             link,
@@ -250,7 +261,7 @@ pub const TESTBOT: ShippedRobot = ShippedRobot {
     about: "URDF edge cases: prismatic/continuous/mimic joints, fixed joints mid-chain, a branch, rotated inertials, non-unit axes (written for gendyn)",
     generated: || Box::new(Testbot),
     generated_links: &Testbot::LINKS,
-    link_motion: Some(Testbot::LINK_MOTION),
+    link_motions: &Testbot::LINK_MOTIONS,
     link_kinematics: |link, q, out| link_kinematics_slices::<{ Testbot::NQ }, { Testbot::NV }>(link, q, out, Testbot::link_kinematics),
 };
 
@@ -264,7 +275,7 @@ pub const SOLO12: ShippedRobot = ShippedRobot {
     about: "ODRI Solo-12 quadruped, free-flyer base, nq = 19, nv = 18 (example-robot-data solo12.urdf, BSD-3-Clause)",
     generated: || Box::new(Solo12),
     generated_links: &Solo12::LINKS,
-    link_motion: Some(Solo12::LINK_MOTION),
+    link_motions: &Solo12::LINK_MOTIONS,
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Solo12::NQ }, { Solo12::NV }>(link, q, out, Solo12::link_kinematics)
     },
@@ -280,7 +291,7 @@ pub const TALOS: ShippedRobot = ShippedRobot {
     about: "PAL Robotics Talos humanoid, free-flyer base, nq = 51, nv = 50 (example-robot-data talos_full_v2.urdf, Apache-2.0)",
     generated: || Box::new(Talos),
     generated_links: &Talos::LINKS,
-    link_motion: Some(Talos::LINK_MOTION),
+    link_motions: &Talos::LINK_MOTIONS,
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Talos::NQ }, { Talos::NV }>(link, q, out, Talos::link_kinematics)
     },
