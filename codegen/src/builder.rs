@@ -246,7 +246,6 @@ fn type_name_from(robot: &str) -> String {
     s
 }
 
-/// A Rust identifier for a link's kernel: `link_<name>` with non-identifier characters `_`.
 /// The name of link-motion kernel `k`: `link_motions` over every link (`k = 0`), then
 /// `link_motions_{k}` for the [`Robot::link_motion_group`]s.
 fn link_motions_fn_name(k: usize) -> String {
@@ -256,6 +255,7 @@ fn link_motions_fn_name(k: usize) -> String {
     }
 }
 
+/// A Rust identifier for a link's kernel: `link_<name>` with non-identifier characters `_`.
 pub fn link_fn_name(link: &str) -> String {
     let body: String = link
         .chars()
