@@ -377,15 +377,18 @@ impl UnderactuatedLaw {
         let g = |i: usize, j: usize| self.gram[c * i.min(j) + i.max(j)];
 
         // G_c = YᵀY, factored; [λ₀ | W₁] = G_c⁺ [b_c + Yᵀu | YᵀV] in one block solve.
+        // Row i of the Gram block holds its entries from column i on: the lower triangle's
+        // column i of G_c (column-major), then Yᵢᵀ V and Yᵢᵀ u — contiguous copies.
         let w = mt + 1;
         for i in 0..mc {
-            for j in 0..mc {
-                self.gram_c[i + mc * j] = g(i, j);
+            let row = &self.gram[c * i..c * (i + 1)];
+            self.gram_c[mc * i + i..mc * (i + 1)].copy_from_slice(&row[i..mc]);
+            for j in i + 1..mc {
+                self.gram_c[i + mc * j] = row[j];
             }
-            self.w1[w * i] = b_c[i] + g(i, c - 1);
-            for k in 0..mt {
-                self.w1[w * i + 1 + k] = g(i, mc + k);
-            }
+            let w1 = &mut self.w1[w * i..w * (i + 1)];
+            w1[0] = b_c[i] + row[c - 1];
+            w1[1..].copy_from_slice(&row[mc..mc + mt]);
         }
         if mc > 0 {
             self.solver_c.factor(&self.gram_c, 0.0, tol);
