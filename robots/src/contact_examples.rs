@@ -224,7 +224,7 @@ impl ContactScenario {
     pub fn contact_set(&self) -> Result<ContactSet, DynamicsError> {
         let set = ContactSet::new("stance", &self.model, self.contacts.clone(), &self.q0)?;
         let links: Vec<&str> = self.contacts.iter().map(|c| c.link.as_str()).collect();
-        match self.link_motion(&links) {
+        match self.robot.link_motion(&links) {
             Some(kernel) => set.with_link_motion(kernel),
             None => Ok(set),
         }
@@ -234,16 +234,10 @@ impl ContactScenario {
     /// when the robot has it for that link.
     fn pose_task(&self, name: &str, link: &str) -> Result<FramePoseTask, DynamicsError> {
         let task = FramePoseTask::new(name, &self.model, link, [0.0; 3])?;
-        match self.link_motion(&[link]) {
+        match self.robot.link_motion(&[link]) {
             Some(kernel) => task.with_link_motion(kernel),
             None => Ok(task),
         }
-    }
-
-    /// The robot's generated link-motion kernel if it has every one of `links` (rows from
-    /// it are the generic rows, evaluated in a fraction of the time).
-    fn link_motion(&self, links: &[&str]) -> Option<gendyn_core::LinkMotionKernel> {
-        self.robot.link_motion(links)
     }
 
     /// The start velocity on the contacts and the task: `[A_c; A_t] v = [0; ṙ(0)]` (least

@@ -33,7 +33,7 @@
 //! One forward pass for the twists and the column vectors, one backward pass for the subtree
 //! sums and the entries: O(nv · depth) vector operations, and each entry is a dot product.
 
-use super::{check_len, check_work, update_local_placements, Work};
+use super::{check_len, check_work, update_local_placements, DerivativeWork, Work};
 use crate::error::DynamicsError;
 use crate::model::{JointKind, Model};
 use crate::scalar::Scalar;
@@ -81,13 +81,14 @@ pub fn rnea_derivatives<S: Scalar>(
             d.df_dq[c] = rate.mul_motion(&dv) + dv.cross_force(&h) + ic.mul_motion(&d.da_dq[c]);
         }
         // Rows and columns of this joint (k = j).
-        for r in own.clone() {
-            let s = work.world_subspace[r];
-            for c in own.clone() {
-                dtau_dq[r + n * c] = s.dot(&d.df_dq[c]);
-                dtau_dqd[r + n * c] = s.dot(&d.df_dv[c]);
-            }
-        }
+        subtree_force_entries(
+            &work.world_subspace,
+            d,
+            own.clone(),
+            own.clone(),
+            dtau_dq,
+            dtau_dqd,
+        );
         for c in own.clone() {
             d.df_dq[c] += work.world_subspace[c].cross_force(&f);
         }
@@ -104,13 +105,15 @@ pub fn rnea_derivatives<S: Scalar>(
                     dtau_dqd[r + n * c] = d.da_dv[c].dot(is) + s.dot(bs);
                 }
             }
-            for r in ancestor.v_range() {
-                let s = work.world_subspace[r];
-                for c in own.clone() {
-                    dtau_dq[r + n * c] = s.dot(&d.df_dq[c]);
-                    dtau_dqd[r + n * c] = s.dot(&d.df_dv[c]);
-                }
-            }
+            let rows = ancestor.v_range();
+            subtree_force_entries(
+                &work.world_subspace,
+                d,
+                rows,
+                own.clone(),
+                dtau_dq,
+                dtau_dqd,
+            );
             a = ancestor.parent;
         }
         let p = joint.parent;
@@ -122,6 +125,28 @@ pub fn rnea_derivatives<S: Scalar>(
         }
     }
     Ok(())
+}
+
+/// The entries of rows `rows` (this joint's or an ancestor's) and columns `cols` (this
+/// joint's) that are projections of the subtree force's derivatives: `S_r · ∂F/∂q_c` and
+/// `S_r · ∂F/∂q̇_c` (`n` × `n` column-major).
+#[inline(always)]
+fn subtree_force_entries<S: Scalar>(
+    subspace: &[Motion<S>],
+    d: &DerivativeWork<S>,
+    rows: core::ops::Range<usize>,
+    cols: core::ops::Range<usize>,
+    dtau_dq: &mut [S],
+    dtau_dqd: &mut [S],
+) {
+    let n = subspace.len();
+    for r in rows {
+        let s = subspace[r];
+        for c in cols.clone() {
+            dtau_dq[r + n * c] = s.dot(&d.df_dq[c]);
+            dtau_dqd[r + n * c] = s.dot(&d.df_dv[c]);
+        }
+    }
 }
 
 /// `h = RNEA(q, q̇, 0)` (model gravity) from the quantities of the recursion of
