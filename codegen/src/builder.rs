@@ -21,6 +21,7 @@ use crate::constraint::ConstraintSet;
 use crate::emit;
 use crate::kernels::{self, Kernel};
 use crate::suggest::suggestion;
+use gendyn_core::underactuated::LawStructure;
 use gendyn_core::{Model, ModelError, Root};
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -168,10 +169,30 @@ pub struct Robot {
     type_name: String,
     links: Vec<String>,
     motion_groups: Vec<Vec<String>>,
+    laws: Vec<LawSpec>,
     optional: Vec<OptionalKernel>,
     batch: Vec<BatchKernel>,
     runtime_crate: String,
     constraints: Vec<(String, ConstraintSource)>,
+}
+
+/// One [`Robot::underactuated_law`]: the contact links and their rows, the task's links and
+/// rows.
+#[derive(Clone, Debug)]
+struct LawSpec {
+    contact_links: Vec<String>,
+    rows_per_contact: usize,
+    task_links: Vec<String>,
+    task_rows: usize,
+}
+
+/// The generated name of the `k`-th underactuated law: `underactuated_law`, then
+/// `underactuated_law_{k}`.
+fn law_fn_name(k: usize) -> String {
+    match k {
+        0 => "underactuated_law".into(),
+        k => format!("underactuated_law_{k}"),
+    }
 }
 
 /// A kernel that can also be emitted in batch form (`{kernel}_batch`: many states per call,
@@ -301,6 +322,7 @@ impl Robot {
             type_name,
             links: Vec::new(),
             motion_groups: Vec::new(),
+            laws: Vec::new(),
             // Every simulation needs forward dynamics: on unless removed.
             optional: vec![OptionalKernel::ForwardDynamics],
             batch: Vec::new(),
@@ -350,6 +372,99 @@ impl Robot {
         }
         self.motion_groups.push(group);
         self
+    }
+
+    /// Generate the underactuated tracking law (the `I`-weighted minimum torque, regular
+    /// case: `gendyn_core::underactuated`) for `rows_per_contact` contact rows on each of
+    /// `contact_links` (3: point feet, 6: flat feet) and `task_rows` task rows on
+    /// `task_links` (empty: a task on every coordinate, such as the centre of mass), the
+    /// actuation being every joint but a floating base. It is emitted as
+    /// `underactuated_law_{k}` and listed in `UNDERACTUATED_LAWS`; a control step on that
+    /// structure runs it instead of the numeric factorisations.
+    pub fn underactuated_law<I, S, J, T>(
+        mut self,
+        contact_links: I,
+        rows_per_contact: usize,
+        task_links: J,
+        task_rows: usize,
+    ) -> Self
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<String>,
+        J: IntoIterator<Item = T>,
+        T: Into<String>,
+    {
+        self.laws.push(LawSpec {
+            contact_links: contact_links.into_iter().map(Into::into).collect(),
+            rows_per_contact,
+            task_links: task_links.into_iter().map(Into::into).collect(),
+            task_rows,
+        });
+        self
+    }
+
+    /// The structure of each [`Robot::underactuated_law`]. Errs on an unknown link, no
+    /// contact or task rows, or a link listed twice among the contacts.
+    fn law_structures(&self) -> Result<Vec<LawStructure>, CodegenError> {
+        let m = &self.model;
+        let frame = |link: &String| {
+            m.frame_index(link)
+                .ok_or_else(|| CodegenError::UnknownLink {
+                    file: self.file.clone(),
+                    link: link.clone(),
+                    hint: suggestion(link, m.frames().iter().map(|f| f.name.as_str())),
+                })
+        };
+        let mut out = Vec::new();
+        for (k, spec) in self.laws.iter().enumerate() {
+            let bad = |reason: String| CodegenError::Unsupported {
+                file: self.file.clone(),
+                reason: format!("underactuated law {}: {reason}", k + 1),
+            };
+            if spec.contact_links.is_empty() || spec.rows_per_contact == 0 || spec.task_rows == 0 {
+                return Err(bad(format!(
+                    "needs contact links with rows and task rows, got {} links × {} rows and {} task rows",
+                    spec.contact_links.len(),
+                    spec.rows_per_contact,
+                    spec.task_rows
+                )));
+            }
+            if let Some((i, link)) = spec
+                .contact_links
+                .iter()
+                .enumerate()
+                .find(|(i, l)| spec.contact_links[..*i].contains(l))
+            {
+                return Err(bad(format!(
+                    "contact link `{link}` is listed twice (entry {})",
+                    i + 1
+                )));
+            }
+            let contacts = spec
+                .contact_links
+                .iter()
+                .map(frame)
+                .collect::<Result<Vec<_>, _>>()?;
+            let tasks = spec
+                .task_links
+                .iter()
+                .map(frame)
+                .collect::<Result<Vec<_>, _>>()?;
+            let actuation = m.actuation_matrix(&[]).map_err(|e| bad(e.to_string()))?;
+            let task_frames = (!tasks.is_empty()).then_some(&tasks[..]);
+            out.push(
+                LawStructure::for_frames(
+                    m,
+                    actuation,
+                    &contacts,
+                    spec.rows_per_contact,
+                    task_frames,
+                    spec.task_rows,
+                )
+                .map_err(|e| bad(e.to_string()))?,
+            );
+        }
+        Ok(out)
     }
 
     /// Enable an optional kernel.
@@ -584,6 +699,23 @@ impl Robot {
                 ks.push(kernels::link_motions(m, &frames, &link_motions_fn_name(k)));
             }
         }
+        for (k, (structure, spec)) in self.law_structures()?.iter().zip(&self.laws).enumerate() {
+            let task = match spec.task_links.is_empty() {
+                true => "every coordinate".to_string(),
+                false => spec.task_links.join(", "),
+            };
+            let about = format!(
+                "{} rows on each of {}; {} task rows on {task}",
+                spec.rows_per_contact,
+                spec.contact_links.join(", "),
+                spec.task_rows
+            );
+            ks.push(kernels::underactuated_law(
+                structure,
+                &law_fn_name(k),
+                &about,
+            ));
+        }
         Ok(ks)
     }
 
@@ -770,6 +902,7 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
         .iter()
         .any(|k| k.name == "link_motions")
         .then(|| link_motion_tokens(robot, rt));
+    let laws = (!robot.laws.is_empty()).then(|| law_tokens(robot, rt));
     let dynamics = dynamics_impl_tokens(robot, rt);
     let doc = format!(
         " Generated dynamics of robot `{}` ({}: {}), from `{}`.\n\n \
@@ -813,6 +946,8 @@ fn module_tokens(robot: &Robot, kernels: &[Kernel], rt: &TokenStream) -> TokenSt
             #link_fns
 
             #link_motion
+
+            #laws
         }
 
         #dynamics
@@ -865,6 +1000,79 @@ fn link_motion_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
         /// Every link-motion kernel: [`Self::LINK_MOTION`], then one per group of links
         /// evaluated together (its links' branches only).
         pub const LINK_MOTIONS: [#rt::contact::LinkMotionKernel; #count] = [#(#consts),*];
+
+        #(#checked)*
+    }
+}
+
+/// `UNDERACTUATED_LAWS`: each [`Robot::underactuated_law`] behind checked slices, as the
+/// runtime's `underactuated::UnderactuatedLawKernel`.
+fn law_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
+    let structures = robot
+        .law_structures()
+        .expect("checked when the kernels were built");
+    let count = emit::lit_usize(structures.len());
+    let (mut consts, mut checked) = (Vec::new(), Vec::new());
+    let bools = |b: &[bool]| quote!(&[#(#b),*]);
+    for (k, (s, spec)) in structures.iter().zip(&robot.laws).enumerate() {
+        let kernel = law_fn_name(k);
+        let into = format_ident!("{kernel}_into");
+        let checked_fn = format_ident!("{kernel}_checked");
+        let (n, p, mc, mt) = (s.n, s.p, s.mc, s.mt);
+        let [ln, lp, lmc, lmt] = [n, p, mc, mt].map(emit::lit_usize);
+        let [nn, cn, tn] = [n * n, mc * n, mt * n].map(emit::lit_usize);
+        let len = emit::lit_usize(s.output_len());
+        let (contacts, tasks) = (&spec.contact_links, &spec.task_links);
+        let rows = emit::lit_usize(spec.rows_per_contact);
+        let actuation = s
+            .actuation
+            .iter()
+            .map(|&b| proc_macro2::Literal::f64_unsuffixed(b));
+        let (mass, contact, task) = (
+            bools(&s.mass_support()),
+            bools(&s.contact_support),
+            bools(&s.task_support),
+        );
+        consts.push(quote! {
+            #rt::underactuated::UnderactuatedLawKernel {
+                contact_links: &[#(#contacts),*],
+                rows_per_contact: #rows,
+                task_links: &[#(#tasks),*],
+                sizes: (#ln, #lp, #lmc, #lmt),
+                actuation: &[#(#actuation),*],
+                mass_support: #mass,
+                contact_support: #contact,
+                task_support: #task,
+                evaluate: Self::#checked_fn,
+            }
+        });
+        checked.push(quote! {
+            fn #checked_fn(
+                m: &[f64],
+                h: &[f64],
+                a_c: &[f64],
+                b_c: &[f64],
+                a_t: &[f64],
+                b_t: &[f64],
+                out: &mut [f64],
+            ) -> Result<(), #rt::DynamicsError> {
+                let m = #rt::dynamics::checked_vector::<#nn>("M", m)?;
+                let h = #rt::dynamics::checked_vector::<#ln>("h", h)?;
+                let a_c = #rt::dynamics::checked_vector::<#cn>("A_c", a_c)?;
+                let b_c = #rt::dynamics::checked_vector::<#lmc>("b_c", b_c)?;
+                let a_t = #rt::dynamics::checked_vector::<#tn>("A_t", a_t)?;
+                let b_t = #rt::dynamics::checked_vector::<#lmt>("b_t", b_t)?;
+                let out = #rt::dynamics::checked_output::<#len>("underactuated law", out)?;
+                Self::#into(m, h, a_c, b_c, a_t, b_t, out);
+                Ok(())
+            }
+        });
+    }
+    quote! {
+        /// The generated underactuated laws (one per contact and task structure the robot
+        /// was generated with), behind checked slices, for
+        /// `UnderactuatedLaw::with_kernel`.
+        pub const UNDERACTUATED_LAWS: [#rt::underactuated::UnderactuatedLawKernel; #count] = [#(#consts),*];
 
         #(#checked)*
     }

@@ -9,6 +9,7 @@ use crate::diff;
 use crate::graph::{Graph, Sym};
 use gendyn_core::algo::{self, Work};
 use gendyn_core::tree_factor::TreeFactor;
+use gendyn_core::underactuated::{self, LawStructure};
 use gendyn_core::{configuration, Model, Scalar};
 
 /// The shape of one returned value of a kernel.
@@ -377,6 +378,24 @@ pub fn forward_dynamics_derivatives(model: &Model) -> Kernel {
             }
             factor.solve(&mut block, c);
             (0..c).flat_map(|j| (0..n).map(move |i| (i, j))).map(|(i, j)| block[i * c + j]).collect()
+        })
+}
+
+/// The regular underactuated tracking law of one contact and task structure
+/// ([`gendyn_core::underactuated::regular_law`] run symbolically): inputs `M`, `h`, `A_c`,
+/// `b_c`, `A_t`, `b_t` as the numeric law takes them, output in the
+/// [`RegularLaw::to_vec`](gendyn_core::underactuated::RegularLaw::to_vec) layout. The
+/// structural zeros of `M` (off the velocity tree), of `A_c`, `A_t` (off the coordinates
+/// moving their links) and of `B` drop out of the expressions.
+pub fn underactuated_law(structure: &LawStructure, fn_name: &str, about: &str) -> Kernel {
+    let (n, mc, mt) = (structure.n, structure.mc, structure.mt);
+    build(fn_name,
+        format!("The regular underactuated tracking law ({about}): `τ`, `λ`, `q̈`, `λ₀`, `E`, `r` and the pivots and trace of `G_c`, then of `G_t`."),
+        &[("m", n * n), ("h", n), ("a_c", mc * n), ("b_c", mc), ("a_t", mt * n), ("b_t", mt)],
+        vec![("law".into(), PartShape::Vector(structure.output_len()))],
+        |x| {
+            // M's entries off the velocity tree are never read (the factor runs along it).
+            underactuated::regular_law(structure, &x[0], &x[1], &x[2], &x[3], &x[4], &x[5]).to_vec()
         })
 }
 

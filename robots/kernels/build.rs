@@ -102,7 +102,7 @@ fn main() {
     // runs in a vector space); Talos (50 DoF) with the core kernels, ABA, the centre of
     // mass and the motion of its soles and torso (its contact scenario's rows), to keep
     // its build time in check.
-    for (file, name, links, groups, kernels) in FLOATING {
+    for (file, name, links, groups, kernels, laws) in FLOATING {
         let result =
             Robot::from_urdf_with_root(urdf_dir.join(file), Root::FreeFlyer).and_then(|r| {
                 let r = r.name(name).links(links.iter().copied());
@@ -114,6 +114,14 @@ fn main() {
                 } else {
                     kernels.iter().fold(r, |r, k| r.kernel(*k))
                 };
+                let r = laws.iter().fold(r, |r, (contacts, rows, task, task_rows)| {
+                    r.underactuated_law(
+                        contacts.iter().copied(),
+                        *rows,
+                        task.iter().copied(),
+                        *task_rows,
+                    )
+                });
                 r.write(out.join(format!("{}.rs", name.to_lowercase())))
             });
         if let Err(e) = result {
@@ -125,13 +133,22 @@ fn main() {
 
 /// (URDF file, type name, links, groups of links whose motions are evaluated together —
 /// its contact scenario's feet, and its task's link —, optional kernels; empty = all that
-/// apply) of the floating-base robots, generated with a free-flyer root.
+/// apply, underactuated laws) of the floating-base robots, generated with a free-flyer root.
 type Floating = (
     &'static str,
     &'static str,
     &'static [&'static str],
     &'static [&'static [&'static str]],
     &'static [OptionalKernel],
+    &'static [Law],
+);
+
+/// An underactuated law: (contact links, rows per contact, task links, task rows).
+type Law = (
+    &'static [&'static str],
+    usize,
+    &'static [&'static str],
+    usize,
 );
 const FLOATING: &[Floating] = &[
     (
@@ -143,6 +160,13 @@ const FLOATING: &[Floating] = &[
             &["base_link"],
         ],
         &[],
+        // The `stand_sway` scenario: four point feet, the base pose.
+        &[(
+            &["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"],
+            3,
+            &["base_link"],
+            6,
+        )],
     ),
     (
         "talos.urdf",
@@ -154,5 +178,6 @@ const FLOATING: &[Floating] = &[
             OptionalKernel::CenterOfMass,
             OptionalKernel::LinkMotion,
         ],
+        &[],
     ),
 ];

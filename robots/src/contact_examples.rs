@@ -24,6 +24,7 @@ use gendyn_core::nalgebra::{DMatrix, DVector};
 use gendyn_core::{
     CenterOfMassTask, Constraint, ConstraintBuffers, ConstraintStack, ConstraintState, Contact,
     ContactSet, Dynamics, DynamicsError, FramePoseTask, Model, ModelDynamics,
+    UnderactuatedLawKernel,
 };
 use std::time::Instant;
 
@@ -220,6 +221,24 @@ impl ContactScenario {
         }
     }
 
+    /// The robot's generated underactuated law for these contacts and this task
+    /// (`ShippedRobot::underactuated_law`), if it ships one.
+    pub fn law_kernel(&self) -> Option<UnderactuatedLawKernel> {
+        let rows = self.contacts.first()?.rows();
+        if self.contacts.iter().any(|c| c.rows() != rows) {
+            return None;
+        }
+        let links: Vec<&str> = self.contacts.iter().map(|c| c.link.as_str()).collect();
+        // The base pose: the base's coordinates; the centre of mass: every coordinate.
+        let task_links: Vec<&str> = match &self.kind {
+            TaskKind::Pose { link, .. } => vec![link],
+            TaskKind::ComCircle { .. } => vec![],
+        };
+        let task_rows = self.task().ok()?.rows();
+        self.robot
+            .underactuated_law(&links, rows, &task_links, task_rows)
+    }
+
     /// The contact rows, anchored at the start.
     pub fn contact_set(&self) -> Result<ContactSet, DynamicsError> {
         let set = ContactSet::new("stance", &self.model, self.contacts.clone(), &self.q0)?;
@@ -366,6 +385,9 @@ pub fn run_contact_tracking(
         task.as_ref(),
         tracker_options,
     )?;
+    if let Some(kernel) = scenario.law_kernel() {
+        tracker = tracker.with_law_kernel(kernel)?;
+    }
     // Per control call: the margin (folded into the logged intervals below) and the time.
     let mut calls: Vec<(f64, f64, Vec<f64>)> = Vec::new();
     let mut step_ns: Vec<f64> = Vec::new();

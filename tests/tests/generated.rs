@@ -449,3 +449,43 @@ fn link_motion_groups_get_their_own_kernels_and_bad_groups_are_refused() {
         );
     }
 }
+
+#[test]
+fn underactuated_laws_are_generated_for_their_structure_and_bad_ones_are_refused() {
+    // A law per contact and task structure, listed in UNDERACTUATED_LAWS; the structure's
+    // zeros drop out (a task on the first link reads one coordinate, fewer operations than
+    // a task on every coordinate); unknown or repeated links and empty row sets are errors
+    // naming the law.
+    let path = format!("{}/../robots/urdf/panda.urdf", env!("CARGO_MANIFEST_DIR"));
+    let robot = || Robot::from_urdf(&path).unwrap();
+    let count = |task: &[&str]| {
+        let generated = robot()
+            .underactuated_law(["panda_hand"], 3, task.iter().copied(), 1)
+            .generate()
+            .unwrap();
+        assert!(generated.source.contains("pub const UNDERACTUATED_LAWS"));
+        assert!(generated.source.contains("fn underactuated_law_checked("));
+        generated
+            .operation_counts
+            .iter()
+            .find(|(name, _)| name == "underactuated_law")
+            .unwrap()
+            .1
+    };
+    let (first_link, everywhere) = (count(&["panda_link1"]), count(&[]));
+    assert!(first_link < everywhere, "{first_link} vs {everywhere}");
+    for (contacts, rows, task, needle) in [
+        (vec!["panda_hnad"], 3, vec![], "panda_hand"),
+        (vec!["panda_hand"], 3, vec!["panda_link9"], "panda_link9"),
+        (vec!["panda_hand", "panda_hand"], 3, vec![], "listed twice"),
+        (vec![], 3, vec![], "needs contact links"),
+        (vec!["panda_hand"], 0, vec![], "needs contact links"),
+    ] {
+        let e = robot()
+            .underactuated_law(contacts, rows, task, 1)
+            .generate()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(needle), "{e}");
+    }
+}

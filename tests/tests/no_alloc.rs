@@ -208,8 +208,14 @@ fn dcal_control_step_does_not_allocate() {
 #[test]
 fn a_contact_control_step_does_not_allocate() {
     // Solo-12 on four point feet: contact rows (from the generated link motion), M and h,
-    // the underactuated law (M factored along the velocity tree) and (after its first
-    // solve sized the simplex) the friction-margin LP.
+    // the underactuated law (M factored along the velocity tree, or the generated law) and
+    // (after its first solve sized the simplex) the friction-margin LP.
+    for generated in [false, true] {
+        contact_step_without_allocation(generated);
+    }
+}
+
+fn contact_step_without_allocation(generated: bool) {
     use gendyn_control::tracking::{FrictionMargin, UnderactuatedLaw, UnderactuatedOptions};
     use gendyn_core::{Constraint, ConstraintBuffers, ConstraintState};
     let solo = gendyn_robots::by_name("solo12").unwrap();
@@ -232,6 +238,12 @@ fn a_contact_control_step_does_not_allocate() {
         ..UnderactuatedOptions::default()
     };
     let mut law = UnderactuatedLaw::new(n, p, 12, 6, options).unwrap();
+    if generated {
+        let kernel = solo
+            .underactuated_law(&gendyn_tests::SOLO12_FEET, 3, &["base_link"], 6)
+            .unwrap();
+        law = law.with_kernel(kernel).unwrap();
+    }
     let mut cone = vec![0.0; stance.cone_rows() * 12];
     stance.cone_matrix(&mut cone).unwrap();
     let mut margin = FrictionMargin::new(n, p, 12, &cone, 1e4).unwrap();
@@ -263,5 +275,7 @@ fn a_contact_control_step_does_not_allocate() {
     for _ in 0..20 {
         step(&mut tau);
     }
-    assert_eq!(allocations_on_this_thread() - before, 0);
+    let during = allocations_on_this_thread() - before;
+    assert_eq!(during, 0, "generated law: {generated}");
+    assert_eq!(law.ran_generated(), generated);
 }

@@ -68,29 +68,7 @@ fn run(
     w: Option<&DMatrix<f64>>,
     secondary: Secondary<'_>,
 ) -> (UnderactuatedLaw, Vec<f64>) {
-    let solve = |parents: Option<Vec<Option<usize>>>| {
-        let options = UnderactuatedOptions {
-            torque_weight: w.map(|w| w.as_slice().to_vec()),
-            velocity_parents: parents,
-            ..UnderactuatedOptions::default()
-        };
-        let mut law =
-            UnderactuatedLaw::new(c.n, c.p, c.a_c.nrows(), c.a_t.nrows(), options).unwrap();
-        let mut tau = vec![0.0; c.p];
-        law.run(
-            c.m.as_slice(),
-            c.h.as_slice(),
-            c.b.as_slice(),
-            c.a_c.as_slice(),
-            c.b_c.as_slice(),
-            c.a_t.as_slice(),
-            c.b_t.as_slice(),
-            secondary,
-            &mut tau,
-        )
-        .unwrap();
-        (law, tau)
-    };
+    let solve = |parents| run_law(c, w, secondary, parents, None);
     let (dense, dense_tau) = solve(None);
     if c.n != 18 {
         return (dense, dense_tau);
@@ -100,6 +78,39 @@ fn run(
     close("tree q̈", tree.acceleration(), dense.acceleration(), 1e-9);
     close("tree λ", tree.contact_force(), dense.contact_force(), 1e-9);
     (tree, tree_tau)
+}
+
+/// The law on `c`, `M` factored along `parents` (or dense), with `kernel` attached.
+fn run_law(
+    c: &Case,
+    w: Option<&DMatrix<f64>>,
+    secondary: Secondary<'_>,
+    parents: Option<Vec<Option<usize>>>,
+    kernel: Option<gendyn_core::UnderactuatedLawKernel>,
+) -> (UnderactuatedLaw, Vec<f64>) {
+    let options = UnderactuatedOptions {
+        torque_weight: w.map(|w| w.as_slice().to_vec()),
+        velocity_parents: parents,
+        ..UnderactuatedOptions::default()
+    };
+    let mut law = UnderactuatedLaw::new(c.n, c.p, c.a_c.nrows(), c.a_t.nrows(), options).unwrap();
+    if let Some(kernel) = kernel {
+        law = law.with_kernel(kernel).unwrap();
+    }
+    let mut tau = vec![0.0; c.p];
+    law.run(
+        c.m.as_slice(),
+        c.h.as_slice(),
+        c.b.as_slice(),
+        c.a_c.as_slice(),
+        c.b_c.as_slice(),
+        c.a_t.as_slice(),
+        c.b_t.as_slice(),
+        secondary,
+        &mut tau,
+    )
+    .unwrap();
+    (law, tau)
 }
 
 fn pinv(a: &DMatrix<f64>) -> DMatrix<f64> {
@@ -212,7 +223,7 @@ fn each_part_is_its_dense_pseudo_inverse_evaluation() {
     let dlambda = -pinv(&g_c) * &c.a_c * &m_inv * &c.b;
     let mut col = vec![0.0; 12];
     for j in 0..p {
-        law.contact_force_column(j, &mut col);
+        law.contact_force_column(j, &mut col).unwrap();
         close("∂λ/∂τ", &col, dlambda.column(j).as_slice(), 1e-9);
     }
 }
@@ -590,4 +601,148 @@ fn an_acceleration_objective_adds_nothing_when_the_rows_fix_the_motion() {
         let (plain, _) = run(&c, None, Secondary::None);
         close("q̈", law.acceleration(), plain.acceleration(), 1e-7);
     }
+}
+
+/// Solo-12's generated law (the `stand_sway` structure: four point feet, a base task).
+fn solo_kernel() -> gendyn_core::UnderactuatedLawKernel {
+    gendyn_robots::by_name("solo12")
+        .unwrap()
+        .underactuated_law(&gendyn_tests::SOLO12_FEET, 3, &["base_link"], 6)
+        .expect("Solo-12 ships its stand_sway law")
+}
+
+/// The law on `c` (Solo-12's tree) with the generated law attached.
+fn run_generated(c: &Case, secondary: Secondary<'_>) -> (UnderactuatedLaw, Vec<f64>) {
+    run_law(
+        c,
+        None,
+        secondary,
+        Some(solo_parents()),
+        Some(solo_kernel()),
+    )
+}
+
+#[test]
+fn the_generated_law_is_the_numeric_law_where_it_applies() {
+    use gendyn_core::underactuated::{regular_law, LawStructure};
+    let model = gendyn_robots::by_name("solo12").unwrap().model().unwrap();
+    let feet: Vec<usize> = gendyn_tests::SOLO12_FEET
+        .iter()
+        .map(|f| model.frame_index(f).unwrap())
+        .collect();
+    let base = [model.frame_index("base_link").unwrap()];
+    let structure = LawStructure::for_frames(
+        &model,
+        model.actuation_matrix(&[]).unwrap(),
+        &feet,
+        3,
+        Some(&base),
+        6,
+    )
+    .unwrap();
+    for seed in 0..8 {
+        let c = solo_case(200 + seed);
+        let (numeric, tau) = run(&c, None, Secondary::None);
+        let (generated, tau_generated) = run_generated(&c, Secondary::None);
+        assert!(generated.ran_generated() && !numeric.ran_generated());
+        close("τ", &tau_generated, &tau, 1e-9);
+        for (what, ours, theirs) in [
+            ("λ", generated.contact_force(), numeric.contact_force()),
+            ("q̈", generated.acceleration(), numeric.acceleration()),
+            ("E", generated.task_matrix(), numeric.task_matrix()),
+            ("r", generated.task_rhs(), numeric.task_rhs()),
+            (
+                "λ₀",
+                generated.contact_force_at_zero_torque(),
+                numeric.contact_force_at_zero_torque(),
+            ),
+            ("particular", generated.particular(), numeric.particular()),
+        ] {
+            close(what, ours, theirs, 1e-9);
+        }
+        assert_eq!(generated.task_rank(), 6);
+        assert!(
+            generated.consistency() < 1e-9,
+            "{}",
+            generated.consistency()
+        );
+        for r in generated
+            .contact_residual()
+            .iter()
+            .chain(generated.task_residual())
+        {
+            assert!(r.abs() < 1e-8, "residual {r}");
+        }
+        // The one generic function the generator runs, run numerically: the same law.
+        let regular = regular_law::<f64>(
+            &structure,
+            c.m.as_slice(),
+            c.h.as_slice(),
+            c.a_c.as_slice(),
+            c.b_c.as_slice(),
+            c.a_t.as_slice(),
+            c.b_t.as_slice(),
+        );
+        close("regular τ", &regular.tau, &tau, 1e-9);
+        close("regular λ", &regular.lambda, numeric.contact_force(), 1e-9);
+        close("regular q̈", &regular.qdd, numeric.acceleration(), 1e-9);
+        assert!(regular.contact_pivots.iter().all(|&d| d > 1e-6));
+    }
+}
+
+#[test]
+fn the_numeric_law_runs_where_the_generated_one_does_not_apply() {
+    // Foot 1's second row repeats its first: inside the kernel's structure, but G_c is
+    // singular — the pivot test sends the run to the rank-revealing numeric law.
+    let mut c = solo_case(31);
+    let row = c.a_c.row(0).clone_owned();
+    c.a_c.set_row(1, &row);
+    c.b_c[1] = c.b_c[0];
+    let (numeric, tau) = run(&c, None, Secondary::None);
+    let (law, tau_fallback) = run_generated(&c, Secondary::None);
+    assert!(!law.ran_generated());
+    close("redundant rows τ", &tau_fallback, &tau, 1e-12);
+    close(
+        "redundant rows λ",
+        law.contact_force(),
+        numeric.contact_force(),
+        1e-12,
+    );
+    // A task row on a leg coordinate: outside the kernel's structure.
+    let mut c = solo_case(32);
+    c.a_t[(2, 9)] = 0.3;
+    let (_, tau) = run(&c, None, Secondary::None);
+    let (mut law, tau_fallback) = run_generated(&c, Secondary::None);
+    assert!(!law.ran_generated());
+    close("outside the structure τ", &tau_fallback, &tau, 1e-12);
+    // ∂λ/∂τ needs the numeric factorisations: there after a numeric run…
+    let mut column = vec![0.0; 12];
+    law.contact_force_column(0, &mut column).unwrap();
+    // …not after a generated one, which says so.
+    let c = solo_case(33);
+    let (mut law, _) = run_generated(&c, Secondary::None);
+    assert!(law.ran_generated());
+    let e = law.contact_force_column(0, &mut column).unwrap_err();
+    assert!(e.to_string().contains("generated law"), "{e}");
+    // A secondary objective: the numeric law.
+    let w = vec![0.1; c.n];
+    let (numeric, tau) = run(&c, None, Secondary::Acceleration(&w));
+    let (law, tau_secondary) = run_generated(&c, Secondary::Acceleration(&w));
+    assert!(!law.ran_generated() && !numeric.ran_generated());
+    close("secondary τ", &tau_secondary, &tau, 1e-12);
+    // A kernel of other sizes, or with a torque weight: errors naming the reason.
+    let e = UnderactuatedLaw::new(18, 12, 12, 5, UnderactuatedOptions::default())
+        .unwrap()
+        .with_kernel(solo_kernel())
+        .unwrap_err();
+    assert!(e.to_string().contains("generated for"), "{e}");
+    let weighted = UnderactuatedOptions {
+        torque_weight: Some(DMatrix::<f64>::identity(12, 12).as_slice().to_vec()),
+        ..UnderactuatedOptions::default()
+    };
+    let e = UnderactuatedLaw::new(18, 12, 12, 6, weighted)
+        .unwrap()
+        .with_kernel(solo_kernel())
+        .unwrap_err();
+    assert!(e.to_string().contains("torque_weight"), "{e}");
 }

@@ -116,6 +116,10 @@ pub struct ShippedRobot {
     /// (`ContactSet::with_link_motion`); empty without that kernel. See
     /// [`ShippedRobot::link_motion`].
     pub link_motions: &'static [gendyn_core::contact::LinkMotionKernel],
+    /// The generated underactuated laws (`UNDERACTUATED_LAWS`: one per contact and task
+    /// structure it was generated with); empty for most. See
+    /// [`ShippedRobot::underactuated_law`].
+    pub underactuated_laws: &'static [gendyn_core::UnderactuatedLawKernel],
 }
 
 impl ShippedRobot {
@@ -126,6 +130,26 @@ impl ShippedRobot {
             .iter()
             .filter(|k| links.iter().all(|l| k.links.contains(l)))
             .min_by_key(|k| k.links.len())
+            .copied()
+    }
+    /// The generated underactuated law for `rows_per_contact` rows on each of
+    /// `contact_links` (in that order) and a task on `task_links` (empty: every
+    /// coordinate) with `task_rows` rows, if it has one.
+    pub fn underactuated_law(
+        &self,
+        contact_links: &[&str],
+        rows_per_contact: usize,
+        task_links: &[&str],
+        task_rows: usize,
+    ) -> Option<gendyn_core::UnderactuatedLawKernel> {
+        self.underactuated_laws
+            .iter()
+            .find(|k| {
+                k.contact_links == contact_links
+                    && k.rows_per_contact == rows_per_contact
+                    && k.task_links == task_links
+                    && k.sizes.3 == task_rows
+            })
             .copied()
     }
     /// Load the model (with its root attachment).
@@ -171,6 +195,7 @@ pub const PLANAR2: ShippedRobot = ShippedRobot {
     generated: || Box::new(Planar2),
     generated_links: &Planar2::LINKS,
     link_motions: &Planar2::LINK_MOTIONS,
+    underactuated_laws: &[],
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Planar2::NQ }, { Planar2::NV }>(
             link,
@@ -192,6 +217,7 @@ pub const PLANAR3: ShippedRobot = ShippedRobot {
     generated: || Box::new(Planar3),
     generated_links: &Planar3::LINKS,
     link_motions: &Planar3::LINK_MOTIONS,
+    underactuated_laws: &[],
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Planar3::NQ }, { Planar3::NV }>(link, q, out, Planar3::link_kinematics)
     },
@@ -208,6 +234,7 @@ pub const PANDA: ShippedRobot = ShippedRobot {
     generated: || Box::new(Panda),
     generated_links: &Panda::LINKS,
     link_motions: &Panda::LINK_MOTIONS,
+    underactuated_laws: &[],
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Panda::NQ }, { Panda::NV }>(link, q, out, Panda::link_kinematics)
     },
@@ -224,6 +251,7 @@ pub const UR5: ShippedRobot = ShippedRobot {
     generated: || Box::new(Ur5),
     generated_links: &Ur5::LINKS,
     link_motions: &[],
+    underactuated_laws: &[],
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Ur5::NQ }, { Ur5::NV }>(link, q, out, Ur5::link_kinematics)
     },
@@ -240,6 +268,7 @@ pub const IIWA14: ShippedRobot = ShippedRobot {
     generated: || Box::new(Iiwa14),
     generated_links: &Iiwa14::LINKS,
     link_motions: &[],
+    underactuated_laws: &[],
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Iiwa14::NQ }, { Iiwa14::NV }>(
             link,
@@ -262,6 +291,7 @@ pub const TESTBOT: ShippedRobot = ShippedRobot {
     generated: || Box::new(Testbot),
     generated_links: &Testbot::LINKS,
     link_motions: &Testbot::LINK_MOTIONS,
+    underactuated_laws: &[],
     link_kinematics: |link, q, out| link_kinematics_slices::<{ Testbot::NQ }, { Testbot::NV }>(link, q, out, Testbot::link_kinematics),
 };
 
@@ -276,6 +306,7 @@ pub const SOLO12: ShippedRobot = ShippedRobot {
     generated: || Box::new(Solo12),
     generated_links: &Solo12::LINKS,
     link_motions: &Solo12::LINK_MOTIONS,
+    underactuated_laws: &Solo12::UNDERACTUATED_LAWS,
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Solo12::NQ }, { Solo12::NV }>(link, q, out, Solo12::link_kinematics)
     },
@@ -292,6 +323,7 @@ pub const TALOS: ShippedRobot = ShippedRobot {
     generated: || Box::new(Talos),
     generated_links: &Talos::LINKS,
     link_motions: &Talos::LINK_MOTIONS,
+    underactuated_laws: &[],
     link_kinematics: |link, q, out| {
         link_kinematics_slices::<{ Talos::NQ }, { Talos::NV }>(link, q, out, Talos::link_kinematics)
     },

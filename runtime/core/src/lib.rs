@@ -29,6 +29,7 @@ pub mod task;
 pub mod text_file;
 pub mod trajectory;
 pub mod tree_factor;
+pub mod underactuated;
 
 pub use algo::JacobianFrame;
 pub use constraint::{
@@ -43,3 +44,4 @@ pub use nalgebra;
 pub use scalar::Scalar;
 pub use task::{CenterOfMassTask, ConstraintStack, FramePoseTask};
 pub use trajectory::{JointReference, JointTrajectory};
+pub use underactuated::UnderactuatedLawKernel;

@@ -155,6 +155,17 @@ impl ContactTracker {
         })
     }
 
+    /// Run the robot's generated law for these contacts and this task (see
+    /// [`UnderactuatedLaw::with_kernel`]) wherever it applies. Errs on a kernel of other
+    /// sizes or with a torque weight set.
+    pub fn with_law_kernel(
+        mut self,
+        kernel: gendyn_core::UnderactuatedLawKernel,
+    ) -> Result<Self, DynamicsError> {
+        self.law = self.law.with_kernel(kernel)?;
+        Ok(self)
+    }
+
     /// The actuator torques (p) at `state` (the robot's `q`, `q̇`, the time and the task's
     /// parameters and reference signals; the contacts take none).
     pub fn control(

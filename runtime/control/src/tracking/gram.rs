@@ -7,6 +7,15 @@
 use crate::linalg;
 use nalgebra::Dim;
 
+/// Whether a Gram matrix of trace `trace` whose least squared Cholesky pivot is
+/// `least_square_pivot` is well conditioned enough for the Cholesky solve: the pivot far
+/// above the rank tolerance (for the few rows of a constraint set, `λ_min` is at most the
+/// least pivot, so a pivot this large means no row is near-dependent).
+#[inline(always)]
+pub(super) fn well_conditioned(least_square_pivot: f64, trace: f64, tolerance: f64) -> bool {
+    least_square_pivot > 1e4 * tolerance * trace
+}
+
 /// Solves with the pseudo-inverse of a symmetric positive semi-definite m×m matrix:
 /// Cholesky when its pivots are well above the rank tolerance, else a Jacobi
 /// eigendecomposition with a relative rank cut.
@@ -58,7 +67,7 @@ impl<M: Dim> GramSolver<M> {
             // few rows of a constraint set a pivot far above the rank tolerance means the
             // matrix is well conditioned. Otherwise: the eigendecomposition decides the rank.
             let min_pivot = (0..m).fold(f64::INFINITY, |s, i| s.min(self.factor[i + m * i]));
-            if damping > 0.0 || min_pivot * min_pivot > 1e4 * tolerance * trace {
+            if damping > 0.0 || well_conditioned(min_pivot * min_pivot, trace, tolerance) {
                 self.cholesky = true;
                 self.rank = m;
                 return;

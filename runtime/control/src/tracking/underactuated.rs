@@ -48,15 +48,22 @@
 //! conditioned, a Jacobi eigendecomposition with a relative rank cut otherwise), so
 //! redundant contact rows (four feet fixing a body) are normal input. Inputs are checked
 //! for NaN first; no output is NaN.
+//!
+//! A generated robot can carry this law's regular case for one contact and task structure
+//! as straight-line code (`gendyn_core::underactuated`, the Builder's `underactuated_law`):
+//! [`UnderactuatedLaw::with_kernel`] runs it in place of the factorisations above whenever
+//! the inputs fit its structure and both Gram matrices pass the Gram solve's rank test
+//! (every pivot far above the rank tolerance), and runs the numeric law otherwise.
 
 // Index loops over small matrices read as the formulas do.
 #![allow(clippy::needless_range_loop)]
 
-use super::gram::GramSolver;
+use super::gram::{well_conditioned, GramSolver};
 use super::law::Secondary;
 use crate::linalg::{self, TreeFactor, TreeFactorError};
 use gendyn_core::dynamics::check_input;
 use gendyn_core::error::DynamicsError;
+use gendyn_core::UnderactuatedLawKernel;
 use nalgebra::Dyn;
 
 /// Where [`UnderactuatedLaw::weighted_min_norm`] writes.
@@ -142,6 +149,11 @@ pub struct UnderactuatedLaw {
     gram_p: Vec<f64>,
     z_vec: Vec<f64>,
     solver_p: GramSolver<Dyn>,
+    /// The generated law of this structure, and its output.
+    kernel: Option<UnderactuatedLawKernel>,
+    kernel_out: Vec<f64>,
+    /// The last run took the generated law (the numeric factorisations are not current).
+    ran_generated: bool,
 }
 
 impl UnderactuatedLaw {
@@ -250,7 +262,85 @@ impl UnderactuatedLaw {
             gram_p: vec![0.0; p * p],
             z_vec: vec![0.0; p],
             solver_p: GramSolver::new(Dyn(p)),
+            kernel: None,
+            kernel_out: Vec::new(),
+            ran_generated: false,
         })
+    }
+
+    /// Run the generated law `kernel` (a robot's `UNDERACTUATED_LAWS` entry, e.g.
+    /// `ShippedRobot::underactuated_law`) instead of the numeric factorisations whenever it
+    /// applies: no secondary objective (`Secondary::None`), `B` the kernel's, `M`, `A_c`,
+    /// `A_t` zero outside its structure, and the pivots of both Gram matrices above the
+    /// rank tolerance (by the test the numeric solve applies). Otherwise — redundant
+    /// contact rows, a task the actuators cannot fully move — the numeric law runs, so the
+    /// results are the same either way, to rounding. Errs when the kernel's sizes are not
+    /// the law's or a torque weight is set (the kernel is the `I`-weighted law).
+    pub fn with_kernel(mut self, kernel: UnderactuatedLawKernel) -> Result<Self, DynamicsError> {
+        let sizes = (self.n, self.p, self.mc, self.mt);
+        if kernel.sizes != sizes {
+            return Err(DynamicsError::InvalidArgument {
+                name: "underactuated law kernel",
+                reason: format!(
+                    "generated for (n, p, m_c, m_t) = {:?}, the law has {sizes:?}",
+                    kernel.sizes
+                ),
+            });
+        }
+        if self.weight.is_some() {
+            return Err(DynamicsError::InvalidArgument {
+                name: "underactuated law kernel",
+                reason: "the generated law minimises the unweighted torque; \
+                         build the law without torque_weight to use it"
+                    .into(),
+            });
+        }
+        self.kernel_out = vec![0.0; kernel.output_len()];
+        self.kernel = Some(kernel);
+        Ok(self)
+    }
+
+    /// Whether the last [`UnderactuatedLaw::run`] took the generated law.
+    pub fn ran_generated(&self) -> bool {
+        self.ran_generated
+    }
+
+    /// The generated law's output (after `evaluate`) into the law's results when both Gram
+    /// matrices are regular; `false` (nothing written) otherwise.
+    fn take_generated(&mut self, tau: &mut [f64]) -> bool {
+        let (n, p, mc, mt, tol) = (self.n, self.p, self.mc, self.mt, self.tolerance);
+        let out = &self.kernel_out;
+        // Layout of `RegularLaw::to_vec`.
+        let (tau_k, rest) = out.split_at(p);
+        let (lambda, rest) = rest.split_at(mc);
+        let (qdd, rest) = rest.split_at(n);
+        let (lambda0, rest) = rest.split_at(mc);
+        let (e, rest) = rest.split_at(mt * p);
+        let (r, rest) = rest.split_at(mt);
+        let (contact_pivots, rest) = rest.split_at(mc);
+        let (contact_trace, rest) = (rest[0], &rest[1..]);
+        let (task_pivots, task_trace) = (&rest[..mt], rest[mt]);
+        // The numeric Gram solve's test on the Cholesky pivots √D.
+        let regular = |pivots: &[f64], trace: f64| {
+            let least = pivots.iter().fold(f64::INFINITY, |a, &d| a.min(d));
+            pivots.is_empty()
+                || (least.is_finite() && trace > 0.0 && well_conditioned(least, trace, tol))
+        };
+        if !regular(contact_pivots, contact_trace)
+            || !regular(task_pivots, task_trace)
+            || !tau_k.iter().chain(lambda).chain(qdd).all(|x| x.is_finite())
+        {
+            return false;
+        }
+        tau.copy_from_slice(tau_k);
+        self.tau_particular.copy_from_slice(tau_k);
+        self.lambda.copy_from_slice(lambda);
+        self.qdd.copy_from_slice(qdd);
+        self.lambda0.copy_from_slice(lambda0);
+        self.e.copy_from_slice(e);
+        self.r.copy_from_slice(r);
+        self.task_rank = mt;
+        true
     }
 
     /// The torque `τ` (length p): the exact tracking torque that is `W`-closest to a
@@ -317,6 +407,22 @@ impl UnderactuatedLaw {
         tau: &mut [f64],
     ) -> Result<(), DynamicsError> {
         let (n, p, mc, mt) = (self.n, self.p, self.mc, self.mt);
+        self.ran_generated = false;
+        // The generated law first: it checks its inputs' lengths and finiteness itself (an
+        // error there leaves the checks below to name the input).
+        if let (Some(kernel), Secondary::None) = (&self.kernel, &secondary) {
+            if tau.len() == p
+                && b_c.len() == mc
+                && b_t.len() == mt
+                && kernel.fits(m, b_mat, a_c, a_t)
+                && (kernel.evaluate)(m, h, a_c, b_c, a_t, b_t, &mut self.kernel_out).is_ok()
+                && self.take_generated(tau)
+            {
+                self.ran_generated = true;
+                self.report(a_c, b_c, a_t, b_t, tau);
+                return Ok(());
+            }
+        }
         check_input("M", m, n * n)?;
         check_input("h", h, n)?;
         check_input("B", b_mat, n * p)?;
@@ -472,7 +578,18 @@ impl UnderactuatedLaw {
             Secondary::None => tau.copy_from_slice(&self.tau_particular),
         }
 
-        // Consistency ‖E τ − r‖; λ = λ₀ − G_c⁺ YᵀZ τ; q̈ = U⁻ᵀ(Zτ − u + Yλ).
+        // λ = λ₀ − G_c⁺ YᵀZ τ; q̈ = U⁻ᵀ(Zτ − u + Yλ).
+        self.motion_of(tau);
+        self.report(a_c, b_c, a_t, b_t, tau);
+        gendyn_core::constraint::check_result("tau", tau)?;
+        gendyn_core::constraint::check_result("lambda", &self.lambda)
+    }
+
+    /// From `τ`, `λ`, `q̈`, `E` and `r` of this run: the consistency `‖E τ − r‖` and the
+    /// residuals `A_c q̈ − b_c`, `A_t q̈ − b_t`.
+    #[inline(always)]
+    fn report(&mut self, a_c: &[f64], b_c: &[f64], a_t: &[f64], b_t: &[f64], tau: &[f64]) {
+        let (mc, mt) = (self.mc, self.mt);
         for (d, r) in self.work_mt.iter_mut().zip(&self.r) {
             *d = -r;
         }
@@ -480,7 +597,6 @@ impl UnderactuatedLaw {
             linalg::axpy(t, &self.e[mt * j..mt * (j + 1)], &mut self.work_mt);
         }
         self.consistency = self.work_mt.iter().map(|d| d * d).sum::<f64>().sqrt();
-        self.motion_of(tau);
         for (residual, a, b, m) in [
             (&mut self.contact_residual, a_c, b_c, mc),
             (&mut self.task_residual, a_t, b_t, mt),
@@ -492,8 +608,6 @@ impl UnderactuatedLaw {
                 linalg::axpy(qdd, &a[m * j..m * (j + 1)], residual);
             }
         }
-        gendyn_core::constraint::check_result("tau", tau)?;
-        gendyn_core::constraint::check_result("lambda", &self.lambda)
     }
 
     /// `λ(τ)` into `lambda` and `q̈(τ)` into `qdd` (after the factorisations of `run`).
@@ -734,8 +848,17 @@ impl UnderactuatedLaw {
     pub fn contact_force_at_zero_torque(&self) -> &[f64] {
         &self.lambda0
     }
-    /// `∂λ/∂τ = −G_c⁺ YᵀZ`, column `j` written to `out` (m_c), from the last call.
-    pub fn contact_force_column(&mut self, j: usize, out: &mut [f64]) {
+    /// `∂λ/∂τ = −G_c⁺ YᵀZ`, column `j` written to `out` (m_c), from the last call. Errs
+    /// when that call took the generated law (it leaves no factorisation behind).
+    pub fn contact_force_column(&mut self, j: usize, out: &mut [f64]) -> Result<(), DynamicsError> {
+        if self.ran_generated {
+            return Err(DynamicsError::InvalidArgument {
+                name: "contact_force_column",
+                reason: "the last run took the generated law; ∂λ/∂τ needs the numeric \
+                         factorisations (a law without with_kernel)"
+                    .into(),
+            });
+        }
         let mc = self.mc;
         self.work_p.iter_mut().for_each(|x| *x = 0.0);
         self.work_p[j] = 1.0;
@@ -749,5 +872,6 @@ impl UnderactuatedLaw {
         if mc > 0 {
             self.solver_c.solve(&mut out[..mc], self.tolerance);
         }
+        Ok(())
     }
 }
