@@ -918,6 +918,10 @@ fn bench_contact(c: &mut Criterion) {
     g.bench_function("task rows (base pose)", |b| {
         b.iter(|| task.evaluate(black_box(&state), &mut tt.terms()).unwrap())
     });
+    // The law's inputs at this state, whichever of the benches above a filter ran.
+    let contact_state = ConstraintState::new(&q, &v, 0.3, &[]);
+    contacts.evaluate(&contact_state, &mut tc.terms()).unwrap();
+    task.evaluate(&state, &mut tt.terms()).unwrap();
     let (mut m, mut h) = (vec![0.0; n * n], vec![0.0; n]);
     robot
         .mass_matrix_and_nonlinear_effects(&q, &v, &mut m, &mut h)
@@ -934,22 +938,34 @@ fn bench_contact(c: &mut Criterion) {
     )
     .unwrap();
     let mut tau = vec![0.0; p];
-    g.bench_function("law only", |b| {
-        b.iter(|| {
-            law.run(
-                black_box(&m),
-                &h,
-                &actuation,
-                &tc.a,
-                &tc.b,
-                &tt.a,
-                &tt.b,
-                gendyn_control::tracking::Secondary::None,
-                &mut tau,
-            )
-            .unwrap()
-        })
-    });
+    let kernel = scenario
+        .law_kernel()
+        .expect("Solo-12 ships its stand_sway law");
+    let mut generated = law.clone().with_kernel(kernel).unwrap();
+    let run = |law: &mut UnderactuatedLaw, tau: &mut [f64]| {
+        law.run(
+            black_box(&m),
+            &h,
+            &actuation,
+            &tc.a,
+            &tc.b,
+            &tt.a,
+            &tt.b,
+            gendyn_control::tracking::Secondary::None,
+            tau,
+        )
+        .unwrap()
+    };
+    for (label, law) in [
+        ("law only", &mut law),
+        ("law only (generated)", &mut generated),
+    ] {
+        g.bench_function(label, |b| b.iter(|| run(law, &mut tau)));
+    }
+    run(&mut generated, &mut tau);
+    assert!(generated.ran_generated());
+    // The LP starts from the numeric law's torque and forces at this state.
+    run(&mut law, &mut tau);
     let mut cone = vec![0.0; contacts.cone_rows() * 12];
     contacts.cone_matrix(&mut cone).unwrap();
     let mut margin = FrictionMargin::new(n, p, 12, &cone, 1e4).unwrap();
@@ -962,9 +978,11 @@ fn bench_contact(c: &mut Criterion) {
                 .unwrap()
         })
     });
-    for (label, cap) in [
-        ("step without the LP", None),
-        ("step with the LP", Some(1e4)),
+    for (label, cap, generated_law) in [
+        ("step without the LP", None, false),
+        ("step with the LP", Some(1e4), false),
+        ("step without the LP (generated law)", None, true),
+        ("step with the LP (generated law)", Some(1e4), true),
     ] {
         let options = ContactTrackerOptions {
             friction_margin_cap: cap,
@@ -977,6 +995,9 @@ fn bench_contact(c: &mut Criterion) {
         let mut tracker =
             ContactTracker::new(&robot, actuation.clone(), &contacts, task.as_ref(), options)
                 .unwrap();
+        if generated_law {
+            tracker = tracker.with_law_kernel(kernel).unwrap();
+        }
         g.bench_function(label, |b| {
             b.iter(|| {
                 tracker
