@@ -60,6 +60,18 @@ pub fn frame_support(model: &Model, frame: usize) -> Vec<bool> {
         .collect()
 }
 
+/// The number of actuators `p` of an actuation matrix `B` (n×p column-major); errs when
+/// its length is not a positive multiple of `n`.
+pub fn actuator_count(n: usize, actuation: &[f64]) -> Result<usize, DynamicsError> {
+    if actuation.is_empty() || !actuation.len().is_multiple_of(n) {
+        return Err(DynamicsError::InvalidArgument {
+            name: "actuation",
+            reason: format!("must be n×p with n = {n}, got {} entries", actuation.len()),
+        });
+    }
+    Ok(actuation.len() / n)
+}
+
 impl LawStructure {
     /// For `model` with actuation `B` (n×p column-major): `rows_per_contact` contact rows
     /// on each frame of `contact_frames` (3 for a point foot, 6 for a flat one), in that
@@ -74,13 +86,7 @@ impl LawStructure {
         task_rows: usize,
     ) -> Result<Self, DynamicsError> {
         let n = model.nv();
-        if actuation.is_empty() || !actuation.len().is_multiple_of(n) {
-            return Err(DynamicsError::InvalidArgument {
-                name: "actuation",
-                reason: format!("must be n×p with n = {n}, got {} entries", actuation.len()),
-            });
-        }
-        let p = actuation.len() / n;
+        let p = actuator_count(n, &actuation)?;
         let mc = contact_frames.len() * rows_per_contact;
         let mut contact_support = vec![false; mc * n];
         for (c, &f) in contact_frames.iter().enumerate() {

@@ -81,14 +81,8 @@ impl ContactTracker {
         options: ContactTrackerOptions,
     ) -> Result<Self, DynamicsError> {
         let n = robot.nv();
-        if actuation.is_empty() || !actuation.len().is_multiple_of(n) {
-            return Err(DynamicsError::InvalidArgument {
-                name: "actuation",
-                reason: format!("must be n×p with n = {n}, got {} entries", actuation.len()),
-            });
-        }
+        let p = gendyn_core::underactuated::actuator_count(n, &actuation)?;
         check_input("actuation", &actuation, actuation.len())?;
-        let p = actuation.len() / n;
         for (name, c) in [
             ("contact coordinates", contacts as &dyn Constraint),
             ("task coordinates", task),
