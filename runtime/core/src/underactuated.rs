@@ -137,10 +137,33 @@ impl LawStructure {
     }
 }
 
-/// Scalars in the output of a regular law with `n` velocities, `p` actuators, `m_c`
-/// contact and `m_t` task rows (the layout of [`RegularLaw::to_vec`]).
+/// The lengths of the parts of a regular law's output with `n` velocities, `p` actuators,
+/// `m_c` contact and `m_t` task rows, in [`RegularLaw::parts`] order: `τ`, `λ`, `q̈`, `λ₀`,
+/// `E`, `r`, `G_c`'s pivots, its trace, `G_t`'s pivots, its trace.
+pub const fn regular_law_part_lengths(n: usize, p: usize, mc: usize, mt: usize) -> [usize; 10] {
+    [p, mc, n, mc, mt * p, mt, mc, 1, mt, 1]
+}
+
+/// Scalars in the output of a regular law ([`RegularLaw::to_vec`]).
 pub const fn regular_law_len(n: usize, p: usize, mc: usize, mt: usize) -> usize {
-    p + 2 * mc + n + mt * p + mt + mc + 1 + mt + 1
+    let lengths = regular_law_part_lengths(n, p, mc, mt);
+    let (mut total, mut k) = (0, 0);
+    while k < lengths.len() {
+        total += lengths[k];
+        k += 1;
+    }
+    total
+}
+
+/// The parts of a [`RegularLaw::to_vec`] output (`out`, of [`regular_law_len`] scalars),
+/// in [`RegularLaw::parts`] order.
+pub fn split_regular_law<T>(out: &[T], n: usize, p: usize, mc: usize, mt: usize) -> [&[T]; 10] {
+    let mut rest = out;
+    regular_law_part_lengths(n, p, mc, mt).map(|len| {
+        let (part, tail) = rest.split_at(len);
+        rest = tail;
+        part
+    })
 }
 
 /// What [`regular_law`] computes.
@@ -169,24 +192,26 @@ pub struct RegularLaw<S> {
 }
 
 impl<S: Scalar> RegularLaw<S> {
-    /// Every part, concatenated in field order ([`regular_law_len`] scalars).
-    pub fn to_vec(&self) -> Vec<S> {
-        let mut out = Vec::new();
-        for part in [
+    /// Every part, in the order of [`regular_law_part_lengths`].
+    pub fn parts(&self) -> [&[S]; 10] {
+        [
             &self.tau,
             &self.lambda,
             &self.qdd,
             &self.lambda0,
             &self.e,
             &self.r,
-        ] {
-            out.extend_from_slice(part);
-        }
-        out.extend_from_slice(&self.contact_pivots);
-        out.push(self.contact_trace);
-        out.extend_from_slice(&self.task_pivots);
-        out.push(self.task_trace);
-        out
+            &self.contact_pivots,
+            core::slice::from_ref(&self.contact_trace),
+            &self.task_pivots,
+            core::slice::from_ref(&self.task_trace),
+        ]
+    }
+
+    /// Every part, concatenated ([`regular_law_len`] scalars; [`split_regular_law`] takes
+    /// them apart).
+    pub fn to_vec(&self) -> Vec<S> {
+        self.parts().concat()
     }
 }
 
@@ -429,5 +454,46 @@ impl UnderactuatedLawKernel {
     pub fn output_len(&self) -> usize {
         let (n, p, mc, mt) = self.sizes;
         regular_law_len(n, p, mc, mt)
+    }
+
+    /// The parts of an output of [`Self::evaluate`] (see [`split_regular_law`]).
+    pub fn parts<'a>(&self, out: &'a [f64]) -> [&'a [f64]; 10] {
+        let (n, p, mc, mt) = self.sizes;
+        split_regular_law(out, n, p, mc, mt)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_output_splits_back_into_its_parts() {
+        // Distinct values in every part, so a part read at the wrong offset shows.
+        let (n, p, mc, mt) = (5, 3, 4, 2);
+        let mut next = 0.0;
+        let mut part = |len: usize| -> Vec<f64> {
+            (0..len)
+                .map(|_| {
+                    next += 1.0;
+                    next
+                })
+                .collect()
+        };
+        let law = RegularLaw {
+            tau: part(p),
+            lambda: part(mc),
+            qdd: part(n),
+            lambda0: part(mc),
+            e: part(mt * p),
+            r: part(mt),
+            contact_pivots: part(mc),
+            contact_trace: part(1)[0],
+            task_pivots: part(mt),
+            task_trace: part(1)[0],
+        };
+        let out = law.to_vec();
+        assert_eq!(out.len(), regular_law_len(n, p, mc, mt));
+        assert_eq!(split_regular_law(&out, n, p, mc, mt), law.parts());
     }
 }

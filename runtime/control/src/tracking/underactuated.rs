@@ -308,21 +308,18 @@ impl UnderactuatedLaw {
     /// The generated law's output (after `evaluate`) into the law's results when both Gram
     /// matrices are regular; `false` (nothing written) otherwise.
     fn take_generated(&mut self, tau: &mut [f64]) -> bool {
-        let (n, p, mc, mt, tol) = (self.n, self.p, self.mc, self.mt, self.tolerance);
-        let out = &self.kernel_out;
-        // Layout of `RegularLaw::to_vec`.
-        let (tau_k, rest) = out.split_at(p);
-        let (lambda, rest) = rest.split_at(mc);
-        let (qdd, rest) = rest.split_at(n);
-        let (lambda0, rest) = rest.split_at(mc);
-        let (e, rest) = rest.split_at(mt * p);
-        let (r, rest) = rest.split_at(mt);
-        let (contact_pivots, rest) = rest.split_at(mc);
-        let (contact_trace, rest) = (rest[0], &rest[1..]);
-        let (task_pivots, task_trace) = (&rest[..mt], rest[mt]);
+        let (mt, tol) = (self.mt, self.tolerance);
+        let Some(kernel) = &self.kernel else {
+            return false;
+        };
+        let [tau_k, lambda, qdd, lambda0, e, r, contact_pivots, contact_trace, task_pivots, task_trace] =
+            kernel.parts(&self.kernel_out);
         // The numeric Gram solve's test on the Cholesky pivots √D.
-        let regular = |pivots: &[f64], trace: f64| {
-            let least = pivots.iter().fold(f64::INFINITY, |a, &d| a.min(d));
+        let regular = |pivots: &[f64], trace: &[f64]| {
+            let (least, trace) = (
+                pivots.iter().fold(f64::INFINITY, |a, &d| a.min(d)),
+                trace[0],
+            );
             pivots.is_empty()
                 || (least.is_finite() && trace > 0.0 && well_conditioned(least, trace, tol))
         };
