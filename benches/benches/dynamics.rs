@@ -3,7 +3,7 @@
 //! target/criterion); the table and the peer comparison are in benches/README.md.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use gendyn_core::nalgebra::{SMatrix, SVector};
-use gendyn_core::{configuration, Dynamics, ModelDynamics};
+use gendyn_core::{configuration, Dynamics, LawForm, ModelDynamics};
 use std::hint::black_box;
 
 const STATES: usize = 64;
@@ -942,6 +942,14 @@ fn bench_contact(c: &mut Criterion) {
         .law_kernel()
         .expect("Solo-12 ships its stand_sway law");
     let mut generated = law.clone().with_kernel(kernel).unwrap();
+    // The regular form of the same structure (the scenario attaches the faster one).
+    let regular = gendyn_robots::by_name("solo12")
+        .unwrap()
+        .underactuated_laws
+        .iter()
+        .find(|k| k.form == LawForm::Regular && k.sizes == kernel.sizes)
+        .expect("Solo-12 ships the regular form too");
+    let mut generated_regular = law.clone().with_kernel(*regular).unwrap();
     let run = |law: &mut UnderactuatedLaw, tau: &mut [f64]| {
         law.run(
             black_box(&m),
@@ -959,11 +967,14 @@ fn bench_contact(c: &mut Criterion) {
     for (label, law) in [
         ("law only", &mut law),
         ("law only (generated)", &mut generated),
+        ("law only (generated, regular form)", &mut generated_regular),
     ] {
         g.bench_function(label, |b| b.iter(|| run(law, &mut tau)));
     }
     run(&mut generated, &mut tau);
-    assert!(generated.ran_generated());
+    assert_eq!(generated.generated_form(), Some(kernel.form));
+    run(&mut generated_regular, &mut tau);
+    assert_eq!(generated_regular.generated_form(), Some(LawForm::Regular));
     // The LP starts from the numeric law's torque and forces at this state.
     run(&mut law, &mut tau);
     let mut cone = vec![0.0; contacts.cone_rows() * 12];

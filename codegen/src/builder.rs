@@ -21,7 +21,7 @@ use crate::constraint::ConstraintSet;
 use crate::emit;
 use crate::kernels::{self, Kernel};
 use crate::suggest::suggestion;
-use gendyn_core::underactuated::LawStructure;
+use gendyn_core::underactuated::{LawForm, LawStructure};
 use gendyn_core::{Model, ModelError, Root};
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -188,11 +188,22 @@ struct LawSpec {
 
 /// The generated name of the `k`-th underactuated law: `underactuated_law`, then
 /// `underactuated_law_{k}`.
-fn law_fn_name(k: usize) -> String {
+fn law_fn_name(k: usize, form: LawForm) -> String {
+    let stem = match form {
+        LawForm::Regular => "underactuated_law",
+        LawForm::Determined => "determined_law",
+    };
     match k {
-        0 => "underactuated_law".into(),
-        k => format!("underactuated_law_{k}"),
+        0 => stem.into(),
+        k => format!("{stem}_{k}"),
     }
+}
+
+/// The forms a law of `structure` is generated in, the fastest first: the determined form
+/// when its rows fix the motion, and the regular form always.
+fn law_forms(structure: &LawStructure) -> Vec<LawForm> {
+    let determined = structure.determined_plan().map(|_| LawForm::Determined);
+    determined.into_iter().chain([LawForm::Regular]).collect()
 }
 
 /// A kernel that can also be emitted in batch form (`{kernel}_batch`: many states per call,
@@ -380,7 +391,11 @@ impl Robot {
     /// `task_links` (empty: a task on every coordinate, such as the centre of mass), the
     /// actuation being every joint but a floating base. It is emitted as
     /// `underactuated_law_{k}` and listed in `UNDERACTUATED_LAWS`; a control step on that
-    /// structure runs it instead of the numeric factorisations.
+    /// structure runs it instead of the numeric factorisations. When the rows fix the
+    /// motion (as many rows as velocities: four point feet and a base pose on a
+    /// quadruped), the law's determined form (`gendyn_core::underactuated::determined_law`,
+    /// less than half the operations) is emitted too, as `determined_law_{k}`, and listed
+    /// before the regular form.
     pub fn underactuated_law<I, S, J, T>(
         mut self,
         contact_links: I,
@@ -710,9 +725,17 @@ impl Robot {
                 spec.contact_links.join(", "),
                 spec.task_rows
             );
+            if let Some(plan) = structure.determined_plan() {
+                ks.push(kernels::determined_law(
+                    structure,
+                    &plan,
+                    &law_fn_name(k, LawForm::Determined),
+                    &about,
+                ));
+            }
             ks.push(kernels::underactuated_law(
                 structure,
-                &law_fn_name(k),
+                &law_fn_name(k, LawForm::Regular),
                 &about,
             ));
         }
@@ -1011,17 +1034,28 @@ fn law_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
     let structures = robot
         .law_structures()
         .expect("checked when the kernels were built");
-    let count = emit::lit_usize(structures.len());
     let (mut consts, mut checked) = (Vec::new(), Vec::new());
     let bools = |b: &[bool]| quote!(&[#(#b),*]);
-    for (k, (s, spec)) in structures.iter().zip(&robot.laws).enumerate() {
-        let kernel = law_fn_name(k);
+    let generated = structures
+        .iter()
+        .zip(&robot.laws)
+        .enumerate()
+        .flat_map(|(k, (s, spec))| law_forms(s).into_iter().map(move |form| (k, s, spec, form)));
+    for (k, s, spec, form) in generated {
+        let kernel = law_fn_name(k, form);
         let into = format_ident!("{kernel}_into");
         let checked_fn = format_ident!("{kernel}_checked");
         let (n, p, mc, mt) = (s.n, s.p, s.mc, s.mt);
         let [ln, lp, lmc, lmt] = [n, p, mc, mt].map(emit::lit_usize);
         let [nn, cn, tn] = [n * n, mc * n, mt * n].map(emit::lit_usize);
-        let len = emit::lit_usize(s.output_len());
+        let (len, form_tokens) = match form {
+            LawForm::Regular => (s.output_len(), quote!(Regular)),
+            LawForm::Determined => (
+                gendyn_core::underactuated::determined_law_len(n, p, mc),
+                quote!(Determined),
+            ),
+        };
+        let len = emit::lit_usize(len);
         let (contacts, tasks) = (&spec.contact_links, &spec.task_links);
         let rows = emit::lit_usize(spec.rows_per_contact);
         let actuation = s
@@ -1035,6 +1069,7 @@ fn law_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
         );
         consts.push(quote! {
             #rt::underactuated::UnderactuatedLawKernel {
+                form: #rt::underactuated::LawForm::#form_tokens,
                 contact_links: &[#(#contacts),*],
                 rows_per_contact: #rows,
                 task_links: &[#(#tasks),*],
@@ -1068,9 +1103,11 @@ fn law_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
             }
         });
     }
+    let count = emit::lit_usize(consts.len());
     quote! {
-        /// The generated underactuated laws (one per contact and task structure the robot
-        /// was generated with), behind checked slices, for
+        /// The generated underactuated laws (for each contact and task structure the robot
+        /// was generated with, its determined form when its rows fix the motion, then its
+        /// regular form), behind checked slices, for
         /// `UnderactuatedLaw::with_kernel`.
         pub const UNDERACTUATED_LAWS: [#rt::underactuated::UnderactuatedLawKernel; #count] = [#(#consts),*];
 

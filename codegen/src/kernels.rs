@@ -9,7 +9,7 @@ use crate::diff;
 use crate::graph::{Graph, Sym};
 use gendyn_core::algo::{self, Work};
 use gendyn_core::tree_factor::TreeFactor;
-use gendyn_core::underactuated::{self, LawStructure};
+use gendyn_core::underactuated::{self, DeterminedPlan, LawStructure};
 use gendyn_core::{configuration, Model, Scalar};
 
 /// The shape of one returned value of a kernel.
@@ -396,6 +396,25 @@ pub fn underactuated_law(structure: &LawStructure, fn_name: &str, about: &str) -
         |x| {
             // M's entries off the velocity tree are never read (the factor runs along it).
             underactuated::regular_law(structure, &x[0], &x[1], &x[2], &x[3], &x[4], &x[5]).to_vec()
+        })
+}
+
+/// The determined form of the underactuated law (`gendyn_core::underactuated::determined_law`:
+/// contact and task rows that fix `q̈`) for `structure` and its `plan`, `fn_name` and its
+/// doc's description `about`.
+pub fn determined_law(
+    structure: &LawStructure,
+    plan: &DeterminedPlan,
+    fn_name: &str,
+    about: &str,
+) -> Kernel {
+    let (n, p, mc, mt) = (structure.n, structure.p, structure.mc, structure.mt);
+    build(fn_name,
+        format!("The underactuated tracking law when its rows fix the motion ({about}): `τ`, `λ`, `q̈`, the unactuated rows' residual, and the squared pivots and trace of `S = [A_c; A_t]`, `G`, `H`."),
+        &[("m", n * n), ("h", n), ("a_c", mc * n), ("b_c", mc), ("a_t", mt * n), ("b_t", mt)],
+        vec![("law".into(), PartShape::Vector(underactuated::determined_law_len(n, p, mc)))],
+        |x| {
+            underactuated::determined_law(structure, plan, &x[0], &x[1], &x[2], &x[3], &x[4], &x[5]).to_vec()
         })
 }
 

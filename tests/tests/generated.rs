@@ -474,6 +474,31 @@ fn underactuated_laws_are_generated_for_their_structure_and_bad_ones_are_refused
     };
     let (first_link, everywhere) = (count(&["panda_link1"]), count(&[]));
     assert!(first_link < everywhere, "{first_link} vs {everywhere}");
+    // Rows that fix the motion (Solo-12: four feet and the base pose, 18 rows) get the
+    // determined form too, listed first and far cheaper; the Panda's 4 rows on 7
+    // coordinates do not.
+    let panda = robot()
+        .underactuated_law(["panda_hand"], 3, ["panda_link1"], 1)
+        .generate()
+        .unwrap();
+    assert!(!panda.source.contains("fn determined_law"));
+    let solo = format!("{}/../robots/urdf/solo12.urdf", env!("CARGO_MANIFEST_DIR"));
+    let solo = Robot::from_urdf_with_root(&solo, gendyn_core::Root::FreeFlyer)
+        .unwrap()
+        .underactuated_law(gendyn_tests::SOLO12_FEET, 3, ["base_link"], 6)
+        .generate()
+        .unwrap();
+    let ops = |name: &str| {
+        solo.operation_counts
+            .iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("{name} generated"))
+            .1
+    };
+    let (determined, regular) = (ops("determined_law"), ops("underactuated_law"));
+    assert!(2 * determined < regular, "{determined} vs {regular}");
+    let first = solo.source.find("LawForm::Determined").unwrap();
+    assert!(first < solo.source.find("LawForm::Regular").unwrap());
     for (contacts, rows, task, needle) in [
         (vec!["panda_hnad"], 3, vec![], "panda_hand"),
         (vec!["panda_hand"], 3, vec!["panda_link9"], "panda_link9"),

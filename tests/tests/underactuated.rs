@@ -10,7 +10,7 @@ use gendyn_control::tracking::{
     Secondary, TrackingLaw, TrackingOptions, UnderactuatedLaw, UnderactuatedOptions,
 };
 use gendyn_core::configuration;
-use gendyn_core::{ContactSet, Dynamics, ModelDynamics};
+use gendyn_core::{ContactSet, Dynamics, LawForm, ModelDynamics};
 use gendyn_tests::{SoloStance, TestRng};
 use nalgebra::{DMatrix, DVector};
 
@@ -197,8 +197,8 @@ fn each_part_is_its_dense_pseudo_inverse_evaluation() {
         + &m_inv * c.a_c.transpose() * pinv(&g_c) * (&c.b_c + &c.a_c * &m_inv * &c.h);
     let e = &c.a_t * &k;
     let r = &c.b_t - &c.a_t * &qdd0;
-    close("E", law.task_matrix(), e.as_slice(), 1e-10);
-    close("r", law.task_rhs(), r.as_slice(), 1e-10);
+    close("E", law.task_matrix().unwrap(), e.as_slice(), 1e-10);
+    close("r", law.task_rhs().unwrap(), r.as_slice(), 1e-10);
     // τ = W^{-1/2} (E W^{-1/2})⁺ r + W^{-1/2} (I − (E W^{-1/2})⁺ (E W^{-1/2})) W^{1/2} τ₀.
     let eig = w.clone().symmetric_eigen();
     let sqrt = &eig.eigenvectors
@@ -603,28 +603,42 @@ fn an_acceleration_objective_adds_nothing_when_the_rows_fix_the_motion() {
     }
 }
 
-/// Solo-12's generated law (the `stand_sway` structure: four point feet, a base task).
-fn solo_kernel() -> gendyn_core::UnderactuatedLawKernel {
-    gendyn_robots::by_name("solo12")
+/// Solo-12's generated law of `form` (the `stand_sway` structure: four point feet, a base
+/// task).
+fn solo_kernel(form: LawForm) -> gendyn_core::UnderactuatedLawKernel {
+    let kernel = |k: &&gendyn_core::UnderactuatedLawKernel| {
+        k.form == form
+            && k.contact_links == gendyn_tests::SOLO12_FEET
+            && k.task_links == ["base_link"]
+    };
+    *gendyn_robots::by_name("solo12")
         .unwrap()
-        .underactuated_law(&gendyn_tests::SOLO12_FEET, 3, &["base_link"], 6)
-        .expect("Solo-12 ships its stand_sway law")
+        .underactuated_laws
+        .iter()
+        .find(kernel)
+        .expect("Solo-12 ships its stand_sway law in both forms")
 }
 
-/// The law on `c` (Solo-12's tree) with the generated law attached.
-fn run_generated(c: &Case, secondary: Secondary<'_>) -> (UnderactuatedLaw, Vec<f64>) {
+/// The law on `c` (Solo-12's tree) with the generated law of `form` attached.
+fn run_generated(
+    c: &Case,
+    form: LawForm,
+    secondary: Secondary<'_>,
+) -> (UnderactuatedLaw, Vec<f64>) {
     run_law(
         c,
         None,
         secondary,
         Some(solo_parents()),
-        Some(solo_kernel()),
+        Some(solo_kernel(form)),
     )
 }
 
+const FORMS: [LawForm; 2] = [LawForm::Determined, LawForm::Regular];
+
 #[test]
-fn the_generated_law_is_the_numeric_law_where_it_applies() {
-    use gendyn_core::underactuated::{regular_law, LawStructure};
+fn the_generated_laws_are_the_numeric_law_where_they_apply() {
+    use gendyn_core::underactuated::{determined_law, regular_law, LawStructure};
     let model = gendyn_robots::by_name("solo12").unwrap().model().unwrap();
     let feet: Vec<usize> = gendyn_tests::SOLO12_FEET
         .iter()
@@ -640,109 +654,160 @@ fn the_generated_law_is_the_numeric_law_where_it_applies() {
         6,
     )
     .unwrap();
+    // Four feet and the base pose: 18 rows fix Solo-12's 18 accelerations.
+    let plan = structure
+        .determined_plan()
+        .expect("the rows fix the motion");
+    assert_eq!(plan.actuated(), (6..18).collect::<Vec<_>>());
+    // The shipped robot lists the faster determined form first.
+    let shipped = gendyn_robots::by_name("solo12")
+        .unwrap()
+        .underactuated_law(&gendyn_tests::SOLO12_FEET, 3, &["base_link"], 6)
+        .unwrap();
+    assert_eq!(shipped.form, LawForm::Determined);
     for seed in 0..8 {
         let c = solo_case(200 + seed);
         let (numeric, tau) = run(&c, None, Secondary::None);
-        let (generated, tau_generated) = run_generated(&c, Secondary::None);
-        assert!(generated.ran_generated() && !numeric.ran_generated());
-        close("τ", &tau_generated, &tau, 1e-9);
-        for (what, ours, theirs) in [
-            ("λ", generated.contact_force(), numeric.contact_force()),
-            ("q̈", generated.acceleration(), numeric.acceleration()),
-            ("E", generated.task_matrix(), numeric.task_matrix()),
-            ("r", generated.task_rhs(), numeric.task_rhs()),
-            (
-                "λ₀",
-                generated.contact_force_at_zero_torque(),
-                numeric.contact_force_at_zero_torque(),
-            ),
-            ("particular", generated.particular(), numeric.particular()),
-        ] {
-            close(what, ours, theirs, 1e-9);
+        assert!(!numeric.ran_generated());
+        for form in FORMS {
+            let (generated, tau_generated) = run_generated(&c, form, Secondary::None);
+            assert_eq!(generated.generated_form(), Some(form));
+            close("τ", &tau_generated, &tau, 1e-9);
+            for (what, ours, theirs) in [
+                ("λ", generated.contact_force(), numeric.contact_force()),
+                ("q̈", generated.acceleration(), numeric.acceleration()),
+                ("particular", generated.particular(), numeric.particular()),
+            ] {
+                close(what, ours, theirs, 1e-9);
+            }
+            let formed = [
+                ("E", generated.task_matrix(), numeric.task_matrix()),
+                ("r", generated.task_rhs(), numeric.task_rhs()),
+                (
+                    "λ₀",
+                    generated.contact_force_at_zero_torque(),
+                    numeric.contact_force_at_zero_torque(),
+                ),
+            ];
+            for (what, ours, theirs) in formed {
+                match form {
+                    LawForm::Regular => close(what, ours.unwrap(), theirs.unwrap(), 1e-9),
+                    LawForm::Determined => {
+                        assert!(ours.is_none(), "{what} after the determined form")
+                    }
+                }
+            }
+            assert_eq!(generated.task_rank(), 6);
+            assert!(
+                generated.consistency() < 1e-9,
+                "{}",
+                generated.consistency()
+            );
+            for r in generated
+                .contact_residual()
+                .iter()
+                .chain(generated.task_residual())
+            {
+                assert!(r.abs() < 1e-8, "residual {r}");
+            }
         }
-        assert_eq!(generated.task_rank(), 6);
-        assert!(
-            generated.consistency() < 1e-9,
-            "{}",
-            generated.consistency()
-        );
-        for r in generated
-            .contact_residual()
-            .iter()
-            .chain(generated.task_residual())
-        {
-            assert!(r.abs() < 1e-8, "residual {r}");
-        }
-        // The one generic function the generator runs, run numerically: the same law.
-        let regular = regular_law::<f64>(
-            &structure,
+        // The generic functions the generator runs, run numerically: the same law.
+        let (m, h, a_c, b_c) = (
             c.m.as_slice(),
             c.h.as_slice(),
             c.a_c.as_slice(),
             c.b_c.as_slice(),
-            c.a_t.as_slice(),
-            c.b_t.as_slice(),
         );
+        let (a_t, b_t) = (c.a_t.as_slice(), c.b_t.as_slice());
+        let regular = regular_law::<f64>(&structure, m, h, a_c, b_c, a_t, b_t);
         close("regular τ", &regular.tau, &tau, 1e-9);
         close("regular λ", &regular.lambda, numeric.contact_force(), 1e-9);
         close("regular q̈", &regular.qdd, numeric.acceleration(), 1e-9);
         assert!(regular.contact_pivots.iter().all(|&d| d > 1e-6));
+        let determined = determined_law::<f64>(&structure, &plan, m, h, a_c, b_c, a_t, b_t);
+        close("determined τ", &determined.tau, &tau, 1e-9);
+        close(
+            "determined λ",
+            &determined.lambda,
+            numeric.contact_force(),
+            1e-9,
+        );
+        close(
+            "determined q̈",
+            &determined.qdd,
+            numeric.acceleration(),
+            1e-9,
+        );
+        let least = |d: &[f64]| d.iter().fold(f64::INFINITY, |a, &x| a.min(x));
+        for (d, norm) in determined.rows_pivots.iter().zip(&determined.rows_diagonal) {
+            assert!(*d > 1e-6 * norm, "pivot {d}, column norm² {norm}");
+        }
+        assert!(least(&determined.force_pivots) > 1e-6 * determined.force_trace);
+        assert!(least(&determined.wrench_pivots) > 1e-6 * determined.wrench_trace);
+        assert!(determined
+            .unactuated_residual
+            .iter()
+            .all(|r| r.abs() < 1e-9));
     }
 }
 
 #[test]
 fn the_numeric_law_runs_where_the_generated_one_does_not_apply() {
-    // Foot 1's second row repeats its first: inside the kernel's structure, but G_c is
-    // singular — the pivot test sends the run to the rank-revealing numeric law.
-    let mut c = solo_case(31);
-    let row = c.a_c.row(0).clone_owned();
-    c.a_c.set_row(1, &row);
-    c.b_c[1] = c.b_c[0];
-    let (numeric, tau) = run(&c, None, Secondary::None);
-    let (law, tau_fallback) = run_generated(&c, Secondary::None);
-    assert!(!law.ran_generated());
-    close("redundant rows τ", &tau_fallback, &tau, 1e-12);
-    close(
-        "redundant rows λ",
-        law.contact_force(),
-        numeric.contact_force(),
-        1e-12,
-    );
-    // A task row on a leg coordinate: outside the kernel's structure.
-    let mut c = solo_case(32);
-    c.a_t[(2, 9)] = 0.3;
-    let (_, tau) = run(&c, None, Secondary::None);
-    let (mut law, tau_fallback) = run_generated(&c, Secondary::None);
-    assert!(!law.ran_generated());
-    close("outside the structure τ", &tau_fallback, &tau, 1e-12);
-    // ∂λ/∂τ needs the numeric factorisations: there after a numeric run…
-    let mut column = vec![0.0; 12];
-    law.contact_force_column(0, &mut column).unwrap();
-    // …not after a generated one, which says so.
-    let c = solo_case(33);
-    let (mut law, _) = run_generated(&c, Secondary::None);
-    assert!(law.ran_generated());
-    let e = law.contact_force_column(0, &mut column).unwrap_err();
-    assert!(e.to_string().contains("generated law"), "{e}");
-    // A secondary objective: the numeric law.
-    let w = vec![0.1; c.n];
-    let (numeric, tau) = run(&c, None, Secondary::Acceleration(&w));
-    let (law, tau_secondary) = run_generated(&c, Secondary::Acceleration(&w));
-    assert!(!law.ran_generated() && !numeric.ran_generated());
-    close("secondary τ", &tau_secondary, &tau, 1e-12);
-    // A kernel of other sizes, or with a torque weight: errors naming the reason.
-    let e = UnderactuatedLaw::new(18, 12, 12, 5, UnderactuatedOptions::default())
-        .unwrap()
-        .with_kernel(solo_kernel())
-        .unwrap_err();
-    assert!(e.to_string().contains("generated for"), "{e}");
-    let weighted = UnderactuatedOptions {
-        torque_weight: Some(DMatrix::<f64>::identity(12, 12).as_slice().to_vec()),
-        ..UnderactuatedOptions::default()
-    };
-    let e = UnderactuatedLaw::new(18, 12, 12, 6, weighted)
-        .unwrap()
-        .with_kernel(solo_kernel())
-        .unwrap_err();
-    assert!(e.to_string().contains("torque_weight"), "{e}");
+    for form in FORMS {
+        // Foot 1's second row repeats its first: inside the kernel's structure, but G_c
+        // (and S) is singular — the pivot test sends the run to the rank-revealing numeric
+        // law.
+        let mut c = solo_case(31);
+        let row = c.a_c.row(0).clone_owned();
+        c.a_c.set_row(1, &row);
+        c.b_c[1] = c.b_c[0];
+        let (numeric, tau) = run(&c, None, Secondary::None);
+        let (law, tau_fallback) = run_generated(&c, form, Secondary::None);
+        assert!(!law.ran_generated(), "{form:?}");
+        close("redundant rows τ", &tau_fallback, &tau, 1e-12);
+        close(
+            "redundant rows λ",
+            law.contact_force(),
+            numeric.contact_force(),
+            1e-12,
+        );
+        assert!(law.task_matrix().is_some());
+        // A task row on a leg coordinate: outside the kernel's structure.
+        let mut c = solo_case(32);
+        c.a_t[(2, 9)] = 0.3;
+        let (_, tau) = run(&c, None, Secondary::None);
+        let (mut law, tau_fallback) = run_generated(&c, form, Secondary::None);
+        assert!(!law.ran_generated(), "{form:?}");
+        close("outside the structure τ", &tau_fallback, &tau, 1e-12);
+        // ∂λ/∂τ needs the numeric factorisations: there after a numeric run…
+        let mut column = vec![0.0; 12];
+        law.contact_force_column(0, &mut column).unwrap();
+        // …not after a generated one, which says so.
+        let c = solo_case(33);
+        let (mut law, _) = run_generated(&c, form, Secondary::None);
+        assert!(law.ran_generated());
+        let e = law.contact_force_column(0, &mut column).unwrap_err();
+        assert!(e.to_string().contains("generated law"), "{e}");
+        // A secondary objective: the numeric law.
+        let w = vec![0.1; c.n];
+        let (numeric, tau) = run(&c, None, Secondary::Acceleration(&w));
+        let (law, tau_secondary) = run_generated(&c, form, Secondary::Acceleration(&w));
+        assert!(!law.ran_generated() && !numeric.ran_generated());
+        close("secondary τ", &tau_secondary, &tau, 1e-12);
+        // A kernel of other sizes, or with a torque weight: errors naming the reason.
+        let e = UnderactuatedLaw::new(18, 12, 12, 5, UnderactuatedOptions::default())
+            .unwrap()
+            .with_kernel(solo_kernel(form))
+            .unwrap_err();
+        assert!(e.to_string().contains("generated for"), "{e}");
+        let weighted = UnderactuatedOptions {
+            torque_weight: Some(DMatrix::<f64>::identity(12, 12).as_slice().to_vec()),
+            ..UnderactuatedOptions::default()
+        };
+        let e = UnderactuatedLaw::new(18, 12, 12, 6, weighted)
+            .unwrap()
+            .with_kernel(solo_kernel(form))
+            .unwrap_err();
+        assert!(e.to_string().contains("torque_weight"), "{e}");
+    }
 }

@@ -116,8 +116,9 @@ pub struct ShippedRobot {
     /// (`ContactSet::with_link_motion`); empty without that kernel. See
     /// [`ShippedRobot::link_motion`].
     pub link_motions: &'static [gendyn_core::contact::LinkMotionKernel],
-    /// The generated underactuated laws (`UNDERACTUATED_LAWS`: one per contact and task
-    /// structure it was generated with); empty for most. See
+    /// The generated underactuated laws (`UNDERACTUATED_LAWS`: per contact and task
+    /// structure it was generated with, the determined form where it applies, then the
+    /// regular form); empty for most. See
     /// [`ShippedRobot::underactuated_law`].
     pub underactuated_laws: &'static [gendyn_core::UnderactuatedLawKernel],
 }
@@ -134,7 +135,8 @@ impl ShippedRobot {
     }
     /// The generated underactuated law for `rows_per_contact` rows on each of
     /// `contact_links` (in that order) and a task on `task_links` (empty: every
-    /// coordinate) with `task_rows` rows, if it has one.
+    /// coordinate) with `task_rows` rows, if it has one — its determined form where the
+    /// rows fix the motion (listed first), else its regular form.
     pub fn underactuated_law(
         &self,
         contact_links: &[&str],

@@ -44,4 +44,4 @@ pub use nalgebra;
 pub use scalar::Scalar;
 pub use task::{CenterOfMassTask, ConstraintStack, FramePoseTask};
 pub use trajectory::{JointReference, JointTrajectory};
-pub use underactuated::UnderactuatedLawKernel;
+pub use underactuated::{LawForm, UnderactuatedLawKernel};

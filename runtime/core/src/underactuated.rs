@@ -1,7 +1,10 @@
 //! The regular case of the underactuated exact-tracking law, written once over a
-//! [`Scalar`]: the code generator runs it symbolically to emit a robot's law for one
-//! contact and task structure as straight-line code ([`UnderactuatedLawKernel`]), and the
-//! tests run it numerically.
+//! [`Scalar`] in two forms: the code generator runs them symbolically to emit a robot's law
+//! for one contact and task structure as straight-line code ([`UnderactuatedLawKernel`]),
+//! and the tests run them numerically. [`regular_law`] serves every structure;
+//! [`determined_law`] serves the structures whose rows fix the motion (`m_c + m_t = n`, `B` a
+//! selection of coordinates: a legged robot's feet and a base pose task), with no `M⁻¹`
+//! and less than half the operations.
 //!
 //! The law (docs/theory.md §3, "Robots in contact"; `gendyn_control::tracking`'s
 //! `UnderactuatedLaw` derives it): with `M = U Uᵀ` factored along the velocity tree,
@@ -17,6 +20,10 @@
 //! pivots `D` are outputs, so the caller can check them and fall back to the
 //! rank-revealing numeric law when one is small (redundant contact rows, a task the
 //! actuators cannot move).
+//!
+//! The determined form (docs/theory.md §3, "When the rows fix the motion") takes `q̈` from
+//! the rows alone and the least torque from the dynamics' actuated and unactuated rows;
+//! see [`determined_law`].
 //!
 //! A [`LawStructure`] says which entries of `A_c` and `A_t` can be non-zero (a contact or
 //! task row on a link moves with the coordinates that carry it) and gives the constant
@@ -146,7 +153,11 @@ pub const fn regular_law_part_lengths(n: usize, p: usize, mc: usize, mt: usize) 
 
 /// Scalars in the output of a regular law ([`RegularLaw::to_vec`]).
 pub const fn regular_law_len(n: usize, p: usize, mc: usize, mt: usize) -> usize {
-    let lengths = regular_law_part_lengths(n, p, mc, mt);
+    sum(&regular_law_part_lengths(n, p, mc, mt))
+}
+
+/// The sum of `lengths`.
+const fn sum(lengths: &[usize]) -> usize {
     let (mut total, mut k) = (0, 0);
     while k < lengths.len() {
         total += lengths[k];
@@ -155,11 +166,11 @@ pub const fn regular_law_len(n: usize, p: usize, mc: usize, mt: usize) -> usize 
     total
 }
 
-/// The parts of a [`RegularLaw::to_vec`] output (`out`, of [`regular_law_len`] scalars),
-/// in [`RegularLaw::parts`] order.
-pub fn split_regular_law<T>(out: &[T], n: usize, p: usize, mc: usize, mt: usize) -> [&[T]; 10] {
+/// `out` cut into consecutive parts of `lengths` (a law's output and its part lengths,
+/// e.g. [`regular_law_part_lengths`]). Panics when `out` is shorter than their sum.
+pub fn split_parts<T, const K: usize>(out: &[T], lengths: [usize; K]) -> [&[T]; K] {
     let mut rest = out;
-    regular_law_part_lengths(n, p, mc, mt).map(|len| {
+    lengths.map(|len| {
         let (part, tail) = rest.split_at(len);
         rest = tail;
         part
@@ -208,8 +219,8 @@ impl<S: Scalar> RegularLaw<S> {
         ]
     }
 
-    /// Every part, concatenated ([`regular_law_len`] scalars; [`split_regular_law`] takes
-    /// them apart).
+    /// Every part, concatenated ([`regular_law_len`] scalars; [`split_parts`] with
+    /// [`regular_law_part_lengths`] takes them apart).
     pub fn to_vec(&self) -> Vec<S> {
         self.parts().concat()
     }
@@ -402,16 +413,327 @@ pub fn regular_law<S: Scalar>(
     }
 }
 
+/// Which law a generated [`UnderactuatedLawKernel`] computes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LawForm {
+    /// [`regular_law`]: any contact and task structure.
+    Regular,
+    /// [`determined_law`]: contact and task rows that fix `q̈` (`m_c + m_t = n`), `B` a
+    /// selection of coordinates.
+    Determined,
+}
+
+/// How [`determined_law`] runs for one [`LawStructure`] (from
+/// [`LawStructure::determined_plan`]): the actuated and unactuated coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeterminedPlan {
+    /// The coordinate actuator `j` drives (`B`'s column `j` is that unit vector).
+    actuated: Vec<usize>,
+    /// The coordinates no actuator drives, in order.
+    unactuated: Vec<usize>,
+}
+
+impl DeterminedPlan {
+    /// The actuated coordinates (one per actuator, in `B`'s column order).
+    pub fn actuated(&self) -> &[usize] {
+        &self.actuated
+    }
+
+    /// The unactuated coordinates.
+    pub fn unactuated(&self) -> &[usize] {
+        &self.unactuated
+    }
+}
+
+impl LawStructure {
+    /// Whether entry `(row, k)` of `S = [A_c; A_t]` can be non-zero.
+    fn stacked_support(&self, row: usize, k: usize) -> bool {
+        match row < self.mc {
+            true => self.contact_support[row + self.mc * k],
+            false => self.task_support[row - self.mc + self.mt * k],
+        }
+    }
+
+    /// The plan of [`determined_law`] when it applies to this structure: as many contact
+    /// and task rows as velocities (`m_c + m_t = n`, so the rows fix `q̈`), `B` a selection
+    /// (each column a unit vector, no coordinate driven twice) with at least as many
+    /// actuators as contact rows and no more unactuated coordinates than contact rows,
+    /// and `S = [A_c; A_t]` structurally regular (its non-zeros hold a perfect matching of
+    /// rows to columns). `None` otherwise ([`regular_law`] serves every structure).
+    pub fn determined_plan(&self) -> Option<DeterminedPlan> {
+        let (n, p, mc) = (self.n, self.p, self.mc);
+        if mc + self.mt != n || p < mc || n - p > mc {
+            return None;
+        }
+        let mut driven = vec![false; n];
+        let mut actuated = Vec::with_capacity(p);
+        for j in 0..p {
+            let column = &self.actuation[n * j..n * (j + 1)];
+            let mut non_zero = (0..n).filter(|&k| column[k] != 0.0);
+            let (Some(k), None) = (non_zero.next(), non_zero.next()) else {
+                return None;
+            };
+            if column[k] != 1.0 || driven[k] {
+                return None;
+            }
+            driven[k] = true;
+            actuated.push(k);
+        }
+        // A perfect matching of S's rows to its columns through its non-zeros (Kuhn's
+        // augmenting paths): without one, S is singular for every value of its entries.
+        fn augment(
+            s: &LawStructure,
+            row: usize,
+            seen: &mut [bool],
+            owner: &mut [Option<usize>],
+        ) -> bool {
+            for k in 0..s.n {
+                if s.stacked_support(row, k) && !seen[k] {
+                    seen[k] = true;
+                    if owner[k].is_none_or(|other| augment(s, other, seen, owner)) {
+                        owner[k] = Some(row);
+                        return true;
+                    }
+                }
+            }
+            false
+        }
+        let mut owner = vec![None; n];
+        if !(0..n).all(|row| augment(self, row, &mut vec![false; n], &mut owner)) {
+            return None;
+        }
+        Some(DeterminedPlan {
+            actuated,
+            unactuated: (0..n).filter(|&k| !driven[k]).collect(),
+        })
+    }
+}
+
+/// The lengths of the parts of a determined law's output with `n` velocities, `p`
+/// actuators and `m_c` contact rows, in [`DeterminedLaw::parts`] order: `τ`, `λ`, `q̈`, the
+/// unactuated rows' residual, the pivots of `SᵀS` and its diagonal, `G`'s pivots, its
+/// trace, `H`'s pivots, its trace.
+pub const fn determined_law_part_lengths(n: usize, p: usize, mc: usize) -> [usize; 10] {
+    [p, mc, n, n - p, n, n, mc, 1, n - p, 1]
+}
+
+/// Scalars in the output of a determined law ([`DeterminedLaw::to_vec`]).
+pub const fn determined_law_len(n: usize, p: usize, mc: usize) -> usize {
+    sum(&determined_law_part_lengths(n, p, mc))
+}
+
+/// What [`determined_law`] computes.
+#[derive(Clone, Debug)]
+pub struct DeterminedLaw<S> {
+    /// The torque `τ` (p).
+    pub tau: Vec<S>,
+    /// The contact forces `λ(τ)` (m_c).
+    pub lambda: Vec<S>,
+    /// `q̈` (n), fixed by the contact and task rows.
+    pub qdd: Vec<S>,
+    /// `(A_cᵀ λ − M q̈ − h)` on the unactuated coordinates (n − p): zero, to rounding, when
+    /// the contacts can hold the motion.
+    pub unactuated_residual: Vec<S>,
+    /// The pivots `D` of `SᵀS = L D Lᵀ` (n, in the elimination order: the last coordinate
+    /// first).
+    pub rows_pivots: Vec<S>,
+    /// The diagonal of `SᵀS` in that order (the columns' squared norms): `D_j / (SᵀS)_jj`
+    /// is the squared sine of column `j`'s angle to the span of those eliminated before it,
+    /// a test of `S`'s rank that no scaling of a column changes.
+    pub rows_diagonal: Vec<S>,
+    /// The pivots `D` of `G = L D Lᵀ` (m_c).
+    pub force_pivots: Vec<S>,
+    /// `trace G`.
+    pub force_trace: S,
+    /// The pivots `D` of `H = L D Lᵀ` (n − p).
+    pub wrench_pivots: Vec<S>,
+    /// `trace H`.
+    pub wrench_trace: S,
+}
+
+impl<S: Scalar> DeterminedLaw<S> {
+    /// Every part, in the order of [`determined_law_part_lengths`].
+    pub fn parts(&self) -> [&[S]; 10] {
+        [
+            &self.tau,
+            &self.lambda,
+            &self.qdd,
+            &self.unactuated_residual,
+            &self.rows_pivots,
+            &self.rows_diagonal,
+            &self.force_pivots,
+            core::slice::from_ref(&self.force_trace),
+            &self.wrench_pivots,
+            core::slice::from_ref(&self.wrench_trace),
+        ]
+    }
+
+    /// Every part, concatenated ([`determined_law_len`] scalars; [`split_parts`] with
+    /// [`determined_law_part_lengths`] takes them apart).
+    pub fn to_vec(&self) -> Vec<S> {
+        self.parts().concat()
+    }
+}
+
+/// The law when the contact and task rows fix the motion (`plan` from
+/// [`LawStructure::determined_plan`]; inputs as [`regular_law`]'s). The rows `S q̈ = [b_c;
+/// b_t]` give `q̈` (by `SᵀS = L D Lᵀ` without pivoting, eliminating the last coordinate
+/// first: the leaves of the velocity tree, whose rows — a foot's — touch only their
+/// branch, so the factor fills only the root's block); then `f = M q̈ + h`, and with `B` a
+/// selection the dynamics split into the actuated rows `τ = f_a − P λ` (`P`: those rows of
+/// `A_cᵀ`) and the unactuated ones `Q λ = f_u`, so the least torque is
+///
+/// ```text
+/// min ‖f_a − P λ‖²  s.t.  Q λ = f_u:   G = PᵀP,  H = Q G⁻¹ Qᵀ,  ν = H⁻¹ (Q G⁻¹ Pᵀ f_a − f_u),
+/// λ = G⁻¹ (Pᵀ f_a − Qᵀ ν),   τ = f_a − P λ
+/// ```
+///
+/// — the same torque as [`regular_law`] (the exact tracking torques are those of the one
+/// `q̈` the rows allow, and `λ` is the unique force of each), at a fraction of its
+/// operations: no `M⁻¹`, and on a legged robot `G` splits into one block per foot.
+/// *Regular* here means `SᵀS`, `G` and `H` of full rank; their pivots are outputs.
+#[allow(clippy::too_many_arguments)]
+pub fn determined_law<S: Scalar>(
+    structure: &LawStructure,
+    plan: &DeterminedPlan,
+    m: &[S],
+    h: &[S],
+    a_c: &[S],
+    b_c: &[S],
+    a_t: &[S],
+    b_t: &[S],
+) -> DeterminedLaw<S> {
+    let s = structure;
+    let (n, p, mc, mt) = (s.n, s.p, s.mc, s.mt);
+    // S's columns (structural zeros as zeros) in the elimination order, and [b_c; b_t].
+    let entry = |row: usize, k: usize| match (s.stacked_support(row, k), row < mc) {
+        (false, _) => S::zero(),
+        (true, true) => a_c[row + mc * k],
+        (true, false) => a_t[row - mc + mt * k],
+    };
+    let columns: Vec<Vec<S>> = (0..n)
+        .rev()
+        .map(|k| (0..n).map(|row| entry(row, k)).collect())
+        .collect();
+    let rhs: Vec<S> = b_c.iter().chain(b_t).copied().collect();
+    let dot = |a: &[S], b: &[S]| a.iter().zip(b).fold(S::zero(), |acc, (&x, &y)| acc + x * y);
+    let mut normal = vec![S::zero(); n * n];
+    for a in 0..n {
+        for b in a..n {
+            let v = dot(&columns[a], &columns[b]);
+            normal[a + n * b] = v;
+            normal[b + n * a] = v;
+        }
+    }
+    let rows_diagonal: Vec<S> = (0..n).map(|a| normal[a + n * a]).collect();
+    let rows_pivots = ldl(&mut normal, n);
+    let mut x: Vec<S> = columns.iter().map(|col| dot(col, &rhs)).collect();
+    ldl_solve(&normal, &rows_pivots, n, &mut x);
+    let qdd: Vec<S> = (0..n).map(|k| x[n - 1 - k]).collect();
+    // f = M q̈ + h along the velocity tree.
+    let tree = TreeFactor::<S>::new(&s.velocity_parents)
+        .expect("velocity parents are numbered before their children");
+    let f: Vec<S> = (0..n)
+        .map(|i| {
+            (0..n)
+                .filter(|&k| tree.related(i, k))
+                .fold(h[i], |acc, k| acc + m[i + n * k] * qdd[k])
+        })
+        .collect();
+    // P (p×m_c) and Q ((n−p)×m_c), row by row: rows of A_cᵀ.
+    let force_row = |k: usize| -> Vec<S> {
+        (0..mc)
+            .map(|i| match s.contact_support[i + mc * k] {
+                true => a_c[i + mc * k],
+                false => S::zero(),
+            })
+            .collect()
+    };
+    let pr: Vec<Vec<S>> = plan.actuated.iter().map(|&k| force_row(k)).collect();
+    let qr: Vec<Vec<S>> = plan.unactuated.iter().map(|&k| force_row(k)).collect();
+    let nu_len = qr.len();
+    let mut g = vec![S::zero(); mc * mc];
+    for i in 0..mc {
+        for l in i..mc {
+            let v = pr.iter().fold(S::zero(), |acc, row| acc + row[i] * row[l]);
+            g[i + mc * l] = v;
+            g[l + mc * i] = v;
+        }
+    }
+    let force_trace = (0..mc).fold(S::zero(), |acc, i| acc + g[i + mc * i]);
+    let force_pivots = ldl(&mut g, mc);
+    // Z = G⁻¹ Qᵀ (a column per unactuated coordinate), y = G⁻¹ Pᵀ f_a.
+    let z: Vec<Vec<S>> = qr
+        .iter()
+        .map(|row| {
+            let mut col = row.clone();
+            ldl_solve(&g, &force_pivots, mc, &mut col);
+            col
+        })
+        .collect();
+    let mut y: Vec<S> = (0..mc)
+        .map(|i| {
+            pr.iter()
+                .zip(&plan.actuated)
+                .fold(S::zero(), |acc, (row, &k)| acc + row[i] * f[k])
+        })
+        .collect();
+    ldl_solve(&g, &force_pivots, mc, &mut y);
+    let mut hm = vec![S::zero(); nu_len * nu_len];
+    for u in 0..nu_len {
+        for v in u..nu_len {
+            let val = dot(&qr[u], &z[v]);
+            hm[u + nu_len * v] = val;
+            hm[v + nu_len * u] = val;
+        }
+    }
+    let wrench_trace = (0..nu_len).fold(S::zero(), |acc, u| acc + hm[u + nu_len * u]);
+    let wrench_pivots = ldl(&mut hm, nu_len);
+    let mut nu: Vec<S> = (0..nu_len)
+        .map(|u| dot(&qr[u], &y) - f[plan.unactuated[u]])
+        .collect();
+    ldl_solve(&hm, &wrench_pivots, nu_len, &mut nu);
+    let lambda: Vec<S> = (0..mc)
+        .map(|i| (0..nu_len).fold(y[i], |acc, u| acc - z[u][i] * nu[u]))
+        .collect();
+    let tau: Vec<S> = pr
+        .iter()
+        .zip(&plan.actuated)
+        .map(|(row, &k)| f[k] - dot(row, &lambda))
+        .collect();
+    let unactuated_residual = qr
+        .iter()
+        .zip(&plan.unactuated)
+        .map(|(row, &k)| dot(row, &lambda) - f[k])
+        .collect();
+    debug_assert_eq!(tau.len(), p);
+    DeterminedLaw {
+        tau,
+        lambda,
+        qdd,
+        unactuated_residual,
+        rows_pivots,
+        rows_diagonal,
+        force_pivots,
+        force_trace,
+        wrench_pivots,
+        wrench_trace,
+    }
+}
+
 /// The signature of [`UnderactuatedLawKernel::evaluate`]: `(M, h, A_c, b_c, A_t, b_t, out)`.
 pub type UnderactuatedLawFn =
     fn(&[f64], &[f64], &[f64], &[f64], &[f64], &[f64], &mut [f64]) -> Result<(), DynamicsError>;
 
-/// A robot's [`regular_law`] for one contact and task structure, generated as
-/// straight-line code (the Builder's `underactuated_law`; a generated robot's
-/// `UNDERACTUATED_LAWS`). `gendyn_control`'s `UnderactuatedLaw::with_kernel` runs it in
-/// place of its own factorisations when its pivots are well above the rank tolerance.
+/// A robot's [`regular_law`] or [`determined_law`] (its [`LawForm`]) for one contact and
+/// task structure, generated as straight-line code (the Builder's `underactuated_law`; a
+/// generated robot's `UNDERACTUATED_LAWS`). `gendyn_control`'s
+/// `UnderactuatedLaw::with_kernel` runs it in place of its own factorisations when its
+/// pivots are well above the rank tolerance.
 #[derive(Clone, Copy, Debug)]
 pub struct UnderactuatedLawKernel {
+    /// Which law the kernel computes, and so its output layout.
+    pub form: LawForm,
     /// The contact links, `rows_per_contact` rows each, in row order.
     pub contact_links: &'static [&'static str],
     /// Contact rows per link (3: point, 6: flat).
@@ -429,43 +751,191 @@ pub struct UnderactuatedLawKernel {
     /// See [`Self::mass_support`].
     pub task_support: &'static [bool],
     /// `(M, h, A_c, b_c, A_t, b_t, out)`: checks every length, then writes the
-    /// [`RegularLaw::to_vec`] layout into `out`. Entries outside the supports are not read.
+    /// [`RegularLaw::to_vec`] or [`DeterminedLaw::to_vec`] layout (by [`Self::form`]) into
+    /// `out`. Entries outside the supports are not read.
     pub evaluate: UnderactuatedLawFn,
 }
 
+/// Where a kernel's `M`, `A_c` and `A_t` must be zero (outside its supports), as runs of
+/// consecutive entries — the check a control step makes before every call, built once
+/// ([`ZeroRuns::of`]) so that each call compares a few contiguous blocks with zero.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ZeroRuns {
+    lengths: [usize; 3],
+    runs: [Vec<core::ops::Range<usize>>; 3],
+}
+
+impl ZeroRuns {
+    /// The runs outside `kernel`'s supports of `M`, `A_c` and `A_t`.
+    pub fn of(kernel: &UnderactuatedLawKernel) -> Self {
+        let supports = [
+            kernel.mass_support,
+            kernel.contact_support,
+            kernel.task_support,
+        ];
+        let runs = supports.map(|support| {
+            let mut runs: Vec<core::ops::Range<usize>> = Vec::new();
+            for (i, _) in support.iter().enumerate().filter(|(_, s)| !**s) {
+                match runs.last_mut() {
+                    Some(run) if run.end == i => run.end += 1,
+                    _ => runs.push(i..i + 1),
+                }
+            }
+            runs
+        });
+        ZeroRuns {
+            lengths: supports.map(<[bool]>::len),
+            runs,
+        }
+    }
+
+    /// Whether `M`, `A_c` and `A_t` have these lengths and are zero on these runs, and `B`
+    /// is `kernel`'s actuation matrix — whether `kernel` (the one these runs are of)
+    /// computes the law of these inputs.
+    pub fn fit(
+        &self,
+        kernel: &UnderactuatedLawKernel,
+        m: &[f64],
+        actuation: &[f64],
+        a_c: &[f64],
+        a_t: &[f64],
+    ) -> bool {
+        let inputs = [m, a_c, a_t];
+        // Branch-free folds (vectorised), not `==` on slices (a branch per entry).
+        let same_actuation = actuation.len() == kernel.actuation.len()
+            && actuation
+                .iter()
+                .zip(kernel.actuation)
+                .fold(true, |all, (a, b)| all & (a == b));
+        same_actuation
+            && (0..3).all(|k| {
+                let x = inputs[k];
+                x.len() == self.lengths[k]
+                    && self.runs[k]
+                        .iter()
+                        .all(|run| x[run.clone()].iter().fold(true, |all, v| all & (*v == 0.0)))
+            })
+    }
+}
+
 impl UnderactuatedLawKernel {
-    /// Whether `M`, `A_c` and `A_t` are zero outside this kernel's supports and `B` is its
-    /// actuation matrix — whether the kernel computes the law of these inputs.
-    pub fn fits(&self, m: &[f64], actuation: &[f64], a_c: &[f64], a_t: &[f64]) -> bool {
-        // Branch-free over the entries (the compiler vectorises the fold).
-        let outside_zero = |x: &[f64], support: &[bool]| {
-            x.len() == support.len()
-                && x.iter()
-                    .zip(support)
-                    .fold(true, |all, (v, s)| all & (*s | (*v == 0.0)))
-        };
-        actuation == self.actuation
-            && outside_zero(m, self.mass_support)
-            && outside_zero(a_c, self.contact_support)
-            && outside_zero(a_t, self.task_support)
+    /// The lengths of the output's parts ([`regular_law_part_lengths`] or
+    /// [`determined_law_part_lengths`]).
+    pub fn part_lengths(&self) -> [usize; 10] {
+        let (n, p, mc, mt) = self.sizes;
+        match self.form {
+            LawForm::Regular => regular_law_part_lengths(n, p, mc, mt),
+            LawForm::Determined => determined_law_part_lengths(n, p, mc),
+        }
     }
 
     /// Scalars of the output.
     pub fn output_len(&self) -> usize {
-        let (n, p, mc, mt) = self.sizes;
-        regular_law_len(n, p, mc, mt)
+        sum(&self.part_lengths())
     }
 
-    /// The parts of an output of [`Self::evaluate`] (see [`split_regular_law`]).
+    /// The parts of an output of [`Self::evaluate`], in the order of
+    /// [`Self::part_lengths`].
     pub fn parts<'a>(&self, out: &'a [f64]) -> [&'a [f64]; 10] {
-        let (n, p, mc, mt) = self.sizes;
-        split_regular_law(out, n, p, mc, mt)
+        split_parts(out, self.part_lengths())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A 4-coordinate chain, the first unactuated: 2 contact and 2 task rows on every
+    /// coordinate, so the rows fix `q̈`; `B` selects coordinates 1, 2, 3.
+    fn chain_structure() -> LawStructure {
+        let (n, p, mc, mt) = (4, 3, 2, 2);
+        let mut actuation = vec![0.0; n * p];
+        for j in 0..p {
+            actuation[j + 1 + n * j] = 1.0;
+        }
+        LawStructure {
+            n,
+            p,
+            mc,
+            mt,
+            velocity_parents: vec![None, Some(0), Some(1), Some(2)],
+            actuation,
+            contact_support: vec![true; mc * n],
+            task_support: vec![true; mt * n],
+        }
+    }
+
+    #[test]
+    fn the_determined_form_applies_where_the_rows_fix_the_motion_and_is_the_regular_law() {
+        let s = chain_structure();
+        let plan = s.determined_plan().expect("4 rows on 4 coordinates");
+        assert_eq!(
+            (plan.actuated(), plan.unactuated()),
+            (&[1, 2, 3][..], &[0][..])
+        );
+        for seed in 0..20 {
+            let mut rng = crate::random::SplitMix64::new(seed);
+            // M = J Jᵀ + I (dense: every coordinate of a chain is related).
+            let j = rng.vector(16, 1.0);
+            let mut m = vec![0.0; 16];
+            for a in 0..4 {
+                for b in 0..4 {
+                    m[a + 4 * b] = (0..4).map(|k| j[a + 4 * k] * j[b + 4 * k]).sum::<f64>()
+                        + if a == b { 1.0 } else { 0.0 };
+                }
+            }
+            let (h, a_c, b_c) = (rng.vector(4, 1.0), rng.vector(8, 1.0), rng.vector(2, 1.0));
+            let (a_t, b_t) = (rng.vector(8, 1.0), rng.vector(2, 1.0));
+            let regular = regular_law(&s, &m, &h, &a_c, &b_c, &a_t, &b_t);
+            let determined = determined_law(&s, &plan, &m, &h, &a_c, &b_c, &a_t, &b_t);
+            let scale = 1.0 + regular.tau.iter().fold(0.0f64, |a, t| a.max(t.abs()));
+            for (what, ours, theirs) in [
+                ("τ", &determined.tau, &regular.tau),
+                ("λ", &determined.lambda, &regular.lambda),
+                ("q̈", &determined.qdd, &regular.qdd),
+            ] {
+                for (a, b) in ours.iter().zip(theirs) {
+                    assert!(
+                        (a - b).abs() < 1e-8 * scale,
+                        "seed {seed} {what}: {a} vs {b}"
+                    );
+                }
+            }
+            // The dynamics hold on every row: M q̈ + h = B τ + A_cᵀ λ.
+            for k in 0..4 {
+                let lhs = (0..4)
+                    .map(|c| m[k + 4 * c] * determined.qdd[c])
+                    .sum::<f64>()
+                    + h[k];
+                let force = (0..2)
+                    .map(|i| a_c[i + 2 * k] * determined.lambda[i])
+                    .sum::<f64>();
+                let actuated = if k == 0 { 0.0 } else { determined.tau[k - 1] };
+                assert!(
+                    (lhs - actuated - force).abs() < 1e-8 * scale,
+                    "seed {seed} row {k}"
+                );
+            }
+        }
+        // Where it does not apply: rows that leave motion free, B not a selection, a
+        // coordinate no row moves (structurally singular S).
+        let mut fewer = chain_structure();
+        fewer.mt = 1;
+        fewer.task_support.truncate(4);
+        assert!(fewer.determined_plan().is_none());
+        let mut geared = chain_structure();
+        geared.actuation[1] = 2.0;
+        assert!(geared.determined_plan().is_none());
+        let mut shared = chain_structure();
+        shared.actuation[2] = 1.0;
+        assert!(shared.determined_plan().is_none());
+        let mut singular = chain_structure();
+        for i in 0..2 {
+            singular.contact_support[i + 2 * 3] = false;
+            singular.task_support[i + 2 * 3] = false;
+        }
+        assert!(singular.determined_plan().is_none());
+    }
 
     #[test]
     fn the_output_splits_back_into_its_parts() {
@@ -494,6 +964,9 @@ mod tests {
         };
         let out = law.to_vec();
         assert_eq!(out.len(), regular_law_len(n, p, mc, mt));
-        assert_eq!(split_regular_law(&out, n, p, mc, mt), law.parts());
+        assert_eq!(
+            split_parts(&out, regular_law_part_lengths(n, p, mc, mt)),
+            law.parts()
+        );
     }
 }

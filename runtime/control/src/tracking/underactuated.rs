@@ -52,8 +52,12 @@
 //! A generated robot can carry this law's regular case for one contact and task structure
 //! as straight-line code (`gendyn_core::underactuated`, the Builder's `underactuated_law`):
 //! [`UnderactuatedLaw::with_kernel`] runs it in place of the factorisations above whenever
-//! the inputs fit its structure and both Gram matrices pass the Gram solve's rank test
-//! (every pivot far above the rank tolerance), and runs the numeric law otherwise.
+//! the inputs fit its structure and every matrix it factors passes the Gram solve's rank
+//! test (every pivot far above the rank tolerance), and runs the numeric law otherwise.
+//! Its *determined form*, for rows that fix the motion (`m_c + m_t = n`, docs/theory.md §3),
+//! takes `q̈` from the rows and `τ`, `λ` from the dynamics without `M⁻¹`; it forms no `E`,
+//! `r` or `λ₀` ([`UnderactuatedLaw::task_matrix`] and its companions are `None` after
+//! it).
 
 // Index loops over small matrices read as the formulas do.
 #![allow(clippy::needless_range_loop)]
@@ -63,7 +67,8 @@ use super::law::Secondary;
 use crate::linalg::{self, TreeFactor, TreeFactorError};
 use gendyn_core::dynamics::check_input;
 use gendyn_core::error::DynamicsError;
-use gendyn_core::UnderactuatedLawKernel;
+use gendyn_core::underactuated::ZeroRuns;
+use gendyn_core::{LawForm, UnderactuatedLawKernel};
 use nalgebra::Dyn;
 
 /// Where [`UnderactuatedLaw::weighted_min_norm`] writes.
@@ -151,9 +156,12 @@ pub struct UnderactuatedLaw {
     solver_p: GramSolver<Dyn>,
     /// The generated law of this structure, and its output.
     kernel: Option<UnderactuatedLawKernel>,
+    /// Where the kernel's inputs must be zero.
+    kernel_zeros: ZeroRuns,
     kernel_out: Vec<f64>,
-    /// The last run took the generated law (the numeric factorisations are not current).
-    ran_generated: bool,
+    /// The form of the generated law the last run took (`None`: the numeric law; then the
+    /// factorisations are current).
+    ran_generated: Option<LawForm>,
 }
 
 impl UnderactuatedLaw {
@@ -263,8 +271,9 @@ impl UnderactuatedLaw {
             z_vec: vec![0.0; p],
             solver_p: GramSolver::new(Dyn(p)),
             kernel: None,
+            kernel_zeros: ZeroRuns::default(),
             kernel_out: Vec::new(),
-            ran_generated: false,
+            ran_generated: None,
         })
     }
 
@@ -296,25 +305,30 @@ impl UnderactuatedLaw {
             });
         }
         self.kernel_out = vec![0.0; kernel.output_len()];
+        self.kernel_zeros = ZeroRuns::of(&kernel);
         self.kernel = Some(kernel);
         Ok(self)
     }
 
     /// Whether the last [`UnderactuatedLaw::run`] took the generated law.
     pub fn ran_generated(&self) -> bool {
+        self.ran_generated.is_some()
+    }
+
+    /// The form of the generated law the last [`UnderactuatedLaw::run`] took, if it took
+    /// one.
+    pub fn generated_form(&self) -> Option<LawForm> {
         self.ran_generated
     }
 
-    /// The generated law's output (after `evaluate`) into the law's results when both Gram
-    /// matrices are regular; `false` (nothing written) otherwise.
+    /// The generated law's output (after `evaluate`) into the law's results when every
+    /// factored matrix is regular; `false` (nothing written) otherwise.
     fn take_generated(&mut self, tau: &mut [f64]) -> bool {
         let (mt, tol) = (self.mt, self.tolerance);
         let Some(kernel) = &self.kernel else {
             return false;
         };
-        let [tau_k, lambda, qdd, lambda0, e, r, contact_pivots, contact_trace, task_pivots, task_trace] =
-            kernel.parts(&self.kernel_out);
-        // The numeric Gram solve's test on the Cholesky pivots √D.
+        // The numeric Gram solve's test on the squared Cholesky pivots `D`.
         let regular = |pivots: &[f64], trace: &[f64]| {
             let (least, trace) = (
                 pivots.iter().fold(f64::INFINITY, |a, &d| a.min(d)),
@@ -323,20 +337,49 @@ impl UnderactuatedLaw {
             pivots.is_empty()
                 || (least.is_finite() && trace > 0.0 && well_conditioned(least, trace, tol))
         };
-        if !regular(contact_pivots, contact_trace)
-            || !regular(task_pivots, task_trace)
-            || !tau_k.iter().chain(lambda).chain(qdd).all(|x| x.is_finite())
-        {
-            return false;
+        let finite = |parts: &[&[f64]]| parts.iter().all(|x| x.iter().all(|v| v.is_finite()));
+        match kernel.form {
+            LawForm::Regular => {
+                let [tau_k, lambda, qdd, lambda0, e, r, contact_pivots, contact_trace, task_pivots, task_trace] =
+                    kernel.parts(&self.kernel_out);
+                if !regular(contact_pivots, contact_trace)
+                    || !regular(task_pivots, task_trace)
+                    || !finite(&[tau_k, lambda, qdd])
+                {
+                    return false;
+                }
+                tau.copy_from_slice(tau_k);
+                self.lambda.copy_from_slice(lambda);
+                self.qdd.copy_from_slice(qdd);
+                self.lambda0.copy_from_slice(lambda0);
+                self.e.copy_from_slice(e);
+                self.r.copy_from_slice(r);
+            }
+            LawForm::Determined => {
+                let [tau_k, lambda, qdd, residual, rows_pivots, rows_diagonal, force_pivots, force_trace, wrench_pivots, wrench_trace] =
+                    kernel.parts(&self.kernel_out);
+                // S's rows mix units (a foot's metres, a task's radians): its pivots are
+                // tested column by column, against each column's own squared norm.
+                let rows_regular = rows_pivots
+                    .iter()
+                    .zip(rows_diagonal)
+                    .all(|(&d, &norm)| norm > 0.0 && well_conditioned(d, norm, tol));
+                if !rows_regular
+                    || !regular(force_pivots, force_trace)
+                    || !regular(wrench_pivots, wrench_trace)
+                    || !finite(&[tau_k, lambda, qdd, residual])
+                {
+                    return false;
+                }
+                tau.copy_from_slice(tau_k);
+                self.lambda.copy_from_slice(lambda);
+                self.qdd.copy_from_slice(qdd);
+                self.consistency = residual.iter().map(|d| d * d).sum::<f64>().sqrt();
+            }
         }
-        tau.copy_from_slice(tau_k);
-        self.tau_particular.copy_from_slice(tau_k);
-        self.lambda.copy_from_slice(lambda);
-        self.qdd.copy_from_slice(qdd);
-        self.lambda0.copy_from_slice(lambda0);
-        self.e.copy_from_slice(e);
-        self.r.copy_from_slice(r);
+        self.tau_particular.copy_from_slice(tau);
         self.task_rank = mt;
+        self.ran_generated = Some(kernel.form);
         true
     }
 
@@ -404,18 +447,17 @@ impl UnderactuatedLaw {
         tau: &mut [f64],
     ) -> Result<(), DynamicsError> {
         let (n, p, mc, mt) = (self.n, self.p, self.mc, self.mt);
-        self.ran_generated = false;
+        self.ran_generated = None;
         // The generated law first: it checks its inputs' lengths and finiteness itself (an
         // error there leaves the checks below to name the input).
         if let (Some(kernel), Secondary::None) = (&self.kernel, &secondary) {
             if tau.len() == p
                 && b_c.len() == mc
                 && b_t.len() == mt
-                && kernel.fits(m, b_mat, a_c, a_t)
+                && self.kernel_zeros.fit(kernel, m, b_mat, a_c, a_t)
                 && (kernel.evaluate)(m, h, a_c, b_c, a_t, b_t, &mut self.kernel_out).is_ok()
                 && self.take_generated(tau)
             {
-                self.ran_generated = true;
                 self.report(a_c, b_c, a_t, b_t, tau);
                 return Ok(());
             }
@@ -582,18 +624,21 @@ impl UnderactuatedLaw {
         gendyn_core::constraint::check_result("lambda", &self.lambda)
     }
 
-    /// From `τ`, `λ`, `q̈`, `E` and `r` of this run: the consistency `‖E τ − r‖` and the
-    /// residuals `A_c q̈ − b_c`, `A_t q̈ − b_t`.
+    /// From `τ`, `λ`, `q̈`, `E` and `r` of this run: the consistency `‖E τ − r‖` (the
+    /// determined form, which forms no `E`, has set it already) and the residuals
+    /// `A_c q̈ − b_c`, `A_t q̈ − b_t`.
     #[inline(always)]
     fn report(&mut self, a_c: &[f64], b_c: &[f64], a_t: &[f64], b_t: &[f64], tau: &[f64]) {
         let (mc, mt) = (self.mc, self.mt);
-        for (d, r) in self.work_mt.iter_mut().zip(&self.r) {
-            *d = -r;
+        if self.ran_generated != Some(LawForm::Determined) {
+            for (d, r) in self.work_mt.iter_mut().zip(&self.r) {
+                *d = -r;
+            }
+            for (j, &t) in tau.iter().enumerate() {
+                linalg::axpy(t, &self.e[mt * j..mt * (j + 1)], &mut self.work_mt);
+            }
+            self.consistency = self.work_mt.iter().map(|d| d * d).sum::<f64>().sqrt();
         }
-        for (j, &t) in tau.iter().enumerate() {
-            linalg::axpy(t, &self.e[mt * j..mt * (j + 1)], &mut self.work_mt);
-        }
-        self.consistency = self.work_mt.iter().map(|d| d * d).sum::<f64>().sqrt();
         for (residual, a, b, m) in [
             (&mut self.contact_residual, a_c, b_c, mc),
             (&mut self.task_residual, a_t, b_t, mt),
@@ -821,7 +866,10 @@ impl UnderactuatedLaw {
         &self.task_residual
     }
     /// `‖E τ − r‖` of the last call: 0 (to rounding) when the task is realisable with these
-    /// contacts and actuators, the least-squares misfit otherwise.
+    /// contacts and actuators, the least-squares misfit otherwise. After a run of the
+    /// generated determined form (which forms no `E`; it runs only on realisable tasks):
+    /// the misfit of the unactuated rows of the dynamics, `‖(A_cᵀλ − M q̈ − h)_u‖`, 0 to
+    /// rounding.
     pub fn consistency(&self) -> f64 {
         self.consistency
     }
@@ -833,22 +881,27 @@ impl UnderactuatedLaw {
     pub fn particular(&self) -> &[f64] {
         &self.tau_particular
     }
-    /// `E` (m_t×p column-major) of the last call: `A_t q̈ = b_t ⇔ E τ = r`.
-    pub fn task_matrix(&self) -> &[f64] {
-        &self.e
+    /// `E` (m_t×p column-major) of the last call: `A_t q̈ = b_t ⇔ E τ = r`. `None` when
+    /// that call took the generated determined form, which does not form it.
+    pub fn task_matrix(&self) -> Option<&[f64]> {
+        self.formed_e_r().then_some(&self.e[..])
     }
-    /// `r` of the last call.
-    pub fn task_rhs(&self) -> &[f64] {
-        &self.r
+    /// `r` of the last call (`None` as for [`Self::task_matrix`]).
+    pub fn task_rhs(&self) -> Option<&[f64]> {
+        self.formed_e_r().then_some(&self.r[..])
     }
-    /// `λ₀ = λ(0)` of the last call (m_c).
-    pub fn contact_force_at_zero_torque(&self) -> &[f64] {
-        &self.lambda0
+    /// `λ₀ = λ(0)` of the last call (m_c; `None` as for [`Self::task_matrix`]).
+    pub fn contact_force_at_zero_torque(&self) -> Option<&[f64]> {
+        self.formed_e_r().then_some(&self.lambda0[..])
+    }
+    /// Whether the last call formed `E`, `r` and `λ₀`.
+    fn formed_e_r(&self) -> bool {
+        self.ran_generated != Some(LawForm::Determined)
     }
     /// `∂λ/∂τ = −G_c⁺ YᵀZ`, column `j` written to `out` (m_c), from the last call. Errs
     /// when that call took the generated law (it leaves no factorisation behind).
     pub fn contact_force_column(&mut self, j: usize, out: &mut [f64]) -> Result<(), DynamicsError> {
-        if self.ran_generated {
+        if self.ran_generated.is_some() {
             return Err(DynamicsError::InvalidArgument {
                 name: "contact_force_column",
                 reason: "the last run took the generated law; ∂λ/∂τ needs the numeric \
