@@ -947,7 +947,7 @@ fn bench_contact(c: &mut Criterion) {
         .unwrap()
         .underactuated_laws
         .iter()
-        .find(|k| k.form == LawForm::Regular && k.sizes == kernel.sizes)
+        .find(|k| k.form() == LawForm::Regular && k.sizes == kernel.sizes)
         .expect("Solo-12 ships the regular form too");
     let mut generated_regular = law.clone().with_kernel(*regular).unwrap();
     let run = |law: &mut UnderactuatedLaw, tau: &mut [f64]| {
@@ -972,7 +972,7 @@ fn bench_contact(c: &mut Criterion) {
         g.bench_function(label, |b| b.iter(|| run(law, &mut tau)));
     }
     run(&mut generated, &mut tau);
-    assert_eq!(generated.generated_form(), Some(kernel.form));
+    assert_eq!(generated.generated_form(), Some(kernel.form()));
     run(&mut generated_regular, &mut tau);
     assert_eq!(generated_regular.generated_form(), Some(LawForm::Regular));
     // The LP starts from the numeric law's torque and forces at this state.

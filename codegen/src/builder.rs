@@ -21,7 +21,7 @@ use crate::constraint::ConstraintSet;
 use crate::emit;
 use crate::kernels::{self, Kernel};
 use crate::suggest::suggestion;
-use gendyn_core::underactuated::{LawForm, LawStructure};
+use gendyn_core::underactuated::{self, LawForm, LawStructure};
 use gendyn_core::{Model, ModelError, Root};
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
@@ -193,6 +193,11 @@ fn law_fn_name(k: usize, form: LawForm) -> String {
         LawForm::Regular => "underactuated_law",
         LawForm::Determined => "determined_law",
     };
+    suffixed(stem, k)
+}
+
+/// `stem` for the first law, `stem_k` for law `k`.
+fn suffixed(stem: &str, k: usize) -> String {
     match k {
         0 => stem.into(),
         k => format!("{stem}_{k}"),
@@ -726,10 +731,15 @@ impl Robot {
                 spec.task_rows
             );
             if let Some(plan) = structure.determined_plan() {
-                ks.push(kernels::determined_law(
+                ks.push(kernels::determined_motion(
+                    structure,
+                    &suffixed("determined_motion", k),
+                    &about,
+                ));
+                ks.push(kernels::determined_forces(
                     structure,
                     &plan,
-                    &law_fn_name(k, LawForm::Determined),
+                    &suffixed("determined_forces", k),
                     &about,
                 ));
             }
@@ -1043,45 +1053,110 @@ fn law_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
         .flat_map(|(k, (s, spec))| law_forms(s).into_iter().map(move |form| (k, s, spec, form)));
     for (k, s, spec, form) in generated {
         let kernel = law_fn_name(k, form);
-        let into = format_ident!("{kernel}_into");
         let checked_fn = format_ident!("{kernel}_checked");
         let (n, p, mc, mt) = (s.n, s.p, s.mc, s.mt);
         let [ln, lp, lmc, lmt] = [n, p, mc, mt].map(emit::lit_usize);
         let [nn, cn, tn] = [n * n, mc * n, mt * n].map(emit::lit_usize);
-        let (len, form_tokens) = match form {
-            LawForm::Regular => (s.output_len(), quote!(Regular)),
-            LawForm::Determined => (
-                gendyn_core::underactuated::determined_law_len(n, p, mc),
-                quote!(Determined),
-            ),
-        };
-        let len = emit::lit_usize(len);
         let (contacts, tasks) = (&spec.contact_links, &spec.task_links);
         let rows = emit::lit_usize(spec.rows_per_contact);
         let actuation = s
             .actuation
             .iter()
             .map(|&b| proc_macro2::Literal::f64_unsuffixed(b));
+        let mass_const = format_ident!("{}_MASS_SUPPORT", kernel.to_uppercase());
         let (mass, contact, task) = (
             bools(&s.mass_support()),
             bools(&s.contact_support),
             bools(&s.task_support),
         );
+        let rows_checks = quote! {
+            let a_c = #rt::dynamics::checked_vector::<#cn>("A_c", a_c)?;
+            let b_c = #rt::dynamics::checked_vector::<#lmc>("b_c", b_c)?;
+            let a_t = #rt::dynamics::checked_vector::<#tn>("A_t", a_t)?;
+            let b_t = #rt::dynamics::checked_vector::<#lmt>("b_t", b_t)?;
+        };
+        let (stages, body) = match form {
+            LawForm::Regular => {
+                let into = format_ident!("{kernel}_into");
+                let len = emit::lit_usize(s.output_len());
+                let body = quote! {
+                    #rows_checks
+                    let out = #rt::dynamics::checked_output::<#len>("underactuated law", out)?;
+                    Self::#into(m, h, a_c, b_c, a_t, b_t, out);
+                    Ok(())
+                };
+                (quote!(None), body)
+            }
+            LawForm::Determined => {
+                let (motion, forces) = (
+                    suffixed("determined_motion", k),
+                    suffixed("determined_forces", k),
+                );
+                let [motion_into, forces_into] =
+                    [&motion, &forces].map(|f| format_ident!("{f}_into"));
+                let [motion_checked, forces_checked] =
+                    [&motion, &forces].map(|f| format_ident!("{f}_checked"));
+                let motion_len = underactuated::determined_motion_len(n);
+                let forces_len = underactuated::determined_forces_len(n, p, mc);
+                let [ml, fl, len] =
+                    [motion_len, forces_len, motion_len + forces_len].map(emit::lit_usize);
+                checked.push(quote! {
+                    fn #motion_checked(
+                        a_c: &[f64],
+                        b_c: &[f64],
+                        a_t: &[f64],
+                        b_t: &[f64],
+                        out: &mut [f64],
+                    ) -> Result<(), #rt::DynamicsError> {
+                        #rows_checks
+                        let out = #rt::dynamics::checked_output::<#ml>("determined motion", out)?;
+                        Self::#motion_into(a_c, b_c, a_t, b_t, out);
+                        Ok(())
+                    }
+                    fn #forces_checked(f: &[f64], a_c: &[f64], out: &mut [f64]) -> Result<(), #rt::DynamicsError> {
+                        let f = #rt::dynamics::checked_vector::<#ln>("f", f)?;
+                        let a_c = #rt::dynamics::checked_vector::<#cn>("A_c", a_c)?;
+                        let out = #rt::dynamics::checked_output::<#fl>("determined forces", out)?;
+                        Self::#forces_into(f, a_c, out);
+                        Ok(())
+                    }
+                });
+                // The whole law from M and h: the stages, with f = M q̈ + h between them.
+                let body = quote! {
+                    let out = #rt::dynamics::checked_output::<#len>("underactuated law", out)?;
+                    let (forces, motion) = out.split_at_mut(#fl);
+                    Self::#motion_checked(a_c, b_c, a_t, b_t, motion)?;
+                    let mut f = [0.0f64; #ln];
+                    #rt::underactuated::tree_product(
+                        Self::#mass_const, m.as_slice(), h.as_slice(), &motion[..#ln], &mut f,
+                    );
+                    Self::#forces_checked(&f, a_c, forces)
+                };
+                let stages = quote! {
+                    Some(#rt::underactuated::DeterminedStages {
+                        motion: Self::#motion_checked,
+                        forces: Self::#forces_checked,
+                    })
+                };
+                (stages, body)
+            }
+        };
         consts.push(quote! {
             #rt::underactuated::UnderactuatedLawKernel {
-                form: #rt::underactuated::LawForm::#form_tokens,
                 contact_links: &[#(#contacts),*],
                 rows_per_contact: #rows,
                 task_links: &[#(#tasks),*],
                 sizes: (#ln, #lp, #lmc, #lmt),
                 actuation: &[#(#actuation),*],
-                mass_support: #mass,
+                mass_support: Self::#mass_const,
                 contact_support: #contact,
                 task_support: #task,
                 evaluate: Self::#checked_fn,
+                stages: #stages,
             }
         });
         checked.push(quote! {
+            const #mass_const: &'static [bool] = #mass;
             fn #checked_fn(
                 m: &[f64],
                 h: &[f64],
@@ -1093,13 +1168,7 @@ fn law_tokens(robot: &Robot, rt: &TokenStream) -> TokenStream {
             ) -> Result<(), #rt::DynamicsError> {
                 let m = #rt::dynamics::checked_vector::<#nn>("M", m)?;
                 let h = #rt::dynamics::checked_vector::<#ln>("h", h)?;
-                let a_c = #rt::dynamics::checked_vector::<#cn>("A_c", a_c)?;
-                let b_c = #rt::dynamics::checked_vector::<#lmc>("b_c", b_c)?;
-                let a_t = #rt::dynamics::checked_vector::<#tn>("A_t", a_t)?;
-                let b_t = #rt::dynamics::checked_vector::<#lmt>("b_t", b_t)?;
-                let out = #rt::dynamics::checked_output::<#len>("underactuated law", out)?;
-                Self::#into(m, h, a_c, b_c, a_t, b_t, out);
-                Ok(())
+                #body
             }
         });
     }

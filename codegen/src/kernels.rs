@@ -399,23 +399,33 @@ pub fn underactuated_law(structure: &LawStructure, fn_name: &str, about: &str) -
         })
 }
 
-/// The determined form of the underactuated law (`gendyn_core::underactuated::determined_law`:
-/// contact and task rows that fix `q̈`) for `structure` and its `plan`, `fn_name` and its
-/// doc's description `about`.
-pub fn determined_law(
+/// The first stage of the underactuated law's determined form
+/// (`gendyn_core::underactuated::determined_motion`: `q̈` from the contact and task rows)
+/// for `structure`, `fn_name` and its doc's description `about`.
+pub fn determined_motion(structure: &LawStructure, fn_name: &str, about: &str) -> Kernel {
+    let (n, mc, mt) = (structure.n, structure.mc, structure.mt);
+    build(fn_name,
+        format!("The first stage of the underactuated law when its rows fix the motion ({about}): `q̈` from `[A_c; A_t] q̈ = [b_c; b_t]`, and the pivots and diagonal of `SᵀS`."),
+        &[("a_c", mc * n), ("b_c", mc), ("a_t", mt * n), ("b_t", mt)],
+        vec![("motion".into(), PartShape::Vector(underactuated::determined_motion_len(n)))],
+        |x| underactuated::determined_motion(structure, &x[0], &x[1], &x[2], &x[3]).to_vec())
+}
+
+/// The second stage of the underactuated law's determined form
+/// (`gendyn_core::underactuated::determined_forces`: `τ`, `λ` from `f = M q̈ + h`) for
+/// `structure` and its `plan`.
+pub fn determined_forces(
     structure: &LawStructure,
     plan: &DeterminedPlan,
     fn_name: &str,
     about: &str,
 ) -> Kernel {
-    let (n, p, mc, mt) = (structure.n, structure.p, structure.mc, structure.mt);
+    let (n, p, mc) = (structure.n, structure.p, structure.mc);
     build(fn_name,
-        format!("The underactuated tracking law when its rows fix the motion ({about}): `τ`, `λ`, `q̈`, the unactuated rows' residual, and the squared pivots and trace of `S = [A_c; A_t]`, `G`, `H`."),
-        &[("m", n * n), ("h", n), ("a_c", mc * n), ("b_c", mc), ("a_t", mt * n), ("b_t", mt)],
-        vec![("law".into(), PartShape::Vector(underactuated::determined_law_len(n, p, mc)))],
-        |x| {
-            underactuated::determined_law(structure, plan, &x[0], &x[1], &x[2], &x[3], &x[4], &x[5]).to_vec()
-        })
+        format!("The second stage of the underactuated law when its rows fix the motion ({about}): the least `τ` and its `λ` from `f = M q̈ + h` and `A_c`, the unactuated rows' misfit, and the pivots and traces of `G`, `H`."),
+        &[("f", n), ("a_c", mc * n)],
+        vec![("forces".into(), PartShape::Vector(underactuated::determined_forces_len(n, p, mc)))],
+        |x| underactuated::determined_forces(structure, plan, &x[0], &x[1]).to_vec())
 }
 
 /// The directional derivative of the mass matrix, `Σₖ ∂M/∂qₖ vₖ` (= `Ṁ` for `v = q̇`), by

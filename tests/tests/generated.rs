@@ -481,7 +481,7 @@ fn underactuated_laws_are_generated_for_their_structure_and_bad_ones_are_refused
         .underactuated_law(["panda_hand"], 3, ["panda_link1"], 1)
         .generate()
         .unwrap();
-    assert!(!panda.source.contains("fn determined_law"));
+    assert!(!panda.source.contains("fn determined_"));
     let solo = format!("{}/../robots/urdf/solo12.urdf", env!("CARGO_MANIFEST_DIR"));
     let solo = Robot::from_urdf_with_root(&solo, gendyn_core::Root::FreeFlyer)
         .unwrap()
@@ -495,10 +495,12 @@ fn underactuated_laws_are_generated_for_their_structure_and_bad_ones_are_refused
             .unwrap_or_else(|| panic!("{name} generated"))
             .1
     };
-    let (determined, regular) = (ops("determined_law"), ops("underactuated_law"));
+    let determined = ops("determined_motion") + ops("determined_forces");
+    let regular = ops("underactuated_law");
     assert!(2 * determined < regular, "{determined} vs {regular}");
-    let first = solo.source.find("LawForm::Determined").unwrap();
-    assert!(first < solo.source.find("LawForm::Regular").unwrap());
+    // The determined form (its stages attached) is listed before the regular form.
+    let first = solo.source.find("stages: Some(").unwrap();
+    assert!(first < solo.source.find("stages: None").unwrap());
     for (contacts, rows, task, needle) in [
         (vec!["panda_hnad"], 3, vec![], "panda_hand"),
         (vec!["panda_hand"], 3, vec!["panda_link9"], "panda_link9"),

@@ -603,11 +603,31 @@ fn an_acceleration_objective_adds_nothing_when_the_rows_fix_the_motion() {
     }
 }
 
+/// `law.run_rows_first` on `c`'s rows with `inverse_dynamics`; whether it ran.
+fn run_rows_first(
+    law: &mut UnderactuatedLaw,
+    c: &Case,
+    inverse_dynamics: impl FnMut(&[f64], &mut [f64]) -> Result<(), gendyn_core::DynamicsError>,
+    tau: &mut [f64],
+) -> Result<bool, gendyn_core::DynamicsError> {
+    let rows = [&c.a_c, &c.a_t].map(|a| a.as_slice());
+    let rhs = [&c.b_c, &c.b_t].map(|b| b.as_slice());
+    law.run_rows_first(
+        inverse_dynamics,
+        c.b.as_slice(),
+        rows[0],
+        rhs[0],
+        rows[1],
+        rhs[1],
+        tau,
+    )
+}
+
 /// Solo-12's generated law of `form` (the `stand_sway` structure: four point feet, a base
 /// task).
 fn solo_kernel(form: LawForm) -> gendyn_core::UnderactuatedLawKernel {
     let kernel = |k: &&gendyn_core::UnderactuatedLawKernel| {
-        k.form == form
+        k.form() == form
             && k.contact_links == gendyn_tests::SOLO12_FEET
             && k.task_links == ["base_link"]
     };
@@ -664,7 +684,7 @@ fn the_generated_laws_are_the_numeric_law_where_they_apply() {
         .unwrap()
         .underactuated_law(&gendyn_tests::SOLO12_FEET, 3, &["base_link"], 6)
         .unwrap();
-    assert_eq!(shipped.form, LawForm::Determined);
+    assert_eq!(shipped.form(), LawForm::Determined);
     for seed in 0..8 {
         let c = solo_case(200 + seed);
         let (numeric, tau) = run(&c, None, Secondary::None);
@@ -711,6 +731,44 @@ fn the_generated_laws_are_the_numeric_law_where_they_apply() {
                 assert!(r.abs() < 1e-8, "residual {r}");
             }
         }
+        // The determined form with the rows first, f = M q̈ + h from the case's M and h
+        // (a step's inverse dynamics): the same law, and M is never passed.
+        let (mut rows_first, _) = run_generated(&c, LawForm::Determined, Secondary::None);
+        let mut tau_rows_first = vec![0.0; c.p];
+        let mut asked = 0;
+        let inverse_dynamics = |qdd: &[f64], f: &mut [f64]| {
+            asked += 1;
+            let product = &c.m * DVector::from_column_slice(qdd) + &c.h;
+            f.copy_from_slice(product.as_slice());
+            Ok(())
+        };
+        let ran =
+            run_rows_first(&mut rows_first, &c, inverse_dynamics, &mut tau_rows_first).unwrap();
+        assert!(ran && asked == 1);
+        assert_eq!(rows_first.generated_form(), Some(LawForm::Determined));
+        close("rows-first τ", &tau_rows_first, &tau, 1e-9);
+        close(
+            "rows-first λ",
+            rows_first.contact_force(),
+            numeric.contact_force(),
+            1e-9,
+        );
+        close(
+            "rows-first q̈",
+            rows_first.acceleration(),
+            numeric.acceleration(),
+            1e-9,
+        );
+        assert!(rows_first.consistency() < 1e-9);
+        // The inverse dynamics' error is the step's error.
+        let failing = |_: &[f64], _: &mut [f64]| {
+            Err(gendyn_core::DynamicsError::InvalidArgument {
+                name: "q",
+                reason: "test".into(),
+            })
+        };
+        let e = run_rows_first(&mut rows_first, &c, failing, &mut tau_rows_first).unwrap_err();
+        assert!(e.to_string().contains("test"), "{e}");
         // The generic functions the generator runs, run numerically: the same law.
         let (m, h, a_c, b_c) = (
             c.m.as_slice(),
@@ -725,26 +783,32 @@ fn the_generated_laws_are_the_numeric_law_where_they_apply() {
         close("regular q̈", &regular.qdd, numeric.acceleration(), 1e-9);
         assert!(regular.contact_pivots.iter().all(|&d| d > 1e-6));
         let determined = determined_law::<f64>(&structure, &plan, m, h, a_c, b_c, a_t, b_t);
-        close("determined τ", &determined.tau, &tau, 1e-9);
+        close("determined τ", &determined.forces.tau, &tau, 1e-9);
         close(
             "determined λ",
-            &determined.lambda,
+            &determined.forces.lambda,
             numeric.contact_force(),
             1e-9,
         );
         close(
             "determined q̈",
-            &determined.qdd,
+            &determined.motion.qdd,
             numeric.acceleration(),
             1e-9,
         );
         let least = |d: &[f64]| d.iter().fold(f64::INFINITY, |a, &x| a.min(x));
-        for (d, norm) in determined.rows_pivots.iter().zip(&determined.rows_diagonal) {
+        for (d, norm) in determined
+            .motion
+            .rows_pivots
+            .iter()
+            .zip(&determined.motion.rows_diagonal)
+        {
             assert!(*d > 1e-6 * norm, "pivot {d}, column norm² {norm}");
         }
-        assert!(least(&determined.force_pivots) > 1e-6 * determined.force_trace);
-        assert!(least(&determined.wrench_pivots) > 1e-6 * determined.wrench_trace);
+        assert!(least(&determined.forces.force_pivots) > 1e-6 * determined.forces.force_trace);
+        assert!(least(&determined.forces.wrench_pivots) > 1e-6 * determined.forces.wrench_trace);
         assert!(determined
+            .forces
             .unactuated_residual
             .iter()
             .all(|r| r.abs() < 1e-9));
@@ -772,6 +836,15 @@ fn the_numeric_law_runs_where_the_generated_one_does_not_apply() {
             1e-12,
         );
         assert!(law.task_matrix().is_some());
+        // Rows first: not run (the caller then runs the law from M and h), and no inverse
+        // dynamics asked for — with the regular form, which has no stages, and here with
+        // the determined form, whose S is singular.
+        let mut law = law;
+        let mut tau_rows_first = vec![0.0; c.p];
+        let unasked =
+            |_: &[f64], _: &mut [f64]| panic!("inverse dynamics on a q̈ the rows do not fix");
+        let ran = run_rows_first(&mut law, &c, unasked, &mut tau_rows_first).unwrap();
+        assert!(!ran && !law.ran_generated(), "{form:?}");
         // A task row on a leg coordinate: outside the kernel's structure.
         let mut c = solo_case(32);
         c.a_t[(2, 9)] = 0.3;

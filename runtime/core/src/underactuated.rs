@@ -509,12 +509,39 @@ impl LawStructure {
     }
 }
 
-/// The lengths of the parts of a determined law's output with `n` velocities, `p`
-/// actuators and `m_c` contact rows, in [`DeterminedLaw::parts`] order: `τ`, `λ`, `q̈`, the
-/// unactuated rows' residual, the pivots of `SᵀS` and its diagonal, `G`'s pivots, its
-/// trace, `H`'s pivots, its trace.
+/// The lengths of the parts of the determined form's first stage ([`determined_motion`])
+/// with `n` velocities, in [`DeterminedMotion::parts`] order: `q̈`, the pivots of `SᵀS`,
+/// its diagonal.
+pub const fn determined_motion_part_lengths(n: usize) -> [usize; 3] {
+    [n, n, n]
+}
+
+/// The lengths of the parts of the determined form's second stage ([`determined_forces`])
+/// with `n` velocities, `p` actuators and `m_c` contact rows, in [`DeterminedForces::parts`]
+/// order: `τ`, `λ`, the unactuated rows' misfit, `G`'s pivots, its trace, `H`'s pivots,
+/// its trace.
+pub const fn determined_forces_part_lengths(n: usize, p: usize, mc: usize) -> [usize; 7] {
+    [p, mc, n - p, mc, 1, n - p, 1]
+}
+
+/// The lengths of the parts of a determined law's output ([`DeterminedLaw::parts`]): the
+/// second stage's, then the first stage's.
 pub const fn determined_law_part_lengths(n: usize, p: usize, mc: usize) -> [usize; 10] {
-    [p, mc, n, n - p, n, n, mc, 1, n - p, 1]
+    let [tau, lambda, misfit, g, g_trace, hp, h_trace] = determined_forces_part_lengths(n, p, mc);
+    let [qdd, pivots, diagonal] = determined_motion_part_lengths(n);
+    [
+        tau, lambda, misfit, g, g_trace, hp, h_trace, qdd, pivots, diagonal,
+    ]
+}
+
+/// Scalars in the output of [`determined_motion`] ([`DeterminedMotion::to_vec`]).
+pub const fn determined_motion_len(n: usize) -> usize {
+    sum(&determined_motion_part_lengths(n))
+}
+
+/// Scalars in the output of [`determined_forces`] ([`DeterminedForces::to_vec`]).
+pub const fn determined_forces_len(n: usize, p: usize, mc: usize) -> usize {
+    sum(&determined_forces_part_lengths(n, p, mc))
 }
 
 /// Scalars in the output of a determined law ([`DeterminedLaw::to_vec`]).
@@ -522,18 +549,11 @@ pub const fn determined_law_len(n: usize, p: usize, mc: usize) -> usize {
     sum(&determined_law_part_lengths(n, p, mc))
 }
 
-/// What [`determined_law`] computes.
+/// What [`determined_motion`] computes.
 #[derive(Clone, Debug)]
-pub struct DeterminedLaw<S> {
-    /// The torque `τ` (p).
-    pub tau: Vec<S>,
-    /// The contact forces `λ(τ)` (m_c).
-    pub lambda: Vec<S>,
+pub struct DeterminedMotion<S> {
     /// `q̈` (n), fixed by the contact and task rows.
     pub qdd: Vec<S>,
-    /// `(A_cᵀ λ − M q̈ − h)` on the unactuated coordinates (n − p): zero, to rounding, when
-    /// the contacts can hold the motion.
-    pub unactuated_residual: Vec<S>,
     /// The pivots `D` of `SᵀS = L D Lᵀ` (n, in the elimination order: the last coordinate
     /// first).
     pub rows_pivots: Vec<S>,
@@ -541,6 +561,18 @@ pub struct DeterminedLaw<S> {
     /// is the squared sine of column `j`'s angle to the span of those eliminated before it,
     /// a test of `S`'s rank that no scaling of a column changes.
     pub rows_diagonal: Vec<S>,
+}
+
+/// What [`determined_forces`] computes.
+#[derive(Clone, Debug)]
+pub struct DeterminedForces<S> {
+    /// The torque `τ` (p).
+    pub tau: Vec<S>,
+    /// The contact forces `λ(τ)` (m_c).
+    pub lambda: Vec<S>,
+    /// `(A_cᵀ λ − M q̈ − h)` on the unactuated coordinates (n − p): zero, to rounding, when
+    /// the contacts can hold the motion.
+    pub unactuated_residual: Vec<S>,
     /// The pivots `D` of `G = L D Lᵀ` (m_c).
     pub force_pivots: Vec<S>,
     /// `trace G`.
@@ -551,16 +583,34 @@ pub struct DeterminedLaw<S> {
     pub wrench_trace: S,
 }
 
-impl<S: Scalar> DeterminedLaw<S> {
-    /// Every part, in the order of [`determined_law_part_lengths`].
-    pub fn parts(&self) -> [&[S]; 10] {
+/// What [`determined_law`] computes: its two stages.
+#[derive(Clone, Debug)]
+pub struct DeterminedLaw<S> {
+    /// `τ`, `λ` and the pivots of the second stage.
+    pub forces: DeterminedForces<S>,
+    /// `q̈` and the pivots of the first stage.
+    pub motion: DeterminedMotion<S>,
+}
+
+impl<S: Scalar> DeterminedMotion<S> {
+    /// Every part, in the order of [`determined_motion_part_lengths`].
+    pub fn parts(&self) -> [&[S]; 3] {
+        [&self.qdd, &self.rows_pivots, &self.rows_diagonal]
+    }
+
+    /// Every part, concatenated ([`determined_motion_len`] scalars).
+    pub fn to_vec(&self) -> Vec<S> {
+        self.parts().concat()
+    }
+}
+
+impl<S: Scalar> DeterminedForces<S> {
+    /// Every part, in the order of [`determined_forces_part_lengths`].
+    pub fn parts(&self) -> [&[S]; 7] {
         [
             &self.tau,
             &self.lambda,
-            &self.qdd,
             &self.unactuated_residual,
-            &self.rows_pivots,
-            &self.rows_diagonal,
             &self.force_pivots,
             core::slice::from_ref(&self.force_trace),
             &self.wrench_pivots,
@@ -568,30 +618,32 @@ impl<S: Scalar> DeterminedLaw<S> {
         ]
     }
 
-    /// Every part, concatenated ([`determined_law_len`] scalars; [`split_parts`] with
-    /// [`determined_law_part_lengths`] takes them apart).
+    /// Every part, concatenated ([`determined_forces_len`] scalars).
     pub fn to_vec(&self) -> Vec<S> {
         self.parts().concat()
     }
 }
 
+impl<S: Scalar> DeterminedLaw<S> {
+    /// Every part, concatenated ([`determined_law_len`] scalars; [`split_parts`] with
+    /// [`determined_law_part_lengths`] takes them apart): the second stage, then the first.
+    pub fn to_vec(&self) -> Vec<S> {
+        [self.forces.to_vec(), self.motion.to_vec()].concat()
+    }
+}
+
 /// The law when the contact and task rows fix the motion (`plan` from
-/// [`LawStructure::determined_plan`]; inputs as [`regular_law`]'s). The rows `S q̈ = [b_c;
-/// b_t]` give `q̈` (by `SᵀS = L D Lᵀ` without pivoting, eliminating the last coordinate
-/// first: the leaves of the velocity tree, whose rows — a foot's — touch only their
-/// branch, so the factor fills only the root's block); then `f = M q̈ + h`, and with `B` a
-/// selection the dynamics split into the actuated rows `τ = f_a − P λ` (`P`: those rows of
-/// `A_cᵀ`) and the unactuated ones `Q λ = f_u`, so the least torque is
+/// [`LawStructure::determined_plan`]; inputs as [`regular_law`]'s), in two stages:
+/// [`determined_motion`] gives `q̈` from the rows alone, then [`determined_forces`] gives
+/// the least torque and its forces from `f = M q̈ + h` ([`tree_product`]). A step that
+/// has the robot's inverse dynamics can take `f` from it instead (RNEA at `q̈`), with no
+/// `M` at all.
 ///
-/// ```text
-/// min ‖f_a − P λ‖²  s.t.  Q λ = f_u:   G = PᵀP,  H = Q G⁻¹ Qᵀ,  ν = H⁻¹ (Q G⁻¹ Pᵀ f_a − f_u),
-/// λ = G⁻¹ (Pᵀ f_a − Qᵀ ν),   τ = f_a − P λ
-/// ```
-///
-/// — the same torque as [`regular_law`] (the exact tracking torques are those of the one
-/// `q̈` the rows allow, and `λ` is the unique force of each), at a fraction of its
-/// operations: no `M⁻¹`, and on a legged robot `G` splits into one block per foot.
-/// *Regular* here means `SᵀS`, `G` and `H` of full rank; their pivots are outputs.
+/// It is the same torque as [`regular_law`]: the exact tracking torques are those of the
+/// one `q̈` the rows allow, and `λ` is the unique force of each. It has a fraction of the
+/// regular form's operations: no `M⁻¹`, and on a legged robot `G` splits into one block
+/// per foot. *Regular* here means `SᵀS`, `G` and `H` of full rank; their pivots are
+/// outputs.
 #[allow(clippy::too_many_arguments)]
 pub fn determined_law<S: Scalar>(
     structure: &LawStructure,
@@ -603,8 +655,39 @@ pub fn determined_law<S: Scalar>(
     a_t: &[S],
     b_t: &[S],
 ) -> DeterminedLaw<S> {
+    let motion = determined_motion(structure, a_c, b_c, a_t, b_t);
+    let mut f = vec![S::zero(); structure.n];
+    tree_product(&structure.mass_support(), m, h, &motion.qdd, &mut f);
+    DeterminedLaw {
+        forces: determined_forces(structure, plan, &f, a_c),
+        motion,
+    }
+}
+
+/// `f = M x + h` reading `M` (n×n column-major) only where `mass_support` is true (the
+/// entries along the velocity tree, [`LawStructure::mass_support`]).
+pub fn tree_product<S: Scalar>(mass_support: &[bool], m: &[S], h: &[S], x: &[S], f: &mut [S]) {
+    let n = h.len();
+    for i in 0..n {
+        f[i] = (0..n)
+            .filter(|&k| mass_support[i + n * k])
+            .fold(h[i], |acc, k| acc + m[i + n * k] * x[k]);
+    }
+}
+
+/// The first stage of [`determined_law`]: `S q̈ = [b_c; b_t]` with `S = [A_c; A_t]`, by
+/// `SᵀS = L D Lᵀ` without pivoting, eliminating the last coordinate first — the leaves of
+/// the velocity tree, whose rows (a foot's) touch only their branch, so the factor fills
+/// only the root's block.
+pub fn determined_motion<S: Scalar>(
+    structure: &LawStructure,
+    a_c: &[S],
+    b_c: &[S],
+    a_t: &[S],
+    b_t: &[S],
+) -> DeterminedMotion<S> {
     let s = structure;
-    let (n, p, mc, mt) = (s.n, s.p, s.mc, s.mt);
+    let (n, mc, mt) = (s.n, s.mc, s.mt);
     // S's columns (structural zeros as zeros) in the elimination order, and [b_c; b_t].
     let entry = |row: usize, k: usize| match (s.stacked_support(row, k), row < mc) {
         (false, _) => S::zero(),
@@ -616,7 +699,6 @@ pub fn determined_law<S: Scalar>(
         .map(|k| (0..n).map(|row| entry(row, k)).collect())
         .collect();
     let rhs: Vec<S> = b_c.iter().chain(b_t).copied().collect();
-    let dot = |a: &[S], b: &[S]| a.iter().zip(b).fold(S::zero(), |acc, (&x, &y)| acc + x * y);
     let mut normal = vec![S::zero(); n * n];
     for a in 0..n {
         for b in a..n {
@@ -629,17 +711,34 @@ pub fn determined_law<S: Scalar>(
     let rows_pivots = ldl(&mut normal, n);
     let mut x: Vec<S> = columns.iter().map(|col| dot(col, &rhs)).collect();
     ldl_solve(&normal, &rows_pivots, n, &mut x);
-    let qdd: Vec<S> = (0..n).map(|k| x[n - 1 - k]).collect();
-    // f = M q̈ + h along the velocity tree.
-    let tree = TreeFactor::<S>::new(&s.velocity_parents)
-        .expect("velocity parents are numbered before their children");
-    let f: Vec<S> = (0..n)
-        .map(|i| {
-            (0..n)
-                .filter(|&k| tree.related(i, k))
-                .fold(h[i], |acc, k| acc + m[i + n * k] * qdd[k])
-        })
-        .collect();
+    DeterminedMotion {
+        qdd: (0..n).map(|k| x[n - 1 - k]).collect(),
+        rows_pivots,
+        rows_diagonal,
+    }
+}
+
+/// `Σ aᵢ bᵢ`.
+fn dot<S: Scalar>(a: &[S], b: &[S]) -> S {
+    a.iter().zip(b).fold(S::zero(), |acc, (&x, &y)| acc + x * y)
+}
+
+/// The second stage of [`determined_law`], from `f = M q̈ + h` (n) and `A_c`: with `B` a
+/// selection the dynamics split into the actuated rows `τ = f_a − P λ` (`P`: those rows of
+/// `A_cᵀ`) and the unactuated ones `Q λ = f_u`, so the least torque is
+///
+/// ```text
+/// min ‖f_a − P λ‖²  s.t.  Q λ = f_u:   G = PᵀP,  H = Q G⁻¹ Qᵀ,  ν = H⁻¹ (Q G⁻¹ Pᵀ f_a − f_u),
+/// λ = G⁻¹ (Pᵀ f_a − Qᵀ ν),   τ = f_a − P λ
+/// ```
+pub fn determined_forces<S: Scalar>(
+    structure: &LawStructure,
+    plan: &DeterminedPlan,
+    f: &[S],
+    a_c: &[S],
+) -> DeterminedForces<S> {
+    let s = structure;
+    let mc = s.mc;
     // P (p×m_c) and Q ((n−p)×m_c), row by row: rows of A_cᵀ.
     let force_row = |k: usize| -> Vec<S> {
         (0..mc)
@@ -706,14 +805,10 @@ pub fn determined_law<S: Scalar>(
         .zip(&plan.unactuated)
         .map(|(row, &k)| dot(row, &lambda) - f[k])
         .collect();
-    debug_assert_eq!(tau.len(), p);
-    DeterminedLaw {
+    DeterminedForces {
         tau,
         lambda,
-        qdd,
         unactuated_residual,
-        rows_pivots,
-        rows_diagonal,
         force_pivots,
         force_trace,
         wrench_pivots,
@@ -725,6 +820,25 @@ pub fn determined_law<S: Scalar>(
 pub type UnderactuatedLawFn =
     fn(&[f64], &[f64], &[f64], &[f64], &[f64], &[f64], &mut [f64]) -> Result<(), DynamicsError>;
 
+/// The signature of [`DeterminedStages::motion`]: `(A_c, b_c, A_t, b_t, out)`.
+pub type DeterminedMotionFn =
+    fn(&[f64], &[f64], &[f64], &[f64], &mut [f64]) -> Result<(), DynamicsError>;
+
+/// The signature of [`DeterminedStages::forces`]: `(f, A_c, out)`.
+pub type DeterminedForcesFn = fn(&[f64], &[f64], &mut [f64]) -> Result<(), DynamicsError>;
+
+/// The two stages of a generated determined form, behind checked slices, for a step that
+/// takes `f = M q̈ + h` from the robot's inverse dynamics at the first stage's `q̈`.
+#[derive(Clone, Copy, Debug)]
+pub struct DeterminedStages {
+    /// [`determined_motion`]: checks every length, then writes the
+    /// [`DeterminedMotion::to_vec`] layout into `out`.
+    pub motion: DeterminedMotionFn,
+    /// [`determined_forces`]: checks every length, then writes the
+    /// [`DeterminedForces::to_vec`] layout into `out`.
+    pub forces: DeterminedForcesFn,
+}
+
 /// A robot's [`regular_law`] or [`determined_law`] (its [`LawForm`]) for one contact and
 /// task structure, generated as straight-line code (the Builder's `underactuated_law`; a
 /// generated robot's `UNDERACTUATED_LAWS`). `gendyn_control`'s
@@ -732,8 +846,6 @@ pub type UnderactuatedLawFn =
 /// pivots are well above the rank tolerance.
 #[derive(Clone, Copy, Debug)]
 pub struct UnderactuatedLawKernel {
-    /// Which law the kernel computes, and so its output layout.
-    pub form: LawForm,
     /// The contact links, `rows_per_contact` rows each, in row order.
     pub contact_links: &'static [&'static str],
     /// Contact rows per link (3: point, 6: flat).
@@ -754,6 +866,8 @@ pub struct UnderactuatedLawKernel {
     /// [`RegularLaw::to_vec`] or [`DeterminedLaw::to_vec`] layout (by [`Self::form`]) into
     /// `out`. Entries outside the supports are not read.
     pub evaluate: UnderactuatedLawFn,
+    /// The determined form's two stages (`None`: the regular form).
+    pub stages: Option<DeterminedStages>,
 }
 
 /// Where a kernel's `M`, `A_c` and `A_t` must be zero (outside its supports), as runs of
@@ -800,30 +914,49 @@ impl ZeroRuns {
         a_c: &[f64],
         a_t: &[f64],
     ) -> bool {
-        let inputs = [m, a_c, a_t];
+        self.zero_on(0, m) && self.fit_rows(kernel, actuation, a_c, a_t)
+    }
+
+    /// [`Self::fit`] without `M`: for a step that never forms it.
+    pub fn fit_rows(
+        &self,
+        kernel: &UnderactuatedLawKernel,
+        actuation: &[f64],
+        a_c: &[f64],
+        a_t: &[f64],
+    ) -> bool {
         // Branch-free folds (vectorised), not `==` on slices (a branch per entry).
         let same_actuation = actuation.len() == kernel.actuation.len()
             && actuation
                 .iter()
                 .zip(kernel.actuation)
                 .fold(true, |all, (a, b)| all & (a == b));
-        same_actuation
-            && (0..3).all(|k| {
-                let x = inputs[k];
-                x.len() == self.lengths[k]
-                    && self.runs[k]
-                        .iter()
-                        .all(|run| x[run.clone()].iter().fold(true, |all, v| all & (*v == 0.0)))
-            })
+        same_actuation && self.zero_on(1, a_c) && self.zero_on(2, a_t)
+    }
+
+    /// Whether input `k` (`M`, `A_c`, `A_t`) has its length and is zero on its runs.
+    fn zero_on(&self, k: usize, x: &[f64]) -> bool {
+        x.len() == self.lengths[k]
+            && self.runs[k]
+                .iter()
+                .all(|run| x[run.clone()].iter().fold(true, |all, v| all & (*v == 0.0)))
     }
 }
 
 impl UnderactuatedLawKernel {
+    /// Which law the kernel computes, and so its output layout.
+    pub fn form(&self) -> LawForm {
+        match self.stages {
+            Some(_) => LawForm::Determined,
+            None => LawForm::Regular,
+        }
+    }
+
     /// The lengths of the output's parts ([`regular_law_part_lengths`] or
     /// [`determined_law_part_lengths`]).
     pub fn part_lengths(&self) -> [usize; 10] {
         let (n, p, mc, mt) = self.sizes;
-        match self.form {
+        match self.form() {
             LawForm::Regular => regular_law_part_lengths(n, p, mc, mt),
             LawForm::Determined => determined_law_part_lengths(n, p, mc),
         }
@@ -890,9 +1023,9 @@ mod tests {
             let determined = determined_law(&s, &plan, &m, &h, &a_c, &b_c, &a_t, &b_t);
             let scale = 1.0 + regular.tau.iter().fold(0.0f64, |a, t| a.max(t.abs()));
             for (what, ours, theirs) in [
-                ("τ", &determined.tau, &regular.tau),
-                ("λ", &determined.lambda, &regular.lambda),
-                ("q̈", &determined.qdd, &regular.qdd),
+                ("τ", &determined.forces.tau, &regular.tau),
+                ("λ", &determined.forces.lambda, &regular.lambda),
+                ("q̈", &determined.motion.qdd, &regular.qdd),
             ] {
                 for (a, b) in ours.iter().zip(theirs) {
                     assert!(
@@ -904,13 +1037,17 @@ mod tests {
             // The dynamics hold on every row: M q̈ + h = B τ + A_cᵀ λ.
             for k in 0..4 {
                 let lhs = (0..4)
-                    .map(|c| m[k + 4 * c] * determined.qdd[c])
+                    .map(|c| m[k + 4 * c] * determined.motion.qdd[c])
                     .sum::<f64>()
                     + h[k];
                 let force = (0..2)
-                    .map(|i| a_c[i + 2 * k] * determined.lambda[i])
+                    .map(|i| a_c[i + 2 * k] * determined.forces.lambda[i])
                     .sum::<f64>();
-                let actuated = if k == 0 { 0.0 } else { determined.tau[k - 1] };
+                let actuated = if k == 0 {
+                    0.0
+                } else {
+                    determined.forces.tau[k - 1]
+                };
                 assert!(
                     (lhs - actuated - force).abs() < 1e-8 * scale,
                     "seed {seed} row {k}"

@@ -161,7 +161,10 @@ impl ContactTracker {
     }
 
     /// The actuator torques (p) at `state` (the robot's `q`, `q̇`, the time and the task's
-    /// parameters and reference signals; the contacts take none).
+    /// parameters and reference signals; the contacts take none). With a determined law
+    /// kernel attached and no posture, the rows come first and the robot's inverse
+    /// dynamics at the `q̈` they fix gives `M q̈ + h` (`UnderactuatedLaw::run_rows_first`);
+    /// otherwise, or where that does not apply, `M` and `h` and the law from them.
     pub fn control(
         &mut self,
         robot: &mut dyn Dynamics,
@@ -169,7 +172,6 @@ impl ContactTracker {
         task: &mut dyn Constraint,
         state: &ConstraintState<'_>,
     ) -> Result<&[f64], DynamicsError> {
-        robot.mass_matrix_and_nonlinear_effects(state.q, state.qd, &mut self.mass, &mut self.h)?;
         contacts.evaluate(
             &ConstraintState::new(state.q, state.qd, state.t, &[]),
             &mut self.contact_terms.terms(),
@@ -183,7 +185,7 @@ impl ContactTracker {
             .stabilised_b(alpha, beta, gamma, &mut self.b_t);
         let secondary = match &self.posture {
             Some(posture) => {
-                let n = self.h.len();
+                let n = self.w.len();
                 let rest = posture.rest.as_deref().unwrap_or(state.q);
                 match robot.configuration_space() {
                     Some(space) => {
@@ -202,17 +204,38 @@ impl ContactTracker {
             }
             None => Secondary::None,
         };
-        self.law.run(
-            &self.mass,
-            &self.h,
-            &self.actuation,
-            &self.contact_terms.a,
-            &self.b_c,
-            &self.task_terms.a,
-            &self.b_t,
-            secondary,
-            &mut self.tau,
-        )?;
+        // A determined law kernel takes `f = M q̈ + h` from the robot's inverse dynamics
+        // at the `q̈` the rows fix: no `M` at all. Otherwise (or where it does not apply)
+        // the law from `M` and `h`.
+        let rows_first = matches!(secondary, Secondary::None)
+            && self.law.run_rows_first(
+                |qdd, f| robot.inverse_dynamics(state.q, state.qd, qdd, f),
+                &self.actuation,
+                &self.contact_terms.a,
+                &self.b_c,
+                &self.task_terms.a,
+                &self.b_t,
+                &mut self.tau,
+            )?;
+        if !rows_first {
+            robot.mass_matrix_and_nonlinear_effects(
+                state.q,
+                state.qd,
+                &mut self.mass,
+                &mut self.h,
+            )?;
+            self.law.run(
+                &self.mass,
+                &self.h,
+                &self.actuation,
+                &self.contact_terms.a,
+                &self.b_c,
+                &self.task_terms.a,
+                &self.b_t,
+                secondary,
+                &mut self.tau,
+            )?;
+        }
         self.last_margin = match &mut self.margin {
             Some(objective) => {
                 let limits = self

@@ -57,7 +57,8 @@
 //! Its *determined form*, for rows that fix the motion (`m_c + m_t = n`, docs/theory.md §3),
 //! takes `q̈` from the rows and `τ`, `λ` from the dynamics without `M⁻¹`; it forms no `E`,
 //! `r` or `λ₀` ([`UnderactuatedLaw::task_matrix`] and its companions are `None` after
-//! it).
+//! it). [`UnderactuatedLaw::run_rows_first`] runs it with `f = M q̈ + h` from the robot's
+//! inverse dynamics at that `q̈`, so a control step needs no `M` at all.
 
 // Index loops over small matrices read as the formulas do.
 #![allow(clippy::needless_range_loop)]
@@ -67,7 +68,7 @@ use super::law::Secondary;
 use crate::linalg::{self, TreeFactor, TreeFactorError};
 use gendyn_core::dynamics::check_input;
 use gendyn_core::error::DynamicsError;
-use gendyn_core::underactuated::ZeroRuns;
+use gendyn_core::underactuated::{self, ZeroRuns};
 use gendyn_core::{LawForm, UnderactuatedLawKernel};
 use nalgebra::Dyn;
 
@@ -100,6 +101,16 @@ impl Default for UnderactuatedOptions {
             velocity_parents: None,
         }
     }
+}
+
+/// Whether the determined form's `SᵀS` is regular: its rows mix units (a foot's metres, a
+/// task's radians), so its pivots are tested column by column, against each column's own
+/// squared norm, by the Gram solve's test.
+fn rows_regular(pivots: &[f64], diagonal: &[f64], tolerance: f64) -> bool {
+    pivots
+        .iter()
+        .zip(diagonal)
+        .all(|(&d, &norm)| norm > 0.0 && well_conditioned(d, norm, tolerance))
 }
 
 /// The underactuated exact-tracking law (see the module docs). Sizes fixed at construction:
@@ -338,7 +349,7 @@ impl UnderactuatedLaw {
                 || (least.is_finite() && trace > 0.0 && well_conditioned(least, trace, tol))
         };
         let finite = |parts: &[&[f64]]| parts.iter().all(|x| x.iter().all(|v| v.is_finite()));
-        match kernel.form {
+        match kernel.form() {
             LawForm::Regular => {
                 let [tau_k, lambda, qdd, lambda0, e, r, contact_pivots, contact_trace, task_pivots, task_trace] =
                     kernel.parts(&self.kernel_out);
@@ -356,15 +367,9 @@ impl UnderactuatedLaw {
                 self.r.copy_from_slice(r);
             }
             LawForm::Determined => {
-                let [tau_k, lambda, qdd, residual, rows_pivots, rows_diagonal, force_pivots, force_trace, wrench_pivots, wrench_trace] =
+                let [tau_k, lambda, residual, force_pivots, force_trace, wrench_pivots, wrench_trace, qdd, rows_pivots, rows_diagonal] =
                     kernel.parts(&self.kernel_out);
-                // S's rows mix units (a foot's metres, a task's radians): its pivots are
-                // tested column by column, against each column's own squared norm.
-                let rows_regular = rows_pivots
-                    .iter()
-                    .zip(rows_diagonal)
-                    .all(|(&d, &norm)| norm > 0.0 && well_conditioned(d, norm, tol));
-                if !rows_regular
+                if !rows_regular(rows_pivots, rows_diagonal, tol)
                     || !regular(force_pivots, force_trace)
                     || !regular(wrench_pivots, wrench_trace)
                     || !finite(&[tau_k, lambda, qdd, residual])
@@ -379,8 +384,63 @@ impl UnderactuatedLaw {
         }
         self.tau_particular.copy_from_slice(tau);
         self.task_rank = mt;
-        self.ran_generated = Some(kernel.form);
+        self.ran_generated = Some(kernel.form());
         true
+    }
+
+    /// The law's determined form with the rows first, for a step that has the robot's
+    /// inverse dynamics and so never needs `M`: `q̈` from `A_c q̈ = b_c`, `A_t q̈ = b_t`, then
+    /// `inverse_dynamics(q̈, f)` writes `f = M q̈ + h` (the robot's RNEA at the state), then
+    /// `τ` and `λ`. `Ok(true)` when it ran, with the results of [`Self::run`] with
+    /// `Secondary::None`; `Ok(false)`, with nothing written, when it does not apply — no
+    /// determined kernel attached ([`Self::with_kernel`]), `B`, `A_c` or `A_t` outside its
+    /// structure, a pivot below the rank test, bad input — and then [`Self::run`] with `M`
+    /// and `h` is the law (it names bad input). Errs only where `inverse_dynamics` errs.
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_rows_first(
+        &mut self,
+        mut inverse_dynamics: impl FnMut(&[f64], &mut [f64]) -> Result<(), DynamicsError>,
+        b_mat: &[f64],
+        a_c: &[f64],
+        b_c: &[f64],
+        a_t: &[f64],
+        b_t: &[f64],
+        tau: &mut [f64],
+    ) -> Result<bool, DynamicsError> {
+        let (n, p, mc, mt) = (self.n, self.p, self.mc, self.mt);
+        self.ran_generated = None;
+        let Some(kernel) = self.kernel else {
+            return Ok(false);
+        };
+        let Some(stages) = kernel.stages else {
+            return Ok(false);
+        };
+        if tau.len() != p
+            || b_c.len() != mc
+            || b_t.len() != mt
+            || !self.kernel_zeros.fit_rows(&kernel, b_mat, a_c, a_t)
+        {
+            return Ok(false);
+        }
+        let (forces, motion) = self
+            .kernel_out
+            .split_at_mut(underactuated::determined_forces_len(n, p, mc));
+        if (stages.motion)(a_c, b_c, a_t, b_t, motion).is_err() {
+            return Ok(false);
+        }
+        // The inverse dynamics runs only on a q̈ the rows fix well.
+        let [qdd, pivots, diagonal] =
+            underactuated::split_parts(motion, underactuated::determined_motion_part_lengths(n));
+        if !rows_regular(pivots, diagonal, self.tolerance) || !qdd.iter().all(|x| x.is_finite()) {
+            return Ok(false);
+        }
+        inverse_dynamics(qdd, &mut self.work_n)?;
+        if (stages.forces)(&self.work_n, a_c, forces).is_err() || !self.take_generated(tau) {
+            self.ran_generated = None;
+            return Ok(false);
+        }
+        self.report(a_c, b_c, a_t, b_t, tau);
+        Ok(true)
     }
 
     /// The torque `τ` (length p): the exact tracking torque that is `W`-closest to a
