@@ -291,8 +291,9 @@ impl UnderactuatedLaw {
     /// Run the generated law `kernel` (a robot's `UNDERACTUATED_LAWS` entry, e.g.
     /// `ShippedRobot::underactuated_law`) instead of the numeric factorisations whenever it
     /// applies: no secondary objective (`Secondary::None`), `B` the kernel's, `M`, `A_c`,
-    /// `A_t` zero outside its structure, and the pivots of both Gram matrices above the
-    /// rank tolerance (by the test the numeric solve applies). Otherwise — redundant
+    /// `A_t` zero outside its structure, and the pivots of every matrix it factors above
+    /// the rank tolerance (by the test the numeric solve applies; `G_c` and `G_t` for the
+    /// regular form, `SᵀS`, `G` and `H` for the determined form). Otherwise — redundant
     /// contact rows, a task the actuators cannot fully move — the numeric law runs, so the
     /// results are the same either way, to rounding. Errs when the kernel's sizes are not
     /// the law's or a torque weight is set (the kernel is the `I`-weighted law).
