@@ -248,6 +248,30 @@ fn ldl<S: Scalar>(g: &mut [S], m: usize) -> Vec<S> {
     d
 }
 
+/// The symmetric m×m matrix with entries `entry(a, b)` for `a ≤ b` (evaluated in that
+/// order), factored by [`ldl`]: `(factor, the matrix's diagonal, D)`.
+fn factored_symmetric<S: Scalar>(
+    m: usize,
+    entry: impl Fn(usize, usize) -> S,
+) -> (Vec<S>, Vec<S>, Vec<S>) {
+    let mut g = vec![S::zero(); m * m];
+    for a in 0..m {
+        for b in a..m {
+            let v = entry(a, b);
+            g[a + m * b] = v;
+            g[b + m * a] = v;
+        }
+    }
+    let diagonal = (0..m).map(|a| g[a + m * a]).collect();
+    let pivots = ldl(&mut g, m);
+    (g, diagonal, pivots)
+}
+
+/// `Σ xᵢ`, from zero.
+fn sum_of<S: Scalar>(x: &[S]) -> S {
+    x.iter().fold(S::zero(), |acc, &v| acc + v)
+}
+
 /// `y := (L D Lᵀ)⁻¹ y` from [`ldl`]'s factor.
 fn ldl_solve<S: Scalar>(l: &[S], d: &[S], m: usize, y: &mut [S]) {
     for i in 0..m {
@@ -318,16 +342,8 @@ pub fn regular_law<S: Scalar>(
     factor.solve_upper(&mut x, c);
     let column_dot =
         |i: usize, j: usize| (0..n).fold(S::zero(), |acc, k| acc + x[c * k + i] * x[c * k + j]);
-    let mut g_c = vec![S::zero(); mc * mc];
-    for j in 0..mc {
-        for i in j..mc {
-            let g = column_dot(i, j);
-            g_c[i + mc * j] = g;
-            g_c[j + mc * i] = g;
-        }
-    }
-    let contact_trace = (0..mc).fold(S::zero(), |acc, i| acc + g_c[i + mc * i]);
-    let contact_pivots = ldl(&mut g_c, mc);
+    let (g_c, contact_diagonal, contact_pivots) = factored_symmetric(mc, |j, i| column_dot(i, j));
+    let contact_trace = sum_of(&contact_diagonal);
     // λ₀ = G_c⁻¹ (b_c + Yᵀu), W₁ = G_c⁻¹ YᵀV (column k: task row k).
     let mut lambda0: Vec<S> = (0..mc).map(|i| b_c[i] + column_dot(i, c - 1)).collect();
     ldl_solve(&g_c, &contact_pivots, mc, &mut lambda0);
@@ -369,16 +385,10 @@ pub fn regular_law<S: Scalar>(
         }
     }
     // G_t = E Eᵀ; τ = Eᵀ G_t⁻¹ r.
-    let mut g_t = vec![S::zero(); mt * mt];
-    for a in 0..mt {
-        for b in a..mt {
-            let g = (0..p).fold(S::zero(), |acc, j| acc + e[a + mt * j] * e[b + mt * j]);
-            g_t[a + mt * b] = g;
-            g_t[b + mt * a] = g;
-        }
-    }
-    let task_trace = (0..mt).fold(S::zero(), |acc, i| acc + g_t[i + mt * i]);
-    let task_pivots = ldl(&mut g_t, mt);
+    let (g_t, task_diagonal, task_pivots) = factored_symmetric(mt, |a, b| {
+        (0..p).fold(S::zero(), |acc, j| acc + e[a + mt * j] * e[b + mt * j])
+    });
+    let task_trace = sum_of(&task_diagonal);
     let mut y = r.clone();
     ldl_solve(&g_t, &task_pivots, mt, &mut y);
     let tau: Vec<S> = (0..p)
@@ -699,16 +709,8 @@ pub fn determined_motion<S: Scalar>(
         .map(|k| (0..n).map(|row| entry(row, k)).collect())
         .collect();
     let rhs: Vec<S> = b_c.iter().chain(b_t).copied().collect();
-    let mut normal = vec![S::zero(); n * n];
-    for a in 0..n {
-        for b in a..n {
-            let v = dot(&columns[a], &columns[b]);
-            normal[a + n * b] = v;
-            normal[b + n * a] = v;
-        }
-    }
-    let rows_diagonal: Vec<S> = (0..n).map(|a| normal[a + n * a]).collect();
-    let rows_pivots = ldl(&mut normal, n);
+    let (normal, rows_diagonal, rows_pivots) =
+        factored_symmetric(n, |a, b| dot(&columns[a], &columns[b]));
     let mut x: Vec<S> = columns.iter().map(|col| dot(col, &rhs)).collect();
     ldl_solve(&normal, &rows_pivots, n, &mut x);
     DeterminedMotion {
@@ -751,16 +753,10 @@ pub fn determined_forces<S: Scalar>(
     let pr: Vec<Vec<S>> = plan.actuated.iter().map(|&k| force_row(k)).collect();
     let qr: Vec<Vec<S>> = plan.unactuated.iter().map(|&k| force_row(k)).collect();
     let nu_len = qr.len();
-    let mut g = vec![S::zero(); mc * mc];
-    for i in 0..mc {
-        for l in i..mc {
-            let v = pr.iter().fold(S::zero(), |acc, row| acc + row[i] * row[l]);
-            g[i + mc * l] = v;
-            g[l + mc * i] = v;
-        }
-    }
-    let force_trace = (0..mc).fold(S::zero(), |acc, i| acc + g[i + mc * i]);
-    let force_pivots = ldl(&mut g, mc);
+    let (g, force_diagonal, force_pivots) = factored_symmetric(mc, |i, l| {
+        pr.iter().fold(S::zero(), |acc, row| acc + row[i] * row[l])
+    });
+    let force_trace = sum_of(&force_diagonal);
     // Z = G⁻¹ Qᵀ (a column per unactuated coordinate), y = G⁻¹ Pᵀ f_a.
     let z: Vec<Vec<S>> = qr
         .iter()
@@ -778,16 +774,9 @@ pub fn determined_forces<S: Scalar>(
         })
         .collect();
     ldl_solve(&g, &force_pivots, mc, &mut y);
-    let mut hm = vec![S::zero(); nu_len * nu_len];
-    for u in 0..nu_len {
-        for v in u..nu_len {
-            let val = dot(&qr[u], &z[v]);
-            hm[u + nu_len * v] = val;
-            hm[v + nu_len * u] = val;
-        }
-    }
-    let wrench_trace = (0..nu_len).fold(S::zero(), |acc, u| acc + hm[u + nu_len * u]);
-    let wrench_pivots = ldl(&mut hm, nu_len);
+    let (hm, wrench_diagonal, wrench_pivots) =
+        factored_symmetric(nu_len, |u, v| dot(&qr[u], &z[v]));
+    let wrench_trace = sum_of(&wrench_diagonal);
     let mut nu: Vec<S> = (0..nu_len)
         .map(|u| dot(&qr[u], &y) - f[plan.unactuated[u]])
         .collect();
