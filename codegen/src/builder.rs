@@ -186,8 +186,8 @@ struct LawSpec {
     task_rows: usize,
 }
 
-/// The generated name of the `k`-th underactuated law: `underactuated_law`, then
-/// `underactuated_law_{k}`.
+/// The generated name of the `k`-th underactuated law of `form`: `underactuated_law` /
+/// `determined_law`, then with `_{k}`.
 fn law_fn_name(k: usize, form: LawForm) -> String {
     let stem = match form {
         LawForm::Regular => "underactuated_law",
@@ -399,8 +399,9 @@ impl Robot {
     /// structure runs it instead of the numeric factorisations. When the rows fix the
     /// motion (as many rows as velocities: four point feet and a base pose on a
     /// quadruped), the law's determined form (`gendyn_core::underactuated::determined_law`,
-    /// less than half the operations) is emitted too, as `determined_law_{k}`, and listed
-    /// before the regular form.
+    /// less than half the operations) is emitted too — its two stages as
+    /// `determined_motion_{k}` and `determined_forces_{k}` — and listed before the regular
+    /// form.
     pub fn underactuated_law<I, S, J, T>(
         mut self,
         contact_links: I,
